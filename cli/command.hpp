@@ -1,0 +1,33 @@
+#pragma once
+// The pieces every `zbar` subcommand shares: exit codes and the errors that map to them.
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace zbar::cli {
+
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,         // an internal failure (a bug, an unwritable disk)
+  kExitBadInput = 2,        // bad option, bad machine or measurement file
+  kExitDoesNotAssemble = 3, // the requested pose does not assemble
+};
+
+// Bad options or values: exit 2. The message names the option and the value.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+// A requested pose does not assemble: exit 3.
+struct AssemblyError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Each subcommand registers itself on the app and sets `run` to the work it does once
+// parsing succeeded; main() maps exceptions to exit codes in one place.
+using Runner = std::function<int()>;
+void add_pose_command(CLI::App& app, Runner& run);
+
+}  // namespace zbar::cli

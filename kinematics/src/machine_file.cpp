@@ -1,0 +1,297 @@
+#include "zbar/kinematics/machine_file.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "zbar/kinematics/validation.hpp"
+
+namespace zbar::embedded {
+extern const std::string_view default_machine_toml;
+}
+
+namespace zbar {
+
+MachineFileError::MachineFileError(std::string source, int line, std::string field, const std::string& message)
+    : std::runtime_error(source + ":" + (line > 0 ? std::to_string(line) + ":" : std::string()) +
+                         (field.empty() ? std::string(" ") : " field '" + field + "': ") + message),
+      source_(std::move(source)),
+      line_(line),
+      field_(std::move(field)) {}
+
+namespace {
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const toml::node* at, const std::string& field, const std::string& message) const {
+    const int line = at ? static_cast<int>(at->source().begin.line) : 0;
+    throw MachineFileError(source_, line, field, message);
+  }
+  int line_of(const std::string& field) const {
+    auto it = lines_.find(field);
+    return it == lines_.end() ? 0 : it->second;
+  }
+  const std::string& source() const { return source_; }
+
+  const toml::table* table(const toml::table& parent, std::string_view key, const std::string& path, bool required,
+                           const toml::node* context) {
+    const toml::node* n = parent.get(key);
+    if (!n) {
+      if (required) fail(context, path, "missing table [" + path + "]");
+      return nullptr;
+    }
+    if (!n->is_table()) fail(n, path, "expected a table");
+    note(path, n);
+    return n->as_table();
+  }
+  std::optional<double> number(const toml::table& t, std::string_view key, const std::string& path, bool required) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) fail(&t, path, "missing field '" + std::string(key) + "' (a number)");
+      return std::nullopt;
+    }
+    note(path, n);
+    if (auto v = n->value_exact<double>()) return finite(n, path, *v);
+    if (auto v = n->value_exact<int64_t>()) return static_cast<double>(*v);
+    fail(n, path, "expected a number");
+  }
+  int integer(const toml::table& t, std::string_view key, const std::string& path) {
+    const toml::node* n = t.get(key);
+    if (!n) fail(&t, path, "missing field '" + std::string(key) + "' (a whole number)");
+    note(path, n);
+    if (auto v = n->value_exact<int64_t>()) {
+      if (*v < 0 || *v > 1000) fail(n, path, "value " + std::to_string(*v) + ": out of range");
+      return static_cast<int>(*v);
+    }
+    fail(n, path, "expected a whole number");
+  }
+  std::optional<std::string> string(const toml::table& t, std::string_view key, const std::string& path,
+                                    bool required) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) fail(&t, path, "missing field '" + std::string(key) + "' (a string)");
+      return std::nullopt;
+    }
+    note(path, n);
+    if (auto v = n->value_exact<std::string>()) return *v;
+    fail(n, path, "expected a string");
+  }
+  std::optional<Vec2> vec2(const toml::table& t, std::string_view key, const std::string& path, bool required) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) fail(&t, path, "missing field '" + std::string(key) + "' (an array [x, y] in mm)");
+      return std::nullopt;
+    }
+    note(path, n);
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 2) fail(n, path, "expected an array of two numbers [x, y]");
+    Vec2 out;
+    for (int i = 0; i < 2; ++i) {
+      const toml::node& e = *a->get(static_cast<size_t>(i));
+      if (auto v = e.value_exact<double>()) out[i] = finite(&e, path, *v);
+      else if (auto w = e.value_exact<int64_t>()) out[i] = static_cast<double>(*w);
+      else fail(&e, path, "expected an array of two numbers [x, y]");
+    }
+    return out;
+  }
+  // Unknown keys are errors: a misspelt key silently falling back to a default is worse.
+  void only(const toml::table& t, const std::string& path, std::initializer_list<std::string_view> allowed) {
+    for (const auto& [k, v] : t) {
+      bool ok = false;
+      for (auto a : allowed) ok = ok || a == k.str();
+      if (!ok) {
+        std::string list;
+        for (auto a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        fail(&v, path.empty() ? std::string(k.str()) : path + "." + std::string(k.str()),
+             "unknown key; expected one of: " + list);
+      }
+    }
+  }
+
+ private:
+  void note(const std::string& path, const toml::node* n) { lines_[path] = static_cast<int>(n->source().begin.line); }
+  double finite(const toml::node* n, const std::string& path, double v) const {
+    if (!std::isfinite(v)) fail(n, path, "must be a finite number");
+    return v;
+  }
+  std::string source_;
+  std::map<std::string, int> lines_;
+};
+
+ToleranceModel parse_tolerance_model(Reader& r, const toml::table& t, const std::string& s) {
+  if (s == "bore") return ToleranceModel::Bore;
+  if (s == "joint") return ToleranceModel::Joint;
+  r.fail(t.get("model"), "tolerance.model", "value \"" + s + "\": expected \"bore\" or \"joint\"");
+}
+ToleranceDistribution parse_distribution(Reader& r, const toml::table& t, const std::string& s) {
+  if (s == "normal") return ToleranceDistribution::Normal;
+  if (s == "uniform-disk") return ToleranceDistribution::UniformDisk;
+  if (s == "uniform-square") return ToleranceDistribution::UniformSquare;
+  r.fail(t.get("distribution"), "tolerance.distribution",
+         "value \"" + s + "\": expected \"normal\", \"uniform-disk\" or \"uniform-square\"");
+}
+
+CylinderSpec parse_cylinder(Reader& r, const toml::table& t, const std::string& path) {
+  r.only(t, path, {"count", "bore_mm", "rod_mm", "retracted_mm", "stroke_mm", "relief_MPa"});
+  CylinderSpec c;
+  c.count = r.integer(t, "count", path + ".count");
+  c.bore_mm = *r.number(t, "bore_mm", path + ".bore_mm", true);
+  c.rod_mm = *r.number(t, "rod_mm", path + ".rod_mm", true);
+  c.retracted_mm = *r.number(t, "retracted_mm", path + ".retracted_mm", true);
+  c.stroke_mm = *r.number(t, "stroke_mm", path + ".stroke_mm", true);
+  c.relief_MPa = *r.number(t, "relief_MPa", path + ".relief_MPa", true);
+  return c;
+}
+
+Machine parse_machine(Reader& r, std::string_view text) {
+  toml::table root;
+  try {
+    root = toml::parse(text, r.source());
+  } catch (const toml::parse_error& e) {
+    throw MachineFileError(r.source(), static_cast<int>(e.source().begin.line), "",
+                           "not valid TOML: " + std::string(e.description()));
+  }
+  r.only(root, "", {"machine", "joints", "bores", "tolerance", "bodies", "payload", "cylinders"});
+  Machine m;
+  const toml::table& mt = *r.table(root, "machine", "machine", true, nullptr);
+  r.only(mt, "machine", {"name", "full_scale_payload_kg"});
+  m.name = *r.string(mt, "name", "machine.name", true);
+  m.full_scale_payload_kg = *r.number(mt, "full_scale_payload_kg", "machine.full_scale_payload_kg", true);
+
+  const toml::table& jt = *r.table(root, "joints", "joints", true, nullptr);
+  r.only(jt, "joints", {"A", "B", "C", "D", "E", "F", "G", "H", "I"});
+  for (int j = 0; j < kJointCount; ++j) {
+    const std::string key(kJointNames[j]);
+    m.joints[j] = *r.vec2(jt, key, "joints." + key, true);
+  }
+  m.bores = m.nominal_bores();
+
+  if (const toml::table* bt = r.table(root, "bores", "bores", false, nullptr)) {
+    r.only(*bt, "bores", {"frame", "boom", "bell_crank", "bucket_link", "bucket"});
+    for (const auto& [bk, bn] : *bt) {
+      const std::string body_name(bk.str());
+      const Body body = *body_from_name(body_name);
+      const std::string path = "bores." + body_name;
+      const toml::table* bodyt = r.table(*bt, bk.str(), path, true, bt);
+      for (const auto& [jk, jn] : *bodyt) {
+        const auto joint = joint_from_name(jk.str());
+        const auto bore = joint ? bore_of(body, *joint) : std::nullopt;
+        if (!bore) r.fail(&jn, path + "." + std::string(jk.str()), "the " + body_name + " has no bore at this joint");
+        m.bores[index(*bore)] = *r.vec2(*bodyt, jk.str(), path + "." + std::string(jk.str()), true);
+        m.bore_is_as_built[index(*bore)] = true;
+      }
+    }
+  }
+
+  const toml::table& tt = *r.table(root, "tolerance", "tolerance", true, nullptr);
+  r.only(tt, "tolerance", {"model", "radius_mm", "distribution", "containment", "overrides"});
+  m.tolerance.model = parse_tolerance_model(r, tt, r.string(tt, "model", "tolerance.model", false).value_or("bore"));
+  m.tolerance.radius_mm = *r.number(tt, "radius_mm", "tolerance.radius_mm", true);
+  m.tolerance.distribution =
+      parse_distribution(r, tt, r.string(tt, "distribution", "tolerance.distribution", false).value_or("normal"));
+  m.tolerance.containment = r.number(tt, "containment", "tolerance.containment", false).value_or(0.95);
+  if (const toml::table* ot = r.table(tt, "overrides", "tolerance.overrides", false, &tt)) {
+    r.only(*ot, "tolerance.overrides", {"A", "B", "C", "D", "E", "F", "G", "H", "I"});
+    for (const auto& [k, v] : *ot) {
+      const Joint j = *joint_from_name(k.str());
+      m.tolerance.joint_radius_mm[index(j)] =
+          *r.number(*ot, k.str(), "tolerance.overrides." + std::string(k.str()), true);
+    }
+  }
+
+  const toml::table& bodies = *r.table(root, "bodies", "bodies", true, nullptr);
+  r.only(bodies, "bodies", {"boom", "bell_crank", "bucket_link", "bucket"});
+  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket}) {
+    const std::string path = "bodies." + std::string(name(b));
+    const toml::table& t = *r.table(bodies, name(b), path, true, &bodies);
+    r.only(t, path, {"mass_kg", "cg"});
+    m.bodies[index(b)].mass_kg = *r.number(t, "mass_kg", path + ".mass_kg", true);
+    m.bodies[index(b)].cg = *r.vec2(t, "cg", path + ".cg", true);
+  }
+
+  const toml::table& pt = *r.table(root, "payload", "payload", true, nullptr);
+  r.only(pt, "payload", {"cg"});
+  m.payload_cg = *r.vec2(pt, "cg", "payload.cg", true);
+
+  const toml::table& ct = *r.table(root, "cylinders", "cylinders", true, nullptr);
+  r.only(ct, "cylinders", {"boom", "bucket"});
+  m.boom_cylinder = parse_cylinder(r, *r.table(ct, "boom", "cylinders.boom", true, &ct), "cylinders.boom");
+  m.bucket_cylinder = parse_cylinder(r, *r.table(ct, "bucket", "cylinders.bucket", true, &ct), "cylinders.bucket");
+  return m;
+}
+
+toml::array to_array(const Vec2& v) { return toml::array{v.x(), v.y()}; }
+
+}  // namespace
+
+Model parse_model(std::string_view toml_text, const std::string& source) {
+  Reader r(source);
+  Machine m = parse_machine(r, toml_text);
+  if (auto p = find_problem(m)) throw MachineFileError(source, r.line_of(p->field), p->field, p->message);
+  return Model::create(std::move(m));
+}
+
+Model load_model(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw MachineFileError(path.string(), 0, "", "cannot open the machine file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_model(ss.str(), path.string());
+}
+
+std::string_view default_machine_text() { return embedded::default_machine_toml; }
+
+Model default_model() { return parse_model(default_machine_text(), "<default:zbar-15t>"); }
+
+Model load_model_or_default(const std::string& path) { return path.empty() ? default_model() : load_model(path); }
+
+std::string to_toml(const Machine& m) {
+  toml::table root;
+  root.insert("machine", toml::table{{"name", m.name}, {"full_scale_payload_kg", m.full_scale_payload_kg}});
+  toml::table joints;
+  for (int j = 0; j < kJointCount; ++j) joints.insert(kJointNames[j], to_array(m.joints[j]));
+  root.insert("joints", std::move(joints));
+  toml::table bores;
+  for (int b = 0; b < kBoreCount; ++b) {
+    if (!m.bore_is_as_built[b] && m.bores[b] == m.joints[index(kBoreInfo[b].joint)]) continue;
+    const std::string body(name(kBoreInfo[b].body));
+    if (!bores.contains(body)) bores.insert(body, toml::table{});
+    bores[body].as_table()->insert(name(kBoreInfo[b].joint), to_array(m.bores[b]));
+  }
+  if (!bores.empty()) root.insert("bores", std::move(bores));
+  const ToleranceSpec& t = m.tolerance;
+  toml::table tol{{"model", t.model == ToleranceModel::Bore ? "bore" : "joint"},
+                  {"radius_mm", t.radius_mm},
+                  {"distribution", t.distribution == ToleranceDistribution::Normal        ? "normal"
+                                   : t.distribution == ToleranceDistribution::UniformDisk ? "uniform-disk"
+                                                                                          : "uniform-square"},
+                  {"containment", t.containment}};
+  toml::table overrides;
+  for (int j = 0; j < kJointCount; ++j)
+    if (t.joint_radius_mm[j]) overrides.insert(kJointNames[j], *t.joint_radius_mm[j]);
+  if (!overrides.empty()) tol.insert("overrides", std::move(overrides));
+  root.insert("tolerance", std::move(tol));
+  toml::table bodies;
+  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket})
+    bodies.insert(name(b), toml::table{{"mass_kg", m.bodies[index(b)].mass_kg}, {"cg", to_array(m.bodies[index(b)].cg)}});
+  root.insert("bodies", std::move(bodies));
+  root.insert("payload", toml::table{{"cg", to_array(m.payload_cg)}});
+  auto cyl = [](const CylinderSpec& c) {
+    return toml::table{{"count", c.count},         {"bore_mm", c.bore_mm},     {"rod_mm", c.rod_mm},
+                       {"retracted_mm", c.retracted_mm}, {"stroke_mm", c.stroke_mm}, {"relief_MPa", c.relief_MPa}};
+  };
+  root.insert("cylinders", toml::table{{"boom", cyl(m.boom_cylinder)}, {"bucket", cyl(m.bucket_cylinder)}});
+  std::ostringstream os;
+  os << "# zbar machine file. Lengths mm, masses kg, pressures MPa; front-frame system at the\n"
+        "# reference pose, x forward, y up.\n\n"
+     << root << "\n";
+  return os.str();
+}
+
+}  // namespace zbar

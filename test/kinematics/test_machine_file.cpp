@@ -1,0 +1,170 @@
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/kinematics/validation.hpp"
+
+namespace zbar {
+namespace {
+
+std::string reference_text() {
+  std::ifstream in(std::string(ZBAR_EXAMPLES_DIR) + "/machines/zbar-15t.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Replace the first line that starts with `key` (after trimming) by `line`.
+std::string with_line(std::string text, const std::string& key, const std::string& line) {
+  const std::regex re("(^|\\n)" + key + "[^\\n]*");
+  return std::regex_replace(text, re, "$1" + line, std::regex_constants::format_first_only);
+}
+
+int line_of(const std::string& text, const std::string& starts_with) {
+  std::istringstream is(text);
+  std::string l;
+  for (int n = 1; std::getline(is, l); ++n)
+    if (l.rfind(starts_with, 0) == 0) return n;
+  return -1;
+}
+
+void expect_error(const std::string& text, int line, const std::string& field, const std::string& fragment) {
+  try {
+    parse_model(text, "m.toml");
+    FAIL() << "accepted a bad file; expected an error at field " << field;
+  } catch (const MachineFileError& e) {
+    EXPECT_EQ(e.source(), "m.toml");
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.field(), field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("m.toml:", 0), 0u) << e.what();
+  }
+}
+
+TEST(MachineFile, EmbeddedDefaultIsTheExampleFile) {
+  EXPECT_EQ(std::string(default_machine_text()), reference_text());
+  const Model m = default_model();
+  EXPECT_EQ(m.machine().name, "zbar-15t");
+  EXPECT_DOUBLE_EQ(m.machine().full_scale_payload_kg, 6750.0);
+  EXPECT_DOUBLE_EQ(m.machine().joints[index(Joint::F)].x(), 2874.7);
+  EXPECT_EQ(m.boom_cylinder().count, 2);
+  EXPECT_DOUBLE_EQ(m.bucket_cylinder().bore_mm, 180.0);
+  EXPECT_EQ(m.machine().tolerance.model, ToleranceModel::Bore);
+  EXPECT_DOUBLE_EQ(m.machine().tolerance.containment, 0.95);
+}
+
+TEST(MachineFile, AsBuiltBoresAndOverridesAreRead) {
+  std::string t = reference_text();
+  t += "\n[bores.boom]\nF = [2874.9, 0.1]\n\n[tolerance.overrides]\nF = 0.3\n";
+  // [tolerance.overrides] after other tables is still the tolerance table's child in TOML.
+  const Model m = parse_model(t, "m.toml");
+  EXPECT_DOUBLE_EQ(m.bores()[index(Bore::BoomF)].x(), 2874.9);
+  EXPECT_DOUBLE_EQ(m.bores()[index(Bore::BucketF)].x(), 2874.7);  // the bucket's own F bore is nominal
+  EXPECT_TRUE(m.machine().bore_is_as_built[index(Bore::BoomF)]);
+  EXPECT_DOUBLE_EQ(m.machine().tolerance.radius_of(Joint::F), 0.3);
+  EXPECT_DOUBLE_EQ(m.machine().tolerance.radius_of(Joint::A), 0.2);
+}
+
+TEST(MachineFile, WrittenFileReadsBackToTheSameMachine) {
+  std::string t = reference_text() + "\n[bores.bucket]\nI = [2725.05, 559.9]\n";
+  const Model a = parse_model(t, "a.toml");
+  const Model b = parse_model(to_toml(a.machine()), "b.toml");
+  for (int i = 0; i < kBoreCount; ++i) EXPECT_EQ(a.bores()[i], b.bores()[i]) << i;
+  for (int j = 0; j < kJointCount; ++j) EXPECT_EQ(a.machine().joints[j], b.machine().joints[j]);
+  EXPECT_EQ(b.machine().name, "zbar-15t");
+  EXPECT_EQ(a.machine().boom_cylinder.stroke_mm, b.machine().boom_cylinder.stroke_mm);
+  EXPECT_EQ(a.machine().bodies[index(Body::Bucket)].cg, b.machine().bodies[index(Body::Bucket)].cg);
+  EXPECT_TRUE(b.machine().bore_is_as_built[index(Bore::BucketI)]);
+  EXPECT_FALSE(b.machine().bore_is_as_built[index(Bore::BoomA)]);
+}
+
+TEST(MachineFile, SyntaxErrorsNameTheLine) {
+  const std::string t = with_line(reference_text(), "E = ", "E = [1900.0, 400.0");
+  try {
+    parse_model(t, "m.toml");
+    FAIL();
+  } catch (const MachineFileError& e) {
+    EXPECT_GE(e.line(), line_of(t, "E = "));
+    EXPECT_NE(std::string(e.what()).find("not valid TOML"), std::string::npos);
+  }
+}
+
+TEST(MachineFile, BadFieldsNameTheirLineAndField) {
+  const std::string ref = reference_text();
+  {
+    const std::string t = with_line(ref, "D = ", "D = [910.0]");
+    expect_error(t, line_of(t, "D = "), "joints.D", "two numbers");
+  }
+  {
+    const std::string t = with_line(ref, "radius_mm = ", "radius_mm = \"wide\"");
+    expect_error(t, line_of(t, "radius_mm = "), "tolerance.radius_mm", "expected a number");
+  }
+  {
+    const std::string t = with_line(ref, "radius_mm = ", "radius_mm = -0.2");
+    expect_error(t, line_of(t, "radius_mm = "), "tolerance.radius_mm", "-0.2");
+  }
+  {
+    const std::string t = with_line(ref, "mass_kg = 1850.0", "mass_kg = -5.0");
+    expect_error(t, line_of(t, "mass_kg = -5.0"), "bodies.boom.mass_kg", "-5");
+  }
+  {
+    const std::string t = with_line(ref, "bore_mm = 140.0", "bore_mm = 0.0");
+    expect_error(t, line_of(t, "bore_mm = 0.0"), "cylinders.boom.bore_mm", "positive");
+  }
+  {
+    const std::string t = with_line(ref, "distribution = ", "distribution = \"gaussian\"");
+    expect_error(t, line_of(t, "distribution = "), "tolerance.distribution", "gaussian");
+  }
+  {
+    const std::string t = with_line(ref, "containment = ", "containment = 1.5");
+    expect_error(t, line_of(t, "containment = "), "tolerance.containment", "1.5");
+  }
+  {
+    const std::string t = with_line(ref, "count = 2", "cout = 2");
+    expect_error(t, line_of(t, "cout = 2"), "cylinders.boom.cout", "unknown key");
+  }
+  {
+    // Coincident bores: I on top of G makes the bucket link degenerate.
+    const std::string t = with_line(ref, "I = ", "I = [2120.0, -160.0]");
+    expect_error(t, line_of(t, "I = "), "joints.I", "coincident");
+  }
+  {
+    const std::string t = ref + "\n[bores.bucket_link]\nF = [1.0, 2.0]\n";
+    expect_error(t, line_of(t, "F = [1.0"), "bores.bucket_link.F", "no bore");
+  }
+}
+
+TEST(MachineFile, MissingPiecesAreNamed) {
+  const std::string ref = reference_text();
+  {
+    const std::string t = with_line(ref, "H = ", "");
+    expect_error(t, line_of(t, "[joints]"), "joints.H", "missing field 'H'");
+  }
+  {
+    const std::string t = std::regex_replace(ref, std::regex("\\[payload\\]\\ncg = [^\\n]*\\n"), "");
+    expect_error(t, 0, "payload", "missing table [payload]");
+  }
+}
+
+TEST(MachineFile, MissingFileIsAnError) {
+  EXPECT_THROW(load_model("/nonexistent/zbar.toml"), MachineFileError);
+}
+
+TEST(Model, RejectsPhysicallyImpossibleMachines) {
+  Machine m = default_model().machine();
+  m.bodies[index(Body::Bucket)].mass_kg = -1.0;
+  try {
+    Model::create(m);
+    FAIL();
+  } catch (const MachineInvalid& e) {
+    EXPECT_EQ(e.problem().field, "bodies.bucket.mass_kg");
+    EXPECT_NE(std::string(e.what()).find("-1"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace zbar
