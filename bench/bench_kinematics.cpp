@@ -1,5 +1,6 @@
 // Poses per second on one core. Lengths sweep the stroke rectangle so that nothing is
 // constant-folded and the branch predictor sees realistic input.
+#include <array>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -32,6 +33,25 @@ void BM_PosePositions(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
 }
 BENCHMARK(BM_PosePositions);
+
+// Throughput when independent poses follow each other, as in a Monte Carlo sweep: the
+// dyads' square roots and divisions of one pose overlap with the next one's.
+void BM_PosePositionsIndependent4(benchmark::State& state) {
+  const zbar::Model model = zbar::default_model();
+  const auto grid = stroke_grid(model, 32);
+  std::array<zbar::PoseData<double>, 4> d;
+  size_t i = 0;
+  for (auto _ : state) {
+    for (int k = 0; k < 4; ++k) {
+      const auto& [lb, lk] = grid[(i + static_cast<size_t>(k)) & 1023];
+      benchmark::DoNotOptimize(zbar::solve_pose(model.geometry(), lb, lk, d[k]));
+    }
+    i += 4;
+    benchmark::DoNotOptimize(d);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(4 * state.iterations()));
+}
+BENCHMARK(BM_PosePositionsIndependent4);
 
 // A full pose: positions, rates, both cylinder forces and the lift capacity.
 void BM_FullPose(benchmark::State& state) {

@@ -62,6 +62,7 @@ template <class T>
 struct LocalBody {
   Vec2T<T> reference_axis;  // unit pivot->driven vector at the reference pose (body frame)
   T length;                 // |driven - pivot|
+  T inverse_length;         // kept so that posing multiplies instead of dividing
   Vec2T<T> cg;              // local coordinates
 };
 
@@ -106,7 +107,8 @@ LocalBody<T> make_local_body(const Vec2T<T>& pivot, const Vec2T<T>& driven, cons
   LocalBody<T> b;
   const Vec2T<T> d = driven - pivot;
   b.length = sqrt(d.squaredNorm());
-  b.reference_axis = d / b.length;
+  b.inverse_length = T(1.0) / b.length;
+  b.reference_axis = d * b.inverse_length;
   const Vec2T<T>& u = b.reference_axis;
   auto to_local = [&](const Vec2T<T>& p) {
     const Vec2T<T> r = p - pivot;
@@ -129,15 +131,21 @@ template <class T>
 inline bool solve_dyad(const Vec2T<T>& p1, const T& r1, const Vec2T<T>& p2, const T& r2, double branch,
                        Vec2T<T>& x, T& transmission_sin) {
   using std::sqrt;
-  const Vec2T<T> d = p2 - p1;
-  const T dd = d.squaredNorm();
+  // Written on scalars: Eigen's 2-vector expressions cost shuffles here, and this is the
+  // innermost operation of every Monte Carlo sample.
+  const T dx = p2.x() - p1.x();
+  const T dy = p2.y() - p1.y();
+  const T dd = dx * dx + dy * dy;
   if (!(dd > T(0.0))) return false;
   const T a_times_dd = T(0.5) * (r1 * r1 - r2 * r2 + dd);  // a * |d| * |d|
   const T h2_times_dd = r1 * r1 * dd - a_times_dd * a_times_dd;  // h^2 * |d|^2
   if (!(h2_times_dd > T(0.0))) return false;
   const T inv_dd = T(1.0) / dd;
   const T h_times_d = sqrt(h2_times_dd);  // h * |d|
-  x = p1 + d * (a_times_dd * inv_dd) + perp(d) * (branch * h_times_d * inv_dd);
+  const T along = a_times_dd * inv_dd;
+  const T across = branch * h_times_d * inv_dd;
+  x.x() = p1.x() + dx * along - dy * across;
+  x.y() = p1.y() + dy * along + dx * across;
   transmission_sin = h_times_d / (r1 * r2);
   return true;
 }
@@ -193,7 +201,7 @@ PoseStatus solve_pose(const PreparedGeometry<T>& g, const T& boom_cyl_mm, const 
   if (!detail::solve_dyad(g.frame_A, g.boom.length, g.frame_B, boom_cyl_mm, g.branches.boom, D,
                           d.transmission_sin[0]))
     return PoseStatus::BoomDoesNotAssemble;
-  const Vec2T<T> u_boom = (D - g.frame_A) / g.boom.length;
+  const Vec2T<T> u_boom = (D - g.frame_A) * g.boom.inverse_length;
   d.axis[index(Body::Boom)] = u_boom;
   J[index(Joint::E)] = detail::place(g.frame_A, u_boom, g.boom_E);
   J[index(Joint::F)] = detail::place(g.frame_A, u_boom, g.boom_F);
@@ -204,7 +212,7 @@ PoseStatus solve_pose(const PreparedGeometry<T>& g, const T& boom_cyl_mm, const 
   if (!detail::solve_dyad(E, g.bell_crank.length, g.frame_C, bucket_cyl_mm, g.branches.bell_crank, H,
                           d.transmission_sin[1]))
     return PoseStatus::BellCrankDoesNotAssemble;
-  const Vec2T<T> u_bc = (H - E) / g.bell_crank.length;
+  const Vec2T<T> u_bc = (H - E) * g.bell_crank.inverse_length;
   d.axis[index(Body::BellCrank)] = u_bc;
   J[index(Joint::G)] = detail::place(E, u_bc, g.bell_crank_G);
   d.cg[index(Body::BellCrank)] = detail::place(E, u_bc, g.bell_crank.cg);
@@ -214,11 +222,11 @@ PoseStatus solve_pose(const PreparedGeometry<T>& g, const T& boom_cyl_mm, const 
   Vec2T<T>& I = J[index(Joint::I)];
   if (!detail::solve_dyad(F, g.bucket.length, G, g.bucket_link.length, g.branches.bucket, I, d.transmission_sin[2]))
     return PoseStatus::BucketDoesNotAssemble;
-  const Vec2T<T> u_bk = (I - F) / g.bucket.length;
+  const Vec2T<T> u_bk = (I - F) * g.bucket.inverse_length;
   d.axis[index(Body::Bucket)] = u_bk;
   d.cg[index(Body::Bucket)] = detail::place(F, u_bk, g.bucket.cg);
   d.payload_cg = detail::place(F, u_bk, g.payload_cg);
-  const Vec2T<T> u_link = (I - G) / g.bucket_link.length;
+  const Vec2T<T> u_link = (I - G) * g.bucket_link.inverse_length;
   d.axis[index(Body::BucketLink)] = u_link;
   d.cg[index(Body::BucketLink)] = detail::place(G, u_link, g.bucket_link.cg);
   return PoseStatus::Ok;
