@@ -24,6 +24,7 @@ endif()
 
 add_subdirectory(kinematics)
 add_subdirectory(reports)
+add_subdirectory(tolerance)
 add_subdirectory(cli)
 
 if(ZBAR_BUILD_TESTS)

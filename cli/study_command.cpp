@@ -1,0 +1,280 @@
+// zbar study: the Monte Carlo / QMC / linearised tolerance study over a sweep of poses.
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include "command.hpp"
+#include "pose_options.hpp"
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/io.hpp"
+#include "zbar/tolerance/study.hpp"
+#include "zbar/tolerance/study_json.hpp"
+
+namespace zbar::cli {
+
+namespace {
+
+struct StudyArgs {
+  std::string machine;
+  std::int64_t samples = 10000;
+  std::uint64_t seed = 1;
+  int threads = 0;
+  std::string method = "mc";
+  std::optional<std::string> model;
+  std::optional<std::string> distribution;
+  std::optional<double> radius_mm;
+  std::optional<double> containment;
+  bool truncate = false;
+  std::vector<std::string> joint_radius;
+  std::vector<std::string> poses;
+  std::optional<std::string> grid;
+  int replicates = 16;
+  int plot_samples = 2000;
+  std::string json_path, csv_path, dump_path;
+};
+
+double parse_number(std::string_view text, const std::string& context) {
+  double v = 0.0;
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, v);
+  if (text.empty() || r.ec != std::errc() || r.ptr != end || !std::isfinite(v))
+    throw UsageError(context + ": '" + std::string(text) + "' is not a number");
+  return v;
+}
+
+std::vector<std::string_view> split(std::string_view s, char sep) {
+  std::vector<std::string_view> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t k = s.find(sep, start);
+    out.push_back(s.substr(start, k == std::string_view::npos ? std::string_view::npos : k - start));
+    if (k == std::string_view::npos) return out;
+    start = k + 1;
+  }
+}
+
+// "boom=MM,bucket=MM" or "boom-angle=DEG,bucket-angle=DEG" (either may be left out).
+CylinderLengths parse_pose(const Model& model, const std::string& spec) {
+  const std::string option = "option --pose '" + spec + "'";
+  std::optional<double> boom, bucket, boom_angle, bucket_angle;
+  for (std::string_view item : split(spec, ',')) {
+    const std::size_t eq = item.find('=');
+    if (eq == std::string_view::npos)
+      throw UsageError(option + ": expected KEY=VALUE items (boom=MM, bucket=MM, boom-angle=DEG, bucket-angle=DEG)");
+    const std::string_view key = item.substr(0, eq), value = item.substr(eq + 1);
+    const double v = parse_number(value, option + " " + std::string(key));
+    std::optional<double>* slot = key == "boom"           ? &boom
+                                  : key == "bucket"       ? &bucket
+                                  : key == "boom-angle"   ? &boom_angle
+                                  : key == "bucket-angle" ? &bucket_angle
+                                                          : nullptr;
+    if (!slot)
+      throw UsageError(option + ": unknown key '" + std::string(key) +
+                       "' (expected boom, bucket, boom-angle or bucket-angle)");
+    if (*slot) throw UsageError(option + ": '" + std::string(key) + "' given twice");
+    *slot = v;
+  }
+  if (boom && boom_angle) throw UsageError(option + ": give boom or boom-angle, not both");
+  if (bucket && bucket_angle) throw UsageError(option + ": give bucket or bucket-angle, not both");
+  return resolve_pose(model, boom, bucket, boom_angle, bucket_angle, option + " boom", option + " bucket",
+                      option + " boom-angle", option + " bucket-angle");
+}
+
+std::pair<int, int> parse_grid(const std::string& text) {
+  const auto parts = split(text, 'x');
+  auto count = [&](std::string_view s) {
+    int v = 0;
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || v < 1 || v > 1000)
+      throw UsageError("option --grid: '" + text + "' must be RxC with R and C whole numbers from 1 to 1000, e.g. 5x5");
+    return v;
+  };
+  if (parts.size() != 2) throw UsageError("option --grid: '" + text + "' must be RxC, e.g. 5x5");
+  return {count(parts[0]), count(parts[1])};
+}
+
+// R boom lengths by C bucket lengths, evenly over both strokes, ends included (one: mid-stroke).
+std::vector<tolerance::StudyPose> grid_poses(const Model& model, int rows, int cols) {
+  auto at = [](const CylinderSpec& c, int k, int n) {
+    return n == 1 ? c.retracted_mm + 0.5 * c.stroke_mm : c.retracted_mm + c.stroke_mm * double(k) / double(n - 1);
+  };
+  std::vector<tolerance::StudyPose> out;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      out.push_back({at(model.boom_cylinder(), r, rows), at(model.bucket_cylinder(), c, cols)});
+  return out;
+}
+
+ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
+  ToleranceSpec t = model.machine().tolerance;
+  if (a.model) t.model = *a.model == "joint" ? ToleranceModel::Joint : ToleranceModel::Bore;
+  if (a.distribution)
+    t.distribution = *a.distribution == "normal"         ? ToleranceDistribution::Normal
+                     : *a.distribution == "uniform-disk" ? ToleranceDistribution::UniformDisk
+                                                         : ToleranceDistribution::UniformSquare;
+  if (a.radius_mm) {
+    if (!(*a.radius_mm > 0.0) || !std::isfinite(*a.radius_mm))
+      throw UsageError("option --radius: " + std::to_string(*a.radius_mm) + " mm must be positive");
+    t.radius_mm = *a.radius_mm;
+  }
+  if (a.containment) {
+    if (!(*a.containment > 0.0 && *a.containment < 1.0))
+      throw UsageError("option --containment: " + std::to_string(*a.containment) + " must lie strictly between 0 and 1");
+    t.containment = *a.containment;
+  }
+  for (const std::string& item : a.joint_radius) {
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos)
+      throw UsageError("option --joint-radius '" + item + "': expected JOINT=MM, e.g. F=0.1");
+    const std::string label = item.substr(0, eq);
+    const std::optional<Joint> j = joint_from_name(label);
+    if (!j) throw UsageError("option --joint-radius '" + item + "': unknown joint '" + label + "' (joints are A to I)");
+    const double r = parse_number(std::string_view(item).substr(eq + 1), "option --joint-radius '" + item + "'");
+    if (!(r > 0.0)) throw UsageError("option --joint-radius '" + item + "': the radius must be positive");
+    t.joint_radius_mm[index(*j)] = r;
+  }
+  return t;
+}
+
+tolerance::Method method_from(const std::string& m) {
+  if (m == "qmc") return tolerance::Method::Qmc;
+  if (m == "dlm") return tolerance::Method::Dlm;
+  return tolerance::Method::MonteCarlo;
+}
+
+int run_study(const StudyArgs& a) {
+  if (a.samples < 1) throw UsageError("option --samples: " + std::to_string(a.samples) + " must be at least 1");
+  if (a.threads < 0) throw UsageError("option --threads: " + std::to_string(a.threads) + " must be 0 (all cores) or more");
+  if (a.plot_samples < 0)
+    throw UsageError("option --plot-samples: " + std::to_string(a.plot_samples) + " must be 0 or more");
+  const tolerance::Method method = method_from(a.method);
+  if (method == tolerance::Method::Qmc) {
+    if (a.replicates < 2) throw UsageError("option --replicates: " + std::to_string(a.replicates) + " must be at least 2");
+    if (a.samples < a.replicates)
+      throw UsageError("option --samples: " + std::to_string(a.samples) + " is fewer than the " +
+                       std::to_string(a.replicates) + " QMC replicates (--replicates)");
+  }
+  const Model model = load_model_or_default(a.machine);
+  const ToleranceSpec tol = tolerance_from(model, a);
+
+  std::vector<tolerance::StudyPose> poses;
+  for (const std::string& spec : a.poses) {
+    const CylinderLengths L = parse_pose(model, spec);
+    PoseData<double> d;
+    if (const PoseStatus s = solve_pose(model.geometry(), L.boom_mm, L.bucket_mm, d); s != PoseStatus::Ok) {
+      std::ostringstream os;
+      os << "option --pose '" << spec << "': the nominal machine does not assemble at boom_cyl_mm=" << L.boom_mm
+         << ", bucket_cyl_mm=" << L.bucket_mm << ": " << describe(s);
+      throw AssemblyError(os.str());
+    }
+    poses.push_back({L.boom_mm, L.bucket_mm});
+  }
+  if (a.grid) {
+    const auto [rows, cols] = parse_grid(*a.grid);
+    for (const auto& p : grid_poses(model, rows, cols)) poses.push_back(p);
+  }
+  if (a.poses.empty() && !a.grid) {
+    poses.push_back({model.reference_boom_cyl_mm(), model.reference_bucket_cyl_mm()});
+    for (const auto& p : grid_poses(model, 5, 5)) poses.push_back(p);
+  }
+
+  tolerance::StudyOptions opt;
+  opt.method = method;
+  opt.samples = a.samples;
+  opt.seed = a.seed;
+  opt.threads = a.threads;
+  opt.replicates = a.replicates;
+  opt.truncated = a.truncate;
+  opt.plot_samples = a.plot_samples;
+  opt.keep_samples = !a.dump_path.empty();
+
+  // A progress bar only for a person watching, and only once the run has lasted a second.
+  const bool tty = isatty(fileno(stderr)) != 0;
+  const auto start = std::chrono::steady_clock::now();
+  bool drew = false;
+  tolerance::Progress progress;
+  if (tty && method != tolerance::Method::Dlm)
+    progress = [&](std::int64_t done, std::int64_t total) {
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (elapsed < 1.0 || total <= 0) return;
+      const int width = 40;
+      const int filled = static_cast<int>(double(width) * double(done) / double(total));
+      std::fprintf(stderr, "\rzbar study [%-*s] %3d%% %lld/%lld samples", width, std::string(filled, '#').c_str(),
+                   static_cast<int>(100.0 * double(done) / double(total)), static_cast<long long>(done),
+                   static_cast<long long>(total));
+      drew = true;
+    };
+  tolerance::StudyResult res;
+  try {
+    res = tolerance::run_study(model, tol, poses, opt, progress);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  if (drew) std::fprintf(stderr, "\n");
+
+  for (const tolerance::PoseResult& r : res.poses)
+    if (r.nominal_status != PoseStatus::Ok)
+      std::fprintf(stderr, "zbar study: warning: grid pose boom_cyl_mm=%.3f, bucket_cyl_mm=%.3f left out: %s\n",
+                   r.pose.boom_cyl_mm, r.pose.bucket_cyl_mm, describe(r.nominal_status));
+
+  reports::write_file_atomically(a.json_path, reports::to_json_text(tolerance::to_json(res)));
+  if (!a.csv_path.empty()) reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
+  if (!a.dump_path.empty()) reports::write_file_atomically(a.dump_path, res.samples_csv);
+
+  std::printf("%s\n", res.summary.BriefReport().c_str());
+  std::printf("pose  boom_cyl_mm  bucket_cyl_mm  assembled  F_std_x_mm  F_std_y_mm  lift_nominal_kg  lift_std_kg\n");
+  for (std::size_t p = 0; p < res.poses.size(); ++p) {
+    const tolerance::PoseResult& r = res.poses[p];
+    if (r.nominal_status != PoseStatus::Ok) continue;
+    const auto& F = r.joints[index(Joint::F)];
+    std::printf("%4zu  %11.3f  %13.3f  %9.4f  %10.4f  %10.4f  %15.1f  %11.3f\n", p, r.pose.boom_cyl_mm,
+                r.pose.bucket_cyl_mm, method == tolerance::Method::Dlm ? 1.0 : r.assembled_fraction(), F.std.x(),
+                F.std.y(), r.lift_defined ? r.lift_capacity_kg.nominal : 0.0, r.lift_defined ? r.lift_capacity_kg.std : 0.0);
+  }
+  std::printf("wrote %s\n", a.json_path.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_study_command(CLI::App& app, Runner& run) {
+  auto a = std::make_shared<StudyArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "study", "Tolerance study: bore deviations through the Z-bar, joint error ellipses and lift-capacity spread");
+  sub->add_option("machine", a->machine, "Machine file (TOML); the embedded zbar-15t when omitted");
+  sub->add_option("--samples", a->samples, "Number of samples (all replicates together for qmc)")->capture_default_str();
+  sub->add_option("--seed", a->seed, "Random seed; the same seed gives the same study")->capture_default_str();
+  sub->add_option("--threads", a->threads, "Worker threads (0: all cores); results do not depend on it")
+      ->capture_default_str();
+  sub->add_option("--method", a->method, "mc (Philox Monte Carlo), qmc (shifted Sobol), dlm (linearised)")
+      ->check(CLI::IsMember({"mc", "qmc", "dlm"}))
+      ->capture_default_str();
+  sub->add_option("--model", a->model, "bore (14 independent bores) or joint (9 shared joints); default: machine file")
+      ->check(CLI::IsMember({"bore", "joint"}));
+  sub->add_option("--distribution", a->distribution, "normal, uniform-disk or uniform-square; default: machine file")
+      ->check(CLI::IsMember({"normal", "uniform-disk", "uniform-square"}));
+  sub->add_option("--radius", a->radius_mm, "Tolerance zone radius of every bore, mm; default: machine file");
+  sub->add_option("--containment", a->containment, "normal: share of bores inside the zone; default: machine file");
+  sub->add_flag("--truncate", a->truncate, "normal: condition the normal on the zone (no bore outside it)");
+  sub->add_option("--joint-radius", a->joint_radius, "Zone radius of one joint's bores, JOINT=MM (repeatable)");
+  sub->add_option("--pose", a->poses,
+                  "A pose: boom=MM,bucket=MM or boom-angle=DEG,bucket-angle=DEG (repeatable); default: the "
+                  "reference pose and a 5x5 grid");
+  sub->add_option("--grid", a->grid, "RxC poses evenly over both strokes, e.g. 5x5");
+  sub->add_option("--replicates", a->replicates, "qmc: independent Sobol shifts, for standard errors")
+      ->capture_default_str();
+  sub->add_option("--plot-samples", a->plot_samples, "Samples per pose kept in the JSON for plots (0: none)")
+      ->capture_default_str();
+  sub->add_option("--json", a->json_path, "Write the study here (JSON)")->required();
+  sub->add_option("--csv", a->csv_path, "Also write a per-pose summary table (CSV)");
+  sub->add_option("--dump-samples", a->dump_path, "Write every sample's outputs (CSV; memory grows with samples)");
+  sub->callback([&run, a] { run = [a] { return run_study(*a); }; });
+}
+
+}  // namespace zbar::cli

@@ -1,0 +1,698 @@
+#include "zbar/tolerance/study.hpp"
+
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "accumulators.hpp"
+#include "zbar/kinematics/derivatives.hpp"
+#include "zbar/kinematics/statics.hpp"
+#include "zbar/tolerance/sampler.hpp"
+
+namespace zbar::tolerance {
+
+using detail::estimate;
+using detail::Histogram;
+using detail::kBoomForceOutput;
+using detail::kBucketForceOutput;
+using detail::kLiftOutput;
+using detail::kRegressionOutputCount;
+using detail::PoseAccumulator;
+
+const char* name(Method m) {
+  switch (m) {
+    case Method::MonteCarlo: return "mc";
+    case Method::Qmc: return "qmc";
+    case Method::Dlm: return "dlm";
+  }
+  return "unknown";
+}
+
+void StudyOptions::validate() const {
+  auto bad = [](const std::string& field, auto value, const std::string& why) {
+    std::ostringstream os;
+    os << "study option " << field << " = " << value << ": " << why;
+    throw std::invalid_argument(os.str());
+  };
+  if (method != Method::Dlm && samples < 1) bad("samples", samples, "must be at least 1");
+  if (samples < 0) bad("samples", samples, "must not be negative");
+  if (samples > 1'000'000'000'000LL) bad("samples", samples, "must be at most 10^12");
+  if (threads < 0) bad("threads", threads, "must be 0 (all cores) or positive");
+  if (method == Method::Qmc) {
+    if (replicates < 2) bad("replicates", replicates, "QMC needs at least 2 replicates for standard errors");
+    if (samples < replicates) bad("samples", samples, "QMC needs at least one sample per replicate");
+  }
+  if (plot_samples < 0) bad("plot_samples", plot_samples, "must be zero or positive");
+  if (regression_samples < 0) bad("regression_samples", regression_samples, "must be zero or positive");
+  if (histogram_bins < 16) bad("histogram_bins", histogram_bins, "must be at least 16");
+}
+
+Ellipse error_ellipse(const Eigen::Matrix2d& cov, double probability) {
+  // Mahalanobis radius^2 of a bivariate normal: chi-square with 2 dof, -2 ln(1 - p).
+  const double k2 = -2.0 * std::log1p(-probability);
+  const double sxx = cov(0, 0), syy = cov(1, 1), sxy = 0.5 * (cov(0, 1) + cov(1, 0));
+  const double mean = 0.5 * (sxx + syy);
+  const double half_diff = 0.5 * (sxx - syy);
+  const double root = std::hypot(half_diff, sxy);
+  const double l1 = std::max(0.0, mean + root), l2 = std::max(0.0, mean - root);
+  Ellipse e;
+  e.a = std::sqrt(k2 * l1);
+  e.b = std::sqrt(k2 * l2);
+  double angle = 0.5 * std::atan2(2.0 * sxy, sxx - syy) * 180.0 / std::numbers::pi;  // (-90, 90]
+  if (angle <= -90.0) angle += 180.0;
+  e.angle_deg = root > 0.0 ? angle : 0.0;
+  return e;
+}
+
+namespace {
+
+constexpr double kToDeg = 180.0 / std::numbers::pi;
+constexpr std::array<Body, kMovingBodyCount> kMovingBodies{Body::Boom, Body::BellCrank, Body::BucketLink,
+                                                           Body::Bucket};
+constexpr int kMaxChunks = 64;
+constexpr std::int64_t kMinChunkSamples = 2048;
+constexpr std::int64_t kProgressStride = 512;
+
+struct Nominal {
+  PoseStatus status = PoseStatus::Ok;
+  std::array<Vec2, kJointCount> joints{};
+  std::array<double, kMovingBodyCount> rotation_deg{};
+  double boom_force_N = 0.0, bucket_force_N = 0.0;
+  bool lift_defined = false;
+  double lift_kg = 0.0;
+};
+
+// The outputs of one perturbed machine at one pose; what the accumulators and plots see.
+struct SampleOutputs {
+  std::array<Vec2, kJointCount> dev{};
+  std::array<double, kMovingBodyCount> rotation_dev_deg{};
+  double boom_force_N = 0.0, bucket_force_N = 0.0;
+  bool lift_ok = false;
+  double lift_kg = 0.0;
+};
+
+// What the first K samples leave for plots, per pose, before compaction.
+struct PlotRow {
+  bool assembled = false;
+  SampleOutputs out;
+  std::array<double, kBorePairCount> link{};
+};
+
+struct Chunk {
+  int replicate = 0;
+  std::int64_t first = 0, last = 0;  // sample indices [first, last)
+  std::int64_t sobol_first = 0;      // qmc: the Sobol point of sample `first`
+  std::vector<PoseAccumulator> acc;
+  std::string csv;
+};
+
+std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCount>& bores) {
+  std::array<double, kBorePairCount> out{};
+  const auto& pairs = bore_pairs();
+  for (int k = 0; k < kBorePairCount; ++k)
+    out[k] = (bores[index(pairs[k].second)] - bores[index(pairs[k].first)]).norm();
+  return out;
+}
+
+Nominal pose_nominal(const Model& model, const StudyPose& p) {
+  Nominal n;
+  const PreparedGeometry<double>& g = model.geometry();
+  PoseData<double> d;
+  n.status = solve_pose(g, p.boom_cyl_mm, p.bucket_cyl_mm, d);
+  if (n.status != PoseStatus::Ok) return n;
+  solve_rates(g, p.boom_cyl_mm, p.bucket_cyl_mm, d);
+  n.joints = d.joints;
+  for (int k = 0; k < kMovingBodyCount; ++k) n.rotation_deg[k] = body_angle(g, d, kMovingBodies[k]) * kToDeg;
+  const CylinderForces<double> f = cylinder_forces(model.machine(), d, model.machine().full_scale_payload_kg);
+  n.boom_force_N = f.boom_N;
+  n.bucket_force_N = f.bucket_N;
+  n.lift_defined = lift_capacity_kg(model, d, n.lift_kg) == StaticsStatus::Ok;
+  return n;
+}
+
+// Rows of the DLM sensitivity matrix, in random-input dimensions.
+struct Sensitivities {
+  Eigen::MatrixXd joints;     // 2*kJointCount x dims
+  Eigen::MatrixXd rotations;  // kMovingBodyCount x dims, deg/mm
+  Eigen::MatrixXd links;      // kBorePairCount x dims
+  Eigen::MatrixXd forces;     // lift, boom force, bucket force x dims
+};
+
+Sensitivities sensitivities(const Model& model, const Perturbation& pert, const StudyPose& p, bool lift_defined) {
+  PoseJacobian jac;
+  pose_jacobian(model, model.bores(), p.boom_cyl_mm, p.bucket_cyl_mm, model.machine().full_scale_payload_kg, jac);
+  const int dims = pert.dimension_count();
+  // Bore coordinate columns to input dimensions (joint model: both bores of a joint add).
+  Eigen::MatrixXd to_dims = Eigen::MatrixXd::Zero(kBoreParameterCount, dims);
+  for (int b = 0; b < kBoreCount; ++b)
+    for (int a = 0; a < 2; ++a) to_dims(2 * b + a, 2 * pert.input_of_bore(b) + a) = 1.0;
+  auto bore_cols = [&](const auto& m) -> Eigen::MatrixXd { return m.leftCols(kBoreParameterCount) * to_dims; };
+  Sensitivities s;
+  s.joints = bore_cols(jac.joints);
+  Eigen::MatrixXd angles = bore_cols(jac.angles);
+  s.rotations.resize(kMovingBodyCount, dims);
+  for (int k = 0; k < kMovingBodyCount; ++k) s.rotations.row(k) = angles.row(index(kMovingBodies[k])) * kToDeg;
+  s.forces.resize(3, dims);
+  s.forces.row(0) = lift_defined && jac.statics == StaticsStatus::Ok
+                        ? Eigen::RowVectorXd(bore_cols(jac.lift_capacity_kg).row(0))
+                        : Eigen::RowVectorXd::Zero(dims);
+  s.forces.row(1) = bore_cols(jac.boom_force_N).row(0);
+  s.forces.row(2) = bore_cols(jac.bucket_force_N).row(0);
+  s.links = Eigen::MatrixXd::Zero(kBorePairCount, dims);
+  const auto& bores = model.bores();
+  const auto& pairs = bore_pairs();
+  for (int k = 0; k < kBorePairCount; ++k) {
+    const Vec2 e = (bores[index(pairs[k].second)] - bores[index(pairs[k].first)]).normalized();
+    for (int a = 0; a < 2; ++a) {
+      s.links(k, 2 * pert.input_of_bore(index(pairs[k].second)) + a) += e[a];
+      s.links(k, 2 * pert.input_of_bore(index(pairs[k].first)) + a) -= e[a];
+    }
+  }
+  return s;
+}
+
+std::string output_name(int r) {
+  if (r < kLiftOutput) return "joint:" + std::string(kJointNames[r / 2]) + (r % 2 == 0 ? ":x" : ":y");
+  if (r == kLiftOutput) return "lift_capacity";
+  if (r == kBoomForceOutput) return "cylinder_force:boom";
+  return "cylinder_force:bucket";
+}
+
+Contribution shares_from(std::string output, const Eigen::VectorXd& per_input) {
+  Contribution c;
+  c.output = std::move(output);
+  const double total = per_input.sum();
+  c.shares.assign(per_input.size(), 0.0);
+  if (total > 0.0 && std::isfinite(total))
+    for (int k = 0; k < per_input.size(); ++k) c.shares[k] = per_input[k] / total;
+  return c;
+}
+
+void fill_dlm(const Perturbation& pert, const Sensitivities& s, const Nominal& nom, PoseResult& r) {
+  const int dims = pert.dimension_count();
+  Eigen::VectorXd var(dims);
+  for (int k = 0; k < pert.input_count(); ++k) var[2 * k] = var[2 * k + 1] = pert.zone(k).variance_per_axis();
+  const Eigen::MatrixXd joint_cov = s.joints * var.asDiagonal() * s.joints.transpose();
+  for (int j = 0; j < kJointCount; ++j) r.dlm.joint_cov[j] = joint_cov.block<2, 2>(2 * j, 2 * j);
+  auto stdev = [&](const Eigen::RowVectorXd& row) { return std::sqrt((row.array().square() * var.transpose().array()).sum()); };
+  for (int k = 0; k < kMovingBodyCount; ++k) r.dlm.rotation_std_deg[k] = stdev(s.rotations.row(k));
+  for (int k = 0; k < kBorePairCount; ++k) r.dlm.link_length_std_mm[k] = stdev(s.links.row(k));
+  r.dlm.lift_capacity_std_kg = nom.lift_defined ? stdev(s.forces.row(0)) : 0.0;
+  r.dlm.boom_force_std_N = stdev(s.forces.row(1));
+  r.dlm.bucket_force_std_N = stdev(s.forces.row(2));
+
+  auto contribution = [&](std::string out, const Eigen::RowVectorXd& row) {
+    Eigen::VectorXd per_input(pert.input_count());
+    for (int k = 0; k < pert.input_count(); ++k)
+      per_input[k] = row[2 * k] * row[2 * k] * var[2 * k] + row[2 * k + 1] * row[2 * k + 1] * var[2 * k + 1];
+    r.contributions.push_back(shares_from(std::move(out), per_input));
+  };
+  for (int row = 0; row < 2 * kJointCount; ++row) contribution(output_name(row), s.joints.row(row));
+  if (nom.lift_defined) contribution(output_name(kLiftOutput), s.forces.row(0));
+  contribution(output_name(kBoomForceOutput), s.forces.row(1));
+  contribution(output_name(kBucketForceOutput), s.forces.row(2));
+}
+
+void append_number(std::string& s, double v) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  s.append(buf, res.ptr);
+}
+
+std::string csv_header() {
+  std::string h = "sample,pose,boom_cyl_mm,bucket_cyl_mm,assembled";
+  for (int j = 0; j < kJointCount; ++j) {
+    h += ",";
+    h += kJointNames[j];
+    h += "_dx_mm,";
+    h += kJointNames[j];
+    h += "_dy_mm";
+  }
+  h += ",lift_capacity_kg,boom_force_N,bucket_force_N";
+  for (const BorePair& p : bore_pairs()) {
+    h += ',';
+    h += bore_pair_name(p);
+    h += "_mm";
+  }
+  h += "\n";
+  return h;
+}
+
+void append_csv_row(std::string& s, std::int64_t sample, int pose, const StudyPose& p, bool assembled,
+                    const SampleOutputs& o, const std::array<double, kBorePairCount>& links) {
+  append_number(s, double(sample));
+  s += ',';
+  append_number(s, pose);
+  s += ',';
+  append_number(s, p.boom_cyl_mm);
+  s += ',';
+  append_number(s, p.bucket_cyl_mm);
+  s += assembled ? ",1" : ",0";
+  for (int j = 0; j < kJointCount; ++j)
+    for (int a = 0; a < 2; ++a) {
+      s += ',';
+      if (assembled) append_number(s, o.dev[j][a]);
+    }
+  s += ',';
+  if (assembled && o.lift_ok) append_number(s, o.lift_kg);
+  s += ',';
+  if (assembled) append_number(s, o.boom_force_N);
+  s += ',';
+  if (assembled) append_number(s, o.bucket_force_N);
+  for (int k = 0; k < kBorePairCount; ++k) {
+    s += ',';
+    append_number(s, links[k]);
+  }
+  s += '\n';
+}
+
+// Fills the sampled statistics of one pose from its merged accumulator.
+void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<double, kBorePairCount>& nominal_links,
+                 PoseResult& r) {
+  r.assembled = a.assembled;
+  const std::int64_t n = a.assembled;
+  for (int j = 0; j < kJointCount; ++j) {
+    JointStats& js = r.joints[j];
+    const detail::MomentEstimate ex = estimate(a.joint[2 * j], n), ey = estimate(a.joint[2 * j + 1], n);
+    js.nominal = nom.joints[j];
+    js.mean = nom.joints[j] + Vec2(ex.mean, ey.mean);
+    js.std = Vec2(ex.std, ey.std);
+    js.se_mean = Vec2(ex.se_mean, ey.se_mean);
+    js.se_std = Vec2(ex.se_std, ey.se_std);
+    js.cov(0, 0) = ex.std * ex.std;
+    js.cov(1, 1) = ey.std * ey.std;
+    const double cxy = n > 1 ? (a.joint_xy[j] - double(n) * ex.mean * ey.mean) / double(n - 1) : 0.0;
+    js.cov(0, 1) = js.cov(1, 0) = cxy;
+    js.max_dev = n > 0 ? Vec2(std::max(-a.joint[2 * j].lo, a.joint[2 * j].hi),
+                              std::max(-a.joint[2 * j + 1].lo, a.joint[2 * j + 1].hi))
+                       : Vec2::Zero();
+  }
+  auto scalar = [&](const detail::PowerSums& p, std::int64_t count, double nominal) {
+    ScalarStats s;
+    const detail::MomentEstimate e = estimate(p, count);
+    s.nominal = nominal;
+    s.count = count;
+    s.mean = nominal + e.mean;
+    s.std = e.std;
+    s.se_mean = e.se_mean;
+    s.se_std = e.se_std;
+    s.min = count > 0 ? nominal + p.lo : nominal;
+    s.max = count > 0 ? nominal + p.hi : nominal;
+    return s;
+  };
+  for (int k = 0; k < kMovingBodyCount; ++k) r.rotations_deg[k] = scalar(a.rotation[k], n, nom.rotation_deg[k]);
+  for (int k = 0; k < kBorePairCount; ++k) r.link_lengths_mm[k] = scalar(a.link[k], n, nominal_links[k]);
+  r.boom_force_N = scalar(a.boom_force, n, nom.boom_force_N);
+  r.bucket_force_N = scalar(a.bucket_force, n, nom.bucket_force_N);
+  r.lift_defined = nom.lift_defined;
+  r.lift_capacity_kg = scalar(a.lift, nom.lift_defined ? a.lift_count : 0, nom.lift_kg);
+}
+
+void regression_contributions(const PoseAccumulator& a, const Perturbation& pert, bool lift_defined, PoseResult& r) {
+  const std::int64_t n = a.regression_count;
+  if (n < 3) return;
+  const double nn = double(n);
+  for (int o = 0; o < kRegressionOutputCount; ++o) {
+    if (o == kLiftOutput && !lift_defined) continue;
+    Eigen::VectorXd per_input = Eigen::VectorXd::Zero(pert.input_count());
+    for (int k = 0; k < pert.input_count(); ++k)
+      for (int ax = 0; ax < 2; ++ax) {
+        const int dim = 2 * k + ax;
+        const double mx = a.reg_x[dim] / nn;
+        const double vx = (a.reg_xx[dim] - nn * mx * mx) / (nn - 1.0);
+        const double cxy = (a.reg_xy[o][dim] - nn * mx * (a.reg_y[o] / nn)) / (nn - 1.0);
+        // Independent inputs: the multiple-regression slope is cov/var, and the explained
+        // variance of the input is slope^2 var = cov^2 / var.
+        if (vx > 0.0) per_input[k] += cxy * cxy / vx;
+      }
+    r.contributions_regression.push_back(shares_from(output_name(o), per_input));
+  }
+}
+
+// Replicate spread as the standard error (QMC): sd of the R replicate estimates / sqrt(R).
+struct SpreadTracker {
+  std::vector<double> values;
+  double se() const {
+    const double R = double(values.size());
+    if (values.size() < 2) return 0.0;
+    double m = 0.0;
+    for (double v : values) m += v;
+    m /= R;
+    double ss = 0.0;
+    for (double v : values) ss += (v - m) * (v - m);
+    return std::sqrt(ss / (R - 1.0) / R);
+  }
+};
+
+void replicate_standard_errors(const std::vector<PoseAccumulator>& reps, const Nominal& nom,
+                               const std::array<double, kBorePairCount>& nominal_links, PoseResult& r) {
+  std::vector<PoseResult> per(reps.size());
+  for (std::size_t k = 0; k < reps.size(); ++k) {
+    per[k].pose = r.pose;
+    finish_pose(reps[k], nom, nominal_links, per[k]);
+  }
+  auto se_of = [&](auto getter) {
+    SpreadTracker t;
+    for (const PoseResult& p : per) t.values.push_back(getter(p));
+    return t.se();
+  };
+  for (int j = 0; j < kJointCount; ++j)
+    for (int ax = 0; ax < 2; ++ax) {
+      r.joints[j].se_mean[ax] = se_of([&](const PoseResult& p) { return p.joints[j].mean[ax]; });
+      r.joints[j].se_std[ax] = se_of([&](const PoseResult& p) { return p.joints[j].std[ax]; });
+    }
+  auto scalar_se = [&](ScalarStats& s, auto member) {
+    s.se_mean = se_of([&](const PoseResult& p) { return (p.*member).mean; });
+    s.se_std = se_of([&](const PoseResult& p) { return (p.*member).std; });
+  };
+  scalar_se(r.boom_force_N, &PoseResult::boom_force_N);
+  scalar_se(r.bucket_force_N, &PoseResult::bucket_force_N);
+  scalar_se(r.lift_capacity_kg, &PoseResult::lift_capacity_kg);
+  for (int k = 0; k < kMovingBodyCount; ++k) {
+    r.rotations_deg[k].se_mean = se_of([&](const PoseResult& p) { return p.rotations_deg[k].mean; });
+    r.rotations_deg[k].se_std = se_of([&](const PoseResult& p) { return p.rotations_deg[k].std; });
+  }
+  for (int k = 0; k < kBorePairCount; ++k) {
+    r.link_lengths_mm[k].se_mean = se_of([&](const PoseResult& p) { return p.link_lengths_mm[k].mean; });
+    r.link_lengths_mm[k].se_std = se_of([&](const PoseResult& p) { return p.link_lengths_mm[k].std; });
+  }
+}
+
+Quantile quantile_from(const Histogram& h, std::int64_t count, double probability, double vmin, double vmax) {
+  Quantile q;
+  q.probability = probability;
+  if (count < 1) return q;
+  const double n = double(count);
+  const double half = 1.959963984540054 * std::sqrt(n * probability * (1.0 - probability));
+  q.value = h.value_at(n * probability, vmin, vmax);
+  q.ci_low = h.value_at(std::max(0.0, n * probability - half), vmin, vmax);
+  q.ci_high = h.value_at(std::min(n, n * probability + half), vmin, vmax);
+  return q;
+}
+
+std::vector<Chunk> make_chunks(const StudyOptions& o, int pose_count) {
+  std::vector<Chunk> chunks;
+  const int groups = o.method == Method::Qmc ? o.replicates : 1;
+  const int per_group_max = std::max(1, kMaxChunks / groups);
+  for (int g = 0; g < groups; ++g) {
+    const std::int64_t first = o.samples * g / groups, last = o.samples * (g + 1) / groups;
+    const std::int64_t len = last - first;
+    const std::int64_t c = std::clamp<std::int64_t>((len + kMinChunkSamples - 1) / kMinChunkSamples, 1, per_group_max);
+    for (std::int64_t k = 0; k < c; ++k) {
+      Chunk ch;
+      ch.replicate = g;
+      ch.first = first + len * k / c;
+      ch.last = first + len * (k + 1) / c;
+      ch.sobol_first = ch.first - first;
+      ch.acc.resize(static_cast<std::size_t>(pose_count));
+      chunks.push_back(std::move(ch));
+    }
+  }
+  return chunks;
+}
+
+}  // namespace
+
+StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const std::vector<StudyPose>& poses,
+                      const StudyOptions& options, const Progress& progress) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Perturbation pert = Perturbation::create(tolerance, options.truncated);
+  StudyResult result{model.machine().name, options, tolerance, pert, {}, {}, {}};
+  const int P = static_cast<int>(poses.size());
+  const bool sampled = options.method != Method::Dlm;
+  const std::int64_t N = sampled ? options.samples : 0;
+  const int dims = pert.dimension_count();
+  const std::array<double, kBorePairCount> nominal_links = link_lengths(model.bores());
+
+  std::vector<Nominal> nominal(poses.size());
+  result.poses.resize(poses.size());
+  for (int p = 0; p < P; ++p) {
+    PoseResult& r = result.poses[p];
+    r.pose = poses[p];
+    nominal[p] = pose_nominal(model, poses[p]);
+    r.nominal_status = nominal[p].status;
+    if (r.nominal_status != PoseStatus::Ok) continue;
+    r.samples = N;
+    fill_dlm(pert, sensitivities(model, pert, poses[p], nominal[p].lift_defined), nominal[p], r);
+    if (!sampled) {
+      // The linearised result in the sampled layout: mean = nominal, spread from S Sigma S^T.
+      for (int j = 0; j < kJointCount; ++j) {
+        r.joints[j].nominal = r.joints[j].mean = nominal[p].joints[j];
+        r.joints[j].cov = r.dlm.joint_cov[j];
+        r.joints[j].std = r.dlm.joint_cov[j].diagonal().cwiseMax(0.0).cwiseSqrt();
+      }
+      auto lin = [](double nominal_value, double sd) {
+        ScalarStats s;
+        s.nominal = s.mean = s.min = s.max = nominal_value;
+        s.std = sd;
+        return s;
+      };
+      for (int k = 0; k < kMovingBodyCount; ++k)
+        r.rotations_deg[k] = lin(nominal[p].rotation_deg[k], r.dlm.rotation_std_deg[k]);
+      for (int k = 0; k < kBorePairCount; ++k) r.link_lengths_mm[k] = lin(nominal_links[k], r.dlm.link_length_std_mm[k]);
+      r.boom_force_N = lin(nominal[p].boom_force_N, r.dlm.boom_force_std_N);
+      r.bucket_force_N = lin(nominal[p].bucket_force_N, r.dlm.bucket_force_std_N);
+      r.lift_defined = nominal[p].lift_defined;
+      r.lift_capacity_kg = lin(nominal[p].lift_kg, r.dlm.lift_capacity_std_kg);
+      // 0.135% and 99.865% of a normal are -3 and +3 sigma.
+      const double sd = r.dlm.lift_capacity_std_kg;
+      r.q00135 = {0.00135, nominal[p].lift_kg - 3.0 * sd, nominal[p].lift_kg - 3.0 * sd, nominal[p].lift_kg - 3.0 * sd};
+      r.q99865 = {0.99865, nominal[p].lift_kg + 3.0 * sd, nominal[p].lift_kg + 3.0 * sd, nominal[p].lift_kg + 3.0 * sd};
+    }
+  }
+
+  const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+  result.summary.method = options.method;
+  result.summary.model = tolerance.model;
+  result.summary.samples = N;
+  result.summary.poses = P;
+  result.summary.threads = threads;
+
+  if (sampled && P > 0) {
+    // Histogram ranges come from the linearised spread: +/-12 sigma holds every quantile we
+    // report; anything beyond is still counted (overflow bins) and bounded by min/max.
+    std::vector<std::pair<double, double>> ranges(poses.size(), {0.0, 1.0});
+    for (int p = 0; p < P; ++p) {
+      const double c = nominal[p].lift_kg;
+      double half = 12.0 * result.poses[p].dlm.lift_capacity_std_kg;
+      if (!(half > 0.0) || !std::isfinite(half)) half = std::max(1e-6 * std::abs(c), 1e-6);
+      ranges[p] = {c - half, c + half};
+    }
+    struct ThreadHistograms {
+      std::vector<Histogram> h;
+    };
+    tbb::enumerable_thread_specific<ThreadHistograms> histograms([&] {
+      ThreadHistograms t;
+      t.h.resize(poses.size());
+      for (int p = 0; p < P; ++p) t.h[p].reset(ranges[p].first, ranges[p].second, options.histogram_bins);
+      return t;
+    });
+
+    const int K = static_cast<int>(std::min<std::int64_t>(options.plot_samples, N));
+    std::vector<std::vector<PlotRow>> plot_rows(poses.size(), std::vector<PlotRow>(static_cast<std::size_t>(K)));
+    std::vector<Chunk> chunks = make_chunks(options, P);
+    std::atomic<std::int64_t> done{0};
+    std::mutex progress_mutex;
+    const PhiloxSampler philox(options.seed);
+    const Machine& machine = model.machine();
+    const double payload = machine.full_scale_payload_kg;
+
+    auto run_chunk = [&](Chunk& ch) {
+      std::vector<Histogram>& hist = histograms.local().h;
+      std::optional<SobolSampler> sobol;
+      if (options.method == Method::Qmc) {
+        sobol.emplace(dims, options.seed, ch.replicate);
+        sobol->start(static_cast<std::uint64_t>(ch.sobol_first));
+      }
+      std::array<double, kMaxDimensionCount> unit{};
+      std::array<Vec2, kMaxInputCount> dev_in{};
+      BoreArray<double> bores;
+      PoseData<double> d;
+      SampleOutputs o;
+      std::int64_t since_progress = 0;
+      for (std::int64_t i = ch.first; i < ch.last; ++i) {
+        if (sobol) sobol->next(unit.data());
+        else philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
+        pert.deviations(unit.data(), dev_in.data());
+        for (int b = 0; b < kBoreCount; ++b) bores[b] = model.bores()[b] + dev_in[pert.input_of_bore(b)];
+        const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
+        const std::array<double, kBorePairCount> links = link_lengths(bores);
+        const bool regress = i < options.regression_samples;
+        for (int p = 0; p < P; ++p) {
+          if (nominal[p].status != PoseStatus::Ok) continue;
+          const Nominal& nom = nominal[p];
+          const StudyPose& sp = poses[p];
+          PoseAccumulator& a = ch.acc[p];
+          const bool assembled = solve_pose(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d) == PoseStatus::Ok;
+          if (assembled) {
+            solve_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);
+            for (int j = 0; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
+            for (int k = 0; k < kMovingBodyCount; ++k)
+              o.rotation_dev_deg[k] = body_angle(g, d, kMovingBodies[k]) * kToDeg - nom.rotation_deg[k];
+            const CylinderForces<double> f = cylinder_forces(machine, d, payload);
+            o.boom_force_N = f.boom_N;
+            o.bucket_force_N = f.bucket_N;
+            o.lift_ok = nom.lift_defined && lift_capacity_kg(model, d, o.lift_kg) == StaticsStatus::Ok;
+
+            ++a.assembled;
+            for (int j = 0; j < kJointCount; ++j) {
+              a.joint[2 * j].add(o.dev[j].x());
+              a.joint[2 * j + 1].add(o.dev[j].y());
+              a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
+            }
+            for (int k = 0; k < kMovingBodyCount; ++k) a.rotation[k].add(o.rotation_dev_deg[k]);
+            for (int k = 0; k < kBorePairCount; ++k) a.link[k].add(links[k] - nominal_links[k]);
+            a.boom_force.add(o.boom_force_N - nom.boom_force_N);
+            a.bucket_force.add(o.bucket_force_N - nom.bucket_force_N);
+            if (o.lift_ok) {
+              ++a.lift_count;
+              a.lift.add(o.lift_kg - nom.lift_kg);
+              hist[p].add(o.lift_kg);
+            }
+            if (regress && (o.lift_ok || !nom.lift_defined)) {
+              ++a.regression_count;
+              std::array<double, kRegressionOutputCount> y;
+              for (int j = 0; j < kJointCount; ++j) {
+                y[2 * j] = o.dev[j].x();
+                y[2 * j + 1] = o.dev[j].y();
+              }
+              y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
+              y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
+              y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
+              for (int k = 0; k < pert.input_count(); ++k) {
+                const double x0 = dev_in[k].x(), x1 = dev_in[k].y();
+                a.reg_x[2 * k] += x0;
+                a.reg_x[2 * k + 1] += x1;
+                a.reg_xx[2 * k] += x0 * x0;
+                a.reg_xx[2 * k + 1] += x1 * x1;
+              }
+              for (int r = 0; r < kRegressionOutputCount; ++r) {
+                a.reg_y[r] += y[r];
+                for (int k = 0; k < pert.input_count(); ++k) {
+                  a.reg_xy[r][2 * k] += dev_in[k].x() * y[r];
+                  a.reg_xy[r][2 * k + 1] += dev_in[k].y() * y[r];
+                }
+              }
+            }
+          }
+          if (i < K) {
+            PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
+            row.assembled = assembled;
+            row.out = o;
+            row.link = links;
+          }
+          if (options.keep_samples) append_csv_row(ch.csv, i, p, sp, assembled, o, links);
+        }
+        if (++since_progress == kProgressStride) {
+          const std::int64_t now = done.fetch_add(since_progress) + since_progress;
+          since_progress = 0;
+          if (progress && progress_mutex.try_lock()) {
+            progress(now, N);
+            progress_mutex.unlock();
+          }
+        }
+      }
+      done.fetch_add(since_progress);
+    };
+
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, chunks.size(), 1),
+          [&](const tbb::blocked_range<std::size_t>& range) {
+            for (std::size_t c = range.begin(); c != range.end(); ++c) run_chunk(chunks[c]);
+          },
+          tbb::simple_partitioner());
+    });
+    if (progress) progress(N, N);
+
+    // Fixed-order merge: chunk order depends only on the sample count.
+    std::vector<PoseAccumulator> total(poses.size());
+    const int R = options.method == Method::Qmc ? options.replicates : 0;
+    std::vector<std::vector<PoseAccumulator>> reps(poses.size(), std::vector<PoseAccumulator>(static_cast<std::size_t>(R)));
+    for (const Chunk& ch : chunks)
+      for (int p = 0; p < P; ++p) {
+        total[p].merge(ch.acc[p]);
+        if (R > 0) reps[p][ch.replicate].merge(ch.acc[p]);
+      }
+    std::vector<Histogram> hist(poses.size());
+    for (int p = 0; p < P; ++p) hist[p].reset(ranges[p].first, ranges[p].second, options.histogram_bins);
+    for (const ThreadHistograms& t : histograms)
+      for (int p = 0; p < P; ++p) hist[p].merge(t.h[p]);
+
+    for (int p = 0; p < P; ++p) {
+      PoseResult& r = result.poses[p];
+      if (r.nominal_status != PoseStatus::Ok) continue;
+      finish_pose(total[p], nominal[p], nominal_links, r);
+      if (R > 0) replicate_standard_errors(reps[p], nominal[p], nominal_links, r);
+      regression_contributions(total[p], pert, nominal[p].lift_defined, r);
+      if (r.lift_defined) {
+        r.q00135 = quantile_from(hist[p], r.lift_capacity_kg.count, 0.00135, r.lift_capacity_kg.min, r.lift_capacity_kg.max);
+        r.q99865 = quantile_from(hist[p], r.lift_capacity_kg.count, 0.99865, r.lift_capacity_kg.min, r.lift_capacity_kg.max);
+      }
+      PlotSamples& ps = r.plot;
+      for (const PlotRow& row : plot_rows[p]) {
+        if (!row.assembled) continue;
+        ++ps.count;
+        for (int j = 0; j < kJointCount; ++j) {
+          ps.dx[j].push_back(row.out.dev[j].x());
+          ps.dy[j].push_back(row.out.dev[j].y());
+        }
+        if (row.out.lift_ok) ps.lift_capacity_kg.push_back(row.out.lift_kg);
+        ps.boom_force_N.push_back(row.out.boom_force_N);
+        ps.bucket_force_N.push_back(row.out.bucket_force_N);
+        for (int k = 0; k < kBorePairCount; ++k) ps.link_length_mm[k].push_back(row.link[k]);
+      }
+      result.summary.min_assembled_fraction = std::min(result.summary.min_assembled_fraction, r.assembled_fraction());
+    }
+    if (options.keep_samples) {
+      result.samples_csv = csv_header();
+      for (const Chunk& ch : chunks) result.samples_csv += ch.csv;
+    }
+  }
+  result.summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+double StudySummary::sample_poses_per_second() const {
+  return wall_seconds > 0.0 ? double(samples) * double(poses) / wall_seconds : 0.0;
+}
+
+std::string StudySummary::BriefReport() const {
+  std::ostringstream os;
+  os << "zbar study: method " << name(method) << ", model " << (model == ToleranceModel::Bore ? "bore" : "joint")
+     << ", " << samples << " samples x " << poses << " poses in " << wall_seconds << " s on " << threads
+     << " threads, least assembled fraction " << min_assembled_fraction;
+  return os.str();
+}
+
+std::string StudySummary::FullReport() const {
+  std::ostringstream os;
+  os << BriefReport() << "\n";
+  os << "  method                 " << name(method) << "\n";
+  os << "  tolerance model        " << (model == ToleranceModel::Bore ? "bore (14 independent bores)" : "joint (9 shared joints)")
+     << "\n";
+  os << "  samples                " << samples << "\n";
+  os << "  poses                  " << poses << "\n";
+  os << "  threads                " << threads << "\n";
+  os << "  wall time              " << wall_seconds << " s\n";
+  os << "  sample-poses / s       " << sample_poses_per_second() << "\n";
+  os << "  least assembled share  " << min_assembled_fraction << "\n";
+  return os.str();
+}
+
+}  // namespace zbar::tolerance
