@@ -9,6 +9,12 @@
 
 namespace zbar::tolerance {
 
+namespace {
+// Boost.Math promotes double to long double by default; in double the inverse is still
+// accurate to a few ulp and several times faster, and it runs once per coordinate drawn.
+using DoublePolicy = boost::math::policies::policy<boost::math::policies::promote_double<false>>;
+}  // namespace
+
 double normal_sigma_mm(double radius_mm, double containment) {
   return radius_mm / std::sqrt(-2.0 * std::log1p(-containment));
 }
@@ -19,7 +25,7 @@ Vec2 ZoneMap::deviation(double u1, double u2) const {
       if (!truncated) {
         // Phi^-1(u) = -sqrt(2) erfc^-1(2u)
         const double s = -std::numbers::sqrt2 * sigma_mm;
-        return Vec2(s * boost::math::erfc_inv(2.0 * u1), s * boost::math::erfc_inv(2.0 * u2));
+        return Vec2(s * boost::math::erfc_inv(2.0 * u1, DoublePolicy()), s * boost::math::erfc_inv(2.0 * u2, DoublePolicy()));
       }
       // |d|^2 / (2 sigma^2) is exponential; conditioned on |d| <= r it is a truncated
       // exponential, inverted in closed form. The zone holds `containment` of the mass.

@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -609,6 +610,12 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       done.fetch_add(since_progress);
     };
 
+    // More threads than cores is allowed (and gives the same result); TBB caps workers
+    // at the core count unless told otherwise.
+    tbb::global_control allow(tbb::global_control::max_allowed_parallelism,
+                              std::max<std::size_t>(static_cast<std::size_t>(threads),
+                                                    tbb::global_control::active_value(
+                                                        tbb::global_control::max_allowed_parallelism)));
     tbb::task_arena arena(threads);
     arena.execute([&] {
       tbb::parallel_for(

@@ -1,0 +1,230 @@
+// Fixed-seed statistical tests of the study engine on the reference machine.
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/io.hpp"
+#include "zbar/tolerance/study.hpp"
+#include "zbar/tolerance/study_json.hpp"
+
+namespace zbar::tolerance {
+namespace {
+
+const Model& model() {
+  static const Model m = default_model();
+  return m;
+}
+StudyPose reference_pose() { return {model().reference_boom_cyl_mm(), model().reference_bucket_cyl_mm()}; }
+
+ToleranceSpec spec(ToleranceModel m) {
+  ToleranceSpec s = model().machine().tolerance;
+  s.model = m;
+  return s;
+}
+
+StudyOptions options(Method method, std::int64_t samples, std::uint64_t seed = 1) {
+  StudyOptions o;
+  o.method = method;
+  o.samples = samples;
+  o.seed = seed;
+  o.plot_samples = 50;
+  return o;
+}
+
+TEST(Study, FrameJointSigmaIsTheZoneSigma) {
+  const std::int64_t n = 40000;
+  const StudyResult r = run_study(model(), spec(ToleranceModel::Joint), {reference_pose()}, options(Method::MonteCarlo, n));
+  const double sigma = normal_sigma_mm(0.2, 0.95);
+  for (Joint j : {Joint::A, Joint::B, Joint::C}) {
+    const JointStats& s = r.poses[0].joints[index(j)];
+    for (int ax = 0; ax < 2; ++ax) {
+      // se(std) = sigma / sqrt(2n) = 0.35%: 1.5% is more than 4 standard errors.
+      EXPECT_NEAR(s.std[ax], sigma, 0.015 * sigma) << name(j) << " axis " << ax;
+      EXPECT_NEAR(s.se_std[ax], sigma / std::sqrt(2.0 * n), 0.1 * sigma / std::sqrt(2.0 * n));
+    }
+    EXPECT_NEAR(r.poses[0].dlm.joint_cov[index(j)](0, 0), sigma * sigma, 1e-12);
+  }
+}
+
+// Two independent bores, each N(0, s^2 I): the distance between them varies by the
+// projection of their difference on the link, variance 2 s^2.
+TEST(Study, RigidLinkLengthVarianceIsTwiceTheBoreVariance) {
+  const std::int64_t n = 40000;
+  const double s2 = std::pow(normal_sigma_mm(0.2, 0.95), 2);
+  for (ToleranceModel m : {ToleranceModel::Bore, ToleranceModel::Joint}) {
+    const StudyResult r = run_study(model(), spec(m), {reference_pose()}, options(Method::MonteCarlo, n, 3));
+    for (int k = 0; k < kBorePairCount; ++k) {
+      const ScalarStats& l = r.poses[0].link_lengths_mm[k];
+      const double var = l.std * l.std;
+      // se(var) / var = sqrt(2 / n) = 0.7%: allow 3%.
+      EXPECT_NEAR(var, 2.0 * s2, 0.03 * 2.0 * s2) << bore_pair_name(bore_pairs()[k]);
+      EXPECT_NEAR(r.poses[0].dlm.link_length_std_mm[k], std::sqrt(2.0 * s2), 1e-9);
+      EXPECT_NEAR(l.mean, l.nominal, 5.0 * l.se_mean + 1e-4);
+    }
+  }
+}
+
+// The linkage is nearly linear over 0.2 mm zones, so MC and the first-order method agree.
+TEST(Study, MonteCarloAndDlmAgreeWithinTwoPercentOnEveryJointSigma) {
+  const std::int64_t n = 40000;  // se(std) = 0.35%
+  for (ToleranceModel m : {ToleranceModel::Bore, ToleranceModel::Joint}) {
+    const StudyResult r = run_study(model(), spec(m), {reference_pose()}, options(Method::MonteCarlo, n, 11));
+    const PoseResult& p = r.poses[0];
+    ASSERT_EQ(p.assembled, n);
+    for (int j = 0; j < kJointCount; ++j)
+      for (int ax = 0; ax < 2; ++ax) {
+        const double dlm = std::sqrt(p.dlm.joint_cov[j](ax, ax));
+        EXPECT_NEAR(p.joints[j].std[ax], dlm, 0.02 * dlm) << kJointNames[j] << " axis " << ax;
+      }
+    const double lift_dlm = p.dlm.lift_capacity_std_kg;
+    EXPECT_NEAR(p.lift_capacity_kg.std, lift_dlm, 0.03 * lift_dlm);
+    EXPECT_NEAR(p.boom_force_N.std, p.dlm.boom_force_std_N, 0.03 * p.dlm.boom_force_std_N);
+    // Quantiles bracket the mean at about +/-3 sigma, inside the observed range.
+    EXPECT_LT(p.lift_capacity_kg.min, p.q00135.value);
+    EXPECT_LT(p.q00135.ci_low, p.q00135.ci_high);
+    EXPECT_NEAR(p.q99865.value - p.q00135.value, 6.0 * lift_dlm, 0.15 * 6.0 * lift_dlm);
+    EXPECT_GT(p.lift_capacity_kg.max, p.q99865.value);
+    // Variance shares from S Sigma S^T and from regression on the samples sum to 1 and agree.
+    ASSERT_EQ(p.contributions.size(), p.contributions_regression.size());
+    for (std::size_t k = 0; k < p.contributions.size(); ++k) {
+      double sum = 0.0, sum_reg = 0.0;
+      for (std::size_t i = 0; i < p.contributions[k].shares.size(); ++i) {
+        sum += p.contributions[k].shares[i];
+        sum_reg += p.contributions_regression[k].shares[i];
+        EXPECT_NEAR(p.contributions[k].shares[i], p.contributions_regression[k].shares[i], 0.03)
+            << p.contributions[k].output << " input " << r.perturbation.input_name(static_cast<int>(i));
+      }
+      EXPECT_NEAR(sum, 1.0, 1e-9);
+      EXPECT_NEAR(sum_reg, 1.0, 1e-9);
+    }
+  }
+}
+
+// At equal sample counts, scrambled Sobol estimates the mean far better than plain MC:
+// compare the spread of the estimated means over independent seeds.
+TEST(Study, QmcErrorOnTheMeanIsBelowMonteCarlos) {
+  const std::int64_t n = 2048;
+  const int seeds = 8;
+  auto spread = [&](Method method, int joint, int axis, bool lift) {
+    double s = 0.0, ss = 0.0, se = 0.0;
+    for (int k = 0; k < seeds; ++k) {
+      StudyOptions o = options(method, n, 100 + k);
+      o.replicates = 8;
+      o.plot_samples = 0;
+      const StudyResult r = run_study(model(), spec(ToleranceModel::Joint), {reference_pose()}, o);
+      const PoseResult& p = r.poses[0];
+      const double v = lift ? p.lift_capacity_kg.mean : p.joints[joint].mean[axis];
+      s += v;
+      ss += v * v;
+      se += lift ? p.lift_capacity_kg.se_mean : p.joints[joint].se_mean[axis];
+    }
+    const double m = s / seeds;
+    return std::pair{std::sqrt((ss / seeds - m * m) * seeds / (seeds - 1)), se / seeds};
+  };
+  const auto [mc_f, mc_f_se] = spread(Method::MonteCarlo, index(Joint::F), 1, false);
+  const auto [qmc_f, qmc_f_se] = spread(Method::Qmc, index(Joint::F), 1, false);
+  EXPECT_LT(qmc_f, 0.5 * mc_f);
+  EXPECT_LT(qmc_f_se, 0.5 * mc_f_se);  // the replicate standard error sees it too
+  const auto [mc_l, mc_l_se] = spread(Method::MonteCarlo, 0, 0, true);
+  const auto [qmc_l, qmc_l_se] = spread(Method::Qmc, 0, 0, true);
+  EXPECT_LT(qmc_l, 0.5 * mc_l);
+  EXPECT_LT(qmc_l_se, 0.5 * mc_l_se);
+  // MC's formula standard error is honest: within a factor of 2 of the observed spread.
+  EXPECT_GT(mc_f_se, 0.5 * mc_f);
+  EXPECT_LT(mc_f_se, 2.0 * mc_f);
+}
+
+TEST(Study, JsonIsByteIdenticalWhateverTheThreadCount) {
+  const std::vector<StudyPose> poses = {reference_pose(), {1300.0, 1500.0}, {2100.0, 1900.0}};
+  for (Method method : {Method::MonteCarlo, Method::Qmc}) {
+    std::string first;
+    for (int threads : {1, 2, 3, 5}) {
+      StudyOptions o = options(method, 5000, 5);
+      o.threads = threads;
+      o.keep_samples = true;
+      const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), poses, o);
+      const std::string text = reports::to_json_text(to_json(r)) + r.samples_csv;
+      if (first.empty()) first = text;
+      else EXPECT_EQ(text, first) << "threads " << threads << " method " << name(method);
+    }
+  }
+}
+
+// A pose at the edge of assembly: the boom cylinder 0.05 mm short of the longest length
+// at which D still reaches both A and B. Samples that do not assemble are counted and left
+// out; the statistics of the rest stay finite.
+TEST(Study, NonAssemblingSamplesAreCountedNotPropagated) {
+  const auto& b = model().bores();
+  const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
+                       (b[index(Bore::BoomD)] - b[index(Bore::BoomA)]).norm();
+  const StudyPose edge{reach - 0.05, model().reference_bucket_cyl_mm()};
+  StudyOptions o = options(Method::MonteCarlo, 4000, 2);
+  o.keep_samples = true;
+  const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), {edge, reference_pose()}, o);
+  const PoseResult& p = r.poses[0];
+  ASSERT_EQ(p.nominal_status, PoseStatus::Ok);
+  EXPECT_GT(p.assembled, 0);
+  EXPECT_LT(p.assembled, p.samples);
+  EXPECT_EQ(p.joints[0].std.size(), 2);
+  EXPECT_LE(p.plot.count, 50);
+  EXPECT_EQ(r.poses[1].assembled, 4000);  // the same samples assemble at the reference pose
+  EXPECT_LE(p.lift_capacity_kg.count, p.assembled);
+  EXPECT_NO_THROW(reports::to_json_text(to_json(r)));  // would throw on any NaN or infinity
+  // The dump marks the failed samples and leaves their outputs empty.
+  std::int64_t failed_rows = 0;
+  for (std::size_t pos = r.samples_csv.find(",0,"); pos != std::string::npos; pos = r.samples_csv.find(",0,", pos + 1))
+    ++failed_rows;
+  EXPECT_GE(failed_rows, p.samples - p.assembled);
+}
+
+TEST(Study, DlmMethodReportsTheNominalAsTheMean) {
+  const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), {reference_pose()}, options(Method::Dlm, 0));
+  const PoseResult& p = r.poses[0];
+  for (int j = 0; j < kJointCount; ++j) {
+    EXPECT_EQ(p.joints[j].mean, p.joints[j].nominal);
+    EXPECT_EQ(p.joints[j].cov, p.dlm.joint_cov[j]);
+  }
+  EXPECT_NEAR(p.q99865.value - p.lift_capacity_kg.nominal, 3.0 * p.dlm.lift_capacity_std_kg, 1e-9);
+  const auto j = to_json(r);
+  EXPECT_EQ(j["method"], "dlm");
+  EXPECT_FALSE(j["poses"][0].contains("plot_samples"));
+}
+
+TEST(Study, PerJointOverrideWidensThatJointOnly) {
+  ToleranceSpec s = spec(ToleranceModel::Joint);
+  s.joint_radius_mm[index(Joint::A)] = 0.4;
+  const StudyResult r = run_study(model(), s, {reference_pose()}, options(Method::Dlm, 0));
+  EXPECT_NEAR(std::sqrt(r.poses[0].dlm.joint_cov[index(Joint::A)](0, 0)), normal_sigma_mm(0.4, 0.95), 1e-12);
+  EXPECT_NEAR(std::sqrt(r.poses[0].dlm.joint_cov[index(Joint::B)](0, 0)), normal_sigma_mm(0.2, 0.95), 1e-12);
+}
+
+TEST(Study, ErrorEllipseOfAnIsotropicNormal) {
+  const double s = 0.1;
+  const Ellipse e = error_ellipse(Eigen::Matrix2d::Identity() * s * s, 0.95);
+  EXPECT_NEAR(e.a, 2.4477 * s, 1e-4);
+  EXPECT_NEAR(e.b, 2.4477 * s, 1e-4);
+  Eigen::Matrix2d c;
+  c << 1.0, 0.9, 0.9, 1.0;
+  const Ellipse t = error_ellipse(c, 0.9973);
+  EXPECT_NEAR(t.angle_deg, 45.0, 1e-9);
+  EXPECT_NEAR(t.a, std::sqrt(-2.0 * std::log(0.0027) * 1.9), 1e-9);
+  EXPECT_NEAR(t.b, std::sqrt(-2.0 * std::log(0.0027) * 0.1), 1e-9);
+}
+
+TEST(Study, RejectsBadOptionsNamingTheValue) {
+  StudyOptions o = options(Method::MonteCarlo, 0);
+  try {
+    run_study(model(), spec(ToleranceModel::Bore), {reference_pose()}, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("samples = 0"), std::string::npos) << e.what();
+  }
+  o = options(Method::Qmc, 10);
+  o.replicates = 16;
+  EXPECT_THROW(run_study(model(), spec(ToleranceModel::Bore), {reference_pose()}, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace zbar::tolerance
