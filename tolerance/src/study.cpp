@@ -91,6 +91,7 @@ struct Nominal {
   PoseStatus status = PoseStatus::Ok;
   std::array<Vec2, kJointCount> joints{};
   std::array<double, kMovingBodyCount> rotation_deg{};
+  std::array<Vec2, kMovingBodyCount> rotation_cos_sin{};  // (cos, sin) of each nominal rotation
   double boom_force_N = 0.0, bucket_force_N = 0.0;
   bool lift_defined = false;
   double lift_kg = 0.0;
@@ -120,6 +121,31 @@ struct Chunk {
   std::string csv;
 };
 
+const LocalBody<double>& local_body(const PreparedGeometry<double>& g, Body b) {
+  switch (b) {
+    case Body::BellCrank: return g.bell_crank;
+    case Body::BucketLink: return g.bucket_link;
+    case Body::Bucket: return g.bucket;
+    default: return g.boom;
+  }
+}
+
+// A sample's body rotation minus the nominal one, rad. The two differ by the tolerance
+// effect only, so instead of two atan2 calls the difference is taken as one rotation
+// (complex product) and, when small, as the tangent half-angle series, exact in double.
+double rotation_difference(const LocalBody<double>& body, const Vec2& axis, const Vec2& nominal_cos_sin) {
+  const Vec2& u0 = body.reference_axis;
+  const double c = u0.dot(axis), s = cross<double>(u0, axis);
+  const double dc = c * nominal_cos_sin.x() + s * nominal_cos_sin.y();
+  const double ds = s * nominal_cos_sin.x() - c * nominal_cos_sin.y();
+  if (dc > 0.0 && std::abs(ds) < 0.01) {
+    const double t = ds / (1.0 + dc);  // tan(delta / 2), |t| < 0.005: the series error is below t^9 / 9
+    const double t2 = t * t;
+    return 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0)));
+  }
+  return std::atan2(ds, dc);
+}
+
 std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCount>& bores) {
   std::array<double, kBorePairCount> out{};
   const auto& pairs = bore_pairs();
@@ -136,7 +162,11 @@ Nominal pose_nominal(const Model& model, const StudyPose& p) {
   if (n.status != PoseStatus::Ok) return n;
   solve_rates(g, p.boom_cyl_mm, p.bucket_cyl_mm, d);
   n.joints = d.joints;
-  for (int k = 0; k < kMovingBodyCount; ++k) n.rotation_deg[k] = body_angle(g, d, kMovingBodies[k]) * kToDeg;
+  for (int k = 0; k < kMovingBodyCount; ++k) {
+    const double a = body_angle(g, d, kMovingBodies[k]);
+    n.rotation_deg[k] = a * kToDeg;
+    n.rotation_cos_sin[k] = Vec2(std::cos(a), std::sin(a));
+  }
   const CylinderForces<double> f = cylinder_forces(model.machine(), d, model.machine().full_scale_payload_kg);
   n.boom_force_N = f.boom_N;
   n.bucket_force_N = f.bucket_N;
@@ -521,6 +551,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       }
       std::array<double, kMaxDimensionCount> unit{};
       std::array<Vec2, kMaxInputCount> dev_in{};
+      std::array<double, kMaxDimensionCount> x{};  // the same deviations, coordinate by coordinate
       BoreArray<double> bores;
       PoseData<double> d;
       SampleOutputs o;
@@ -529,6 +560,10 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         if (sobol) sobol->next(unit.data());
         else philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
         pert.deviations(unit.data(), dev_in.data());
+        for (int k = 0; k < pert.input_count(); ++k) {
+          x[2 * k] = dev_in[k].x();
+          x[2 * k + 1] = dev_in[k].y();
+        }
         for (int b = 0; b < kBoreCount; ++b) bores[b] = model.bores()[b] + dev_in[pert.input_of_bore(b)];
         const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
         const std::array<double, kBorePairCount> links = link_lengths(bores);
@@ -543,7 +578,9 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
             solve_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);
             for (int j = 0; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
             for (int k = 0; k < kMovingBodyCount; ++k)
-              o.rotation_dev_deg[k] = body_angle(g, d, kMovingBodies[k]) * kToDeg - nom.rotation_deg[k];
+              o.rotation_dev_deg[k] = rotation_difference(local_body(g, kMovingBodies[k]), d.axis[index(kMovingBodies[k])],
+                                                          nom.rotation_cos_sin[k]) *
+                                      kToDeg;
             const CylinderForces<double> f = cylinder_forces(machine, d, payload);
             o.boom_force_N = f.boom_N;
             o.bucket_force_N = f.bucket_N;
@@ -574,19 +611,15 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
               y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
               y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
               y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
-              for (int k = 0; k < pert.input_count(); ++k) {
-                const double x0 = dev_in[k].x(), x1 = dev_in[k].y();
-                a.reg_x[2 * k] += x0;
-                a.reg_x[2 * k + 1] += x1;
-                a.reg_xx[2 * k] += x0 * x0;
-                a.reg_xx[2 * k + 1] += x1 * x1;
+              for (int k = 0; k < dims; ++k) {
+                a.reg_x[k] += x[k];
+                a.reg_xx[k] += x[k] * x[k];
               }
               for (int r = 0; r < kRegressionOutputCount; ++r) {
                 a.reg_y[r] += y[r];
-                for (int k = 0; k < pert.input_count(); ++k) {
-                  a.reg_xy[r][2 * k] += dev_in[k].x() * y[r];
-                  a.reg_xy[r][2 * k + 1] += dev_in[k].y() * y[r];
-                }
+                const double yr = y[r];
+                double* row = a.reg_xy[r].data();
+                for (int k = 0; k < dims; ++k) row[k] += x[k] * yr;
               }
             }
           }

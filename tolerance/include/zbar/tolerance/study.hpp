@@ -37,7 +37,7 @@ struct StudyOptions {
   int plot_samples = 2000;       // per pose: the first K samples' outputs kept for plots
   // Regression contributions use the samples with index below this (bounds the hot-path
   // cost of the cross moments on big runs; 0 disables them).
-  std::int64_t regression_samples = 100000;
+  std::int64_t regression_samples = 20000;
   int histogram_bins = 4096;     // lift-capacity quantiles: bins over nominal +/- 12 DLM sigma
   bool keep_samples = false;     // every sample's outputs as CSV text (memory grows with N)
 

@@ -1,0 +1,75 @@
+// Sample-poses per second of the tolerance study on one thread, everything included:
+// drawing, preparing each perturbed geometry, posing, rates, both cylinder forces, the lift
+// capacity and all per-pose statistics (moments, histogram, regression cross moments on
+// the first 20,000 samples), over the default sweep of 26 poses.
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/tolerance/sampler.hpp"
+#include "zbar/tolerance/study.hpp"
+
+namespace {
+
+using namespace zbar;
+using namespace zbar::tolerance;
+
+std::vector<StudyPose> default_sweep(const Model& m) {
+  std::vector<StudyPose> poses{{m.reference_boom_cyl_mm(), m.reference_bucket_cyl_mm()}};
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c)
+      poses.push_back({m.boom_cylinder().retracted_mm + m.boom_cylinder().stroke_mm * r / 4.0,
+                       m.bucket_cylinder().retracted_mm + m.bucket_cylinder().stroke_mm * c / 4.0});
+  return poses;
+}
+
+void run(benchmark::State& state, Method method, ToleranceModel tm, std::int64_t regression_samples) {
+  const Model model = default_model();
+  const auto poses = default_sweep(model);
+  ToleranceSpec spec = model.machine().tolerance;
+  spec.model = tm;
+  StudyOptions o;
+  o.method = method;
+  o.samples = state.range(0);
+  o.threads = static_cast<int>(state.range(1));
+  o.plot_samples = 0;
+  o.regression_samples = regression_samples;
+  for (auto _ : state) {
+    const StudyResult r = run_study(model, spec, poses, o);
+    benchmark::DoNotOptimize(r.poses.data());
+  }
+  state.SetItemsProcessed(state.iterations() * o.samples * static_cast<std::int64_t>(poses.size()));
+  state.counters["sample_poses_per_s_per_thread"] = benchmark::Counter(
+      double(o.samples) * double(poses.size()) / double(o.threads), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_StudyMcBore(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 20000); }
+void BM_StudyMcJoint(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Joint, 20000); }
+void BM_StudyQmcBore(benchmark::State& s) { run(s, Method::Qmc, ToleranceModel::Bore, 20000); }
+// Without the regression cross moments: the cost of everything else.
+void BM_StudyMcBoreNoRegression(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 0); }
+BENCHMARK(BM_StudyMcBore)->Args({40000, 1})->Args({200000, 1})->Args({200000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcJoint)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyQmcBore)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcBoreNoRegression)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One sample's 28 unit numbers and their normal deviations: the per-sample draw.
+void BM_DrawBoreSample(benchmark::State& state) {
+  const PhiloxSampler s(1);
+  const Perturbation p = Perturbation::create(default_model().machine().tolerance, false);
+  double u[kMaxDimensionCount];
+  Vec2 dev[kMaxInputCount];
+  std::uint64_t i = 0;
+  for (auto _ : state) {
+    s.fill(i++, p.dimension_count(), u);
+    p.deviations(u, dev);
+    benchmark::DoNotOptimize(dev);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_DrawBoreSample);
+
+}  // namespace
+
+BENCHMARK_MAIN();
