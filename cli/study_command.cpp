@@ -82,8 +82,10 @@ CylinderLengths parse_pose(const Model& model, const std::string& spec) {
   }
   if (boom && boom_angle) throw UsageError(option + ": give boom or boom-angle, not both");
   if (bucket && bucket_angle) throw UsageError(option + ": give bucket or bucket-angle, not both");
-  return resolve_pose(model, boom, bucket, boom_angle, bucket_angle, option + " boom", option + " bucket",
-                      option + " boom-angle", option + " bucket-angle");
+  // resolve_pose's messages read "option <name>: ...".
+  const std::string named = "--pose '" + spec + "'";
+  return resolve_pose(model, boom, bucket, boom_angle, bucket_angle, named + " boom", named + " bucket",
+                      named + " boom-angle", named + " bucket-angle");
 }
 
 std::pair<int, int> parse_grid(const std::string& text) {
@@ -198,11 +200,14 @@ int run_study(const StudyArgs& a) {
   const bool tty = isatty(fileno(stderr)) != 0;
   const auto start = std::chrono::steady_clock::now();
   bool drew = false;
+  double last_drawn = 0.0;
   tolerance::Progress progress;
   if (tty && method != tolerance::Method::Dlm)
     progress = [&](std::int64_t done, std::int64_t total) {
       const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (elapsed < 1.0 || total <= 0) return;
+      // After the first second, at most ten redraws a second, and always the final one.
+      if (elapsed < 1.0 || total <= 0 || (done < total && elapsed - last_drawn < 0.1)) return;
+      last_drawn = elapsed;
       const int width = 40;
       const int filled = static_cast<int>(double(width) * double(done) / double(total));
       std::fprintf(stderr, "\rzbar study [%-*s] %3d%% %lld/%lld samples", width, std::string(filled, '#').c_str(),
