@@ -555,6 +555,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       BoreArray<double> bores;
       PoseData<double> d;
       SampleOutputs o;
+      for (Vec2& v : o.dev) v.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
       std::int64_t since_progress = 0;
       for (std::int64_t i = ch.first; i < ch.last; ++i) {
         if (sobol) sobol->next(unit.data());

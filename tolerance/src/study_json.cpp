@@ -29,9 +29,12 @@ json ellipse(const Eigen::Matrix2d& cov, double p) {
 
 // Plot samples are for plots: a fixed resolution keeps files small and still far below
 // any spread they show.
-json rounded(const std::vector<double>& v, double resolution) {
+// Dividing by the (exact) power of ten gives the double nearest the decimal, so the
+// shortest round-trip text is the short decimal.
+json rounded(const std::vector<double>& v, int decimals) {
+  const double scale = std::pow(10.0, decimals);
   json a = json::array();
-  for (double x : v) a.push_back(std::round(x / resolution) * resolution);
+  for (double x : v) a.push_back(std::round(x * scale) / scale);
   return a;
 }
 
@@ -140,12 +143,12 @@ json pose_json(const StudyResult& res, const PoseResult& r) {
     pj["count"] = ps.count;
     json pjj = json::object();
     for (int j = 0; j < kJointCount; ++j)
-      pjj[std::string(kJointNames[j])] = {{"dx", rounded(ps.dx[j], 1e-6)}, {"dy", rounded(ps.dy[j], 1e-6)}};
+      pjj[std::string(kJointNames[j])] = {{"dx", rounded(ps.dx[j], 6)}, {"dy", rounded(ps.dy[j], 6)}};
     pj["joints"] = pjj;
-    pj["lift_capacity_kg"] = rounded(ps.lift_capacity_kg, 1e-4);
-    pj["cylinder_force_N"] = {{"boom", rounded(ps.boom_force_N, 1e-2)}, {"bucket", rounded(ps.bucket_force_N, 1e-2)}};
+    pj["lift_capacity_kg"] = rounded(ps.lift_capacity_kg, 4);
+    pj["cylinder_force_N"] = {{"boom", rounded(ps.boom_force_N, 2)}, {"bucket", rounded(ps.bucket_force_N, 2)}};
     json pl = json::object();
-    for (int k = 0; k < kBorePairCount; ++k) pl[bore_pair_name(bore_pairs()[k])] = rounded(ps.link_length_mm[k], 1e-6);
+    for (int k = 0; k < kBorePairCount; ++k) pl[bore_pair_name(bore_pairs()[k])] = rounded(ps.link_length_mm[k], 6);
     pj["link_lengths_mm"] = pl;
     p["plot_samples"] = pj;
   }
