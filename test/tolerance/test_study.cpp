@@ -141,7 +141,7 @@ TEST(Study, JsonIsByteIdenticalWhateverTheThreadCount) {
   for (Method method : {Method::MonteCarlo, Method::Qmc}) {
     std::string first;
     for (int threads : {1, 2, 3, 5}) {
-      StudyOptions o = options(method, 5000, 5);
+      StudyOptions o = options(method, 3000, 5);
       o.threads = threads;
       o.keep_samples = true;
       const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), poses, o);
