@@ -179,6 +179,24 @@ TEST(Study, NonAssemblingSamplesAreCountedNotPropagated) {
   EXPECT_GE(failed_rows, p.samples - p.assembled);
 }
 
+// A pose the nominal machine cannot reach is reported as such, with no statistics, and
+// does not disturb the other poses.
+TEST(Study, PoseTheNominalMachineCannotReachIsReportedNotSampled) {
+  const auto& b = model().bores();
+  const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
+                       (b[index(Bore::BoomD)] - b[index(Bore::BoomA)]).norm();
+  const StudyResult r = run_study(model(), spec(ToleranceModel::Joint),
+                                  {{reach + 5.0, model().reference_bucket_cyl_mm()}, reference_pose()},
+                                  options(Method::MonteCarlo, 500));
+  EXPECT_EQ(r.poses[0].nominal_status, PoseStatus::BoomDoesNotAssemble);
+  EXPECT_EQ(r.poses[0].assembled, 0);
+  EXPECT_EQ(r.poses[1].assembled, 500);
+  const auto j = to_json(r);
+  EXPECT_TRUE(j["poses"][0].contains("nominal_status"));
+  EXPECT_FALSE(j["poses"][0].contains("joints"));
+  EXPECT_TRUE(j["poses"][1].contains("joints"));
+}
+
 TEST(Study, DlmMethodReportsTheNominalAsTheMean) {
   const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), {reference_pose()}, options(Method::Dlm, 0));
   const PoseResult& p = r.poses[0];
