@@ -62,6 +62,49 @@ inline MomentEstimate estimate(const PowerSums& p, std::int64_t count) {
   return e;
 }
 
+// The scalars every assembled sample adds at a pose, side by side so that one loop over
+// contiguous arrays (vectorised) updates all their power sums at once.
+inline constexpr int kJointScalar = 0;  // joint j's x at 2j, y at 2j+1
+inline constexpr int kRotationScalar = 2 * kJointCount;
+inline constexpr int kLinkScalar = kRotationScalar + kMovingBodyCount;
+inline constexpr int kBoomForceScalar = kLinkScalar + kBorePairCount;
+inline constexpr int kBucketForceScalar = kBoomForceScalar + 1;
+inline constexpr int kScalarCount = kBucketForceScalar + 1;
+
+struct ScalarBank {
+  std::array<double, kScalarCount> s1{}, s2{}, s3{}, s4{};
+  std::array<double, kScalarCount> lo = filled(std::numeric_limits<double>::infinity());
+  std::array<double, kScalarCount> hi = filled(-std::numeric_limits<double>::infinity());
+
+  static std::array<double, kScalarCount> filled(double v) {
+    std::array<double, kScalarCount> a;
+    a.fill(v);
+    return a;
+  }
+  void add(const std::array<double, kScalarCount>& v) {
+    for (int k = 0; k < kScalarCount; ++k) {
+      const double d = v[k], d2 = d * d;
+      s1[k] += d;
+      s2[k] += d2;
+      s3[k] += d2 * d;
+      s4[k] += d2 * d2;
+      lo[k] = std::min(lo[k], d);
+      hi[k] = std::max(hi[k], d);
+    }
+  }
+  void merge(const ScalarBank& o) {
+    for (int k = 0; k < kScalarCount; ++k) {
+      s1[k] += o.s1[k];
+      s2[k] += o.s2[k];
+      s3[k] += o.s3[k];
+      s4[k] += o.s4[k];
+      lo[k] = std::min(lo[k], o.lo[k]);
+      hi[k] = std::max(hi[k], o.hi[k]);
+    }
+  }
+  PowerSums get(int k) const { return PowerSums{s1[k], s2[k], s3[k], s4[k], lo[k], hi[k]}; }
+};
+
 // Regression outputs: joint j's x at 2j and y at 2j+1, then these.
 inline constexpr int kLiftOutput = 2 * kJointCount;
 inline constexpr int kBoomForceOutput = kLiftOutput + 1;
@@ -72,11 +115,9 @@ struct PoseAccumulator {
   std::int64_t assembled = 0;
   std::int64_t lift_count = 0;
   std::int64_t regression_count = 0;
-  std::array<PowerSums, 2 * kJointCount> joint{};  // x at 2j, y at 2j+1
+  ScalarBank scalars;
   std::array<double, kJointCount> joint_xy{};
-  std::array<PowerSums, kMovingBodyCount> rotation{};
-  std::array<PowerSums, kBorePairCount> link{};
-  PowerSums boom_force, bucket_force, lift;
+  PowerSums lift;  // only samples with a lift capacity
   // Cross moments of inputs (unit-free deviations, mm) and outputs (deviations).
   std::array<double, kMaxDimensionCount> reg_x{}, reg_xx{};
   std::array<double, kRegressionOutputCount> reg_y{};
@@ -86,12 +127,8 @@ struct PoseAccumulator {
     assembled += o.assembled;
     lift_count += o.lift_count;
     regression_count += o.regression_count;
-    for (int k = 0; k < 2 * kJointCount; ++k) joint[k].merge(o.joint[k]);
+    scalars.merge(o.scalars);
     for (int k = 0; k < kJointCount; ++k) joint_xy[k] += o.joint_xy[k];
-    for (int k = 0; k < kMovingBodyCount; ++k) rotation[k].merge(o.rotation[k]);
-    for (int k = 0; k < kBorePairCount; ++k) link[k].merge(o.link[k]);
-    boom_force.merge(o.boom_force);
-    bucket_force.merge(o.bucket_force);
     lift.merge(o.lift);
     for (int k = 0; k < kMaxDimensionCount; ++k) {
       reg_x[k] += o.reg_x[k];

@@ -317,7 +317,9 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
   const std::int64_t n = a.assembled;
   for (int j = 0; j < kJointCount; ++j) {
     JointStats& js = r.joints[j];
-    const detail::MomentEstimate ex = estimate(a.joint[2 * j], n), ey = estimate(a.joint[2 * j + 1], n);
+    const detail::PowerSums px = a.scalars.get(detail::kJointScalar + 2 * j);
+    const detail::PowerSums py = a.scalars.get(detail::kJointScalar + 2 * j + 1);
+    const detail::MomentEstimate ex = estimate(px, n), ey = estimate(py, n);
     js.nominal = nom.joints[j];
     js.mean = nom.joints[j] + Vec2(ex.mean, ey.mean);
     js.std = Vec2(ex.std, ey.std);
@@ -327,8 +329,7 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
     js.cov(1, 1) = ey.std * ey.std;
     const double cxy = n > 1 ? (a.joint_xy[j] - double(n) * ex.mean * ey.mean) / double(n - 1) : 0.0;
     js.cov(0, 1) = js.cov(1, 0) = cxy;
-    js.max_dev = n > 0 ? Vec2(std::max(-a.joint[2 * j].lo, a.joint[2 * j].hi),
-                              std::max(-a.joint[2 * j + 1].lo, a.joint[2 * j + 1].hi))
+    js.max_dev = n > 0 ? Vec2(std::max(-px.lo, px.hi), std::max(-py.lo, py.hi))
                        : Vec2::Zero();
   }
   auto scalar = [&](const detail::PowerSums& p, std::int64_t count, double nominal) {
@@ -344,10 +345,12 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
     s.max = count > 0 ? nominal + p.hi : nominal;
     return s;
   };
-  for (int k = 0; k < kMovingBodyCount; ++k) r.rotations_deg[k] = scalar(a.rotation[k], n, nom.rotation_deg[k]);
-  for (int k = 0; k < kBorePairCount; ++k) r.link_lengths_mm[k] = scalar(a.link[k], n, nominal_links[k]);
-  r.boom_force_N = scalar(a.boom_force, n, nom.boom_force_N);
-  r.bucket_force_N = scalar(a.bucket_force, n, nom.bucket_force_N);
+  for (int k = 0; k < kMovingBodyCount; ++k)
+    r.rotations_deg[k] = scalar(a.scalars.get(detail::kRotationScalar + k), n, nom.rotation_deg[k]);
+  for (int k = 0; k < kBorePairCount; ++k)
+    r.link_lengths_mm[k] = scalar(a.scalars.get(detail::kLinkScalar + k), n, nominal_links[k]);
+  r.boom_force_N = scalar(a.scalars.get(detail::kBoomForceScalar), n, nom.boom_force_N);
+  r.bucket_force_N = scalar(a.scalars.get(detail::kBucketForceScalar), n, nom.bucket_force_N);
   r.lift_defined = nom.lift_defined;
   r.lift_capacity_kg = scalar(a.lift, nom.lift_defined ? a.lift_count : 0, nom.lift_kg);
 }
@@ -552,10 +555,12 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       std::array<double, kMaxDimensionCount> unit{};
       std::array<Vec2, kMaxInputCount> dev_in{};
       std::array<double, kMaxDimensionCount> x{};  // the same deviations, coordinate by coordinate
+      std::array<double, detail::kScalarCount> v{};  // one sample's scalars at one pose
+      std::array<double, kBorePairCount> link_dev{};
       BoreArray<double> bores;
       PoseData<double> d;
       SampleOutputs o;
-      for (Vec2& v : o.dev) v.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
+      for (Vec2& dv : o.dev) dv.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
       std::int64_t since_progress = 0;
       for (std::int64_t i = ch.first; i < ch.last; ++i) {
         if (sobol) sobol->next(unit.data());
@@ -568,6 +573,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         for (int b = 0; b < kBoreCount; ++b) bores[b] = model.bores()[b] + dev_in[pert.input_of_bore(b)];
         const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
         const std::array<double, kBorePairCount> links = link_lengths(bores);
+        for (int k = 0; k < kBorePairCount; ++k) link_dev[k] = links[k] - nominal_links[k];
         const bool regress = i < options.regression_samples;
         for (int p = 0; p < P; ++p) {
           if (nominal[p].status != PoseStatus::Ok) continue;
@@ -589,14 +595,15 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
 
             ++a.assembled;
             for (int j = 0; j < kJointCount; ++j) {
-              a.joint[2 * j].add(o.dev[j].x());
-              a.joint[2 * j + 1].add(o.dev[j].y());
+              v[detail::kJointScalar + 2 * j] = o.dev[j].x();
+              v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
               a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
             }
-            for (int k = 0; k < kMovingBodyCount; ++k) a.rotation[k].add(o.rotation_dev_deg[k]);
-            for (int k = 0; k < kBorePairCount; ++k) a.link[k].add(links[k] - nominal_links[k]);
-            a.boom_force.add(o.boom_force_N - nom.boom_force_N);
-            a.bucket_force.add(o.bucket_force_N - nom.bucket_force_N);
+            for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
+            for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
+            v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
+            v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
+            a.scalars.add(v);
             if (o.lift_ok) {
               ++a.lift_count;
               a.lift.add(o.lift_kg - nom.lift_kg);
