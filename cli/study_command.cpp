@@ -147,6 +147,7 @@ ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
 tolerance::Method method_from(const std::string& m) {
   if (m == "qmc") return tolerance::Method::Qmc;
   if (m == "dlm") return tolerance::Method::Dlm;
+  if (m == "lhs") return tolerance::Method::LatinHypercube;
   return tolerance::Method::MonteCarlo;
 }
 
@@ -156,12 +157,15 @@ int run_study(const StudyArgs& a) {
   if (a.plot_samples < 0)
     throw UsageError("option --plot-samples: " + std::to_string(a.plot_samples) + " must be 0 or more");
   const tolerance::Method method = method_from(a.method);
-  if (method == tolerance::Method::Qmc) {
+  if (method == tolerance::Method::Qmc || method == tolerance::Method::LatinHypercube) {
     if (a.replicates < 2) throw UsageError("option --replicates: " + std::to_string(a.replicates) + " must be at least 2");
     if (a.samples < a.replicates)
       throw UsageError("option --samples: " + std::to_string(a.samples) + " is fewer than the " +
-                       std::to_string(a.replicates) + " QMC replicates (--replicates)");
+                       std::to_string(a.replicates) + " replicates (--replicates)");
   }
+  if (method == tolerance::Method::LatinHypercube && a.samples > tolerance::kMaxLatinHypercubeSamples)
+    throw UsageError("option --samples: " + std::to_string(a.samples) +
+                     " is more than --method lhs holds in memory (1000000); use mc or qmc");
   const Model model = load_model_or_default(a.machine);
   const ToleranceSpec tol = tolerance_from(model, a);
 
@@ -257,8 +261,9 @@ void add_study_command(CLI::App& app, Runner& run) {
   sub->add_option("--seed", a->seed, "Random seed; the same seed gives the same study")->capture_default_str();
   sub->add_option("--threads", a->threads, "Worker threads (0: all cores); results do not depend on it")
       ->capture_default_str();
-  sub->add_option("--method", a->method, "mc (Philox Monte Carlo), qmc (shifted Sobol), dlm (linearised)")
-      ->check(CLI::IsMember({"mc", "qmc", "dlm"}))
+  sub->add_option("--method", a->method,
+                  "mc (Philox Monte Carlo), qmc (shifted Sobol), lhs (Latin hypercube), dlm (linearised)")
+      ->check(CLI::IsMember({"mc", "qmc", "lhs", "dlm"}))
       ->capture_default_str();
   sub->add_option("--model", a->model, "bore (14 independent bores) or joint (9 shared joints); default: machine file")
       ->check(CLI::IsMember({"bore", "joint"}));
@@ -272,7 +277,7 @@ void add_study_command(CLI::App& app, Runner& run) {
                   "A pose: boom=MM,bucket=MM or boom-angle=DEG,bucket-angle=DEG (repeatable); default: the "
                   "reference pose and a 5x5 grid");
   sub->add_option("--grid", a->grid, "RxC poses evenly over both strokes, e.g. 5x5");
-  sub->add_option("--replicates", a->replicates, "qmc: independent Sobol shifts, for standard errors")
+  sub->add_option("--replicates", a->replicates, "qmc, lhs: independent designs, for standard errors")
       ->capture_default_str();
   sub->add_option("--plot-samples", a->plot_samples, "Samples per pose kept in the JSON for plots (0: none)")
       ->capture_default_str();

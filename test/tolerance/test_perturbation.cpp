@@ -187,5 +187,31 @@ TEST(Sampler, SobolRestartsAtAnyPointAndStaysInsideTheUnitCube) {
   for (int k = 0; k < 18; ++k) EXPECT_NEAR(lower[k], 512, 1) << "dimension " << k;
 }
 
+TEST(Sampler, LatinHypercubeUsesEveryStratumOncePerDimension) {
+  const int n = 1000, dims = 28;
+  const LatinHypercube design(dims, n, 4, 2);
+  const PhiloxSampler jitter(4);
+  std::vector<std::vector<int>> used(dims, std::vector<int>(n, 0));
+  double j[28], u[28];
+  for (int i = 0; i < n; ++i) {
+    jitter.fill(i, dims, j);
+    design.fill(i, j, u);
+    for (int k = 0; k < dims; ++k) {
+      ASSERT_GT(u[k], 0.0);
+      ASSERT_LT(u[k], 1.0);
+      ++used[k][static_cast<int>(u[k] * n)];
+    }
+  }
+  for (int k = 0; k < dims; ++k)
+    for (int c = 0; c < n; ++c) ASSERT_EQ(used[k][c], 1) << "dimension " << k << " stratum " << c;
+  // Another replicate is another design.
+  const LatinHypercube other(dims, n, 4, 3);
+  jitter.fill(0, dims, j);
+  double v[28];
+  design.fill(0, j, u);
+  other.fill(0, j, v);
+  EXPECT_NE(u[0], v[0]);
+}
+
 }  // namespace
 }  // namespace zbar::tolerance

@@ -127,6 +127,11 @@ TEST(Study, QmcErrorOnTheMeanIsBelowMonteCarlos) {
   const auto [qmc_f, qmc_f_se] = spread(Method::Qmc, index(Joint::F), 1, false);
   EXPECT_LT(qmc_f, 0.5 * mc_f);
   EXPECT_LT(qmc_f_se, 0.5 * mc_f_se);  // the replicate standard error sees it too
+  // Latin hypercube stratifies each coordinate, which removes the additive (nearly all)
+  // part of the variance of a nearly linear output.
+  const auto [lhs_f, lhs_f_se] = spread(Method::LatinHypercube, index(Joint::F), 1, false);
+  EXPECT_LT(lhs_f, 0.5 * mc_f);
+  EXPECT_LT(lhs_f_se, 0.5 * mc_f_se);
   const auto [mc_l, mc_l_se] = spread(Method::MonteCarlo, 0, 0, true);
   const auto [qmc_l, qmc_l_se] = spread(Method::Qmc, 0, 0, true);
   EXPECT_LT(qmc_l, 0.5 * mc_l);
@@ -138,7 +143,7 @@ TEST(Study, QmcErrorOnTheMeanIsBelowMonteCarlos) {
 
 TEST(Study, JsonIsByteIdenticalWhateverTheThreadCount) {
   const std::vector<StudyPose> poses = {reference_pose(), {1300.0, 1500.0}, {2100.0, 1900.0}};
-  for (Method method : {Method::MonteCarlo, Method::Qmc}) {
+  for (Method method : {Method::MonteCarlo, Method::Qmc, Method::LatinHypercube}) {
     std::string first;
     for (int threads : {1, 2, 3, 5}) {
       StudyOptions o = options(method, 3000, 5);

@@ -1,7 +1,11 @@
 #include "zbar/tolerance/sampler.hpp"
 
+#include <algorithm>
+#include <numeric>
 #include <stdexcept>
 #include <string>
+
+#include <Random123/conventional/Engine.hpp>
 
 #include <Random123/philox.h>
 #include <Random123/uniform.hpp>
@@ -12,6 +16,7 @@ namespace {
 // Distinct streams under one seed: the samples themselves and each replicate's shift.
 constexpr std::uint64_t kSampleStream = 0x7a6261722d6d63ULL;  // "zbar-mc"
 constexpr std::uint64_t kShiftStream = 0x7a6261722d716dULL;   // "zbar-qm"
+constexpr std::uint64_t kLatinStream = 0x7a6261722d6c68ULL;   // "zbar-lh"
 }  // namespace
 
 void PhiloxSampler::fill(std::uint64_t sample, int dims, double* unit) const {
@@ -44,6 +49,37 @@ void SobolSampler::next(double* unit) {
     // The shifted point's top 53 bits, centred in their cell: never 0, never 1.
     const std::uint64_t x = engine_() ^ shift_[k];
     unit[k] = (static_cast<double>(x >> 11) + 0.5) * 0x1.0p-53;
+  }
+}
+
+}  // namespace zbar::tolerance
+
+namespace zbar::tolerance {
+
+LatinHypercube::LatinHypercube(int dims, std::int64_t points, std::uint64_t seed, int replicate)
+    : dims_(dims), points_(points) {
+  if (points < 1 || points > std::int64_t(UINT32_MAX))
+    throw std::invalid_argument("Latin hypercube point count " + std::to_string(points) + " not in [1, 2^32)");
+  strata_.resize(static_cast<std::size_t>(dims) * static_cast<std::size_t>(points));
+  for (int k = 0; k < dims; ++k) {
+    const auto first = strata_.begin() + static_cast<std::ptrdiff_t>(k) * points;
+    const auto last = first + points;
+    std::iota(first, last, 0u);
+    // Each (replicate, dimension) shuffles with its own Philox key, so designs are
+    // independent and do not depend on the order they are built in.
+    r123::Engine<r123::Philox4x64> engine(r123::Philox4x64::ukey_type{
+        {seed, kLatinStream ^ (static_cast<std::uint64_t>(replicate) << 16) ^ static_cast<std::uint64_t>(k)}});
+    std::shuffle(first, last, engine);
+  }
+}
+
+void LatinHypercube::fill(std::int64_t point, const double* jitter, double* unit) const {
+  const double inv = 1.0 / double(points_);
+  for (int k = 0; k < dims_; ++k) {
+    const std::uint32_t stratum = strata_[static_cast<std::size_t>(k) * static_cast<std::size_t>(points_) +
+                                          static_cast<std::size_t>(point)];
+    // Rounding can carry the top stratum's point to exactly 1, which no inverse CDF takes.
+    unit[k] = std::min((double(stratum) + jitter[k]) * inv, 0x1.fffffffffffffp-1);
   }
 }
 

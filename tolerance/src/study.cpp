@@ -37,6 +37,7 @@ const char* name(Method m) {
   switch (m) {
     case Method::MonteCarlo: return "mc";
     case Method::Qmc: return "qmc";
+    case Method::LatinHypercube: return "lhs";
     case Method::Dlm: return "dlm";
   }
   return "unknown";
@@ -52,10 +53,12 @@ void StudyOptions::validate() const {
   if (samples < 0) bad("samples", samples, "must not be negative");
   if (samples > 1'000'000'000'000LL) bad("samples", samples, "must be at most 10^12");
   if (threads < 0) bad("threads", threads, "must be 0 (all cores) or positive");
-  if (method == Method::Qmc) {
-    if (replicates < 2) bad("replicates", replicates, "QMC needs at least 2 replicates for standard errors");
-    if (samples < replicates) bad("samples", samples, "QMC needs at least one sample per replicate");
+  if (method == Method::Qmc || method == Method::LatinHypercube) {
+    if (replicates < 2) bad("replicates", replicates, "QMC and LHS need at least 2 replicates for standard errors");
+    if (samples < replicates) bad("samples", samples, "QMC and LHS need at least one sample per replicate");
   }
+  if (method == Method::LatinHypercube && samples > kMaxLatinHypercubeSamples)
+    bad("samples", samples, "Latin hypercube designs are held in memory; use at most 1000000 (or mc/qmc)");
   if (plot_samples < 0) bad("plot_samples", plot_samples, "must be zero or positive");
   if (regression_samples < 0) bad("regression_samples", regression_samples, "must be zero or positive");
   if (histogram_bins < 16) bad("histogram_bins", histogram_bins, "must be at least 16");
@@ -116,7 +119,7 @@ struct PlotRow {
 struct Chunk {
   int replicate = 0;
   std::int64_t first = 0, last = 0;  // sample indices [first, last)
-  std::int64_t sobol_first = 0;      // qmc: the Sobol point of sample `first`
+  std::int64_t sobol_first = 0;      // qmc, lhs: the point of sample `first` in its replicate's design
   std::vector<PoseAccumulator> acc;
   std::string csv;
 };
@@ -439,7 +442,7 @@ Quantile quantile_from(const Histogram& h, std::int64_t count, double probabilit
 
 std::vector<Chunk> make_chunks(const StudyOptions& o, int pose_count) {
   std::vector<Chunk> chunks;
-  const int groups = o.method == Method::Qmc ? o.replicates : 1;
+  const int groups = o.method == Method::Qmc || o.method == Method::LatinHypercube ? o.replicates : 1;
   const int per_group_max = std::max(1, kMaxChunks / groups);
   for (int g = 0; g < groups; ++g) {
     const std::int64_t first = o.samples * g / groups, last = o.samples * (g + 1) / groups;
@@ -542,6 +545,11 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
     std::atomic<std::int64_t> done{0};
     std::mutex progress_mutex;
     const PhiloxSampler philox(options.seed);
+    const bool replicated = options.method == Method::Qmc || options.method == Method::LatinHypercube;
+    std::vector<LatinHypercube> designs;
+    if (options.method == Method::LatinHypercube)
+      for (int g = 0; g < options.replicates; ++g)
+        designs.emplace_back(dims, N * (g + 1) / options.replicates - N * g / options.replicates, options.seed, g);
     const Machine& machine = model.machine();
     const double payload = machine.full_scale_payload_kg;
 
@@ -563,8 +571,15 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       for (Vec2& dv : o.dev) dv.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
       std::int64_t since_progress = 0;
       for (std::int64_t i = ch.first; i < ch.last; ++i) {
-        if (sobol) sobol->next(unit.data());
-        else philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
+        if (sobol) {
+          sobol->next(unit.data());
+        } else if (!designs.empty()) {
+          std::array<double, kMaxDimensionCount> jitter;
+          philox.fill(static_cast<std::uint64_t>(i), dims, jitter.data());
+          designs[ch.replicate].fill(ch.sobol_first + (i - ch.first), jitter.data(), unit.data());
+        } else {
+          philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
+        }
         pert.deviations(unit.data(), dev_in.data());
         for (int k = 0; k < pert.input_count(); ++k) {
           x[2 * k] = dev_in[k].x();
@@ -670,7 +685,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
 
     // Fixed-order merge: chunk order depends only on the sample count.
     std::vector<PoseAccumulator> total(poses.size());
-    const int R = options.method == Method::Qmc ? options.replicates : 0;
+    const int R = replicated ? options.replicates : 0;
     std::vector<std::vector<PoseAccumulator>> reps(poses.size(), std::vector<PoseAccumulator>(static_cast<std::size_t>(R)));
     for (const Chunk& ch : chunks)
       for (int p = 0; p < P; ++p) {

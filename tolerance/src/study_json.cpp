@@ -176,7 +176,8 @@ nlohmann::ordered_json to_json(const StudyResult& res) {
     if (res.tolerance.joint_radius_mm[k]) ov[std::string(kJointNames[k])] = *res.tolerance.joint_radius_mm[k];
   t["overrides"] = ov;
   j["tolerance"] = t;
-  if (res.options.method == Method::Qmc) j["replicates"] = res.options.replicates;
+  if (res.options.method == Method::Qmc || res.options.method == Method::LatinHypercube)
+    j["replicates"] = res.options.replicates;
   json poses = json::array();
   for (const PoseResult& r : res.poses) poses.push_back(pose_json(res, r));
   j["poses"] = poses;

@@ -5,8 +5,12 @@
 // pure function of (seed, i), so a run split over any threads, order or shards gives the
 // same samples. QMC uses Sobol points (Boost.Random) with a random digital shift per
 // replicate (drawn from Philox), so that independent replicates give standard errors.
+// Latin hypercube designs stratify every coordinate: replicate r's n points use each of
+// the n strata of each coordinate once, in an order shuffled by a Philox engine, and sit
+// inside their stratum where the sample's own Philox numbers put them.
 
 #include <cstdint>
+#include <vector>
 
 #include <boost/random/sobol.hpp>
 
@@ -35,6 +39,22 @@ class SobolSampler {
   int dims_;
   boost::random::sobol_engine<std::uint64_t, 64> engine_;
   std::uint64_t shift_[64];
+};
+
+// One replicate's Latin hypercube: dims x points stratum indices (4 bytes each), so
+// memory grows with the point count (the study caps it).
+class LatinHypercube {
+ public:
+  LatinHypercube(int dims, std::int64_t points, std::uint64_t seed, int replicate);
+  // The unit numbers of point `point` of this design; `jitter` (dims numbers in (0, 1))
+  // places it inside its strata.
+  void fill(std::int64_t point, const double* jitter, double* unit) const;
+  std::int64_t points() const { return points_; }
+
+ private:
+  int dims_;
+  std::int64_t points_;
+  std::vector<std::uint32_t> strata_;  // dimension k's permutation at [k * points, (k + 1) * points)
 };
 
 }  // namespace zbar::tolerance

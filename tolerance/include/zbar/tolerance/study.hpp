@@ -24,15 +24,17 @@
 
 namespace zbar::tolerance {
 
-enum class Method { MonteCarlo, Qmc, Dlm };
-const char* name(Method m);  // "mc", "qmc", "dlm"
+enum class Method { MonteCarlo, Qmc, LatinHypercube, Dlm };
+const char* name(Method m);  // "mc", "qmc", "lhs", "dlm"
+// Latin hypercube designs are held in memory (4 bytes per coordinate per sample).
+inline constexpr std::int64_t kMaxLatinHypercubeSamples = 1'000'000;
 
 struct StudyOptions {
   Method method = Method::MonteCarlo;
-  std::int64_t samples = 10000;  // all replicates together for qmc
+  std::int64_t samples = 10000;  // all replicates together for qmc and lhs
   std::uint64_t seed = 1;
   int threads = 0;               // 0: all cores
-  int replicates = 16;           // qmc only: independent shifts, for standard errors
+  int replicates = 16;           // qmc and lhs: independent designs, for standard errors
   bool truncated = false;        // normal only: condition the normal on its zone
   int plot_samples = 2000;       // per pose: the first K samples' outputs kept for plots
   // Regression contributions use the samples with index below this (bounds the hot-path
