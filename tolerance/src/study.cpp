@@ -119,7 +119,7 @@ struct PlotRow {
 struct Chunk {
   int replicate = 0;
   std::int64_t first = 0, last = 0;  // sample indices [first, last)
-  std::int64_t sobol_first = 0;      // qmc, lhs: the point of sample `first` in its replicate's design
+  std::int64_t design_offset = 0;      // qmc, lhs: the point of sample `first` in its replicate's design
   std::vector<PoseAccumulator> acc;
   std::string csv;
 };
@@ -453,7 +453,7 @@ std::vector<Chunk> make_chunks(const StudyOptions& o, int pose_count) {
       ch.replicate = g;
       ch.first = first + len * k / c;
       ch.last = first + len * (k + 1) / c;
-      ch.sobol_first = ch.first - first;
+      ch.design_offset = ch.first - first;
       ch.acc.resize(static_cast<std::size_t>(pose_count));
       chunks.push_back(std::move(ch));
     }
@@ -558,7 +558,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       std::optional<SobolSampler> sobol;
       if (options.method == Method::Qmc) {
         sobol.emplace(dims, options.seed, ch.replicate);
-        sobol->start(static_cast<std::uint64_t>(ch.sobol_first));
+        sobol->start(static_cast<std::uint64_t>(ch.design_offset));
       }
       std::array<double, kMaxDimensionCount> unit{};
       std::array<Vec2, kMaxInputCount> dev_in{};
@@ -576,7 +576,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         } else if (!designs.empty()) {
           std::array<double, kMaxDimensionCount> jitter;
           philox.fill(static_cast<std::uint64_t>(i), dims, jitter.data());
-          designs[ch.replicate].fill(ch.sobol_first + (i - ch.first), jitter.data(), unit.data());
+          designs[ch.replicate].fill(ch.design_offset + (i - ch.first), jitter.data(), unit.data());
         } else {
           philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
         }
