@@ -232,7 +232,8 @@ int run_study(const StudyArgs& a) {
       std::fprintf(stderr, "zbar study: warning: grid pose boom_cyl_mm=%.3f, bucket_cyl_mm=%.3f left out: %s\n",
                    r.pose.boom_cyl_mm, r.pose.bucket_cyl_mm, describe(r.nominal_status));
 
-  reports::write_file_atomically(a.json_path, reports::to_json_text(tolerance::to_json(res)));
+  // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
+  reports::write_file_atomically(a.json_path, reports::to_json_text(tolerance::to_json(res), a.plot_samples > 0 ? -1 : 2));
   if (!a.csv_path.empty()) reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
   if (!a.dump_path.empty()) reports::write_file_atomically(a.dump_path, res.samples_csv);
 

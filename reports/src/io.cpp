@@ -47,9 +47,9 @@ void check(const nlohmann::ordered_json& j, const std::string& where) {
 
 void require_finite(const nlohmann::ordered_json& j) { check(j, ""); }
 
-std::string to_json_text(const nlohmann::ordered_json& j) {
+std::string to_json_text(const nlohmann::ordered_json& j, int indent) {
   require_finite(j);
-  return j.dump(2) + "\n";
+  return j.dump(indent) + "\n";
 }
 
 }  // namespace zbar::reports

@@ -19,7 +19,9 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
 void require_finite(const nlohmann::ordered_json& j);
 
 // Output keeps insertion order (ordered_json) so that files read in the documented order.
-// require_finite, then dump with two-space indent and a trailing newline.
-std::string to_json_text(const nlohmann::ordered_json& j);
+// require_finite, then dump with a trailing newline: indented by `indent` spaces, or on one
+// line when indent < 0 (large sample-bearing files, where indenting puts every number on a
+// line of its own and more than doubles the size).
+std::string to_json_text(const nlohmann::ordered_json& j, int indent = 2);
 
 }  // namespace zbar::reports
