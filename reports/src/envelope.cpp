@@ -8,6 +8,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/convex_hull_2.h>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace zbar::reports {
 

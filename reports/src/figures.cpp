@@ -24,6 +24,9 @@ void FigureOptions::validate() const {
     throw std::invalid_argument("figure options: height_px " + std::to_string(height_px) + " is outside 200..6000");
 }
 
+int Plot::width_px(const FigureOptions& o) const { return static_cast<int>(std::lround(o.width_px * relative_width)); }
+int Plot::height_px(const FigureOptions& o) const { return static_cast<int>(std::lround(o.height_px * relative_height)); }
+
 std::vector<std::string> FigureOptions::extensions() const {
   std::vector<std::string> e;
   if (png) e.emplace_back(".png");
@@ -83,6 +86,9 @@ namespace {
 
 std::mutex plplot_mutex;
 std::string plplot_abort_message;
+// Several panels on one page: smaller text and no legends (the caption explains the colours).
+bool compact_panels = false;
+double text_scale() { return compact_panels ? 0.75 : 0.85; }
 
 void on_plplot_abort(PLCHAR_VECTOR message) {
   if (plplot_abort_message.empty()) plplot_abort_message = message ? message : "unknown PLplot error";
@@ -145,7 +151,10 @@ struct Range {
 
 // The viewport of the current subpage, leaving room for the labels and, on the right,
 // for a legend or colour bar when asked.
-void standard_viewport(bool room_on_right) { plvpor(0.13, room_on_right ? 0.74 : 0.95, 0.12, 0.90); }
+void standard_viewport(bool room_on_right) {
+  plschr(0.0, text_scale());
+  plvpor(compact_panels ? 0.20 : 0.12, room_on_right && !compact_panels ? 0.70 : 0.95, 0.14, compact_panels ? 0.88 : 0.91);
+}
 
 // Widens the smaller of the two ranges so that one unit is as long on both axes in the
 // current viewport.
@@ -170,10 +179,13 @@ void make_equal_aspect(Range& x, Range& y) {
 }
 
 void frame_and_labels(const std::string& x_label, const std::string& y_label, const std::string& title) {
+  plwidth(0.5);
+  pllsty(1);
+  plcol0(pl_color(Color::LightGrey));
+  plbox("g", 0.0, 0, "g", 0.0, 0);
   plcol0(pl_color(Color::Black));
   plwidth(1.0);
-  pllsty(1);
-  plbox("bcnstg", 0.0, 0, "bcnstvg", 0.0, 0);
+  plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
   pllab(pl_text(x_label).c_str(), pl_text(y_label).c_str(), pl_text(title).c_str());
 }
 
@@ -186,7 +198,7 @@ struct LegendEntry {
 };
 
 void draw_legend(const std::vector<LegendEntry>& entries) {
-  if (entries.empty()) return;
+  if (entries.empty() || compact_panels) return;
   const int n = static_cast<int>(entries.size());
   std::vector<PLINT> opt(n), text_colors(n), line_colors(n), line_styles(n), symbol_colors(n), symbol_numbers(n),
       box_colors(n, 0), box_patterns(n, 0);
@@ -208,13 +220,12 @@ void draw_legend(const std::vector<LegendEntry>& entries) {
     symbol_ptrs[i] = symbols[i].c_str();
   }
   PLFLT w, h;
-  plschr(0.0, 0.8);
-  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_OUTSIDE | PL_POSITION_RIGHT | PL_POSITION_TOP,
-           0.02, 0.0, 0.05, 0, pl_color(Color::Black), 1, 0, 0, n, opt.data(), 0.8, 1.0, 1.8, 0.0, text_colors.data(),
+  plschr(0.0, 0.75 * text_scale());
+  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_OUTSIDE | PL_POSITION_RIGHT, 0.02, 0.0, 0.05, 0, pl_color(Color::Black), 1, 0, 0, n, opt.data(), 0.8, 1.0, 1.8, 0.0, text_colors.data(),
            text_ptrs.data(), box_colors.data(), box_patterns.data(), box_scales.data(), box_line_widths.data(),
            line_colors.data(), line_styles.data(), line_widths.data(), symbol_colors.data(), symbol_scales.data(),
            symbol_numbers.data(), symbol_ptrs.data());
-  plschr(0.0, 1.0);
+  plschr(0.0, text_scale());
 }
 
 void draw_curve(const Curve& c) {
@@ -287,12 +298,12 @@ void draw(const XYPlot& p) {
   }
   plssym(0.0, 1.0);
   for (const Curve& c : p.curves) draw_curve(c);
-  plschr(0.0, 0.8);
+  plschr(0.0, 0.8 * text_scale());
   for (const Label& l : p.labels) {
     plcol0(pl_color(l.color));
     plptex(l.x, l.y, 1.0, 0.0, l.justification, pl_text(l.text).c_str());
   }
-  plschr(0.0, 1.0);
+  plschr(0.0, text_scale());
   frame_and_labels(p.x_label, p.y_label, p.title);
   draw_legend(legend);
 }
@@ -373,14 +384,17 @@ void draw(const Histogram& h) {
 // Category names under the axis, written vertically so that long bore names fit.
 void category_labels(const std::vector<std::string>& categories) {
   plcol0(pl_color(Color::Black));
-  plschr(0.0, 0.7);
+  plschr(0.0, 0.8 * text_scale());
   const auto n = static_cast<double>(categories.size());
   for (size_t i = 0; i < categories.size(); ++i)
     plmtex("bv", 0.6, (static_cast<double>(i) + 0.5) / n, 1.0, pl_text(categories[i]).c_str());
-  plschr(0.0, 1.0);
+  plschr(0.0, text_scale());
 }
 
-void categorical_viewport(bool room_on_right) { plvpor(0.12, room_on_right ? 0.74 : 0.88, 0.30, 0.90); }
+void categorical_viewport(bool room_on_right) {
+  plschr(0.0, text_scale());
+  plvpor(compact_panels ? 0.20 : 0.12, room_on_right && !compact_panels ? 0.70 : 0.88, 0.26, 0.91);
+}
 
 void draw(const BarChart& c) {
   const size_t n = c.categories.size();
@@ -394,8 +408,9 @@ void draw(const BarChart& c) {
     require_finite(s.values, "a bar series");
     for (double v : s.values) yr.add(v);
   }
+  const bool all_positive = yr.lo >= 0.0;
   yr.pad(0.05);
-  if (yr.lo > 0.0 || std::abs(yr.lo) < 1e-300) yr.lo = std::min(0.0, yr.lo);
+  if (all_positive) yr.lo = 0.0;
   std::vector<LegendEntry> legend;
   if (c.series.size() > 1)
     for (const BarSeries& s : c.series) legend.push_back({s.label, s.color, true, false, 1.0});
@@ -416,9 +431,12 @@ void draw(const BarChart& c) {
       plline(4, bx, by);
     }
   }
+  plcol0(pl_color(Color::LightGrey));
+  plwidth(0.5);
+  plbox("", 0.0, 0, "g", 0.0, 0);
   plcol0(pl_color(Color::Black));
   plwidth(1.0);
-  plbox("bc", 0.0, 0, "bnstvg", 0.0, 0);
+  plbox("bc", 0.0, 0, "bnstv", 0.0, 0);
   category_labels(c.categories);
   pllab("", pl_text(c.y_label).c_str(), pl_text(c.title).c_str());
   if (c.cumulative_percent) {
@@ -481,8 +499,12 @@ void draw(const ErrorBarChart& c) {
   plssym(0.0, 1.0);
   plpoin(static_cast<PLINT>(n), x.data(), c.values.data(), 17);
   plwidth(1.0);
+  plcol0(pl_color(Color::LightGrey));
+  plwidth(0.5);
+  plbox("", 0.0, 0, "g", 0.0, 0);
+  plwidth(1.0);
   plcol0(pl_color(Color::Black));
-  plbox("bc", 0.0, 0, "bnstvg", 0.0, 0);
+  plbox("bc", 0.0, 0, "bnstv", 0.0, 0);
   category_labels(c.categories);
   pllab("", pl_text(c.y_label).c_str(), pl_text(c.title).c_str());
   draw_legend(legend);
@@ -535,7 +557,7 @@ void draw(const HeatMap& m) {
   pladv(0);
   standard_viewport(true);
   plwind(xe.front(), xe.back(), ye.front(), ye.back());
-  plschr(0.0, 0.7);
+  plschr(0.0, 0.8 * text_scale());
   for (size_t r = 0; r < m.y.size(); ++r) {
     for (size_t c = 0; c < m.x.size(); ++c) {
       const double v = m.z[r][c];
@@ -551,7 +573,7 @@ void draw(const HeatMap& m) {
       }
     }
   }
-  plschr(0.0, 1.0);
+  plschr(0.0, text_scale());
   plcol0(pl_color(Color::Black));
   plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
   pllab(pl_text(m.x_label).c_str(), pl_text(m.y_label).c_str(), pl_text(m.title).c_str());
@@ -566,10 +588,10 @@ void draw(const HeatMap& m) {
   const char* axis_opts[] = {"bcvtm"};
   const PLFLT ticks[] = {0.0};
   const PLINT sub_ticks[] = {0};
-  plschr(0.0, 0.8);
+  plschr(0.0, 0.8 * text_scale());
   plcolorbar(&w, &h, PL_COLORBAR_GRADIENT | PL_COLORBAR_SHADE_LABEL, PL_POSITION_OUTSIDE | PL_POSITION_RIGHT, 0.04, 0.0, 0.04,
              0.8, 0, 1, 1, 0.0, 0.0, 0, 0.0, 1, label_opts, labels, 1, axis_opts, ticks, sub_ticks, n_values, values);
-  plschr(0.0, 1.0);
+  plschr(0.0, text_scale());
 }
 
 void draw_panel(const Panel& p) {
@@ -579,15 +601,18 @@ void draw_panel(const Panel& p) {
 // A fresh PLplot stream on `device` writing to `file`; ended (and freed) by the destructor.
 class Stream {
  public:
-  Stream(const char* device, const std::filesystem::path& file, const FigureOptions& o, int columns, int rows) {
+  Stream(const char* device, const std::filesystem::path& file, int width_px, int height_px, int columns, int rows) {
     plmkstrm(&id_);
     plsdev(device);
     plsfnam(file.c_str());
-    plspage(0.0, 0.0, o.width_px, o.height_px, 0, 0);
+    plspage(0.0, 0.0, width_px, height_px, 0, 0);
     set_palette();
     plssub(columns, rows);
     plinit();
     plfontld(1);
+    // Plain numbers on the axes up to 7 digits, never "(x10^3)".
+    plsxax(7, 0);
+    plsyax(7, 0);
   }
   ~Stream() {
     plsstrm(id_);
@@ -607,6 +632,9 @@ std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::file
   namespace fs = std::filesystem;
   options.validate();
   if (plot.panels.empty()) throw std::invalid_argument("plot " + stem.string() + " has no panels");
+  if (!(plot.relative_width >= 0.25 && plot.relative_width <= 4.0) || !(plot.relative_height >= 0.25 && plot.relative_height <= 4.0))
+    throw std::invalid_argument("plot " + stem.string() + ": relative size " + std::to_string(plot.relative_width) + " x " +
+                                std::to_string(plot.relative_height) + " is outside 0.25..4");
   if (plot.columns < 1) throw std::invalid_argument("plot " + stem.string() + ": columns " + std::to_string(plot.columns) + " must be positive");
   const int columns = std::min<int>(plot.columns, static_cast<int>(plot.panels.size()));
   const int rows = (static_cast<int>(plot.panels.size()) + columns - 1) / columns;
@@ -617,13 +645,18 @@ std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::file
   static const std::pair<const char*, const char*> devices[] = {{".png", "pngcairo"}, {".svg", "svgcairo"}, {".pdf", "pdfcairo"}};
   std::vector<fs::path> written;
   std::lock_guard lock(plplot_mutex);
+  compact_panels = plot.panels.size() > 1;
   plsabort(on_plplot_abort);
   for (const std::string& ext : options.extensions()) {
     const char* device = nullptr;
     for (const auto& [e, d] : devices)
       if (ext == e) device = d;
     const fs::path target = fs::path(stem.string() + ext);
-    const fs::path tmp = dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()));
+    std::string tmp_name(".");
+    tmp_name += target.filename().string();
+    tmp_name += ".tmp.";
+    tmp_name += std::to_string(::getpid());
+    const fs::path tmp = dir / tmp_name;
     // PLplot exits the process when it cannot open its file, so make sure it can.
     {
       std::ofstream probe(tmp, std::ios::binary | std::ios::trunc);
@@ -631,7 +664,7 @@ std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::file
     }
     plplot_abort_message.clear();
     try {
-      Stream stream(device, tmp, options, columns, rows);
+      Stream stream(device, tmp, plot.width_px(options), plot.height_px(options), columns, rows);
       for (const Panel& p : plot.panels) draw_panel(p);
     } catch (...) {
       fs::remove(tmp, ec);

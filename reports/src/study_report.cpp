@@ -9,6 +9,7 @@
 #include <set>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 #include "zbar/kinematics/pose.hpp"
 #include "zbar/kinematics/topology.hpp"
@@ -564,9 +565,9 @@ XYPlot joint_panel(const JointStats& j, size_t max_points) {
       pts.x.push_back(j.samples->dx[i]);
       pts.y.push_back(j.samples->dy[i]);
     }
-    pts.label = "samples (" + std::to_string(pts.x.size()) + " shown)";
+    pts.label = std::to_string(pts.x.size()) + " samples";
     pts.color = Color::Grey;
-    pts.size = 0.35;
+    pts.size = 0.5;
     p.points.push_back(std::move(pts));
     const std::vector<Eigen::Vector2d> hull = convex_hull(j.samples->dx, j.samples->dy);
     if (hull.size() >= 3) {
@@ -578,7 +579,7 @@ XYPlot joint_panel(const JointStats& j, size_t max_points) {
       h.closed = true;
       h.color = Color::Green;
       h.width = 1.5;
-      h.label = "convex hull of all " + std::to_string(j.samples->dx.size());
+      h.label = "hull of all " + std::to_string(j.samples->dx.size());
       p.curves.push_back(std::move(h));
     }
   }
@@ -689,7 +690,7 @@ LinkageFigure linkage_figure(const Model& model, const PoseStats& pose, const St
     }
     c.color = joints.size() >= 3 ? Color::Black : fill;
     if (joints.size() >= 3) c.width = 1.0;
-    c.label = label;
+    (void)label;  // bodies are named by their pins; the legend keeps to what needs a key
     p.curves.push_back(std::move(c));
   };
   polygon({Joint::A, Joint::B, Joint::C}, Color::LightGrey, "frame");
@@ -706,8 +707,8 @@ LinkageFigure linkage_figure(const Model& model, const PoseStats& pose, const St
     c.label = label;
     p.curves.push_back(std::move(c));
   };
-  cylinder(Joint::B, Joint::D, "boom cylinder");
-  cylinder(Joint::C, Joint::H, "bucket cylinder");
+  cylinder(Joint::B, Joint::D, "cylinders");
+  cylinder(Joint::C, Joint::H, "");
 
   double extent = 0.0;
   for (const auto& q : d.joints)
@@ -733,12 +734,13 @@ LinkageFigure linkage_figure(const Model& model, const PoseStats& pose, const St
     pin.width = 1.0;
     p.curves.push_back(std::move(pin));
     p.curves.push_back(outline_curve(c + out.magnification * j.mean_offset, j.e9973,
-                                     first_ellipse ? "99.73 % ellipse × " + sig(out.magnification, 3) : "", Color::Red, false,
+                                     first_ellipse ? "99.73 % × " + sig(out.magnification, 3) : "", Color::Red, false,
                                      out.magnification));
     first_ellipse = false;
     p.labels.push_back({c.x() + 1.6 * pin_radius, c.y() + 1.6 * pin_radius, j.name, Color::Black, 0.0});
   }
   p.points.push_back(std::move(pins));
+  p.title += " (ellipses × " + sig(out.magnification, 3) + ")";
   out.plot.panels.emplace_back(std::move(p));
   return out;
 }
@@ -849,13 +851,15 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
     if (!j.samples || j.samples->dx.size() < 2) continue;
     Plot plot;
     plot.columns = 3;
+    plot.relative_width = 1.8;
+    plot.relative_height = 0.75;
     plot.panels.emplace_back(radial_panel(j));
     plot.panels.emplace_back(marginal_panel(j, 0));
     plot.panels.emplace_back(marginal_panel(j, 1));
     prob.blocks.emplace_back(Figure{stem + "-probability-" + j.name,
                                     "Joint " + j.name +
-                                        ": radial deviation and the x and y marginals, with the normal fitted by the study's mean and "
-                                        "covariance drawn over the histogram.",
+                                        ": histograms of the radial deviation and of the x and y marginals, with the normal fitted by the study's "
+                                        "mean and covariance in red (for the radius, the distribution of |Δ| it implies).",
                                     std::move(plot)});
   }
   if (prob.blocks.empty()) prob.blocks.emplace_back(Paragraph{"The study holds no samples for plotting at this pose (no plot_samples block)."});
@@ -870,18 +874,20 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
       Plot plot;
       plot.panels.emplace_back(scalar_histogram("Lift capacity", "lift capacity (kg)", p.lift_samples, optional_number(*p.lift, "mean"),
                                                 optional_number(*p.lift, "std"), optional_number(*p.lift, "nominal")));
-      loads.blocks.emplace_back(Figure{stem + "-lift-capacity", "Lift capacity of the stored samples with the fitted normal.", std::move(plot)});
+      loads.blocks.emplace_back(Figure{stem + "-lift-capacity", "Lift capacity of the stored samples: histogram, fitted normal in red, nominal dashed.", std::move(plot)});
     }
   }
   if (!p.forces.empty()) {
     loads.blocks.emplace_back(scalar_table("Cylinder forces at full-scale payload", p.forces, 1, "N"));
     Plot plot;
     plot.columns = 2;
+    plot.relative_width = 1.6;
+    plot.relative_height = 0.8;
     for (const ScalarStats& f : p.forces)
       if (f.samples.size() >= 2)
         plot.panels.emplace_back(scalar_histogram(f.name + " cylinder force", f.name + " cylinder force (N)", f.samples, f.mean, f.std, f.nominal));
     if (!plot.panels.empty())
-      loads.blocks.emplace_back(Figure{stem + "-cylinder-forces", "Cylinder forces of the stored samples with the fitted normal.", std::move(plot)});
+      loads.blocks.emplace_back(Figure{stem + "-cylinder-forces", "Cylinder forces of the stored samples at full-scale payload: histogram, fitted normal in red, nominal dashed.", std::move(plot)});
   }
   if (!loads.blocks.empty()) s.subsections.push_back(std::move(loads));
 
@@ -892,14 +898,21 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
     links.blocks.emplace_back(scalar_table("Intra-body bore distances", p.links, 3, "mm"));
     Plot plot;
     plot.columns = 4;
+    plot.relative_width = 1.8;
+    plot.relative_height = 1.8;
     for (const ScalarStats& l : p.links)
-      if (l.samples.size() >= 2) {
-        Histogram h = scalar_histogram(l.name, l.name + " (mm)", l.samples, l.mean, l.std, l.nominal);
+      if (l.samples.size() >= 2 && l.nominal) {
+        // Deviations, so that the axis reads in tenths of a mm rather than in repeated thousands.
+        std::vector<double> dev(l.samples);
+        for (double& v : dev) v -= *l.nominal;
+        std::optional<double> mean_dev;
+        if (l.mean) mean_dev = *l.mean - *l.nominal;
+        Histogram h = scalar_histogram(l.name + " (" + fixed(*l.nominal, 1) + " mm)", "Δ length (mm)", dev, mean_dev, l.std, 0.0);
         h.y_label = "density (1/mm)";
         plot.panels.emplace_back(std::move(h));
       }
     if (!plot.panels.empty())
-      links.blocks.emplace_back(Figure{stem + "-link-lengths", "Every intra-body bore distance of the stored samples with the fitted normal.", std::move(plot)});
+      links.blocks.emplace_back(Figure{stem + "-link-lengths", "Every intra-body bore distance of the stored samples, as the deviation from its nominal (in the panel title): histogram, fitted normal in red, nominal dashed.", std::move(plot)});
     s.subsections.push_back(std::move(links));
   }
 

@@ -117,9 +117,16 @@ struct HeatMap {
 using Panel = std::variant<XYPlot, Histogram, BarChart, ErrorBarChart, HeatMap>;
 
 // One figure: panels in a grid, row by row.
+// Several panels get smaller text and no legends, so captions should name the colours.
 struct Plot {
   std::vector<Panel> panels;
   int columns = 1;
+  // The page size relative to FigureOptions' (0.25..4), for wide rows of panels.
+  double relative_width = 1.0;
+  double relative_height = 1.0;
+
+  int width_px(const FigureOptions& o) const;
+  int height_px(const FigureOptions& o) const;
 };
 
 // Writes stem + each enabled extension; every file goes to a temporary name in the same

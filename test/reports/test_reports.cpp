@@ -1,0 +1,460 @@
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+#include <libxml/parser.h>
+#include <libxml/tree.h>
+#include <libxml/xpath.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "synthetic_study.hpp"
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/envelope.hpp"
+#include "zbar/reports/figures.hpp"
+#include "zbar/reports/io.hpp"
+#include "zbar/reports/page.hpp"
+#include "zbar/reports/study_report.hpp"
+
+namespace fs = std::filesystem;
+using namespace zbar;
+using namespace zbar::reports;
+using json = nlohmann::ordered_json;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("zbar-test-reports-" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// PNG signature, then the IHDR chunk with width and height (big-endian).
+void expect_png(const fs::path& p, int width, int height) {
+  const std::string b = read_all(p);
+  ASSERT_GE(b.size(), 33u) << p;
+  EXPECT_EQ(b.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << p;
+  EXPECT_EQ(b.substr(12, 4), "IHDR") << p;
+  auto be32 = [&](size_t at) {
+    return (static_cast<unsigned char>(b[at]) << 24) | (static_cast<unsigned char>(b[at + 1]) << 16) |
+           (static_cast<unsigned char>(b[at + 2]) << 8) | static_cast<unsigned char>(b[at + 3]);
+  };
+  EXPECT_EQ(be32(16), static_cast<unsigned>(width)) << p;
+  EXPECT_EQ(be32(20), static_cast<unsigned>(height)) << p;
+}
+
+struct XmlDoc {
+  xmlDocPtr doc = nullptr;
+  explicit XmlDoc(const std::string& text) {
+    doc = xmlReadMemory(text.data(), static_cast<int>(text.size()), "in-memory.xml", nullptr, XML_PARSE_NONET);
+  }
+  ~XmlDoc() {
+    if (doc) xmlFreeDoc(doc);
+  }
+  std::string root_name() const {
+    const xmlNode* r = xmlDocGetRootElement(doc);
+    return r ? reinterpret_cast<const char*>(r->name) : "";
+  }
+  std::vector<std::string> values(const char* xpath) const {
+    std::vector<std::string> out;
+    xmlXPathContextPtr ctx = xmlXPathNewContext(doc);
+    xmlXPathObjectPtr obj = xmlXPathEvalExpression(reinterpret_cast<const xmlChar*>(xpath), ctx);
+    if (obj && obj->nodesetval)
+      for (int i = 0; i < obj->nodesetval->nodeNr; ++i) {
+        xmlChar* v = xmlNodeGetContent(obj->nodesetval->nodeTab[i]);
+        out.emplace_back(reinterpret_cast<const char*>(v));
+        xmlFree(v);
+      }
+    xmlXPathFreeObject(obj);
+    xmlXPathFreeContext(ctx);
+    return out;
+  }
+};
+
+void expect_svg(const fs::path& p) {
+  const XmlDoc d(read_all(p));
+  ASSERT_NE(d.doc, nullptr) << p << " does not parse as XML";
+  EXPECT_EQ(d.root_name(), "svg") << p;
+}
+
+void expect_pdf(const fs::path& p) {
+  const std::string b = read_all(p);
+  ASSERT_GE(b.size(), 100u) << p;
+  EXPECT_EQ(b.substr(0, 5), "%PDF-") << p;
+  EXPECT_NE(b.find("%%EOF"), std::string::npos) << p;
+}
+
+void expect_figure_files(const fs::path& stem, const FigureOptions& o) {
+  if (o.png) expect_png(stem.string() + ".png", o.width_px, o.height_px);
+  if (o.svg) expect_svg(stem.string() + ".svg");
+  if (o.pdf) expect_pdf(stem.string() + ".pdf");
+}
+
+// Parses the page as XML and checks that every relative link and image resolves to a
+// file beside it and every #fragment to an element id.
+void expect_page_links_resolve(const fs::path& dir) {
+  const XmlDoc d(read_all(dir / "index.html"));
+  ASSERT_NE(d.doc, nullptr) << "index.html does not parse as XML";
+  EXPECT_EQ(d.root_name(), "html");
+  const std::vector<std::string> ids = d.values("//@id");
+  const std::set<std::string> id_set(ids.begin(), ids.end());
+  EXPECT_EQ(id_set.size(), ids.size()) << "duplicate id";
+  std::vector<std::string> links = d.values("//@href");
+  for (const std::string& s : d.values("//@src")) links.push_back(s);
+  EXPECT_FALSE(links.empty());
+  for (const std::string& l : links) {
+    ASSERT_EQ(l.find("://"), std::string::npos) << "external link " << l;
+    if (l.rfind("#", 0) == 0) {
+      EXPECT_TRUE(id_set.count(l.substr(1))) << "anchor " << l;
+    } else {
+      EXPECT_TRUE(fs::is_regular_file(dir / l)) << "missing file " << l;
+    }
+  }
+}
+
+const Model& reference_model() {
+  static const Model m = default_model();
+  return m;
+}
+
+const json& reference_study() {
+  static const json s = test::synthetic_study(reference_model());
+  return s;
+}
+
+}  // namespace
+
+// ---- envelope ----
+
+TEST(Envelope, EllipseOfADiagonalCovarianceHasTheChiSquareRadius) {
+  Eigen::Matrix2d cov;
+  cov << 4.0, 0.0, 0.0, 1.0;
+  const Ellipse e = ellipse_from_covariance(cov, 0.95);
+  const double k = std::sqrt(-2.0 * std::log(0.05));  // 2.4477
+  EXPECT_NEAR(e.a, 2.0 * k, 1e-12);
+  EXPECT_NEAR(e.b, k, 1e-12);
+  EXPECT_NEAR(e.angle_deg, 0.0, 1e-9);
+}
+
+TEST(Envelope, EllipseFollowsARotatedCovariance) {
+  const double t = 30.0 * std::numbers::pi / 180.0;
+  Eigen::Matrix2d R;
+  R << std::cos(t), -std::sin(t), std::sin(t), std::cos(t);
+  const Eigen::Matrix2d cov = R * Eigen::Vector2d(9.0, 0.25).asDiagonal() * R.transpose();
+  const Ellipse e = ellipse_from_covariance(cov, 0.9973);
+  const double k = std::sqrt(-2.0 * std::log(1.0 - 0.9973));
+  EXPECT_NEAR(e.a, 3.0 * k, 1e-9);
+  EXPECT_NEAR(e.b, 0.5 * k, 1e-9);
+  EXPECT_NEAR(e.angle_deg, 30.0, 1e-9);
+  // The outline satisfies x^T cov^-1 x = k^2.
+  for (const Eigen::Vector2d& q : ellipse_outline(Eigen::Vector2d::Zero(), e, 36))
+    EXPECT_NEAR(q.dot(cov.inverse() * q), k * k, 1e-9);
+}
+
+TEST(Envelope, EllipseRejectsBadInput) {
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Identity();
+  EXPECT_THROW(ellipse_from_covariance(cov, 1.0), std::invalid_argument);
+  cov(0, 1) = 0.5;
+  EXPECT_THROW(ellipse_from_covariance(cov, 0.95), std::invalid_argument);  // not symmetric
+  cov << 1.0, 2.0, 2.0, 1.0;
+  EXPECT_THROW(ellipse_from_covariance(cov, 0.95), std::invalid_argument);  // indefinite
+}
+
+TEST(Envelope, ConvexHullKeepsOnlyTheCorners) {
+  std::vector<double> x{0, 1, 1, 0, 0.5, 0.2, 0.5}, y{0, 0, 1, 1, 0.5, 0.7, 0.0};
+  const auto hull = convex_hull(x, y);
+  ASSERT_EQ(hull.size(), 4u);
+  double area = 0.0;  // shoelace: counter-clockwise gives +1
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const auto& a = hull[i];
+    const auto& b = hull[(i + 1) % hull.size()];
+    area += 0.5 * (a.x() * b.y() - b.x() * a.y());
+  }
+  EXPECT_NEAR(area, 1.0, 1e-12);
+}
+
+TEST(Envelope, RadialDensityIsRayleighWhenIsotropicAndIntegratesToOne) {
+  const double s = 0.3;
+  const Eigen::Matrix2d cov = s * s * Eigen::Matrix2d::Identity();
+  for (double r : {0.1, 0.3, 0.7})
+    EXPECT_NEAR(radial_density(Eigen::Vector2d::Zero(), cov, r), r / (s * s) * std::exp(-r * r / (2 * s * s)), 1e-12);
+  Eigen::Matrix2d c2;
+  c2 << 0.5, 0.2, 0.2, 0.1;
+  double integral = 0.0;
+  const double h = 1e-3;
+  for (double r = 0.5 * h; r < 6.0; r += h) integral += radial_density(Eigen::Vector2d(0.3, -0.2), c2, r) * h;
+  EXPECT_NEAR(integral, 1.0, 1e-6);
+}
+
+// ---- figures ----
+
+TEST(Figures, EveryPanelKindRendersToValidPngSvgAndPdf) {
+  const fs::path dir = fresh_dir("panels");
+  FigureOptions o;
+  o.width_px = 640;
+  o.height_px = 480;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  XYPlot xy;
+  xy.title = "scatter";
+  xy.x_label = "x (mm)";
+  xy.y_label = "y (mm)";
+  xy.equal_aspect = true;
+  Points pts;
+  for (int i = 0; i < 500; ++i) {
+    pts.x.push_back(n(rng));
+    pts.y.push_back(0.3 * n(rng));
+  }
+  pts.label = "samples";
+  xy.points.push_back(pts);
+  Histogram h;
+  h.title = "histogram";
+  h.x_label = "x (mm)";
+  h.y_label = "density (1/mm)";
+  h.values = pts.x;
+  h.overlays.push_back(normal_density_curve(0.0, 1.0, -4.0, 4.0, "N(0,1)"));
+  h.marker = 0.0;
+  h.marker_label = "nominal";
+  const BarChart bars = pareto_chart("pareto", {{"boom:F", 0.5}, {"frame:A", 0.3}, {"bucket:I", 0.15}, {"bell_crank:G", 0.05}}, 3);
+  ASSERT_EQ(bars.categories.size(), 4u);  // three and "other"
+  EXPECT_EQ(bars.categories.back(), "other");
+  ErrorBarChart eb{"shifts", "shift (mm)", {"boom:A-F", "boom:A-D"}, {0.5, -0.2}, {0.1, 0.3}, "calibrated ± 2σ", 0.0};
+  HeatMap hm{"map", "boom (mm)", "bucket (mm)", "σ (kg)", {1.0, 2.0, 3.0}, {10.0, 20.0},
+             {{1.0, 2.0, std::numeric_limits<double>::quiet_NaN()}, {3.0, 4.0, 5.0}}, true, 3};
+  int k = 0;
+  for (const Panel& p : std::vector<Panel>{xy, h, bars, eb, hm}) {
+    Plot plot;
+    plot.panels.push_back(p);
+    const fs::path stem = dir / ("panel" + std::to_string(k++));
+    const auto files = render_plot(plot, stem, o);
+    EXPECT_EQ(files.size(), 3u);
+    expect_figure_files(stem, o);
+  }
+  Plot grid;
+  grid.columns = 2;
+  grid.panels = {xy, h, bars};
+  render_plot(grid, dir / "grid", o);
+  expect_figure_files(dir / "grid", o);
+  // Nothing but the figures: no temporary left behind.
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+}
+
+TEST(Figures, BadDataIsRefusedAndLeavesNoFile) {
+  const fs::path dir = fresh_dir("bad");
+  XYPlot xy;
+  xy.points.push_back(Points{{0.0, std::nan("")}, {1.0, 2.0}, "", Color::Grey, 0.5});
+  Plot plot;
+  plot.panels.push_back(xy);
+  EXPECT_THROW(render_plot(plot, dir / "nan", FigureOptions{}), std::invalid_argument);
+  EXPECT_TRUE(fs::is_empty(dir));
+  EXPECT_THROW(render_plot(Plot{}, dir / "empty", FigureOptions{}), std::invalid_argument);
+  EXPECT_THROW(render_plot(plot, dir / "missing" / "x", FigureOptions{}), std::runtime_error);
+  FigureOptions none;
+  none.png = none.svg = none.pdf = false;
+  EXPECT_THROW(none.validate(), std::invalid_argument);
+}
+
+// ---- page ----
+
+TEST(Page, EscapesTextAndRendersWellFormedXml) {
+  EXPECT_EQ(html_escape("a<b & \"c\" 'd'>"), "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;");
+  Page page;
+  page.title = "<script>alert(1)</script>";
+  Section s;
+  s.heading = "A & B";
+  s.blocks.emplace_back(Paragraph{"x < y"});
+  s.blocks.emplace_back(Table{"t", {"k", "v"}, {{"<", ">"}}, "note &"});
+  page.sections.push_back(s);
+  page.sections.push_back(s);
+  const std::string html = render_html(page, FigureOptions{});
+  EXPECT_EQ(html.find("<script>"), std::string::npos);
+  const XmlDoc d(html);
+  ASSERT_NE(d.doc, nullptr);
+  EXPECT_EQ(d.values("//td")[0], "<");
+  EXPECT_EQ(d.values("//h1")[0], page.title);
+}
+
+TEST(Page, RefusesBadStemsAndRaggedTables) {
+  Page page;
+  Section s;
+  s.blocks.emplace_back(Table{"t", {"k", "v"}, {{"only one"}}, ""});
+  page.sections.push_back(s);
+  EXPECT_THROW(render_html(page, FigureOptions{}), std::invalid_argument);
+  Plot plot;
+  plot.panels.emplace_back(XYPlot{});
+  page.sections[0].blocks = {Figure{"../escape", "", plot}};
+  EXPECT_THROW(render_html(page, FigureOptions{}), std::invalid_argument);
+  page.sections[0].blocks = {Figure{"same", "", plot}, Figure{"same", "", plot}};
+  EXPECT_THROW(render_html(page, FigureOptions{}), std::invalid_argument);
+}
+
+// ---- the study report ----
+
+class StudyReport : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fresh_dir("study"));
+    write_study_report(reference_study(), reference_model(), *dir_);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(dir_->parent_path());
+    delete dir_;
+  }
+  static fs::path* dir_;
+};
+fs::path* StudyReport::dir_ = nullptr;
+
+TEST_F(StudyReport, WritesEveryFigureValidAndThePageLinksResolve) {
+  const Page page = build_study_page(reference_study(), reference_model());
+  const auto figures = figures_of(page);
+  // Linkage, 9 joint panels, 9 probability plots, lift, forces, links, 3 Pareto, 2 grid maps.
+  EXPECT_EQ(figures.size(), 1u + 9u + 9u + 3u + 3u + 2u);
+  for (const Figure* f : figures) {
+    FigureOptions o;
+    o.width_px = f->plot.width_px(o);
+    o.height_px = f->plot.height_px(o);
+    expect_figure_files(*dir_ / "figures" / f->stem, o);
+  }
+  expect_page_links_resolve(*dir_);
+}
+
+TEST_F(StudyReport, TablesCarryTheStudysNumbers) {
+  const Page page = build_study_page(reference_study(), reference_model());
+  const auto tables = tables_of(page);
+  const Table* spread = nullptr;
+  for (const Table* t : tables)
+    if (t->caption.rfind("Joint positions and spread", 0) == 0) spread = t;
+  ASSERT_NE(spread, nullptr);
+  ASSERT_EQ(spread->rows.size(), 9u);
+  const json& F = reference_study()["poses"][0]["joints"]["F"];
+  const auto& row = spread->rows[5];
+  EXPECT_EQ(row[0], "F");
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", std::sqrt(F["cov"][0][0].get<double>()));
+  EXPECT_EQ(row[5], buf);
+  std::snprintf(buf, sizeof buf, "%.4g", std::sqrt(F["cov"][1][1].get<double>()));
+  EXPECT_EQ(row[6], buf);
+  // MC and DLM agree to first order here (the samples are linear), within sampling error.
+  EXPECT_NEAR(std::stod(row[10]), 1.0, 0.05);
+  // Frame joints: sigma = r / 2.4477 per axis (bore model: two bores, but frame joints are
+  // the frame's bores only, so the same sigma).
+  const auto& rowA = spread->rows[0];
+  EXPECT_NEAR(std::stod(rowA[8]), 0.2 / std::sqrt(-2.0 * std::log(0.05)), 1e-3);
+}
+
+TEST_F(StudyReport, ReplottingASavedStudyReproducesTheTablesAndThePage) {
+  const fs::path saved = *dir_ / "study.json";
+  write_file_atomically(saved, to_json_text(reference_study()));
+  const json loaded = json::parse(read_all(saved));
+  const Page a = build_study_page(reference_study(), reference_model());
+  const Page b = build_study_page(loaded, reference_model());
+  const auto ta = tables_of(a), tb = tables_of(b);
+  ASSERT_EQ(ta.size(), tb.size());
+  for (size_t i = 0; i < ta.size(); ++i) EXPECT_EQ(*ta[i], *tb[i]) << ta[i]->caption;
+  EXPECT_EQ(render_html(b, FigureOptions{}), read_all(*dir_ / "index.html"));
+}
+
+TEST(StudyReportInput, MissingKeysAreNamedWithTheFileAndPointer) {
+  json s = reference_study();
+  s["poses"][0].erase("joints");
+  StudyReportOptions o;
+  o.source_name = "broken.json";
+  try {
+    build_study_page(s, reference_model(), o);
+    FAIL() << "no error";
+  } catch (const StudyFormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.json: /poses/0/joints: missing"), std::string::npos) << e.what();
+  }
+  s = reference_study();
+  s["poses"][1]["joints"]["F"]["cov"] = "oops";
+  EXPECT_THROW(build_study_page(s, reference_model(), o), StudyFormatError);
+  s = reference_study();
+  s.erase("machine");
+  EXPECT_THROW(build_study_page(s, reference_model(), o), StudyFormatError);
+}
+
+TEST(StudyReportInput, AnotherMachineIsDetected) {
+  Machine m = reference_model().machine();
+  m.joints[index(Joint::F)].x() += 5.0;
+  m.bores = m.nominal_bores();
+  const Model other = Model::create(m);
+  EXPECT_THROW(build_study_page(reference_study(), other), StudyMachineMismatch);
+}
+
+TEST(StudyReportInput, ALinearisedStudyWithoutSamplesStillGetsAPage) {
+  test::SyntheticStudyOptions so;
+  so.dlm_only = true;
+  so.samples = 10;
+  so.grid = 2;
+  const json s = test::synthetic_study(reference_model(), so);
+  const Page page = build_study_page(s, reference_model());
+  // No probability plots, histograms or hulls; the ellipses and tables remain.
+  for (const Figure* f : figures_of(page)) EXPECT_EQ(f->stem.find("probability"), std::string::npos);
+  const std::string html = render_html(page, FigureOptions{});
+  EXPECT_NE(html.find("no plot_samples"), std::string::npos);
+  const fs::path dir = fresh_dir("dlm");
+  FigureOptions fo;
+  fo.pdf = false;
+  fo.svg = false;
+  StudyReportOptions ro;
+  ro.figures = fo;
+  write_study_report(s, reference_model(), dir, ro);
+  expect_page_links_resolve(dir);
+}
+
+// ---- the command ----
+
+namespace {
+int run_zbar(const std::string& args, std::string& output) {
+  const fs::path log = fs::temp_directory_path() / ("zbar-test-reports-cli-" + std::to_string(::getpid()) + ".log");
+  const std::string cmd = std::string(ZBAR_EXECUTABLE) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  output = read_all(log);
+  fs::remove(log);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+}  // namespace
+
+TEST(ReportCommand, BadStudyFilesExitTwoNamingTheFile) {
+  const fs::path dir = fresh_dir("cli");
+  std::string out;
+  EXPECT_EQ(run_zbar("report " + (dir / "absent.json").string() + " --out " + (dir / "r").string(), out), 2);
+  EXPECT_NE(out.find("absent.json"), std::string::npos) << out;
+  write_file_atomically(dir / "bad.json", "{\"machine\": \"zbar-15t\",\n \"poses\": [1, }\n");
+  EXPECT_EQ(run_zbar("report " + (dir / "bad.json").string() + " --out " + (dir / "r").string(), out), 2);
+  EXPECT_NE(out.find("bad.json:2"), std::string::npos) << out;
+  write_file_atomically(dir / "nojoints.json", "{\"machine\": \"zbar-15t\", \"method\": \"mc\", \"poses\": [{\"boom_cyl_mm\": 1600, \"bucket_cyl_mm\": 1500}]}\n");
+  EXPECT_EQ(run_zbar("report " + (dir / "nojoints.json").string() + " --out " + (dir / "r").string(), out), 2);
+  EXPECT_NE(out.find("nojoints.json: /poses/0/joints: missing"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "r" / "index.html"));
+}
+
+TEST(ReportCommand, ReplotsASavedStudy) {
+  const fs::path dir = fresh_dir("cli-ok");
+  test::SyntheticStudyOptions so;
+  so.samples = 300;
+  so.grid = 2;
+  write_file_atomically(dir / "study.json", to_json_text(test::synthetic_study(reference_model(), so)));
+  std::string out;
+  ASSERT_EQ(run_zbar("report " + (dir / "study.json").string() + " --out " + (dir / "r").string() + " --no-pdf", out), 0) << out;
+  expect_page_links_resolve(dir / "r");
+  EXPECT_FALSE(fs::exists(dir / "r" / "figures" / "pose1-linkage.pdf"));
+  expect_png(dir / "r" / "figures" / "pose1-linkage.png", 900, 720);
+}
