@@ -30,5 +30,6 @@ struct AssemblyError : std::runtime_error {
 using Runner = std::function<int()>;
 void add_pose_command(CLI::App& app, Runner& run);
 void add_report_command(CLI::App& app, Runner& run);
+void add_study_command(CLI::App& app, Runner& run);
 
 }  // namespace zbar::cli

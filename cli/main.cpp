@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   Runner run;
   add_pose_command(app, run);
   add_report_command(app, run);
+  add_study_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
