@@ -186,7 +186,9 @@ void frame_and_labels(const std::string& x_label, const std::string& y_label, co
   plcol0(pl_color(Color::Black));
   plwidth(1.0);
   plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
-  pllab(pl_text(x_label).c_str(), pl_text(y_label).c_str(), pl_text(title).c_str());
+  pllab(pl_text(x_label).c_str(), "", pl_text(title).c_str());
+  // Farther out than pllab puts it, so that five-digit tick labels never run into it.
+  plmtex("l", 5.8, 0.5, 0.5, pl_text(y_label).c_str());
 }
 
 struct LegendEntry {

@@ -182,7 +182,7 @@ struct PoseStats {
   std::optional<double> lift_dlm_std;
   std::vector<double> lift_samples;
   std::vector<ScalarStats> forces, links;
-  std::optional<Node> rotations, contributions, contributions_regression;
+  std::optional<Node> rotations, dlm_rotations, contributions, contributions_regression;
   size_t sample_count = 0;
 };
 
@@ -270,6 +270,7 @@ PoseStats read_pose(const Node& p, size_t index, const std::string& method) {
         if (auto v = l->find(s.name)) s.samples = v->numbers();
   }
   ps.rotations = p.find("rotations_deg");
+  if (dlm) ps.dlm_rotations = dlm->find("rotations_deg");
   ps.contributions = p.find("contributions");
   ps.contributions_regression = p.find("contributions_regression");
   (void)method;
@@ -469,7 +470,7 @@ Table scalar_table(const std::string& caption, const std::vector<ScalarStats>& r
 }
 
 // rotations_deg: {body: number | {field: number}}; shown as they come.
-Table rotations_table(const Node& r) {
+Table rotations_table(const Node& r, const std::optional<Node>& dlm) {
   Table t;
   t.caption = "Body rotations from the reference orientation (deg)";
   std::vector<std::string> fields;
@@ -482,6 +483,7 @@ Table rotations_table(const Node& r) {
   if (fields.empty()) fields.push_back("value");
   t.header = {"body"};
   for (const std::string& f : fields) t.header.push_back(f);
+  if (dlm) t.header.emplace_back("DLM std");
   for (const std::string& body : r.keys()) {
     const Node b = r.at(body);
     std::vector<std::string> row{body};
@@ -493,6 +495,11 @@ Table rotations_table(const Node& r) {
       } else {
         row.push_back("—");
       }
+    }
+    if (dlm) {
+      const std::optional<Node> d = dlm->find(body);
+      const std::optional<double> v = d ? optional_number(*d, "std") : std::nullopt;
+      row.push_back(sig_or_dash(v, 6));
     }
     t.rows.push_back(std::move(row));
   }
@@ -627,13 +634,13 @@ Histogram radial_panel(const JointStats& j) {
   return h;
 }
 
-Histogram scalar_histogram(const std::string& title, const std::string& x_label, const std::vector<double>& samples,
+Histogram scalar_histogram(const std::string& title, const std::string& x_label, const std::string& unit, const std::vector<double>& samples,
                            const std::optional<double>& mean, const std::optional<double>& std,
                            const std::optional<double>& nominal) {
   Histogram h;
   h.title = title;
   h.x_label = x_label;
-  h.y_label = "density (1/unit of x)";
+  h.y_label = "density (1/" + unit + ")";
   h.values = samples;
   const auto [lo, hi] = std::minmax_element(samples.begin(), samples.end());
   if (mean && std && *std > 0.0)
@@ -717,19 +724,14 @@ LinkageFigure linkage_figure(const Model& model, const PoseStats& pose, const St
   for (const JointStats& j : pose.joints) a_max = std::max(a_max, j.e9973.a);
   LinkageFigure out;
   out.magnification = o.linkage_magnification > 0.0 ? o.linkage_magnification
-                      : a_max > 0.0                  ? std::max(1.0, round_down_125(0.04 * extent / a_max))
+                      : a_max > 0.0                  ? std::max(1.0, round_down_125(0.08 * extent / a_max))
                                                      : 1.0;
-  const double pin_radius = 0.008 * extent;
-  Points pins;
-  pins.color = Color::Black;
-  pins.size = 0.9;
+  const double pin_radius = 0.005 * extent;
   bool first_ellipse = true;
   for (const JointStats& j : pose.joints) {
     const std::optional<Joint> joint = joint_from_name(j.name);
     if (!joint) continue;
     const Vec2 c = at(*joint);
-    pins.x.push_back(c.x());
-    pins.y.push_back(c.y());
     Curve pin = outline_curve(c, {pin_radius, pin_radius, 0.0}, "", Color::Black, false);
     pin.width = 1.0;
     p.curves.push_back(std::move(pin));
@@ -739,7 +741,6 @@ LinkageFigure linkage_figure(const Model& model, const PoseStats& pose, const St
     first_ellipse = false;
     p.labels.push_back({c.x() + 1.6 * pin_radius, c.y() + 1.6 * pin_radius, j.name, Color::Black, 0.0});
   }
-  p.points.push_back(std::move(pins));
   p.title += " (ellipses × " + sig(out.magnification, 3) + ")";
   out.plot.panels.emplace_back(std::move(p));
   return out;
@@ -827,12 +828,12 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
   joints.heading = "Joints";
   const LinkageFigure lf = linkage_figure(model, p, o);
   joints.blocks.emplace_back(Figure{stem + "-linkage",
-                                    "The linkage at this pose to scale, each joint's 99.73 % error ellipse magnified " +
-                                        sig(lf.magnification, 3) + " times (pin circles are markers, not pin diameters).",
+                                    "The linkage at this pose to scale, each joint's 99.73 % error ellipse (red) magnified " +
+                                        sig(lf.magnification, 3) + " times about its pin; pin circles are markers, not pin diameters; cylinders orange.",
                                     lf.plot});
   joints.blocks.emplace_back(joint_spread_table(p, sampled));
   joints.blocks.emplace_back(ellipse_table(p));
-  if (p.rotations && p.rotations->raw().is_object() && p.rotations->size() > 0) joints.blocks.emplace_back(rotations_table(*p.rotations));
+  if (p.rotations && p.rotations->raw().is_object() && p.rotations->size() > 0) joints.blocks.emplace_back(rotations_table(*p.rotations, p.dlm_rotations));
   for (const JointStats& j : p.joints) {
     Plot plot;
     plot.panels.emplace_back(joint_panel(j, static_cast<size_t>(o.max_scatter_points)));
@@ -872,7 +873,7 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
     loads.blocks.emplace_back(lift_table(p));
     if (p.lift_samples.size() >= 2) {
       Plot plot;
-      plot.panels.emplace_back(scalar_histogram("Lift capacity", "lift capacity (kg)", p.lift_samples, optional_number(*p.lift, "mean"),
+      plot.panels.emplace_back(scalar_histogram("Lift capacity", "lift capacity (kg)", "kg", p.lift_samples, optional_number(*p.lift, "mean"),
                                                 optional_number(*p.lift, "std"), optional_number(*p.lift, "nominal")));
       loads.blocks.emplace_back(Figure{stem + "-lift-capacity", "Lift capacity of the stored samples: histogram, fitted normal in red, nominal dashed.", std::move(plot)});
     }
@@ -885,7 +886,7 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
     plot.relative_height = 0.8;
     for (const ScalarStats& f : p.forces)
       if (f.samples.size() >= 2)
-        plot.panels.emplace_back(scalar_histogram(f.name + " cylinder force", f.name + " cylinder force (N)", f.samples, f.mean, f.std, f.nominal));
+        plot.panels.emplace_back(scalar_histogram(f.name + " cylinder force", f.name + " cylinder force (N)", "N", f.samples, f.mean, f.std, f.nominal));
     if (!plot.panels.empty())
       loads.blocks.emplace_back(Figure{stem + "-cylinder-forces", "Cylinder forces of the stored samples at full-scale payload: histogram, fitted normal in red, nominal dashed.", std::move(plot)});
   }
@@ -907,8 +908,7 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
         for (double& v : dev) v -= *l.nominal;
         std::optional<double> mean_dev;
         if (l.mean) mean_dev = *l.mean - *l.nominal;
-        Histogram h = scalar_histogram(l.name + " (" + fixed(*l.nominal, 1) + " mm)", "Δ length (mm)", dev, mean_dev, l.std, 0.0);
-        h.y_label = "density (1/mm)";
+        Histogram h = scalar_histogram(l.name + " (" + fixed(*l.nominal, 1) + " mm)", "Δ length (mm)", "mm", dev, mean_dev, l.std, 0.0);
         plot.panels.emplace_back(std::move(h));
       }
     if (!plot.panels.empty())

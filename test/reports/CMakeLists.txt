@@ -4,6 +4,7 @@ add_executable(test_reports
   test_reports.cpp
   synthetic_study.cpp)
 target_link_libraries(test_reports PRIVATE zbar::reports zbar::kinematics LibXml2::LibXml2 GTest::gtest_main zbar::warnings)
-target_compile_definitions(test_reports PRIVATE ZBAR_EXECUTABLE="$<TARGET_FILE:zbar>")
+target_compile_definitions(test_reports PRIVATE ZBAR_EXECUTABLE="$<TARGET_FILE:zbar>"
+                                                ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 add_dependencies(test_reports zbar)
 gtest_discover_tests(test_reports DISCOVERY_TIMEOUT 60)

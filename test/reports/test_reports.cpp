@@ -32,8 +32,21 @@ using json = nlohmann::ordered_json;
 
 namespace {
 
+fs::path temp_root() { return fs::temp_directory_path() / ("zbar-test-reports-" + std::to_string(::getpid())); }
+
+// Removes every directory the tests made once they have all run.
+class RemoveTemporaries : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(temp_root(), ec);
+  }
+};
+[[maybe_unused]] const ::testing::Environment* const remove_temporaries =
+    ::testing::AddGlobalTestEnvironment(new RemoveTemporaries);
+
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("zbar-test-reports-" + std::to_string(::getpid())) / name;
+  const fs::path d = temp_root() / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -314,7 +327,7 @@ class StudyReport : public ::testing::Test {
     write_study_report(reference_study(), reference_model(), *dir_);
   }
   static void TearDownTestSuite() {
-    fs::remove_all(dir_->parent_path());
+    fs::remove_all(*dir_);
     delete dir_;
   }
   static fs::path* dir_;
@@ -457,4 +470,43 @@ TEST(ReportCommand, ReplotsASavedStudy) {
   expect_page_links_resolve(dir / "r");
   EXPECT_FALSE(fs::exists(dir / "r" / "figures" / "pose1-linkage.pdf"));
   expect_png(dir / "r" / "figures" / "pose1-linkage.png", 900, 720);
+}
+
+// ---- the tolerance engine's own output ----
+
+TEST(ReferenceStudy, TheEnginesStudyReportsAndAgreesWithTheReportsEllipses) {
+  const fs::path file = fs::path(ZBAR_EXAMPLES_DIR) / "studies" / "reference-joint-10k.json";
+  const json s = json::parse(read_all(file));
+  StudyReportOptions o;
+  o.source_name = file.filename().string();
+  const Page page = build_study_page(s, reference_model(), o);
+  // Every joint gets its distribution panel and its probability plot from the stored samples.
+  int joint_panels = 0, probability_plots = 0;
+  for (const Figure* f : figures_of(page)) {
+    joint_panels += f->stem.rfind("pose1-joint-", 0) == 0;
+    probability_plots += f->stem.find("-probability-") != std::string::npos;
+  }
+  EXPECT_EQ(joint_panels, 9);
+  EXPECT_EQ(probability_plots, 9);
+  // The engine's ellipses and the report's (used for the DLM overlay) are one definition.
+  for (const auto& [name, j] : s["poses"][0]["joints"].items()) {
+    Eigen::Matrix2d cov;
+    cov << j["cov"][0][0].get<double>(), j["cov"][0][1].get<double>(), j["cov"][1][0].get<double>(), j["cov"][1][1].get<double>();
+    for (const auto& [key, p] : {std::pair{"ellipse95", 0.95}, std::pair{"ellipse9973", 0.9973}}) {
+      const Ellipse e = ellipse_from_covariance(cov, p);
+      EXPECT_NEAR(e.a, j[key]["a"].get<double>(), 1e-9 * e.a) << name << " " << key;
+      EXPECT_NEAR(e.b, j[key]["b"].get<double>(), 1e-9 * e.a) << name << " " << key;
+      if (e.a > 1.01 * e.b) {  // the orientation is defined only for a non-circular ellipse
+        const double d = std::remainder(e.angle_deg - j[key]["angle_deg"].get<double>(), 180.0);
+        EXPECT_NEAR(d, 0.0, 1e-6) << name << " " << key;
+      }
+    }
+  }
+  // The lift-capacity table shows the engine's numbers.
+  for (const Table* t : tables_of(page))
+    if (t->caption.rfind("Lift capacity", 0) == 0) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.3f", s["poses"][0]["lift_capacity_kg"]["std"].get<double>());
+      EXPECT_EQ(t->rows[2][1], buf);
+    }
 }
