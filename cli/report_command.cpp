@@ -41,6 +41,9 @@ nlohmann::ordered_json read_study(const std::string& path) {
 }
 
 int run_report(const ReportArgs& a) {
+  std::error_code ec;
+  if (std::filesystem::exists(a.out, ec) && !std::filesystem::is_directory(a.out, ec))
+    throw UsageError("option --out: " + a.out + " exists and is not a directory");
   const nlohmann::ordered_json study = read_study(a.study);
   if (!study.is_object() || !study.contains("machine") || !study["machine"].is_string())
     throw UsageError(a.study + ": /machine: missing (is this a zbar study JSON?)");

@@ -223,7 +223,7 @@ void draw_legend(const std::vector<LegendEntry>& entries) {
   }
   PLFLT w, h;
   plschr(0.0, 0.75 * text_scale());
-  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_OUTSIDE | PL_POSITION_RIGHT, 0.02, 0.0, 0.05, 0, pl_color(Color::Black), 1, 0, 0, n, opt.data(), 0.8, 1.0, 1.8, 0.0, text_colors.data(),
+  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_OUTSIDE | PL_POSITION_RIGHT, 0.02, 0.0, 0.05, 0, pl_color(Color::Black), 1, 0, 0, n, opt.data(), 0.8, 0.8, 2.0, 0.0, text_colors.data(),
            text_ptrs.data(), box_colors.data(), box_patterns.data(), box_scales.data(), box_line_widths.data(),
            line_colors.data(), line_styles.data(), line_widths.data(), symbol_colors.data(), symbol_scales.data(),
            symbol_numbers.data(), symbol_ptrs.data());
@@ -579,20 +579,23 @@ void draw(const HeatMap& m) {
   plcol0(pl_color(Color::Black));
   plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
   pllab(pl_text(m.x_label).c_str(), pl_text(m.y_label).c_str(), pl_text(m.title).c_str());
-  // Colour bar on the right.
-  PLFLT w, h;
-  const PLINT n_values[] = {2};
-  const PLFLT values_row[] = {zr.lo, zr.hi};
-  const PLFLT* values[] = {values_row};
-  const PLINT label_opts[] = {PL_COLORBAR_LABEL_RIGHT};
-  const std::string z_label = pl_text(m.z_label);
-  const char* labels[] = {z_label.c_str()};
-  const char* axis_opts[] = {"bcvtm"};
-  const PLFLT ticks[] = {0.0};
-  const PLINT sub_ticks[] = {0};
+  // Colour bar on the right, as filled steps: PLplot's cairo gradient leaks its cairo pattern.
+  PLFLT vx0, vx1, vy0, vy1;
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  plvpor(vx1 + 0.04, vx1 + 0.08, vy0 + 0.1 * (vy1 - vy0), vy1 - 0.1 * (vy1 - vy0));
+  plwind(0.0, 1.0, zr.lo, zr.hi);
+  const int steps = 64;
+  for (int k = 0; k < steps; ++k) {
+    const double z0 = zr.lo + (zr.hi - zr.lo) * k / steps, z1 = zr.lo + (zr.hi - zr.lo) * (k + 1) / steps;
+    const PLFLT bx[] = {0.0, 1.0, 1.0, 0.0};
+    const PLFLT by[] = {z0, z0, z1, z1};
+    plcol1((k + 0.5) / steps);
+    plfill(4, bx, by);
+  }
+  plcol0(pl_color(Color::Black));
   plschr(0.0, 0.8 * text_scale());
-  plcolorbar(&w, &h, PL_COLORBAR_GRADIENT | PL_COLORBAR_SHADE_LABEL, PL_POSITION_OUTSIDE | PL_POSITION_RIGHT, 0.04, 0.0, 0.04,
-             0.8, 0, 1, 1, 0.0, 0.0, 0, 0.0, 1, label_opts, labels, 1, axis_opts, ticks, sub_ticks, n_values, values);
+  plbox("bc", 0.0, 0, "bcmstv", 0.0, 0);
+  plmtex("r", 5.0, 0.5, 0.5, pl_text(m.z_label).c_str());
   plschr(0.0, text_scale());
 }
 

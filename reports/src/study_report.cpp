@@ -177,6 +177,9 @@ struct PoseStats {
   size_t index = 0;
   double boom_cyl_mm = 0.0, bucket_cyl_mm = 0.0;
   std::optional<double> assembled_fraction;
+  // Set when the nominal linkage does not assemble at this pose: the study then holds
+  // no statistics for it.
+  std::optional<std::string> nominal_status;
   std::vector<JointStats> joints;
   std::optional<Node> lift;  // the lift_capacity_kg block
   std::optional<double> lift_dlm_std;
@@ -205,6 +208,10 @@ PoseStats read_pose(const Node& p, size_t index, const std::string& method) {
   ps.boom_cyl_mm = p.at("boom_cyl_mm").number();
   ps.bucket_cyl_mm = p.at("bucket_cyl_mm").number();
   ps.assembled_fraction = optional_number(p, "assembled_fraction");
+  if (auto status = p.find("nominal_status")) {
+    ps.nominal_status = status->text();
+    return ps;
+  }
   const std::optional<Node> dlm = p.find("dlm");
   const std::optional<Node> plot = p.find("plot_samples");
   const Node joints = p.at("joints");
@@ -365,6 +372,13 @@ Table grid_table(const std::vector<PoseStats>& poses) {
               "DLM σ (kg)",
               "worst |σ MC/DLM − 1| (joint axis)"};
   for (const PoseStats& p : poses) {
+    if (p.nominal_status) {
+      std::vector<std::string> row{std::to_string(p.index + 1), fixed(p.boom_cyl_mm, 3), fixed(p.bucket_cyl_mm, 3),
+                                   "does not assemble: " + *p.nominal_status};
+      row.resize(t.header.size(), "—");
+      t.rows.push_back(std::move(row));
+      continue;
+    }
     const JointStats* big = largest_ellipse_joint(p);
     const Agreement a = joint_agreement(p);
     std::optional<double> nominal, std;
@@ -959,7 +973,8 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
   if (poses_node.size() == 0) poses_node.fail("holds no pose");
   std::vector<PoseStats> poses;
   for (size_t i = 0; i < poses_node.size(); ++i) poses.push_back(read_pose(poses_node.at(i), i, method));
-  for (const PoseStats& p : poses) check_machine(model, p, options.machine_match_tolerance_mm);
+  for (const PoseStats& p : poses)
+    if (!p.nominal_status) check_machine(model, p, options.machine_match_tolerance_mm);
 
   Page page;
   page.title = options.title.empty() ? "Tolerance study: " + machine : options.title;
@@ -994,8 +1009,12 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
   }
   page.sections.push_back(std::move(summary));
 
-  const size_t detailed = options.detailed_poses == DetailedPoses::All ? poses.size() : 1;
-  for (size_t i = 0; i < detailed; ++i) page.sections.push_back(pose_section(poses[i], model, options, sampled));
+  // First: the first pose that assembles (the reference pose of a default study).
+  for (const PoseStats& p : poses) {
+    if (p.nominal_status) continue;
+    page.sections.push_back(pose_section(p, model, options, sampled));
+    if (options.detailed_poses == DetailedPoses::First) break;
+  }
   return page;
 }
 

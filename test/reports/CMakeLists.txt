@@ -7,4 +7,6 @@ target_link_libraries(test_reports PRIVATE zbar::reports zbar::kinematics LibXml
 target_compile_definitions(test_reports PRIVATE ZBAR_EXECUTABLE="$<TARGET_FILE:zbar>"
                                                 ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 add_dependencies(test_reports zbar)
-gtest_discover_tests(test_reports DISCOVERY_TIMEOUT 60)
+# PLplot draws text through cairo and fontconfig, whose font cache LeakSanitizer reports.
+gtest_discover_tests(test_reports DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/.ci/lsan.supp")

@@ -403,6 +403,21 @@ TEST(StudyReportInput, MissingKeysAreNamedWithTheFileAndPointer) {
   EXPECT_THROW(build_study_page(s, reference_model(), o), StudyFormatError);
 }
 
+TEST(StudyReportInput, APoseThatDoesNotAssembleIsListedNotDetailed) {
+  json s = reference_study();
+  // As the engine writes a pose whose nominal linkage does not assemble.
+  json broken = {{"boom_cyl_mm", s["poses"][0]["boom_cyl_mm"]}, {"bucket_cyl_mm", 9999.0}, {"assembled_fraction", 0.0},
+                 {"nominal_status", "the bell crank does not assemble"}};
+  s["poses"].insert(s["poses"].begin(), broken);
+  const Page page = build_study_page(s, reference_model());
+  const Table* grid = tables_of(page)[1];
+  ASSERT_EQ(grid->rows.size(), s["poses"].size());
+  EXPECT_EQ(grid->rows[0][3], "does not assemble: the bell crank does not assemble");
+  // The detailed section is the first pose that assembles.
+  EXPECT_EQ(page.sections.back().heading.rfind("Pose 2:", 0), 0u) << page.sections.back().heading;
+  EXPECT_NO_THROW(render_html(page, FigureOptions{}));
+}
+
 TEST(StudyReportInput, AnotherMachineIsDetected) {
   Machine m = reference_model().machine();
   m.joints[index(Joint::F)].x() += 5.0;
@@ -457,6 +472,9 @@ TEST(ReportCommand, BadStudyFilesExitTwoNamingTheFile) {
   EXPECT_EQ(run_zbar("report " + (dir / "nojoints.json").string() + " --out " + (dir / "r").string(), out), 2);
   EXPECT_NE(out.find("nojoints.json: /poses/0/joints: missing"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "r" / "index.html"));
+  write_file_atomically(dir / "file", "x");
+  EXPECT_EQ(run_zbar("report " + (dir / "nojoints.json").string() + " --out " + (dir / "file").string(), out), 2);
+  EXPECT_NE(out.find("--out"), std::string::npos) << out;
 }
 
 TEST(ReportCommand, ReplotsASavedStudy) {
