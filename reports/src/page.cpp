@@ -1,6 +1,7 @@
 #include "zbar/reports/page.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <set>
 #include <stdexcept>
 
@@ -124,7 +125,10 @@ class HtmlWriter {
     const std::string base = std::string(kFigureDirectory) + "/" + f.stem;
     const std::vector<std::string> ext = options_.extensions();
     const std::string shown = html_escape(base + ext.front());
-    out_ += "<figure id=\"fig-" + f.stem + "\">\n";
+    // Wide rows of panels get a wider box, so their text stays as legible as a single plot's.
+    char width[32];
+    std::snprintf(width, sizeof width, "%.1fem", 30.0 * f.plot.relative_width);
+    out_ += "<figure id=\"fig-" + f.stem + "\" style=\"width: " + width + "\">\n";
     out_ += "<a href=\"" + shown + "\"><img src=\"" + shown + "\" alt=\"" + html_escape(f.caption) + "\"/></a>\n";
     out_ += "<figcaption>" + html_escape(f.caption);
     for (const std::string& e : ext)

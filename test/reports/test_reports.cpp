@@ -320,21 +320,9 @@ TEST(Page, RefusesBadStemsAndRaggedTables) {
 
 // ---- the study report ----
 
-class StudyReport : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(fresh_dir("study"));
-    write_study_report(reference_study(), reference_model(), *dir_);
-  }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-  }
-  static fs::path* dir_;
-};
-fs::path* StudyReport::dir_ = nullptr;
-
-TEST_F(StudyReport, WritesEveryFigureValidAndThePageLinksResolve) {
+TEST(StudyReport, WritesEveryFigureValidAndThePageLinksResolve) {
+  const fs::path dir = fresh_dir("study");
+  write_study_report(reference_study(), reference_model(), dir);
   const Page page = build_study_page(reference_study(), reference_model());
   const auto figures = figures_of(page);
   // Linkage, 9 joint panels, 9 probability plots, lift, forces, links, 3 Pareto, 2 grid maps.
@@ -343,12 +331,14 @@ TEST_F(StudyReport, WritesEveryFigureValidAndThePageLinksResolve) {
     FigureOptions o;
     o.width_px = f->plot.width_px(o);
     o.height_px = f->plot.height_px(o);
-    expect_figure_files(*dir_ / "figures" / f->stem, o);
+    expect_figure_files(dir / "figures" / f->stem, o);
   }
-  expect_page_links_resolve(*dir_);
+  expect_page_links_resolve(dir);
+  // The written page is the rendered page, so comparing rendered pages compares files.
+  EXPECT_EQ(read_all(dir / "index.html"), render_html(page, FigureOptions{}));
 }
 
-TEST_F(StudyReport, TablesCarryTheStudysNumbers) {
+TEST(StudyReport, TablesCarryTheStudysNumbers) {
   const Page page = build_study_page(reference_study(), reference_model());
   const auto tables = tables_of(page);
   const Table* spread = nullptr;
@@ -372,8 +362,8 @@ TEST_F(StudyReport, TablesCarryTheStudysNumbers) {
   EXPECT_NEAR(std::stod(rowA[8]), 0.2 / std::sqrt(-2.0 * std::log(0.05)), 1e-3);
 }
 
-TEST_F(StudyReport, ReplottingASavedStudyReproducesTheTablesAndThePage) {
-  const fs::path saved = *dir_ / "study.json";
+TEST(StudyReport, ReplottingASavedStudyReproducesTheTablesAndThePage) {
+  const fs::path saved = fresh_dir("replot") / "study.json";
   write_file_atomically(saved, to_json_text(reference_study()));
   const json loaded = json::parse(read_all(saved));
   const Page a = build_study_page(reference_study(), reference_model());
@@ -381,7 +371,7 @@ TEST_F(StudyReport, ReplottingASavedStudyReproducesTheTablesAndThePage) {
   const auto ta = tables_of(a), tb = tables_of(b);
   ASSERT_EQ(ta.size(), tb.size());
   for (size_t i = 0; i < ta.size(); ++i) EXPECT_EQ(*ta[i], *tb[i]) << ta[i]->caption;
-  EXPECT_EQ(render_html(b, FigureOptions{}), read_all(*dir_ / "index.html"));
+  EXPECT_EQ(render_html(b, FigureOptions{}), render_html(a, FigureOptions{}));
 }
 
 TEST(StudyReportInput, MissingKeysAreNamedWithTheFileAndPointer) {
