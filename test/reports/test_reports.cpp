@@ -408,6 +408,25 @@ TEST(StudyReportInput, APoseThatDoesNotAssembleIsListedNotDetailed) {
   EXPECT_NO_THROW(render_html(page, FigureOptions{}));
 }
 
+TEST(StudyReportInput, APoseWithoutLiftCapacityKeepsItsOtherTables) {
+  json s = reference_study();
+  // As the engine writes a pose where the payload cannot be lifted.
+  s["poses"][0]["lift_capacity_kg"] = nullptr;
+  s["poses"][0]["dlm"]["lift_capacity_kg"] = nullptr;
+  const Page page = build_study_page(s, reference_model());
+  for (const Table* t : tables_of(page)) EXPECT_NE(t->caption.rfind("Lift capacity", 0), 0u);
+  EXPECT_EQ(tables_of(page)[1]->rows[0][6], "—");
+  for (const Figure* f : figures_of(page)) EXPECT_NE(f->stem, "pose1-lift-capacity");
+}
+
+TEST(StudyReportInput, EveryPoseCanBeDetailedWithUniqueFigureNames) {
+  StudyReportOptions o;
+  o.detailed_poses = DetailedPoses::All;
+  const Page page = build_study_page(reference_study(), reference_model(), o);
+  EXPECT_EQ(page.sections.size(), 2u + reference_study()["poses"].size());
+  EXPECT_NO_THROW(render_html(page, FigureOptions{}));  // throws on a repeated stem
+}
+
 TEST(StudyReportInput, AnotherMachineIsDetected) {
   Machine m = reference_model().machine();
   m.joints[index(Joint::F)].x() += 5.0;
