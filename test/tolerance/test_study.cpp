@@ -127,6 +127,11 @@ TEST(Study, QmcErrorOnTheMeanIsBelowMonteCarlos) {
   const auto [qmc_f, qmc_f_se] = spread(Method::Qmc, index(Joint::F), 1, false);
   EXPECT_LT(qmc_f, 0.5 * mc_f);
   EXPECT_LT(qmc_f_se, 0.5 * mc_f_se);  // the replicate standard error sees it too
+  // Latin hypercube stratifies each coordinate, which removes the additive (nearly all)
+  // part of the variance of a nearly linear output.
+  const auto [lhs_f, lhs_f_se] = spread(Method::LatinHypercube, index(Joint::F), 1, false);
+  EXPECT_LT(lhs_f, 0.5 * mc_f);
+  EXPECT_LT(lhs_f_se, 0.5 * mc_f_se);
   const auto [mc_l, mc_l_se] = spread(Method::MonteCarlo, 0, 0, true);
   const auto [qmc_l, qmc_l_se] = spread(Method::Qmc, 0, 0, true);
   EXPECT_LT(qmc_l, 0.5 * mc_l);
@@ -138,10 +143,10 @@ TEST(Study, QmcErrorOnTheMeanIsBelowMonteCarlos) {
 
 TEST(Study, JsonIsByteIdenticalWhateverTheThreadCount) {
   const std::vector<StudyPose> poses = {reference_pose(), {1300.0, 1500.0}, {2100.0, 1900.0}};
-  for (Method method : {Method::MonteCarlo, Method::Qmc}) {
+  for (Method method : {Method::MonteCarlo, Method::Qmc, Method::LatinHypercube}) {
     std::string first;
     for (int threads : {1, 2, 3, 5}) {
-      StudyOptions o = options(method, 5000, 5);
+      StudyOptions o = options(method, 3000, 5);
       o.threads = threads;
       o.keep_samples = true;
       const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), poses, o);
@@ -177,6 +182,24 @@ TEST(Study, NonAssemblingSamplesAreCountedNotPropagated) {
   for (std::size_t pos = r.samples_csv.find(",0,"); pos != std::string::npos; pos = r.samples_csv.find(",0,", pos + 1))
     ++failed_rows;
   EXPECT_GE(failed_rows, p.samples - p.assembled);
+}
+
+// A pose the nominal machine cannot reach is reported as such, with no statistics, and
+// does not disturb the other poses.
+TEST(Study, PoseTheNominalMachineCannotReachIsReportedNotSampled) {
+  const auto& b = model().bores();
+  const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
+                       (b[index(Bore::BoomD)] - b[index(Bore::BoomA)]).norm();
+  const StudyResult r = run_study(model(), spec(ToleranceModel::Joint),
+                                  {{reach + 5.0, model().reference_bucket_cyl_mm()}, reference_pose()},
+                                  options(Method::MonteCarlo, 500));
+  EXPECT_EQ(r.poses[0].nominal_status, PoseStatus::BoomDoesNotAssemble);
+  EXPECT_EQ(r.poses[0].assembled, 0);
+  EXPECT_EQ(r.poses[1].assembled, 500);
+  const auto j = to_json(r);
+  EXPECT_TRUE(j["poses"][0].contains("nominal_status"));
+  EXPECT_FALSE(j["poses"][0].contains("joints"));
+  EXPECT_TRUE(j["poses"][1].contains("joints"));
 }
 
 TEST(Study, DlmMethodReportsTheNominalAsTheMean) {

@@ -37,6 +37,7 @@ const char* name(Method m) {
   switch (m) {
     case Method::MonteCarlo: return "mc";
     case Method::Qmc: return "qmc";
+    case Method::LatinHypercube: return "lhs";
     case Method::Dlm: return "dlm";
   }
   return "unknown";
@@ -52,10 +53,12 @@ void StudyOptions::validate() const {
   if (samples < 0) bad("samples", samples, "must not be negative");
   if (samples > 1'000'000'000'000LL) bad("samples", samples, "must be at most 10^12");
   if (threads < 0) bad("threads", threads, "must be 0 (all cores) or positive");
-  if (method == Method::Qmc) {
-    if (replicates < 2) bad("replicates", replicates, "QMC needs at least 2 replicates for standard errors");
-    if (samples < replicates) bad("samples", samples, "QMC needs at least one sample per replicate");
+  if (method == Method::Qmc || method == Method::LatinHypercube) {
+    if (replicates < 2) bad("replicates", replicates, "QMC and LHS need at least 2 replicates for standard errors");
+    if (samples < replicates) bad("samples", samples, "QMC and LHS need at least one sample per replicate");
   }
+  if (method == Method::LatinHypercube && samples > kMaxLatinHypercubeSamples)
+    bad("samples", samples, "Latin hypercube designs are held in memory; use at most 1000000 (or mc/qmc)");
   if (plot_samples < 0) bad("plot_samples", plot_samples, "must be zero or positive");
   if (regression_samples < 0) bad("regression_samples", regression_samples, "must be zero or positive");
   if (histogram_bins < 16) bad("histogram_bins", histogram_bins, "must be at least 16");
@@ -116,7 +119,7 @@ struct PlotRow {
 struct Chunk {
   int replicate = 0;
   std::int64_t first = 0, last = 0;  // sample indices [first, last)
-  std::int64_t sobol_first = 0;      // qmc: the Sobol point of sample `first`
+  std::int64_t design_offset = 0;      // qmc, lhs: the point of sample `first` in its replicate's design
   std::vector<PoseAccumulator> acc;
   std::string csv;
 };
@@ -317,7 +320,9 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
   const std::int64_t n = a.assembled;
   for (int j = 0; j < kJointCount; ++j) {
     JointStats& js = r.joints[j];
-    const detail::MomentEstimate ex = estimate(a.joint[2 * j], n), ey = estimate(a.joint[2 * j + 1], n);
+    const detail::PowerSums px = a.scalars.get(detail::kJointScalar + 2 * j);
+    const detail::PowerSums py = a.scalars.get(detail::kJointScalar + 2 * j + 1);
+    const detail::MomentEstimate ex = estimate(px, n), ey = estimate(py, n);
     js.nominal = nom.joints[j];
     js.mean = nom.joints[j] + Vec2(ex.mean, ey.mean);
     js.std = Vec2(ex.std, ey.std);
@@ -327,8 +332,7 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
     js.cov(1, 1) = ey.std * ey.std;
     const double cxy = n > 1 ? (a.joint_xy[j] - double(n) * ex.mean * ey.mean) / double(n - 1) : 0.0;
     js.cov(0, 1) = js.cov(1, 0) = cxy;
-    js.max_dev = n > 0 ? Vec2(std::max(-a.joint[2 * j].lo, a.joint[2 * j].hi),
-                              std::max(-a.joint[2 * j + 1].lo, a.joint[2 * j + 1].hi))
+    js.max_dev = n > 0 ? Vec2(std::max(-px.lo, px.hi), std::max(-py.lo, py.hi))
                        : Vec2::Zero();
   }
   auto scalar = [&](const detail::PowerSums& p, std::int64_t count, double nominal) {
@@ -344,10 +348,12 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
     s.max = count > 0 ? nominal + p.hi : nominal;
     return s;
   };
-  for (int k = 0; k < kMovingBodyCount; ++k) r.rotations_deg[k] = scalar(a.rotation[k], n, nom.rotation_deg[k]);
-  for (int k = 0; k < kBorePairCount; ++k) r.link_lengths_mm[k] = scalar(a.link[k], n, nominal_links[k]);
-  r.boom_force_N = scalar(a.boom_force, n, nom.boom_force_N);
-  r.bucket_force_N = scalar(a.bucket_force, n, nom.bucket_force_N);
+  for (int k = 0; k < kMovingBodyCount; ++k)
+    r.rotations_deg[k] = scalar(a.scalars.get(detail::kRotationScalar + k), n, nom.rotation_deg[k]);
+  for (int k = 0; k < kBorePairCount; ++k)
+    r.link_lengths_mm[k] = scalar(a.scalars.get(detail::kLinkScalar + k), n, nominal_links[k]);
+  r.boom_force_N = scalar(a.scalars.get(detail::kBoomForceScalar), n, nom.boom_force_N);
+  r.bucket_force_N = scalar(a.scalars.get(detail::kBucketForceScalar), n, nom.bucket_force_N);
   r.lift_defined = nom.lift_defined;
   r.lift_capacity_kg = scalar(a.lift, nom.lift_defined ? a.lift_count : 0, nom.lift_kg);
 }
@@ -436,7 +442,7 @@ Quantile quantile_from(const Histogram& h, std::int64_t count, double probabilit
 
 std::vector<Chunk> make_chunks(const StudyOptions& o, int pose_count) {
   std::vector<Chunk> chunks;
-  const int groups = o.method == Method::Qmc ? o.replicates : 1;
+  const int groups = o.method == Method::Qmc || o.method == Method::LatinHypercube ? o.replicates : 1;
   const int per_group_max = std::max(1, kMaxChunks / groups);
   for (int g = 0; g < groups; ++g) {
     const std::int64_t first = o.samples * g / groups, last = o.samples * (g + 1) / groups;
@@ -447,7 +453,7 @@ std::vector<Chunk> make_chunks(const StudyOptions& o, int pose_count) {
       ch.replicate = g;
       ch.first = first + len * k / c;
       ch.last = first + len * (k + 1) / c;
-      ch.sobol_first = ch.first - first;
+      ch.design_offset = ch.first - first;
       ch.acc.resize(static_cast<std::size_t>(pose_count));
       chunks.push_back(std::move(ch));
     }
@@ -539,6 +545,11 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
     std::atomic<std::int64_t> done{0};
     std::mutex progress_mutex;
     const PhiloxSampler philox(options.seed);
+    const bool replicated = options.method == Method::Qmc || options.method == Method::LatinHypercube;
+    std::vector<LatinHypercube> designs;
+    if (options.method == Method::LatinHypercube)
+      for (int g = 0; g < options.replicates; ++g)
+        designs.emplace_back(dims, N * (g + 1) / options.replicates - N * g / options.replicates, options.seed, g);
     const Machine& machine = model.machine();
     const double payload = machine.full_scale_payload_kg;
 
@@ -547,18 +558,28 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       std::optional<SobolSampler> sobol;
       if (options.method == Method::Qmc) {
         sobol.emplace(dims, options.seed, ch.replicate);
-        sobol->start(static_cast<std::uint64_t>(ch.sobol_first));
+        sobol->start(static_cast<std::uint64_t>(ch.design_offset));
       }
       std::array<double, kMaxDimensionCount> unit{};
       std::array<Vec2, kMaxInputCount> dev_in{};
       std::array<double, kMaxDimensionCount> x{};  // the same deviations, coordinate by coordinate
+      std::array<double, detail::kScalarCount> v{};  // one sample's scalars at one pose
+      std::array<double, kBorePairCount> link_dev{};
       BoreArray<double> bores;
       PoseData<double> d;
       SampleOutputs o;
+      for (Vec2& dv : o.dev) dv.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
       std::int64_t since_progress = 0;
       for (std::int64_t i = ch.first; i < ch.last; ++i) {
-        if (sobol) sobol->next(unit.data());
-        else philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
+        if (sobol) {
+          sobol->next(unit.data());
+        } else if (!designs.empty()) {
+          std::array<double, kMaxDimensionCount> jitter;
+          philox.fill(static_cast<std::uint64_t>(i), dims, jitter.data());
+          designs[ch.replicate].fill(ch.design_offset + (i - ch.first), jitter.data(), unit.data());
+        } else {
+          philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
+        }
         pert.deviations(unit.data(), dev_in.data());
         for (int k = 0; k < pert.input_count(); ++k) {
           x[2 * k] = dev_in[k].x();
@@ -567,6 +588,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         for (int b = 0; b < kBoreCount; ++b) bores[b] = model.bores()[b] + dev_in[pert.input_of_bore(b)];
         const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
         const std::array<double, kBorePairCount> links = link_lengths(bores);
+        for (int k = 0; k < kBorePairCount; ++k) link_dev[k] = links[k] - nominal_links[k];
         const bool regress = i < options.regression_samples;
         for (int p = 0; p < P; ++p) {
           if (nominal[p].status != PoseStatus::Ok) continue;
@@ -588,14 +610,15 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
 
             ++a.assembled;
             for (int j = 0; j < kJointCount; ++j) {
-              a.joint[2 * j].add(o.dev[j].x());
-              a.joint[2 * j + 1].add(o.dev[j].y());
+              v[detail::kJointScalar + 2 * j] = o.dev[j].x();
+              v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
               a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
             }
-            for (int k = 0; k < kMovingBodyCount; ++k) a.rotation[k].add(o.rotation_dev_deg[k]);
-            for (int k = 0; k < kBorePairCount; ++k) a.link[k].add(links[k] - nominal_links[k]);
-            a.boom_force.add(o.boom_force_N - nom.boom_force_N);
-            a.bucket_force.add(o.bucket_force_N - nom.bucket_force_N);
+            for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
+            for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
+            v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
+            v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
+            a.scalars.add(v);
             if (o.lift_ok) {
               ++a.lift_count;
               a.lift.add(o.lift_kg - nom.lift_kg);
@@ -662,7 +685,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
 
     // Fixed-order merge: chunk order depends only on the sample count.
     std::vector<PoseAccumulator> total(poses.size());
-    const int R = options.method == Method::Qmc ? options.replicates : 0;
+    const int R = replicated ? options.replicates : 0;
     std::vector<std::vector<PoseAccumulator>> reps(poses.size(), std::vector<PoseAccumulator>(static_cast<std::size_t>(R)));
     for (const Chunk& ch : chunks)
       for (int p = 0; p < P; ++p) {
