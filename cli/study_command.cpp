@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include "pose_options.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/io.hpp"
+#include "zbar/reports/study_report.hpp"
 #include "zbar/tolerance/study.hpp"
 #include "zbar/tolerance/study_json.hpp"
 
@@ -36,7 +38,8 @@ struct StudyArgs {
   std::optional<std::string> grid;
   int replicates = 16;
   int plot_samples = 2000;
-  std::string json_path, csv_path, dump_path;
+  std::string json_path, csv_path, dump_path, report_dir;
+  bool report_pdf = true;
 };
 
 double parse_number(std::string_view text, const std::string& context) {
@@ -167,6 +170,9 @@ int run_study(const StudyArgs& a) {
     throw UsageError("option --samples: " + std::to_string(a.samples) +
                      " is more than --method lhs holds in memory (1000000); use mc or qmc");
   const Model model = load_model_or_default(a.machine);
+  if (std::error_code ec; !a.report_dir.empty() && std::filesystem::exists(a.report_dir, ec) &&
+                          !std::filesystem::is_directory(a.report_dir, ec))
+    throw UsageError("option --report: " + a.report_dir + " exists and is not a directory");
   const ToleranceSpec tol = tolerance_from(model, a);
 
   std::vector<tolerance::StudyPose> poses;
@@ -232,8 +238,9 @@ int run_study(const StudyArgs& a) {
       std::fprintf(stderr, "zbar study: warning: grid pose boom_cyl_mm=%.3f, bucket_cyl_mm=%.3f left out: %s\n",
                    r.pose.boom_cyl_mm, r.pose.bucket_cyl_mm, describe(r.nominal_status));
 
+  const nlohmann::ordered_json study = tolerance::to_json(res);
   // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
-  reports::write_file_atomically(a.json_path, reports::to_json_text(tolerance::to_json(res), a.plot_samples > 0 ? -1 : 2));
+  reports::write_file_atomically(a.json_path, reports::to_json_text(study, a.plot_samples > 0 ? -1 : 2));
   if (!a.csv_path.empty()) reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
   if (!a.dump_path.empty()) reports::write_file_atomically(a.dump_path, res.samples_csv);
 
@@ -248,6 +255,14 @@ int run_study(const StudyArgs& a) {
                 F.std.y(), r.lift_defined ? r.lift_capacity_kg.nominal : 0.0, r.lift_defined ? r.lift_capacity_kg.std : 0.0);
   }
   std::printf("wrote %s\n", a.json_path.c_str());
+  if (!a.report_dir.empty()) {
+    reports::StudyReportOptions options;
+    options.source_name = a.json_path;
+    options.figures.pdf = a.report_pdf;
+    reports::write_study_report(study, model, a.report_dir, options);
+    std::printf("report written: %s (open it in a browser)\n",
+                (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
+  }
   return kExitOk;
 }
 
@@ -284,6 +299,8 @@ void add_study_command(CLI::App& app, Runner& run) {
       ->capture_default_str();
   sub->add_option("--json", a->json_path, "Write the study here (JSON)")->required();
   sub->add_option("--csv", a->csv_path, "Also write a per-pose summary table (CSV)");
+  sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
+  sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
   sub->add_option("--dump-samples", a->dump_path, "Write every sample's outputs (CSV; memory grows with samples)");
   sub->callback([&run, a] { run = [a] { return run_study(*a); }; });
 }
