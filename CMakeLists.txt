@@ -23,6 +23,7 @@ if(ZBAR_SANITIZE)
 endif()
 
 add_subdirectory(kinematics)
+add_subdirectory(kinematics/calibration)
 add_subdirectory(reports)
 add_subdirectory(cli)
 

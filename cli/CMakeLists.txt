@@ -1,5 +1,6 @@
 add_executable(zbar
   main.cpp
   pose_options.cpp
-  pose_command.cpp)
-target_link_libraries(zbar PRIVATE zbar::kinematics zbar::reports CLI11::CLI11 zbar::warnings)
+  pose_command.cpp
+  calibrate_command.cpp)
+target_link_libraries(zbar PRIVATE zbar::kinematics zbar::calibration zbar::reports CLI11::CLI11 zbar::warnings)

@@ -29,5 +29,7 @@ struct AssemblyError : std::runtime_error {
 // parsing succeeded; main() maps exceptions to exit codes in one place.
 using Runner = std::function<int()>;
 void add_pose_command(CLI::App& app, Runner& run);
+void add_simulate_measurements_command(CLI::App& app, Runner& run);
+void add_calibrate_command(CLI::App& app, Runner& run);
 
 }  // namespace zbar::cli

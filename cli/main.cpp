@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "zbar 0.1.0");
   Runner run;
   add_pose_command(app, run);
+  add_simulate_measurements_command(app, run);
+  add_calibrate_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,159 @@
+#pragma once
+// Calibration of one machine's as-built geometry: a maximum-a-posteriori fit of its bore
+// positions and stroke-sensor offsets to measurements, the machine file's tolerance being
+// the prior, solved by Ceres with automatic differentiation through the closed-form pose.
+//
+// Units: mm, deg. Frames: bores in their body's reference-pose frame, measurements in the
+// front-frame system (machine.hpp, measurements.hpp).
+//
+// What the data can see: the pose depends on the frame bores (absolutely) and on the shape
+// of each moving body, not on where a moving body's bores sit as a whole in its own frame;
+// those rigid motions (three per moving body) are left to the prior. Inclinometers see the
+// body frames' orientation but no absolute position, and hardly any scale.
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "zbar/calibration/measurements.hpp"
+#include "zbar/kinematics/model.hpp"
+
+namespace zbar::calibration {
+
+enum class RobustLoss { None, Huber, Cauchy };
+const char* name(RobustLoss l);
+
+struct CalibrationOptions {
+  RobustLoss loss = RobustLoss::None;
+  // Whitened residual norm (in sigmas) beyond which the robust loss down-weights a row;
+  // rows beyond it after the fit are listed as suspected outliers.
+  double loss_scale = 3.0;
+  // Every bore's prior sigma is the tolerance zone's times this scale. 0 (the default):
+  // estimated from the data by maximising the evidence (marginal likelihood) of the
+  // linearised model, and never below 1, so the drawing is trusted unless the measurements
+  // show the machine outside its tolerance; then the prior widens instead of biasing the
+  // fit. A positive value fixes it (1: exactly the drawing).
+  double prior_scale = 0.0;
+  // false: the stroke sensors are taken as exact (offsets fixed at zero).
+  bool fit_sensor_offsets = true;
+  int max_iterations = 100;
+  double function_tolerance = 1e-12;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-12;
+  // A length (or combination) whose posterior std is at least this fraction of its prior std
+  // is reported as unidentifiable: the data barely improve on the tolerance drawing.
+  double unidentifiable_std_ratio = 0.9;
+
+  // Throws std::invalid_argument naming the field and its value.
+  void validate() const;
+};
+
+// The data cannot fit what was asked (no observations, fewer values than offsets to fit, an
+// offset that no observation depends on). The message explains what is missing.
+class CalibrationRefused : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+enum class CalibrationStatus {
+  Converged,
+  NoConvergence,  // iteration limit reached; the estimate is the last iterate
+  Failed,         // the solver or the covariance failed; nothing is usable
+};
+const char* name(CalibrationStatus s);
+
+struct LengthEstimate {
+  std::string key;  // "boom:A-F"
+  double nominal_mm = 0.0;  // between the joints' nominal centres
+  double prior_mm = 0.0;    // between the prior (nominal or earlier as-built) bores
+  double estimate_mm = 0.0;
+  double std_mm = 0.0;        // posterior, ceres::Covariance, linearised
+  double prior_std_mm = 0.0;  // of the prior used (tolerance x prior_scale), linearised
+  double tolerance_std_mm = 0.0;  // from the tolerance drawing alone: the tolerance study's spread
+  bool identified = true;     // std_mm < unidentifiable_std_ratio * prior_std_mm
+};
+
+struct OffsetEstimate {
+  bool fitted = false;
+  double estimate_mm = 0.0;
+  double std_mm = 0.0;
+};
+
+// One observation's residual (predicted - measured) before and after the fit: x, y in mm for
+// a point, the angle in deg in x (y zero). whitened_*: the norm in sigmas.
+struct ObservationResidual {
+  std::size_t observation = 0;  // index into MeasurementSet::observations
+  int line = 0;                 // its line in the measurement file
+  Vec2 before = Vec2::Zero();
+  Vec2 after = Vec2::Zero();
+  double whitened_before = 0.0;
+  double whitened_after = 0.0;
+  double weight = 1.0;  // robust loss weight rho'(s) after the fit; 1 without a loss
+  bool suspected_outlier = false;
+};
+
+// A combination of link lengths and frame-bore coordinates the data barely see: moving the
+// geometry one prior standard deviation along it changes each named quantity by the amount
+// given (mm), and its posterior std is std_ratio times its prior std.
+struct UnseenDirection {
+  double std_ratio = 1.0;
+  std::vector<std::pair<std::string, double>> components;  // largest first; small ones left out
+  std::string description() const;
+};
+
+struct CalibrationSummary {
+  CalibrationStatus status = CalibrationStatus::Failed;
+  std::string message;  // why, when not Converged
+  std::string ceres_brief_report, ceres_full_report;
+  int iterations = 0;
+  std::string loss;
+  double prior_scale = 1.0;         // used: given, or estimated
+  bool prior_scale_estimated = false;
+
+  Machine as_built;  // the prior machine with the fitted bores, all marked as-built
+  std::array<Vec2, kBoreCount> bore_std_mm{};  // posterior std of each bore's x and y
+  std::array<LengthEstimate, kBorePairCount> lengths;
+  OffsetEstimate boom_offset, bucket_offset;
+
+  // Fitted parameters in order (geometry deviations, then fitted offsets), with the
+  // posterior covariance and correlation from ceres::Covariance.
+  std::vector<std::string> parameter_names;
+  Eigen::VectorXd parameters;
+  Eigen::MatrixXd covariance, correlation;
+
+  // Of the whitened Jacobian at the estimate: data rows (robust weights applied) and the
+  // prior rows, over the fitted parameters; descending.
+  Eigen::VectorXd singular_values;
+  double condition_number = 0.0;
+  // Directions of the geometry the prior would have to be trusted for; empty when the data
+  // see every length and frame-bore coordinate.
+  std::vector<UnseenDirection> unidentifiable;
+  std::vector<std::string> unidentifiable_lengths;  // keys of lengths with identified == false
+  // Gauge: rigid motions of a moving body's bores in its own frame change no prediction of
+  // point data; they are counted here (null directions of the data-only information).
+  int data_null_directions = 0;
+
+  int observation_count = 0, value_count = 0;
+  double rms_before = 0.0, rms_after = 0.0;  // whitened data residuals, sigmas
+  std::optional<double> point_rms_mm_before, point_rms_mm_after;
+  std::optional<double> angle_rms_deg_before, angle_rms_deg_after;
+  double chi_square = 0.0;  // data and prior terms at the estimate, no robust loss
+  int degrees_of_freedom = 0;
+  double chi_square_per_dof = 0.0;
+  std::vector<ObservationResidual> residuals;  // one per observation
+  std::vector<std::size_t> suspected_outliers;  // indices into residuals
+
+  std::string BriefReport() const;
+  std::string FullReport() const;
+};
+
+// Fits `prior`'s machine to the measurements. The prior of every bore is centred on the
+// machine's current bores (nominal or as-built) with the zone's sigma (bore_sigma_mm).
+// Throws std::invalid_argument for bad options, MeasurementFileError when a pose does not
+// assemble for the prior machine, and CalibrationRefused when the data cannot fit the offsets.
+CalibrationSummary calibrate(const Model& prior, const MeasurementSet& measurements, const CalibrationOptions& options);
+
+}  // namespace zbar::calibration

@@ -1,0 +1,30 @@
+#pragma once
+// What the machine file's tolerance says about an individual machine before anything is
+// measured: the prior of calibration, and the draws that make synthetic as-built machines.
+//
+// Units: mm. Frame: each bore in its body's reference-pose frame (machine.hpp).
+
+#include <array>
+#include <cstdint>
+
+#include "zbar/kinematics/machine.hpp"
+
+namespace zbar::calibration {
+
+// Standard deviation per axis (mm) of a bore centre at joint j:
+//  - normal: the zone of radius r holds `containment` of the centres of an isotropic 2-D
+//    normal, so sigma = r / sqrt(-2 ln(1 - containment));
+//  - uniform-disk (uniform over the disk of radius r): sigma = r / 2;
+//  - uniform-square (each axis uniform on [-r, r]): sigma = r / sqrt(3).
+// For the uniform zones the prior is the normal with the matching standard deviation.
+double bore_sigma_mm(const ToleranceSpec& tolerance, Joint j);
+
+// A machine whose bores are drawn from the tolerance zones around `nominal`'s current bores,
+// every deviation multiplied by `scale` (scale 3: three times as bad as the drawing allows).
+// The bore model draws each bore on its own; the joint model moves both bores of a joint
+// together. Counter-based (Philox), so a seed gives the same machine on every platform.
+// The result is marked as-built so that to_toml writes its [bores.<body>] sections.
+// Throws std::invalid_argument when scale is negative or not finite.
+Machine perturb_machine(const Machine& nominal, std::uint64_t seed, double scale);
+
+}  // namespace zbar::calibration

@@ -1,0 +1,100 @@
+#include "zbar/calibration/simulate.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "random.hpp"
+#include "zbar/kinematics/pose.hpp"
+
+namespace zbar::calibration {
+
+namespace {
+std::string value(double v) {
+  std::ostringstream os;
+  os.precision(12);
+  os << v;
+  return os.str();
+}
+}  // namespace
+
+void SimulationOptions::validate() const {
+  if (poses < 1) throw std::invalid_argument("poses: value " + std::to_string(poses) + " must be at least 1");
+  if (!points && !angles) throw std::invalid_argument("kinds: at least one of point and angle is needed");
+  if (points && point_targets.empty()) throw std::invalid_argument("point_targets: empty list for kind point");
+  if (angles && angle_targets.empty()) throw std::invalid_argument("angle_targets: empty list for kind angle");
+  for (Body b : angle_targets)
+    if (b == Body::Frame) throw std::invalid_argument("angle_targets: the frame does not turn");
+  if (!(noise_mm > 0.0) || !std::isfinite(noise_mm))
+    throw std::invalid_argument("noise_mm: value " + value(noise_mm) + " must be positive");
+  if (!(noise_deg > 0.0) || !std::isfinite(noise_deg))
+    throw std::invalid_argument("noise_deg: value " + value(noise_deg) + " must be positive");
+  if (!std::isfinite(boom_offset_mm)) throw std::invalid_argument("boom_offset_mm: must be finite");
+  if (!std::isfinite(bucket_offset_mm)) throw std::invalid_argument("bucket_offset_mm: must be finite");
+  if (!(min_transmission_deg >= 0.0 && min_transmission_deg < 90.0))
+    throw std::invalid_argument("min_transmission_deg: value " + value(min_transmission_deg) +
+                                " must lie in [0, 90)");
+}
+
+MeasurementSet simulate_measurements(const Model& truth, const Model& prior, const SimulationOptions& o) {
+  o.validate();
+  detail::CounterRandom rng(o.seed, /*stream=*/2);
+  const double min_sin = std::sin(o.min_transmission_deg * std::numbers::pi / 180.0);
+  auto well_posed = [&](const Model& model, double lb, double lk, PoseData<double>& d) {
+    if (solve_pose(model.geometry(), lb, lk, d) != PoseStatus::Ok) return false;
+    for (double s : d.transmission_sin)
+      if (s < min_sin) return false;
+    return true;
+  };
+  const CylinderSpec& bc = prior.boom_cylinder();
+  const CylinderSpec& kc = prior.bucket_cylinder();
+  MeasurementSet m;
+  m.source = "<simulated>";
+  PoseData<double> d, d_prior;
+  const int max_attempts = 1000 * o.poses;
+  for (int attempt = 0; static_cast<int>(m.poses.size()) < o.poses; ++attempt) {
+    if (attempt >= max_attempts)
+      throw std::invalid_argument("min_transmission_deg: fewer than " + std::to_string(o.poses) +
+                                  " poses of the stroke range transmit better than " +
+                                  value(o.min_transmission_deg) + " deg");
+    const double readings[2] = {bc.retracted_mm + bc.stroke_mm * rng.uniform(),
+                                kc.retracted_mm + kc.stroke_mm * rng.uniform()};
+    const double lb = readings[0] + o.boom_offset_mm, lk = readings[1] + o.bucket_offset_mm;
+    if (!well_posed(truth, lb, lk, d) || !well_posed(prior, readings[0], readings[1], d_prior)) continue;
+    const std::size_t pose = m.poses.size();
+    std::string id = "p";
+    id += std::to_string(pose + 1);
+    m.poses.push_back(MeasuredPose{std::move(id), readings[0], readings[1], 0});
+    if (o.points)
+      for (Joint j : o.point_targets) {
+        const r123::double2 n = rng.normals();
+        Observation ob;
+        ob.pose = pose;
+        ob.kind = ObservationKind::Point;
+        ob.joint = j;
+        ob.point_mm = d.joints[index(j)] + o.noise_mm * Vec2(n.x, n.y);
+        ob.sigma = o.noise_mm;
+        m.observations.push_back(ob);
+      }
+    if (o.angles)
+      for (Body b : o.angle_targets) {
+        const r123::double2 n = rng.normals();
+        Observation ob;
+        ob.pose = pose;
+        ob.kind = ObservationKind::Angle;
+        ob.body = b;
+        ob.angle_deg = body_angle(truth.geometry(), d, b) * 180.0 / std::numbers::pi + o.noise_deg * n.x;
+        ob.sigma = o.noise_deg;
+        m.observations.push_back(ob);
+      }
+  }
+  // Lines as the CSV file will number them (header on line 1), so messages match the file.
+  for (std::size_t k = 0; k < m.observations.size(); ++k) m.observations[k].line = static_cast<int>(k) + 2;
+  for (MeasuredPose& p : m.poses) p.line = 0;
+  for (const Observation& ob : m.observations)
+    if (m.poses[ob.pose].line == 0) m.poses[ob.pose].line = ob.line;
+  return m;
+}
+
+}  // namespace zbar::calibration
