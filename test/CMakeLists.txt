@@ -1,2 +1,3 @@
 include(GoogleTest)
 add_subdirectory(kinematics)
+add_subdirectory(calibration)

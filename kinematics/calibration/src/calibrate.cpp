@@ -66,7 +66,8 @@ void CalibrationOptions::validate() const {
 std::string UnseenDirection::description() const {
   std::string s;
   for (const auto& [key, mm] : components) s += (s.empty() ? "" : ", ") + key + (mm >= 0 ? " +" : " ") + fixed(mm, 4);
-  return s + " mm (posterior std " + fixed(100.0 * std_ratio, 0) + "% of prior)";
+  return "mainly " + (components.empty() ? std::string("?") : components.front().first) + ": " + s +
+         " mm per prior sigma (posterior std " + fixed(100.0 * std_ratio, 0) + "% of prior)";
 }
 
 namespace {
@@ -409,21 +410,38 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> re(W * Cq * W.transpose());
     const std::vector<std::string> names = quantity_names();
     const double threshold = options.unidentifiable_std_ratio * options.unidentifiable_std_ratio;
-    for (int k = r - 1; k >= 0; --k) {  // largest ratio first
-      const double mu = re.eigenvalues()[k];
-      if (mu < threshold) break;
-      const Eigen::VectorXd d = U * lambda.cwiseSqrt().asDiagonal() * re.eigenvectors().col(k);
+    std::vector<int> unseen;
+    for (int k = r - 1; k >= 0 && re.eigenvalues()[k] >= threshold; --k) unseen.push_back(k);
+    const int nu = static_cast<int>(unseen.size());
+    // Each unseen combination, as a one-prior-sigma move (mm of every quantity).
+    Eigen::MatrixXd D(kQuantityCount, nu);
+    Eigen::VectorXd mu(nu);
+    for (int c = 0; c < nu; ++c) {
+      D.col(c) = U * lambda.cwiseSqrt().asDiagonal() * re.eigenvectors().col(unseen[static_cast<std::size_t>(c)]);
+      mu[c] = re.eigenvalues()[unseen[static_cast<std::size_t>(c)]];
+    }
+    // Eigenvectors of a (nearly) degenerate unseen space are arbitrary mixtures. Name it in a
+    // basis that reads: first the direction that moves the most-unseen quantity the most,
+    // then the same within what is left (orthogonal in prior-whitened terms), and so on.
+    Eigen::MatrixXd Gm = D;  // row i: how each unseen coefficient moves quantity i
+    for (int step = 0; step < nu; ++step) {
+      int pivot = 0;
+      Gm.rowwise().norm().maxCoeff(&pivot);
+      const double norm = Gm.row(pivot).norm();
+      if (!(norm > 1e-9)) break;
+      const Eigen::VectorXd c = Gm.row(pivot).transpose() / norm;
+      const Eigen::VectorXd d = Gm * c;
       UnseenDirection u;
-      u.std_ratio = std::sqrt(std::min(1.0, mu));
+      u.std_ratio = std::sqrt(std::clamp(c.dot(mu.cwiseProduct(c)) / c.squaredNorm(), 0.0, 1.0));
       std::vector<int> order(kQuantityCount);
       for (int i = 0; i < kQuantityCount; ++i) order[static_cast<std::size_t>(i)] = i;
-      std::sort(order.begin(), order.end(), [&](int a, int b) { return std::abs(d[a]) > std::abs(d[b]); });
-      // The sign of an eigenvector is arbitrary: make the largest component positive.
-      const double sign = d[order[0]] >= 0 ? 1.0 : -1.0;
+      std::sort(order.begin(), order.end(), [&](int x, int y) { return std::abs(d[x]) > std::abs(d[y]); });
+      const double sign = d[order[0]] >= 0 ? 1.0 : -1.0;  // the largest component positive
       for (int i : order)
-        if (std::abs(d[i]) >= 0.25 * std::abs(d[order[0]]))
+        if (std::abs(d[i]) >= 0.25 * std::abs(d[order[0]]) && u.components.size() < 6)
           u.components.emplace_back(names[static_cast<std::size_t>(i)], sign * d[i]);
       s.unidentifiable.push_back(std::move(u));
+      Gm -= d * c.transpose();  // deflate: what is left is orthogonal to c
     }
   }
 

@@ -89,7 +89,10 @@ std::vector<Record> tokenize(std::string_view raw, const std::string& source) {
   const int error = csv_error(&p);
   csv_free(&p);
   if (!ok) {
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(parsed), '\n'));
+    // A quote left open runs to the end of the file: name the line its record started on.
+    const int line = parsed == text.size()
+                         ? c.line
+                         : 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(parsed), '\n'));
     throw MeasurementFileError(source, line, std::string("not valid CSV: ") + csv_strerror(error) +
                                                  " (a stray or unterminated quote?)");
   }

@@ -1,0 +1,13 @@
+add_executable(test_calibration
+  test_measurements.cpp
+  test_calibrate.cpp
+  test_plan.cpp)
+target_link_libraries(test_calibration PRIVATE zbar::calibration GTest::gtest_main zbar::warnings)
+gtest_discover_tests(test_calibration DISCOVERY_TIMEOUT 60)
+
+# The commands' error paths, through the built binary.
+add_executable(test_calibrate_cli test_calibrate_cli.cpp)
+target_link_libraries(test_calibrate_cli PRIVATE GTest::gtest_main zbar::warnings)
+target_compile_definitions(test_calibrate_cli PRIVATE ZBAR_BINARY="$<TARGET_FILE:zbar>")
+add_dependencies(test_calibrate_cli zbar)
+gtest_discover_tests(test_calibrate_cli DISCOVERY_TIMEOUT 60)

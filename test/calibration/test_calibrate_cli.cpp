@@ -1,0 +1,135 @@
+// The calibration commands end to end, through the built zbar binary: bad input is named
+// with its file and line and exits 2; a good run writes files every command accepts.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+CommandResult run(const std::string& args) {
+  const std::string cmd = std::string(ZBAR_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return CommandResult{-1, "popen failed"};
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return CommandResult{WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class CalibrateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("zbar-calibrate-cli-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
+  fs::path dir_;
+};
+
+const std::string kHeader = "pose,boom_cyl_mm,bucket_cyl_mm,kind,target,x_mm,y_mm,angle_deg,sigma\n";
+const std::string kRow = "p1,1670.748,1449.966,point,F,2874.7,0,,0.02\n";
+
+TEST_F(CalibrateCli, SimulateThenCalibrateWritesAnAsBuiltMachineThatPoses) {
+  CommandResult r = run("simulate-measurements --perturb-seed 3 --perturb-scale 3 --poses 12 --offsets 2,-1 --out " +
+              path("m.csv") + " --truth " + path("truth.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run("calibrate " + path("m.csv") + " --out " + path("as-built.toml") + " --json " + path("r.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("converged"), std::string::npos);
+  std::ifstream json(path("r.json"));
+  std::stringstream ss;
+  ss << json.rdbuf();
+  const std::string j = ss.str();
+  for (const char* key : {"\"link_lengths_mm\"", "\"boom:A-F\"", "\"sensor_offsets_mm\"", "\"residual_rms\"",
+                          "\"condition_number\"", "\"unidentifiable\"", "\"poses\"", "\"residual_before\""})
+    EXPECT_NE(j.find(key), std::string::npos) << key;
+  EXPECT_EQ(j.find("NaN"), std::string::npos);
+  r = run("pose " + path("as-built.toml"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = run("pose " + path("truth.toml") + " --json");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  // A machine given explicitly, and the truth file as the true machine of a new simulation.
+  r = run("simulate-measurements --as-built " + path("truth.toml") + " --poses 4 --kinds point,angle --out " +
+          path("m2.csv"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
+TEST_F(CalibrateCli, PlanProposesPoses) {
+  const CommandResult r = run("calibrate --plan --poses 6 --grid 5 --out " + path("plan.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("planned std"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(path("plan.csv")));
+  EXPECT_EQ(run("calibrate --plan --kind distance").exit_code, 2);
+}
+
+struct BadCase {
+  const char* name;
+  std::string text;
+  const char* where;    // "m.csv:LINE"
+  const char* message;  // part of the message
+};
+
+TEST_F(CalibrateCli, BadMeasurementsExitTwoNamingTheLine) {
+  const BadCase cases[] = {
+      {"missing column", "pose,boom_cyl_mm,bucket_cyl_mm,kind,target,x_mm,y_mm,sigma\n", "m.csv:1:",
+       "missing column 'angle_deg'"},
+      {"unknown target", kHeader + kRow + "p1,1670.748,1449.966,point,Z,1,2,,0.02\n", "m.csv:3:", "unknown joint 'Z'"},
+      {"unknown kind", kHeader + "p1,1670.748,1449.966,laser,F,1,2,,0.02\n", "m.csv:2:", "unknown kind 'laser'"},
+      {"non-positive sigma", kHeader + "p1,1670.748,1449.966,point,F,1,2,,0\n", "m.csv:2:", "must be positive"},
+      {"inconsistent readings", kHeader + kRow + "p1,1670.748,1450,point,E,1,2,,0.02\n", "m.csv:3:",
+       "every row of a pose carries the same readings"},
+      {"does not assemble", kHeader + kRow + "p2,1670.748,5000,point,F,1,2,,0.02\n", "m.csv:3:", "does not assemble"},
+  };
+  for (const BadCase& c : cases) {
+    const std::string file = write("m.csv", c.text);
+    const CommandResult r = run("calibrate " + file + " --out " + path("out.toml"));
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find(c.where), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_FALSE(fs::exists(path("out.toml"))) << c.name;
+  }
+}
+
+TEST_F(CalibrateCli, TooFewObservationsIsAnExplainedRefusal) {
+  const std::string file = write("m.csv", kHeader + "p1,1670.748,1449.966,angle,boom,,,0,0.05\n");
+  CommandResult r = run("calibrate " + file + " --out " + path("out.toml"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("calibration refused: too few observations"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("out.toml")));
+  r = run("calibrate " + file + " --fix-offsets --out " + path("out.toml"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
+TEST_F(CalibrateCli, BadOptions) {
+  const std::string file = write("m.csv", kHeader + kRow);
+  EXPECT_EQ(run("calibrate " + file).exit_code, 2);  // no --out
+  EXPECT_EQ(run("calibrate " + file + " --out " + path("o.toml") + " --loss square").exit_code, 2);
+  EXPECT_EQ(run("calibrate " + file + " --out " + path("o.toml") + " --prior-scale -1").exit_code, 2);
+  EXPECT_EQ(run("calibrate " + path("missing.csv") + " --out " + path("o.toml")).exit_code, 2);
+  EXPECT_EQ(run("simulate-measurements --poses 3 --out " + path("s.csv")).exit_code, 2);  // no truth
+  EXPECT_EQ(run("simulate-measurements --perturb-seed 1 --poses 3 --point-targets Q --out " + path("s.csv")).exit_code, 2);
+  EXPECT_EQ(run("simulate-measurements --perturb-seed 1 --poses 3 --noise-mm 0 --out " + path("s.csv")).exit_code, 2);
+}
+
+}  // namespace
