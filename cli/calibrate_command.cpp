@@ -89,6 +89,7 @@ struct SimulateArgs {
   double noise_mm = 0.02, noise_deg = 0.05;
   std::vector<double> offsets{0.0, 0.0};
   double min_transmission_deg = 15.0;
+  bool planned = false;
 };
 
 int run_simulate(const SimulateArgs& a) {
@@ -110,6 +111,19 @@ int run_simulate(const SimulateArgs& a) {
   o.bucket_offset_mm = a.offsets[1];
   o.min_transmission_deg = a.min_transmission_deg;
   o.seed = a.noise_seed.value_or(a.perturb_seed.value_or(1));
+  if (a.planned) {
+    // Where zbar calibrate --plan would send the technician, for the first kind given.
+    PlanOptions po;
+    po.poses = a.poses;
+    po.kind = o.points ? ObservationKind::Point : ObservationKind::Angle;
+    po.point_targets = o.point_targets;
+    po.angle_targets = o.angle_targets;
+    po.sigma_mm = o.noise_mm;
+    po.sigma_deg = o.noise_deg;
+    po.min_transmission_deg = o.min_transmission_deg;
+    for (const PlannedPose& p : with_option_names([&] { return plan_poses(prior, po); }).poses)
+      o.readings.emplace_back(p.boom_cyl_mm, p.bucket_cyl_mm);
+  }
   const Model truth = [&] {
     if (!a.as_built.empty()) return load_model(a.as_built);
     Machine m = perturb_machine(prior.machine(), *a.perturb_seed, a.perturb_scale);
@@ -366,6 +380,7 @@ void add_simulate_measurements_command(CLI::App& app, Runner& run) {
   sub->add_option("--noise-seed", a->noise_seed, "Seed of the poses and the noise (default: the perturbation seed, or 1)");
   sub->add_option("--min-transmission", a->min_transmission_deg, "Only poses whose dyads transmit at least this well, deg")
       ->capture_default_str();
+  sub->add_flag("--planned", a->planned, "Measure at the poses zbar calibrate --plan proposes instead of random ones");
   sub->add_option("--out", a->out, "Measurements CSV to write")->required();
   sub->add_option("--truth", a->truth, "Also write the true machine (TOML)");
   sub->callback([&run, a] { run = [a] { return run_simulate(*a); }; });

@@ -73,6 +73,9 @@ TEST_F(CalibrateCli, SimulateThenCalibrateWritesAnAsBuiltMachineThatPoses) {
   r = run("simulate-measurements --as-built " + path("truth.toml") + " --poses 4 --kinds point,angle --out " +
           path("m2.csv"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = run("simulate-measurements --perturb-seed 4 --poses 6 --planned --out " + path("m3.csv"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("at 6 poses"), std::string::npos) << r.output;
 }
 
 TEST_F(CalibrateCli, PlanProposesPoses) {

@@ -148,6 +148,8 @@ ResidualStats stats_of(const MeasurementSet& m, const Eigen::VectorXd& whitened)
 }
 
 
+constexpr double kMinSeenForScale = 5.0;
+
 std::unique_ptr<ceres::Problem> build_problem(const detail::ObservationContext& context, const MeasurementSet& m,
                                               const CalibrationOptions& options, const Eigen::VectorXd& prior_sigma,
                                               std::vector<double>& geometry, std::array<double, kOffsetCount>& offsets) {
@@ -218,6 +220,18 @@ double evidence_scale(const MeasurementSet& m, const Eigen::MatrixXd& J_full, co
     const double quad = sb.dot(llt.solve(sb));
     return z.squaredNorm() - quad + 2.0 * llt.matrixLLT().diagonal().array().log().sum();
   };
+  // The scale is only worth estimating when the data determine enough combinations of the
+  // geometry (effective number sum lambda/(1+lambda) of the prior-whitened information at
+  // scale 1, offsets aside); from a handful, the evidence is too flat to trust.
+  {
+    Eigen::VectorXd s(P);
+    s.head(G) = tolerance_sigma;
+    s.tail(n_offsets).setConstant(kOffsetPriorMm);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> e(s.asDiagonal() * H * s.asDiagonal());
+    double seen = -n_offsets;
+    for (int i = 0; i < P; ++i) seen += std::max(0.0, e.eigenvalues()[i]) / (1.0 + std::max(0.0, e.eigenvalues()[i]));
+    if (seen < kMinSeenForScale) return 1.0;
+  }
   // Golden-section search on log(scale).
   double lo = 0.0, hi = std::log(10.0);
   const double g = 0.5 * (std::sqrt(5.0) - 1.0);

@@ -52,14 +52,24 @@ MeasurementSet simulate_measurements(const Model& truth, const Model& prior, con
   MeasurementSet m;
   m.source = "<simulated>";
   PoseData<double> d, d_prior;
-  const int max_attempts = 1000 * o.poses;
-  for (int attempt = 0; static_cast<int>(m.poses.size()) < o.poses; ++attempt) {
+  const bool planned = !o.readings.empty();
+  const int wanted = planned ? static_cast<int>(o.readings.size()) : o.poses;
+  const int max_attempts = 1000 * wanted;
+  for (int attempt = 0; static_cast<int>(m.poses.size()) < wanted; ++attempt) {
+    if (planned && attempt >= wanted)
+      throw std::invalid_argument("readings: a given pose does not assemble or transmit well on the true machine");
     if (attempt >= max_attempts)
       throw std::invalid_argument("min_transmission_deg: fewer than " + std::to_string(o.poses) +
                                   " poses of the stroke range transmit better than " +
                                   value(o.min_transmission_deg) + " deg");
-    const double readings[2] = {bc.retracted_mm + bc.stroke_mm * rng.uniform(),
-                                kc.retracted_mm + kc.stroke_mm * rng.uniform()};
+    double readings[2];
+    if (planned) {
+      readings[0] = o.readings[static_cast<std::size_t>(attempt)].first;
+      readings[1] = o.readings[static_cast<std::size_t>(attempt)].second;
+    } else {
+      readings[0] = bc.retracted_mm + bc.stroke_mm * rng.uniform();
+      readings[1] = kc.retracted_mm + kc.stroke_mm * rng.uniform();
+    }
     const double lb = readings[0] + o.boom_offset_mm, lk = readings[1] + o.bucket_offset_mm;
     if (!well_posed(truth, lb, lk, d) || !well_posed(prior, readings[0], readings[1], d_prior)) continue;
     const std::size_t pose = m.poses.size();

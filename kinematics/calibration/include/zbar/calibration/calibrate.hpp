@@ -35,7 +35,9 @@ struct CalibrationOptions {
   // estimated from the data by maximising the evidence (marginal likelihood) of the
   // linearised model, and never below 1, so the drawing is trusted unless the measurements
   // show the machine outside its tolerance; then the prior widens instead of biasing the
-  // fit. A positive value fixes it (1: exactly the drawing).
+  // fit. It stays 1 when the data determine fewer than 5 combinations of the geometry
+  // (inclinometers alone): the evidence is then too flat to tell. A positive value fixes it
+  // (1: exactly the drawing).
   double prior_scale = 0.0;
   // false: the stroke sensors are taken as exact (offsets fixed at zero).
   bool fit_sensor_offsets = true;

@@ -26,6 +26,9 @@ struct SimulationOptions {
   // Poses are drawn uniformly over both strokes and kept only where every dyad of both the
   // truth and the prior machine transmits at least this well, so that none sits on a singularity.
   double min_transmission_deg = 15.0;
+  // Sensor readings (boom, bucket; mm) to measure at instead of random ones, e.g. a pose
+  // plan (plan.hpp); `poses` is then ignored.
+  std::vector<std::pair<double, double>> readings;
 
   // Throws std::invalid_argument naming the field and its value.
   void validate() const;
