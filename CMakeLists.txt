@@ -20,6 +20,9 @@ include(ZbarEmbed)
 if(ZBAR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen switches to its own aligned malloc under ASan; the Debian Ceres library is built
+  # without it, so a matrix allocated on one side and freed on the other is a bad free.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 add_subdirectory(kinematics)
