@@ -3,6 +3,6 @@ add_executable(zbar
   pose_options.cpp
   pose_command.cpp
   report_command.cpp
-  study_command.cpp)
-target_link_libraries(zbar PRIVATE zbar::kinematics zbar::reports CLI11::CLI11 zbar::warnings)
-target_link_libraries(zbar PRIVATE zbar::tolerance)
+  study_command.cpp
+  calibrate_command.cpp)
+target_link_libraries(zbar PRIVATE zbar::kinematics zbar::tolerance zbar::calibration zbar::reports CLI11::CLI11 zbar::warnings)

@@ -31,5 +31,7 @@ using Runner = std::function<int()>;
 void add_pose_command(CLI::App& app, Runner& run);
 void add_report_command(CLI::App& app, Runner& run);
 void add_study_command(CLI::App& app, Runner& run);
+void add_simulate_measurements_command(CLI::App& app, Runner& run);
+void add_calibrate_command(CLI::App& app, Runner& run);
 
 }  // namespace zbar::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   add_pose_command(app, run);
   add_report_command(app, run);
   add_study_command(app, run);
+  add_simulate_measurements_command(app, run);
+  add_calibrate_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
