@@ -54,9 +54,13 @@ int run_pose(const PoseArgs& a) {
   const double min_sin = std::sin(a.min_transmission_deg * std::numbers::pi / 180.0);
   for (int k = 0; k < kDyadCount; ++k)
     if (d.transmission_sin[k] < min_sin)
-      warnings.push_back(std::string("near-singular ") + name(static_cast<Dyad>(k)) + " dyad: transmission angle " +
-                         std::to_string(std::asin(std::min(1.0, d.transmission_sin[k])) * 180.0 / std::numbers::pi) +
-                         " deg is under " + std::to_string(a.min_transmission_deg) + " deg");
+    {
+      char text[160];
+      std::snprintf(text, sizeof text, "near-singular %s dyad: transmission angle %.2f deg is under %.2f deg",
+                    name(static_cast<Dyad>(k)), std::asin(std::min(1.0, d.transmission_sin[k])) * 180.0 / std::numbers::pi,
+                    a.min_transmission_deg);
+      warnings.push_back(std::string(text));
+    }
   if (cap_status != StaticsStatus::Ok) warnings.push_back(describe(cap_status));
 
   const double to_deg = 180.0 / std::numbers::pi;
