@@ -52,6 +52,14 @@ TEST(CliPose, AnglesGoThroughTheInverse) {
   EXPECT_NEAR(j["angles_deg"]["bucket"].get<double>(), 30.0, 1e-9);
 }
 
+TEST(CliPose, NearSingularDyadsAreFlagged) {
+  // At the fully retracted corner the bucket four-bar transmits at about 21 degrees.
+  const nlohmann::ordered_json flagged = pose_json("--boom-cyl 1175 --bucket-cyl 1200 --min-transmission 30");
+  ASSERT_EQ(flagged["warnings"].size(), 1u) << flagged["warnings"];
+  EXPECT_NE(flagged["warnings"][0].get<std::string>().find("near-singular bucket dyad"), std::string::npos);
+  EXPECT_TRUE(pose_json("--boom-cyl 1175 --bucket-cyl 1200 --min-transmission 10")["warnings"].empty());
+}
+
 TEST(CliPose, TableByDefault) {
   const CommandResult r = run_command(kZbar + " pose --boom-cyl 1800 --bucket-cyl 1500");
   EXPECT_EQ(r.exit_code, 0) << r.err;
