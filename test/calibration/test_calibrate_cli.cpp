@@ -1,7 +1,5 @@
 // The calibration commands end to end, through the built zbar binary: bad input is named
 // with its file and line and exits 2; a good run writes files every command accepts.
-#include <sys/wait.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +7,8 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "support/run_command.hpp"
 
 namespace {
 
@@ -20,14 +20,8 @@ struct CommandResult {
 };
 
 CommandResult run(const std::string& args) {
-  const std::string cmd = std::string(ZBAR_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return CommandResult{-1, "popen failed"};
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return CommandResult{WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const zbar::test::CommandResult r = zbar::test::run_command(std::string(ZBAR_BINARY) + " " + args);
+  return CommandResult{r.exit_code, r.out + r.err};
 }
 
 class CalibrateCli : public ::testing::Test {

@@ -6,6 +6,7 @@ add_executable(test_reports
 target_link_libraries(test_reports PRIVATE zbar::reports zbar::kinematics LibXml2::LibXml2 GTest::gtest_main zbar::warnings)
 target_compile_definitions(test_reports PRIVATE ZBAR_EXECUTABLE="$<TARGET_FILE:zbar>"
                                                 ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+target_include_directories(test_reports PRIVATE ${PROJECT_SOURCE_DIR}/test)
 add_dependencies(test_reports zbar)
 # PLplot draws text through cairo and fontconfig, whose font cache LeakSanitizer reports.
 gtest_discover_tests(test_reports DISCOVERY_TIMEOUT 60

@@ -11,6 +11,8 @@
 
 #include <Eigen/LU>
 #include <gtest/gtest.h>
+
+#include "support/run_command.hpp"
 #include <libxml/parser.h>
 #include <libxml/tree.h>
 #include <libxml/xpath.h>
@@ -460,12 +462,9 @@ TEST(StudyReportInput, ALinearisedStudyWithoutSamplesStillGetsAPage) {
 
 namespace {
 int run_zbar(const std::string& args, std::string& output) {
-  const fs::path log = fs::temp_directory_path() / ("zbar-test-reports-cli-" + std::to_string(::getpid()) + ".log");
-  const std::string cmd = std::string(ZBAR_EXECUTABLE) + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  output = read_all(log);
-  fs::remove(log);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const zbar::test::CommandResult r = zbar::test::run_command(std::string(ZBAR_EXECUTABLE) + " " + args);
+  output = r.out + r.err;
+  return r.exit_code;
 }
 }  // namespace
 

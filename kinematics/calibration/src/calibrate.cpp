@@ -263,11 +263,7 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
   options.validate();
   const Machine& machine = prior.machine();
   const detail::ParameterLayout layout(machine);
-  detail::ObservationContext context;
-  context.machine = &machine;
-  context.branches = prior.branches();
-  context.prior_bores = machine.bores;
-  context.layout = &layout;
+  const detail::ObservationContext context = detail::ObservationContext::around(prior, layout);
   const int G = layout.geometry_count;
   const int n_offsets = options.fit_sensor_offsets ? kOffsetCount : 0;
   const int P = G + n_offsets;

@@ -68,6 +68,16 @@ struct ObservationContext {
   Branches branches;
   std::array<Vec2, kBoreCount> prior_bores{};
   const ParameterLayout* layout = nullptr;
+
+  // The context of a fit or a plan around `prior`; both must outlive it.
+  static ObservationContext around(const Model& prior, const ParameterLayout& layout) {
+    ObservationContext c;
+    c.machine = &prior.machine();
+    c.branches = prior.branches();
+    c.prior_bores = prior.machine().bores;
+    c.layout = &layout;
+    return c;
+  }
 };
 
 inline double scalar_of(double x) { return x; }

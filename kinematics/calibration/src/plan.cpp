@@ -49,11 +49,7 @@ PlanSummary plan_poses(const Model& prior, const PlanOptions& o) {
   o.validate();
   const Machine& machine = prior.machine();
   const detail::ParameterLayout layout(machine);
-  detail::ObservationContext context;
-  context.machine = &machine;
-  context.branches = prior.branches();
-  context.prior_bores = machine.bores;
-  context.layout = &layout;
+  const detail::ObservationContext context = detail::ObservationContext::around(prior, layout);
   const int G = layout.geometry_count;
   const int P = G + (o.fit_sensor_offsets ? detail::kOffsetCount : 0);
 
