@@ -470,7 +470,16 @@ void draw(const ErrorBarChart& c) {
     throw std::invalid_argument("error-bar chart '" + c.title + "': values and half widths must have one entry per category");
   require_finite(c.values, "an error-bar chart");
   require_finite(c.half_widths, "an error-bar chart");
+  if (!c.spreads.empty() && c.spreads.size() != n)
+    throw std::invalid_argument("error-bar chart '" + c.title + "': spreads must be empty or one per category");
+  require_finite(c.spreads, "an error-bar chart");
+  const double centre = c.reference.value_or(0.0);
   Range yr;
+  for (double s : c.spreads) {
+    if (s < 0.0) throw std::invalid_argument("error-bar chart '" + c.title + "': negative spread");
+    yr.add(centre - s);
+    yr.add(centre + s);
+  }
   std::vector<double> x(n), lo(n), hi(n);
   for (size_t i = 0; i < n; ++i) {
     if (c.half_widths[i] < 0.0) throw std::invalid_argument("error-bar chart '" + c.title + "': negative half width");
@@ -484,9 +493,17 @@ void draw(const ErrorBarChart& c) {
   yr.pad(0.08);
   std::vector<LegendEntry> legend;
   if (!c.value_label.empty()) legend.push_back({c.value_label, Color::Blue, true, false, 1.0});
+  if (!c.spreads.empty() && !c.spread_label.empty()) legend.push_back({c.spread_label, Color::LightBlue, false, false, 6.0});
   pladv(0);
   categorical_viewport(!legend.empty());
   plwind(0.0, static_cast<double>(n), yr.lo, yr.hi);
+  for (size_t i = 0; i < c.spreads.size(); ++i) {
+    const double x0 = static_cast<double>(i) + 0.2, x1 = static_cast<double>(i) + 0.8;
+    const PLFLT bx[] = {x0, x1, x1, x0};
+    const PLFLT by[] = {centre - c.spreads[i], centre - c.spreads[i], centre + c.spreads[i], centre + c.spreads[i]};
+    plcol0(pl_color(Color::LightBlue));
+    plfill(4, bx, by);
+  }
   if (c.reference) {
     const PLFLT rx[] = {0.0, static_cast<double>(n)};
     const PLFLT ry[] = {*c.reference, *c.reference};

@@ -102,6 +102,10 @@ struct ErrorBarChart {
   std::vector<double> half_widths;
   std::string value_label;  // legend entry for the points
   std::optional<double> reference;  // a horizontal dashed line (e.g. 0)
+  // Optional, one per category (or empty): a light band of +/- spread around `reference`
+  // (0 when absent) behind the points, e.g. the tolerance sigma for scale.
+  std::vector<double> spreads;
+  std::string spread_label;  // legend entry for the bands
 };
 
 // Cells over a regular or irregular grid of centres; NaN cells stay blank.
