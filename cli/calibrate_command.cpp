@@ -2,6 +2,7 @@
 // machine, and the fit of an individual machine's as-built geometry to measurements.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -16,6 +17,7 @@
 #include "zbar/calibration/prior.hpp"
 #include "zbar/calibration/simulate.hpp"
 #include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/calibration_report.hpp"
 #include "zbar/reports/io.hpp"
 
 namespace zbar::cli {
@@ -147,7 +149,8 @@ int run_simulate(const SimulateArgs& a) {
 
 struct CalibrateArgs {
   std::vector<std::string> files;
-  std::string out, json;
+  std::string out, json, report_dir;
+  bool report_pdf = true;
   std::string loss = "none";
   double loss_scale = 3.0;
   bool fix_offsets = false;
@@ -321,6 +324,10 @@ int run_calibrate(const CalibrateArgs& a) {
   if (a.files.empty()) throw UsageError("missing the measurements: zbar calibrate [MACHINE] MEASUREMENTS.csv --out FILE");
   if (a.files.size() > 2) throw UsageError("too many files: zbar calibrate [MACHINE] MEASUREMENTS.csv --out FILE");
   if (a.out.empty()) throw UsageError("option --out: the as-built machine file to write is required");
+  // Refused before the fit, not after it.
+  if (std::error_code ec; !a.report_dir.empty() && std::filesystem::exists(a.report_dir, ec) &&
+                          !std::filesystem::is_directory(a.report_dir, ec))
+    throw UsageError("option --report: " + a.report_dir + " exists and is not a directory");
   const Model prior = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
   const MeasurementSet m = with_option_names([&] { return read_measurements(a.files.back()); });
   CalibrationOptions o;
@@ -349,11 +356,21 @@ int run_calibrate(const CalibrateArgs& a) {
   Machine as_built = s.as_built;
   const std::string toml = to_toml(as_built);
   parse_model(toml, a.out);
-  const std::string json = a.json.empty() ? std::string() : reports::to_json_text(calibration_json(s, m, prior));
+  const Json report = a.json.empty() && a.report_dir.empty() ? Json() : calibration_json(s, m, prior);
+  const std::string json = a.json.empty() ? std::string() : reports::to_json_text(report);
   write_text(a.out, toml, "--out");
   if (!a.json.empty()) write_text(a.json, json, "--json");
   std::printf("wrote the as-built machine to %s%s%s\n", a.out.c_str(), a.json.empty() ? "" : " and the report to ",
               a.json.c_str());
+  if (!a.report_dir.empty()) {
+    reports::CalibrationReportOptions options;
+    options.source_name = a.json.empty() ? std::string("calibration") : a.json;
+    options.figures.pdf = a.report_pdf;
+    reports::require_finite(report);
+    reports::write_calibration_report(report, a.report_dir, options);
+    std::printf("report written: %s (open it in a browser)\n",
+                (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
+  }
   return kExitOk;
 }
 
@@ -392,6 +409,8 @@ void add_calibrate_command(CLI::App& app, Runner& run) {
   sub->add_option("files", a->files, "[MACHINE] MEASUREMENTS.csv (the embedded zbar-15t when no machine is given)");
   sub->add_option("--out", a->out, "As-built machine file to write (with --plan: the planned poses as CSV)");
   sub->add_option("--json", a->json, "Write the calibration (or plan) report as JSON");
+  sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
+  sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
   sub->add_option("--loss", a->loss, "Robust loss: none, huber or cauchy")->capture_default_str();
   sub->add_option("--loss-scale", a->loss_scale, "Residual, in sigmas, beyond which the loss down-weights")
       ->capture_default_str();

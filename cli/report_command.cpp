@@ -1,4 +1,4 @@
-// zbar report: re-plot a saved study as figures and one offline page.
+// zbar report: re-plot a saved study (or calibration) as figures and one offline page.
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/calibration_report.hpp"
 #include "zbar/reports/study_report.hpp"
 
 namespace zbar::cli {
@@ -45,6 +46,19 @@ int run_report(const ReportArgs& a) {
   if (std::filesystem::exists(a.out, ec) && !std::filesystem::is_directory(a.out, ec))
     throw UsageError("option --out: " + a.out + " exists and is not a directory");
   const nlohmann::ordered_json study = read_study(a.study);
+  // A saved calibration (zbar calibrate --json) re-plots as a calibration report.
+  if (study.is_object() && study.contains("sensor_offsets_mm") && study.contains("link_lengths_mm")) {
+    reports::CalibrationReportOptions options;
+    options.source_name = a.study;
+    options.figures.pdf = a.pdf;
+    try {
+      reports::write_calibration_report(study, a.out, options);
+    } catch (const reports::CalibrationFormatError& e) {
+      throw UsageError(e.what());
+    }
+    std::cout << "report written: " << (std::filesystem::path(a.out) / "index.html").string() << "\n";
+    return kExitOk;
+  }
   if (!study.is_object() || !study.contains("machine") || !study["machine"].is_string())
     throw UsageError(a.study + ": /machine: missing (is this a zbar study JSON?)");
   Model model = load_model_or_default(a.machine);
@@ -77,8 +91,8 @@ int run_report(const ReportArgs& a) {
 
 void add_report_command(CLI::App& app, Runner& run) {
   auto args = std::make_shared<ReportArgs>();
-  CLI::App* sub = app.add_subcommand("report", "Re-plot a saved study: figures and an offline index.html");
-  sub->add_option("study", args->study, "Study JSON written by zbar study --json")->required();
+  CLI::App* sub = app.add_subcommand("report", "Re-plot a saved study or calibration: figures and an offline index.html");
+  sub->add_option("study", args->study, "Study JSON (zbar study --json) or calibration JSON (zbar calibrate --json)")->required();
   sub->add_option("machine", args->machine, "Machine file the study was run on; the embedded zbar-15t when omitted");
   sub->add_option("--out", args->out, "Directory for index.html and figures/ (created when absent)")->required();
   sub->add_flag("--all-poses", args->all_poses, "Per-pose figures for every pose, not only the first");
