@@ -17,6 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "page_checks.hpp"
 #include "synthetic_study.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/envelope.hpp"
@@ -29,6 +30,7 @@ namespace fs = std::filesystem;
 using namespace zbar;
 using namespace zbar::reports;
 using json = nlohmann::ordered_json;
+using namespace zbar::test;
 
 namespace {
 
@@ -50,96 +52,6 @@ fs::path fresh_dir(const std::string& name) {
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
-}
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// PNG signature, then the IHDR chunk with width and height (big-endian).
-void expect_png(const fs::path& p, int width, int height) {
-  const std::string b = read_all(p);
-  ASSERT_GE(b.size(), 33u) << p;
-  EXPECT_EQ(b.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << p;
-  EXPECT_EQ(b.substr(12, 4), "IHDR") << p;
-  auto be32 = [&](size_t at) {
-    return (static_cast<unsigned char>(b[at]) << 24) | (static_cast<unsigned char>(b[at + 1]) << 16) |
-           (static_cast<unsigned char>(b[at + 2]) << 8) | static_cast<unsigned char>(b[at + 3]);
-  };
-  EXPECT_EQ(be32(16), static_cast<unsigned>(width)) << p;
-  EXPECT_EQ(be32(20), static_cast<unsigned>(height)) << p;
-}
-
-struct XmlDoc {
-  xmlDocPtr doc = nullptr;
-  explicit XmlDoc(const std::string& text) {
-    doc = xmlReadMemory(text.data(), static_cast<int>(text.size()), "in-memory.xml", nullptr, XML_PARSE_NONET);
-  }
-  ~XmlDoc() {
-    if (doc) xmlFreeDoc(doc);
-  }
-  std::string root_name() const {
-    const xmlNode* r = xmlDocGetRootElement(doc);
-    return r ? reinterpret_cast<const char*>(r->name) : "";
-  }
-  std::vector<std::string> values(const char* xpath) const {
-    std::vector<std::string> out;
-    xmlXPathContextPtr ctx = xmlXPathNewContext(doc);
-    xmlXPathObjectPtr obj = xmlXPathEvalExpression(reinterpret_cast<const xmlChar*>(xpath), ctx);
-    if (obj && obj->nodesetval)
-      for (int i = 0; i < obj->nodesetval->nodeNr; ++i) {
-        xmlChar* v = xmlNodeGetContent(obj->nodesetval->nodeTab[i]);
-        out.emplace_back(reinterpret_cast<const char*>(v));
-        xmlFree(v);
-      }
-    xmlXPathFreeObject(obj);
-    xmlXPathFreeContext(ctx);
-    return out;
-  }
-};
-
-void expect_svg(const fs::path& p) {
-  const XmlDoc d(read_all(p));
-  ASSERT_NE(d.doc, nullptr) << p << " does not parse as XML";
-  EXPECT_EQ(d.root_name(), "svg") << p;
-}
-
-void expect_pdf(const fs::path& p) {
-  const std::string b = read_all(p);
-  ASSERT_GE(b.size(), 100u) << p;
-  EXPECT_EQ(b.substr(0, 5), "%PDF-") << p;
-  EXPECT_NE(b.find("%%EOF"), std::string::npos) << p;
-}
-
-void expect_figure_files(const fs::path& stem, const FigureOptions& o) {
-  if (o.png) expect_png(stem.string() + ".png", o.width_px, o.height_px);
-  if (o.svg) expect_svg(stem.string() + ".svg");
-  if (o.pdf) expect_pdf(stem.string() + ".pdf");
-}
-
-// Parses the page as XML and checks that every relative link and image resolves to a
-// file beside it and every #fragment to an element id.
-void expect_page_links_resolve(const fs::path& dir) {
-  const XmlDoc d(read_all(dir / "index.html"));
-  ASSERT_NE(d.doc, nullptr) << "index.html does not parse as XML";
-  EXPECT_EQ(d.root_name(), "html");
-  const std::vector<std::string> ids = d.values("//@id");
-  const std::set<std::string> id_set(ids.begin(), ids.end());
-  EXPECT_EQ(id_set.size(), ids.size()) << "duplicate id";
-  std::vector<std::string> links = d.values("//@href");
-  for (const std::string& s : d.values("//@src")) links.push_back(s);
-  EXPECT_FALSE(links.empty());
-  for (const std::string& l : links) {
-    ASSERT_EQ(l.find("://"), std::string::npos) << "external link " << l;
-    if (l.rfind("#", 0) == 0) {
-      EXPECT_TRUE(id_set.count(l.substr(1))) << "anchor " << l;
-    } else {
-      EXPECT_TRUE(fs::is_regular_file(dir / l)) << "missing file " << l;
-    }
-  }
 }
 
 const Model& reference_model() {
@@ -248,7 +160,7 @@ TEST(Figures, EveryPanelKindRendersToValidPngSvgAndPdf) {
   const BarChart bars = pareto_chart("pareto", {{"boom:F", 0.5}, {"frame:A", 0.3}, {"bucket:I", 0.15}, {"bell_crank:G", 0.05}}, 3);
   ASSERT_EQ(bars.categories.size(), 4u);  // three and "other"
   EXPECT_EQ(bars.categories.back(), "other");
-  ErrorBarChart eb{"shifts", "shift (mm)", {"boom:A-F", "boom:A-D"}, {0.5, -0.2}, {0.1, 0.3}, "calibrated ± 2σ", 0.0};
+  ErrorBarChart eb{"shifts", "shift (mm)", {"boom:A-F", "boom:A-D"}, {0.5, -0.2}, {0.1, 0.3}, "calibrated ± 2σ", 0.0, {0.4, 0.4}, "tolerance ± 1σ"};
   HeatMap hm{"map", "boom (mm)", "bucket (mm)", "σ (kg)", {1.0, 2.0, 3.0}, {10.0, 20.0},
              {{1.0, 2.0, std::numeric_limits<double>::quiet_NaN()}, {3.0, 4.0, 5.0}}, true, 3};
   int k = 0;
