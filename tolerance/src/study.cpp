@@ -157,6 +157,38 @@ std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCoun
   return out;
 }
 
+// One regression sample's cross moments. The bore and joint models' dimension counts are
+// compile-time here so that the inner loops vectorise without a runtime alias check and a
+// remainder loop; the sums are element-wise, so the result is the same as the plain loop's.
+template <int Dims>
+void add_cross_moments(const double* __restrict x, const double* __restrict y, PoseAccumulator& a) {
+  double* __restrict sx = a.reg_x.data();
+  double* __restrict sxx = a.reg_xx.data();
+  for (int k = 0; k < Dims; ++k) {
+    sx[k] += x[k];
+    sxx[k] += x[k] * x[k];
+  }
+  for (int r = 0; r < kRegressionOutputCount; ++r) {
+    a.reg_y[r] += y[r];
+    const double yr = y[r];
+    double* __restrict row = a.reg_xy[r].data();
+    for (int k = 0; k < Dims; ++k) row[k] += x[k] * yr;
+  }
+}
+
+void add_cross_moments_any(int dims, const double* x, const double* y, PoseAccumulator& a) {
+  for (int k = 0; k < dims; ++k) {
+    a.reg_x[k] += x[k];
+    a.reg_xx[k] += x[k] * x[k];
+  }
+  for (int r = 0; r < kRegressionOutputCount; ++r) {
+    a.reg_y[r] += y[r];
+    const double yr = y[r];
+    double* row = a.reg_xy[r].data();
+    for (int k = 0; k < dims; ++k) row[k] += x[k] * yr;
+  }
+}
+
 Nominal pose_nominal(const Model& model, const StudyPose& p) {
   Nominal n;
   const PreparedGeometry<double>& g = model.geometry();
@@ -634,16 +666,12 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
               y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
               y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
               y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
-              for (int k = 0; k < dims; ++k) {
-                a.reg_x[k] += x[k];
-                a.reg_xx[k] += x[k] * x[k];
-              }
-              for (int r = 0; r < kRegressionOutputCount; ++r) {
-                a.reg_y[r] += y[r];
-                const double yr = y[r];
-                double* row = a.reg_xy[r].data();
-                for (int k = 0; k < dims; ++k) row[k] += x[k] * yr;
-              }
+              if (dims == kMaxDimensionCount)
+                add_cross_moments<kMaxDimensionCount>(x.data(), y.data(), a);
+              else if (dims == 2 * kJointCount)
+                add_cross_moments<2 * kJointCount>(x.data(), y.data(), a);
+              else
+                add_cross_moments_any(dims, x.data(), y.data(), a);
             }
           }
           if (i < K) {
