@@ -64,10 +64,18 @@ inline MomentEstimate estimate(const PowerSums& p, std::int64_t count) {
 
 // The scalars every assembled sample adds at a pose, side by side so that one loop over
 // contiguous arrays (vectorised) updates all their power sums at once.
-inline constexpr int kJointScalar = 0;  // joint j's x at 2j, y at 2j+1
-inline constexpr int kRotationScalar = 2 * kJointCount;
-inline constexpr int kLinkScalar = kRotationScalar + kMovingBodyCount;
-inline constexpr int kBoomForceScalar = kLinkScalar + kBorePairCount;
+//
+// The first kPoseInvariantScalarCount do not depend on the pose: the link lengths and the
+// frame joints A, B, C (frame bores, posed nowhere). The engine sums them once per sample
+// and hands each pose the same sums, which are bit-for-bit the ones the pose would have
+// built itself as long as every sample so far assembled there.
+inline constexpr int kLinkScalar = 0;
+inline constexpr int kJointScalar = kLinkScalar + kBorePairCount;  // joint j's x at 2j, y at 2j+1
+inline constexpr int kFrameJointCount = 3;                           // A, B, C: joints 0..2
+static_assert(index(Joint::A) == 0 && index(Joint::B) == 1 && index(Joint::C) == 2);
+inline constexpr int kPoseInvariantScalarCount = kJointScalar + 2 * kFrameJointCount;
+inline constexpr int kRotationScalar = kJointScalar + 2 * kJointCount;
+inline constexpr int kBoomForceScalar = kRotationScalar + kMovingBodyCount;
 inline constexpr int kBucketForceScalar = kBoomForceScalar + 1;
 inline constexpr int kScalarCount = kBucketForceScalar + 1;
 
@@ -81,8 +89,11 @@ struct ScalarBank {
     a.fill(v);
     return a;
   }
-  void add(const std::array<double, kScalarCount>& v) {
-    for (int k = 0; k < kScalarCount; ++k) {
+  void add(const std::array<double, kScalarCount>& v) { add_range<0, kScalarCount>(v); }
+  // Scalars [First, Last) only; compile-time bounds keep the loop vectorised.
+  template <int First, int Last>
+  void add_range(const std::array<double, kScalarCount>& v) {
+    for (int k = First; k < Last; ++k) {
       const double d = v[k], d2 = d * d;
       s1[k] += d;
       s2[k] += d2;
@@ -100,6 +111,18 @@ struct ScalarBank {
       s4[k] += o.s4[k];
       lo[k] = std::min(lo[k], o.lo[k]);
       hi[k] = std::max(hi[k], o.hi[k]);
+    }
+  }
+  // Scalars [First, Last) become o's.
+  template <int First, int Last>
+  void copy_range(const ScalarBank& o) {
+    for (int k = First; k < Last; ++k) {
+      s1[k] = o.s1[k];
+      s2[k] = o.s2[k];
+      s3[k] = o.s3[k];
+      s4[k] = o.s4[k];
+      lo[k] = o.lo[k];
+      hi[k] = o.hi[k];
     }
   }
   PowerSums get(int k) const { return PowerSums{s1[k], s2[k], s3[k], s4[k], lo[k], hi[k]}; }

@@ -584,6 +584,9 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         designs.emplace_back(dims, N * (g + 1) / options.replicates - N * g / options.replicates, options.seed, g);
     const Machine& machine = model.machine();
     const double payload = machine.full_scale_payload_kg;
+    // Every nominal pose's A, B, C are these very values (solve_pose copies them).
+    const std::array<Vec2, detail::kFrameJointCount> frame_nominal{model.geometry().frame_A, model.geometry().frame_B,
+                                                                   model.geometry().frame_C};
 
     auto run_chunk = [&](Chunk& ch) {
       std::vector<Histogram>& hist = histograms.local().h;
@@ -601,6 +604,11 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       PoseData<double> d;
       SampleOutputs o;
       for (Vec2& dv : o.dev) dv.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
+      // The pose-invariant scalars of every sample so far, and which poses have had a sample
+      // that did not assemble (from then on such a pose sums those scalars itself).
+      detail::ScalarBank shared;
+      std::array<double, detail::kFrameJointCount> shared_xy{};
+      std::vector<std::uint8_t> diverged(static_cast<std::size_t>(P), 0);
       std::int64_t since_progress = 0;
       for (std::int64_t i = ch.first; i < ch.last; ++i) {
         if (sobol) {
@@ -621,6 +629,15 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
         const std::array<double, kBorePairCount> links = link_lengths(bores);
         for (int k = 0; k < kBorePairCount; ++k) link_dev[k] = links[k] - nominal_links[k];
+        for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
+        // A, B, C are frame bores: posing copies them, so their deviation is the same at every pose.
+        o.dev[index(Joint::A)] = g.frame_A - frame_nominal[0];
+        o.dev[index(Joint::B)] = g.frame_B - frame_nominal[1];
+        o.dev[index(Joint::C)] = g.frame_C - frame_nominal[2];
+        for (int j = 0; j < detail::kFrameJointCount; ++j) {
+          v[detail::kJointScalar + 2 * j] = o.dev[j].x();
+          v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
+        }
         const bool regress = i < options.regression_samples;
         for (int p = 0; p < P; ++p) {
           if (nominal[p].status != PoseStatus::Ok) continue;
@@ -630,7 +647,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
           const bool assembled = solve_pose(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d) == PoseStatus::Ok;
           if (assembled) {
             solve_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);
-            for (int j = 0; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
+            for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
             for (int k = 0; k < kMovingBodyCount; ++k)
               o.rotation_dev_deg[k] = rotation_difference(local_body(g, kMovingBodies[k]), d.axis[index(kMovingBodies[k])],
                                                           nom.rotation_cos_sin[k]) *
@@ -641,16 +658,19 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
             o.lift_ok = nom.lift_defined && lift_capacity_kg(model, d, o.lift_kg) == StaticsStatus::Ok;
 
             ++a.assembled;
-            for (int j = 0; j < kJointCount; ++j) {
+            for (int j = detail::kFrameJointCount; j < kJointCount; ++j) {
               v[detail::kJointScalar + 2 * j] = o.dev[j].x();
               v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
               a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
             }
             for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
-            for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
             v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
             v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
-            a.scalars.add(v);
+            a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
+            if (diverged[p]) {
+              a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(v);
+              for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
+            }
             if (o.lift_ok) {
               ++a.lift_count;
               a.lift.add(o.lift_kg - nom.lift_kg);
@@ -674,6 +694,12 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
                 add_cross_moments_any(dims, x.data(), y.data(), a);
             }
           }
+          if (!assembled && !diverged[p]) {
+            // Every earlier sample of the chunk assembled here: the shared sums are this pose's.
+            diverged[p] = 1;
+            a.scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
+            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] = shared_xy[j];
+          }
           if (i < K) {
             PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
             row.assembled = assembled;
@@ -682,6 +708,8 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
           }
           if (options.keep_samples) append_csv_row(ch.csv, i, p, sp, assembled, o, links);
         }
+        shared.add_range<0, detail::kPoseInvariantScalarCount>(v);
+        for (int j = 0; j < detail::kFrameJointCount; ++j) shared_xy[j] += o.dev[j].x() * o.dev[j].y();
         if (++since_progress == kProgressStride) {
           const std::int64_t now = done.fetch_add(since_progress) + since_progress;
           since_progress = 0;
@@ -692,6 +720,11 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         }
       }
       done.fetch_add(since_progress);
+      for (int p = 0; p < P; ++p) {
+        if (nominal[p].status != PoseStatus::Ok || diverged[p]) continue;
+        ch.acc[p].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
+        for (int j = 0; j < detail::kFrameJointCount; ++j) ch.acc[p].joint_xy[j] = shared_xy[j];
+      }
     };
 
     // More threads than cores is allowed (and gives the same result); TBB caps workers
