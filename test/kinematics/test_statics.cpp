@@ -57,6 +57,58 @@ TEST(Statics, ForcesEqualTheEnergyGradient) {
     }
 }
 
+// The Monte Carlo engine computes only the rates the statics read (solve_load_rates); its
+// forces and capacities must be exactly, not nearly, those of the full solve_rates, for the
+// nominal machine and for one whose bores are all off their joints, over the whole stroke.
+// Every other rate is poisoned first, so a statics term reading one would show up as NaN.
+TEST(Statics, LoadRatesGiveBitIdenticalForcesAndCapacity) {
+  for (double scale : {0.0, 0.3}) {
+    Machine m = default_model().machine();
+    for (int b = 0; b < kBoreCount; ++b) {
+      m.bores[b] += Vec2(scale * std::sin(1.3 * b + 0.2), scale * std::cos(0.7 * b + 0.5));
+      m.bore_is_as_built[b] = true;
+    }
+    const Model model = Model::create(m);
+    const auto& bc = model.boom_cylinder();
+    const auto& kc = model.bucket_cylinder();
+    int checked = 0;
+    for (int i = 0; i <= 24; ++i)
+      for (int k = 0; k <= 24; ++k) {
+        const double lb = bc.retracted_mm + bc.stroke_mm * i / 24.0;
+        const double lk = kc.retracted_mm + kc.stroke_mm * k / 24.0;
+        PoseData<double> full;
+        ASSERT_EQ(solve_pose(model.geometry(), lb, lk, full), PoseStatus::Ok) << lb << ", " << lk;
+        PoseData<double> lean = full;
+        solve_rates(model.geometry(), lb, lk, full);
+        const double nan = std::nan("");
+        for (int a = 0; a < 2; ++a) {
+          for (auto& v : lean.joint_rate[a]) v.setConstant(nan);
+          for (auto& v : lean.cg_rate[a]) v.setConstant(nan);
+          lean.payload_cg_rate[a].setConstant(nan);
+          lean.angular_rate[a].fill(nan);
+        }
+        solve_load_rates(model.geometry(), lb, lk, lean);
+        for (int a = 0; a < 2; ++a) {
+          for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket})
+            EXPECT_EQ(lean.cg_rate[a][index(b)].y(), full.cg_rate[a][index(b)].y()) << name(b) << " " << lb << ", " << lk;
+          EXPECT_EQ(lean.payload_cg_rate[a].y(), full.payload_cg_rate[a].y()) << lb << ", " << lk;
+        }
+        for (double payload : {0.0, 6750.0}) {
+          const auto fl = cylinder_forces(model.machine(), lean, payload);
+          const auto ff = cylinder_forces(model.machine(), full, payload);
+          EXPECT_EQ(fl.boom_N, ff.boom_N) << lb << ", " << lk;
+          EXPECT_EQ(fl.bucket_N, ff.bucket_N) << lb << ", " << lk;
+        }
+        double cap_lean = 0.0, cap_full = 0.0;
+        const StaticsStatus sl = lift_capacity_kg(model, lean, cap_lean);
+        ASSERT_EQ(sl, lift_capacity_kg(model, full, cap_full)) << lb << ", " << lk;
+        if (sl == StaticsStatus::Ok) EXPECT_EQ(cap_lean, cap_full) << lb << ", " << lk;
+        ++checked;
+      }
+    EXPECT_EQ(checked, 25 * 25);
+  }
+}
+
 TEST(Statics, LiftCapacityLoadsTheBoomCylindersToRelief) {
   const Model model = default_model();
   for (double lb : {1250.0, 1670.0, 2100.0}) {

@@ -646,7 +646,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
           PoseAccumulator& a = ch.acc[p];
           const bool assembled = solve_pose(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d) == PoseStatus::Ok;
           if (assembled) {
-            solve_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);
+            solve_load_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);  // all that the statics read
             for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
             for (int k = 0; k < kMovingBodyCount; ++k)
               o.rotation_dev_deg[k] = rotation_difference(local_body(g, kMovingBodies[k]), d.axis[index(kMovingBodies[k])],

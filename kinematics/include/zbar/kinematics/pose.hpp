@@ -285,6 +285,48 @@ void solve_rates(const PreparedGeometry<T>& g, const T& boom_cyl_mm, const T& bu
   }
 }
 
+// The part of solve_rates that the statics read (cylinder_forces, lift_capacity_kg): the
+// vertical rate of each moving body's CG and of the payload CG, for both actuators, in mm/mm.
+// Only cg_rate[k][b].y() and payload_cg_rate[k].y() are written; every other rate is left as
+// it was. The Monte Carlo engine poses each sample at every pose and needs nothing else, and
+// the expressions and their order are solve_rates' own, so the values are bit-for-bit its.
+template <class T>
+void solve_load_rates(const PreparedGeometry<T>& g, const T& boom_cyl_mm, const T& bucket_cyl_mm, PoseData<T>& d) {
+  const auto& J = d.joints;
+  const Vec2T<T>& A = J[index(Joint::A)];
+  const Vec2T<T>& B = J[index(Joint::B)];
+  const Vec2T<T>& C = J[index(Joint::C)];
+  const Vec2T<T>& D = J[index(Joint::D)];
+  const Vec2T<T>& E = J[index(Joint::E)];
+  const Vec2T<T>& F = J[index(Joint::F)];
+  const Vec2T<T>& G = J[index(Joint::G)];
+  const Vec2T<T>& H = J[index(Joint::H)];
+  const Vec2T<T>& I = J[index(Joint::I)];
+  const T boom_den = cross<T>(D - A, D - B);
+  const T bc_den = (H - C).dot(perp<T>(H - E));
+  const T bk_den = (I - G).dot(perp<T>(I - F));
+  const T link_len2 = g.bucket_link.length * g.bucket_link.length;
+  for (int k = 0; k < 2; ++k) {
+    const T dl_boom = k == 0 ? boom_cyl_mm : T(0.0);
+    const T dl_bucket = k == 1 ? bucket_cyl_mm : T(0.0);
+    const T w_boom = dl_boom / boom_den;
+    const Vec2T<T> v_E = perp<T>(E - A) * w_boom;
+    const Vec2T<T> v_F = perp<T>(F - A) * w_boom;
+    const T w_bc = (dl_bucket - (H - C).dot(v_E)) / bc_den;
+    const Vec2T<T> v_G = v_E + perp<T>(G - E) * w_bc;
+    const T w_bk = -((I - G).dot(v_F - v_G)) / bk_den;
+    const Vec2T<T> v_I = v_F + perp<T>(I - F) * w_bk;
+    const T w_link = perp<T>(I - G).dot(v_I - v_G) / link_len2;
+    // y of v + perp(r) * w is v.y + r.x * w.
+    auto& c = d.cg_rate[k];
+    c[index(Body::Boom)].y() = (d.cg[index(Body::Boom)] - A).x() * w_boom;
+    c[index(Body::BellCrank)].y() = v_E.y() + (d.cg[index(Body::BellCrank)] - E).x() * w_bc;
+    c[index(Body::BucketLink)].y() = v_G.y() + (d.cg[index(Body::BucketLink)] - G).x() * w_link;
+    c[index(Body::Bucket)].y() = v_F.y() + (d.cg[index(Body::Bucket)] - F).x() * w_bk;
+    d.payload_cg_rate[k].y() = v_F.y() + (d.payload_cg - F).x() * w_bk;
+  }
+}
+
 // Rotation of body b from its reference orientation, rad, counter-clockwise, in (-pi, pi].
 template <class T>
 T body_angle(const PreparedGeometry<T>& g, const PoseData<T>& d, Body b) {
