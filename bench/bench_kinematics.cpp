@@ -73,6 +73,27 @@ void BM_FullPose(benchmark::State& state) {
 }
 BENCHMARK(BM_FullPose);
 
+// The same outputs as BM_FullPose by the Monte Carlo engine's path: solve_load_rates
+// computes only the CG rates that the statics read.
+void BM_FullPoseLoadRates(benchmark::State& state) {
+  const zbar::Model model = zbar::default_model();
+  const auto grid = stroke_grid(model, 32);
+  zbar::PoseData<double> d;
+  size_t i = 0;
+  for (auto _ : state) {
+    const auto& [lb, lk] = grid[i++ & 1023];
+    zbar::solve_pose(model.geometry(), lb, lk, d);
+    zbar::solve_load_rates(model.geometry(), lb, lk, d);
+    const auto f = zbar::cylinder_forces(model.machine(), d, 6750.0);
+    double cap = 0.0;
+    zbar::lift_capacity_kg(model, d, cap);
+    benchmark::DoNotOptimize(f);
+    benchmark::DoNotOptimize(cap);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+BENCHMARK(BM_FullPoseLoadRates);
+
 // Preparing a perturbed geometry: done once per Monte Carlo sample, not per pose.
 void BM_PrepareGeometry(benchmark::State& state) {
   const zbar::Model model = zbar::default_model();
