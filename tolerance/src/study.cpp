@@ -133,20 +133,30 @@ const LocalBody<double>& local_body(const PreparedGeometry<double>& g, Body b) {
   }
 }
 
-// A sample's body rotation minus the nominal one, rad. The two differ by the tolerance
+// Each moving body's rotation minus the nominal one, deg. The two differ by the tolerance
 // effect only, so instead of two atan2 calls the difference is taken as one rotation
-// (complex product) and, when small, as the tangent half-angle series, exact in double.
-double rotation_difference(const LocalBody<double>& body, const Vec2& axis, const Vec2& nominal_cos_sin) {
-  const Vec2& u0 = body.reference_axis;
-  const double c = u0.dot(axis), s = cross<double>(u0, axis);
-  const double dc = c * nominal_cos_sin.x() + s * nominal_cos_sin.y();
-  const double ds = s * nominal_cos_sin.x() - c * nominal_cos_sin.y();
-  if (dc > 0.0 && std::abs(ds) < 0.01) {
-    const double t = ds / (1.0 + dc);  // tan(delta / 2), |t| < 0.005: the series error is below t^9 / 9
-    const double t2 = t * t;
-    return 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0)));
+// (complex product) and, when small, as the tangent half-angle series, exact in double
+// (|t| < 0.005: the series error is below t^9 / 9). Written over arrays of the four bodies so
+// that they run as two SSE2 pairs; atan2 only for a body outside the series' range.
+void rotation_differences_deg(const std::array<Vec2, kMovingBodyCount>& reference_axis, const PoseData<double>& d,
+                              const std::array<Vec2, kMovingBodyCount>& nominal_cos_sin,
+                              std::array<double, kMovingBodyCount>& out) {
+  std::array<double, kMovingBodyCount> dc, ds;
+  for (int k = 0; k < kMovingBodyCount; ++k) {
+    const Vec2& u0 = reference_axis[k];
+    const Vec2& axis = d.axis[index(kMovingBodies[k])];
+    const double c = u0.x() * axis.x() + u0.y() * axis.y();
+    const double s = u0.x() * axis.y() - u0.y() * axis.x();
+    dc[k] = c * nominal_cos_sin[k].x() + s * nominal_cos_sin[k].y();
+    ds[k] = s * nominal_cos_sin[k].x() - c * nominal_cos_sin[k].y();
   }
-  return std::atan2(ds, dc);
+  for (int k = 0; k < kMovingBodyCount; ++k) {
+    const double t = ds[k] / (1.0 + dc[k]);
+    const double t2 = t * t;
+    out[k] = 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0))) * kToDeg;
+  }
+  for (int k = 0; k < kMovingBodyCount; ++k)
+    if (!(dc[k] > 0.0 && std::abs(ds[k]) < 0.01)) out[k] = std::atan2(ds[k], dc[k]) * kToDeg;
 }
 
 std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCount>& bores) {
@@ -628,6 +638,8 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         for (int b = 0; b < kBoreCount; ++b) bores[b] = model.bores()[b] + dev_in[pert.input_of_bore(b)];
         const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
         const std::array<double, kBorePairCount> links = link_lengths(bores);
+        std::array<Vec2, kMovingBodyCount> reference_axis;
+        for (int k = 0; k < kMovingBodyCount; ++k) reference_axis[k] = local_body(g, kMovingBodies[k]).reference_axis;
         for (int k = 0; k < kBorePairCount; ++k) link_dev[k] = links[k] - nominal_links[k];
         for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
         // A, B, C are frame bores: posing copies them, so their deviation is the same at every pose.
@@ -648,10 +660,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
           if (assembled) {
             solve_load_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);  // all that the statics read
             for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
-            for (int k = 0; k < kMovingBodyCount; ++k)
-              o.rotation_dev_deg[k] = rotation_difference(local_body(g, kMovingBodies[k]), d.axis[index(kMovingBodies[k])],
-                                                          nom.rotation_cos_sin[k]) *
-                                      kToDeg;
+            rotation_differences_deg(reference_axis, d, nom.rotation_cos_sin, o.rotation_dev_deg);
             const CylinderForces<double> f = cylinder_forces(machine, d, payload);
             o.boom_force_N = f.boom_N;
             o.bucket_force_N = f.bucket_N;
