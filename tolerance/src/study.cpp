@@ -133,20 +133,30 @@ const LocalBody<double>& local_body(const PreparedGeometry<double>& g, Body b) {
   }
 }
 
-// A sample's body rotation minus the nominal one, rad. The two differ by the tolerance
+// Each moving body's rotation minus the nominal one, deg. The two differ by the tolerance
 // effect only, so instead of two atan2 calls the difference is taken as one rotation
-// (complex product) and, when small, as the tangent half-angle series, exact in double.
-double rotation_difference(const LocalBody<double>& body, const Vec2& axis, const Vec2& nominal_cos_sin) {
-  const Vec2& u0 = body.reference_axis;
-  const double c = u0.dot(axis), s = cross<double>(u0, axis);
-  const double dc = c * nominal_cos_sin.x() + s * nominal_cos_sin.y();
-  const double ds = s * nominal_cos_sin.x() - c * nominal_cos_sin.y();
-  if (dc > 0.0 && std::abs(ds) < 0.01) {
-    const double t = ds / (1.0 + dc);  // tan(delta / 2), |t| < 0.005: the series error is below t^9 / 9
-    const double t2 = t * t;
-    return 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0)));
+// (complex product) and, when small, as the tangent half-angle series, exact in double
+// (|t| < 0.005: the series error is below t^9 / 9). Written over arrays of the four bodies so
+// that they run as two SSE2 pairs; atan2 only for a body outside the series' range.
+void rotation_differences_deg(const std::array<Vec2, kMovingBodyCount>& reference_axis, const PoseData<double>& d,
+                              const std::array<Vec2, kMovingBodyCount>& nominal_cos_sin,
+                              std::array<double, kMovingBodyCount>& out) {
+  std::array<double, kMovingBodyCount> dc, ds;
+  for (int k = 0; k < kMovingBodyCount; ++k) {
+    const Vec2& u0 = reference_axis[k];
+    const Vec2& axis = d.axis[index(kMovingBodies[k])];
+    const double c = u0.x() * axis.x() + u0.y() * axis.y();
+    const double s = u0.x() * axis.y() - u0.y() * axis.x();
+    dc[k] = c * nominal_cos_sin[k].x() + s * nominal_cos_sin[k].y();
+    ds[k] = s * nominal_cos_sin[k].x() - c * nominal_cos_sin[k].y();
   }
-  return std::atan2(ds, dc);
+  for (int k = 0; k < kMovingBodyCount; ++k) {
+    const double t = ds[k] / (1.0 + dc[k]);
+    const double t2 = t * t;
+    out[k] = 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0))) * kToDeg;
+  }
+  for (int k = 0; k < kMovingBodyCount; ++k)
+    if (!(dc[k] > 0.0 && std::abs(ds[k]) < 0.01)) out[k] = std::atan2(ds[k], dc[k]) * kToDeg;
 }
 
 std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCount>& bores) {
@@ -155,6 +165,38 @@ std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCoun
   for (int k = 0; k < kBorePairCount; ++k)
     out[k] = (bores[index(pairs[k].second)] - bores[index(pairs[k].first)]).norm();
   return out;
+}
+
+// One regression sample's cross moments. The bore and joint models' dimension counts are
+// compile-time here so that the inner loops vectorise without a runtime alias check and a
+// remainder loop; the sums are element-wise, so the result is the same as the plain loop's.
+template <int Dims>
+void add_cross_moments(const double* __restrict x, const double* __restrict y, PoseAccumulator& a) {
+  double* __restrict sx = a.reg_x.data();
+  double* __restrict sxx = a.reg_xx.data();
+  for (int k = 0; k < Dims; ++k) {
+    sx[k] += x[k];
+    sxx[k] += x[k] * x[k];
+  }
+  for (int r = 0; r < kRegressionOutputCount; ++r) {
+    a.reg_y[r] += y[r];
+    const double yr = y[r];
+    double* __restrict row = a.reg_xy[r].data();
+    for (int k = 0; k < Dims; ++k) row[k] += x[k] * yr;
+  }
+}
+
+void add_cross_moments_any(int dims, const double* x, const double* y, PoseAccumulator& a) {
+  for (int k = 0; k < dims; ++k) {
+    a.reg_x[k] += x[k];
+    a.reg_xx[k] += x[k] * x[k];
+  }
+  for (int r = 0; r < kRegressionOutputCount; ++r) {
+    a.reg_y[r] += y[r];
+    const double yr = y[r];
+    double* row = a.reg_xy[r].data();
+    for (int k = 0; k < dims; ++k) row[k] += x[k] * yr;
+  }
 }
 
 Nominal pose_nominal(const Model& model, const StudyPose& p) {
@@ -552,6 +594,9 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         designs.emplace_back(dims, N * (g + 1) / options.replicates - N * g / options.replicates, options.seed, g);
     const Machine& machine = model.machine();
     const double payload = machine.full_scale_payload_kg;
+    // Every nominal pose's A, B, C are these very values (solve_pose copies them).
+    const std::array<Vec2, detail::kFrameJointCount> frame_nominal{model.geometry().frame_A, model.geometry().frame_B,
+                                                                   model.geometry().frame_C};
 
     auto run_chunk = [&](Chunk& ch) {
       std::vector<Histogram>& hist = histograms.local().h;
@@ -569,6 +614,11 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
       PoseData<double> d;
       SampleOutputs o;
       for (Vec2& dv : o.dev) dv.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
+      // The pose-invariant scalars of every sample so far, and which poses have had a sample
+      // that did not assemble (from then on such a pose sums those scalars itself).
+      detail::ScalarBank shared;
+      std::array<double, detail::kFrameJointCount> shared_xy{};
+      std::vector<std::uint8_t> diverged(static_cast<std::size_t>(P), 0);
       std::int64_t since_progress = 0;
       for (std::int64_t i = ch.first; i < ch.last; ++i) {
         if (sobol) {
@@ -588,7 +638,18 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         for (int b = 0; b < kBoreCount; ++b) bores[b] = model.bores()[b] + dev_in[pert.input_of_bore(b)];
         const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
         const std::array<double, kBorePairCount> links = link_lengths(bores);
+        std::array<Vec2, kMovingBodyCount> reference_axis;
+        for (int k = 0; k < kMovingBodyCount; ++k) reference_axis[k] = local_body(g, kMovingBodies[k]).reference_axis;
         for (int k = 0; k < kBorePairCount; ++k) link_dev[k] = links[k] - nominal_links[k];
+        for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
+        // A, B, C are frame bores: posing copies them, so their deviation is the same at every pose.
+        o.dev[index(Joint::A)] = g.frame_A - frame_nominal[0];
+        o.dev[index(Joint::B)] = g.frame_B - frame_nominal[1];
+        o.dev[index(Joint::C)] = g.frame_C - frame_nominal[2];
+        for (int j = 0; j < detail::kFrameJointCount; ++j) {
+          v[detail::kJointScalar + 2 * j] = o.dev[j].x();
+          v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
+        }
         const bool regress = i < options.regression_samples;
         for (int p = 0; p < P; ++p) {
           if (nominal[p].status != PoseStatus::Ok) continue;
@@ -597,28 +658,28 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
           PoseAccumulator& a = ch.acc[p];
           const bool assembled = solve_pose(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d) == PoseStatus::Ok;
           if (assembled) {
-            solve_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);
-            for (int j = 0; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
-            for (int k = 0; k < kMovingBodyCount; ++k)
-              o.rotation_dev_deg[k] = rotation_difference(local_body(g, kMovingBodies[k]), d.axis[index(kMovingBodies[k])],
-                                                          nom.rotation_cos_sin[k]) *
-                                      kToDeg;
+            solve_load_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);  // all that the statics read
+            for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
+            rotation_differences_deg(reference_axis, d, nom.rotation_cos_sin, o.rotation_dev_deg);
             const CylinderForces<double> f = cylinder_forces(machine, d, payload);
             o.boom_force_N = f.boom_N;
             o.bucket_force_N = f.bucket_N;
             o.lift_ok = nom.lift_defined && lift_capacity_kg(model, d, o.lift_kg) == StaticsStatus::Ok;
 
             ++a.assembled;
-            for (int j = 0; j < kJointCount; ++j) {
+            for (int j = detail::kFrameJointCount; j < kJointCount; ++j) {
               v[detail::kJointScalar + 2 * j] = o.dev[j].x();
               v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
               a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
             }
             for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
-            for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
             v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
             v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
-            a.scalars.add(v);
+            a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
+            if (diverged[p]) {
+              a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(v);
+              for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
+            }
             if (o.lift_ok) {
               ++a.lift_count;
               a.lift.add(o.lift_kg - nom.lift_kg);
@@ -634,17 +695,19 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
               y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
               y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
               y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
-              for (int k = 0; k < dims; ++k) {
-                a.reg_x[k] += x[k];
-                a.reg_xx[k] += x[k] * x[k];
-              }
-              for (int r = 0; r < kRegressionOutputCount; ++r) {
-                a.reg_y[r] += y[r];
-                const double yr = y[r];
-                double* row = a.reg_xy[r].data();
-                for (int k = 0; k < dims; ++k) row[k] += x[k] * yr;
-              }
+              if (dims == kMaxDimensionCount)
+                add_cross_moments<kMaxDimensionCount>(x.data(), y.data(), a);
+              else if (dims == 2 * kJointCount)
+                add_cross_moments<2 * kJointCount>(x.data(), y.data(), a);
+              else
+                add_cross_moments_any(dims, x.data(), y.data(), a);
             }
+          }
+          if (!assembled && !diverged[p]) {
+            // Every earlier sample of the chunk assembled here: the shared sums are this pose's.
+            diverged[p] = 1;
+            a.scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
+            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] = shared_xy[j];
           }
           if (i < K) {
             PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
@@ -654,6 +717,8 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
           }
           if (options.keep_samples) append_csv_row(ch.csv, i, p, sp, assembled, o, links);
         }
+        shared.add_range<0, detail::kPoseInvariantScalarCount>(v);
+        for (int j = 0; j < detail::kFrameJointCount; ++j) shared_xy[j] += o.dev[j].x() * o.dev[j].y();
         if (++since_progress == kProgressStride) {
           const std::int64_t now = done.fetch_add(since_progress) + since_progress;
           since_progress = 0;
@@ -664,6 +729,11 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
         }
       }
       done.fetch_add(since_progress);
+      for (int p = 0; p < P; ++p) {
+        if (nominal[p].status != PoseStatus::Ok || diverged[p]) continue;
+        ch.acc[p].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
+        for (int j = 0; j < detail::kFrameJointCount; ++j) ch.acc[p].joint_xy[j] = shared_xy[j];
+      }
     };
 
     // More threads than cores is allowed (and gives the same result); TBB caps workers
