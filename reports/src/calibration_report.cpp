@@ -1,5 +1,7 @@
 #include "zbar/reports/calibration_report.hpp"
 
+#include "json_node.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,79 +15,10 @@ using json = nlohmann::ordered_json;
 
 namespace {
 
-// A position in the calibration JSON that knows where it is, so every complaint names the
-// file and the JSON pointer.
-class Node {
- public:
-  Node(const json& j, std::string pointer, const std::string& source) : j_(&j), pointer_(std::move(pointer)), source_(&source) {}
+using Node = detail::JsonNode<CalibrationFormatError>;
 
-  [[noreturn]] void fail(const std::string& what) const {
-    throw CalibrationFormatError(*source_ + ": " + (pointer_.empty() ? "/" : pointer_) + ": " + what);
-  }
-  const json& raw() const { return *j_; }
-  bool is_null() const { return j_->is_null(); }
-
-  Node at(std::string_view key) const {
-    if (!j_->is_object()) fail("expected an object");
-    auto it = j_->find(key);
-    if (it == j_->end()) Node(*j_, pointer_ + "/" + std::string(key), *source_).fail("missing");
-    return Node(*it, pointer_ + "/" + std::string(key), *source_);
-  }
-  std::optional<Node> find(std::string_view key) const {
-    if (!j_->is_object()) return std::nullopt;
-    auto it = j_->find(key);
-    if (it == j_->end() || it->is_null()) return std::nullopt;
-    return Node(*it, pointer_ + "/" + std::string(key), *source_);
-  }
-  Node at(size_t i) const {
-    if (!j_->is_array()) fail("expected an array");
-    if (i >= j_->size()) fail("has " + std::to_string(j_->size()) + " entries, needs at least " + std::to_string(i + 1));
-    return Node((*j_)[i], pointer_ + "/" + std::to_string(i), *source_);
-  }
-  size_t array_size() const {
-    if (!j_->is_array()) fail("expected an array");
-    return j_->size();
-  }
-  std::vector<std::string> keys() const {
-    if (!j_->is_object()) fail("expected an object");
-    std::vector<std::string> k;
-    for (auto it = j_->begin(); it != j_->end(); ++it) k.push_back(it.key());
-    return k;
-  }
-  double number() const {
-    if (!j_->is_number()) fail(j_->is_null() ? "is null, expected a number" : "expected a number");
-    const double v = j_->get<double>();
-    if (!std::isfinite(v)) fail("is not finite");
-    return v;
-  }
-  bool boolean() const {
-    if (!j_->is_boolean()) fail("expected true or false");
-    return j_->get<bool>();
-  }
-  std::string text() const {
-    if (j_->is_string()) return j_->get<std::string>();
-    if (j_->is_number() || j_->is_boolean()) return j_->dump();
-    fail("expected a string");
-  }
-
- private:
-  const json* j_;
-  std::string pointer_;
-  const std::string* source_;
-};
-
-std::string fixed(double v, int decimals) {
-  if (std::abs(v) < 0.5 * std::pow(10.0, -decimals)) v = 0.0;  // no "-0.000"
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-std::string sig(double v, int digits) {
-  if (v == 0.0) return "0";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
+using detail::fixed;
+using detail::sig;
 std::string yes_no(bool b) { return b ? "yes" : "no"; }
 
 // Decimals of every mm value in the length and offset tables: the fit's std reaches a few µm.

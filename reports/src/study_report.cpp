@@ -14,6 +14,7 @@
 #include "zbar/kinematics/pose.hpp"
 #include "zbar/kinematics/topology.hpp"
 #include "zbar/reports/envelope.hpp"
+#include "json_node.hpp"
 
 namespace zbar::reports {
 
@@ -37,90 +38,18 @@ namespace {
 constexpr double kP95 = 0.95;
 constexpr double kP9973 = 0.9973;
 
-// A position in the study JSON that knows where it is, so every complaint names the file
-// and the JSON pointer.
-class Node {
+// The study reader: the shared one plus the study's ellipse blocks.
+class Node : public detail::JsonNode<StudyFormatError> {
  public:
-  Node(const json& j, std::string pointer, const std::string& source) : j_(&j), pointer_(std::move(pointer)), source_(&source) {}
-
-  [[noreturn]] void fail(const std::string& what) const {
-    throw StudyFormatError(*source_ + ": " + (pointer_.empty() ? "/" : pointer_) + ": " + what);
-  }
-  const std::string& pointer() const { return pointer_; }
-  const json& raw() const { return *j_; }
-
-  bool has(std::string_view key) const { return j_->is_object() && j_->contains(key); }
-  Node at(std::string_view key) const {
-    if (!j_->is_object()) fail("expected an object");
-    auto it = j_->find(key);
-    if (it == j_->end()) Node(*j_, pointer_ + "/" + std::string(key), *source_).fail("missing");
-    return Node(*it, pointer_ + "/" + std::string(key), *source_);
-  }
+  using detail::JsonNode<StudyFormatError>::JsonNode;
+  Node(const detail::JsonNode<StudyFormatError>& n) : detail::JsonNode<StudyFormatError>(n) {}  // NOLINT: implicit on purpose
+  Node at(std::string_view key) const { return Node(JsonNode::at(key)); }
+  Node at(size_t i) const { return Node(JsonNode::at(i)); }
   std::optional<Node> find(std::string_view key) const {
-    if (!j_->is_object()) return std::nullopt;
-    auto it = j_->find(key);
-    if (it == j_->end() || it->is_null()) return std::nullopt;
-    return Node(*it, pointer_ + "/" + std::string(key), *source_);
-  }
-  Node at(size_t i) const {
-    if (!j_->is_array()) fail("expected an array");
-    if (i >= j_->size()) fail("has " + std::to_string(j_->size()) + " entries, needs at least " + std::to_string(i + 1));
-    return Node((*j_)[i], pointer_ + "/" + std::to_string(i), *source_);
-  }
-  size_t size() const {
-    if (!j_->is_array() && !j_->is_object()) fail("expected an array or object");
-    return j_->size();
-  }
-  std::vector<std::string> keys() const {
-    if (!j_->is_object()) fail("expected an object");
-    std::vector<std::string> k;
-    for (auto it = j_->begin(); it != j_->end(); ++it) k.push_back(it.key());
-    return k;
-  }
-  double number() const {
-    if (!j_->is_number()) fail(j_->is_null() ? "is null, expected a number" : "expected a number");
-    const double v = j_->get<double>();
-    if (!std::isfinite(v)) fail("is not finite");
-    return v;
-  }
-  std::optional<double> number_or_null() const {
-    if (j_->is_null()) return std::nullopt;
-    return number();
-  }
-  std::string text() const {
-    if (j_->is_string()) return j_->get<std::string>();
-    if (j_->is_number_integer() || j_->is_number_unsigned() || j_->is_boolean()) return j_->dump();
-    if (j_->is_number()) return j_->dump();
-    fail("expected a string");
-  }
-  std::vector<double> numbers() const {
-    if (!j_->is_array()) fail("expected an array of numbers");
-    std::vector<double> v;
-    v.reserve(j_->size());
-    for (size_t i = 0; i < j_->size(); ++i) v.push_back(at(i).number());
-    return v;
-  }
-  Eigen::Vector2d vec2() const {
-    const std::vector<double> v = numbers();
-    if (v.size() != 2) fail("expected 2 numbers, got " + std::to_string(v.size()));
-    return {v[0], v[1]};
-  }
-  Eigen::Matrix2d mat2() const {
-    Eigen::Matrix2d m;
-    if (!j_->is_array() || j_->size() != 2) fail("expected a 2x2 matrix");
-    for (int r = 0; r < 2; ++r) {
-      const Eigen::Vector2d row = at(static_cast<size_t>(r)).vec2();
-      m(r, 0) = row(0);
-      m(r, 1) = row(1);
-    }
-    return m;
+    if (auto n = JsonNode::find(key)) return Node(*n);
+    return std::nullopt;
   }
   Ellipse ellipse() const { return {at("a").number(), at("b").number(), at("angle_deg").number()}; }
-
- private:
-  const json* j_;
-  std::string pointer_;
-  const std::string* source_;
 };
 
 std::optional<double> optional_number(const Node& n, std::string_view key) {
@@ -130,18 +59,8 @@ std::optional<double> optional_number(const Node& n, std::string_view key) {
 
 // ---- number formatting: fixed so that re-plotting reproduces the tables byte for byte ----
 
-std::string fixed(double v, int decimals) {
-  if (std::abs(v) < 0.5 * std::pow(10.0, -decimals)) v = 0.0;  // no "-0.000"
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-std::string sig(double v, int digits) {
-  if (v == 0.0) return "0";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
+using detail::fixed;
+using detail::sig;
 std::string fixed_or_dash(const std::optional<double>& v, int decimals) { return v ? fixed(*v, decimals) : "—"; }
 std::string sig_or_dash(const std::optional<double>& v, int digits) { return v ? sig(*v, digits) : "—"; }
 std::string ratio_text(const std::optional<double>& num, const std::optional<double>& den) {
