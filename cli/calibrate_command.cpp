@@ -138,7 +138,14 @@ int run_simulate(const SimulateArgs& a) {
   MeasurementSet m = with_option_names([&] { return simulate_measurements(truth, prior, o); });
   m.source = a.out;
   write_text(a.out, to_csv(m), "--out");
-  if (!a.truth.empty()) write_text(a.truth, to_toml(truth.machine()), "--truth");
+  if (!a.truth.empty()) {
+    // The truth carries the stroke-sensor offsets the readings were simulated with, so that
+    // the virtual loader and the estimator can be run on exactly this machine.
+    Machine true_machine = truth.machine();
+    true_machine.sensors.boom_stroke_offset_mm = o.boom_offset_mm;
+    true_machine.sensors.bucket_stroke_offset_mm = o.bucket_offset_mm;
+    write_text(a.truth, to_toml(true_machine), "--truth");
+  }
   std::printf("wrote %zu observations at %zu poses of '%s' to %s\n", m.observations.size(), m.poses.size(),
               truth.machine().name.c_str(), a.out.c_str());
   if (!a.truth.empty()) std::printf("wrote the true machine to %s\n", a.truth.c_str());
@@ -354,6 +361,9 @@ int run_calibrate(const CalibrateArgs& a) {
   }
   // The as-built file must read back as a machine that every command accepts.
   Machine as_built = s.as_built;
+  // The estimator reads the stroke sensors through these, so the as-built file carries them.
+  if (s.boom_offset.fitted) as_built.sensors.boom_stroke_offset_mm = s.boom_offset.estimate_mm;
+  if (s.bucket_offset.fitted) as_built.sensors.bucket_stroke_offset_mm = s.bucket_offset.estimate_mm;
   const std::string toml = to_toml(as_built);
   parse_model(toml, a.out);
   const Json report = a.json.empty() && a.report_dir.empty() ? Json() : calibration_json(s, m, prior);

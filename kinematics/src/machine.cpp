@@ -4,6 +4,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "zbar/kinematics/model.hpp"
 #include "zbar/kinematics/statics.hpp"
@@ -79,6 +80,8 @@ std::optional<MachineProblem> find_problem(const Machine& m) {
     if (!(mp.mass_kg >= 0.0) || !std::isfinite(mp.mass_kg))
       return problem(base + ".mass_kg", mp.mass_kg, "a mass must be zero or positive");
     if (!finite2(mp.cg)) return MachineProblem{base + ".cg", "must be finite"};
+    if (mp.inertia_kgm2 && !(*mp.inertia_kgm2 > 0.0 && std::isfinite(*mp.inertia_kgm2)))
+      return problem(base + ".inertia_kgm2", *mp.inertia_kgm2, "a rotational inertia must be positive");
   }
   if (!finite2(m.payload_cg)) return MachineProblem{"payload.cg", "must be finite"};
   for (auto [cyl, key] : {std::pair{&m.boom_cylinder, "cylinders.boom"}, std::pair{&m.bucket_cylinder, "cylinders.bucket"}}) {
@@ -91,6 +94,10 @@ std::optional<MachineProblem> find_problem(const Machine& m) {
     if (!(cyl->stroke_mm > 0.0)) return problem(base + ".stroke_mm", cyl->stroke_mm, "must be positive");
     if (!(cyl->relief_MPa > 0.0)) return problem(base + ".relief_MPa", cyl->relief_MPa, "must be positive");
   }
+  for (auto [offset, cyl, key] : {std::tuple{m.sensors.boom_stroke_offset_mm, &m.boom_cylinder, "sensors.boom_stroke_offset_mm"},
+                                  std::tuple{m.sensors.bucket_stroke_offset_mm, &m.bucket_cylinder, "sensors.bucket_stroke_offset_mm"}})
+    if (!(std::abs(offset) < cyl->stroke_mm))
+      return problem(key, offset, "a stroke-sensor offset must be smaller than the stroke");
   return std::nullopt;
 }
 

@@ -157,7 +157,7 @@ Machine parse_machine(Reader& r, std::string_view text) {
     throw MachineFileError(r.source(), static_cast<int>(e.source().begin.line), "",
                            "not valid TOML: " + std::string(e.description()));
   }
-  r.only(root, "", {"machine", "joints", "bores", "tolerance", "bodies", "payload", "cylinders"});
+  r.only(root, "", {"machine", "joints", "bores", "tolerance", "bodies", "payload", "cylinders", "sensors"});
   Machine m;
   const toml::table& mt = *r.table(root, "machine", "machine", true, nullptr);
   r.only(mt, "machine", {"name", "full_scale_payload_kg"});
@@ -210,9 +210,10 @@ Machine parse_machine(Reader& r, std::string_view text) {
   for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket}) {
     const std::string path = "bodies." + std::string(name(b));
     const toml::table& t = *r.table(bodies, name(b), path, true, &bodies);
-    r.only(t, path, {"mass_kg", "cg"});
+    r.only(t, path, {"mass_kg", "cg", "inertia_kgm2"});
     m.bodies[index(b)].mass_kg = *r.number(t, "mass_kg", path + ".mass_kg", true);
     m.bodies[index(b)].cg = *r.vec2(t, "cg", path + ".cg", true);
+    m.bodies[index(b)].inertia_kgm2 = r.number(t, "inertia_kgm2", path + ".inertia_kgm2", false);
   }
 
   const toml::table& pt = *r.table(root, "payload", "payload", true, nullptr);
@@ -223,6 +224,14 @@ Machine parse_machine(Reader& r, std::string_view text) {
   r.only(ct, "cylinders", {"boom", "bucket"});
   m.boom_cylinder = parse_cylinder(r, *r.table(ct, "boom", "cylinders.boom", true, &ct), "cylinders.boom");
   m.bucket_cylinder = parse_cylinder(r, *r.table(ct, "bucket", "cylinders.bucket", true, &ct), "cylinders.bucket");
+
+  if (const toml::table* st = r.table(root, "sensors", "sensors", false, nullptr)) {
+    r.only(*st, "sensors", {"boom_stroke_offset_mm", "bucket_stroke_offset_mm"});
+    m.sensors.boom_stroke_offset_mm =
+        r.number(*st, "boom_stroke_offset_mm", "sensors.boom_stroke_offset_mm", false).value_or(0.0);
+    m.sensors.bucket_stroke_offset_mm =
+        r.number(*st, "bucket_stroke_offset_mm", "sensors.bucket_stroke_offset_mm", false).value_or(0.0);
+  }
   return m;
 }
 
@@ -278,8 +287,12 @@ std::string to_toml(const Machine& m) {
   if (!overrides.empty()) tol.insert("overrides", std::move(overrides));
   root.insert("tolerance", std::move(tol));
   toml::table bodies;
-  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket})
-    bodies.insert(name(b), toml::table{{"mass_kg", m.bodies[index(b)].mass_kg}, {"cg", to_array(m.bodies[index(b)].cg)}});
+  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket}) {
+    const MassProperties& mp = m.bodies[index(b)];
+    toml::table body{{"mass_kg", mp.mass_kg}, {"cg", to_array(mp.cg)}};
+    if (mp.inertia_kgm2) body.insert("inertia_kgm2", *mp.inertia_kgm2);
+    bodies.insert(name(b), std::move(body));
+  }
   root.insert("bodies", std::move(bodies));
   root.insert("payload", toml::table{{"cg", to_array(m.payload_cg)}});
   auto cyl = [](const CylinderSpec& c) {
@@ -287,6 +300,10 @@ std::string to_toml(const Machine& m) {
                        {"retracted_mm", c.retracted_mm}, {"stroke_mm", c.stroke_mm}, {"relief_MPa", c.relief_MPa}};
   };
   root.insert("cylinders", toml::table{{"boom", cyl(m.boom_cylinder)}, {"bucket", cyl(m.bucket_cylinder)}});
+  // Written only when set, so a drawing's file stays as it was.
+  if (m.sensors.boom_stroke_offset_mm != 0.0 || m.sensors.bucket_stroke_offset_mm != 0.0)
+    root.insert("sensors", toml::table{{"boom_stroke_offset_mm", m.sensors.boom_stroke_offset_mm},
+                                       {"bucket_stroke_offset_mm", m.sensors.bucket_stroke_offset_mm}});
   std::ostringstream os;
   os << "# zbar machine file. Lengths mm, masses kg, pressures MPa; front-frame system at the\n"
         "# reference pose, x forward, y up.\n\n"

@@ -82,6 +82,28 @@ TEST(MachineFile, WrittenFileReadsBackToTheSameMachine) {
   EXPECT_FALSE(b.machine().bore_is_as_built[index(Bore::BoomA)]);
 }
 
+TEST(MachineFile, SensorOffsetsAndInertiasReadBack) {
+  std::string t = reference_text();
+  t = with_line(t, "mass_kg = 1850.0", "mass_kg = 1850.0\ninertia_kgm2 = 1400.0");
+  t += "\n[sensors]\nboom_stroke_offset_mm = 2.5\nbucket_stroke_offset_mm = -1.5\n";
+  const Model a = parse_model(t, "a.toml");
+  EXPECT_DOUBLE_EQ(a.machine().sensors.boom_stroke_offset_mm, 2.5);
+  EXPECT_DOUBLE_EQ(a.machine().sensors.bucket_stroke_offset_mm, -1.5);
+  EXPECT_EQ(a.machine().bodies[index(Body::Boom)].inertia_kgm2, 1400.0);
+  EXPECT_FALSE(a.machine().bodies[index(Body::Bucket)].inertia_kgm2.has_value());
+  const Model b = parse_model(to_toml(a.machine()), "b.toml");
+  EXPECT_EQ(b.machine().sensors.boom_stroke_offset_mm, 2.5);
+  EXPECT_EQ(b.machine().sensors.bucket_stroke_offset_mm, -1.5);
+  EXPECT_EQ(b.machine().bodies[index(Body::Boom)].inertia_kgm2, 1400.0);
+  // A drawing without offsets is written without a [sensors] table.
+  EXPECT_EQ(to_toml(default_model().machine()).find("[sensors]"), std::string::npos);
+  // An offset as long as the stroke is a slip, not a sensor.
+  const std::string bad = reference_text() + "\n[sensors]\nboom_stroke_offset_mm = 2000.0\n";
+  expect_error(bad, line_of(bad, "boom_stroke_offset_mm"), "sensors.boom_stroke_offset_mm", "smaller than the stroke");
+  const std::string neg = with_line(reference_text(), "mass_kg = 1850.0", "mass_kg = 1850.0\ninertia_kgm2 = -1.0");
+  expect_error(neg, line_of(neg, "inertia_kgm2"), "bodies.boom.inertia_kgm2", "must be positive");
+}
+
 TEST(MachineFile, SyntaxErrorsNameTheLine) {
   const std::string t = with_line(reference_text(), "E = ", "E = [1900.0, 400.0");
   try {

@@ -36,6 +36,23 @@ TEST(Statics, ReferencePoseCheckValues) {
   EXPECT_NEAR(cap, 13790.0, 1.0);
 }
 
+// The specific-force load coefficients reduce to the gravity statics for f = (0, g), and
+// the inverse through them recovers the payload for any f.
+TEST(Statics, BoomLoadCoefficientsMatchGravityStaticsAndInvert) {
+  const Model model = default_model();
+  for (double lb : {1200.0, 1670.0, 2150.0})
+    for (double lk : {1250.0, 1450.0, 1950.0}) {
+      const auto d = posed(model, lb, lk);
+      const auto c = boom_load_coefficients(model.machine(), d);
+      const Vec2 f_gravity(0.0, kStandardGravity);
+      const double force = f_gravity.dot(c.linkage_kg + 4000.0 * c.payload_rate);
+      EXPECT_NEAR(force, cylinder_forces(model.machine(), d, 4000.0).boom_N, 1e-6 * std::abs(force));
+      const Vec2 f(1.7, 11.2);  // braking while bouncing
+      const double loaded = f.dot(c.linkage_kg + 2500.0 * c.payload_rate);
+      EXPECT_NEAR((loaded - f.dot(c.linkage_kg)) / f.dot(c.payload_rate), 2500.0, 1e-9);
+    }
+}
+
 // Virtual work: the cylinder force is the derivative of the potential energy with respect
 // to its length, the other held. Checked against a central difference over the stroke.
 TEST(Statics, ForcesEqualTheEnergyGradient) {

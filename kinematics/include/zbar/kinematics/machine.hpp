@@ -36,6 +36,16 @@ struct ToleranceSpec {
 struct MassProperties {
   double mass_kg = 0.0;
   Vec2 cg = Vec2::Zero();  // body reference-pose frame, mm
+  // Rotational inertia about the CG, kg m^2. Optional in the file: only dynamics need it,
+  // and each dynamic model documents the default it takes when it is absent.
+  std::optional<double> inertia_kgm2;
+};
+
+// Stroke-sensor offsets of one machine, as `zbar calibrate` estimates them:
+// true pin-to-pin length = retracted_mm + stroke_mm * reading_pct / 100 + offset_mm.
+struct SensorOffsets {
+  double boom_stroke_offset_mm = 0.0;
+  double bucket_stroke_offset_mm = 0.0;
 };
 
 struct CylinderSpec {
@@ -65,6 +75,7 @@ struct Machine {
   Vec2 payload_cg = Vec2::Zero();  // carried by the bucket, bucket reference-pose frame
   CylinderSpec boom_cylinder;
   CylinderSpec bucket_cylinder;
+  SensorOffsets sensors;  // [sensors]; zero when the file has none
 
   // The nominal bore positions: every bore at its joint's nominal centre.
   std::array<Vec2, kBoreCount> nominal_bores() const;

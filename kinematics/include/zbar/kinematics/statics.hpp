@@ -67,4 +67,28 @@ StaticsStatus payload_from_boom_pressures(const Model& model, const PoseData<T>&
   return StaticsStatus::Ok;
 }
 
+// The boom cylinders' load in a frame that carries a uniform specific force f (m/s^2, the
+// accelerometer's reading in machine axes: parked on level ground f = (0, +g)), the linkage
+// held (no relative motion) and the bucket cylinder holding its length. By virtual work
+//   F_boom = f . (linkage_kg + payload_kg * payload_rate)      [N]
+// so the exact quasi-static inverse is
+//   payload_kg = (F_boom - f . linkage_kg) / (f . payload_rate).
+// linkage_kg = sum over boom, bell crank, bucket link and bucket of m_i * d(cg_i)/dL_boom
+// (kg, each component kg * mm/mm); payload_rate = d(payload cg)/dL_boom (mm/mm).
+// With f = (0, g) this is exactly cylinder_forces / payload_from_boom_pressures.
+template <class T>
+struct BoomLoadCoefficients {
+  Vec2T<T> linkage_kg;
+  Vec2T<T> payload_rate;
+};
+
+// From a posed linkage whose rates are solved (solve_rates).
+template <class T>
+BoomLoadCoefficients<T> boom_load_coefficients(const Machine& m, const PoseData<T>& d) {
+  BoomLoadCoefficients<T> c{Vec2T<T>(T(0.0), T(0.0)), d.payload_cg_rate[0]};
+  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket})
+    c.linkage_kg += d.cg_rate[0][index(b)] * m.bodies[index(b)].mass_kg;
+  return c;
+}
+
 }  // namespace zbar
