@@ -2,7 +2,8 @@ add_executable(test_tolerance
   test_perturbation.cpp
   test_study.cpp
   test_study_cli.cpp)
-target_link_libraries(test_tolerance PRIVATE zbar::tolerance zbar::reports GTest::gtest_main)
+find_package(hwy REQUIRED)
+target_link_libraries(test_tolerance PRIVATE zbar::tolerance zbar::reports hwy::hwy GTest::gtest_main)
 target_compile_definitions(test_tolerance PRIVATE ZBAR_CLI="$<TARGET_FILE:zbar>")
 add_dependencies(test_tolerance zbar)
 gtest_discover_tests(test_tolerance DISCOVERY_TIMEOUT 60)

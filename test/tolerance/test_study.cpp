@@ -1,8 +1,10 @@
 // Fixed-seed statistical tests of the study engine on the reference machine.
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/io.hpp"
@@ -155,6 +157,67 @@ TEST(Study, JsonIsByteIdenticalWhateverTheThreadCount) {
       else EXPECT_EQ(text, first) << "threads " << threads << " method " << name(method);
     }
   }
+}
+
+// The SIMD batches (every Highway target compiled in and supported here, forced one at a
+// time) give the scalar reference's bytes: JSON, plot samples and the per-sample dump, with
+// poses where some samples do not assemble, for each sampler and tolerance model.
+TEST(Study, JsonIsByteIdenticalOnEverySimdTargetAndTheScalarPath) {
+  const auto& b = model().bores();
+  const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
+                       (b[index(Bore::BoomD)] - b[index(Bore::BoomA)]).norm();
+  const std::vector<StudyPose> poses = {{reach - 0.05, model().reference_bucket_cyl_mm()}, reference_pose(),
+                                        {1300.0, 1500.0}, {reach - 0.2, 1300.0}};
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  ASSERT_FALSE(targets.empty());
+  for (std::int64_t target : targets) std::printf("Highway target %s\n", hwy::TargetName(target));
+  for (Method method : {Method::MonteCarlo, Method::Qmc, Method::LatinHypercube})
+    for (ToleranceModel tm : {ToleranceModel::Bore, ToleranceModel::Joint}) {
+      if (method != Method::MonteCarlo && tm == ToleranceModel::Joint) continue;
+      StudyOptions o = options(method, method == Method::MonteCarlo ? 1001 : 600, 7);
+      o.replicates = 4;
+      o.keep_samples = true;
+      o.threads = 2;
+      o.vectorised = false;
+      const StudyResult scalar = run_study(model(), spec(tm), poses, o);
+      ASSERT_GT(scalar.poses[0].assembled, 0);
+      ASSERT_LT(scalar.poses[0].assembled, scalar.poses[0].samples);  // the edge pose really diverges
+      const std::string expected = reports::to_json_text(to_json(scalar)) + scalar.samples_csv;
+      o.vectorised = true;
+      for (std::int64_t target : targets) {
+        hwy::SetSupportedTargetsForTest(target);
+        ASSERT_EQ(hwy::SupportedTargets(), target);
+        const StudyResult r = run_study(model(), spec(tm), poses, o);
+        EXPECT_EQ(reports::to_json_text(to_json(r)) + r.samples_csv, expected)
+            << hwy::TargetName(target) << " method " << name(method);
+      }
+      hwy::SetSupportedTargetsForTest(0);
+    }
+}
+
+// Plot samples are kept only for the pose a report details (the first that assembles),
+// unless every pose is asked for.
+TEST(Study, PlotSamplesOnlyForTheFirstAssemblingPoseUnlessAll) {
+  const auto& b = model().bores();
+  const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
+                       (b[index(Bore::BoomD)] - b[index(Bore::BoomA)]).norm();
+  const std::vector<StudyPose> poses = {{reach + 5.0, 1500.0}, reference_pose(), {1300.0, 1500.0}};
+  StudyOptions o = options(Method::MonteCarlo, 400);
+  const StudyResult first = run_study(model(), spec(ToleranceModel::Bore), poses, o);
+  EXPECT_FALSE(first.poses[0].plot.kept);
+  EXPECT_TRUE(first.poses[1].plot.kept);
+  EXPECT_EQ(first.poses[1].plot.count, 50);
+  EXPECT_FALSE(first.poses[2].plot.kept);
+  EXPECT_TRUE(first.poses[2].plot.dx[0].empty());
+  const auto j = to_json(first);
+  EXPECT_TRUE(j["poses"][1].contains("plot_samples"));
+  EXPECT_FALSE(j["poses"][2].contains("plot_samples"));
+  o.plot_poses = PlotPoses::All;
+  const StudyResult all = run_study(model(), spec(ToleranceModel::Bore), poses, o);
+  EXPECT_TRUE(all.poses[2].plot.kept);
+  EXPECT_EQ(all.poses[2].plot.count, 50);
+  // The pose that keeps them in both runs has the same samples.
+  EXPECT_EQ(all.poses[1].plot.dy[8], first.poses[1].plot.dy[8]);
 }
 
 // A pose at the edge of assembly: the boom cylinder 0.05 mm short of the longest length

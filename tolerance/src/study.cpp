@@ -19,6 +19,7 @@
 #include <tbb/task_arena.h>
 
 #include "accumulators.hpp"
+#include "batch.hpp"
 #include "zbar/kinematics/derivatives.hpp"
 #include "zbar/kinematics/statics.hpp"
 #include "zbar/tolerance/sampler.hpp"
@@ -89,6 +90,8 @@ constexpr std::array<Body, kMovingBodyCount> kMovingBodies{Body::Boom, Body::Bel
 constexpr int kMaxChunks = 64;
 constexpr std::int64_t kMinChunkSamples = 2048;
 constexpr std::int64_t kProgressStride = 512;
+// Poses accumulated together: 64 chunks x 64 poses of accumulators are about 30 MB.
+constexpr int kPoseBlock = 64;
 
 struct Nominal {
   PoseStatus status = PoseStatus::Ok;
@@ -120,44 +123,8 @@ struct Chunk {
   int replicate = 0;
   std::int64_t first = 0, last = 0;  // sample indices [first, last)
   std::int64_t design_offset = 0;      // qmc, lhs: the point of sample `first` in its replicate's design
-  std::vector<PoseAccumulator> acc;
   std::string csv;
 };
-
-const LocalBody<double>& local_body(const PreparedGeometry<double>& g, Body b) {
-  switch (b) {
-    case Body::BellCrank: return g.bell_crank;
-    case Body::BucketLink: return g.bucket_link;
-    case Body::Bucket: return g.bucket;
-    default: return g.boom;
-  }
-}
-
-// Each moving body's rotation minus the nominal one, deg. The two differ by the tolerance
-// effect only, so instead of two atan2 calls the difference is taken as one rotation
-// (complex product) and, when small, as the tangent half-angle series, exact in double
-// (|t| < 0.005: the series error is below t^9 / 9). Written over arrays of the four bodies so
-// that they run as two SSE2 pairs; atan2 only for a body outside the series' range.
-void rotation_differences_deg(const std::array<Vec2, kMovingBodyCount>& reference_axis, const PoseData<double>& d,
-                              const std::array<Vec2, kMovingBodyCount>& nominal_cos_sin,
-                              std::array<double, kMovingBodyCount>& out) {
-  std::array<double, kMovingBodyCount> dc, ds;
-  for (int k = 0; k < kMovingBodyCount; ++k) {
-    const Vec2& u0 = reference_axis[k];
-    const Vec2& axis = d.axis[index(kMovingBodies[k])];
-    const double c = u0.x() * axis.x() + u0.y() * axis.y();
-    const double s = u0.x() * axis.y() - u0.y() * axis.x();
-    dc[k] = c * nominal_cos_sin[k].x() + s * nominal_cos_sin[k].y();
-    ds[k] = s * nominal_cos_sin[k].x() - c * nominal_cos_sin[k].y();
-  }
-  for (int k = 0; k < kMovingBodyCount; ++k) {
-    const double t = ds[k] / (1.0 + dc[k]);
-    const double t2 = t * t;
-    out[k] = 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0))) * kToDeg;
-  }
-  for (int k = 0; k < kMovingBodyCount; ++k)
-    if (!(dc[k] > 0.0 && std::abs(ds[k]) < 0.01)) out[k] = std::atan2(ds[k], dc[k]) * kToDeg;
-}
 
 std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCount>& bores) {
   std::array<double, kBorePairCount> out{};
@@ -482,7 +449,7 @@ Quantile quantile_from(const Histogram& h, std::int64_t count, double probabilit
   return q;
 }
 
-std::vector<Chunk> make_chunks(const StudyOptions& o, int pose_count) {
+std::vector<Chunk> make_chunks(const StudyOptions& o) {
   std::vector<Chunk> chunks;
   const int groups = o.method == Method::Qmc || o.method == Method::LatinHypercube ? o.replicates : 1;
   const int per_group_max = std::max(1, kMaxChunks / groups);
@@ -496,11 +463,370 @@ std::vector<Chunk> make_chunks(const StudyOptions& o, int pose_count) {
       ch.first = first + len * k / c;
       ch.last = first + len * (k + 1) / c;
       ch.design_offset = ch.first - first;
-      ch.acc.resize(static_cast<std::size_t>(pose_count));
       chunks.push_back(std::move(ch));
     }
   }
   return chunks;
+}
+
+// ---- the sampled study, at its seams: drawing a batch of samples, posing the batch at one
+// pose, accumulating its lanes in sample order, merging chunks in index order ----
+
+// Which sample's unit numbers: Philox, the chunk's Sobol replicate or its Latin hypercube.
+class UnitSource {
+ public:
+  UnitSource(const StudyOptions& o, const PhiloxSampler& philox, const std::vector<LatinHypercube>& designs,
+             const Chunk& ch, int dims)
+      : philox_(philox), designs_(designs), ch_(ch), dims_(dims) {
+    if (o.method == Method::Qmc) {
+      sobol_.emplace(dims, o.seed, ch.replicate);
+      sobol_->start(static_cast<std::uint64_t>(ch.design_offset));
+    }
+  }
+  // Samples must be drawn in order from ch.first (Sobol is sequential).
+  void draw(std::int64_t i, double* unit) {
+    if (sobol_) {
+      sobol_->next(unit);
+    } else if (!designs_.empty()) {
+      std::array<double, kMaxDimensionCount> jitter;
+      philox_.fill(static_cast<std::uint64_t>(i), dims_, jitter.data());
+      designs_[ch_.replicate].fill(ch_.design_offset + (i - ch_.first), jitter.data(), unit);
+    } else {
+      philox_.fill(static_cast<std::uint64_t>(i), dims_, unit);
+    }
+  }
+
+ private:
+  const PhiloxSampler& philox_;
+  const std::vector<LatinHypercube>& designs_;
+  const Chunk& ch_;
+  int dims_;
+  std::optional<SobolSampler> sobol_;
+};
+
+// kBatchLanes consecutive samples, drawn and prepared: what every pose of the batch shares.
+struct SampleBatch {
+  std::int64_t first = 0;
+  int lanes = 0;
+  detail::GeometryBatch geometry;
+  std::array<std::array<double, kMaxDimensionCount>, detail::kBatchLanes> x;  // deviations, coordinate by coordinate
+  std::array<std::array<double, kBorePairCount>, detail::kBatchLanes> links;
+  std::array<std::array<Vec2, detail::kFrameJointCount>, detail::kBatchLanes> frame_dev;
+  // The pose-invariant scalars (links, frame joints) of each lane, in a whole scalar row.
+  std::array<std::array<double, detail::kScalarCount>, detail::kBatchLanes> v;
+};
+
+struct SampledRun {
+  const Model& model;
+  const Perturbation& pert;
+  const std::vector<StudyPose>& poses;
+  const std::vector<Nominal>& nominal;
+  const std::array<double, kBorePairCount>& nominal_links;
+  const StudyOptions& options;
+  const Progress& progress;
+  int threads;
+
+  std::vector<std::pair<double, double>> ranges;      // per pose: the lift histogram's range
+  std::vector<detail::PoseConstants> constants;       // per pose
+  std::vector<std::vector<PlotRow>> plot_rows;        // per pose; empty unless the pose keeps plot samples
+  std::vector<LatinHypercube> designs;
+
+  void execute(StudyResult& result);
+
+ private:
+  void draw_batch(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const;
+  void run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulator>& acc, std::vector<Histogram>& hist,
+                 std::atomic<std::int64_t>& done, std::mutex& progress_mutex, std::int64_t total);
+};
+
+void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const {
+  const PreparedGeometry<double>& nominal_g = model.geometry();
+  std::array<double, kMaxDimensionCount> unit{};
+  std::array<Vec2, kMaxInputCount> dev_in{};
+  BoreArray<double> bores;
+  b.first = first;
+  b.lanes = lanes;
+  for (int l = 0; l < lanes; ++l) {
+    source.draw(first + l, unit.data());
+    pert.deviations(unit.data(), dev_in.data());
+    std::array<double, kMaxDimensionCount>& x = b.x[l];
+    for (int k = 0; k < pert.input_count(); ++k) {
+      x[2 * k] = dev_in[k].x();
+      x[2 * k + 1] = dev_in[k].y();
+    }
+    for (int bo = 0; bo < kBoreCount; ++bo) bores[bo] = model.bores()[bo] + dev_in[pert.input_of_bore(bo)];
+    PreparedGeometry<double>& g = b.geometry.lane[l];
+    g = prepare<double>(bores, model.machine(), model.branches());
+    b.links[l] = link_lengths(bores);
+    std::array<double, detail::kScalarCount>& v = b.v[l];
+    for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = b.links[l][k] - nominal_links[k];
+    // A, B, C are frame bores: posing copies them, so their deviation is the same at every pose.
+    b.frame_dev[l][0] = g.frame_A - nominal_g.frame_A;
+    b.frame_dev[l][1] = g.frame_B - nominal_g.frame_B;
+    b.frame_dev[l][2] = g.frame_C - nominal_g.frame_C;
+    for (int j = 0; j < detail::kFrameJointCount; ++j) {
+      v[detail::kJointScalar + 2 * j] = b.frame_dev[l][j].x();
+      v[detail::kJointScalar + 2 * j + 1] = b.frame_dev[l][j].y();
+    }
+    b.geometry.store(l);
+  }
+  // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
+  for (int l = lanes; l < detail::kBatchLanes; ++l) {
+    b.geometry.lane[l] = b.geometry.lane[lanes - 1];
+    b.geometry.store(l);
+  }
+}
+
+void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulator>& acc, std::vector<Histogram>& hist,
+                           std::atomic<std::int64_t>& done, std::mutex& progress_mutex, std::int64_t total) {
+  const int dims = pert.dimension_count();
+  const std::int64_t K = std::min<std::int64_t>(options.plot_samples, options.samples);
+  PhiloxSampler philox(options.seed);
+  UnitSource units(options, philox, designs, ch, dims);
+  SampleBatch b;
+  detail::BatchOutputs out;
+  SampleOutputs o;
+  for (Vec2& dv : o.dev) dv.setZero();
+  // The pose-invariant scalars of every earlier batch, and which poses have had a sample
+  // that did not assemble (from then on such a pose sums those scalars itself).
+  detail::ScalarBank shared;
+  std::array<double, detail::kFrameJointCount> shared_xy{};
+  std::vector<std::uint8_t> diverged(static_cast<std::size_t>(p1 - p0), 0);
+  std::array<std::string, detail::kBatchLanes> csv_rows;
+  std::int64_t since_progress = 0;
+  for (std::int64_t first = ch.first; first < ch.last; first += detail::kBatchLanes) {
+    const int lanes = static_cast<int>(std::min<std::int64_t>(detail::kBatchLanes, ch.last - first));
+    draw_batch(units, first, lanes, b);
+    for (int p = p0; p < p1; ++p) {
+      const Nominal& nom = nominal[p];
+      if (nom.status != PoseStatus::Ok) continue;
+      const detail::PoseConstants& pc = constants[p];
+      PoseAccumulator& a = acc[p - p0];
+      if (options.vectorised)
+        detail::evaluate_batch_simd(b.geometry, pc, out);
+      else
+        detail::evaluate_batch_scalar(b.geometry, pc, lanes, out);
+      for (int l = 0; l < lanes; ++l) {
+        const std::int64_t i = first + l;
+        const bool assembled = out.assembled[l] != 0;
+        std::array<double, detail::kScalarCount>& v = b.v[l];
+        for (int j = 0; j < detail::kFrameJointCount; ++j) o.dev[j] = b.frame_dev[l][j];
+        if (assembled) {
+          for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = Vec2(out.dev[2 * j][l], out.dev[2 * j + 1][l]);
+          for (int k = 0; k < kMovingBodyCount; ++k) o.rotation_dev_deg[k] = out.rotation_deg[k][l];
+          o.boom_force_N = out.boom_force_N[l];
+          o.bucket_force_N = out.bucket_force_N[l];
+          o.lift_ok = out.lift_ok[l] != 0;
+          if (o.lift_ok) o.lift_kg = out.lift_kg[l];
+
+          ++a.assembled;
+          for (int j = detail::kFrameJointCount; j < kJointCount; ++j) {
+            v[detail::kJointScalar + 2 * j] = o.dev[j].x();
+            v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
+            a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
+          }
+          for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
+          v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
+          v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
+          a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
+          if (diverged[p - p0]) {
+            a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(v);
+            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
+          }
+          if (o.lift_ok) {
+            ++a.lift_count;
+            a.lift.add(o.lift_kg - nom.lift_kg);
+            hist[p - p0].add(o.lift_kg);
+          }
+          if (i < options.regression_samples && (o.lift_ok || !nom.lift_defined)) {
+            ++a.regression_count;
+            std::array<double, kRegressionOutputCount> y;
+            for (int j = 0; j < kJointCount; ++j) {
+              y[2 * j] = o.dev[j].x();
+              y[2 * j + 1] = o.dev[j].y();
+            }
+            y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
+            y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
+            y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
+            if (dims == kMaxDimensionCount)
+              add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
+            else if (dims == 2 * kJointCount)
+              add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
+            else
+              add_cross_moments_any(dims, b.x[l].data(), y.data(), a);
+          }
+        }
+        if (!assembled && !diverged[p - p0]) {
+          // Every earlier sample of the chunk assembled here: the shared sums and the
+          // earlier lanes of this batch are this pose's, added in sample order.
+          diverged[p - p0] = 1;
+          a.scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
+          for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] = shared_xy[j];
+          for (int e = 0; e < l; ++e) {
+            a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(b.v[e]);
+            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += b.frame_dev[e][j].x() * b.frame_dev[e][j].y();
+          }
+        }
+        if (i < K && !plot_rows[p].empty()) {
+          PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
+          row.assembled = assembled;
+          row.out = o;
+          row.link = b.links[l];
+        }
+        if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], assembled, o, b.links[l]);
+      }
+    }
+    for (int l = 0; l < lanes; ++l) {
+      shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
+      for (int j = 0; j < detail::kFrameJointCount; ++j) shared_xy[j] += b.frame_dev[l][j].x() * b.frame_dev[l][j].y();
+    }
+    if (options.keep_samples)
+      for (int l = 0; l < lanes; ++l) {
+        ch.csv += csv_rows[l];
+        csv_rows[l].clear();
+      }
+    since_progress += lanes;
+    if (since_progress >= kProgressStride) {
+      const std::int64_t now = done.fetch_add(since_progress) + since_progress;
+      since_progress = 0;
+      if (progress && progress_mutex.try_lock()) {
+        progress(now * options.samples / total, options.samples);
+        progress_mutex.unlock();
+      }
+    }
+  }
+  done.fetch_add(since_progress);
+  for (int p = p0; p < p1; ++p) {
+    if (nominal[p].status != PoseStatus::Ok || diverged[p - p0]) continue;
+    acc[p - p0].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
+    for (int j = 0; j < detail::kFrameJointCount; ++j) acc[p - p0].joint_xy[j] = shared_xy[j];
+  }
+}
+
+void SampledRun::execute(StudyResult& result) {
+  const int P = static_cast<int>(poses.size());
+  const std::int64_t N = options.samples;
+  const int dims = pert.dimension_count();
+  const Machine& machine = model.machine();
+  // Histogram ranges come from the linearised spread: +/-12 sigma holds every quantile we
+  // report; anything beyond is still counted (overflow bins) and bounded by min/max.
+  ranges.assign(poses.size(), {0.0, 1.0});
+  constants.resize(poses.size());
+  for (int p = 0; p < P; ++p) {
+    const double c = nominal[p].lift_kg;
+    double half = 12.0 * result.poses[p].dlm.lift_capacity_std_kg;
+    if (!(half > 0.0) || !std::isfinite(half)) half = std::max(1e-6 * std::abs(c), 1e-6);
+    ranges[p] = {c - half, c + half};
+    detail::PoseConstants& pc = constants[p];
+    pc.boom_cyl_mm = poses[p].boom_cyl_mm;
+    pc.bucket_cyl_mm = poses[p].bucket_cyl_mm;
+    pc.branches = model.branches();
+    pc.nominal_joints = nominal[p].joints;
+    pc.nominal_cos_sin = nominal[p].rotation_cos_sin;
+    for (int k = 0; k < kMovingBodyCount; ++k) pc.mass_kg[k] = machine.bodies[index(kMovingBodies[k])].mass_kg;
+    pc.payload_kg = machine.full_scale_payload_kg;
+    pc.boom_max_force_N = model.boom_max_force_N();
+    pc.lift_defined = nominal[p].lift_defined;
+  }
+  // Plot samples only where a report draws them: the first pose that assembles (the
+  // report's detailed pose), or every pose when asked.
+  const std::int64_t K = std::min<std::int64_t>(options.plot_samples, N);
+  plot_rows.assign(poses.size(), {});
+  if (K > 0)
+    for (int p = 0; p < P; ++p) {
+      if (nominal[p].status != PoseStatus::Ok) continue;
+      plot_rows[p].resize(static_cast<std::size_t>(K));
+      if (options.plot_poses == PlotPoses::First) break;
+    }
+  if (options.method == Method::LatinHypercube)
+    for (int g = 0; g < options.replicates; ++g)
+      designs.emplace_back(dims, N * (g + 1) / options.replicates - N * g / options.replicates, options.seed, g);
+
+  std::vector<Chunk> chunks = make_chunks(options);
+  const bool replicated = options.method == Method::Qmc || options.method == Method::LatinHypercube;
+  const int R = replicated ? options.replicates : 0;
+  // Poses in blocks, so that the accumulators (chunks x block) and histograms (threads x
+  // block) stay bounded whatever the grid; every block draws the same samples again. The
+  // dump writes each sample's poses together, so it takes all poses at once.
+  const int block = options.keep_samples ? std::max(P, 1) : std::min(P, kPoseBlock);
+  const int blocks = (P + block - 1) / block;
+  const std::int64_t total = N * blocks;
+  std::atomic<std::int64_t> done{0};
+  std::mutex progress_mutex;
+
+  // More threads than cores is allowed (and gives the same result); TBB caps workers
+  // at the core count unless told otherwise.
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism,
+                            std::max<std::size_t>(static_cast<std::size_t>(threads),
+                                                  tbb::global_control::active_value(
+                                                      tbb::global_control::max_allowed_parallelism)));
+  tbb::task_arena arena(threads);
+  for (int p0 = 0; p0 < P; p0 += block) {
+    const int p1 = std::min(P, p0 + block);
+    const int B = p1 - p0;
+    std::vector<std::vector<PoseAccumulator>> acc(chunks.size(), std::vector<PoseAccumulator>(static_cast<std::size_t>(B)));
+    struct ThreadHistograms {
+      std::vector<Histogram> h;
+    };
+    tbb::enumerable_thread_specific<ThreadHistograms> histograms([&] {
+      ThreadHistograms t;
+      t.h.resize(static_cast<std::size_t>(B));
+      for (int p = p0; p < p1; ++p) t.h[p - p0].reset(ranges[p].first, ranges[p].second, options.histogram_bins);
+      return t;
+    });
+    arena.execute([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, chunks.size(), 1),
+          [&](const tbb::blocked_range<std::size_t>& range) {
+            for (std::size_t c = range.begin(); c != range.end(); ++c)
+              run_chunk(chunks[c], p0, p1, acc[c], histograms.local().h, done, progress_mutex, total);
+          },
+          tbb::simple_partitioner());
+    });
+
+    // Fixed-order merge: chunk order depends only on the sample count.
+    for (int p = p0; p < p1; ++p) {
+      PoseResult& r = result.poses[p];
+      if (r.nominal_status != PoseStatus::Ok) continue;
+      PoseAccumulator sum;
+      std::vector<PoseAccumulator> reps(static_cast<std::size_t>(R));
+      for (std::size_t c = 0; c < chunks.size(); ++c) {
+        sum.merge(acc[c][p - p0]);
+        if (R > 0) reps[chunks[c].replicate].merge(acc[c][p - p0]);
+      }
+      Histogram hist;
+      hist.reset(ranges[p].first, ranges[p].second, options.histogram_bins);
+      for (const ThreadHistograms& t : histograms) hist.merge(t.h[p - p0]);
+      finish_pose(sum, nominal[p], nominal_links, r);
+      if (R > 0) replicate_standard_errors(reps, nominal[p], nominal_links, r);
+      regression_contributions(sum, pert, nominal[p].lift_defined, r);
+      if (r.lift_defined) {
+        r.q00135 = quantile_from(hist, r.lift_capacity_kg.count, 0.00135, r.lift_capacity_kg.min, r.lift_capacity_kg.max);
+        r.q99865 = quantile_from(hist, r.lift_capacity_kg.count, 0.99865, r.lift_capacity_kg.min, r.lift_capacity_kg.max);
+      }
+      PlotSamples& ps = r.plot;
+      ps.kept = !plot_rows[p].empty();
+      for (const PlotRow& row : plot_rows[p]) {
+        if (!row.assembled) continue;
+        ++ps.count;
+        for (int j = 0; j < kJointCount; ++j) {
+          ps.dx[j].push_back(row.out.dev[j].x());
+          ps.dy[j].push_back(row.out.dev[j].y());
+        }
+        if (row.out.lift_ok) ps.lift_capacity_kg.push_back(row.out.lift_kg);
+        ps.boom_force_N.push_back(row.out.boom_force_N);
+        ps.bucket_force_N.push_back(row.out.bucket_force_N);
+        for (int k = 0; k < kBorePairCount; ++k) ps.link_length_mm[k].push_back(row.link[k]);
+      }
+      std::vector<PlotRow>().swap(plot_rows[p]);
+      result.summary.min_assembled_fraction = std::min(result.summary.min_assembled_fraction, r.assembled_fraction());
+    }
+  }
+  if (progress) progress(N, N);
+  if (options.keep_samples) {
+    result.samples_csv = csv_header();
+    for (const Chunk& ch : chunks) result.samples_csv += ch.csv;
+  }
 }
 
 }  // namespace
@@ -514,7 +840,6 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
   const int P = static_cast<int>(poses.size());
   const bool sampled = options.method != Method::Dlm;
   const std::int64_t N = sampled ? options.samples : 0;
-  const int dims = pert.dimension_count();
   const std::array<double, kBorePairCount> nominal_links = link_lengths(model.bores());
 
   std::vector<Nominal> nominal(poses.size());
@@ -562,240 +887,8 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
   result.summary.threads = threads;
 
   if (sampled && P > 0) {
-    // Histogram ranges come from the linearised spread: +/-12 sigma holds every quantile we
-    // report; anything beyond is still counted (overflow bins) and bounded by min/max.
-    std::vector<std::pair<double, double>> ranges(poses.size(), {0.0, 1.0});
-    for (int p = 0; p < P; ++p) {
-      const double c = nominal[p].lift_kg;
-      double half = 12.0 * result.poses[p].dlm.lift_capacity_std_kg;
-      if (!(half > 0.0) || !std::isfinite(half)) half = std::max(1e-6 * std::abs(c), 1e-6);
-      ranges[p] = {c - half, c + half};
-    }
-    struct ThreadHistograms {
-      std::vector<Histogram> h;
-    };
-    tbb::enumerable_thread_specific<ThreadHistograms> histograms([&] {
-      ThreadHistograms t;
-      t.h.resize(poses.size());
-      for (int p = 0; p < P; ++p) t.h[p].reset(ranges[p].first, ranges[p].second, options.histogram_bins);
-      return t;
-    });
-
-    const int K = static_cast<int>(std::min<std::int64_t>(options.plot_samples, N));
-    std::vector<std::vector<PlotRow>> plot_rows(poses.size(), std::vector<PlotRow>(static_cast<std::size_t>(K)));
-    std::vector<Chunk> chunks = make_chunks(options, P);
-    std::atomic<std::int64_t> done{0};
-    std::mutex progress_mutex;
-    const PhiloxSampler philox(options.seed);
-    const bool replicated = options.method == Method::Qmc || options.method == Method::LatinHypercube;
-    std::vector<LatinHypercube> designs;
-    if (options.method == Method::LatinHypercube)
-      for (int g = 0; g < options.replicates; ++g)
-        designs.emplace_back(dims, N * (g + 1) / options.replicates - N * g / options.replicates, options.seed, g);
-    const Machine& machine = model.machine();
-    const double payload = machine.full_scale_payload_kg;
-    // Every nominal pose's A, B, C are these very values (solve_pose copies them).
-    const std::array<Vec2, detail::kFrameJointCount> frame_nominal{model.geometry().frame_A, model.geometry().frame_B,
-                                                                   model.geometry().frame_C};
-
-    auto run_chunk = [&](Chunk& ch) {
-      std::vector<Histogram>& hist = histograms.local().h;
-      std::optional<SobolSampler> sobol;
-      if (options.method == Method::Qmc) {
-        sobol.emplace(dims, options.seed, ch.replicate);
-        sobol->start(static_cast<std::uint64_t>(ch.design_offset));
-      }
-      std::array<double, kMaxDimensionCount> unit{};
-      std::array<Vec2, kMaxInputCount> dev_in{};
-      std::array<double, kMaxDimensionCount> x{};  // the same deviations, coordinate by coordinate
-      std::array<double, detail::kScalarCount> v{};  // one sample's scalars at one pose
-      std::array<double, kBorePairCount> link_dev{};
-      BoreArray<double> bores;
-      PoseData<double> d;
-      SampleOutputs o;
-      for (Vec2& dv : o.dev) dv.setZero();  // Eigen leaves them unset; plots copy o even when unassembled
-      // The pose-invariant scalars of every sample so far, and which poses have had a sample
-      // that did not assemble (from then on such a pose sums those scalars itself).
-      detail::ScalarBank shared;
-      std::array<double, detail::kFrameJointCount> shared_xy{};
-      std::vector<std::uint8_t> diverged(static_cast<std::size_t>(P), 0);
-      std::int64_t since_progress = 0;
-      for (std::int64_t i = ch.first; i < ch.last; ++i) {
-        if (sobol) {
-          sobol->next(unit.data());
-        } else if (!designs.empty()) {
-          std::array<double, kMaxDimensionCount> jitter;
-          philox.fill(static_cast<std::uint64_t>(i), dims, jitter.data());
-          designs[ch.replicate].fill(ch.design_offset + (i - ch.first), jitter.data(), unit.data());
-        } else {
-          philox.fill(static_cast<std::uint64_t>(i), dims, unit.data());
-        }
-        pert.deviations(unit.data(), dev_in.data());
-        for (int k = 0; k < pert.input_count(); ++k) {
-          x[2 * k] = dev_in[k].x();
-          x[2 * k + 1] = dev_in[k].y();
-        }
-        for (int b = 0; b < kBoreCount; ++b) bores[b] = model.bores()[b] + dev_in[pert.input_of_bore(b)];
-        const PreparedGeometry<double> g = prepare<double>(bores, machine, model.branches());
-        const std::array<double, kBorePairCount> links = link_lengths(bores);
-        std::array<Vec2, kMovingBodyCount> reference_axis;
-        for (int k = 0; k < kMovingBodyCount; ++k) reference_axis[k] = local_body(g, kMovingBodies[k]).reference_axis;
-        for (int k = 0; k < kBorePairCount; ++k) link_dev[k] = links[k] - nominal_links[k];
-        for (int k = 0; k < kBorePairCount; ++k) v[detail::kLinkScalar + k] = link_dev[k];
-        // A, B, C are frame bores: posing copies them, so their deviation is the same at every pose.
-        o.dev[index(Joint::A)] = g.frame_A - frame_nominal[0];
-        o.dev[index(Joint::B)] = g.frame_B - frame_nominal[1];
-        o.dev[index(Joint::C)] = g.frame_C - frame_nominal[2];
-        for (int j = 0; j < detail::kFrameJointCount; ++j) {
-          v[detail::kJointScalar + 2 * j] = o.dev[j].x();
-          v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
-        }
-        const bool regress = i < options.regression_samples;
-        for (int p = 0; p < P; ++p) {
-          if (nominal[p].status != PoseStatus::Ok) continue;
-          const Nominal& nom = nominal[p];
-          const StudyPose& sp = poses[p];
-          PoseAccumulator& a = ch.acc[p];
-          const bool assembled = solve_pose(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d) == PoseStatus::Ok;
-          if (assembled) {
-            solve_load_rates(g, sp.boom_cyl_mm, sp.bucket_cyl_mm, d);  // all that the statics read
-            for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = d.joints[j] - nom.joints[j];
-            rotation_differences_deg(reference_axis, d, nom.rotation_cos_sin, o.rotation_dev_deg);
-            const CylinderForces<double> f = cylinder_forces(machine, d, payload);
-            o.boom_force_N = f.boom_N;
-            o.bucket_force_N = f.bucket_N;
-            o.lift_ok = nom.lift_defined && lift_capacity_kg(model, d, o.lift_kg) == StaticsStatus::Ok;
-
-            ++a.assembled;
-            for (int j = detail::kFrameJointCount; j < kJointCount; ++j) {
-              v[detail::kJointScalar + 2 * j] = o.dev[j].x();
-              v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
-              a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
-            }
-            for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
-            v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
-            v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
-            a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
-            if (diverged[p]) {
-              a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(v);
-              for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
-            }
-            if (o.lift_ok) {
-              ++a.lift_count;
-              a.lift.add(o.lift_kg - nom.lift_kg);
-              hist[p].add(o.lift_kg);
-            }
-            if (regress && (o.lift_ok || !nom.lift_defined)) {
-              ++a.regression_count;
-              std::array<double, kRegressionOutputCount> y;
-              for (int j = 0; j < kJointCount; ++j) {
-                y[2 * j] = o.dev[j].x();
-                y[2 * j + 1] = o.dev[j].y();
-              }
-              y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
-              y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
-              y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
-              if (dims == kMaxDimensionCount)
-                add_cross_moments<kMaxDimensionCount>(x.data(), y.data(), a);
-              else if (dims == 2 * kJointCount)
-                add_cross_moments<2 * kJointCount>(x.data(), y.data(), a);
-              else
-                add_cross_moments_any(dims, x.data(), y.data(), a);
-            }
-          }
-          if (!assembled && !diverged[p]) {
-            // Every earlier sample of the chunk assembled here: the shared sums are this pose's.
-            diverged[p] = 1;
-            a.scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
-            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] = shared_xy[j];
-          }
-          if (i < K) {
-            PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
-            row.assembled = assembled;
-            row.out = o;
-            row.link = links;
-          }
-          if (options.keep_samples) append_csv_row(ch.csv, i, p, sp, assembled, o, links);
-        }
-        shared.add_range<0, detail::kPoseInvariantScalarCount>(v);
-        for (int j = 0; j < detail::kFrameJointCount; ++j) shared_xy[j] += o.dev[j].x() * o.dev[j].y();
-        if (++since_progress == kProgressStride) {
-          const std::int64_t now = done.fetch_add(since_progress) + since_progress;
-          since_progress = 0;
-          if (progress && progress_mutex.try_lock()) {
-            progress(now, N);
-            progress_mutex.unlock();
-          }
-        }
-      }
-      done.fetch_add(since_progress);
-      for (int p = 0; p < P; ++p) {
-        if (nominal[p].status != PoseStatus::Ok || diverged[p]) continue;
-        ch.acc[p].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
-        for (int j = 0; j < detail::kFrameJointCount; ++j) ch.acc[p].joint_xy[j] = shared_xy[j];
-      }
-    };
-
-    // More threads than cores is allowed (and gives the same result); TBB caps workers
-    // at the core count unless told otherwise.
-    tbb::global_control allow(tbb::global_control::max_allowed_parallelism,
-                              std::max<std::size_t>(static_cast<std::size_t>(threads),
-                                                    tbb::global_control::active_value(
-                                                        tbb::global_control::max_allowed_parallelism)));
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<std::size_t>(0, chunks.size(), 1),
-          [&](const tbb::blocked_range<std::size_t>& range) {
-            for (std::size_t c = range.begin(); c != range.end(); ++c) run_chunk(chunks[c]);
-          },
-          tbb::simple_partitioner());
-    });
-    if (progress) progress(N, N);
-
-    // Fixed-order merge: chunk order depends only on the sample count.
-    std::vector<PoseAccumulator> total(poses.size());
-    const int R = replicated ? options.replicates : 0;
-    std::vector<std::vector<PoseAccumulator>> reps(poses.size(), std::vector<PoseAccumulator>(static_cast<std::size_t>(R)));
-    for (const Chunk& ch : chunks)
-      for (int p = 0; p < P; ++p) {
-        total[p].merge(ch.acc[p]);
-        if (R > 0) reps[p][ch.replicate].merge(ch.acc[p]);
-      }
-    std::vector<Histogram> hist(poses.size());
-    for (int p = 0; p < P; ++p) hist[p].reset(ranges[p].first, ranges[p].second, options.histogram_bins);
-    for (const ThreadHistograms& t : histograms)
-      for (int p = 0; p < P; ++p) hist[p].merge(t.h[p]);
-
-    for (int p = 0; p < P; ++p) {
-      PoseResult& r = result.poses[p];
-      if (r.nominal_status != PoseStatus::Ok) continue;
-      finish_pose(total[p], nominal[p], nominal_links, r);
-      if (R > 0) replicate_standard_errors(reps[p], nominal[p], nominal_links, r);
-      regression_contributions(total[p], pert, nominal[p].lift_defined, r);
-      if (r.lift_defined) {
-        r.q00135 = quantile_from(hist[p], r.lift_capacity_kg.count, 0.00135, r.lift_capacity_kg.min, r.lift_capacity_kg.max);
-        r.q99865 = quantile_from(hist[p], r.lift_capacity_kg.count, 0.99865, r.lift_capacity_kg.min, r.lift_capacity_kg.max);
-      }
-      PlotSamples& ps = r.plot;
-      for (const PlotRow& row : plot_rows[p]) {
-        if (!row.assembled) continue;
-        ++ps.count;
-        for (int j = 0; j < kJointCount; ++j) {
-          ps.dx[j].push_back(row.out.dev[j].x());
-          ps.dy[j].push_back(row.out.dev[j].y());
-        }
-        if (row.out.lift_ok) ps.lift_capacity_kg.push_back(row.out.lift_kg);
-        ps.boom_force_N.push_back(row.out.boom_force_N);
-        ps.bucket_force_N.push_back(row.out.bucket_force_N);
-        for (int k = 0; k < kBorePairCount; ++k) ps.link_length_mm[k].push_back(row.link[k]);
-      }
-      result.summary.min_assembled_fraction = std::min(result.summary.min_assembled_fraction, r.assembled_fraction());
-    }
-    if (options.keep_samples) {
-      result.samples_csv = csv_header();
-      for (const Chunk& ch : chunks) result.samples_csv += ch.csv;
-    }
+    SampledRun run{model, pert, poses, nominal, nominal_links, options, progress, threads, {}, {}, {}, {}};
+    run.execute(result);
   }
   result.summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

@@ -137,7 +137,7 @@ json pose_json(const StudyResult& res, const PoseResult& r) {
   dlm["rotations_deg"] = dr;
   p["dlm"] = dlm;
 
-  if (sampled && res.options.plot_samples > 0) {
+  if (sampled && res.options.plot_samples > 0 && r.plot.kept) {
     const PlotSamples& ps = r.plot;
     json pj;
     pj["count"] = ps.count;

@@ -25,6 +25,9 @@
 namespace zbar::tolerance {
 
 enum class Method { MonteCarlo, Qmc, LatinHypercube, Dlm };
+// Which poses keep plot samples: the first pose that assembles (the one a report details
+// by default) or every pose (`zbar report --all-poses`).
+enum class PlotPoses { First, All };
 const char* name(Method m);  // "mc", "qmc", "lhs", "dlm"
 // Latin hypercube designs are held in memory (4 bytes per coordinate per sample).
 inline constexpr std::int64_t kMaxLatinHypercubeSamples = 1'000'000;
@@ -36,12 +39,16 @@ struct StudyOptions {
   int threads = 0;               // 0: all cores
   int replicates = 16;           // qmc and lhs: independent designs, for standard errors
   bool truncated = false;        // normal only: condition the normal on its zone
-  int plot_samples = 2000;       // per pose: the first K samples' outputs kept for plots
+  int plot_samples = 2000;       // per plotted pose: the first K samples' outputs kept for plots
+  PlotPoses plot_poses = PlotPoses::First;
   // Regression contributions use the samples with index below this (bounds the hot-path
   // cost of the cross moments on big runs; 0 disables them).
   std::int64_t regression_samples = 20000;
   int histogram_bins = 4096;     // lift-capacity quantiles: bins over nominal +/- 12 DLM sigma
   bool keep_samples = false;     // every sample's outputs as CSV text (memory grows with N)
+  // Pose batches of samples in SIMD lanes (Google Highway, the best target the processor
+  // has); false: the scalar reference, lane by lane. The results are the same bits.
+  bool vectorised = true;
 
   // Throws std::invalid_argument naming the field and the offending value.
   void validate() const;
@@ -110,6 +117,7 @@ struct DlmResult {
 
 // Outputs of the first K samples at one pose, for plots (absolute values).
 struct PlotSamples {
+  bool kept = false;  // this pose keeps plot samples (StudyOptions::plot_poses)
   int count = 0;  // assembled samples among the first K
   std::array<std::vector<double>, kJointCount> dx, dy;  // deviations, mm
   std::vector<double> lift_capacity_kg;                 // NaN-free: samples without one are left out

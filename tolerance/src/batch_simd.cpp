@@ -1,0 +1,184 @@
+// A batch of perturbed machines posed at one pose, in SIMD lanes (Google Highway, dynamic
+// dispatch). The expressions and their order are solve_pose's, solve_load_rates',
+// cylinder_forces' and lift_capacity_kg's (kinematics/include/zbar/kinematics/pose.hpp and
+// statics.hpp), one IEEE operation at a time, so every lane is bit-for-bit the scalar
+// reference (evaluate_batch_scalar); this file is built with -ffp-contract=off so that no
+// target fuses a multiply and an add.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "batch_simd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include "batch.hpp"
+#include "zbar/kinematics/statics.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace zbar::tolerance::detail {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
+  const hn::ScalableTag<double> d;
+  using V = hn::Vec<decltype(d)>;
+  using M = hn::Mask<decltype(d)>;
+  const std::size_t N = hn::Lanes(d);
+  const V zero = hn::Zero(d), half = hn::Set(d, 0.5), one = hn::Set(d, 1.0);
+  const V boom_cyl = hn::Set(d, pc.boom_cyl_mm), bucket_cyl = hn::Set(d, pc.bucket_cyl_mm);
+  const V gravity = hn::Set(d, kStandardGravity);
+
+  struct P2 {
+    V x, y;
+  };
+  auto sub = [](const P2& a, const P2& b) { return P2{hn::Sub(a.x, b.x), hn::Sub(a.y, b.y)}; };
+  // detail::place: origin + u * local.x + perp(u) * local.y.
+  auto place = [](const P2& o, const P2& u, const P2& l) {
+    return P2{hn::Sub(hn::Add(o.x, hn::Mul(u.x, l.x)), hn::Mul(u.y, l.y)),
+              hn::Add(hn::Add(o.y, hn::Mul(u.y, l.x)), hn::Mul(u.x, l.y))};
+  };
+  // detail::solve_dyad without the transmission angle; the mask says where it assembles.
+  auto dyad = [&](const P2& p1, V r1, const P2& p2, V r2, double branch, P2& x) -> M {
+    const V dx = hn::Sub(p2.x, p1.x);
+    const V dy = hn::Sub(p2.y, p1.y);
+    const V dd = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
+    const V a_times_dd = hn::Mul(half, hn::Add(hn::Sub(hn::Mul(r1, r1), hn::Mul(r2, r2)), dd));
+    const V h2_times_dd = hn::Sub(hn::Mul(hn::Mul(r1, r1), dd), hn::Mul(a_times_dd, a_times_dd));
+    const M ok = hn::And(hn::Gt(dd, zero), hn::Gt(h2_times_dd, zero));
+    const V inv_dd = hn::Div(one, dd);
+    const V h_times_d = hn::Sqrt(hn::IfThenElse(ok, h2_times_dd, one));  // no square root of a negative
+    const V along = hn::Mul(a_times_dd, inv_dd);
+    const V across = hn::Mul(hn::Mul(hn::Set(d, branch), h_times_d), inv_dd);
+    x.x = hn::Sub(hn::Add(p1.x, hn::Mul(dx, along)), hn::Mul(dy, across));
+    x.y = hn::Add(hn::Add(p1.y, hn::Mul(dy, along)), hn::Mul(dx, across));
+    return ok;
+  };
+  auto scale = [](const P2& a, V s) { return P2{hn::Mul(a.x, s), hn::Mul(a.y, s)}; };
+  // perp(r) * w
+  auto perp_times = [](const P2& r, V w) { return P2{hn::Mul(hn::Neg(r.y), w), hn::Mul(r.x, w)}; };
+  auto add = [](const P2& a, const P2& b) { return P2{hn::Add(a.x, b.x), hn::Add(a.y, b.y)}; };
+  auto dot = [](const P2& a, const P2& b) { return hn::Add(hn::Mul(a.x, b.x), hn::Mul(a.y, b.y)); };
+
+  alignas(64) double assembled[kBatchLanes], lift_ok[kBatchLanes];
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
+    auto f = [&](int field) { return hn::Load(d, &g.field[field][i]); };
+    auto f2 = [&](int fx, int fy) { return P2{f(fx), f(fy)}; };
+    const P2 A = f2(kAx, kAy), B = f2(kBx, kBy), C = f2(kCx, kCy);
+
+    // solve_pose
+    P2 D;
+    const M ok_boom = dyad(A, f(kBoomLength), B, boom_cyl, pc.branches.boom, D);
+    const P2 u_boom = scale(sub(D, A), f(kBoomInverseLength));
+    const P2 E = place(A, u_boom, f2(kBoomEX, kBoomEY));
+    const P2 F = place(A, u_boom, f2(kBoomFX, kBoomFY));
+    const P2 cg_boom = place(A, u_boom, f2(kBoomCgX, kBoomCgY));
+    P2 H;
+    const M ok_bc = dyad(E, f(kBellCrankLength), C, bucket_cyl, pc.branches.bell_crank, H);
+    const P2 u_bc = scale(sub(H, E), f(kBellCrankInverseLength));
+    const P2 G = place(E, u_bc, f2(kBellCrankGX, kBellCrankGY));
+    const P2 cg_bc = place(E, u_bc, f2(kBellCrankCgX, kBellCrankCgY));
+    P2 I;
+    const V link_length = f(kLinkLength);
+    const M ok_bk = dyad(F, f(kBucketLength), G, link_length, pc.branches.bucket, I);
+    const P2 u_bk = scale(sub(I, F), f(kBucketInverseLength));
+    const P2 cg_bk = place(F, u_bk, f2(kBucketCgX, kBucketCgY));
+    const P2 payload = place(F, u_bk, f2(kPayloadCgX, kPayloadCgY));
+    const P2 u_link = scale(sub(I, G), f(kLinkInverseLength));
+    const P2 cg_link = place(G, u_link, f2(kLinkCgX, kLinkCgY));
+    const M ok = hn::And(hn::And(ok_boom, ok_bc), ok_bk);
+
+    // solve_load_rates
+    const P2 DA = sub(D, A), DB = sub(D, B), HC = sub(H, C), HE = sub(H, E), IG = sub(I, G), IF = sub(I, F);
+    const P2 EA = sub(E, A), FA = sub(F, A), GE = sub(G, E);
+    const V boom_den = hn::Sub(hn::Mul(DA.x, DB.y), hn::Mul(DA.y, DB.x));
+    const V bc_den = hn::Add(hn::Mul(HC.x, hn::Neg(HE.y)), hn::Mul(HC.y, HE.x));
+    const V bk_den = hn::Add(hn::Mul(IG.x, hn::Neg(IF.y)), hn::Mul(IG.y, IF.x));
+    const V link_len2 = hn::Mul(link_length, link_length);
+    V cg_rate_y[2][kMovingBodyCount], payload_rate_y[2];
+    for (int k = 0; k < 2; ++k) {
+      const V dl_boom = k == 0 ? boom_cyl : zero;
+      const V dl_bucket = k == 1 ? bucket_cyl : zero;
+      const V w_boom = hn::Div(dl_boom, boom_den);
+      const P2 v_E = perp_times(EA, w_boom);
+      const P2 v_F = perp_times(FA, w_boom);
+      const V w_bc = hn::Div(hn::Sub(dl_bucket, dot(HC, v_E)), bc_den);
+      const P2 v_G = add(v_E, perp_times(GE, w_bc));
+      const V w_bk = hn::Div(hn::Neg(dot(IG, sub(v_F, v_G))), bk_den);
+      const P2 v_I = add(v_F, perp_times(IF, w_bk));
+      const V w_link = hn::Div(dot(P2{hn::Neg(IG.y), IG.x}, sub(v_I, v_G)), link_len2);
+      cg_rate_y[k][0] = hn::Mul(hn::Sub(cg_boom.x, A.x), w_boom);
+      cg_rate_y[k][1] = hn::Add(v_E.y, hn::Mul(hn::Sub(cg_bc.x, E.x), w_bc));
+      cg_rate_y[k][2] = hn::Add(v_G.y, hn::Mul(hn::Sub(cg_link.x, G.x), w_link));
+      cg_rate_y[k][3] = hn::Add(v_F.y, hn::Mul(hn::Sub(cg_bk.x, F.x), w_bk));
+      payload_rate_y[k] = hn::Add(v_F.y, hn::Mul(hn::Sub(payload.x, F.x), w_bk));
+    }
+
+    // cylinder_forces at full-scale payload, and lift_capacity_kg
+    V force[2];
+    for (int k = 0; k < 2; ++k) {
+      V sum = hn::Mul(payload_rate_y[k], hn::Set(d, pc.payload_kg));
+      for (int b = 0; b < kMovingBodyCount; ++b) sum = hn::Add(sum, hn::Mul(cg_rate_y[k][b], hn::Set(d, pc.mass_kg[b])));
+      force[k] = hn::Mul(sum, gravity);
+    }
+    hn::Store(force[0], d, &out.boom_force_N[i]);
+    hn::Store(force[1], d, &out.bucket_force_N[i]);
+    const V per_kg = hn::Mul(payload_rate_y[0], gravity);
+    V empty = hn::Mul(payload_rate_y[0], zero);
+    for (int b = 0; b < kMovingBodyCount; ++b) empty = hn::Add(empty, hn::Mul(cg_rate_y[0][b], hn::Set(d, pc.mass_kg[b])));
+    const V lift = hn::Div(hn::Sub(hn::Set(d, pc.boom_max_force_N), hn::Mul(empty, gravity)), per_kg);
+    hn::Store(lift, d, &out.lift_kg[i]);
+    const M lift_mask = hn::And(ok, hn::Gt(per_kg, hn::Set(d, 1e-9)));
+    hn::Store(hn::IfThenElseZero(ok, one), d, &assembled[i]);
+    hn::Store(hn::IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), d, &lift_ok[i]);
+
+    // Joint deviations D..I from the nominal pose.
+    const P2* joints[kJointCount] = {&A, &B, &C, &D, &E, &F, &G, &H, &I};
+    for (int j = 3; j < kJointCount; ++j) {
+      hn::Store(hn::Sub(joints[j]->x, hn::Set(d, pc.nominal_joints[j].x())), d, &out.dev[2 * j][i]);
+      hn::Store(hn::Sub(joints[j]->y, hn::Set(d, pc.nominal_joints[j].y())), d, &out.dev[2 * j + 1][i]);
+    }
+    // Rotations minus the nominal ones: the series here, atan2 after (scalar) where it does not apply.
+    const P2* axes[kMovingBodyCount] = {&u_boom, &u_bc, &u_link, &u_bk};
+    for (int k = 0; k < kMovingBodyCount; ++k) {
+      const P2 u0{f(kReferenceAxisX0 + k), f(kReferenceAxisY0 + k)};
+      const P2& axis = *axes[k];
+      const V c = hn::Add(hn::Mul(u0.x, axis.x), hn::Mul(u0.y, axis.y));
+      const V s = hn::Sub(hn::Mul(u0.x, axis.y), hn::Mul(u0.y, axis.x));
+      const V nx = hn::Set(d, pc.nominal_cos_sin[k].x()), ny = hn::Set(d, pc.nominal_cos_sin[k].y());
+      const V dc = hn::Add(hn::Mul(c, nx), hn::Mul(s, ny));
+      const V ds = hn::Sub(hn::Mul(s, nx), hn::Mul(c, ny));
+      const V t = hn::Div(ds, hn::Add(one, dc));
+      const V t2 = hn::Mul(t, t);
+      const V inner = hn::Sub(hn::Set(d, 1.0 / 5.0), hn::Div(t2, hn::Set(d, 7.0)));
+      const V middle = hn::Sub(hn::Set(d, 1.0 / 3.0), hn::Mul(t2, inner));
+      const V poly = hn::Sub(one, hn::Mul(t2, middle));
+      const V deg = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 2.0), t), poly), hn::Set(d, kToDeg));
+      hn::Store(dc, d, &out.rotation_dc[k][i]);
+      hn::Store(ds, d, &out.rotation_ds[k][i]);
+      hn::Store(deg, d, &out.rotation_deg[k][i]);
+    }
+  }
+  for (int l = 0; l < kBatchLanes; ++l) {
+    out.assembled[l] = assembled[l] != 0.0;
+    out.lift_ok[l] = lift_ok[l] != 0.0;
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace zbar::tolerance::detail
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace zbar::tolerance::detail {
+
+HWY_EXPORT(EvaluateBatch);
+
+void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
+  HWY_DYNAMIC_DISPATCH(EvaluateBatch)(g, pc, out);
+  for (int k = 0; k < kMovingBodyCount; ++k)
+    for (int l = 0; l < kBatchLanes; ++l)
+      if (!rotation_series_applies(out.rotation_dc[k][l], out.rotation_ds[k][l]))
+        out.rotation_deg[k][l] = std::atan2(out.rotation_ds[k][l], out.rotation_dc[k][l]) * kToDeg;
+}
+
+}  // namespace zbar::tolerance::detail
+#endif  // HWY_ONCE
