@@ -38,6 +38,7 @@ struct StudyArgs {
   std::optional<std::string> grid;
   int replicates = 16;
   int plot_samples = 2000;
+  std::string plot_poses = "first";
   std::string json_path, csv_path, dump_path, report_dir;
   bool report_pdf = true;
 };
@@ -204,6 +205,7 @@ int run_study(const StudyArgs& a) {
   opt.replicates = a.replicates;
   opt.truncated = a.truncate;
   opt.plot_samples = a.plot_samples;
+  opt.plot_poses = a.plot_poses == "all" ? tolerance::PlotPoses::All : tolerance::PlotPoses::First;
   opt.keep_samples = !a.dump_path.empty();
 
   // A progress bar only for a person watching, and only once the run has lasted a second.
@@ -295,7 +297,12 @@ void add_study_command(CLI::App& app, Runner& run) {
   sub->add_option("--grid", a->grid, "RxC poses evenly over both strokes, e.g. 5x5");
   sub->add_option("--replicates", a->replicates, "qmc, lhs: independent designs, for standard errors")
       ->capture_default_str();
-  sub->add_option("--plot-samples", a->plot_samples, "Samples per pose kept in the JSON for plots (0: none)")
+  sub->add_option("--plot-samples", a->plot_samples, "Samples per plotted pose kept in the JSON for plots (0: none)")
+      ->capture_default_str();
+  sub->add_option("--plot-poses", a->plot_poses,
+                  "Poses that keep plot samples: first (the first that assembles, the one a report details) or "
+                  "all (for zbar report --all-poses)")
+      ->check(CLI::IsMember({"first", "all"}))
       ->capture_default_str();
   sub->add_option("--json", a->json_path, "Write the study here (JSON)")->required();
   sub->add_option("--csv", a->csv_path, "Also write a per-pose summary table (CSV)");

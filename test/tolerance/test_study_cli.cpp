@@ -36,6 +36,30 @@ CliRun zbar(const std::string& args) {
 
 std::string out_json() { return (std::filesystem::temp_directory_path() / "zbar_study_cli.json").string(); }
 
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t k = text.find(what); k != std::string::npos; k = text.find(what, k + 1)) ++n;
+  return n;
+}
+
+// Plot samples for the first pose only unless --plot-poses all; a bad value exits 2.
+TEST(StudyCli, PlotPosesFirstOrAll) {
+  ASSERT_EQ(zbar("study --samples 64 --plot-samples 8 --grid 2x2 --json " + out_json()).exit_code, 0);
+  EXPECT_EQ(count_of(read_file(out_json()), "\"plot_samples\""), 1u);
+  ASSERT_EQ(zbar("study --samples 64 --plot-samples 8 --grid 2x2 --plot-poses all --json " + out_json()).exit_code, 0);
+  EXPECT_EQ(count_of(read_file(out_json()), "\"plot_samples\""), 4u);
+  const CliRun r = zbar("study --plot-poses some --json " + out_json());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--plot-poses"), std::string::npos) << r.err;
+}
+
 TEST(StudyCli, ZeroSamplesIsABadOption) {
   const CliRun r = zbar("study --samples 0 --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
