@@ -133,6 +133,10 @@ inline constexpr int kLiftOutput = 2 * kJointCount;
 inline constexpr int kBoomForceOutput = kLiftOutput + 1;
 inline constexpr int kBucketForceOutput = kLiftOutput + 2;
 inline constexpr int kRegressionOutputCount = kLiftOutput + 3;
+// Input rows padded to a multiple of every SIMD width (AVX-512: 8 doubles), so that the
+// vectorised cross moments need no remainder loop; the padding sums zeros and is never read.
+inline constexpr int kRegressionStride = 32;
+static_assert(kRegressionStride >= kMaxDimensionCount && kRegressionStride % 8 == 0);
 
 struct PoseAccumulator {
   std::int64_t assembled = 0;
@@ -142,9 +146,9 @@ struct PoseAccumulator {
   std::array<double, kJointCount> joint_xy{};
   PowerSums lift;  // only samples with a lift capacity
   // Cross moments of inputs (unit-free deviations, mm) and outputs (deviations).
-  std::array<double, kMaxDimensionCount> reg_x{}, reg_xx{};
+  std::array<double, kRegressionStride> reg_x{}, reg_xx{};
   std::array<double, kRegressionOutputCount> reg_y{};
-  std::array<std::array<double, kMaxDimensionCount>, kRegressionOutputCount> reg_xy{};
+  std::array<std::array<double, kRegressionStride>, kRegressionOutputCount> reg_xy{};
 
   void merge(const PoseAccumulator& o) {
     assembled += o.assembled;

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <numbers>
 
+#include "accumulators.hpp"
 #include "zbar/kinematics/model.hpp"
 #include "zbar/kinematics/pose.hpp"
 #include "zbar/tolerance/study.hpp"
@@ -78,6 +79,19 @@ struct BatchOutputs {
 void evaluate_batch_scalar(const GeometryBatch& g, const PoseConstants& pc, int lanes, BatchOutputs& out);
 // All kBatchLanes lanes (unused ones must hold a valid geometry, e.g. a copy of lane 0).
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out);
+
+// What one batch adds to one pose's accumulator beyond the scalar bookkeeping: the
+// pose-dependent power sums of some lanes and the regression cross moments of others.
+struct BatchAccumulation {
+  const std::array<std::array<double, kScalarCount>, kBatchLanes>* v = nullptr;       // scalar rows
+  const std::array<std::array<double, kRegressionStride>, kBatchLanes>* x = nullptr;  // input rows
+  std::array<std::array<double, kRegressionOutputCount>, kBatchLanes> y{};           // output rows
+  std::array<std::uint8_t, kBatchLanes> scalar_lane{}, regression_lane{};  // lane indices, ascending
+  int scalar_lanes = 0, regression_lanes = 0;
+};
+// Adds them in lane order, each element exactly as ScalarBank::add_range<kPoseInvariantScalarCount,
+// kScalarCount> and the cross-moment loops do (dims input coordinates).
+void accumulate_batch_simd(const BatchAccumulation& in, int dims, PoseAccumulator& a);
 
 // Rotation of each moving body minus its nominal rotation, deg, from the complex product of
 // the two rotations: the tangent half-angle series when small, atan2 otherwise.

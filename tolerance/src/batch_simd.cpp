@@ -10,6 +10,8 @@
 
 #include <hwy/highway.h>
 
+#include <algorithm>
+
 #include "batch.hpp"
 #include "zbar/kinematics/statics.hpp"
 
@@ -163,6 +165,72 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
   }
 }
 
+
+void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
+  const hn::ScalableTag<double> d;
+  const int N = static_cast<int>(hn::Lanes(d));
+  const auto& rows = *in.v;
+  // Power sums of the pose-dependent scalars; min and max as std::min / std::max pick them.
+  ScalarBank& sb = a.scalars;
+  constexpr int kFirst = kPoseInvariantScalarCount, kLast = kScalarCount;
+  int k = kFirst;
+  for (; k + N <= kLast; k += N) {
+    auto s1 = hn::LoadU(d, &sb.s1[k]), s2 = hn::LoadU(d, &sb.s2[k]), s3 = hn::LoadU(d, &sb.s3[k]),
+         s4 = hn::LoadU(d, &sb.s4[k]), lo = hn::LoadU(d, &sb.lo[k]), hi = hn::LoadU(d, &sb.hi[k]);
+    for (int e = 0; e < in.scalar_lanes; ++e) {
+      const auto x = hn::LoadU(d, &rows[in.scalar_lane[e]][k]);
+      const auto x2 = hn::Mul(x, x);
+      s1 = hn::Add(s1, x);
+      s2 = hn::Add(s2, x2);
+      s3 = hn::Add(s3, hn::Mul(x2, x));
+      s4 = hn::Add(s4, hn::Mul(x2, x2));
+      lo = hn::IfThenElse(hn::Lt(x, lo), x, lo);
+      hi = hn::IfThenElse(hn::Lt(hi, x), x, hi);
+    }
+    hn::StoreU(s1, d, &sb.s1[k]);
+    hn::StoreU(s2, d, &sb.s2[k]);
+    hn::StoreU(s3, d, &sb.s3[k]);
+    hn::StoreU(s4, d, &sb.s4[k]);
+    hn::StoreU(lo, d, &sb.lo[k]);
+    hn::StoreU(hi, d, &sb.hi[k]);
+  }
+  for (; k < kLast; ++k)
+    for (int e = 0; e < in.scalar_lanes; ++e) {
+      const double x = rows[in.scalar_lane[e]][k], x2 = x * x;
+      sb.s1[k] += x;
+      sb.s2[k] += x2;
+      sb.s3[k] += x2 * x;
+      sb.s4[k] += x2 * x2;
+      sb.lo[k] = std::min(sb.lo[k], x);
+      sb.hi[k] = std::max(sb.hi[k], x);
+    }
+  if (in.regression_lanes == 0) return;
+  // Cross moments: rows are padded to kRegressionStride (a multiple of N) with zeros.
+  const auto& xs = *in.x;
+  for (int c = 0; c < dims; c += N) {
+    auto sx = hn::LoadU(d, &a.reg_x[c]), sxx = hn::LoadU(d, &a.reg_xx[c]);
+    for (int e = 0; e < in.regression_lanes; ++e) {
+      const auto x = hn::LoadU(d, &xs[in.regression_lane[e]][c]);
+      sx = hn::Add(sx, x);
+      sxx = hn::Add(sxx, hn::Mul(x, x));
+    }
+    hn::StoreU(sx, d, &a.reg_x[c]);
+    hn::StoreU(sxx, d, &a.reg_xx[c]);
+  }
+  for (int r = 0; r < kRegressionOutputCount; ++r) {
+    for (int e = 0; e < in.regression_lanes; ++e) a.reg_y[r] += in.y[in.regression_lane[e]][r];
+    double* row = a.reg_xy[r].data();
+    for (int c = 0; c < dims; c += N) {
+      auto sum = hn::LoadU(d, row + c);
+      for (int e = 0; e < in.regression_lanes; ++e) {
+        const int l = in.regression_lane[e];
+        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, in.y[l][r])));
+      }
+      hn::StoreU(sum, d, row + c);
+    }
+  }
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace zbar::tolerance::detail
 HWY_AFTER_NAMESPACE();
@@ -171,6 +239,11 @@ HWY_AFTER_NAMESPACE();
 namespace zbar::tolerance::detail {
 
 HWY_EXPORT(EvaluateBatch);
+HWY_EXPORT(AccumulateBatch);
+
+void accumulate_batch_simd(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
+  HWY_DYNAMIC_DISPATCH(AccumulateBatch)(in, dims, a);
+}
 
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
   HWY_DYNAMIC_DISPATCH(EvaluateBatch)(g, pc, out);

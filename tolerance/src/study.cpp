@@ -509,7 +509,8 @@ struct SampleBatch {
   std::int64_t first = 0;
   int lanes = 0;
   detail::GeometryBatch geometry;
-  std::array<std::array<double, kMaxDimensionCount>, detail::kBatchLanes> x;  // deviations, coordinate by coordinate
+  // Deviations, coordinate by coordinate, zero beyond the dimension count.
+  std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> x{};
   std::array<std::array<double, kBorePairCount>, detail::kBatchLanes> links;
   std::array<std::array<Vec2, detail::kFrameJointCount>, detail::kBatchLanes> frame_dev;
   // The pose-invariant scalars (links, frame joints) of each lane, in a whole scalar row.
@@ -549,7 +550,7 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   for (int l = 0; l < lanes; ++l) {
     source.draw(first + l, unit.data());
     pert.deviations(unit.data(), dev_in.data());
-    std::array<double, kMaxDimensionCount>& x = b.x[l];
+    std::array<double, detail::kRegressionStride>& x = b.x[l];
     for (int k = 0; k < pert.input_count(); ++k) {
       x[2 * k] = dev_in[k].x();
       x[2 * k + 1] = dev_in[k].y();
@@ -585,6 +586,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   UnitSource units(options, philox, designs, ch, dims);
   SampleBatch b;
   detail::BatchOutputs out;
+  detail::BatchAccumulation acc_in;
+  acc_in.v = &b.v;
+  acc_in.x = &b.x;
   SampleOutputs o;
   for (Vec2& dv : o.dev) dv.setZero();
   // The pose-invariant scalars of every earlier batch, and which poses have had a sample
@@ -606,6 +610,7 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
         detail::evaluate_batch_simd(b.geometry, pc, out);
       else
         detail::evaluate_batch_scalar(b.geometry, pc, lanes, out);
+      acc_in.scalar_lanes = acc_in.regression_lanes = 0;
       for (int l = 0; l < lanes; ++l) {
         const std::int64_t i = first + l;
         const bool assembled = out.assembled[l] != 0;
@@ -628,7 +633,10 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
           for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
           v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
           v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
-          a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
+          if (options.vectorised)
+            acc_in.scalar_lane[acc_in.scalar_lanes++] = static_cast<std::uint8_t>(l);
+          else
+            a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
           if (diverged[p - p0]) {
             a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(v);
             for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
@@ -640,7 +648,7 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
           }
           if (i < options.regression_samples && (o.lift_ok || !nom.lift_defined)) {
             ++a.regression_count;
-            std::array<double, kRegressionOutputCount> y;
+            std::array<double, kRegressionOutputCount>& y = acc_in.y[l];
             for (int j = 0; j < kJointCount; ++j) {
               y[2 * j] = o.dev[j].x();
               y[2 * j + 1] = o.dev[j].y();
@@ -648,7 +656,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
             y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
             y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
             y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
-            if (dims == kMaxDimensionCount)
+            if (options.vectorised)
+              acc_in.regression_lane[acc_in.regression_lanes++] = static_cast<std::uint8_t>(l);
+            else if (dims == kMaxDimensionCount)
               add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
             else if (dims == 2 * kJointCount)
               add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
@@ -675,6 +685,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
         }
         if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], assembled, o, b.links[l]);
       }
+      // The lanes' pose-dependent power sums and cross moments, element by element in lane
+      // (sample) order, as the scalar path adds them.
+      if (options.vectorised) detail::accumulate_batch_simd(acc_in, dims, a);
     }
     for (int l = 0; l < lanes; ++l) {
       shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
