@@ -1,7 +1,8 @@
 // Sample-poses per second of the tolerance study on one thread, everything included:
 // drawing, preparing each perturbed geometry, posing, rates, both cylinder forces, the lift
 // capacity and all per-pose statistics (moments, histogram, regression cross moments on
-// the first 20,000 samples), over the default sweep of 26 poses.
+// the first 20,000 samples), over the default sweep of 26 poses or at one pose.
+// *Scalar: the scalar reference path (StudyOptions::vectorised = false), same results.
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -24,9 +25,11 @@ std::vector<StudyPose> default_sweep(const Model& m) {
   return poses;
 }
 
-void run(benchmark::State& state, Method method, ToleranceModel tm, std::int64_t regression_samples) {
+void run(benchmark::State& state, Method method, ToleranceModel tm, std::int64_t regression_samples,
+         bool vectorised = true, bool one_pose = false) {
   const Model model = default_model();
-  const auto poses = default_sweep(model);
+  const std::vector<StudyPose> poses =
+      one_pose ? std::vector<StudyPose>{{model.reference_boom_cyl_mm(), model.reference_bucket_cyl_mm()}} : default_sweep(model);
   ToleranceSpec spec = model.machine().tolerance;
   spec.model = tm;
   StudyOptions o;
@@ -35,6 +38,7 @@ void run(benchmark::State& state, Method method, ToleranceModel tm, std::int64_t
   o.threads = static_cast<int>(state.range(1));
   o.plot_samples = 0;
   o.regression_samples = regression_samples;
+  o.vectorised = vectorised;
   for (auto _ : state) {
     const StudyResult r = run_study(model, spec, poses, o);
     benchmark::DoNotOptimize(r.poses.data());
@@ -49,6 +53,13 @@ void BM_StudyMcJoint(benchmark::State& s) { run(s, Method::MonteCarlo, Tolerance
 void BM_StudyQmcBore(benchmark::State& s) { run(s, Method::Qmc, ToleranceModel::Bore, 20000); }
 // Without the regression cross moments: the cost of everything else.
 void BM_StudyMcBoreNoRegression(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 0); }
+void BM_StudyMcBoreScalar(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 20000, false); }
+void BM_StudyMcBoreNoRegressionScalar(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 0, false); }
+// One pose (the reference pose): drawing the 28 deviations and preparing the geometry dominate.
+void BM_StudyMcBoreOnePose(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 20000, true, true); }
+BENCHMARK(BM_StudyMcBoreScalar)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcBoreNoRegressionScalar)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcBoreOnePose)->Args({400000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyMcBore)->Args({40000, 1})->Args({200000, 1})->Args({200000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyMcJoint)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyQmcBore)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "command.hpp"
 #include "pose_options.hpp"
@@ -155,6 +157,72 @@ tolerance::Method method_from(const std::string& m) {
   return tolerance::Method::MonteCarlo;
 }
 
+// The study JSON written pose by pose: the same bytes as to_json_text(to_json(res), indent)
+// without the whole document in memory (a 100x100 grid's tree is over a gigabyte). Atomic
+// like write_file_atomically: a temporary file beside `path`, renamed over it when complete.
+void write_study_json_streamed(const std::string& path, tolerance::StudyResult& res, int indent) {
+  namespace fs = std::filesystem;
+  std::vector<tolerance::PoseResult> poses = std::move(res.poses);
+  res.poses.clear();
+  std::string head = reports::to_json_text(tolerance::to_json(res), indent);
+  // The document ends with its poses: `"poses":[]}` (one line) or `"poses": []\n}` (indented).
+  const std::string empty_tail = indent < 0 ? "[]}\n" : "[]\n}\n";
+  if (head.size() < empty_tail.size() || head.compare(head.size() - empty_tail.size(), empty_tail.size(), empty_tail) != 0) {
+    res.poses = std::move(poses);  // a layout this writer does not know: the whole document
+    reports::write_file_atomically(path, reports::to_json_text(tolerance::to_json(res), indent));
+    return;
+  }
+  head.resize(head.size() - empty_tail.size());
+  const fs::path target(path);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw std::runtime_error(path + ": directory " + dir.string() + " does not exist");
+  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()));
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(path + ": cannot create " + tmp.string());
+    out << head << '[';
+    const std::string pad = indent < 0 ? "" : "\n" + std::string(2 * static_cast<std::size_t>(indent), ' ');
+    tolerance::StudyResult one;
+    one.machine = res.machine;
+    one.options = res.options;
+    one.tolerance = res.tolerance;
+    one.perturbation = res.perturbation;
+    one.poses.resize(1);
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      std::swap(one.poses[0], poses[p]);
+      const nlohmann::ordered_json doc = tolerance::to_json(one);
+      std::swap(one.poses[0], poses[p]);
+      std::string text = reports::to_json_text(doc["poses"][0], indent);  // checks every number
+      text.pop_back();  // the newline
+      if (indent >= 0) {  // nested two levels deeper than on its own
+        std::string shifted;
+        shifted.reserve(text.size() + text.size() / 8);
+        for (char c : text) {
+          shifted += c;
+          if (c == '\n') shifted += std::string(2 * static_cast<std::size_t>(indent), ' ');
+        }
+        text.swap(shifted);
+      }
+      if (p > 0) out << ',';
+      out << pad << text;
+    }
+    if (!poses.empty() && indent >= 0) out << "\n" << std::string(static_cast<std::size_t>(indent), ' ');
+    out << (indent < 0 ? "]}\n" : "]\n}\n");
+    out.flush();
+    if (!out) {
+      fs::remove(tmp, ec);
+      throw std::runtime_error(path + ": write failed");
+    }
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw std::runtime_error(path + ": cannot rename the temporary file into place: " + ec.message());
+  }
+  res.poses = std::move(poses);
+}
+
 int run_study(const StudyArgs& a) {
   if (a.samples < 1) throw UsageError("option --samples: " + std::to_string(a.samples) + " must be at least 1");
   if (a.threads < 0) throw UsageError("option --threads: " + std::to_string(a.threads) + " must be 0 (all cores) or more");
@@ -240,9 +308,16 @@ int run_study(const StudyArgs& a) {
       std::fprintf(stderr, "zbar study: warning: grid pose boom_cyl_mm=%.3f, bucket_cyl_mm=%.3f left out: %s\n",
                    r.pose.boom_cyl_mm, r.pose.bucket_cyl_mm, describe(r.nominal_status));
 
-  const nlohmann::ordered_json study = tolerance::to_json(res);
   // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
-  reports::write_file_atomically(a.json_path, reports::to_json_text(study, a.plot_samples > 0 ? -1 : 2));
+  const int indent = a.plot_samples > 0 ? -1 : 2;
+  // The report reads the whole document; without one, it is written pose by pose.
+  nlohmann::ordered_json study;
+  if (a.report_dir.empty()) {
+    write_study_json_streamed(a.json_path, res, indent);
+  } else {
+    study = tolerance::to_json(res);
+    reports::write_file_atomically(a.json_path, reports::to_json_text(study, indent));
+  }
   if (!a.csv_path.empty()) reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
   if (!a.dump_path.empty()) reports::write_file_atomically(a.dump_path, res.samples_csv);
 

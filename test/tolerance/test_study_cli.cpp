@@ -12,6 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/io.hpp"
+#include "zbar/tolerance/study.hpp"
+#include "zbar/tolerance/study_json.hpp"
+
 namespace {
 
 struct CliRun {
@@ -58,6 +63,22 @@ TEST(StudyCli, PlotPosesFirstOrAll) {
   const CliRun r = zbar("study --plot-poses some --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--plot-poses"), std::string::npos) << r.err;
+}
+
+// Without --report the study is written pose by pose: the same bytes as the whole
+// document, indented (no plot samples) and on one line (plot samples).
+TEST(StudyCli, StreamedStudyEqualsTheWholeDocument) {
+  using namespace zbar;
+  const Model model = default_model();
+  const std::vector<tolerance::StudyPose> poses = {{1175.0, 1590.0}, {2185.0, 1590.0}};  // --grid 2x1
+  for (const int plot : {0, 4}) {
+    ASSERT_EQ(zbar("study --samples 40 --grid 2x1 --plot-samples " + std::to_string(plot) + " --json " + out_json()).exit_code, 0);
+    tolerance::StudyOptions o;
+    o.samples = 40;
+    o.plot_samples = plot;
+    const tolerance::StudyResult r = tolerance::run_study(model, model.machine().tolerance, poses, o);
+    EXPECT_EQ(read_file(out_json()), reports::to_json_text(tolerance::to_json(r), plot > 0 ? -1 : 2)) << "--plot-samples " << plot;
+  }
 }
 
 TEST(StudyCli, ZeroSamplesIsABadOption) {
