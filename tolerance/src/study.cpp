@@ -703,7 +703,7 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
       const std::int64_t now = done.fetch_add(since_progress) + since_progress;
       since_progress = 0;
       if (progress && progress_mutex.try_lock()) {
-        progress(now * options.samples / total, options.samples);
+        progress(now / (total / options.samples), options.samples);  // total = samples x pose blocks
         progress_mutex.unlock();
       }
     }
