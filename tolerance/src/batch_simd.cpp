@@ -21,7 +21,7 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
-  const hn::ScalableTag<double> d;
+  const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   using V = hn::Vec<decltype(d)>;
   using M = hn::Mask<decltype(d)>;
   const std::size_t N = hn::Lanes(d);
@@ -167,7 +167,7 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
 
 
 void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
-  const hn::ScalableTag<double> d;
+  const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   const int N = static_cast<int>(hn::Lanes(d));
   const auto& rows = *in.v;
   // Power sums of the pose-dependent scalars; min and max as std::min / std::max pick them.
