@@ -12,6 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/io.hpp"
+#include "zbar/tolerance/study.hpp"
+#include "zbar/tolerance/study_json.hpp"
+
 namespace {
 
 struct CliRun {
@@ -35,6 +40,46 @@ CliRun zbar(const std::string& args) {
 }
 
 std::string out_json() { return (std::filesystem::temp_directory_path() / "zbar_study_cli.json").string(); }
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t k = text.find(what); k != std::string::npos; k = text.find(what, k + 1)) ++n;
+  return n;
+}
+
+// Plot samples for the first pose only unless --plot-poses all; a bad value exits 2.
+TEST(StudyCli, PlotPosesFirstOrAll) {
+  ASSERT_EQ(zbar("study --samples 64 --plot-samples 8 --grid 2x2 --json " + out_json()).exit_code, 0);
+  EXPECT_EQ(count_of(read_file(out_json()), "\"plot_samples\""), 1u);
+  ASSERT_EQ(zbar("study --samples 64 --plot-samples 8 --grid 2x2 --plot-poses all --json " + out_json()).exit_code, 0);
+  EXPECT_EQ(count_of(read_file(out_json()), "\"plot_samples\""), 4u);
+  const CliRun r = zbar("study --plot-poses some --json " + out_json());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--plot-poses"), std::string::npos) << r.err;
+}
+
+// Without --report the study is written pose by pose: the same bytes as the whole
+// document, indented (no plot samples) and on one line (plot samples).
+TEST(StudyCli, StreamedStudyEqualsTheWholeDocument) {
+  using namespace zbar;
+  const Model model = default_model();
+  const std::vector<tolerance::StudyPose> poses = {{1175.0, 1590.0}, {2185.0, 1590.0}};  // --grid 2x1
+  for (const int plot : {0, 4}) {
+    ASSERT_EQ(zbar("study --samples 40 --grid 2x1 --plot-samples " + std::to_string(plot) + " --json " + out_json()).exit_code, 0);
+    tolerance::StudyOptions o;
+    o.samples = 40;
+    o.plot_samples = plot;
+    const tolerance::StudyResult r = tolerance::run_study(model, model.machine().tolerance, poses, o);
+    EXPECT_EQ(read_file(out_json()), reports::to_json_text(tolerance::to_json(r), plot > 0 ? -1 : 2)) << "--plot-samples " << plot;
+  }
+}
 
 TEST(StudyCli, ZeroSamplesIsABadOption) {
   const CliRun r = zbar("study --samples 0 --json " + out_json());
