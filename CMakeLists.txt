@@ -26,7 +26,7 @@ if(ZBAR_SANITIZE)
 endif()
 
 add_subdirectory(kinematics)
-add_subdirectory(kinematics/calibration)
+add_subdirectory(calibration)
 add_subdirectory(reports)
 add_subdirectory(tolerance)
 add_subdirectory(cli)

@@ -11,7 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "option_binding.hpp"
 #include "zbar/calibration/calibrate.hpp"
+#include "zbar/calibration/calibration_json.hpp"
 #include "zbar/calibration/measurements.hpp"
 #include "zbar/calibration/plan.hpp"
 #include "zbar/calibration/prior.hpp"
@@ -49,9 +51,8 @@ std::vector<Body> parse_bodies(const std::vector<std::string>& names, const std:
 }
 
 ObservationKind parse_kind(const std::string& k, const std::string& option) {
-  if (k == "point") return ObservationKind::Point;
-  if (k == "angle") return ObservationKind::Angle;
-  throw UsageError("option " + option + ": unknown kind '" + k + "'; expected point or angle");
+  if (ObservationKind kind; FromString(k, &kind)) return kind;
+  throw UsageError("option " + option + ": unknown kind '" + k + "'; expected " + name_list(kObservationKinds));
 }
 
 // Library argument checks name the field; the command names the option.
@@ -80,17 +81,27 @@ void write_text(const std::string& path, const std::string& text, const std::str
 
 // ---------------------------------------------------------------- simulate-measurements
 
+std::vector<std::string> names(const std::vector<Joint>& joints) {
+  std::vector<std::string> out;
+  for (Joint j : joints) out.emplace_back(zbar::name(j));
+  return out;
+}
+std::vector<std::string> names(const std::vector<Body>& bodies) {
+  std::vector<std::string> out;
+  for (Body b : bodies) out.emplace_back(zbar::name(b));
+  return out;
+}
+
 struct SimulateArgs {
+  SimulationOptions options;  // bound option by option: its defaults and checks are the library's
+  std::optional<OptionBinding> binding;
   std::string machine, as_built, out, truth;
   std::optional<std::uint64_t> perturb_seed, noise_seed;
   double perturb_scale = 1.0;
-  int poses = 0;
-  std::vector<std::string> kinds{"point"};
-  std::vector<std::string> point_targets{"D", "E", "F", "G", "H", "I"};
-  std::vector<std::string> angle_targets{"boom", "bell_crank", "bucket"};
-  double noise_mm = 0.02, noise_deg = 0.05;
+  std::vector<std::string> kinds{ToString(ObservationKind::Point)};
+  std::vector<std::string> point_targets = names(SimulationOptions{}.point_targets);
+  std::vector<std::string> angle_targets = names(SimulationOptions{}.angle_targets);
   std::vector<double> offsets{0.0, 0.0};
-  double min_transmission_deg = 15.0;
   bool planned = false;
 };
 
@@ -101,22 +112,19 @@ int run_simulate(const SimulateArgs& a) {
   if (!(a.perturb_scale >= 0.0) || !std::isfinite(a.perturb_scale))
     throw UsageError("option --perturb-scale: value " + std::to_string(a.perturb_scale) + " must be zero or positive");
   if (a.offsets.size() != 2) throw UsageError("option --offsets: expected two numbers B,K (boom, bucket; mm)");
-  SimulationOptions o;
-  o.poses = a.poses;
+  SimulationOptions o = a.options;
   o.points = o.angles = false;
   for (const std::string& k : a.kinds) (parse_kind(k, "--kinds") == ObservationKind::Point ? o.points : o.angles) = true;
   o.point_targets = parse_joints(a.point_targets, "--point-targets");
   o.angle_targets = parse_bodies(a.angle_targets, "--angle-targets");
-  o.noise_mm = a.noise_mm;
-  o.noise_deg = a.noise_deg;
   o.boom_offset_mm = a.offsets[0];
   o.bucket_offset_mm = a.offsets[1];
-  o.min_transmission_deg = a.min_transmission_deg;
   o.seed = a.noise_seed.value_or(a.perturb_seed.value_or(1));
+  a.binding->check(o);
   if (a.planned) {
     // Where zbar calibrate --plan would send the technician, for the first kind given.
     PlanOptions po;
-    po.poses = a.poses;
+    po.poses = o.poses;
     po.kind = o.points ? ObservationKind::Point : ObservationKind::Angle;
     po.point_targets = o.point_targets;
     po.angle_targets = o.angle_targets;
@@ -155,145 +163,29 @@ int run_simulate(const SimulateArgs& a) {
 // ---------------------------------------------------------------- calibrate
 
 struct CalibrateArgs {
+  // Bound option by option: their defaults and checks are the library's.
+  CalibrationOptions options;
+  PlanOptions plan_options;  // --plan
+  std::optional<OptionBinding> binding;
   std::vector<std::string> files;
   std::string out, json, report_dir;
   bool report_pdf = true;
-  std::string loss = "none";
-  double loss_scale = 3.0;
   bool fix_offsets = false;
-  int max_iterations = 100;
-  double unidentifiable_ratio = 0.9;
   std::string prior_scale = "auto";
-  // --plan
   bool plan = false;
-  std::string kind = "point";
-  int poses = 12;
-  std::vector<std::string> point_targets{"D", "E", "F", "G", "H", "I"};
-  std::vector<std::string> angle_targets{"boom", "bell_crank", "bucket"};
-  double sigma_mm = 0.02, sigma_deg = 0.05;
-  int grid = 9;
-  double min_transmission_deg = 15.0;
+  std::vector<std::string> point_targets = names(PlanOptions{}.point_targets);
+  std::vector<std::string> angle_targets = names(PlanOptions{}.angle_targets);
 };
-
-Json vec2(const Vec2& v) { return Json::array({v.x(), v.y()}); }
-
-Json calibration_json(const CalibrationSummary& s, const MeasurementSet& m, const Model& prior) {
-  Json j;
-  j["machine"] = prior.machine().name;
-  j["measurements"] = m.source;
-  j["status"] = name(s.status);
-  j["iterations"] = s.iterations;
-  j["loss"] = s.loss;
-  j["prior_scale"] = {{"value", s.prior_scale}, {"estimated", s.prior_scale_estimated}};
-  Json lengths = Json::object();
-  for (const LengthEstimate& L : s.lengths)
-    lengths[L.key] = {{"nominal", L.nominal_mm},   {"prior", L.prior_mm},         {"estimate", L.estimate_mm},
-                      {"shift", L.estimate_mm - L.prior_mm}, {"std", L.std_mm}, {"prior_std", L.prior_std_mm},
-                      {"tolerance_std", L.tolerance_std_mm}, {"identified", L.identified}};
-  j["link_lengths_mm"] = lengths;
-  auto offset = [](const OffsetEstimate& o) {
-    return Json{{"estimate", o.estimate_mm}, {"std", o.std_mm}, {"fitted", o.fitted}};
-  };
-  j["sensor_offsets_mm"] = {{"boom", offset(s.boom_offset)}, {"bucket", offset(s.bucket_offset)}};
-  j["residual_rms"] = {{"before", s.rms_before}, {"after", s.rms_after}, {"unit", "sigma"}};
-  auto optional_pair = [](const std::optional<double>& b, const std::optional<double>& a) {
-    return b ? Json{{"before", *b}, {"after", *a}} : Json(nullptr);
-  };
-  j["residual_rms_mm"] = optional_pair(s.point_rms_mm_before, s.point_rms_mm_after);
-  j["residual_rms_deg"] = optional_pair(s.angle_rms_deg_before, s.angle_rms_deg_after);
-  j["chi_square"] = s.chi_square;
-  j["degrees_of_freedom"] = s.degrees_of_freedom;
-  j["chi_square_per_dof"] = s.chi_square_per_dof;
-  j["condition_number"] = s.condition_number;
-  j["singular_values"] = Json(std::vector<double>(s.singular_values.data(), s.singular_values.data() + s.singular_values.size()));
-  Json unseen = Json::array();
-  for (const UnseenDirection& u : s.unidentifiable) {
-    Json comps = Json::object();
-    for (const auto& [k, v] : u.components) comps[k] = v;
-    unseen.push_back({{"std_ratio", u.std_ratio}, {"components_mm", comps}, {"description", u.description()}});
-  }
-  j["unidentifiable"] = unseen;
-  j["unidentifiable_lengths"] = s.unidentifiable_lengths;
-  j["data_null_directions"] = s.data_null_directions;
-  Json bores = Json::object();
-  for (int b = 0; b < kBoreCount; ++b)
-    bores[bore_name(static_cast<Bore>(b))] = {{"prior", vec2(prior.machine().bores[b])},
-                                              {"estimate", vec2(s.as_built.bores[b])},
-                                              {"std", vec2(s.bore_std_mm[b])}};
-  j["bores_mm"] = bores;
-  Json params;
-  params["names"] = s.parameter_names;
-  params["estimate"] = std::vector<double>(s.parameters.data(), s.parameters.data() + s.parameters.size());
-  std::vector<double> sd;
-  for (int i = 0; i < s.covariance.rows(); ++i) sd.push_back(std::sqrt(std::max(0.0, s.covariance(i, i))));
-  params["std"] = sd;
-  Json corr = Json::array();
-  for (int i = 0; i < s.correlation.rows(); ++i) {
-    std::vector<double> row(static_cast<std::size_t>(s.correlation.cols()));
-    for (int k = 0; k < s.correlation.cols(); ++k) row[static_cast<std::size_t>(k)] = s.correlation(i, k);
-    corr.push_back(row);
-  }
-  params["correlation"] = corr;
-  j["parameters"] = params;
-  // Per pose, for the report page: residuals before and after.
-  Json poses = Json::array();
-  for (std::size_t p = 0; p < m.poses.size(); ++p) {
-    Json obs = Json::array();
-    double sum_before = 0.0, sum_after = 0.0;
-    int values = 0;
-    for (const ObservationResidual& r : s.residuals) {
-      const Observation& o = m.observations[r.observation];
-      if (o.pose != p) continue;
-      const bool point = o.kind == ObservationKind::Point;
-      sum_before += r.whitened_before * r.whitened_before;
-      sum_after += r.whitened_after * r.whitened_after;
-      values += point ? 2 : 1;
-      obs.push_back({{"line", o.line},
-                     {"kind", name(o.kind)},
-                     {"target", o.target()},
-                     {"sigma", o.sigma},
-                     {"residual_before", point ? vec2(r.before) : Json(r.before.x())},
-                     {"residual_after", point ? vec2(r.after) : Json(r.after.x())},
-                     {"whitened_before", r.whitened_before},
-                     {"whitened_after", r.whitened_after},
-                     {"weight", r.weight},
-                     {"suspected_outlier", r.suspected_outlier}});
-    }
-    poses.push_back({{"pose", m.poses[p].id},
-                     {"line", m.poses[p].line},
-                     {"boom_cyl_mm", m.poses[p].boom_cyl_mm},
-                     {"bucket_cyl_mm", m.poses[p].bucket_cyl_mm},
-                     {"rms_before", std::sqrt(sum_before / std::max(1, values))},
-                     {"rms_after", std::sqrt(sum_after / std::max(1, values))},
-                     {"observations", obs}});
-  }
-  j["poses"] = poses;
-  Json outliers = Json::array();
-  for (std::size_t i : s.suspected_outliers) {
-    const ObservationResidual& r = s.residuals[i];
-    const Observation& o = m.observations[r.observation];
-    outliers.push_back({{"line", r.line}, {"pose", m.poses[o.pose].id}, {"kind", name(o.kind)}, {"target", o.target()},
-                        {"whitened_after", r.whitened_after}, {"weight", r.weight}});
-  }
-  j["suspected_outliers"] = outliers;
-  j["ceres"] = {{"brief_report", s.ceres_brief_report}};
-  return j;
-}
 
 int run_plan(const CalibrateArgs& a) {
   if (a.files.size() > 1)
     throw UsageError("--plan takes at most one file (the machine); measurements are what the plan is for");
   const Model prior = load_model_or_default(a.files.empty() ? std::string() : a.files[0]);
-  PlanOptions o;
-  o.poses = a.poses;
-  o.kind = parse_kind(a.kind, "--kind");
+  PlanOptions o = a.plan_options;
   o.point_targets = parse_joints(a.point_targets, "--point-targets");
   o.angle_targets = parse_bodies(a.angle_targets, "--angle-targets");
-  o.sigma_mm = a.sigma_mm;
-  o.sigma_deg = a.sigma_deg;
-  o.grid = a.grid;
-  o.min_transmission_deg = a.min_transmission_deg;
   o.fit_sensor_offsets = !a.fix_offsets;
+  a.binding->check(o);
   const PlanSummary s = with_option_names([&] { return plan_poses(prior, o); });
   std::cout << s.FullReport();
   if (!a.out.empty()) {
@@ -305,24 +197,7 @@ int run_plan(const CalibrateArgs& a) {
     }
     write_text(a.out, csv, "--out");
   }
-  if (!a.json.empty()) {
-    Json j;
-    j["machine"] = prior.machine().name;
-    j["kind"] = a.kind;
-    j["candidates"] = s.candidates;
-    j["log_det_gain"] = s.log_det_gain;
-    Json poses = Json::array();
-    for (const PlannedPose& p : s.poses)
-      poses.push_back({{"boom_cyl_mm", p.boom_cyl_mm}, {"bucket_cyl_mm", p.bucket_cyl_mm},
-                       {"boom_angle_deg", p.boom_angle_deg}, {"bucket_angle_deg", p.bucket_angle_deg}});
-    j["poses"] = poses;
-    Json lengths = Json::object();
-    for (int i = 0; i < kBorePairCount; ++i)
-      lengths[s.length_keys[static_cast<std::size_t>(i)]] = {{"prior_std", s.prior_std_mm[static_cast<std::size_t>(i)]},
-                                                             {"planned_std", s.planned_std_mm[static_cast<std::size_t>(i)]}};
-    j["link_lengths_mm"] = lengths;
-    write_text(a.json, reports::to_json_text(j), "--json");
-  }
+  if (!a.json.empty()) write_text(a.json, reports::to_json_text(to_json(s, prior, o.kind)), "--json");
   return kExitOk;
 }
 
@@ -337,15 +212,8 @@ int run_calibrate(const CalibrateArgs& a) {
     throw UsageError("option --report: " + a.report_dir + " exists and is not a directory");
   const Model prior = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
   const MeasurementSet m = with_option_names([&] { return read_measurements(a.files.back()); });
-  CalibrationOptions o;
-  if (a.loss == "none") o.loss = RobustLoss::None;
-  else if (a.loss == "huber") o.loss = RobustLoss::Huber;
-  else if (a.loss == "cauchy") o.loss = RobustLoss::Cauchy;
-  else throw UsageError("option --loss: unknown loss '" + a.loss + "'; expected none, huber or cauchy");
-  o.loss_scale = a.loss_scale;
+  CalibrationOptions o = a.options;
   o.fit_sensor_offsets = !a.fix_offsets;
-  o.max_iterations = a.max_iterations;
-  o.unidentifiable_std_ratio = a.unidentifiable_ratio;
   if (a.prior_scale != "auto") {
     double k = 0.0;
     std::istringstream in(a.prior_scale);
@@ -353,6 +221,7 @@ int run_calibrate(const CalibrateArgs& a) {
       throw UsageError("option --prior-scale: value '" + a.prior_scale + "' must be auto or a positive number");
     o.prior_scale = k;
   }
+  a.binding->check(o);
   const CalibrationSummary s = with_option_names([&] { return calibrate(prior, m, o); });
   std::cout << s.FullReport() << "\n";
   if (s.status != CalibrationStatus::Converged) {
@@ -366,7 +235,7 @@ int run_calibrate(const CalibrateArgs& a) {
   if (s.bucket_offset.fitted) as_built.sensors.bucket_stroke_offset_mm = s.bucket_offset.estimate_mm;
   const std::string toml = to_toml(as_built);
   parse_model(toml, a.out);
-  const Json report = a.json.empty() && a.report_dir.empty() ? Json() : calibration_json(s, m, prior);
+  const Json report = a.json.empty() && a.report_dir.empty() ? Json() : to_json(s, m, prior);
   const std::string json = a.json.empty() ? std::string() : reports::to_json_text(report);
   write_text(a.out, toml, "--out");
   if (!a.json.empty()) write_text(a.json, json, "--json");
@@ -395,18 +264,21 @@ void add_simulate_measurements_command(CLI::App& app, Runner& run) {
   auto* ps = sub->add_option("--perturb-seed", a->perturb_seed, "Draw the true machine from the tolerance with this seed");
   ab->excludes(ps);
   sub->add_option("--perturb-scale", a->perturb_scale, "Multiply every drawn bore deviation by K")->capture_default_str();
-  sub->add_option("--poses", a->poses, "Number of poses, drawn uniformly over both strokes")->required();
+  a->binding.emplace(sub);
+  OptionBinding& bind = *a->binding;
+  SimulationOptions& o = a->options;
+  bind.bind("--poses", "poses", o.poses, "Number of poses, drawn uniformly over both strokes")->required();
   sub->add_option("--kinds", a->kinds, "Measurement kinds: point, angle")->delimiter(',')->capture_default_str();
   sub->add_option("--point-targets", a->point_targets, "Pins the tracker measures")->delimiter(',')->capture_default_str();
   sub->add_option("--angle-targets", a->angle_targets, "Bodies carrying inclinometers")->delimiter(',')->capture_default_str();
-  sub->add_option("--noise-mm", a->noise_mm, "Point noise, standard deviation per axis, mm")->capture_default_str();
-  sub->add_option("--noise-deg", a->noise_deg, "Angle noise, standard deviation, deg")->capture_default_str();
+  bind.bind("--noise-mm", "noise_mm", o.noise_mm, "Point noise, standard deviation per axis, mm");
+  bind.bind("--noise-deg", "noise_deg", o.noise_deg, "Angle noise, standard deviation, deg");
   sub->add_option("--offsets", a->offsets, "Stroke-sensor offsets B,K in mm (true length = reading + offset)")
       ->delimiter(',')
       ->expected(2);
   sub->add_option("--noise-seed", a->noise_seed, "Seed of the poses and the noise (default: the perturbation seed, or 1)");
-  sub->add_option("--min-transmission", a->min_transmission_deg, "Only poses whose dyads transmit at least this well, deg")
-      ->capture_default_str();
+  bind.bind("--min-transmission", "min_transmission_deg", o.min_transmission_deg,
+            "Only poses whose dyads transmit at least this well, deg");
   sub->add_flag("--planned", a->planned, "Measure at the poses zbar calibrate --plan proposes instead of random ones");
   sub->add_option("--out", a->out, "Measurements CSV to write")->required();
   sub->add_option("--truth", a->truth, "Also write the true machine (TOML)");
@@ -421,27 +293,29 @@ void add_calibrate_command(CLI::App& app, Runner& run) {
   sub->add_option("--json", a->json, "Write the calibration (or plan) report as JSON");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
   sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
-  sub->add_option("--loss", a->loss, "Robust loss: none, huber or cauchy")->capture_default_str();
-  sub->add_option("--loss-scale", a->loss_scale, "Residual, in sigmas, beyond which the loss down-weights")
-      ->capture_default_str();
+  a->binding.emplace(sub);
+  OptionBinding& bind = *a->binding;
+  CalibrationOptions& o = a->options;
+  PlanOptions& po = a->plan_options;
+  bind.bind_enum("--loss", "loss", o.loss, kRobustLosses, "Robust loss");
+  bind.bind("--loss-scale", "loss_scale", o.loss_scale, "Residual, in sigmas, beyond which the loss down-weights");
   sub->add_flag("--fix-offsets", a->fix_offsets, "Take the stroke sensors as exact (offsets fixed at zero)");
-  sub->add_option("--max-iterations", a->max_iterations, "Solver iteration limit")->capture_default_str();
-  sub->add_option("--unidentifiable-ratio", a->unidentifiable_ratio,
-                  "Report a length as unidentifiable when its std stays above this fraction of the prior's")
-      ->capture_default_str();
+  bind.bind("--max-iterations", "max_iterations", o.max_iterations, "Solver iteration limit");
+  bind.bind("--unidentifiable-ratio", "unidentifiable_std_ratio", o.unidentifiable_std_ratio,
+            "Report a length as unidentifiable when its std stays above this fraction of the prior's");
   sub->add_option("--prior-scale", a->prior_scale,
                   "Prior sigma = tolerance sigma x this; auto: estimated from the data, never below 1")
       ->capture_default_str();
   sub->add_flag("--plan", a->plan, "Propose the poses to measure (D-optimal over the stroke grid) instead of fitting");
-  sub->add_option("--kind", a->kind, "--plan: measurement kind, point or angle")->capture_default_str();
-  sub->add_option("--poses", a->poses, "--plan: number of poses")->capture_default_str();
+  bind.bind_enum("--kind", "kind", po.kind, kObservationKinds, "--plan: measurement kind");
+  bind.bind("--poses", "poses", po.poses, "--plan: number of poses");
   sub->add_option("--point-targets", a->point_targets, "--plan: pins measured")->delimiter(',')->capture_default_str();
   sub->add_option("--angle-targets", a->angle_targets, "--plan: bodies with inclinometers")->delimiter(',')->capture_default_str();
-  sub->add_option("--sigma-mm", a->sigma_mm, "--plan: point measurement sigma, mm")->capture_default_str();
-  sub->add_option("--sigma-deg", a->sigma_deg, "--plan: angle measurement sigma, deg")->capture_default_str();
-  sub->add_option("--grid", a->grid, "--plan: candidate lengths per stroke")->capture_default_str();
-  sub->add_option("--min-transmission", a->min_transmission_deg, "--plan: skip poses transmitting worse, deg")
-      ->capture_default_str();
+  bind.bind("--sigma-mm", "sigma_mm", po.sigma_mm, "--plan: point measurement sigma, mm");
+  bind.bind("--sigma-deg", "sigma_deg", po.sigma_deg, "--plan: angle measurement sigma, deg");
+  bind.bind("--grid", "grid", po.grid, "--plan: candidate lengths per stroke");
+  bind.bind("--min-transmission", "min_transmission_deg", po.min_transmission_deg,
+            "--plan: skip poses transmitting worse, deg");
   sub->callback([&run, a] { run = [a] { return run_calibrate(*a); }; });
 }
 

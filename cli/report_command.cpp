@@ -8,9 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "zbar/calibration/calibration_json.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/calibration_report.hpp"
 #include "zbar/reports/study_report.hpp"
+#include "zbar/tolerance/study_json.hpp"
 
 namespace zbar::cli {
 
@@ -46,8 +48,13 @@ int run_report(const ReportArgs& a) {
   if (std::filesystem::exists(a.out, ec) && !std::filesystem::is_directory(a.out, ec))
     throw UsageError("option --out: " + a.out + " exists and is not a directory");
   const nlohmann::ordered_json study = read_study(a.study);
-  // A saved calibration (zbar calibrate --json) re-plots as a calibration report.
-  if (study.is_object() && study.contains("sensor_offsets_mm") && study.contains("link_lengths_mm")) {
+  // Every document says what it is; its schema lives in the library that writes it.
+  if (!study.is_object() || !study.contains("format") || !study["format"].is_string())
+    throw UsageError(a.study + ": /format: missing; zbar report reads a study (zbar study --json, format \"" +
+                     tolerance::kStudyFormat + "\") or a calibration (zbar calibrate --json, format \"" +
+                     calibration::kCalibrationFormat + "\")");
+  const std::string format = study["format"].get<std::string>();
+  if (format == calibration::kCalibrationFormat) {
     reports::CalibrationReportOptions options;
     options.source_name = a.study;
     options.figures.pdf = a.pdf;
@@ -59,6 +66,9 @@ int run_report(const ReportArgs& a) {
     std::cout << "report written: " << (std::filesystem::path(a.out) / "index.html").string() << "\n";
     return kExitOk;
   }
+  if (format != tolerance::kStudyFormat)
+    throw UsageError(a.study + ": /format: '" + format + "' is not a document zbar report draws; expected \"" +
+                     tolerance::kStudyFormat + "\" or \"" + calibration::kCalibrationFormat + "\"");
   if (!study.is_object() || !study.contains("machine") || !study["machine"].is_string())
     throw UsageError(a.study + ": /machine: missing (is this a zbar study JSON?)");
   Model model = load_model_or_default(a.machine);

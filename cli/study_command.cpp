@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "option_binding.hpp"
 #include "pose_options.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/io.hpp"
@@ -23,21 +24,15 @@ namespace zbar::cli {
 namespace {
 
 struct StudyArgs {
+  tolerance::StudyOptions options;  // bound option by option: its defaults and checks are the library's
+  std::optional<OptionBinding> binding;
   std::string machine;
-  std::int64_t samples = 10000;
-  std::uint64_t seed = 1;
-  int threads = 0;
-  std::string method = "mc";
-  std::optional<std::string> model;
-  std::optional<std::string> distribution;
+  std::optional<std::string> model, distribution;  // ToString names; default: the machine file
   std::optional<double> radius_mm;
   std::optional<double> containment;
-  bool truncate = false;
   std::vector<std::string> joint_radius;
   std::vector<std::string> poses;
   std::optional<std::string> grid;
-  int replicates = 16;
-  int plot_samples = 2000;
   std::string json_path, csv_path, dump_path, report_dir;
   bool report_pdf = true;
 };
@@ -118,11 +113,8 @@ std::vector<tolerance::StudyPose> grid_poses(const Model& model, int rows, int c
 
 ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
   ToleranceSpec t = model.machine().tolerance;
-  if (a.model) t.model = *a.model == "joint" ? ToleranceModel::Joint : ToleranceModel::Bore;
-  if (a.distribution)
-    t.distribution = *a.distribution == "normal"         ? ToleranceDistribution::Normal
-                     : *a.distribution == "uniform-disk" ? ToleranceDistribution::UniformDisk
-                                                         : ToleranceDistribution::UniformSquare;
+  if (a.model) FromString(*a.model, &t.model);  // the option accepts these names only
+  if (a.distribution) FromString(*a.distribution, &t.distribution);
   if (a.radius_mm) {
     if (!(*a.radius_mm > 0.0) || !std::isfinite(*a.radius_mm))
       throw UsageError("option --radius: " + std::to_string(*a.radius_mm) + " mm must be positive");
@@ -147,28 +139,11 @@ ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
   return t;
 }
 
-tolerance::Method method_from(const std::string& m) {
-  if (m == "qmc") return tolerance::Method::Qmc;
-  if (m == "dlm") return tolerance::Method::Dlm;
-  if (m == "lhs") return tolerance::Method::LatinHypercube;
-  return tolerance::Method::MonteCarlo;
-}
-
 int run_study(const StudyArgs& a) {
-  if (a.samples < 1) throw UsageError("option --samples: " + std::to_string(a.samples) + " must be at least 1");
-  if (a.threads < 0) throw UsageError("option --threads: " + std::to_string(a.threads) + " must be 0 (all cores) or more");
-  if (a.plot_samples < 0)
-    throw UsageError("option --plot-samples: " + std::to_string(a.plot_samples) + " must be 0 or more");
-  const tolerance::Method method = method_from(a.method);
-  if (method == tolerance::Method::Qmc || method == tolerance::Method::LatinHypercube) {
-    if (a.replicates < 2) throw UsageError("option --replicates: " + std::to_string(a.replicates) + " must be at least 2");
-    if (a.samples < a.replicates)
-      throw UsageError("option --samples: " + std::to_string(a.samples) + " is fewer than the " +
-                       std::to_string(a.replicates) + " replicates (--replicates)");
-  }
-  if (method == tolerance::Method::LatinHypercube && a.samples > tolerance::kMaxLatinHypercubeSamples)
-    throw UsageError("option --samples: " + std::to_string(a.samples) +
-                     " is more than --method lhs holds in memory (1000000); use mc or qmc");
+  tolerance::StudyOptions opt = a.options;
+  opt.keep_samples = !a.dump_path.empty();
+  a.binding->check(opt);
+  const tolerance::Method method = opt.method;
   const Model model = load_model_or_default(a.machine);
   if (std::error_code ec; !a.report_dir.empty() && std::filesystem::exists(a.report_dir, ec) &&
                           !std::filesystem::is_directory(a.report_dir, ec))
@@ -195,16 +170,6 @@ int run_study(const StudyArgs& a) {
     poses.push_back({model.reference_boom_cyl_mm(), model.reference_bucket_cyl_mm()});
     for (const auto& p : grid_poses(model, 5, 5)) poses.push_back(p);
   }
-
-  tolerance::StudyOptions opt;
-  opt.method = method;
-  opt.samples = a.samples;
-  opt.seed = a.seed;
-  opt.threads = a.threads;
-  opt.replicates = a.replicates;
-  opt.truncated = a.truncate;
-  opt.plot_samples = a.plot_samples;
-  opt.keep_samples = !a.dump_path.empty();
 
   // A progress bar only for a person watching, and only once the run has lasted a second.
   const bool tty = isatty(fileno(stderr)) != 0;
@@ -240,7 +205,7 @@ int run_study(const StudyArgs& a) {
 
   const nlohmann::ordered_json study = tolerance::to_json(res);
   // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
-  reports::write_file_atomically(a.json_path, reports::to_json_text(study, a.plot_samples > 0 ? -1 : 2));
+  reports::write_file_atomically(a.json_path, reports::to_json_text(study, opt.plot_samples > 0 ? -1 : 2));
   if (!a.csv_path.empty()) reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
   if (!a.dump_path.empty()) reports::write_file_atomically(a.dump_path, res.samples_csv);
 
@@ -273,30 +238,29 @@ void add_study_command(CLI::App& app, Runner& run) {
   CLI::App* sub = app.add_subcommand(
       "study", "Tolerance study: bore deviations through the Z-bar, joint error ellipses and lift-capacity spread");
   sub->add_option("machine", a->machine, "Machine file (TOML); the embedded zbar-15t when omitted");
-  sub->add_option("--samples", a->samples, "Number of samples (all replicates together for qmc)")->capture_default_str();
-  sub->add_option("--seed", a->seed, "Random seed; the same seed gives the same study")->capture_default_str();
-  sub->add_option("--threads", a->threads, "Worker threads (0: all cores); results do not depend on it")
-      ->capture_default_str();
-  sub->add_option("--method", a->method,
-                  "mc (Philox Monte Carlo), qmc (shifted Sobol), lhs (Latin hypercube), dlm (linearised)")
-      ->check(CLI::IsMember({"mc", "qmc", "lhs", "dlm"}))
-      ->capture_default_str();
+  a->binding.emplace(sub);
+  OptionBinding& bind = *a->binding;
+  tolerance::StudyOptions& o = a->options;
+  bind.bind("--samples", "samples", o.samples, "Number of samples (all replicates together for qmc)");
+  bind.bind("--seed", "seed", o.seed, "Random seed; the same seed gives the same study");
+  bind.bind("--threads", "threads", o.threads, "Worker threads (0: all cores); results do not depend on it");
+  bind.bind_enum("--method", "method", o.method, tolerance::kMethods,
+                 "mc (Philox Monte Carlo), qmc (shifted Sobol), lhs (Latin hypercube), dlm (linearised)");
   sub->add_option("--model", a->model, "bore (14 independent bores) or joint (9 shared joints); default: machine file")
-      ->check(CLI::IsMember({"bore", "joint"}));
-  sub->add_option("--distribution", a->distribution, "normal, uniform-disk or uniform-square; default: machine file")
-      ->check(CLI::IsMember({"normal", "uniform-disk", "uniform-square"}));
+      ->check(CLI::IsMember(names_of(kToleranceModels)));
+  sub->add_option("--distribution", a->distribution,
+                  name_list(kToleranceDistributions) + "; default: machine file")
+      ->check(CLI::IsMember(names_of(kToleranceDistributions)));
   sub->add_option("--radius", a->radius_mm, "Tolerance zone radius of every bore, mm; default: machine file");
   sub->add_option("--containment", a->containment, "normal: share of bores inside the zone; default: machine file");
-  sub->add_flag("--truncate", a->truncate, "normal: condition the normal on the zone (no bore outside it)");
+  sub->add_flag("--truncate", o.truncated, "normal: condition the normal on the zone (no bore outside it)");
   sub->add_option("--joint-radius", a->joint_radius, "Zone radius of one joint's bores, JOINT=MM (repeatable)");
   sub->add_option("--pose", a->poses,
                   "A pose: boom=MM,bucket=MM or boom-angle=DEG,bucket-angle=DEG (repeatable); default: the "
                   "reference pose and a 5x5 grid");
   sub->add_option("--grid", a->grid, "RxC poses evenly over both strokes, e.g. 5x5");
-  sub->add_option("--replicates", a->replicates, "qmc, lhs: independent designs, for standard errors")
-      ->capture_default_str();
-  sub->add_option("--plot-samples", a->plot_samples, "Samples per pose kept in the JSON for plots (0: none)")
-      ->capture_default_str();
+  bind.bind("--replicates", "replicates", o.replicates, "qmc, lhs: independent designs, for standard errors");
+  bind.bind("--plot-samples", "plot_samples", o.plot_samples, "Samples per pose kept in the JSON for plots (0: none)");
   sub->add_option("--json", a->json_path, "Write the study here (JSON)")->required();
   sub->add_option("--csv", a->csv_path, "Also write a per-pose summary table (CSV)");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");

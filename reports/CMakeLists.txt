@@ -9,6 +9,9 @@ add_library(zbar_reports
   src/envelope.cpp
   src/figures.cpp
   src/page.cpp
+  src/study_document.cpp
+  src/study_tables.cpp
+  src/study_panels.cpp
   src/study_report.cpp
   src/calibration_report.cpp)
 add_library(zbar::reports ALIAS zbar_reports)

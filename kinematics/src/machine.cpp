@@ -6,11 +6,33 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "zbar/kinematics/enum_names.hpp"
 #include "zbar/kinematics/model.hpp"
 #include "zbar/kinematics/statics.hpp"
 #include "zbar/kinematics/validation.hpp"
 
 namespace zbar {
+
+const char* ToString(ToleranceModel model) {
+  switch (model) {
+    case ToleranceModel::Bore: return "bore";
+    case ToleranceModel::Joint: return "joint";
+  }
+  return "unknown";
+}
+bool FromString(std::string_view name, ToleranceModel* model) { return value_named(kToleranceModels, name, model); }
+
+const char* ToString(ToleranceDistribution distribution) {
+  switch (distribution) {
+    case ToleranceDistribution::Normal: return "normal";
+    case ToleranceDistribution::UniformDisk: return "uniform-disk";
+    case ToleranceDistribution::UniformSquare: return "uniform-square";
+  }
+  return "unknown";
+}
+bool FromString(std::string_view name, ToleranceDistribution* distribution) {
+  return value_named(kToleranceDistributions, name, distribution);
+}
 
 double CylinderSpec::head_area_mm2() const { return std::numbers::pi / 4.0 * bore_mm * bore_mm; }
 double CylinderSpec::rod_side_area_mm2() const {

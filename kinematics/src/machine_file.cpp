@@ -8,6 +8,7 @@
 
 #include <toml++/toml.h>
 
+#include "zbar/kinematics/enum_names.hpp"
 #include "zbar/kinematics/validation.hpp"
 
 namespace zbar::embedded {
@@ -125,16 +126,13 @@ class Reader {
 };
 
 ToleranceModel parse_tolerance_model(Reader& r, const toml::table& t, const std::string& s) {
-  if (s == "bore") return ToleranceModel::Bore;
-  if (s == "joint") return ToleranceModel::Joint;
-  r.fail(t.get("model"), "tolerance.model", "value \"" + s + "\": expected \"bore\" or \"joint\"");
+  if (ToleranceModel m; FromString(s, &m)) return m;
+  r.fail(t.get("model"), "tolerance.model", "value \"" + s + "\": expected " + name_list(kToleranceModels, "\""));
 }
 ToleranceDistribution parse_distribution(Reader& r, const toml::table& t, const std::string& s) {
-  if (s == "normal") return ToleranceDistribution::Normal;
-  if (s == "uniform-disk") return ToleranceDistribution::UniformDisk;
-  if (s == "uniform-square") return ToleranceDistribution::UniformSquare;
+  if (ToleranceDistribution d; FromString(s, &d)) return d;
   r.fail(t.get("distribution"), "tolerance.distribution",
-         "value \"" + s + "\": expected \"normal\", \"uniform-disk\" or \"uniform-square\"");
+         "value \"" + s + "\": expected " + name_list(kToleranceDistributions, "\""));
 }
 
 CylinderSpec parse_cylinder(Reader& r, const toml::table& t, const std::string& path) {
@@ -275,11 +273,9 @@ std::string to_toml(const Machine& m) {
   }
   if (!bores.empty()) root.insert("bores", std::move(bores));
   const ToleranceSpec& t = m.tolerance;
-  toml::table tol{{"model", t.model == ToleranceModel::Bore ? "bore" : "joint"},
+  toml::table tol{{"model", ToString(t.model)},
                   {"radius_mm", t.radius_mm},
-                  {"distribution", t.distribution == ToleranceDistribution::Normal        ? "normal"
-                                   : t.distribution == ToleranceDistribution::UniformDisk ? "uniform-disk"
-                                                                                          : "uniform-square"},
+                  {"distribution", ToString(t.distribution)},
                   {"containment", t.containment}};
   toml::table overrides;
   for (int j = 0; j < kJointCount; ++j)

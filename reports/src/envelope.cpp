@@ -26,19 +26,9 @@ Ellipse ellipse_from_covariance(const Eigen::Matrix2d& cov, double probability) 
   const double scale = std::max(std::abs(cov(0, 0)) + std::abs(cov(1, 1)), 1e-300);
   if (std::abs(cov(0, 1) - cov(1, 0)) > 1e-9 * scale)
     throw std::invalid_argument("covariance " + matrix_text(cov) + " is not symmetric");
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
-  const Eigen::Vector2d lambda = eig.eigenvalues();  // increasing
+  const Eigen::Vector2d lambda = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov, Eigen::EigenvaluesOnly).eigenvalues();
   if (lambda(0) < -1e-9 * scale) throw std::invalid_argument("covariance " + matrix_text(cov) + " is not positive semi-definite");
-  const double k2 = -2.0 * std::log1p(-probability);
-  Ellipse e;
-  e.a = std::sqrt(k2 * std::max(lambda(1), 0.0));
-  e.b = std::sqrt(k2 * std::max(lambda(0), 0.0));
-  const Eigen::Vector2d major = eig.eigenvectors().col(1);
-  double angle = std::atan2(major.y(), major.x()) * 180.0 / std::numbers::pi;
-  if (angle <= -90.0) angle += 180.0;
-  if (angle > 90.0) angle -= 180.0;
-  e.angle_deg = angle;
-  return e;
+  return error_ellipse(cov, probability);
 }
 
 std::vector<Eigen::Vector2d> ellipse_outline(const Eigen::Vector2d& centre, const Ellipse& e, int count) {

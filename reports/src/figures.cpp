@@ -1,4 +1,5 @@
 #include "zbar/reports/figures.hpp"
+#include "zbar/reports/io.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,8 +10,6 @@
 #include <numeric>
 #include <stdexcept>
 #include <system_error>
-
-#include <unistd.h>
 
 #include <plplot.h>
 
@@ -674,37 +673,21 @@ std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::file
     for (const auto& [e, d] : devices)
       if (ext == e) device = d;
     const fs::path target = fs::path(stem.string() + ext);
-    std::string tmp_name(".");
-    tmp_name += target.filename().string();
-    tmp_name += ".tmp.";
-    tmp_name += std::to_string(::getpid());
-    const fs::path tmp = dir / tmp_name;
-    // PLplot exits the process when it cannot open its file, so make sure it can.
-    {
-      std::ofstream probe(tmp, std::ios::binary | std::ios::trunc);
-      if (!probe) throw std::runtime_error(target.string() + ": cannot create " + tmp.string());
-    }
-    plplot_abort_message.clear();
-    try {
-      Stream stream(device, tmp, plot.width_px(options), plot.height_px(options), columns, rows);
-      for (const Panel& p : plot.panels) draw_panel(p);
-    } catch (...) {
-      fs::remove(tmp, ec);
-      throw;
-    }
-    if (!plplot_abort_message.empty()) {
-      fs::remove(tmp, ec);
-      throw std::runtime_error(target.string() + ": PLplot: " + plplot_abort_message);
-    }
-    if (fs::file_size(tmp, ec) == 0 || ec) {
-      fs::remove(tmp, ec);
-      throw std::runtime_error(target.string() + ": PLplot wrote nothing");
-    }
-    fs::rename(tmp, target, ec);
-    if (ec) {
-      fs::remove(tmp, ec);
-      throw std::runtime_error(target.string() + ": cannot rename the temporary file into place: " + ec.message());
-    }
+    write_file_atomically(target, [&](const fs::path& tmp) {
+      // PLplot exits the process when it cannot open its file, so make sure it can.
+      {
+        std::ofstream probe(tmp, std::ios::binary | std::ios::trunc);
+        if (!probe) throw std::runtime_error(target.string() + ": cannot create " + tmp.string());
+      }
+      plplot_abort_message.clear();
+      {
+        Stream stream(device, tmp, plot.width_px(options), plot.height_px(options), columns, rows);
+        for (const Panel& p : plot.panels) draw_panel(p);
+      }
+      if (!plplot_abort_message.empty()) throw std::runtime_error(target.string() + ": PLplot: " + plplot_abort_message);
+      if (std::error_code size_ec; fs::file_size(tmp, size_ec) == 0 || size_ec)
+        throw std::runtime_error(target.string() + ": PLplot wrote nothing");
+    });
     written.push_back(target);
   }
   return written;

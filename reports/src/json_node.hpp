@@ -13,6 +13,8 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "zbar/kinematics/number_text.hpp"
+
 namespace zbar::reports::detail {
 
 using json = nlohmann::ordered_json;
@@ -115,15 +117,8 @@ class JsonNode {
 
 inline std::string fixed(double v, int decimals) {
   if (std::abs(v) < 0.5 * std::pow(10.0, -decimals)) v = 0.0;  // no "-0.000"
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
+  return fixed_text(v, decimals);
 }
-inline std::string sig(double v, int digits) {
-  if (v == 0.0) return "0";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
+inline std::string sig(double v, int digits) { return v == 0.0 ? std::string("0") : significant_text(v, digits); }
 
 }  // namespace zbar::reports::detail

@@ -8,7 +8,5 @@ gtest_discover_tests(test_calibration DISCOVERY_TIMEOUT 60)
 # The commands' error paths, through the built binary.
 add_executable(test_calibrate_cli test_calibrate_cli.cpp)
 target_link_libraries(test_calibrate_cli PRIVATE GTest::gtest_main zbar::warnings)
-target_compile_definitions(test_calibrate_cli PRIVATE ZBAR_BINARY="$<TARGET_FILE:zbar>")
-target_include_directories(test_calibrate_cli PRIVATE ${PROJECT_SOURCE_DIR}/test)
-add_dependencies(test_calibrate_cli zbar)
+zbar_test_runs_binary(test_calibrate_cli)
 gtest_discover_tests(test_calibrate_cli DISCOVERY_TIMEOUT 60)

@@ -42,13 +42,13 @@ TEST(Prior, SigmaPerAxisOfEachZone) {
   ToleranceSpec t;
   t.radius_mm = 0.2;
   t.containment = 0.95;
-  EXPECT_NEAR(bore_sigma_mm(t, Joint::A), 0.2 / std::sqrt(-2.0 * std::log(0.05)), 1e-15);
+  EXPECT_NEAR(zone_sigma_mm(t, Joint::A), 0.2 / std::sqrt(-2.0 * std::log(0.05)), 1e-15);
   t.joint_radius_mm[index(Joint::F)] = 0.4;
-  EXPECT_NEAR(bore_sigma_mm(t, Joint::F), 0.4 / std::sqrt(-2.0 * std::log(0.05)), 1e-15);
+  EXPECT_NEAR(zone_sigma_mm(t, Joint::F), 0.4 / std::sqrt(-2.0 * std::log(0.05)), 1e-15);
   t.distribution = ToleranceDistribution::UniformDisk;
-  EXPECT_DOUBLE_EQ(bore_sigma_mm(t, Joint::A), 0.1);
+  EXPECT_DOUBLE_EQ(zone_sigma_mm(t, Joint::A), 0.1);
   t.distribution = ToleranceDistribution::UniformSquare;
-  EXPECT_DOUBLE_EQ(bore_sigma_mm(t, Joint::A), 0.2 / std::sqrt(3.0));
+  EXPECT_DOUBLE_EQ(zone_sigma_mm(t, Joint::A), 0.2 / std::sqrt(3.0));
 }
 
 // Draws are reproducible, scale with K, and have the zone's spread and containment.
@@ -71,7 +71,7 @@ TEST(Prior, PerturbedMachinesFollowTheTolerance) {
     }
   }
   const double n = draws * kBoreCount;
-  EXPECT_NEAR(std::sqrt(sum_sq / (2.0 * n)), bore_sigma_mm(nominal.tolerance, Joint::A), 0.003);
+  EXPECT_NEAR(std::sqrt(sum_sq / (2.0 * n)), zone_sigma_mm(nominal.tolerance, Joint::A), 0.003);
   EXPECT_NEAR(inside / n, 0.95, 0.01);
   Machine joint = nominal;
   joint.tolerance.model = ToleranceModel::Joint;
@@ -95,6 +95,13 @@ TEST(Calibrate, RejectsBadOptions) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("prior_scale: value -2"), std::string::npos) << e.what();
   }
+  // IsValid gives the same reason without throwing.
+  o = CalibrationOptions{};
+  EXPECT_TRUE(o.IsValid(nullptr));
+  o.prior_scale_rounds = 0;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "prior_scale_rounds: value 0 must be at least 1");
 }
 
 // Acceptance on three seeds: every length and offset within 3 sigma of the truth, residual
@@ -211,7 +218,7 @@ Independent independent_posterior(const Model& prior, const MeasurementSet& m, c
   Eigen::MatrixXd H = J.transpose() * J;
   Eigen::MatrixXd prior_cov = Eigen::MatrixXd::Zero(kBoreParameterCount, kBoreParameterCount);
   for (int b = 0; b < kBoreCount; ++b) {
-    const double sig = bore_sigma_mm(machine.tolerance, kBoreInfo[b].joint) * s.prior_scale;
+    const double sig = zone_sigma_mm(machine.tolerance, kBoreInfo[b].joint) * s.prior_scale;
     H(2 * b, 2 * b) += 1.0 / (sig * sig);
     H(2 * b + 1, 2 * b + 1) += 1.0 / (sig * sig);
     prior_cov(2 * b, 2 * b) = prior_cov(2 * b + 1, 2 * b + 1) = sig * sig;
@@ -240,6 +247,39 @@ TEST(Calibrate, CovarianceMatchesAnIndependentComputation) {
     const LengthEstimate& L = s.lengths[static_cast<std::size_t>(i)];
     EXPECT_NEAR(L.std_mm / ind.std_mm[static_cast<std::size_t>(i)], 1.0, 0.01) << L.key;
     EXPECT_NEAR(L.prior_std_mm / ind.prior_std_mm[static_cast<std::size_t>(i)], 1.0, 1e-9) << L.key;
+  }
+}
+
+// When the prior-scale rounds run out before the scale settles, the scale reported is the one
+// the posterior covariance was computed with (the last solve's), not a re-estimate that no
+// solve used: an independent posterior at the reported scale, and a fit given that scale,
+// agree with the reported sigmas. One round always runs out on a 3x machine (the scale moves
+// from 1 to about 3); two rounds may or may not.
+TEST(Calibrate, RunningOutOfPriorScaleRoundsReportsTheScaleTheCovarianceUsed) {
+  const Case c = acceptance_case(4);
+  const CalibrationSummary settled = calibrate(c.prior, c.data, CalibrationOptions{});
+  ASSERT_EQ(settled.status, CalibrationStatus::Converged);
+  for (int rounds : {1, 2}) {
+    CalibrationOptions o;
+    o.prior_scale_rounds = rounds;
+    const CalibrationSummary s = calibrate(c.prior, c.data, o);
+    ASSERT_EQ(s.status, CalibrationStatus::Converged) << rounds;
+    EXPECT_TRUE(s.prior_scale_estimated);
+    if (rounds == 1) {
+      EXPECT_EQ(s.prior_scale, 1.0);  // the first solve's, and the only one
+      EXPECT_GT(settled.prior_scale, 1.5);  // so the re-estimate after it was far from 1: the rounds ran out
+    }
+    const Independent ind = independent_posterior(c.prior, c.data, s);
+    CalibrationOptions given;
+    given.prior_scale = s.prior_scale;
+    const CalibrationSummary g = calibrate(c.prior, c.data, given);
+    ASSERT_EQ(g.status, CalibrationStatus::Converged);
+    for (int i = 0; i < kBorePairCount; ++i) {
+      const LengthEstimate& L = s.lengths[static_cast<std::size_t>(i)];
+      EXPECT_NEAR(L.std_mm / ind.std_mm[static_cast<std::size_t>(i)], 1.0, 0.01) << rounds << " " << L.key;
+      EXPECT_NEAR(L.prior_std_mm / ind.prior_std_mm[static_cast<std::size_t>(i)], 1.0, 1e-9) << rounds << " " << L.key;
+      EXPECT_NEAR(L.std_mm, g.lengths[static_cast<std::size_t>(i)].std_mm, 1e-6 * L.std_mm) << rounds << " " << L.key;
+    }
   }
 }
 

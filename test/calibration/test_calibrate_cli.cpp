@@ -20,7 +20,7 @@ struct CommandResult {
 };
 
 CommandResult run(const std::string& args) {
-  const zbar::test::CommandResult r = zbar::test::run_command(std::string(ZBAR_BINARY) + " " + args);
+  const zbar::test::CommandResult r = zbar::test::run_zbar(args);
   return CommandResult{r.exit_code, r.out + r.err};
 }
 

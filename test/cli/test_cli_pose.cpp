@@ -10,11 +10,10 @@
 namespace zbar::test {
 namespace {
 
-const std::string kZbar = ZBAR_EXE;
 const std::string kMachine = std::string(ZBAR_EXAMPLES_DIR) + "/machines/zbar-15t.toml";
 
 nlohmann::ordered_json pose_json(const std::string& args) {
-  const CommandResult r = run_command(kZbar + " pose --json " + args);
+  const CommandResult r = run_zbar("pose --json " + args);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return nlohmann::ordered_json::parse(r.out);
 }
@@ -61,7 +60,7 @@ TEST(CliPose, NearSingularDyadsAreFlagged) {
 }
 
 TEST(CliPose, TableByDefault) {
-  const CommandResult r = run_command(kZbar + " pose --boom-cyl 1800 --bucket-cyl 1500");
+  const CommandResult r = run_zbar("pose --boom-cyl 1800 --bucket-cyl 1500");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("lift capacity"), std::string::npos);
   EXPECT_NE(r.out.find("1800.000 mm"), std::string::npos);
@@ -69,7 +68,7 @@ TEST(CliPose, TableByDefault) {
 }
 
 void expect_failure(const std::string& args, int code, const std::string& fragment) {
-  const CommandResult r = run_command(kZbar + " " + args);
+  const CommandResult r = run_zbar(args);
   EXPECT_EQ(r.exit_code, code) << args << "\n" << r.err;
   EXPECT_NE(r.err.find(fragment), std::string::npos) << args << "\n" << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
@@ -91,7 +90,7 @@ TEST(CliPose, BadMachineFilesExitTwoNamingFileLineAndField) {
   std::string text = read_text(kMachine);
   const std::string bad = std::regex_replace(text, std::regex("mass_kg = 1850.0"), "mass_kg = -1850.0");
   const auto path = dir.write("bad.toml", bad);
-  const CommandResult r = run_command(kZbar + " pose " + path.string());
+  const CommandResult r = run_zbar("pose " + path.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(path.string() + ":"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("bodies.boom.mass_kg"), std::string::npos) << r.err;

@@ -4,11 +4,11 @@ add_executable(test_reports
   test_reports.cpp
   test_calibration_report.cpp
   synthetic_study.cpp)
-target_link_libraries(test_reports PRIVATE zbar::reports zbar::kinematics LibXml2::LibXml2 GTest::gtest_main zbar::warnings)
-target_compile_definitions(test_reports PRIVATE ZBAR_EXECUTABLE="$<TARGET_FILE:zbar>"
-                                                ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
-target_include_directories(test_reports PRIVATE ${PROJECT_SOURCE_DIR}/test)
-add_dependencies(test_reports zbar)
+# The study and calibration documents come from the libraries that own them.
+target_link_libraries(test_reports PRIVATE zbar::reports zbar::tolerance zbar::calibration zbar::kinematics
+                                           LibXml2::LibXml2 GTest::gtest_main zbar::warnings)
+target_compile_definitions(test_reports PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+zbar_test_runs_binary(test_reports)
 # PLplot draws text through cairo and fontconfig, whose font cache LeakSanitizer reports.
 gtest_discover_tests(test_reports DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/.ci/lsan.supp")

@@ -1,8 +1,7 @@
 #pragma once
-// A study JSON in the tolerance engine's schema, made here from the exact Jacobians
-// (first-order propagation of normal bore deviations), so the report tests need neither
-// the tolerance module nor a stored file. The numbers are consistent with each other
-// (samples, covariances, ellipses, quantiles), which is what the report has to show.
+// A small study document for the report tests, made the way `zbar study --json` makes it:
+// tolerance::run_study, then the study schema's own writer (tolerance::to_json), so the
+// report tests read exactly what the engine writes and the schema is defined once.
 
 #include <nlohmann/json.hpp>
 

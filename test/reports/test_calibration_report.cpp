@@ -1,10 +1,9 @@
 // The calibration report: made from a real calibration of synthetic measurements through
-// the built binary (zbar simulate-measurements, then zbar calibrate --json --report).
-#include <sys/wait.h>
+// the calibration library (its document is the one `zbar calibrate --json` writes); the
+// commands themselves are run only where the test is about them.
 #include <unistd.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -13,7 +12,14 @@
 #include <gtest/gtest.h>
 
 #include "page_checks.hpp"
+#include "support/run_command.hpp"
+#include "zbar/calibration/calibrate.hpp"
+#include "zbar/calibration/calibration_json.hpp"
+#include "zbar/calibration/prior.hpp"
+#include "zbar/calibration/simulate.hpp"
+#include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/calibration_report.hpp"
+#include "zbar/reports/io.hpp"
 #include "zbar/reports/page.hpp"
 
 namespace fs = std::filesystem;
@@ -43,13 +49,23 @@ fs::path fresh(const std::string& name) {
 }
 
 int zbar_run(const std::string& args, std::string& output) {
-  const fs::path log = root_dir() / ("run-" + std::to_string(::getpid()) + ".log");
-  fs::create_directories(root_dir());
-  const std::string cmd = std::string(ZBAR_EXECUTABLE) + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  output = read_all(log);
-  fs::remove(log);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const CommandResult r = run_zbar(args);
+  output = r.out + r.err;
+  return r.exit_code;
+}
+
+// What `zbar simulate-measurements --perturb-seed S --perturb-scale K` then `zbar calibrate
+// --json` give, through the libraries: the measurements round-trip through their CSV text.
+json calibrate_synthetic(std::uint64_t seed, double scale, zbar::calibration::SimulationOptions so,
+                         const std::string& source) {
+  namespace cal = zbar::calibration;
+  const zbar::Model prior = zbar::default_model();
+  const zbar::Model truth = zbar::Model::create(cal::perturb_machine(prior.machine(), seed, scale));
+  so.seed = seed;
+  const cal::MeasurementSet m = cal::parse_measurements(cal::to_csv(cal::simulate_measurements(truth, prior, so)), source);
+  const cal::CalibrationSummary s = cal::calibrate(prior, m, cal::CalibrationOptions{});
+  EXPECT_EQ(s.status, cal::CalibrationStatus::Converged) << s.message;
+  return cal::to_json(s, m, prior);
 }
 
 const Table* table_named(const Page& page, const std::string& caption) {
@@ -69,16 +85,16 @@ const Calibrated& calibrated() {
     Calibrated r;
     r.dir = fresh("run");
     r.report = r.dir / "report";
-    std::string out;
-    int code = zbar_run("simulate-measurements --perturb-seed 3 --perturb-scale 3 --poses 6 --kinds point,angle "
-                        "--offsets 2,-1 --out " + (r.dir / "m.csv").string(), out);
-    EXPECT_EQ(code, 0) << out;
-    code = zbar_run("calibrate " + (r.dir / "m.csv").string() + " --out " + (r.dir / "as-built.toml").string() +
-                        " --json " + (r.dir / "cal.json").string() + " --report " + r.report.string(),
-                    out);
-    EXPECT_EQ(code, 0) << out;
-    EXPECT_NE(out.find("report written: " + (r.report / "index.html").string()), std::string::npos) << out;
-    r.calibration = json::parse(read_all(r.dir / "cal.json"));
+    zbar::calibration::SimulationOptions so;
+    so.poses = 6;
+    so.angles = true;
+    so.boom_offset_mm = 2.0;
+    so.bucket_offset_mm = -1.0;
+    r.calibration = calibrate_synthetic(3, 3.0, so, (r.dir / "m.csv").string());
+    EXPECT_EQ(r.calibration["format"], zbar::calibration::kCalibrationFormat);
+    CalibrationReportOptions ro;
+    ro.source_name = (r.dir / "cal.json").string();  // as `zbar calibrate --json cal.json --report` names it
+    write_calibration_report(r.calibration, r.report, ro);
     return r;
   }();
   return c;
@@ -170,16 +186,14 @@ TEST(CalibrationReport, TablesCarryTheCalibrationsNumbers) {
 
 TEST(CalibrationReport, AnglesOnlyNameTheLengthsTheyCannotSee) {
   const fs::path dir = fresh("angles");
-  std::string out;
-  ASSERT_EQ(zbar_run("simulate-measurements --perturb-seed 5 --poses 8 --kinds angle --out " + (dir / "m.csv").string(), out),
-            0)
-      << out;
-  ASSERT_EQ(zbar_run("calibrate " + (dir / "m.csv").string() + " --out " + (dir / "a.toml").string() + " --json " +
-                         (dir / "cal.json").string() + " --report " + (dir / "report").string() + " --no-pdf",
-                     out),
-            0)
-      << out;
-  const json j = json::parse(read_all(dir / "cal.json"));
+  zbar::calibration::SimulationOptions so;
+  so.poses = 8;
+  so.points = false;
+  so.angles = true;
+  const json j = calibrate_synthetic(5, 1.0, so, (dir / "m.csv").string());
+  CalibrationReportOptions ro;
+  ro.figures.pdf = false;
+  write_calibration_report(j, dir / "report", ro);
   ASSERT_FALSE(j["unidentifiable"].empty());
   const Page page = build_calibration_page(j);
   const Table* unseen = table_named(page, "Directions the data cannot see");
@@ -237,9 +251,26 @@ TEST(CalibrationReport, AMissingKeyIsNamedWithTheSourceAndPointer) {
 
 TEST(CalibrationReport, ZbarReportReplotsASavedCalibration) {
   const Calibrated& c = calibrated();
+  write_file_atomically(c.dir / "cal.json", to_json_text(c.calibration));
   const fs::path out = fresh("replot") / "page";
   std::string log;
   ASSERT_EQ(zbar_run("report " + (c.dir / "cal.json").string() + " --out " + out.string(), log), 0) << log;
   EXPECT_EQ(read_all(out / "index.html"), read_all(c.report / "index.html"));
   expect_page_links_resolve(out);
+}
+
+TEST(CalibrationReport, ZbarCalibrateWritesTheDocumentAndThePageItself) {
+  const fs::path dir = fresh("cli");
+  std::string out;
+  ASSERT_EQ(zbar_run("simulate-measurements --perturb-seed 3 --poses 4 --out " + (dir / "m.csv").string(), out), 0) << out;
+  ASSERT_EQ(zbar_run("calibrate " + (dir / "m.csv").string() + " --out " + (dir / "a.toml").string() + " --json " +
+                         (dir / "cal.json").string() + " --report " + (dir / "report").string() + " --no-pdf",
+                     out),
+            0)
+      << out;
+  EXPECT_NE(out.find("report written: " + (dir / "report" / "index.html").string()), std::string::npos) << out;
+  const json j = json::parse(read_all(dir / "cal.json"));
+  EXPECT_EQ(j["format"], zbar::calibration::kCalibrationFormat);
+  EXPECT_EQ(j["measurements"], (dir / "m.csv").string());
+  expect_page_links_resolve(dir / "report");
 }

@@ -374,7 +374,7 @@ TEST(StudyReportInput, ALinearisedStudyWithoutSamplesStillGetsAPage) {
 
 namespace {
 int run_zbar(const std::string& args, std::string& output) {
-  const zbar::test::CommandResult r = zbar::test::run_command(std::string(ZBAR_EXECUTABLE) + " " + args);
+  const zbar::test::CommandResult r = zbar::test::run_zbar(args);
   output = r.out + r.err;
   return r.exit_code;
 }
@@ -388,7 +388,14 @@ TEST(ReportCommand, BadStudyFilesExitTwoNamingTheFile) {
   write_file_atomically(dir / "bad.json", "{\"machine\": \"zbar-15t\",\n \"poses\": [1, }\n");
   EXPECT_EQ(run_zbar("report " + (dir / "bad.json").string() + " --out " + (dir / "r").string(), out), 2);
   EXPECT_NE(out.find("bad.json:2"), std::string::npos) << out;
-  write_file_atomically(dir / "nojoints.json", "{\"machine\": \"zbar-15t\", \"method\": \"mc\", \"poses\": [{\"boom_cyl_mm\": 1600, \"bucket_cyl_mm\": 1500}]}\n");
+  // A document that does not say what it is, or says something else, is refused by name.
+  write_file_atomically(dir / "noformat.json", "{\"machine\": \"zbar-15t\", \"poses\": []}\n");
+  EXPECT_EQ(run_zbar("report " + (dir / "noformat.json").string() + " --out " + (dir / "r").string(), out), 2);
+  EXPECT_NE(out.find("noformat.json: /format: missing"), std::string::npos) << out;
+  write_file_atomically(dir / "other.json", "{\"format\": \"zbar.calibration-plan/1\"}\n");
+  EXPECT_EQ(run_zbar("report " + (dir / "other.json").string() + " --out " + (dir / "r").string(), out), 2);
+  EXPECT_NE(out.find("other.json: /format: 'zbar.calibration-plan/1'"), std::string::npos) << out;
+  write_file_atomically(dir / "nojoints.json", "{\"format\": \"zbar.study/1\", \"machine\": \"zbar-15t\", \"method\": \"mc\", \"poses\": [{\"boom_cyl_mm\": 1600, \"bucket_cyl_mm\": 1500}]}\n");
   EXPECT_EQ(run_zbar("report " + (dir / "nojoints.json").string() + " --out " + (dir / "r").string(), out), 2);
   EXPECT_NE(out.find("nojoints.json: /poses/0/joints: missing"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "r" / "index.html"));

@@ -1,6 +1,8 @@
 #pragma once
-// Runs a command line through the shell for end-to-end tests of the `zbar` binary and
-// returns its exit code with stdout and stderr kept apart.
+// The one way tests run the `zbar` binary: run_zbar("study ...") (or run_command for any
+// command line) through the shell, returning its exit code with stdout and stderr kept apart.
+// A test target gets ZBAR_EXE (the built binary's path) from zbar_test_runs_binary() in
+// test/CMakeLists.txt.
 
 #include <sys/wait.h>
 
@@ -43,6 +45,13 @@ inline CommandResult run_command(const std::string& command) {
   std::filesystem::remove(err_path);
   return r;
 }
+
+#ifdef ZBAR_EXE
+// `zbar ARGS`: the arguments are passed to the shell as they are (quote paths with spaces).
+inline CommandResult run_zbar(const std::string& args) {
+  return run_command(std::string("'") + ZBAR_EXE + "' " + args);
+}
+#endif
 
 // A scratch directory removed when the test ends.
 class TempDir {

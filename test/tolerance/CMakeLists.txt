@@ -3,6 +3,5 @@ add_executable(test_tolerance
   test_study.cpp
   test_study_cli.cpp)
 target_link_libraries(test_tolerance PRIVATE zbar::tolerance zbar::reports GTest::gtest_main)
-target_compile_definitions(test_tolerance PRIVATE ZBAR_CLI="$<TARGET_FILE:zbar>")
-add_dependencies(test_tolerance zbar)
+zbar_test_runs_binary(test_tolerance)
 gtest_discover_tests(test_tolerance DISCOVERY_TIMEOUT 60)

@@ -1,6 +1,9 @@
 // Fixed-seed statistical tests of the study engine on the reference machine.
 #include <cmath>
 #include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -172,16 +175,39 @@ TEST(Study, NonAssemblingSamplesAreCountedNotPropagated) {
   ASSERT_EQ(p.nominal_status, PoseStatus::Ok);
   EXPECT_GT(p.assembled, 0);
   EXPECT_LT(p.assembled, p.samples);
-  EXPECT_EQ(p.joints[0].std.size(), 2);
+  // The statistics of the samples that assembled are finite, and every joint still varies.
+  for (int j = 0; j < kJointCount; ++j) {
+    EXPECT_TRUE(p.joints[j].cov.allFinite()) << kJointNames[j];
+    EXPECT_TRUE(p.joints[j].mean.allFinite()) << kJointNames[j];
+    EXPECT_GT(p.joints[j].std.minCoeff(), 0.0) << kJointNames[j];
+  }
   EXPECT_LE(p.plot.count, 50);
   EXPECT_EQ(r.poses[1].assembled, 4000);  // the same samples assemble at the reference pose
   EXPECT_LE(p.lift_capacity_kg.count, p.assembled);
   EXPECT_NO_THROW(reports::to_json_text(to_json(r)));  // would throw on any NaN or infinity
-  // The dump marks the failed samples and leaves their outputs empty.
-  std::int64_t failed_rows = 0;
-  for (std::size_t pos = r.samples_csv.find(",0,"); pos != std::string::npos; pos = r.samples_csv.find(",0,", pos + 1))
-    ++failed_rows;
-  EXPECT_GE(failed_rows, p.samples - p.assembled);
+  // The dump marks each sample at each pose as assembled or not, and leaves the outputs of one
+  // that did not assemble empty (columns: sample, pose, boom, bucket, assembled, A_dx_mm, ...).
+  std::istringstream dump(r.samples_csv);
+  std::string line;
+  std::getline(dump, line);  // header
+  std::int64_t failed_rows = 0, assembled_rows = 0;
+  while (std::getline(dump, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    for (std::istringstream row(line); std::getline(row, cell, ',');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 6u) << line;
+    if (cells[1] != "0") continue;  // the edge pose only
+    if (cells[4] == "0") {
+      ++failed_rows;
+      EXPECT_TRUE(cells[5].empty()) << line;
+    } else {
+      ASSERT_EQ(cells[4], "1") << line;
+      ++assembled_rows;
+      EXPECT_FALSE(cells[5].empty()) << line;
+    }
+  }
+  EXPECT_EQ(failed_rows, p.samples - p.assembled);
+  EXPECT_EQ(assembled_rows, p.assembled);
 }
 
 // A pose the nominal machine cannot reach is reported as such, with no statistics, and

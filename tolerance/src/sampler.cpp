@@ -5,10 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <Random123/conventional/Engine.hpp>
-
-#include <Random123/philox.h>
-#include <Random123/uniform.hpp>
+#include "zbar/kinematics/counter_random.hpp"
 
 namespace zbar::tolerance {
 
@@ -20,25 +17,21 @@ constexpr std::uint64_t kLatinStream = 0x7a6261722d6c68ULL;   // "zbar-lh"
 }  // namespace
 
 void PhiloxSampler::fill(std::uint64_t sample, int dims, double* unit) const {
-  r123::Philox4x64 rng;
-  const r123::Philox4x64::key_type key = {{seed_, kSampleStream}};
+  const Philox rng(seed_, kSampleStream);
   for (int block = 0; 4 * block < dims; ++block) {
-    const r123::Philox4x64::ctr_type ctr = {{sample, static_cast<std::uint64_t>(block), 0, 0}};
-    const r123::Philox4x64::ctr_type out = rng(ctr, key);
-    for (int k = 0; k < 4 && 4 * block + k < dims; ++k) unit[4 * block + k] = r123::u01fixedpt<double>(out.v[k]);
+    const std::array<std::uint64_t, 4> out = rng.block(sample, static_cast<std::uint64_t>(block));
+    for (int k = 0; k < 4 && 4 * block + k < dims; ++k) unit[4 * block + k] = Philox::open_unit(out[k]);
   }
 }
 
 SobolSampler::SobolSampler(int dims, std::uint64_t seed, int replicate)
     : dims_(dims), engine_(static_cast<std::size_t>(dims)), shift_{} {
   if (dims < 1 || dims > 64) throw std::invalid_argument("Sobol dimension " + std::to_string(dims) + " not in [1, 64]");
-  r123::Philox4x64 rng;
-  const r123::Philox4x64::key_type key = {{seed, kShiftStream}};
+  const Philox rng(seed, kShiftStream);
   for (int block = 0; 4 * block < dims; ++block) {
-    const r123::Philox4x64::ctr_type ctr = {
-        {static_cast<std::uint64_t>(replicate), static_cast<std::uint64_t>(block), 0, 0}};
-    const r123::Philox4x64::ctr_type out = rng(ctr, key);
-    for (int k = 0; k < 4 && 4 * block + k < dims; ++k) shift_[4 * block + k] = out.v[k];
+    const std::array<std::uint64_t, 4> out =
+        rng.block(static_cast<std::uint64_t>(replicate), static_cast<std::uint64_t>(block));
+    for (int k = 0; k < 4 && 4 * block + k < dims; ++k) shift_[4 * block + k] = out[k];
   }
 }
 
@@ -67,8 +60,8 @@ LatinHypercube::LatinHypercube(int dims, std::int64_t points, std::uint64_t seed
     std::iota(first, last, 0u);
     // Each (replicate, dimension) shuffles with its own Philox key, so designs are
     // independent and do not depend on the order they are built in.
-    r123::Engine<r123::Philox4x64> engine(r123::Philox4x64::ukey_type{
-        {seed, kLatinStream ^ (static_cast<std::uint64_t>(replicate) << 16) ^ static_cast<std::uint64_t>(k)}});
+    PhiloxEngine engine = philox_engine(
+        seed, kLatinStream ^ (static_cast<std::uint64_t>(replicate) << 16) ^ static_cast<std::uint64_t>(k));
     std::shuffle(first, last, engine);
   }
 }

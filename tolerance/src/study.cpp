@@ -20,6 +20,8 @@
 
 #include "accumulators.hpp"
 #include "zbar/kinematics/derivatives.hpp"
+#include "zbar/kinematics/enum_names.hpp"
+#include "zbar/kinematics/number_text.hpp"
 #include "zbar/kinematics/statics.hpp"
 #include "zbar/tolerance/sampler.hpp"
 
@@ -33,7 +35,7 @@ using detail::kLiftOutput;
 using detail::kRegressionOutputCount;
 using detail::PoseAccumulator;
 
-const char* name(Method m) {
+const char* ToString(Method m) {
   switch (m) {
     case Method::MonteCarlo: return "mc";
     case Method::Qmc: return "qmc";
@@ -42,43 +44,35 @@ const char* name(Method m) {
   }
   return "unknown";
 }
+bool FromString(std::string_view name, Method* m) { return value_named(kMethods, name, m); }
 
-void StudyOptions::validate() const {
-  auto bad = [](const std::string& field, auto value, const std::string& why) {
-    std::ostringstream os;
-    os << "study option " << field << " = " << value << ": " << why;
-    throw std::invalid_argument(os.str());
+bool StudyOptions::IsValid(std::string* error) const {
+  auto bad = [error](const std::string& field, auto value, const std::string& why) {
+    if (error) {
+      std::ostringstream os;
+      os << field << " = " << value << ": " << why;
+      *error = os.str();
+    }
+    return false;
   };
-  if (method != Method::Dlm && samples < 1) bad("samples", samples, "must be at least 1");
-  if (samples < 0) bad("samples", samples, "must not be negative");
-  if (samples > 1'000'000'000'000LL) bad("samples", samples, "must be at most 10^12");
-  if (threads < 0) bad("threads", threads, "must be 0 (all cores) or positive");
+  if (method != Method::Dlm && samples < 1) return bad("samples", samples, "must be at least 1");
+  if (samples < 0) return bad("samples", samples, "must not be negative");
+  if (samples > 1'000'000'000'000LL) return bad("samples", samples, "must be at most 10^12");
+  if (threads < 0) return bad("threads", threads, "must be 0 (all cores) or positive");
   if (method == Method::Qmc || method == Method::LatinHypercube) {
-    if (replicates < 2) bad("replicates", replicates, "QMC and LHS need at least 2 replicates for standard errors");
-    if (samples < replicates) bad("samples", samples, "QMC and LHS need at least one sample per replicate");
+    if (replicates < 2) return bad("replicates", replicates, "QMC and LHS need at least 2 replicates for standard errors");
+    if (samples < replicates) return bad("samples", samples, "QMC and LHS need at least one sample per replicate");
   }
   if (method == Method::LatinHypercube && samples > kMaxLatinHypercubeSamples)
-    bad("samples", samples, "Latin hypercube designs are held in memory; use at most 1000000 (or mc/qmc)");
-  if (plot_samples < 0) bad("plot_samples", plot_samples, "must be zero or positive");
-  if (regression_samples < 0) bad("regression_samples", regression_samples, "must be zero or positive");
-  if (histogram_bins < 16) bad("histogram_bins", histogram_bins, "must be at least 16");
+    return bad("samples", samples, "Latin hypercube designs are held in memory; use at most 1000000 (or mc/qmc)");
+  if (plot_samples < 0) return bad("plot_samples", plot_samples, "must be zero or positive");
+  if (regression_samples < 0) return bad("regression_samples", regression_samples, "must be zero or positive");
+  if (histogram_bins < 16) return bad("histogram_bins", histogram_bins, "must be at least 16");
+  return true;
 }
 
-Ellipse error_ellipse(const Eigen::Matrix2d& cov, double probability) {
-  // Mahalanobis radius^2 of a bivariate normal: chi-square with 2 dof, -2 ln(1 - p).
-  const double k2 = -2.0 * std::log1p(-probability);
-  const double sxx = cov(0, 0), syy = cov(1, 1), sxy = 0.5 * (cov(0, 1) + cov(1, 0));
-  const double mean = 0.5 * (sxx + syy);
-  const double half_diff = 0.5 * (sxx - syy);
-  const double root = std::hypot(half_diff, sxy);
-  const double l1 = std::max(0.0, mean + root), l2 = std::max(0.0, mean - root);
-  Ellipse e;
-  e.a = std::sqrt(k2 * l1);
-  e.b = std::sqrt(k2 * l2);
-  double angle = 0.5 * std::atan2(2.0 * sxy, sxx - syy) * 180.0 / std::numbers::pi;  // (-90, 90]
-  if (angle <= -90.0) angle += 180.0;
-  e.angle_deg = root > 0.0 ? angle : 0.0;
-  return e;
+void StudyOptions::validate() const {
+  if (std::string why; !IsValid(&why)) throw std::invalid_argument("study option " + why);
 }
 
 namespace {
@@ -159,14 +153,6 @@ void rotation_differences_deg(const std::array<Vec2, kMovingBodyCount>& referenc
     if (!(dc[k] > 0.0 && std::abs(ds[k]) < 0.01)) out[k] = std::atan2(ds[k], dc[k]) * kToDeg;
 }
 
-std::array<double, kBorePairCount> link_lengths(const std::array<Vec2, kBoreCount>& bores) {
-  std::array<double, kBorePairCount> out{};
-  const auto& pairs = bore_pairs();
-  for (int k = 0; k < kBorePairCount; ++k)
-    out[k] = (bores[index(pairs[k].second)] - bores[index(pairs[k].first)]).norm();
-  return out;
-}
-
 // One regression sample's cross moments. The bore and joint models' dimension counts are
 // compile-time here so that the inner loops vectorise without a runtime alias check and a
 // remainder loop; the sums are element-wise, so the result is the same as the plain loop's.
@@ -232,9 +218,7 @@ Sensitivities sensitivities(const Model& model, const Perturbation& pert, const 
   pose_jacobian(model, model.bores(), p.boom_cyl_mm, p.bucket_cyl_mm, model.machine().full_scale_payload_kg, jac);
   const int dims = pert.dimension_count();
   // Bore coordinate columns to input dimensions (joint model: both bores of a joint add).
-  Eigen::MatrixXd to_dims = Eigen::MatrixXd::Zero(kBoreParameterCount, dims);
-  for (int b = 0; b < kBoreCount; ++b)
-    for (int a = 0; a < 2; ++a) to_dims(2 * b + a, 2 * pert.input_of_bore(b) + a) = 1.0;
+  const Eigen::MatrixXd to_dims = pert.layout().selection();
   auto bore_cols = [&](const auto& m) -> Eigen::MatrixXd { return m.leftCols(kBoreParameterCount) * to_dims; };
   Sensitivities s;
   s.joints = bore_cols(jac.joints);
@@ -247,16 +231,7 @@ Sensitivities sensitivities(const Model& model, const Perturbation& pert, const 
                         : Eigen::RowVectorXd::Zero(dims);
   s.forces.row(1) = bore_cols(jac.boom_force_N).row(0);
   s.forces.row(2) = bore_cols(jac.bucket_force_N).row(0);
-  s.links = Eigen::MatrixXd::Zero(kBorePairCount, dims);
-  const auto& bores = model.bores();
-  const auto& pairs = bore_pairs();
-  for (int k = 0; k < kBorePairCount; ++k) {
-    const Vec2 e = (bores[index(pairs[k].second)] - bores[index(pairs[k].first)]).normalized();
-    for (int a = 0; a < 2; ++a) {
-      s.links(k, 2 * pert.input_of_bore(index(pairs[k].second)) + a) += e[a];
-      s.links(k, 2 * pert.input_of_bore(index(pairs[k].first)) + a) -= e[a];
-    }
-  }
+  s.links = bore_cols(link_length_jacobian(model.bores()));
   return s;
 }
 
@@ -302,11 +277,7 @@ void fill_dlm(const Perturbation& pert, const Sensitivities& s, const Nominal& n
   contribution(output_name(kBucketForceOutput), s.forces.row(2));
 }
 
-void append_number(std::string& s, double v) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  s.append(buf, res.ptr);
-}
+void append_number(std::string& s, double v) { append_exact_text(s, v); }
 
 std::string csv_header() {
   std::string h = "sample,pose,boom_cyl_mm,bucket_cyl_mm,assembled";
@@ -807,7 +778,7 @@ double StudySummary::sample_poses_per_second() const {
 
 std::string StudySummary::BriefReport() const {
   std::ostringstream os;
-  os << "zbar study: method " << name(method) << ", model " << (model == ToleranceModel::Bore ? "bore" : "joint")
+  os << "zbar study: method " << name(method) << ", model " << ToString(model)
      << ", " << samples << " samples x " << poses << " poses in " << wall_seconds << " s on " << threads
      << " threads, least assembled fraction " << min_assembled_fraction;
   return os.str();

@@ -1,22 +1,14 @@
 #include "zbar/tolerance/study_json.hpp"
 
-#include <charconv>
 #include <cmath>
+
+#include "zbar/kinematics/number_text.hpp"
 
 namespace zbar::tolerance {
 
 namespace {
 
 using json = nlohmann::ordered_json;
-
-const char* distribution_name(ToleranceDistribution d) {
-  switch (d) {
-    case ToleranceDistribution::Normal: return "normal";
-    case ToleranceDistribution::UniformDisk: return "uniform-disk";
-    case ToleranceDistribution::UniformSquare: return "uniform-square";
-  }
-  return "unknown";
-}
 
 json pair(const Vec2& v) { return json::array({v.x(), v.y()}); }
 json matrix(const Eigen::Matrix2d& m) {
@@ -159,13 +151,14 @@ json pose_json(const StudyResult& res, const PoseResult& r) {
 
 nlohmann::ordered_json to_json(const StudyResult& res) {
   json j;
+  j["format"] = kStudyFormat;
   j["machine"] = res.machine;
-  j["method"] = name(res.options.method);
-  j["model"] = res.tolerance.model == ToleranceModel::Bore ? "bore" : "joint";
+  j["method"] = ToString(res.options.method);
+  j["model"] = ToString(res.tolerance.model);
   j["samples"] = res.options.method == Method::Dlm ? 0 : res.options.samples;
   j["seed"] = res.options.seed;
   json t;
-  t["distribution"] = distribution_name(res.tolerance.distribution);
+  t["distribution"] = ToString(res.tolerance.distribution);
   t["radius_mm"] = res.tolerance.radius_mm;
   t["containment"] = res.tolerance.containment;
   t["truncated"] = res.options.truncated && res.tolerance.distribution == ToleranceDistribution::Normal;
@@ -193,10 +186,8 @@ std::string summary_csv(const StudyResult& res) {
   s += ",lift_nominal_kg,lift_mean_kg,lift_std_kg,lift_min_kg,lift_max_kg,lift_q00135_kg,lift_q99865_kg";
   s += ",boom_force_mean_N,boom_force_std_N,bucket_force_mean_N,bucket_force_std_N\n";
   auto num = [&](double v) {
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof buf, v);
     s += ',';
-    s.append(buf, r.ptr);
+    append_exact_text(s, v);
   };
   for (std::size_t p = 0; p < res.poses.size(); ++p) {
     const PoseResult& r = res.poses[p];

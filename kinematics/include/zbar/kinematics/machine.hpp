@@ -10,6 +10,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -19,8 +20,18 @@ namespace zbar {
 
 using Vec2 = Eigen::Matrix<double, 2, 1>;
 
+// How bores deviate: each on its own (bore), or both bores of a joint together (joint).
 enum class ToleranceModel { Bore, Joint };
+inline constexpr std::array kToleranceModels{ToleranceModel::Bore, ToleranceModel::Joint};
+const char* ToString(ToleranceModel model);  // "bore", "joint": machine files, options, documents
+// false (and *model unchanged) for an unknown name.
+bool FromString(std::string_view name, ToleranceModel* model);
+
 enum class ToleranceDistribution { Normal, UniformDisk, UniformSquare };
+inline constexpr std::array kToleranceDistributions{ToleranceDistribution::Normal, ToleranceDistribution::UniformDisk,
+                                                    ToleranceDistribution::UniformSquare};
+const char* ToString(ToleranceDistribution distribution);  // "normal", "uniform-disk", "uniform-square"
+bool FromString(std::string_view name, ToleranceDistribution* distribution);
 
 struct ToleranceSpec {
   ToleranceModel model = ToleranceModel::Bore;

@@ -7,17 +7,17 @@
 
 #include <Eigen/Core>
 
+#include "zbar/kinematics/linearised.hpp"
+
 namespace zbar::reports {
 
-// Semi-axes a >= b and the direction of a.
-struct Ellipse {
-  double a = 0.0;
-  double b = 0.0;
-  double angle_deg = 0.0;  // in (-90, 90]
-};
+// Semi-axes a >= b and the direction of a, angle in (-90, 90]: the one definition shared
+// with the tolerance engine (kinematics/linearised.hpp).
+using ::zbar::Ellipse;
 
 // The ellipse that holds `probability` of a bivariate normal with this covariance:
-// x^T cov^-1 x = -2 ln(1 - probability) (chi-square with 2 degrees of freedom).
+// x^T cov^-1 x = -2 ln(1 - probability) (chi-square with 2 degrees of freedom), computed by
+// zbar::error_ellipse once the input is checked, so the report's ellipses are the engine's.
 // Throws std::invalid_argument unless 0 < probability < 1 and cov is symmetric positive
 // semi-definite (within rounding) and finite.
 Ellipse ellipse_from_covariance(const Eigen::Matrix2d& cov, double probability);

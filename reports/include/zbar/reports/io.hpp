@@ -2,6 +2,7 @@
 // Output that is never half-written and never carries a NaN.
 
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -14,6 +15,13 @@ namespace zbar::reports {
 // reader sees either the old file or the whole new one. Throws std::runtime_error naming
 // the path on failure.
 void write_file_atomically(const std::filesystem::path& path, std::string_view content);
+
+// The one implementation of the above, for writers that need a file name of their own
+// (PLplot's drivers): `write` creates and fills the temporary file it is given; when it
+// throws, the temporary is removed and nothing is renamed. Throws std::runtime_error naming
+// the path when the directory is missing or the rename fails.
+void write_file_atomically(const std::filesystem::path& path,
+                           const std::function<void(const std::filesystem::path& temporary)>& write);
 
 // Throws std::logic_error naming the JSON pointer of the first non-finite number.
 void require_finite(const nlohmann::ordered_json& j);

@@ -14,32 +14,17 @@
 #include <Eigen/Core>
 
 #include "zbar/kinematics/machine.hpp"
+#include "zbar/kinematics/tolerance_zone.hpp"
 
 namespace zbar::tolerance {
 
 inline constexpr int kMaxInputCount = kBoreCount;
 inline constexpr int kMaxDimensionCount = 2 * kMaxInputCount;
 
-// Per-axis sigma (mm) of a normal zone of radius r that holds `containment` of the bore
-// centres: a bivariate isotropic normal has P(|d| <= r) = 1 - exp(-r^2 / (2 sigma^2)).
-double normal_sigma_mm(double radius_mm, double containment);
-
-// The planar deviation (mm) that unit numbers u1, u2 in (0, 1) map to, for one zone.
-// normal: each axis through the normal inverse CDF (Boost.Math), so that QMC points
-// keep their stratification per axis. normal truncated: the exact bivariate normal
-// conditioned on the disk, by inverting the truncated radial (Rayleigh) law.
-// uniform-disk: equal area per unit square cell. uniform-square: [-r, r] per axis.
-struct ZoneMap {
-  ToleranceDistribution distribution = ToleranceDistribution::Normal;
-  bool truncated = false;
-  double radius_mm = 0.0;
-  double sigma_mm = 0.0;        // normal only
-  double containment = 0.95;    // normal only
-
-  Vec2 deviation(double u1, double u2) const;
-  // Variance of each coordinate of the deviation, mm^2 (the two axes are uncorrelated).
-  double variance_per_axis() const;
-};
+// The zone maths (sigma, unit numbers to a deviation) and the bore/joint input layout live
+// beside ToleranceSpec in kinematics (tolerance_zone.hpp), shared with calibration.
+using ::zbar::normal_sigma_mm;
+using ::zbar::ZoneMap;
 
 class Perturbation {
  public:
@@ -47,14 +32,15 @@ class Perturbation {
   // outside (0,1), non-positive radius).
   static Perturbation create(const ToleranceSpec& spec, bool truncated);
 
-  ToleranceModel model() const { return model_; }
-  int input_count() const { return input_count_; }
-  int dimension_count() const { return 2 * input_count_; }
+  ToleranceModel model() const { return layout_.model; }
+  const BoreParameterLayout& layout() const { return layout_; }
+  int input_count() const { return layout_.input_count; }
+  int dimension_count() const { return layout_.parameter_count(); }
   // "boom:F" in the bore model (zbar::bore_name), the joint label in the joint model.
   std::string input_name(int input) const;
   const ZoneMap& zone(int input) const { return zones_[input]; }
   // Which input moves bore b.
-  int input_of_bore(int bore) const { return input_of_bore_[bore]; }
+  int input_of_bore(int bore) const { return layout_.input_of_bore[bore]; }
 
   // bores_out[b] = nominal[b] + deviation of b's input, from dimension_count() unit numbers.
   void apply(const double* unit, const std::array<Vec2, kBoreCount>& nominal,
@@ -63,10 +49,8 @@ class Perturbation {
   void deviations(const double* unit, Vec2* per_input) const;
 
  private:
-  ToleranceModel model_ = ToleranceModel::Bore;
-  int input_count_ = 0;
+  BoreParameterLayout layout_ = BoreParameterLayout::of(ToleranceModel::Bore);
   std::array<ZoneMap, kMaxInputCount> zones_{};
-  std::array<int, kBoreCount> input_of_bore_{};
 };
 
 }  // namespace zbar::tolerance

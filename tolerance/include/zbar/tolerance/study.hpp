@@ -15,17 +15,22 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "zbar/kinematics/linearised.hpp"
 #include "zbar/kinematics/model.hpp"
 #include "zbar/tolerance/perturbation.hpp"
 
 namespace zbar::tolerance {
 
 enum class Method { MonteCarlo, Qmc, LatinHypercube, Dlm };
-const char* name(Method m);  // "mc", "qmc", "lhs", "dlm"
+inline constexpr std::array kMethods{Method::MonteCarlo, Method::Qmc, Method::LatinHypercube, Method::Dlm};
+const char* ToString(Method m);  // "mc", "qmc", "lhs", "dlm"
+bool FromString(std::string_view name, Method* m);  // false (and *m unchanged) for an unknown name
+inline const char* name(Method m) { return ToString(m); }
 // Latin hypercube designs are held in memory (4 bytes per coordinate per sample).
 inline constexpr std::int64_t kMaxLatinHypercubeSamples = 1'000'000;
 
@@ -43,7 +48,9 @@ struct StudyOptions {
   int histogram_bins = 4096;     // lift-capacity quantiles: bins over nominal +/- 12 DLM sigma
   bool keep_samples = false;     // every sample's outputs as CSV text (memory grows with N)
 
-  // Throws std::invalid_argument naming the field and the offending value.
+  // Ceres-style: true, or false with "field = value: why" in *error.
+  bool IsValid(std::string* error) const;
+  // Throws std::invalid_argument "study option " + IsValid's reason.
   void validate() const;
 };
 
@@ -74,14 +81,7 @@ struct JointStats {
   Vec2 se_std = Vec2::Zero();
 };
 
-// Semi-axes (mm) and the major axis's angle from x (deg, in (-90, 90]) of the ellipse
-// holding `probability` of a bivariate normal with covariance cov.
-struct Ellipse {
-  double a = 0.0;
-  double b = 0.0;
-  double angle_deg = 0.0;
-};
-Ellipse error_ellipse(const Eigen::Matrix2d& cov, double probability);
+// Error ellipses (Ellipse, error_ellipse) are the shared definition in kinematics/linearised.hpp.
 
 struct Quantile {
   double probability = 0.0;

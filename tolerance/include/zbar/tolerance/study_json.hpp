@@ -1,7 +1,35 @@
 #pragma once
-// The study as JSON (the layout `zbar study --json` writes and the reports module reads)
-// and as a per-pose CSV summary. Lengths mm, angles deg, masses kg, forces N; joint
-// deviations relative to the nominal pose.
+// The study as a document, in the one place that defines it: `zbar study --json` writes
+// to_json(result), zbar::reports reads it back to draw the page, and summary_csv is the
+// per-pose CSV of `zbar study --csv`. Keys are written in the order below
+// (nlohmann::ordered_json); numbers are finite.
+//
+// "zbar.study/1" (lengths mm, angles deg, masses kg, forces N; joint deviations relative to
+// the nominal pose):
+//   format        "zbar.study/1"
+//   machine       the machine's name
+//   method        "mc" | "qmc" | "lhs" | "dlm" (ToString(Method)); model "bore" | "joint"
+//   samples, seed samples (0 for dlm), the seed
+//   tolerance     {distribution ("normal" | "uniform-disk" | "uniform-square"), radius_mm,
+//                  containment, truncated, sigma_mm (normal only), overrides {joint: radius_mm}}
+//   replicates    qmc and lhs only
+//   poses         [{boom_cyl_mm, bucket_cyl_mm, assembled_fraction, and either nominal_status
+//                  (the pose does not assemble) or:
+//                  joints {J: {nominal, mean, cov, ellipse95 {a, b, angle_deg}, max_dev*, std,
+//                          ellipse9973, se* {mean, std}}},
+//                  lift_capacity_kg {nominal, mean, std, min*, max*, q00135, q99865, se_mean*,
+//                          se_std*, q00135_ci*, q99865_ci*, count*} or null,
+//                  cylinder_force_N {boom, bucket}, link_lengths_mm {"<body>:<J1>-<J2>"}:
+//                          {nominal, mean, std, min*, max*, se_mean*, se_std*},
+//                  rotations_deg {body}: {nominal, mean, std, se_mean*, se_std*},
+//                  contributions {output: {input: share}}, contributions_regression*,
+//                  dlm {joints {J: {cov}}, lift_capacity_kg {std} or null,
+//                       cylinder_force_N {boom, bucket: {std}}, link_lengths_mm, rotations_deg},
+//                  plot_samples* {count, joints {J: {dx, dy}}, lift_capacity_kg,
+//                       cylinder_force_N {boom, bucket}, link_lengths_mm}}]
+// Keys marked * appear in sampled studies only (method other than dlm; plot_samples only when
+// plot samples were kept). Inputs are bores ("boom:F") in the bore model, joints ("F") in the
+// joint model.
 
 #include <string>
 
@@ -10,6 +38,8 @@
 #include "zbar/tolerance/study.hpp"
 
 namespace zbar::tolerance {
+
+inline constexpr char kStudyFormat[] = "zbar.study/1";
 
 nlohmann::ordered_json to_json(const StudyResult& result);
 std::string summary_csv(const StudyResult& result);

@@ -11,6 +11,8 @@
 
 #include <csv.h>
 
+#include "zbar/kinematics/enum_names.hpp"
+#include "zbar/kinematics/number_text.hpp"
 #include "zbar/kinematics/pose.hpp"
 
 namespace zbar::calibration {
@@ -20,7 +22,14 @@ MeasurementFileError::MeasurementFileError(std::string source, int line, const s
       source_(std::move(source)),
       line_(line) {}
 
-const char* name(ObservationKind k) { return k == ObservationKind::Point ? "point" : "angle"; }
+const char* ToString(ObservationKind k) {
+  switch (k) {
+    case ObservationKind::Point: return "point";
+    case ObservationKind::Angle: return "angle";
+  }
+  return "unknown";
+}
+bool FromString(std::string_view name, ObservationKind* k) { return value_named(kObservationKinds, name, k); }
 
 std::string Observation::target() const {
   return kind == ObservationKind::Point ? std::string(zbar::name(joint)) : std::string(zbar::name(body));
@@ -127,11 +136,7 @@ class RowReader {
   const std::array<int, kColumns.size()>& at_;
 };
 
-std::string format_number(double v) {
-  char buf[64];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);  // shortest exact round trip
-  return std::string(buf, end);
-}
+std::string format_number(double v) { return exact_text(v); }
 
 }  // namespace
 
@@ -192,14 +197,17 @@ MeasurementSet parse_measurements(std::string_view csv_text, const std::string& 
     o.line = rec.line;
     const std::string& kind = row.text(kKind);
     const std::string& target = row.text(kTarget);
-    if (kind == "point") {
+    ObservationKind parsed_kind{};
+    if (!FromString(kind, &parsed_kind))
+      row.fail("column 'kind': unknown kind '" + kind + "'; expected " + name_list(kObservationKinds));
+    if (parsed_kind == ObservationKind::Point) {
       o.kind = ObservationKind::Point;
       const auto j = joint_from_name(target);
       if (!j) row.fail("column 'target': unknown joint '" + target + "' for kind point; expected one of A, B, C, D, E, F, G, H, I");
       o.joint = *j;
       o.point_mm = Vec2(row.number(kX), row.number(kY));
       row.require_empty(kAngle, "point");
-    } else if (kind == "angle") {
+    } else {
       o.kind = ObservationKind::Angle;
       const auto b = body_from_name(target);
       if (!b || *b == Body::Frame)
@@ -209,8 +217,6 @@ MeasurementSet parse_measurements(std::string_view csv_text, const std::string& 
       o.angle_deg = row.number(kAngle);
       row.require_empty(kX, "angle");
       row.require_empty(kY, "angle");
-    } else {
-      row.fail("column 'kind': unknown kind '" + kind + "'; expected point or angle");
     }
     o.sigma = row.number(kSigma);
     if (!(o.sigma > 0.0))

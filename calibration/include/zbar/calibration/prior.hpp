@@ -8,16 +8,13 @@
 #include <cstdint>
 
 #include "zbar/kinematics/machine.hpp"
+#include "zbar/kinematics/tolerance_zone.hpp"
 
 namespace zbar::calibration {
 
-// Standard deviation per axis (mm) of a bore centre at joint j:
-//  - normal: the zone of radius r holds `containment` of the centres of an isotropic 2-D
-//    normal, so sigma = r / sqrt(-2 ln(1 - containment));
-//  - uniform-disk (uniform over the disk of radius r): sigma = r / 2;
-//  - uniform-square (each axis uniform on [-r, r]): sigma = r / sqrt(3).
-// For the uniform zones the prior is the normal with the matching standard deviation.
-double bore_sigma_mm(const ToleranceSpec& tolerance, Joint j);
+// The prior's standard deviation per axis of a bore centre at joint j is the zone's,
+// zbar::zone_sigma_mm (kinematics/tolerance_zone.hpp); for the uniform zones the prior is the
+// normal with the matching standard deviation.
 
 // A machine whose bores are drawn from the tolerance zones around `nominal`'s current bores,
 // every deviation multiplied by `scale` (scale 3: three times as bad as the drawing allows).

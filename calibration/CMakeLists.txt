@@ -7,11 +7,12 @@ add_library(zbar_calibration
   src/measurements.cpp
   src/simulate.cpp
   src/calibrate.cpp
-  src/plan.cpp)
+  src/plan.cpp
+  src/calibration_json.cpp)
 add_library(zbar::calibration ALIAS zbar_calibration)
 target_include_directories(zbar_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(zbar_calibration SYSTEM PRIVATE ${LIBCSV_INCLUDE_DIR})
-# Only zbar and Eigen types appear in the public headers; Ceres, libcsv and Random123 stay inside.
+# zbar, Eigen and nlohmann::json types appear in the public headers; Ceres and libcsv stay inside.
 target_link_libraries(zbar_calibration
-  PUBLIC zbar::kinematics
+  PUBLIC zbar::kinematics nlohmann_json::nlohmann_json
   PRIVATE Ceres::ceres ${LIBCSV_LIBRARY} Random123::Random123 zbar::warnings)

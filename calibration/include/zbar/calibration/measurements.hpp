@@ -7,6 +7,7 @@
 // angle_deg set, sigma in degrees. The fields a kind does not use stay empty.
 // Cylinder readings are the stroke sensors' pin-to-pin lengths (mm): true = reading + offset.
 
+#include <array>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -30,7 +31,10 @@ class MeasurementFileError : public std::runtime_error {
 };
 
 enum class ObservationKind { Point, Angle };
-const char* name(ObservationKind k);
+inline constexpr std::array kObservationKinds{ObservationKind::Point, ObservationKind::Angle};
+const char* ToString(ObservationKind k);  // "point", "angle": the CSV's kind column, options, documents
+bool FromString(std::string_view name, ObservationKind* k);  // false (and *k unchanged) when unknown
+inline const char* name(ObservationKind k) { return ToString(k); }
 
 struct MeasuredPose {
   std::string id;

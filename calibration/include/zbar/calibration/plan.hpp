@@ -30,7 +30,9 @@ struct PlanOptions {
   // The offsets have no prior in the fit; for the determinant they get this wide one, mm.
   double offset_prior_mm = 10.0;
 
-  // Throws std::invalid_argument naming the field and its value.
+  // Ceres-style: true, or false with the reason (naming the field and its value) in *error.
+  bool IsValid(std::string* error) const;
+  // Throws std::invalid_argument with IsValid's reason.
   void validate() const;
 };
 

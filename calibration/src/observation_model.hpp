@@ -21,6 +21,7 @@
 #include "zbar/calibration/prior.hpp"
 #include "zbar/kinematics/model.hpp"
 #include "zbar/kinematics/pose.hpp"
+#include "zbar/kinematics/tolerance_zone.hpp"
 
 namespace zbar::calibration::detail {
 
@@ -28,6 +29,7 @@ inline constexpr int kOffsetCount = 2;
 inline constexpr int kMaxGeometryCount = kBoreParameterCount;
 
 struct ParameterLayout {
+  BoreParameterLayout inputs;               // which geometry input moves each bore
   int geometry_count = 0;                  // 28 (bore model) or 18 (joint model)
   std::array<int, kBoreCount> column_of{};  // first geometry column of each bore
   std::vector<std::string> geometry_names;  // "boom:F x" or "joint:F x"
@@ -35,29 +37,18 @@ struct ParameterLayout {
   // bore coordinates = prior bores + selection * geometry (kBoreParameterCount x geometry_count)
   Eigen::MatrixXd selection;
 
-  explicit ParameterLayout(const Machine& m) {
+  explicit ParameterLayout(const Machine& m) : inputs(BoreParameterLayout::of(m.tolerance.model)) {
     const bool joint_model = m.tolerance.model == ToleranceModel::Joint;
-    geometry_count = joint_model ? 2 * kJointCount : kBoreParameterCount;
+    geometry_count = inputs.parameter_count();
     prior_sigma_mm.resize(geometry_count);
-    selection = Eigen::MatrixXd::Zero(kBoreParameterCount, geometry_count);
-    for (int b = 0; b < kBoreCount; ++b) {
-      const Joint j = kBoreInfo[b].joint;
-      column_of[b] = joint_model ? 2 * index(j) : 2 * b;
-      const double s = bore_sigma_mm(m.tolerance, j);
-      prior_sigma_mm[column_of[b]] = prior_sigma_mm[column_of[b] + 1] = s;
-      selection(2 * b, column_of[b]) = selection(2 * b + 1, column_of[b] + 1) = 1.0;
-    }
+    selection = inputs.selection();
+    for (int b = 0; b < kBoreCount; ++b) column_of[b] = 2 * inputs.input_of_bore[b];
     geometry_names.resize(static_cast<std::size_t>(geometry_count));
-    if (joint_model) {
-      for (int j = 0; j < kJointCount; ++j) {
-        geometry_names[static_cast<std::size_t>(2 * j)] = "joint:" + std::string(kJointNames[j]) + " x";
-        geometry_names[static_cast<std::size_t>(2 * j + 1)] = "joint:" + std::string(kJointNames[j]) + " y";
-      }
-    } else {
-      for (int b = 0; b < kBoreCount; ++b) {
-        geometry_names[static_cast<std::size_t>(2 * b)] = bore_name(static_cast<Bore>(b)) + " x";
-        geometry_names[static_cast<std::size_t>(2 * b + 1)] = bore_name(static_cast<Bore>(b)) + " y";
-      }
+    for (int k = 0; k < inputs.input_count; ++k) {
+      prior_sigma_mm[2 * k] = prior_sigma_mm[2 * k + 1] = zone_sigma_mm(m.tolerance, inputs.joint_of_input(k));
+      const std::string label = (joint_model ? "joint:" : "") + inputs.input_name(k);
+      geometry_names[static_cast<std::size_t>(2 * k)] = label + " x";
+      geometry_names[static_cast<std::size_t>(2 * k + 1)] = label + " y";
     }
   }
 };

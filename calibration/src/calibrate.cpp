@@ -11,10 +11,13 @@
 #include <Eigen/SVD>
 
 #include "observation_model.hpp"
+#include "zbar/kinematics/enum_names.hpp"
+#include "zbar/kinematics/number_text.hpp"
+#include "zbar/kinematics/linearised.hpp"
 
 namespace zbar::calibration {
 
-const char* name(RobustLoss l) {
+const char* ToString(RobustLoss l) {
   switch (l) {
     case RobustLoss::None: return "none";
     case RobustLoss::Huber: return "huber";
@@ -23,7 +26,9 @@ const char* name(RobustLoss l) {
   return "unknown";
 }
 
-const char* name(CalibrationStatus s) {
+bool FromString(std::string_view name, RobustLoss* l) { return value_named(kRobustLosses, name, l); }
+
+const char* ToString(CalibrationStatus s) {
   switch (s) {
     case CalibrationStatus::Converged: return "converged";
     case CalibrationStatus::NoConvergence: return "no convergence";
@@ -31,36 +36,39 @@ const char* name(CalibrationStatus s) {
   }
   return "unknown";
 }
+bool FromString(std::string_view name, CalibrationStatus* s) { return value_named(kCalibrationStatuses, name, s); }
 
 namespace {
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(12);
-  os << v;
-  return os.str();
-}
-std::string fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
+std::string num(double v) { return message_text(v); }
+std::string fixed(double v, int digits) { return fixed_text(v, digits); }
 }  // namespace
 
-void CalibrationOptions::validate() const {
+bool CalibrationOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
   if (!(loss_scale > 0.0) || !std::isfinite(loss_scale))
-    throw std::invalid_argument("loss_scale: value " + num(loss_scale) + " must be positive (sigmas)");
+    return fail("loss_scale: value " + num(loss_scale) + " must be positive (sigmas)");
+  if (prior_scale_rounds < 1)
+    return fail("prior_scale_rounds: value " + std::to_string(prior_scale_rounds) + " must be at least 1");
   if (max_iterations < 1)
-    throw std::invalid_argument("max_iterations: value " + std::to_string(max_iterations) + " must be at least 1");
+    return fail("max_iterations: value " + std::to_string(max_iterations) + " must be at least 1");
   for (auto [field, v] : {std::pair{"function_tolerance", function_tolerance},
                           std::pair{"gradient_tolerance", gradient_tolerance},
                           std::pair{"parameter_tolerance", parameter_tolerance}})
     if (!(v > 0.0) || !std::isfinite(v))
-      throw std::invalid_argument(std::string(field) + ": value " + num(v) + " must be positive");
+      return fail(std::string(field) + ": value " + num(v) + " must be positive");
   if (!(prior_scale >= 0.0) || !std::isfinite(prior_scale))
-    throw std::invalid_argument("prior_scale: value " + num(prior_scale) + " must be positive, or 0 to estimate it");
+    return fail("prior_scale: value " + num(prior_scale) + " must be positive, or 0 to estimate it");
   if (!(unidentifiable_std_ratio > 0.0 && unidentifiable_std_ratio < 1.0))
-    throw std::invalid_argument("unidentifiable_std_ratio: value " + num(unidentifiable_std_ratio) +
+    return fail("unidentifiable_std_ratio: value " + num(unidentifiable_std_ratio) +
                                 " must lie strictly between 0 and 1");
+  return true;
+}
+
+void CalibrationOptions::validate() const {
+  if (std::string why; !IsValid(&why)) throw std::invalid_argument(why);
 }
 
 std::string UnseenDirection::description() const {
@@ -92,14 +100,8 @@ std::vector<std::string> quantity_names() {
 // d(quantities)/d(bore coordinates) at the given bores.
 Eigen::MatrixXd quantity_jacobian(const std::array<Vec2, kBoreCount>& bores) {
   Eigen::MatrixXd Q = Eigen::MatrixXd::Zero(kQuantityCount, kBoreParameterCount);
-  int row = 0;
-  for (const BorePair& p : bore_pairs()) {
-    const Vec2 d = bores[index(p.first)] - bores[index(p.second)];
-    const Vec2 u = d / d.norm();
-    Q.block<1, 2>(row, 2 * index(p.first)) = u.transpose();
-    Q.block<1, 2>(row, 2 * index(p.second)) = -u.transpose();
-    ++row;
-  }
+  Q.topRows(kBorePairCount) = link_length_jacobian(bores);
+  int row = kBorePairCount;
   for (Bore b : {Bore::FrameA, Bore::FrameB, Bore::FrameC}) {
     Q(row++, 2 * index(b)) = 1.0;
     Q(row++, 2 * index(b) + 1) = 1.0;
@@ -257,17 +259,10 @@ double evidence_scale(const MeasurementSet& m, const Eigen::MatrixXd& J_full, co
   return minus_two_log_evidence(0.0) <= minus_two_log_evidence(best) ? 1.0 : std::exp(best);
 }
 
-}  // namespace
-
-CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const CalibrationOptions& options) {
-  options.validate();
-  const Machine& machine = prior.machine();
-  const detail::ParameterLayout layout(machine);
-  const detail::ObservationContext context = detail::ObservationContext::around(prior, layout);
-  const int G = layout.geometry_count;
-  const int n_offsets = options.fit_sensor_offsets ? kOffsetCount : 0;
-  const int P = G + n_offsets;
-
+// The checks before any solve: the data must be able to fit what is asked. Returns the
+// whitened residuals at the prior (the "before" of the report).
+Eigen::VectorXd refuse_unfittable(const detail::ObservationContext& context, const MeasurementSet& m, const Model& prior,
+                                  const CalibrationOptions& options, int G, int n_offsets) {
   if (m.observations.empty())
     throw CalibrationRefused("no observations in " + m.source + ": there is nothing to calibrate against");
   require_poses_assemble(m, prior);
@@ -279,8 +274,8 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
         " stroke-sensor offsets, which have no prior, and leave a degree of freedom to check the fit; measure at "
         "least " + std::to_string(n_offsets + 1) + " values (a point counts two) or fix the offsets at zero");
 
-  std::vector<double> geometry(static_cast<std::size_t>(G), 0.0);
-  std::array<double, kOffsetCount> offsets{0.0, 0.0};
+  const std::vector<double> geometry(static_cast<std::size_t>(G), 0.0);
+  const std::array<double, kOffsetCount> offsets{0.0, 0.0};
   Eigen::VectorXd r_before;
   Eigen::MatrixXd J_start;
   if (!detail::evaluate_observations(context, m.poses, m.observations, geometry.data(), offsets.data(), r_before,
@@ -297,49 +292,50 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
                                  " stroke-sensor offset cannot be fitted, because no observation depends on the " +
                                  which[k] + " cylinder; measure " + seen_by[k] + ", or fix the offsets at zero");
   }
+  return r_before;
+}
 
-  const Eigen::VectorXd tolerance_sigma = layout.prior_sigma_mm;
+// The MAP fit, with its prior scale: given, or estimated by solving, re-estimating the scale
+// at the estimate and solving again until it settles (it moves little after the first round)
+// or the rounds run out. The scale reported is the one the last solve, and so the posterior
+// covariance, used: a re-estimate that no solve used is dropped.
+struct Fit {
+  std::unique_ptr<ceres::Problem> problem;
+  ceres::Solver::Summary solver;
+  double prior_scale = 1.0;
+};
+
+Fit fit(const detail::ObservationContext& context, const MeasurementSet& m, const CalibrationOptions& options,
+        const Eigen::VectorXd& tolerance_sigma, std::vector<double>& geometry, std::array<double, kOffsetCount>& offsets,
+        int G, int n_offsets) {
   const bool estimate_scale = options.prior_scale == 0.0;
   double kappa = estimate_scale ? 1.0 : options.prior_scale;
-  std::unique_ptr<ceres::Problem> problem;
-  ceres::Solver::Summary cs;
-  // With an estimated prior scale: solve, re-estimate the scale at the estimate, and solve
-  // again until the scale settles (it moves little after the first round).
-  for (int round = 0; round < 6; ++round) {
-    problem = build_problem(context, m, options, tolerance_sigma * kappa, geometry, offsets);
-    solve(*problem, options, cs);
-    if (!estimate_scale || cs.termination_type == ceres::FAILURE || cs.termination_type == ceres::USER_FAILURE) break;
+  Fit f;
+  for (int round = 0; round < options.prior_scale_rounds; ++round) {
+    f.problem = build_problem(context, m, options, tolerance_sigma * kappa, geometry, offsets);
+    f.prior_scale = kappa;
+    solve(*f.problem, options, f.solver);
+    if (!estimate_scale || f.solver.termination_type == ceres::FAILURE ||
+        f.solver.termination_type == ceres::USER_FAILURE)
+      break;
     Eigen::VectorXd r;
     Eigen::MatrixXd J;
     if (!detail::evaluate_observations(context, m.poses, m.observations, geometry.data(), offsets.data(), r, &J)) break;
     const double next = evidence_scale(m, J, r, geometry, options, tolerance_sigma, G, n_offsets);
-    const bool settled = std::abs(next - kappa) <= 0.01 * kappa;
+    if (std::abs(next - kappa) <= 0.01 * kappa) break;  // settled: within 1% of the scale just used
     kappa = next;
-    if (settled) break;
   }
-  const Eigen::VectorXd prior_sigma = tolerance_sigma * kappa;
+  return f;
+}
 
-  CalibrationSummary s;
-  s.ceres_brief_report = cs.BriefReport();
-  s.ceres_full_report = cs.FullReport();
-  s.iterations = static_cast<int>(cs.iterations.size()) - 1;
-  s.loss = name(options.loss);
-  s.prior_scale = kappa;
-  s.prior_scale_estimated = estimate_scale;
-  s.observation_count = static_cast<int>(m.observations.size());
-  s.value_count = values;
-  if (cs.termination_type == ceres::CONVERGENCE) {
-    s.status = CalibrationStatus::Converged;
-  } else if (cs.termination_type == ceres::NO_CONVERGENCE) {
-    s.status = CalibrationStatus::NoConvergence;
-    s.message = "the iteration limit (" + std::to_string(options.max_iterations) + ") was reached: " + cs.message;
-  } else {
-    s.status = CalibrationStatus::Failed;
-    s.message = "the solver failed: " + cs.message;
-    return s;
-  }
-
-  // Posterior covariance of the fitted parameters.
+// The posterior covariance (ceres::Covariance) and what is read off it: parameters,
+// correlations, offsets and the as-built bores. False when the covariance cannot be computed.
+bool fill_posterior(ceres::Problem& problem, const Machine& machine, const detail::ParameterLayout& layout,
+                    const CalibrationOptions& options, std::vector<double>& geometry,
+                    std::array<double, kOffsetCount>& offsets, CalibrationSummary& s) {
+  const int G = layout.geometry_count;
+  const int n_offsets = options.fit_sensor_offsets ? kOffsetCount : 0;
+  const int P = G + n_offsets;
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.num_threads = 1;
@@ -347,11 +343,7 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
   std::vector<const double*> blocks{geometry.data()};
   if (options.fit_sensor_offsets) blocks.push_back(offsets.data());
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(P, P);
-  if (!covariance.Compute(blocks, problem.get()) || !covariance.GetCovarianceMatrix(blocks, cov.data())) {
-    s.status = CalibrationStatus::Failed;
-    s.message = "ceres::Covariance could not invert the information matrix";
-    return s;
-  }
+  if (!covariance.Compute(blocks, &problem) || !covariance.GetCovarianceMatrix(blocks, cov.data())) return false;
   s.covariance = cov;
   s.parameters.resize(P);
   for (int i = 0; i < G; ++i) s.parameters[i] = geometry[static_cast<std::size_t>(i)];
@@ -369,7 +361,6 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
   s.boom_offset = {options.fit_sensor_offsets, offsets[0], options.fit_sensor_offsets ? std_dev[G] : 0.0};
   s.bucket_offset = {options.fit_sensor_offsets, offsets[1], options.fit_sensor_offsets ? std_dev[G + 1] : 0.0};
 
-  // The as-built machine.
   s.as_built = machine;
   for (int b = 0; b < kBoreCount; ++b) {
     const int col = layout.column_of[b];
@@ -378,8 +369,14 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
     s.as_built.bore_is_as_built[b] = true;
     s.bore_std_mm[b] = Vec2(std_dev[col], std_dev[col + 1]);
   }
+  return true;
+}
 
-  // Lengths and the quantities the identifiability is stated in.
+// Every link length with its posterior, prior and tolerance std, and the combinations of
+// lengths and frame-bore coordinates the data do not see.
+void fill_lengths(const Machine& machine, const detail::ParameterLayout& layout, const CalibrationOptions& options,
+                  const Eigen::VectorXd& tolerance_sigma, const Eigen::VectorXd& prior_sigma, CalibrationSummary& s) {
+  const int G = layout.geometry_count;
   const Eigen::MatrixXd Mq = quantity_jacobian(s.as_built.bores) * layout.selection;  // kQuantityCount x G
   const Eigen::MatrixXd prior_cov = prior_sigma.array().square().matrix().asDiagonal();
   const Eigen::MatrixXd tolerance_cov = tolerance_sigma.array().square().matrix().asDiagonal();
@@ -455,7 +452,17 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
     }
   }
 
-  // Residuals after, the whitened Jacobian and its spectrum.
+}
+
+// Residuals before and after per observation, the whitened Jacobian's spectrum, and the
+// chi-square of the fit.
+void fill_residuals(const detail::ObservationContext& context, const MeasurementSet& m,
+                    const CalibrationOptions& options, const Eigen::VectorXd& prior_sigma,
+                    const std::vector<double>& geometry, const std::array<double, kOffsetCount>& offsets,
+                    const Eigen::VectorXd& r_before, CalibrationSummary& s) {
+  const int G = context.layout->geometry_count;
+  const int n_offsets = options.fit_sensor_offsets ? kOffsetCount : 0;
+  const int P = G + n_offsets;
   Eigen::VectorXd r_after;
   Eigen::MatrixXd J;
   if (!detail::evaluate_observations(context, m.poses, m.observations, geometry.data(), offsets.data(), r_after, &J))
@@ -509,8 +516,54 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
   double prior_terms = 0.0;
   for (int i = 0; i < G; ++i) prior_terms += std::pow(geometry[static_cast<std::size_t>(i)] / prior_sigma[i], 2);
   s.chi_square = r_after.squaredNorm() + prior_terms;
-  s.degrees_of_freedom = values - n_offsets;
+  s.degrees_of_freedom = s.value_count - n_offsets;
   s.chi_square_per_dof = s.chi_square / s.degrees_of_freedom;
+}
+
+}  // namespace
+
+CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const CalibrationOptions& options) {
+  options.validate();
+  const Machine& machine = prior.machine();
+  const detail::ParameterLayout layout(machine);
+  const detail::ObservationContext context = detail::ObservationContext::around(prior, layout);
+  const int G = layout.geometry_count;
+  const int n_offsets = options.fit_sensor_offsets ? kOffsetCount : 0;
+  const Eigen::VectorXd r_before = refuse_unfittable(context, m, prior, options, G, n_offsets);
+
+  std::vector<double> geometry(static_cast<std::size_t>(G), 0.0);
+  std::array<double, kOffsetCount> offsets{0.0, 0.0};
+  const Eigen::VectorXd tolerance_sigma = layout.prior_sigma_mm;
+  Fit f = fit(context, m, options, tolerance_sigma, geometry, offsets, G, n_offsets);
+  const ceres::Solver::Summary& cs = f.solver;
+  const Eigen::VectorXd prior_sigma = tolerance_sigma * f.prior_scale;
+
+  CalibrationSummary s;
+  s.ceres_brief_report = cs.BriefReport();
+  s.ceres_full_report = cs.FullReport();
+  s.iterations = static_cast<int>(cs.iterations.size()) - 1;
+  s.loss = name(options.loss);
+  s.prior_scale = f.prior_scale;
+  s.prior_scale_estimated = options.prior_scale == 0.0;
+  s.observation_count = static_cast<int>(m.observations.size());
+  s.value_count = m.value_count();
+  if (cs.termination_type == ceres::CONVERGENCE) {
+    s.status = CalibrationStatus::Converged;
+  } else if (cs.termination_type == ceres::NO_CONVERGENCE) {
+    s.status = CalibrationStatus::NoConvergence;
+    s.message = "the iteration limit (" + std::to_string(options.max_iterations) + ") was reached: " + cs.message;
+  } else {
+    s.status = CalibrationStatus::Failed;
+    s.message = "the solver failed: " + cs.message;
+    return s;
+  }
+  if (!fill_posterior(*f.problem, machine, layout, options, geometry, offsets, s)) {
+    s.status = CalibrationStatus::Failed;
+    s.message = "ceres::Covariance could not invert the information matrix";
+    return s;
+  }
+  fill_lengths(machine, layout, options, tolerance_sigma, prior_sigma, s);
+  fill_residuals(context, m, options, prior_sigma, geometry, offsets, r_before, s);
   return s;
 }
 

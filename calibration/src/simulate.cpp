@@ -6,40 +6,45 @@
 #include <stdexcept>
 
 #include "random.hpp"
+#include "zbar/kinematics/number_text.hpp"
 #include "zbar/kinematics/pose.hpp"
 
 namespace zbar::calibration {
 
 namespace {
-std::string value(double v) {
-  std::ostringstream os;
-  os.precision(12);
-  os << v;
-  return os.str();
-}
+std::string value(double v) { return message_text(v); }
 }  // namespace
 
-void SimulationOptions::validate() const {
-  if (poses < 1) throw std::invalid_argument("poses: value " + std::to_string(poses) + " must be at least 1");
-  if (!points && !angles) throw std::invalid_argument("kinds: at least one of point and angle is needed");
-  if (points && point_targets.empty()) throw std::invalid_argument("point_targets: empty list for kind point");
-  if (angles && angle_targets.empty()) throw std::invalid_argument("angle_targets: empty list for kind angle");
+bool SimulationOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  if (poses < 1) return fail("poses: value " + std::to_string(poses) + " must be at least 1");
+  if (!points && !angles) return fail("kinds: at least one of point and angle is needed");
+  if (points && point_targets.empty()) return fail("point_targets: empty list for kind point");
+  if (angles && angle_targets.empty()) return fail("angle_targets: empty list for kind angle");
   for (Body b : angle_targets)
-    if (b == Body::Frame) throw std::invalid_argument("angle_targets: the frame does not turn");
+    if (b == Body::Frame) return fail("angle_targets: the frame does not turn");
   if (!(noise_mm > 0.0) || !std::isfinite(noise_mm))
-    throw std::invalid_argument("noise_mm: value " + value(noise_mm) + " must be positive");
+    return fail("noise_mm: value " + value(noise_mm) + " must be positive");
   if (!(noise_deg > 0.0) || !std::isfinite(noise_deg))
-    throw std::invalid_argument("noise_deg: value " + value(noise_deg) + " must be positive");
-  if (!std::isfinite(boom_offset_mm)) throw std::invalid_argument("boom_offset_mm: must be finite");
-  if (!std::isfinite(bucket_offset_mm)) throw std::invalid_argument("bucket_offset_mm: must be finite");
+    return fail("noise_deg: value " + value(noise_deg) + " must be positive");
+  if (!std::isfinite(boom_offset_mm)) return fail("boom_offset_mm: must be finite");
+  if (!std::isfinite(bucket_offset_mm)) return fail("bucket_offset_mm: must be finite");
   if (!(min_transmission_deg >= 0.0 && min_transmission_deg < 90.0))
-    throw std::invalid_argument("min_transmission_deg: value " + value(min_transmission_deg) +
+    return fail("min_transmission_deg: value " + value(min_transmission_deg) +
                                 " must lie in [0, 90)");
+  return true;
+}
+
+void SimulationOptions::validate() const {
+  if (std::string why; !IsValid(&why)) throw std::invalid_argument(why);
 }
 
 MeasurementSet simulate_measurements(const Model& truth, const Model& prior, const SimulationOptions& o) {
   o.validate();
-  detail::CounterRandom rng(o.seed, /*stream=*/2);
+  PhiloxStream rng(o.seed, detail::kCalibrationKey, /*stream=*/2);
   const double min_sin = std::sin(o.min_transmission_deg * std::numbers::pi / 180.0);
   auto well_posed = [&](const Model& model, double lb, double lk, PoseData<double>& d) {
     if (solve_pose(model.geometry(), lb, lk, d) != PoseStatus::Ok) return false;
@@ -78,23 +83,23 @@ MeasurementSet simulate_measurements(const Model& truth, const Model& prior, con
     m.poses.push_back(MeasuredPose{std::move(id), readings[0], readings[1], 0});
     if (o.points)
       for (Joint j : o.point_targets) {
-        const r123::double2 n = rng.normals();
+        const std::array<double, 2> n = rng.normals();
         Observation ob;
         ob.pose = pose;
         ob.kind = ObservationKind::Point;
         ob.joint = j;
-        ob.point_mm = d.joints[index(j)] + o.noise_mm * Vec2(n.x, n.y);
+        ob.point_mm = d.joints[index(j)] + o.noise_mm * Vec2(n[0], n[1]);
         ob.sigma = o.noise_mm;
         m.observations.push_back(ob);
       }
     if (o.angles)
       for (Body b : o.angle_targets) {
-        const r123::double2 n = rng.normals();
+        const std::array<double, 2> n = rng.normals();
         Observation ob;
         ob.pose = pose;
         ob.kind = ObservationKind::Angle;
         ob.body = b;
-        ob.angle_deg = body_angle(truth.geometry(), d, b) * 180.0 / std::numbers::pi + o.noise_deg * n.x;
+        ob.angle_deg = body_angle(truth.geometry(), d, b) * 180.0 / std::numbers::pi + o.noise_deg * n[0];
         ob.sigma = o.noise_deg;
         m.observations.push_back(ob);
       }

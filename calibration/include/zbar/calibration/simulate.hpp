@@ -30,7 +30,9 @@ struct SimulationOptions {
   // plan (plan.hpp); `poses` is then ignored.
   std::vector<std::pair<double, double>> readings;
 
-  // Throws std::invalid_argument naming the field and its value.
+  // Ceres-style: true, or false with the reason (naming the field and its value) in *error.
+  bool IsValid(std::string* error) const;
+  // Throws std::invalid_argument with IsValid's reason.
   void validate() const;
 };
 

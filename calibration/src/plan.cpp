@@ -10,32 +10,38 @@
 #include <Eigen/Cholesky>
 
 #include "observation_model.hpp"
+#include "zbar/kinematics/linearised.hpp"
+#include "zbar/kinematics/number_text.hpp"
 
 namespace zbar::calibration {
 
-void PlanOptions::validate() const {
-  auto v = [](double x) {
-    std::ostringstream os;
-    os.precision(12);
-    os << x;
-    return os.str();
+bool PlanOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
   };
-  if (poses < 1) throw std::invalid_argument("poses: value " + std::to_string(poses) + " must be at least 1");
-  if (grid < 2) throw std::invalid_argument("grid: value " + std::to_string(grid) + " must be at least 2");
+  auto v = [](double x) { return message_text(x); };
+  if (poses < 1) return fail("poses: value " + std::to_string(poses) + " must be at least 1");
+  if (grid < 2) return fail("grid: value " + std::to_string(grid) + " must be at least 2");
   if (kind == ObservationKind::Point && point_targets.empty())
-    throw std::invalid_argument("point_targets: empty list for kind point");
+    return fail("point_targets: empty list for kind point");
   if (kind == ObservationKind::Angle && angle_targets.empty())
-    throw std::invalid_argument("angle_targets: empty list for kind angle");
+    return fail("angle_targets: empty list for kind angle");
   for (Body b : angle_targets)
-    if (b == Body::Frame) throw std::invalid_argument("angle_targets: the frame does not turn");
+    if (b == Body::Frame) return fail("angle_targets: the frame does not turn");
   if (!(sigma_mm > 0.0) || !std::isfinite(sigma_mm))
-    throw std::invalid_argument("sigma_mm: value " + v(sigma_mm) + " must be positive");
+    return fail("sigma_mm: value " + v(sigma_mm) + " must be positive");
   if (!(sigma_deg > 0.0) || !std::isfinite(sigma_deg))
-    throw std::invalid_argument("sigma_deg: value " + v(sigma_deg) + " must be positive");
+    return fail("sigma_deg: value " + v(sigma_deg) + " must be positive");
   if (!(min_transmission_deg >= 0.0 && min_transmission_deg < 90.0))
-    throw std::invalid_argument("min_transmission_deg: value " + v(min_transmission_deg) + " must lie in [0, 90)");
+    return fail("min_transmission_deg: value " + v(min_transmission_deg) + " must lie in [0, 90)");
   if (!(offset_prior_mm > 0.0) || !std::isfinite(offset_prior_mm))
-    throw std::invalid_argument("offset_prior_mm: value " + v(offset_prior_mm) + " must be positive");
+    return fail("offset_prior_mm: value " + v(offset_prior_mm) + " must be positive");
+  return true;
+}
+
+void PlanOptions::validate() const {
+  if (std::string why; !IsValid(&why)) throw std::invalid_argument(why);
 }
 
 namespace {
@@ -170,13 +176,10 @@ PlanSummary plan_poses(const Model& prior, const PlanOptions& o) {
   // Length std: covariance in whitened coordinates is F^-1; back to mm through the scale.
   const Eigen::MatrixXd C = scale.asDiagonal() * F.inverse() * scale.asDiagonal();
   const Eigen::MatrixXd C0 = scale.head(G).array().square().matrix().asDiagonal();
+  const LinkLengthJacobian length_jacobian = link_length_jacobian(machine.bores);
   for (int i = 0; i < kBorePairCount; ++i) {
     const BorePair& bp = bore_pairs()[static_cast<std::size_t>(i)];
-    const Vec2 u = (machine.bores[index(bp.first)] - machine.bores[index(bp.second)]).normalized();
-    Eigen::RowVectorXd g = Eigen::RowVectorXd::Zero(kBoreParameterCount);
-    g.segment<2>(2 * index(bp.first)) = u.transpose();
-    g.segment<2>(2 * index(bp.second)) = -u.transpose();
-    const Eigen::RowVectorXd gl = g * layout.selection;
+    const Eigen::RowVectorXd gl = length_jacobian.row(i) * layout.selection;
     s.length_keys[static_cast<std::size_t>(i)] = bore_pair_name(bp);
     s.prior_std_mm[static_cast<std::size_t>(i)] = std::sqrt((gl * C0 * gl.transpose())(0, 0));
     s.planned_std_mm[static_cast<std::size_t>(i)] = std::sqrt((gl * C.topLeftCorner(G, G) * gl.transpose())(0, 0));

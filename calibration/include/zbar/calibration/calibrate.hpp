@@ -14,6 +14,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -24,7 +25,10 @@
 namespace zbar::calibration {
 
 enum class RobustLoss { None, Huber, Cauchy };
-const char* name(RobustLoss l);
+inline constexpr std::array kRobustLosses{RobustLoss::None, RobustLoss::Huber, RobustLoss::Cauchy};
+const char* ToString(RobustLoss l);  // "none", "huber", "cauchy"
+bool FromString(std::string_view name, RobustLoss* l);  // false (and *l unchanged) for an unknown name
+inline const char* name(RobustLoss l) { return ToString(l); }
 
 struct CalibrationOptions {
   RobustLoss loss = RobustLoss::None;
@@ -39,6 +43,9 @@ struct CalibrationOptions {
   // (inclinometers alone): the evidence is then too flat to tell. A positive value fixes it
   // (1: exactly the drawing).
   double prior_scale = 0.0;
+  // With an estimated prior scale: at most this many solves, each followed by a re-estimate of
+  // the scale; the summary reports the scale of the last solve (the covariance's).
+  int prior_scale_rounds = 6;
   // false: the stroke sensors are taken as exact (offsets fixed at zero).
   bool fit_sensor_offsets = true;
   int max_iterations = 100;
@@ -49,7 +56,9 @@ struct CalibrationOptions {
   // is reported as unidentifiable: the data barely improve on the tolerance drawing.
   double unidentifiable_std_ratio = 0.9;
 
-  // Throws std::invalid_argument naming the field and its value.
+  // Ceres-style: true, or false with the reason (naming the field and its value) in *error.
+  bool IsValid(std::string* error) const;
+  // Throws std::invalid_argument with IsValid's reason.
   void validate() const;
 };
 
@@ -65,7 +74,11 @@ enum class CalibrationStatus {
   NoConvergence,  // iteration limit reached; the estimate is the last iterate
   Failed,         // the solver or the covariance failed; nothing is usable
 };
-const char* name(CalibrationStatus s);
+inline constexpr std::array kCalibrationStatuses{CalibrationStatus::Converged, CalibrationStatus::NoConvergence,
+                                                 CalibrationStatus::Failed};
+const char* ToString(CalibrationStatus s);  // "converged", "no convergence", "failed"
+bool FromString(std::string_view name, CalibrationStatus* s);
+inline const char* name(CalibrationStatus s) { return ToString(s); }
 
 struct LengthEstimate {
   std::string key;  // "boom:A-F"
@@ -153,7 +166,7 @@ struct CalibrationSummary {
 };
 
 // Fits `prior`'s machine to the measurements. The prior of every bore is centred on the
-// machine's current bores (nominal or as-built) with the zone's sigma (bore_sigma_mm).
+// machine's current bores (nominal or as-built) with the zone's sigma (zone_sigma_mm).
 // Throws std::invalid_argument for bad options, MeasurementFileError when a pose does not
 // assemble for the prior machine, and CalibrationRefused when the data cannot fit the offsets.
 CalibrationSummary calibrate(const Model& prior, const MeasurementSet& measurements, const CalibrationOptions& options);

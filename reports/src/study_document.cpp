@@ -1,0 +1,140 @@
+#include "study_document.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace zbar::reports::study {
+
+std::optional<double> optional_number(const Node& n, std::string_view key) {
+  if (auto c = n.find(key)) return c->number();
+  return std::nullopt;
+}
+
+std::string ratio_text(const std::optional<double>& num, const std::optional<double>& den) {
+  if (!num || !den || !(*den > 0.0)) return "—";
+  return fixed(*num / *den, 3);
+}
+
+ScalarStats scalar_stats(const Node& n, const std::string& name) {
+  ScalarStats s;
+  s.name = name;
+  s.nominal = optional_number(n, "nominal");
+  s.mean = optional_number(n, "mean");
+  s.std = optional_number(n, "std");
+  s.min = optional_number(n, "min");
+  s.max = optional_number(n, "max");
+  return s;
+}
+
+PoseStats read_pose(const Node& p, size_t index, const std::string& method) {
+  PoseStats ps;
+  ps.index = index;
+  ps.boom_cyl_mm = p.at("boom_cyl_mm").number();
+  ps.bucket_cyl_mm = p.at("bucket_cyl_mm").number();
+  ps.assembled_fraction = optional_number(p, "assembled_fraction");
+  if (auto status = p.find("nominal_status")) {
+    ps.nominal_status = status->text();
+    return ps;
+  }
+  const std::optional<Node> dlm = p.find("dlm");
+  const std::optional<Node> plot = p.find("plot_samples");
+  const Node joints = p.at("joints");
+  for (const std::string& name : joints.keys()) {
+    const Node j = joints.at(name);
+    JointStats js;
+    js.name = name;
+    js.nominal = j.at("nominal").vec2();
+    js.mean_offset = j.at("mean").vec2() - js.nominal;
+    js.cov = j.at("cov").mat2();
+    try {
+      // The engine's ellipses when it wrote them, otherwise the same definition here.
+      js.e95 = j.has("ellipse95") ? j.at("ellipse95").ellipse() : ellipse_from_covariance(js.cov, kP95);
+      js.e9973 = j.has("ellipse9973") ? j.at("ellipse9973").ellipse() : ellipse_from_covariance(js.cov, kP9973);
+    } catch (const std::invalid_argument& e) {
+      j.at("cov").fail(e.what());
+    }
+    if (auto m = j.find("max_dev")) js.max_dev = m->vec2();
+    if (dlm)
+      if (auto dj = dlm->find("joints"))
+        if (auto d = dj->find(name)) js.dlm_cov = d->at("cov").mat2();
+    if (plot)
+      if (auto pj = plot->find("joints"))
+        if (auto d = pj->find(name)) {
+          JointSamples s;
+          s.dx = d->at("dx").numbers();
+          s.dy = d->at("dy").numbers();
+          if (s.dx.size() != s.dy.size()) d->fail("dx and dy differ in length");
+          js.samples = std::move(s);
+        }
+    ps.joints.push_back(std::move(js));
+  }
+  if (auto lift = p.find("lift_capacity_kg"); lift && lift->raw().is_object()) ps.lift = lift;
+  if (dlm) {
+    if (auto l = dlm->find("lift_capacity_kg")) ps.lift_dlm_std = optional_number(*l, "std");
+  }
+  if (auto f = p.find("cylinder_force_N")) {
+    for (const std::string& name : f->keys()) {
+      ScalarStats s = scalar_stats(f->at(name), name);
+      if (dlm)
+        if (auto df = dlm->find("cylinder_force_N"))
+          if (auto d = df->find(name)) s.dlm_std = optional_number(*d, "std");
+      ps.forces.push_back(std::move(s));
+    }
+  }
+  if (auto l = p.find("link_lengths_mm")) {
+    for (const std::string& name : l->keys()) {
+      ScalarStats s = scalar_stats(l->at(name), name);
+      if (dlm)
+        if (auto dl = dlm->find("link_lengths_mm"))
+          if (auto d = dl->find(name)) s.dlm_std = optional_number(*d, "std");
+      ps.links.push_back(std::move(s));
+    }
+  }
+  if (plot) {
+    if (auto c = plot->find("count")) ps.sample_count = static_cast<size_t>(c->number());
+    if (auto l = plot->find("lift_capacity_kg")) ps.lift_samples = l->numbers();
+    if (auto f = plot->find("cylinder_force_N"))
+      for (ScalarStats& s : ps.forces)
+        if (auto v = f->find(s.name)) s.samples = v->numbers();
+    if (auto l = plot->find("link_lengths_mm"))
+      for (ScalarStats& s : ps.links)
+        if (auto v = l->find(s.name)) s.samples = v->numbers();
+  }
+  ps.rotations = p.find("rotations_deg");
+  if (dlm) ps.dlm_rotations = dlm->find("rotations_deg");
+  ps.contributions = p.find("contributions");
+  ps.contributions_regression = p.find("contributions_regression");
+  (void)method;
+  return ps;
+}
+
+std::string pose_heading(const PoseStats& p) {
+  return "Pose " + std::to_string(p.index + 1) + ": boom cylinder " + fixed(p.boom_cyl_mm, 1) + " mm, bucket cylinder " +
+         fixed(p.bucket_cyl_mm, 1) + " mm";
+}
+
+Agreement joint_agreement(const PoseStats& p) {
+  Agreement a;
+  for (const JointStats& j : p.joints) {
+    if (!j.dlm_cov) continue;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double d = sigma(*j.dlm_cov, axis);
+      if (!(d > 0.0)) continue;
+      const double dev = std::abs(sigma(j.cov, axis) / d - 1.0);
+      if (!a.any || dev > a.worst) {
+        a.worst = dev;
+        a.where = j.name + (axis == 0 ? " x" : " y");
+        a.any = true;
+      }
+    }
+  }
+  return a;
+}
+
+const JointStats* largest_ellipse_joint(const PoseStats& p) {
+  const JointStats* best = nullptr;
+  for (const JointStats& j : p.joints)
+    if (!best || j.e9973.a > best->e9973.a) best = &j;
+  return best;
+}
+}  // namespace zbar::reports::study
