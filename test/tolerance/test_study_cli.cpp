@@ -1,14 +1,8 @@
 // The study command's bad options: a clear message naming the option, and exit 2.
-#include <sys/wait.h>
-
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -16,37 +10,17 @@
 #include "zbar/reports/io.hpp"
 #include "zbar/tolerance/study.hpp"
 #include "zbar/tolerance/study_json.hpp"
+#include "support/run_command.hpp"
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string err;
-};
+using zbar::test::CommandResult;
 
-CliRun zbar(const std::string& args) {
-  const auto dir = std::filesystem::temp_directory_path();
-  const std::string err_path = (dir / ("zbar_study_cli_" + std::to_string(::getpid()) + ".err")).string();
-  const std::string cmd = std::string("'") + ZBAR_CLI + "' " + args + " > /dev/null 2> '" + err_path + "'";
-  const int status = std::system(cmd.c_str());
-  CliRun r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.err = ss.str();
-  std::filesystem::remove(err_path);
-  return r;
-}
+CommandResult zbar(const std::string& args) { return zbar::test::run_zbar(args); }
 
 std::string out_json() { return (std::filesystem::temp_directory_path() / "zbar_study_cli.json").string(); }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read_file(const std::string& path) { return zbar::test::read_text(path); }
 
 std::size_t count_of(const std::string& text, const std::string& what) {
   std::size_t n = 0;
@@ -60,7 +34,7 @@ TEST(StudyCli, PlotPosesFirstOrAll) {
   EXPECT_EQ(count_of(read_file(out_json()), "\"plot_samples\""), 1u);
   ASSERT_EQ(zbar("study --samples 64 --plot-samples 8 --grid 2x2 --plot-poses all --json " + out_json()).exit_code, 0);
   EXPECT_EQ(count_of(read_file(out_json()), "\"plot_samples\""), 4u);
-  const CliRun r = zbar("study --plot-poses some --json " + out_json());
+  const CommandResult r = zbar("study --plot-poses some --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--plot-poses"), std::string::npos) << r.err;
 }
@@ -82,20 +56,20 @@ TEST(StudyCli, StreamedStudyEqualsTheWholeDocument) {
 }
 
 TEST(StudyCli, ZeroSamplesIsABadOption) {
-  const CliRun r = zbar("study --samples 0 --json " + out_json());
+  const CommandResult r = zbar("study --samples 0 --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--samples"), std::string::npos) << r.err;
 }
 
 TEST(StudyCli, UnknownJointIsABadOption) {
-  const CliRun r = zbar("study --joint-radius Q=0.3 --json " + out_json());
+  const CommandResult r = zbar("study --joint-radius Q=0.3 --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--joint-radius"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("unknown joint 'Q'"), std::string::npos) << r.err;
 }
 
 TEST(StudyCli, PoseOutsideTheStrokeIsABadOption) {
-  const CliRun r = zbar("study --pose boom=5000,bucket=1500 --json " + out_json());
+  const CommandResult r = zbar("study --pose boom=5000,bucket=1500 --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--pose"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("stroke"), std::string::npos) << r.err;
@@ -111,7 +85,7 @@ TEST(StudyCli, MalformedPoseGridAndMethodAreBadOptions) {
 
 TEST(StudyCli, SmallStudyWritesJsonAndCsv) {
   const std::string csv = (std::filesystem::temp_directory_path() / "zbar_study_cli.csv").string();
-  const CliRun r = zbar("study --samples 200 --grid 2x2 --model joint --json " + out_json() + " --csv " + csv);
+  const CommandResult r = zbar("study --samples 200 --grid 2x2 --model joint --json " + out_json() + " --csv " + csv);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(out_json()));
   std::ifstream in(csv);
