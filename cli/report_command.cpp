@@ -3,11 +3,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "option_binding.hpp"
 #include "zbar/calibration/calibration_json.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/calibration_report.hpp"
@@ -19,12 +21,12 @@ namespace zbar::cli {
 namespace {
 
 struct ReportArgs {
+  reports::StudyReportOptions options;  // --magnification and --pdf bound into it
+  std::optional<OptionBinding> binding;
   std::string study;
   std::string out;
   std::string machine;
   bool all_poses = false;
-  bool pdf = true;
-  double magnification = 0.0;
 };
 
 nlohmann::ordered_json read_study(const std::string& path) {
@@ -57,7 +59,7 @@ int run_report(const ReportArgs& a) {
   if (format == calibration::kCalibrationFormat) {
     reports::CalibrationReportOptions options;
     options.source_name = a.study;
-    options.figures.pdf = a.pdf;
+    options.figures.pdf = a.options.figures.pdf;
     try {
       reports::write_calibration_report(study, a.out, options);
     } catch (const reports::CalibrationFormatError& e) {
@@ -76,16 +78,10 @@ int run_report(const ReportArgs& a) {
   if (a.machine.empty() && study_machine != model.machine().name)
     throw UsageError(a.study + ": the study was run on machine '" + study_machine + "'; pass its machine file (zbar report " +
                      a.study + " --out " + a.out + " MACHINE.toml)");
-  reports::StudyReportOptions options;
+  reports::StudyReportOptions options = a.options;
   options.source_name = a.study;
   options.detailed_poses = a.all_poses ? reports::DetailedPoses::All : reports::DetailedPoses::First;
-  options.figures.pdf = a.pdf;
-  options.linkage_magnification = a.magnification;
-  try {
-    options.validate();
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("option --magnification: ") + e.what());
-  }
+  a.binding->check(options);
   try {
     reports::write_study_report(study, model, a.out, options);
   } catch (const reports::StudyFormatError& e) {
@@ -106,9 +102,10 @@ void add_report_command(CLI::App& app, Runner& run) {
   sub->add_option("machine", args->machine, "Machine file the study was run on; the embedded zbar-15t when omitted");
   sub->add_option("--out", args->out, "Directory for index.html and figures/ (created when absent)")->required();
   sub->add_flag("--all-poses", args->all_poses, "Per-pose figures for every pose, not only the first");
-  sub->add_flag("--pdf,!--no-pdf", args->pdf, "Write (default) or skip the PDF copy of each figure");
-  sub->add_option("--magnification", args->magnification,
-                  "Ellipse magnification in the linkage drawing (default: automatic)");
+  sub->add_flag("--pdf,!--no-pdf", args->options.figures.pdf, "Write (default) or skip the PDF copy of each figure");
+  args->binding.emplace(sub);
+  args->binding->bind("--magnification", "study report options: linkage_magnification",
+                      args->options.linkage_magnification, "Ellipse magnification in the linkage drawing (0: automatic)");
   sub->callback([&run, args] { run = [args] { return run_report(*args); }; });
 }
 

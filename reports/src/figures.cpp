@@ -15,12 +15,21 @@
 
 namespace zbar::reports {
 
-void FigureOptions::validate() const {
-  if (!png && !svg && !pdf) throw std::invalid_argument("figure options: png, svg and pdf are all off; enable at least one");
+bool FigureOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  if (!png && !svg && !pdf) return fail("figure options: png, svg and pdf are all off; enable at least one");
   if (width_px < 200 || width_px > 6000)
-    throw std::invalid_argument("figure options: width_px " + std::to_string(width_px) + " is outside 200..6000");
+    return fail("figure options: width_px " + std::to_string(width_px) + " is outside 200..6000");
   if (height_px < 200 || height_px > 6000)
-    throw std::invalid_argument("figure options: height_px " + std::to_string(height_px) + " is outside 200..6000");
+    return fail("figure options: height_px " + std::to_string(height_px) + " is outside 200..6000");
+  return true;
+}
+
+void FigureOptions::validate() const {
+  if (std::string why; !IsValid(&why)) throw std::invalid_argument(why);
 }
 
 int Plot::width_px(const FigureOptions& o) const { return static_cast<int>(std::lround(o.width_px * relative_width)); }

@@ -22,17 +22,26 @@ namespace zbar::reports {
 
 using json = nlohmann::ordered_json;
 
-void StudyReportOptions::validate() const {
-  figures.validate();
+bool StudyReportOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  if (!figures.IsValid(error)) return false;
   if (max_scatter_points < 10 || max_scatter_points > 1000000)
-    throw std::invalid_argument("study report options: max_scatter_points " + std::to_string(max_scatter_points) +
-                                " is outside 10..1000000");
+    return fail("study report options: max_scatter_points " + std::to_string(max_scatter_points) +
+                " is outside 10..1000000");
   if (!(linkage_magnification >= 0.0) || !std::isfinite(linkage_magnification))
-    throw std::invalid_argument("study report options: linkage_magnification " + std::to_string(linkage_magnification) +
-                                " must be zero (automatic) or positive");
+    return fail("study report options: linkage_magnification " + std::to_string(linkage_magnification) +
+                " must be zero (automatic) or positive");
   if (!(machine_match_tolerance_mm > 0.0) || !std::isfinite(machine_match_tolerance_mm))
-    throw std::invalid_argument("study report options: machine_match_tolerance_mm " +
-                                std::to_string(machine_match_tolerance_mm) + " must be positive");
+    return fail("study report options: machine_match_tolerance_mm " + std::to_string(machine_match_tolerance_mm) +
+                " must be positive");
+  return true;
+}
+
+void StudyReportOptions::validate() const {
+  if (std::string why; !IsValid(&why)) throw std::invalid_argument(why);
 }
 
 namespace {

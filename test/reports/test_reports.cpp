@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
@@ -433,12 +434,19 @@ TEST(ReferenceStudy, TheEnginesStudyReportsAndAgreesWithTheReportsEllipses) {
   }
   EXPECT_EQ(joint_panels, 9);
   EXPECT_EQ(probability_plots, 9);
-  // The engine's ellipses and the report's (used for the DLM overlay) are one definition.
+  // The engine's ellipses (the one definition, zbar::error_ellipse, which the report also uses
+  // for the DLM overlay) agree with an independent eigen-decomposition of the saved covariance.
   for (const auto& [name, j] : s["poses"][0]["joints"].items()) {
     Eigen::Matrix2d cov;
     cov << j["cov"][0][0].get<double>(), j["cov"][0][1].get<double>(), j["cov"][1][0].get<double>(), j["cov"][1][1].get<double>();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
     for (const auto& [key, p] : {std::pair{"ellipse95", 0.95}, std::pair{"ellipse9973", 0.9973}}) {
-      const Ellipse e = ellipse_from_covariance(cov, p);
+      const double k2 = -2.0 * std::log(1.0 - p);
+      const Eigen::Vector2d major = eig.eigenvectors().col(1);
+      Ellipse e;
+      e.a = std::sqrt(k2 * eig.eigenvalues()(1));
+      e.b = std::sqrt(k2 * std::max(eig.eigenvalues()(0), 0.0));
+      e.angle_deg = std::atan2(major.y(), major.x()) * 180.0 / std::numbers::pi;
       EXPECT_NEAR(e.a, j[key]["a"].get<double>(), 1e-9 * e.a) << name << " " << key;
       EXPECT_NEAR(e.b, j[key]["b"].get<double>(), 1e-9 * e.a) << name << " " << key;
       if (e.a > 1.01 * e.b) {  // the orientation is defined only for a non-circular ellipse

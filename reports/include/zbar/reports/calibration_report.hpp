@@ -31,6 +31,7 @@ struct CalibrationReportOptions {
   FigureOptions figures;
 
   // Throws std::invalid_argument naming the field and its value.
+  bool IsValid(std::string* error) const { return figures.IsValid(error); }
   void validate() const { figures.validate(); }
 };
 

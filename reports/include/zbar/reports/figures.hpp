@@ -26,6 +26,9 @@ struct FigureOptions {
   int height_px = 720;
 
   // Throws std::invalid_argument naming the field and its value (no format, size out of 200..6000).
+  // Ceres-style: true, or false with the reason (naming the field and its value) in *error.
+  bool IsValid(std::string* error) const;
+  // Throws std::invalid_argument with IsValid's reason.
   void validate() const;
   // ".png", ".svg", ".pdf" in that order, those enabled.
   std::vector<std::string> extensions() const;

@@ -53,6 +53,9 @@ struct StudyReportOptions {
   double machine_match_tolerance_mm = 1e-3;
 
   // Throws std::invalid_argument naming the field and its value.
+  // Ceres-style: true, or false with the reason (naming the field and its value) in *error.
+  bool IsValid(std::string* error) const;
+  // Throws std::invalid_argument with IsValid's reason.
   void validate() const;
 };
 
