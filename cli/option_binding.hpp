@@ -6,7 +6,6 @@
 
 #include <array>
 #include <cstddef>
-#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -27,15 +26,14 @@ class OptionBinding {
     return app_->add_option(flag, target, help)->capture_default_str();
   }
 
-  // An enum field, given by the names of its ToString/FromString pair.
+  // An enum field, given by the names of its ToString/FromString pair (and only by them).
   template <class E, std::size_t N>
   CLI::Option* bind_enum(const std::string& flag, const std::string& field, E& target, const std::array<E, N>& values,
                          const std::string& help) {
     fields_.emplace_back(field, flag);
-    std::map<std::string, E> by_name;
-    for (E v : values) by_name.emplace(ToString(v), v);
-    return app_->add_option(flag, target, help + " (" + name_list(values) + ")")
-        ->transform(CLI::CheckedTransformer(by_name))
+    return app_->add_option_function<std::string>(flag, [&target](const std::string& name) { FromString(name, &target); },
+                                                  help)
+        ->check(CLI::IsMember(names_of(values)))
         ->default_str(ToString(target));
   }
 
