@@ -95,6 +95,7 @@ struct SimulateArgs {
 };
 
 int run_simulate(const SimulateArgs& a) {
+  reports::check_outputs({{"--out", a.out}, {"--truth", a.truth}}, {a.machine, a.as_built});
   const Model prior = load_model_or_default(a.machine);
   if (a.as_built.empty() && !a.perturb_seed)
     throw UsageError("give the true machine: --as-built FILE, or --perturb-seed S (with --perturb-scale K)");
@@ -283,6 +284,7 @@ Json calibration_json(const CalibrationSummary& s, const MeasurementSet& m, cons
 int run_plan(const CalibrateArgs& a) {
   if (a.files.size() > 1)
     throw UsageError("--plan takes at most one file (the machine); measurements are what the plan is for");
+  reports::check_outputs({{"--out", a.out}, {"--json", a.json}}, {a.files.begin(), a.files.end()});
   const Model prior = load_model_or_default(a.files.empty() ? std::string() : a.files[0]);
   PlanOptions o;
   o.poses = a.poses;
@@ -332,9 +334,9 @@ int run_calibrate(const CalibrateArgs& a) {
   if (a.files.size() > 2) throw UsageError("too many files: zbar calibrate [MACHINE] MEASUREMENTS.csv --out FILE");
   if (a.out.empty()) throw UsageError("option --out: the as-built machine file to write is required");
   // Refused before the fit, not after it.
-  if (std::error_code ec; !a.report_dir.empty() && std::filesystem::exists(a.report_dir, ec) &&
-                          !std::filesystem::is_directory(a.report_dir, ec))
-    throw UsageError("option --report: " + a.report_dir + " exists and is not a directory");
+  reports::check_outputs(
+      {{"--out", a.out}, {"--json", a.json}, {"--report", a.report_dir, reports::OutputPath::Kind::Directory}},
+      {a.files.begin(), a.files.end()});
   const Model prior = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
   const MeasurementSet m = with_option_names([&] { return read_measurements(a.files.back()); });
   CalibrationOptions o;

@@ -4,6 +4,7 @@
 #include "command.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/kinematics/validation.hpp"
+#include "zbar/reports/io.hpp"
 
 int main(int argc, char** argv) {
   using namespace zbar::cli;
@@ -34,6 +35,9 @@ int main(int argc, char** argv) {
     std::cerr << "zbar: error: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const zbar::MachineInvalid& e) {
+    std::cerr << "zbar: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const zbar::reports::OutputPathError& e) {
     std::cerr << "zbar: error: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const UsageError& e) {

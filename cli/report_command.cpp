@@ -10,6 +10,7 @@
 #include "command.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/calibration_report.hpp"
+#include "zbar/reports/io.hpp"
 #include "zbar/reports/study_report.hpp"
 
 namespace zbar::cli {
@@ -42,9 +43,7 @@ nlohmann::ordered_json read_study(const std::string& path) {
 }
 
 int run_report(const ReportArgs& a) {
-  std::error_code ec;
-  if (std::filesystem::exists(a.out, ec) && !std::filesystem::is_directory(a.out, ec))
-    throw UsageError("option --out: " + a.out + " exists and is not a directory");
+  reports::check_outputs({{"--out", a.out, reports::OutputPath::Kind::Directory}});
   const nlohmann::ordered_json study = read_study(a.study);
   // A saved calibration (zbar calibrate --json) re-plots as a calibration report.
   if (study.is_object() && study.contains("sensor_offsets_mm") && study.contains("link_lengths_mm")) {

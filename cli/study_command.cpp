@@ -155,8 +155,17 @@ tolerance::Method method_from(const std::string& m) {
 }
 
 int run_study(const StudyArgs& a) {
+  using Out = reports::OutputPath;
+  reports::check_outputs({{"--json", a.json_path},
+                          {"--csv", a.csv_path},
+                          {"--dump-samples", a.dump_path},
+                          {"--report", a.report_dir, Out::Kind::Directory}},
+                         {a.machine});
   if (a.samples < 1) throw UsageError("option --samples: " + std::to_string(a.samples) + " must be at least 1");
   if (a.threads < 0) throw UsageError("option --threads: " + std::to_string(a.threads) + " must be 0 (all cores) or more");
+  if (a.threads > tolerance::kMaxThreads)
+    throw UsageError("option --threads: " + std::to_string(a.threads) + " must be at most " +
+                     std::to_string(tolerance::kMaxThreads));
   if (a.plot_samples < 0)
     throw UsageError("option --plot-samples: " + std::to_string(a.plot_samples) + " must be 0 or more");
   const tolerance::Method method = method_from(a.method);
@@ -170,9 +179,6 @@ int run_study(const StudyArgs& a) {
     throw UsageError("option --samples: " + std::to_string(a.samples) +
                      " is more than --method lhs holds in memory (1000000); use mc or qmc");
   const Model model = load_model_or_default(a.machine);
-  if (std::error_code ec; !a.report_dir.empty() && std::filesystem::exists(a.report_dir, ec) &&
-                          !std::filesystem::is_directory(a.report_dir, ec))
-    throw UsageError("option --report: " + a.report_dir + " exists and is not a directory");
   const ToleranceSpec tol = tolerance_from(model, a);
 
   std::vector<tolerance::StudyPose> poses;

@@ -1,4 +1,5 @@
 #include "zbar/reports/figures.hpp"
+#include "zbar/reports/io.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -674,11 +675,7 @@ std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::file
     for (const auto& [e, d] : devices)
       if (ext == e) device = d;
     const fs::path target = fs::path(stem.string() + ext);
-    std::string tmp_name(".");
-    tmp_name += target.filename().string();
-    tmp_name += ".tmp.";
-    tmp_name += std::to_string(::getpid());
-    const fs::path tmp = dir / tmp_name;
+    const fs::path tmp = temporary_path_for(target);
     // PLplot exits the process when it cannot open its file, so make sure it can.
     {
       std::ofstream probe(tmp, std::ios::binary | std::ios::trunc);

@@ -53,6 +53,7 @@ void StudyOptions::validate() const {
   if (samples < 0) bad("samples", samples, "must not be negative");
   if (samples > 1'000'000'000'000LL) bad("samples", samples, "must be at most 10^12");
   if (threads < 0) bad("threads", threads, "must be 0 (all cores) or positive");
+  if (threads > kMaxThreads) bad("threads", threads, "must be at most " + std::to_string(kMaxThreads));
   if (method == Method::Qmc || method == Method::LatinHypercube) {
     if (replicates < 2) bad("replicates", replicates, "QMC and LHS need at least 2 replicates for standard errors");
     if (samples < replicates) bad("samples", samples, "QMC and LHS need at least one sample per replicate");

@@ -28,12 +28,16 @@ enum class Method { MonteCarlo, Qmc, LatinHypercube, Dlm };
 const char* name(Method m);  // "mc", "qmc", "lhs", "dlm"
 // Latin hypercube designs are held in memory (4 bytes per coordinate per sample).
 inline constexpr std::int64_t kMaxLatinHypercubeSamples = 1'000'000;
+// Results do not depend on the thread count, so more threads than cores are allowed, up to
+// this many: each is a real thread with its own stack, and 100000 of them exhaust the
+// process's address-space mappings (TBB then crashes instead of failing).
+inline constexpr int kMaxThreads = 1024;
 
 struct StudyOptions {
   Method method = Method::MonteCarlo;
   std::int64_t samples = 10000;  // all replicates together for qmc and lhs
   std::uint64_t seed = 1;
-  int threads = 0;               // 0: all cores
+  int threads = 0;               // 0: all cores; at most kMaxThreads
   int replicates = 16;           // qmc and lhs: independent designs, for standard errors
   bool truncated = false;        // normal only: condition the normal on its zone
   int plot_samples = 2000;       // per pose: the first K samples' outputs kept for plots
