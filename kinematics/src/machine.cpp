@@ -47,16 +47,29 @@ std::optional<MachineProblem> find_problem(const Machine& m) {
     return MachineProblem{std::move(field), os.str()};
   };
   auto finite2 = [](const Vec2& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); };
+  // A coordinate's first component outside the machine-sized box, if any.
+  auto outside = [](const Vec2& v) -> std::optional<double> {
+    for (int i = 0; i < 2; ++i)
+      if (!(std::abs(v[i]) <= kMaxMachineLengthMm)) return v[i];
+    return std::nullopt;
+  };
+  const std::string box = "every coordinate must lie within +/-" + std::to_string(int(kMaxMachineLengthMm)) +
+                          " mm (100 m) of the origin";
   if (m.name.empty()) return MachineProblem{"machine.name", "must not be empty"};
   if (!(m.full_scale_payload_kg > 0.0) || !std::isfinite(m.full_scale_payload_kg))
     return problem("machine.full_scale_payload_kg", m.full_scale_payload_kg, "must be a positive mass");
-  for (int j = 0; j < kJointCount; ++j)
+  if (!(m.full_scale_payload_kg <= kMaxMachineMassKg))
+    return problem("machine.full_scale_payload_kg", m.full_scale_payload_kg, "must be at most 1e6 kg");
+  for (int j = 0; j < kJointCount; ++j) {
     if (!finite2(m.joints[j])) return MachineProblem{"joints." + std::string(kJointNames[j]), "must be finite"};
-  for (int b = 0; b < kBoreCount; ++b)
-    if (!finite2(m.bores[b]))
-      return MachineProblem{"bores." + std::string(name(kBoreInfo[b].body)) + "." +
-                                std::string(name(kBoreInfo[b].joint)),
-                            "must be finite"};
+    if (auto v = outside(m.joints[j])) return problem("joints." + std::string(kJointNames[j]), *v, box);
+  }
+  for (int b = 0; b < kBoreCount; ++b) {
+    const std::string field =
+        "bores." + std::string(name(kBoreInfo[b].body)) + "." + std::string(name(kBoreInfo[b].joint));
+    if (!finite2(m.bores[b])) return MachineProblem{field, "must be finite"};
+    if (auto v = outside(m.bores[b])) return problem(field, *v, box);
+  }
   // Coincident bores on one body leave its orientation undefined.
   for (const BorePair& p : bore_pairs()) {
     const double dist = (m.bores[index(p.first)] - m.bores[index(p.second)]).norm();
@@ -69,30 +82,44 @@ std::optional<MachineProblem> find_problem(const Machine& m) {
   const ToleranceSpec& t = m.tolerance;
   if (!(t.radius_mm > 0.0) || !std::isfinite(t.radius_mm))
     return problem("tolerance.radius_mm", t.radius_mm, "must be positive");
+  if (!(t.radius_mm <= kMaxToleranceRadiusMm))
+    return problem("tolerance.radius_mm", t.radius_mm, "a positional tolerance must be at most 100 mm");
   if (!(t.containment > 0.0 && t.containment < 1.0))
     return problem("tolerance.containment", t.containment, "must lie strictly between 0 and 1");
   for (int j = 0; j < kJointCount; ++j)
     if (t.joint_radius_mm[j] && !(*t.joint_radius_mm[j] > 0.0 && std::isfinite(*t.joint_radius_mm[j])))
       return problem("tolerance.overrides." + std::string(kJointNames[j]), *t.joint_radius_mm[j], "must be positive");
+    else if (t.joint_radius_mm[j] && !(*t.joint_radius_mm[j] <= kMaxToleranceRadiusMm))
+      return problem("tolerance.overrides." + std::string(kJointNames[j]), *t.joint_radius_mm[j],
+                     "a positional tolerance must be at most 100 mm");
   for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket}) {
     const MassProperties& mp = m.bodies[index(b)];
     const std::string base = "bodies." + std::string(name(b));
     if (!(mp.mass_kg >= 0.0) || !std::isfinite(mp.mass_kg))
       return problem(base + ".mass_kg", mp.mass_kg, "a mass must be zero or positive");
+    if (!(mp.mass_kg <= kMaxMachineMassKg)) return problem(base + ".mass_kg", mp.mass_kg, "must be at most 1e6 kg");
     if (!finite2(mp.cg)) return MachineProblem{base + ".cg", "must be finite"};
+    if (auto v = outside(mp.cg)) return problem(base + ".cg", *v, box);
     if (mp.inertia_kgm2 && !(*mp.inertia_kgm2 > 0.0 && std::isfinite(*mp.inertia_kgm2)))
       return problem(base + ".inertia_kgm2", *mp.inertia_kgm2, "a rotational inertia must be positive");
+    if (mp.inertia_kgm2 && !(*mp.inertia_kgm2 <= kMaxInertiaKgm2))
+      return problem(base + ".inertia_kgm2", *mp.inertia_kgm2, "must be at most 1e9 kg m^2");
   }
   if (!finite2(m.payload_cg)) return MachineProblem{"payload.cg", "must be finite"};
+  if (auto v = outside(m.payload_cg)) return problem("payload.cg", *v, box);
   for (auto [cyl, key] : {std::pair{&m.boom_cylinder, "cylinders.boom"}, std::pair{&m.bucket_cylinder, "cylinders.bucket"}}) {
     const std::string base = key;
     if (cyl->count < 1) return problem(base + ".count", cyl->count, "must be at least 1");
-    if (!(cyl->bore_mm > 0.0)) return problem(base + ".bore_mm", cyl->bore_mm, "must be positive");
+    const std::string size = "must be positive and at most 1e5 mm";
+    if (!(cyl->bore_mm > 0.0 && cyl->bore_mm <= kMaxMachineLengthMm)) return problem(base + ".bore_mm", cyl->bore_mm, size);
     if (!(cyl->rod_mm > 0.0 && cyl->rod_mm < cyl->bore_mm))
       return problem(base + ".rod_mm", cyl->rod_mm, "must be positive and smaller than bore_mm");
-    if (!(cyl->retracted_mm > 0.0)) return problem(base + ".retracted_mm", cyl->retracted_mm, "must be positive");
-    if (!(cyl->stroke_mm > 0.0)) return problem(base + ".stroke_mm", cyl->stroke_mm, "must be positive");
-    if (!(cyl->relief_MPa > 0.0)) return problem(base + ".relief_MPa", cyl->relief_MPa, "must be positive");
+    if (!(cyl->retracted_mm > 0.0 && cyl->retracted_mm <= kMaxMachineLengthMm))
+      return problem(base + ".retracted_mm", cyl->retracted_mm, size);
+    if (!(cyl->stroke_mm > 0.0 && cyl->stroke_mm <= kMaxMachineLengthMm))
+      return problem(base + ".stroke_mm", cyl->stroke_mm, size);
+    if (!(cyl->relief_MPa > 0.0 && cyl->relief_MPa <= kMaxReliefMPa))
+      return problem(base + ".relief_MPa", cyl->relief_MPa, "must be positive and at most 1000 MPa");
   }
   for (auto [offset, cyl, key] : {std::tuple{m.sensors.boom_stroke_offset_mm, &m.boom_cylinder, "sensors.boom_stroke_offset_mm"},
                                   std::tuple{m.sensors.bucket_stroke_offset_mm, &m.bucket_cylinder, "sensors.bucket_stroke_offset_mm"}})

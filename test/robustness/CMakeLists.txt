@@ -3,6 +3,7 @@
 add_executable(test_robustness
   test_output_paths.cpp
   test_atomic_write.cpp
+  test_machine_bounds.cpp
   test_sigkill.cpp)
 target_link_libraries(test_robustness PRIVATE zbar::reports zbar::kinematics zbar::tolerance GTest::gtest_main)
 target_include_directories(test_robustness PRIVATE ${PROJECT_SOURCE_DIR}/test)

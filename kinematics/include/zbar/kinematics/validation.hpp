@@ -10,6 +10,15 @@
 
 namespace zbar {
 
+// Bounds far outside any wheel loader (the largest reach about 10 m and weigh 260 t), so
+// that a finite but absurd value (a coordinate of 1e300) is refused when the machine is read
+// instead of overflowing to inf in a cylinder length or a force.
+inline constexpr double kMaxMachineLengthMm = 1e5;  // every coordinate and size: 100 m
+inline constexpr double kMaxMachineMassKg = 1e6;    // every body and the full-scale payload
+inline constexpr double kMaxInertiaKgm2 = 1e9;
+inline constexpr double kMaxReliefMPa = 1000.0;
+inline constexpr double kMaxToleranceRadiusMm = 100.0;
+
 struct MachineProblem {
   std::string field;    // dotted machine-file key, e.g. "bodies.boom.mass_kg"
   std::string message;  // includes the offending value
