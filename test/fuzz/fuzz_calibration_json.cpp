@@ -1,0 +1,27 @@
+// Calibration JSON (zbar report's input, from zbar calibrate --json). Any JSON document is
+// refused with CalibrationFormatError, or becomes a page that renders to HTML. The figures
+// are not drawn here (PLplot's files are slow to fuzz); their data are built.
+#include <cstdint>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "zbar/reports/calibration_report.hpp"
+#include "zbar/reports/page.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  nlohmann::ordered_json calibration;
+  try {
+    calibration = nlohmann::ordered_json::parse(data, data + size);
+  } catch (const nlohmann::json::parse_error&) {
+    return 0;
+  }
+  zbar::reports::CalibrationReportOptions options;
+  options.source_name = "fuzz.json";
+  try {
+    const zbar::reports::Page page = zbar::reports::build_calibration_page(calibration, options);
+    (void)zbar::reports::render_html(page, options.figures);
+  } catch (const zbar::reports::CalibrationFormatError&) {
+  }
+  return 0;
+}
