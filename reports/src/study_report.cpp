@@ -576,7 +576,9 @@ Histogram scalar_histogram(const std::string& title, const std::string& x_label,
   h.y_label = "density (1/" + unit + ")";
   h.values = samples;
   const auto [lo, hi] = std::minmax_element(samples.begin(), samples.end());
-  if (mean && std && *std > 0.0)
+  // A spread below the mean's resolution (std 1e-12 of a mean of 1e6) leaves no range to draw over.
+  if (mean && std && *std > 0.0 && std::isfinite(*mean - 4 * *std) && std::isfinite(*mean + 4 * *std) &&
+      std::max(*hi, *mean + 4 * *std) > std::min(*lo, *mean - 4 * *std))
     h.overlays.push_back(normal_density_curve(*mean, *std, std::min(*lo, *mean - 4 * *std), std::max(*hi, *mean + 4 * *std), "fitted normal"));
   if (nominal) {
     h.marker = nominal;

@@ -15,6 +15,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     calibration = nlohmann::ordered_json::parse(data, data + size);
   } catch (const nlohmann::json::parse_error&) {
     return 0;
+  } catch (const nlohmann::json::out_of_range&) {  // a number beyond double; zbar report refuses it too
+    return 0;
   }
   zbar::reports::CalibrationReportOptions options;
   options.source_name = "fuzz.json";
