@@ -140,7 +140,18 @@ PoseStats read_pose(const Node& p, size_t index, const std::string& method) {
     js.name = name;
     js.nominal = j.at("nominal").vec2();
     js.mean_offset = j.at("mean").vec2() - js.nominal;
-    js.cov = j.at("cov").mat2();
+    // Every covariance is drawn as an ellipse somewhere, so each must be one (symmetric,
+    // positive semi-definite) when read, not when a figure needs it.
+    auto covariance = [](const Node& n) {
+      const Eigen::Matrix2d c = n.mat2();
+      try {
+        (void)ellipse_from_covariance(c, kP95);
+      } catch (const std::invalid_argument& e) {
+        n.fail(e.what());
+      }
+      return c;
+    };
+    js.cov = covariance(j.at("cov"));
     try {
       // The engine's ellipses when it wrote them, otherwise the same definition here.
       js.e95 = j.has("ellipse95") ? j.at("ellipse95").ellipse() : ellipse_from_covariance(js.cov, kP95);
@@ -151,7 +162,7 @@ PoseStats read_pose(const Node& p, size_t index, const std::string& method) {
     if (auto m = j.find("max_dev")) js.max_dev = m->vec2();
     if (dlm)
       if (auto dj = dlm->find("joints"))
-        if (auto d = dj->find(name)) js.dlm_cov = d->at("cov").mat2();
+        if (auto d = dj->find(name)) js.dlm_cov = covariance(d->at("cov"));
     if (plot)
       if (auto pj = plot->find("joints"))
         if (auto d = pj->find(name)) {
