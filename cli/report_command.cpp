@@ -13,6 +13,7 @@
 #include "zbar/calibration/calibration_json.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/calibration_report.hpp"
+#include "zbar/reports/io.hpp"
 #include "zbar/reports/study_report.hpp"
 #include "zbar/tolerance/study_json.hpp"
 
@@ -42,13 +43,14 @@ nlohmann::ordered_json read_study(const std::string& path) {
     const size_t upto = std::min<size_t>(e.byte, s.size());
     const auto line = 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
     throw UsageError(path + ":" + std::to_string(line) + ": not valid JSON: " + e.what());
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond double (1e999) is refused by the parser this way, without a position.
+    throw UsageError(path + ": not valid JSON: " + e.what());
   }
 }
 
 int run_report(const ReportArgs& a) {
-  std::error_code ec;
-  if (std::filesystem::exists(a.out, ec) && !std::filesystem::is_directory(a.out, ec))
-    throw UsageError("option --out: " + a.out + " exists and is not a directory");
+  reports::check_outputs({{"--out", a.out, reports::OutputPath::Kind::Directory}});
   const nlohmann::ordered_json study = read_study(a.study);
   // Every document says what it is; its schema lives in the library that writes it.
   if (!study.is_object() || !study.contains("format") || !study["format"].is_string())

@@ -158,12 +158,8 @@ void write_study_json_streamed(const std::string& path, tolerance::StudyResult& 
     return;
   }
   head.resize(head.size() - empty_tail.size());
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw std::runtime_error(path + ": directory " + dir.string() + " does not exist");
-  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()));
-  {
+  // The shared atomic writer: a killed run leaves at most a temporary that the next write removes.
+  reports::write_file_atomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path + ": cannot create " + tmp.string());
     out << head << '[';
@@ -195,28 +191,23 @@ void write_study_json_streamed(const std::string& path, tolerance::StudyResult& 
     if (!poses.empty() && indent >= 0) out << "\n" << std::string(static_cast<std::size_t>(indent), ' ');
     out << (indent < 0 ? "]}\n" : "]\n}\n");
     out.flush();
-    if (!out) {
-      fs::remove(tmp, ec);
-      throw std::runtime_error(path + ": write failed");
-    }
-  }
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error(path + ": cannot rename the temporary file into place: " + ec.message());
-  }
+    if (!out) throw std::runtime_error(path + ": write failed");
+  });
   res.poses = std::move(poses);
 }
 
 int run_study(const StudyArgs& a) {
+  using Out = reports::OutputPath;
+  reports::check_outputs({{"--json", a.json_path},
+                          {"--csv", a.csv_path},
+                          {"--dump-samples", a.dump_path},
+                          {"--report", a.report_dir, Out::Kind::Directory}},
+                         {a.machine});
   tolerance::StudyOptions opt = a.options;
   opt.keep_samples = !a.dump_path.empty();
   a.binding->check(opt);
   const tolerance::Method method = opt.method;
   const Model model = load_model_or_default(a.machine);
-  if (std::error_code ec; !a.report_dir.empty() && std::filesystem::exists(a.report_dir, ec) &&
-                          !std::filesystem::is_directory(a.report_dir, ec))
-    throw UsageError("option --report: " + a.report_dir + " exists and is not a directory");
   const ToleranceSpec tol = tolerance_from(model, a);
 
   std::vector<tolerance::StudyPose> poses;
