@@ -1,0 +1,177 @@
+#pragma once
+// Every physical parameter of the virtual loader, with its default and the reasoning or
+// source behind it. Nothing here is tuned to make a result come out: each default is a
+// value an engineer would pick for a 15-25 t wheel loader before seeing any log, and each
+// can be overridden in a scenario file (table and key named beside each field).
+//
+// Units: SI inside (m, kg, s, Pa, N); the scenario file uses the unit its key names
+// (_mm, _MPa, _L, _kgm2, ...). Frame: the machine file's front-frame axes, x forward, y up.
+
+#include <array>
+#include <optional>
+
+#include "zbar/kinematics/topology.hpp"
+
+namespace zbar::simulation {
+
+// [vehicle]: the half-car the linkage rides on. Lengths that depend on the machine's size
+// default to multiples of the boom's pivot-to-hinge length |A-F| (the one size every
+// machine file has), with the ratios of a John Deere 644J-class loader (the reference
+// study's machine: |A-F| about 2.9 m, wheelbase 3.35 m, 23.5R25 tyres of 0.8 m radius).
+struct VehicleParameters {
+  // Operating weight / rated payload is about 2.6 for wheel loaders (644J: 17.9 t for
+  // 6.75 t); the chassis is what remains after the linkage. vehicle.chassis_mass_kg
+  std::optional<double> chassis_mass_kg;
+  double operating_weight_per_payload = 2.6;  // vehicle.operating_weight_per_payload
+  // Chassis CG and axles in machine axes (m). Defaults: front axle 0.10 |AF| behind and
+  // 0.55 |AF| below A; wheelbase 1.15 |AF|; chassis CG 0.80 of the wheelbase behind the
+  // front axle, 0.15 |AF| above it (engine and counterweight at the rear: an empty loader
+  // carries a little over half its weight on the front axle with the boom down).
+  std::optional<double> front_axle_x_m, front_axle_y_m, wheelbase_m, chassis_cg_x_m, chassis_cg_y_m;
+  // Chassis pitch inertia about its CG: a uniform box of wheelbase x 0.75 wheelbase.
+  std::optional<double> chassis_pitch_inertia_kgm2;  // vehicle.chassis_pitch_inertia_kgm2
+  // 23.5R25 L3 tyres: radial stiffness about 1.2 MN/m each (earthmover tyre data sheets
+  // quote 1.0-1.5 MN/m at rated inflation), two per axle.
+  double tyre_vertical_stiffness_N_per_m = 2.4e6;  // per axle; vehicle.tyre_stiffness_N_per_m
+  // Tyre damping: about 5 % of critical for the bounce mode (rubber hysteresis; loaders
+  // have no other suspension). Per axle.
+  double tyre_vertical_damping_Ns_per_m = 2.0e4;  // vehicle.tyre_damping_Ns_per_m
+  std::optional<double> tyre_radius_m;  // 0.28 |AF|; vehicle.tyre_radius_m
+  // Tread and carcass longitudinal compliance between the wheels (driven at the commanded
+  // speed by the drivetrain) and the ground, all four tyres: about 0.5 MN/m per tyre.
+  double tyre_longitudinal_stiffness_N_per_m = 2.0e6;  // vehicle.longitudinal_stiffness_N_per_m
+  double tyre_longitudinal_damping_Ns_per_m = 4.0e4;  // about 10 % of critical; vehicle.longitudinal_damping_Ns_per_m
+  double traction_coefficient = 0.6;  // gravel/earth; vehicle.traction_coefficient
+  // The contact patch averages the road over its length (moving average = sinc filter).
+  double contact_length_m = 0.35;  // vehicle.contact_length_m
+  // Speed-profile limits of the operator/drivetrain.
+  double acceleration_mps2 = 1.0;  // vehicle.acceleration_mps2
+  double braking_mps2 = 2.0;       // vehicle.braking_mps2
+  // Accelerometer on the front frame, machine axes (m); default midway between A and B.
+  std::optional<double> accelerometer_x_m, accelerometer_y_m;
+};
+
+// [hydraulics]
+struct HydraulicParameters {
+  // ISO VG 46 mineral oil: density at 15 C, tangent bulk modulus of air-free oil about
+  // 1.4-1.6 GPa at 40 C (hydraulics handbooks); undissolved air 0.5 % by volume at
+  // atmospheric pressure compressed adiabatically (n = 1.4). The air gives the soft,
+  // pressure-dependent stiffness at low pressure and keeps pressures positive.
+  double oil_density_kg_per_m3 = 870.0;          // hydraulics.oil_density_kg_per_m3
+  double oil_bulk_modulus_Pa = 1.5e9;            // hydraulics.oil_bulk_modulus_MPa
+  double air_fraction_at_atmosphere = 0.005;     // hydraulics.air_fraction
+  double air_polytropic_index = 1.4;             // hydraulics.air_polytropic_index
+  double atmosphere_Pa = 101325.0;
+  // Hose wall compliance: two-wire braid hoses expand about 2 % in volume at 14 MPa
+  // (manufacturers' volumetric-expansion tables), i.e. about 0.7 GPa.
+  double hose_bulk_modulus_Pa = 0.7e9;  // hydraulics.hose_bulk_modulus_MPa
+  // Hose volumes per cylinder line (L): 1" (head) and 3/4" (rod) lines of 3-4.5 m.
+  double boom_head_hose_L = 1.5, boom_rod_hose_L = 1.0;      // hydraulics.boom_head_hose_L, ...
+  double bucket_head_hose_L = 2.0, bucket_rod_hose_L = 1.3;  // hydraulics.bucket_head_hose_L, ...
+  // Oil left in a chamber at its end of stroke (ports, cushion spear): 20 mm of its area.
+  double dead_length_m = 0.020;  // hydraulics.dead_length_mm
+  // Load-sensing variable pump (closed-centre system): 130 cm^3/rev, margin 2 MPa, the
+  // machine file's relief as pressure cut-off. Pump line volume 2 L.
+  double pump_displacement_m3_per_rev = 130e-6;  // hydraulics.pump_displacement_cm3
+  double load_sense_margin_Pa = 2.0e6;           // hydraulics.load_sense_margin_MPa
+  double pump_regulation_band_Pa = 0.5e6;        // hydraulics.pump_regulation_band_MPa
+  double pump_line_L = 2.0;                      // hydraulics.pump_line_L
+  double tank_Pa = 0.2e6;  // return-line back pressure, gauge; hydraulics.tank_MPa
+  // Spool: four metering edges, each opening to `spool_area_mm2` at full lever (sized for
+  // 250 L/min at the load-sense margin), closed inside a 10 % overlap.
+  double spool_area_m2 = 100e-6;   // hydraulics.spool_area_mm2 (boom; bucket the same)
+  double spool_overlap = 0.10;     // hydraulics.spool_overlap
+  double discharge_coefficient = 0.7;  // sharp-edged orifice; hydraulics.discharge_coefficient
+  // Below this pressure drop an orifice's flow turns laminar (linear), so the flow law is smooth.
+  double laminar_transition_Pa = 0.1e6;  // hydraulics.laminar_transition_MPa
+  // Port relief valves crack at port_relief_factor x the machine file's relief pressure and
+  // pass 300 L/min at 2 MPa over cracking; anti-cavitation checks refill from tank.
+  double port_relief_factor = 1.15;             // hydraulics.port_relief_factor
+  double relief_gain_m3_per_s_Pa = 2.5e-9;      // hydraulics.relief_gain_Lmin_per_MPa
+  double anticavitation_gain_m3_per_s_Pa = 2.5e-9;
+  // Operator: the lever moves between commands in this time (smoothstep).
+  double lever_ramp_s = 0.3;  // hydraulics.lever_ramp_s
+  // With a target position the operator closes the lever linearly over this part of the stroke.
+  double target_band_fraction = 0.05;  // hydraulics.target_band
+  // End-of-stroke cushions: the last 25 mm throttle the outflow (damping growing to
+  // cushion_damping_Ns_per_m at the stop), then the stop itself: a stiff spring-damper.
+  double cushion_length_m = 0.025;                 // hydraulics.cushion_length_mm
+  double cushion_damping_Ns_per_m = 2.0e6;         // hydraulics.cushion_damping_Ns_per_m
+  double stop_stiffness_N_per_m = 2.0e9;           // steel on steel through the cylinder
+  double stop_damping_Ns_per_m = 2.0e6;
+};
+
+// [friction]
+struct FrictionParameters {
+  // Seal friction per cylinder, F = sign_smooth(v) * (Fc + (Fs - Fc) exp(-(v/vs)^2)) + Fv * v.
+  // Coulomb part: seal preload plus a fraction of the chamber pressure forces (industrial
+  // cylinders lose 2-5 % of their force to friction at low speed; 1.5 % per side here).
+  double seal_coulomb_N = 400.0;           // friction.seal_coulomb_N
+  double seal_coulomb_per_force = 0.015;   // friction.seal_coulomb_per_force
+  double seal_static_ratio = 1.5;          // breakaway / Coulomb; friction.seal_static_ratio
+  double stribeck_velocity_mps = 0.005;    // friction.stribeck_velocity_mmps
+  // sign(v) is smoothed as tanh(v / smoothing): well below any speed the scenarios command.
+  double smoothing_velocity_mps = 0.001;   // friction.smoothing_velocity_mmps
+  // Viscous part at 40 C, growing with the chamber pressures, scaled by the oil's
+  // kinematic viscosity at the run's temperature (Walther's equation, ISO VG 46).
+  double seal_viscous_Ns_per_m = 3000.0;          // friction.seal_viscous_Ns_per_m
+  double seal_viscous_per_MPa_Ns_per_m = 150.0;   // friction.seal_viscous_per_MPa_Ns_per_m
+  // ISO VG 46: 46 mm^2/s at 40 C (the grade's definition), 6.8 mm^2/s at 100 C (VI ~ 100).
+  double viscosity_40C_mm2_per_s = 46.0;
+  double viscosity_100C_mm2_per_s = 6.8;
+  // Pin friction: greased steel pins in hardened bushings, mu 0.08-0.15 (machine-design
+  // handbooks); torque = mu * pin radius * |pin force|.
+  double pin_friction_coefficient = 0.12;  // friction.pin_coefficient
+  // Pin radii (m), by joint; default: half the boom rod diameter for the linkage pins
+  // (A, E, F, G, I; loader pins are of the order of the cylinder rods) and half the rod
+  // diameter of the cylinder a pin carries for B, D (boom) and C, H (bucket).
+  std::array<std::optional<double>, kJointCount> pin_radius_m{};  // friction.pin_radius_mm.A ...
+};
+
+// [sensors]: what a controller reads.
+struct SensorParameters {
+  // Pressure transducers 0-40 MPa (gauge): 0.25 % FS offset and 0.5 % gain error (1 sigma,
+  // drawn per seed), 0.2 % FS white noise at the 1 kHz analogue rate (pump ripple,
+  // electrical), 12-bit conversion.
+  double pressure_full_scale_Pa = 40e6;
+  double pressure_offset_sigma_Pa = 100e3;
+  double pressure_gain_sigma = 0.005;
+  double pressure_noise_sigma_Pa = 80e3;
+  double pressure_adc_bits = 12;
+  // Stroke sensors (percent of stroke): 0.2 % gain error, 0.05 % noise, 0.1 % quantisation;
+  // their offset is the machine's [sensors] offset (the as-built file's when given).
+  double stroke_gain_sigma = 0.002;
+  double stroke_noise_sigma_pct = 0.05;
+  double stroke_quantum_pct = 0.1;
+  // Two-axis MEMS accelerometer +-2 g: 0.05 m/s^2 offset, 1 % gain, noise density
+  // 200 ug/sqrt(Hz) over the 500 Hz analogue band (0.04 m/s^2), 12-bit.
+  double accel_offset_sigma_mps2 = 0.05;
+  double accel_gain_sigma = 0.01;
+  double accel_noise_sigma_mps2 = 0.04;
+  double accel_full_scale_mps2 = 2.0 * 9.80665;
+  // The reference study: a 3 Hz low-pass (second-order Butterworth here) and a sample every 15 ms.
+  double lowpass_hz = 3.0;
+  double sample_period_s = 0.015;
+  double analogue_rate_hz = 1000.0;  // the rate at which the analogue chain is evaluated
+};
+
+// [solver]: Boost.Odeint rosenbrock4 (L-stable, order 4 with an embedded order-3 error
+// estimate): the hydraulic chambers, reliefs and end stops are stiff (time constants of
+// 0.1-1 ms against a 60 s run), so an explicit method would be held to its stability limit.
+struct SolverParameters {
+  double absolute_tolerance = 1e-6;  // on states in m, m/s, rad, MPa
+  double relative_tolerance = 1e-6;
+};
+
+struct PlantParameters {
+  VehicleParameters vehicle;
+  HydraulicParameters hydraulics;
+  FrictionParameters friction;
+  SensorParameters sensors;
+  SolverParameters solver;
+  // Rotational inertia of the payload about its CG: a heap of section 1.2 m x 0.8 m,
+  // (1.2^2 + 0.8^2) / 12 = 0.17 m^2 per kg. [payload] inertia_m2_per_kg
+  double payload_inertia_m2_per_kg = 0.17;
+};
+
+}  // namespace zbar::simulation
