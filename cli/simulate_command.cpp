@@ -117,8 +117,6 @@ int run_simulate(SimulateArgs& a) {
     throw UsageError("expected [MACHINE] SCENARIO.toml: zbar simulate-run [MACHINE] SCENARIO.toml --payload KG --out LOG.csv");
   if (!a.payload_kg) throw UsageError("option --payload: the payload in the bucket (kg) is required");
   if (a.out.empty()) throw UsageError("option --out: the log to write is required");
-  require_writable(a.out, "--out");
-  if (!a.json.empty()) require_writable(a.json, "--json");
   const std::string machine_path = a.files.size() == 2 ? a.files[0] : std::string();
   const std::string scenario_path = a.files.back();
   const Model drawing = load_model_or_default(machine_path);
@@ -130,6 +128,9 @@ int run_simulate(SimulateArgs& a) {
   } catch (const ScenarioFileError& e) {
     throw UsageError(e.what());
   }
+  // Reading the inputs is quick; the outputs are checked next, before the run.
+  require_writable(a.out, "--out");
+  if (!a.json.empty()) require_writable(a.json, "--json");
   SimulationOptions o;
   o.payload_kg = *a.payload_kg;
   o.payload_after_kg = a.payload_after_kg;

@@ -159,8 +159,11 @@ struct SensorParameters {
 // estimate): the hydraulic chambers, reliefs and end stops are stiff (time constants of
 // 0.1-1 ms against a 60 s run), so an explicit method would be held to its stability limit.
 struct SolverParameters {
-  double absolute_tolerance = 1e-6;  // on states in m, m/s, rad, MPa
-  double relative_tolerance = 1e-6;
+  // On states in m, m/s, rad and MPa: 1e-5 is 0.01 mm and 10 Pa, a hundred times finer than
+  // the sensors resolve (1 mm of stroke, 10 kPa). The transport run's acceleration RMS and
+  // pressure extremes agree to 0.5 % between 1e-4, 1e-5 and 1e-6.
+  double absolute_tolerance = 1e-5;
+  double relative_tolerance = 1e-5;
 };
 
 struct PlantParameters {

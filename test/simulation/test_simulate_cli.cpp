@@ -1,0 +1,136 @@
+// zbar simulate-run through the binary: the log's header, determinism, the summary, and
+// every error path's exit code and message.
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/run_command.hpp"
+
+namespace zbar::test {
+namespace {
+
+const std::string kZbar = ZBAR_BINARY;
+const std::string kExamples = ZBAR_EXAMPLES_DIR;
+
+const char* kShort = R"(
+[scenario]
+name = "short"
+[start]
+boom_pct = 20.0
+[road]
+class = "C"
+[[segment]]
+duration_s = 1.0
+[[segment]]
+duration_s = 1.5
+speed_kmh = 8.0
+boom_lever = 0.5
+boom_target_pct = 30.0
+)";
+
+TEST(CliSimulate, HeaderIsTheIssuesThenTruthAndSameSeedSameBytes) {
+  TempDir dir;
+  const auto scen = dir.write("short.toml", kShort);
+  const auto a = dir.path() / "a.csv", b = dir.path() / "b.csv", j = dir.path() / "a.json";
+  const std::string cmd = kZbar + " simulate-run " + scen.string() + " --payload 3436 --seed 5";
+  CommandResult r = run_command(cmd + " --out " + a.string() + " --json " + j.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_command(cmd + " --out " + b.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = read_text(a);
+  EXPECT_EQ(text, read_text(b));
+  const std::string header = text.substr(0, text.find('\n'));
+  const std::string want =
+      "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,accel_x_mps2,"
+      "accel_y_mps2,true_payload_kg,true_boom_cyl_mm,true_bucket_cyl_mm,true_ground_speed_mps,true_boom_head_kPa,"
+      "true_boom_rod_kPa";
+  EXPECT_EQ(header.substr(0, want.size()), want);
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1 + 167);  // 0 .. 2.5 s every 15 ms
+  EXPECT_EQ(text.find("nan"), std::string::npos);
+  const auto s = nlohmann::json::parse(read_text(j));
+  EXPECT_EQ(s["rows"], 167);
+  EXPECT_GT(s["integrator"]["accepted_steps"].get<long>(), 0);
+  EXPECT_GE(s["integrator"]["rejected_steps"].get<long>(), 0);
+  EXPECT_GT(s["integrator"]["rhs_evaluations"].get<long>(), s["integrator"]["accepted_steps"].get<long>());
+  // Parked at the start: the accelerometer reads +g up, nothing forward.
+  const std::string first = text.substr(text.find('\n') + 1, text.find('\n', text.find('\n') + 1));
+  EXPECT_NE(first.find("0.000,"), std::string::npos);
+}
+
+TEST(CliSimulate, AllFourScenariosParse) {
+  for (const char* name : {"static-raise-lower", "transport", "transport-raise-lower", "truck-loading"}) {
+    // An unwritable --json stops the run before any work, after the scenario is read: a bad
+    // scenario would be reported first, so exit 2 with the --json message proves it parsed.
+    TempDir dir;
+    const CommandResult r = run_command(kZbar + " simulate-run " + kExamples + "/runs/" + name + ".toml --payload 0 --out " +
+                                        (dir.path() / "x.csv").string() + " --json /nonexistent-dir/x.json");
+    EXPECT_EQ(r.exit_code, 2) << name;
+    EXPECT_NE(r.err.find("--json"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "x.csv"));
+  }
+}
+
+TEST(CliSimulate, UnwritableOutIsExit2BeforeAnyWork) {
+  TempDir dir;
+  const auto scen = dir.write("short.toml", kShort);
+  const CommandResult r =
+      run_command(kZbar + " simulate-run " + scen.string() + " --payload 0 --out /nonexistent-dir/log.csv");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("option --out"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("/nonexistent-dir/log.csv"), std::string::npos) << r.err;
+}
+
+TEST(CliSimulate, BadScenarioNamesFileLineFieldAndValue) {
+  TempDir dir;
+  const auto scen = dir.write("bad.toml", "[scenario]\nname = \"bad\"\n[[segment]]\nduration_s = 2.0\nboom_lever = 1.5\n");
+  const CommandResult r =
+      run_command(kZbar + " simulate-run " + scen.string() + " --payload 0 --out " + (dir.path() / "x.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad.toml:5: field 'segment[0].boom_lever'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("1.5"), std::string::npos) << r.err;
+}
+
+TEST(CliSimulate, BadOptionsAreExit2) {
+  TempDir dir;
+  const auto scen = dir.write("short.toml", kShort);
+  const std::string base = kZbar + " simulate-run " + scen.string() + " --out " + (dir.path() / "x.csv").string();
+  CommandResult r = run_command(base + " --payload -5");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--payload"), std::string::npos) << r.err;
+  r = run_command(base + " --payload 100 --payload-after 50");
+  EXPECT_EQ(r.exit_code, 2);
+  r = run_command(base + " --payload 100 --payload-after 50 --change-at 99");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--change-at"), std::string::npos) << r.err;
+}
+
+// A machine whose boom cylinder strokes beyond what the boom can reach: the run stops with
+// exit 3 and names the time.
+TEST(CliSimulate, NonAssemblingPoseIsExit3NamingTheTime) {
+  TempDir dir;
+  std::string machine = read_text(kExamples + "/machines/zbar-15t.toml");
+  const std::string from = "stroke_mm = 1010.0";
+  machine.replace(machine.find(from), from.size(), "stroke_mm = 1400.0");
+  const auto m = dir.write("long-stroke.toml", machine);
+  const auto scen = dir.write("up.toml", R"(
+[scenario]
+name = "up"
+[start]
+boom_pct = 60.0
+[[segment]]
+duration_s = 8.0
+engine_rpm = 2100
+boom_lever = 1.0
+)");
+  const CommandResult r = run_command(kZbar + " simulate-run " + m.string() + " " + scen.string() + " --payload 0 --out " +
+                                      (dir.path() / "x.csv").string());
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("at t = "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("does not assemble"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "x.csv"));
+}
+
+}  // namespace
+}  // namespace zbar::test
