@@ -16,3 +16,8 @@ target_include_directories(zbar_simulation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(zbar_simulation
   PUBLIC zbar::kinematics
   PRIVATE Ceres::ceres tomlplusplus::tomlplusplus zbar::warnings)
+
+# examples/simulation/realism.cpp: the README's realism table.
+add_executable(zbar_sim_realism ${PROJECT_SOURCE_DIR}/examples/simulation/realism.cpp)
+target_link_libraries(zbar_sim_realism PRIVATE zbar::simulation)
+target_compile_definitions(zbar_sim_realism PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
