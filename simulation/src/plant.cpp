@@ -262,66 +262,79 @@ void Plant::rhs(const State& x, State& dxdt, double t, Outputs* out) const {
   const double Lmm[2] = {x[kLboom] * 1e3, x[kLbucket] * 1e3};
   const double qd[2] = {x[kVboom], x[kVbucket]};
 
-  PoseData<double> d;
-  const PoseStatus st = solve_pose(model_.geometry(), Lmm[0], Lmm[1], d);
-  if (st != PoseStatus::Ok) {
-    std::ostringstream os;
-    os.setf(std::ios::fixed);
-    os.precision(3);
-    os << "at t = " << t << " s the linkage does not assemble (boom_cyl_mm=" << Lmm[0] << ", bucket_cyl_mm=" << Lmm[1]
-       << "): " << describe(st);
-    throw PoseFailure(t, os.str());
-  }
-  solve_rates(model_.geometry(), Lmm[0], Lmm[1], d);
-  // Time derivatives of the rates along the motion: pose in duals L = L0 + eps * Ldot (mm/s).
-  PoseData<Jet> dj;
-  Jet Lj0(Lmm[0]), Lj1(Lmm[1]);
-  Lj0.v[0] = qd[0] * 1e3;
-  Lj1.v[0] = qd[1] * 1e3;
-  solve_pose(jet_geometry_, Lj0, Lj1, dj);
-  solve_rates(jet_geometry_, Lj0, Lj1, dj);
-
-  // Generalised coordinates Q = (X, Z, theta, L1, L2).
   using Mat5 = Eigen::Matrix<double, 5, 5>;
   using Vec5 = Eigen::Matrix<double, 5, 1>;
   using Row = Eigen::Matrix<double, 2, 5>;
-  Mat5 M = Mat5::Zero();
-  Vec5 Q = Vec5::Zero();  // generalised forces minus velocity-product terms
   const Vec g_world(0.0, -kStandardGravity);
+  const std::array<double, 7> key{th, x[kLboom], x[kLbucket], w, qd[0], qd[1], payload_kg_};
+  if (!cache_.valid || cache_.key != key) {
+    cache_.valid = false;
+    PoseData<double>& d = cache_.pose;
+    Mat5& M = cache_.M;
+    Vec5& Q = cache_.Q;
+    const PoseStatus st = solve_pose(model_.geometry(), Lmm[0], Lmm[1], d);
+    if (st != PoseStatus::Ok) {
+      std::ostringstream os;
+      os.setf(std::ios::fixed);
+      os.precision(3);
+      os << "at t = " << t << " s the linkage does not assemble (boom_cyl_mm=" << Lmm[0] << ", bucket_cyl_mm=" << Lmm[1]
+         << "): " << describe(st);
+      throw PoseFailure(t, os.str());
+    }
+    solve_rates(model_.geometry(), Lmm[0], Lmm[1], d);
+    // Time derivatives of the rates along the motion: pose in duals L = L0 + eps * Ldot (mm/s).
+    PoseData<Jet> dj;
+    Jet Lj0(Lmm[0]), Lj1(Lmm[1]);
+    Lj0.v[0] = qd[0] * 1e3;
+    Lj1.v[0] = qd[1] * 1e3;
+    solve_pose(jet_geometry_, Lj0, Lj1, dj);
+    solve_rates(jet_geometry_, Lj0, Lj1, dj);
 
-  auto add_body = [&](double mass, double inertia, const Vec& p, const Vec& J0, const Vec& J1, const Vec& Jdot_qd,
-                      double w0, double w1, double wdot_qd) {
-    Row G;
-    const Vec rp = rot(c, s, perp2(p));
-    const Vec r0 = rot(c, s, J0), r1 = rot(c, s, J1);
-    G << 1, 0, rp.x(), r0.x(), r1.x(), 0, 1, rp.y(), r0.y(), r1.y();
-    Vec5 gam;
-    gam << 0, 0, 1, w0, w1;
-    const Vec Jqd = J0 * qd[0] + J1 * qd[1];
-    const Vec bias = rot(c, s, -w * w * p + 2.0 * w * perp2(Jqd) + Jdot_qd);
-    M.noalias() += mass * G.transpose() * G + inertia * gam * gam.transpose();
-    Q.noalias() += G.transpose() * (mass * (g_world - bias)) - inertia * gam * wdot_qd;
-  };
-  // Linkage bodies (+ payload riding in the bucket).
-  for (zbar::Body b : {zbar::Body::Boom, zbar::Body::BellCrank, zbar::Body::BucketLink, zbar::Body::Bucket}) {
-    const int i = index(b);
-    const Vec p = d.cg[i] * 1e-3;
-    const Vec Jdq(dj.cg_rate[0][i].x().v[0] * qd[0] + dj.cg_rate[1][i].x().v[0] * qd[1],
-                  dj.cg_rate[0][i].y().v[0] * qd[0] + dj.cg_rate[1][i].y().v[0] * qd[1]);  // m/s^2
-    const double wdq = (dj.angular_rate[0][i].v[0] * qd[0] + dj.angular_rate[1][i].v[0] * qd[1]) * 1e3;
-    add_body(bodies_[i].mass, bodies_[i].inertia, p, d.cg_rate[0][i], d.cg_rate[1][i], Jdq, d.angular_rate[0][i] * 1e3,
-             d.angular_rate[1][i] * 1e3, wdq);
+    // Generalised coordinates Q = (X, Z, theta, L1, L2).
+    M.setZero();
+    Q.setZero();  // generalised forces minus velocity-product terms
+
+    auto add_body = [&](double mass, double inertia, const Vec& p, const Vec& J0, const Vec& J1, const Vec& Jdot_qd,
+                        double w0, double w1, double wdot_qd) {
+      Row G;
+      const Vec rp = rot(c, s, perp2(p));
+      const Vec r0 = rot(c, s, J0), r1 = rot(c, s, J1);
+      G << 1, 0, rp.x(), r0.x(), r1.x(), 0, 1, rp.y(), r0.y(), r1.y();
+      Vec5 gam;
+      gam << 0, 0, 1, w0, w1;
+      const Vec Jqd = J0 * qd[0] + J1 * qd[1];
+      const Vec bias = rot(c, s, -w * w * p + 2.0 * w * perp2(Jqd) + Jdot_qd);
+      M.noalias() += mass * G.transpose() * G + inertia * gam * gam.transpose();
+      Q.noalias() += G.transpose() * (mass * (g_world - bias)) - inertia * gam * wdot_qd;
+    };
+    // Linkage bodies (+ payload riding in the bucket).
+    for (zbar::Body b : {zbar::Body::Boom, zbar::Body::BellCrank, zbar::Body::BucketLink, zbar::Body::Bucket}) {
+      const int i = index(b);
+      const Vec p = d.cg[i] * 1e-3;
+      const Vec Jdq(dj.cg_rate[0][i].x().v[0] * qd[0] + dj.cg_rate[1][i].x().v[0] * qd[1],
+                    dj.cg_rate[0][i].y().v[0] * qd[0] + dj.cg_rate[1][i].y().v[0] * qd[1]);  // m/s^2
+      const double wdq = (dj.angular_rate[0][i].v[0] * qd[0] + dj.angular_rate[1][i].v[0] * qd[1]) * 1e3;
+      add_body(bodies_[i].mass, bodies_[i].inertia, p, d.cg_rate[0][i], d.cg_rate[1][i], Jdq, d.angular_rate[0][i] * 1e3,
+               d.angular_rate[1][i] * 1e3, wdq);
+    }
+    {
+      const int i = index(zbar::Body::Bucket);
+      const Vec p = d.payload_cg * 1e-3;
+      const Vec Jdq(dj.payload_cg_rate[0].x().v[0] * qd[0] + dj.payload_cg_rate[1].x().v[0] * qd[1],
+                    dj.payload_cg_rate[0].y().v[0] * qd[0] + dj.payload_cg_rate[1].y().v[0] * qd[1]);
+      const double wdq = (dj.angular_rate[0][i].v[0] * qd[0] + dj.angular_rate[1][i].v[0] * qd[1]) * 1e3;
+      add_body(payload_kg_, payload_kg_ * payload_inertia_per_kg_, p, d.payload_cg_rate[0], d.payload_cg_rate[1], Jdq,
+               d.angular_rate[0][i] * 1e3, d.angular_rate[1][i] * 1e3, wdq);
+    }
+    add_body(chassis_mass_, chassis_inertia_, chassis_cg_, Vec::Zero(), Vec::Zero(), Vec::Zero(), 0, 0, 0);
+
+
+    cache_.key = key;
+    cache_.valid = true;
   }
-  {
-    const int i = index(zbar::Body::Bucket);
-    const Vec p = d.payload_cg * 1e-3;
-    const Vec Jdq(dj.payload_cg_rate[0].x().v[0] * qd[0] + dj.payload_cg_rate[1].x().v[0] * qd[1],
-                  dj.payload_cg_rate[0].y().v[0] * qd[0] + dj.payload_cg_rate[1].y().v[0] * qd[1]);
-    const double wdq = (dj.angular_rate[0][i].v[0] * qd[0] + dj.angular_rate[1][i].v[0] * qd[1]) * 1e3;
-    add_body(payload_kg_, payload_kg_ * payload_inertia_per_kg_, p, d.payload_cg_rate[0], d.payload_cg_rate[1], Jdq,
-             d.angular_rate[0][i] * 1e3, d.angular_rate[1][i] * 1e3, wdq);
-  }
-  add_body(chassis_mass_, chassis_inertia_, chassis_cg_, Vec::Zero(), Vec::Zero(), Vec::Zero(), 0, 0, 0);
+  const PoseData<double>& d = cache_.pose;
+  const Mat5& M = cache_.M;
+  Vec5 Q = cache_.Q;
 
   // Tyres: vertical spring-damper at each axle (no pull), traction at the contact patches.
   auto point_rows = [&](const Vec& pm) {

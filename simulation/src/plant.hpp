@@ -110,6 +110,17 @@ class Plant {
   std::vector<double> segment_v0_, segment_x0_;
   bool friction_static_ = true, losses_ = true;
   mutable long rhs_count_ = 0;
+  // The linkage's kinematics, mass matrix and gravity/velocity-product forces depend only on
+  // (theta, L, their rates, payload); a forward-difference Jacobian perturbs the other nine
+  // states too, so the last evaluation is kept.
+  struct KinematicsCache {
+    bool valid = false;
+    std::array<double, 7> key{};
+    PoseData<double> pose;
+    Eigen::Matrix<double, 5, 5> M;
+    Eigen::Matrix<double, 5, 1> Q;
+  };
+  mutable KinematicsCache cache_;
 };
 
 }  // namespace zbar::simulation::detail
