@@ -73,7 +73,6 @@ class Plant {
   double viscosity() const { return viscosity_; }
   const CylinderSide& side(int k) const { return cyl_[k]; }
   double atmosphere() const { return hp_.atmosphere_Pa; }
-  double pressure_time_scale() const { return 1.0; }
   double accel_x() const { return accel_pos_.x(); }
   double accel_y() const { return accel_pos_.y(); }
   long rhs_count() const { return rhs_count_; }

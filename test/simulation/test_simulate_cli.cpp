@@ -132,5 +132,28 @@ boom_lever = 1.0
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "x.csv"));
 }
 
+// --as-built simulates the individual machine: its stroke-sensor offset moves the true
+// cylinder length for the same reading.
+TEST(CliSimulate, AsBuiltCarriesItsSensorOffsets) {
+  TempDir dir;
+  const auto scen = dir.write("short.toml", kShort);
+  const std::string drawing = kExamples + "/machines/zbar-15t.toml";
+  const auto built = dir.write("built.toml", read_text(drawing) + "\n[sensors]\nboom_stroke_offset_mm = 6.0\n");
+  auto first_row = [&](const std::string& extra) {
+    const auto out = dir.path() / "x.csv";
+    const CommandResult r =
+        run_command(kZbar + " simulate-run " + drawing + " " + scen.string() + " --payload 0 --out " + out.string() + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const std::string text = read_text(out);
+    const size_t a = text.find('\n') + 1;
+    return text.substr(a, text.find('\n', a) - a);
+  };
+  const std::string plain = first_row(""), as_built = first_row(" --ideal --as-built " + built.string());
+  // Start at 20 % of the 1010 mm stroke from 1175 mm retracted: 1377 mm, or 1383 mm with the offset.
+  EXPECT_NE(plain.find(",1377.000,"), std::string::npos) << plain;
+  EXPECT_NE(as_built.find(",1383.000,"), std::string::npos) << as_built;
+  EXPECT_NE(as_built.find(",20.00,"), std::string::npos) << as_built;  // the sensor reads the same 20 %
+}
+
 }  // namespace
 }  // namespace zbar::test

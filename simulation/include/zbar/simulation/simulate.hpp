@@ -30,7 +30,7 @@ struct SimulationOptions {
   // Every loss off (seal and pin friction, viscous and tyre damping, cushions, valve flows
   // other than a closed spool's none): for the energy-conservation check.
   bool lossless = false;
-  // Ratio of the analogue chain's step to record energy at; 0 = do not record energy.
+  // Record the total energy at every sample (SimulationSummary::energy_*), from the last payload change on.
   bool record_energy = false;
 
   bool IsValid(const Scenario& scenario, std::string* error) const;
