@@ -85,6 +85,7 @@ duration_s = 12.0
   const double statics = cylinder_forces(model.machine(), d, o.payload_kg).boom_N;
   const double logged = boom_cylinder_force_N(model.boom_cylinder(), head, rod);
   EXPECT_NEAR(logged / statics, 1.0, 0.005) << "logged " << logged << " N, statics " << statics << " N";
+  std::printf("static limit: logged %.0f N, statics %.0f N, ratio %.5f\n", logged, statics, logged / statics);
   // And the payload the static inverse reads from the log.
   double kg = 0.0;
   ASSERT_EQ(payload_from_boom_pressures(model, d, head, rod, kg), StaticsStatus::Ok);
