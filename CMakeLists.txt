@@ -29,6 +29,7 @@ add_subdirectory(kinematics)
 add_subdirectory(kinematics/calibration)
 add_subdirectory(reports)
 add_subdirectory(tolerance)
+add_subdirectory(estimator)
 add_subdirectory(cli)
 
 if(ZBAR_BUILD_TESTS)

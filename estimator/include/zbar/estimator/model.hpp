@@ -1,0 +1,132 @@
+#pragma once
+// A trained (or parameter-free) payload estimator as a file: the method, the machine design
+// it was made for, the pipeline's filter settings, the feature list with its scaling and the
+// network's layers. The format is "zbar.estimator-model/1" (estimator/README.md); the
+// fixed-point core of estimator/core/ is exported from the same document.
+//
+// Units: the features' own (kPa, mm, mm/s, m/s^2, kg), seconds, hertz.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "zbar/kinematics/machine.hpp"
+
+namespace zbar::estimator {
+
+inline constexpr std::string_view kModelFormat = "zbar.estimator-model/1";
+// The reference study's row interval (its appendix E), and the virtual loader's.
+inline constexpr double kDefaultSamplePeriod_s = 0.015;
+
+enum class Method : std::uint8_t { Static, ThesisEq1, Ann3, HybridVelocity, HybridAccel, Default };
+inline constexpr int kMethodCount = 6;
+std::string_view name(Method m);
+std::optional<Method> method_from_name(std::string_view s);
+// "static, thesis-eq1, ann3, hybrid-velocity, hybrid-accel, default" for messages.
+std::string method_list();
+// Methods without a network: their model has no layers and one feature, the output itself.
+bool has_network(Method m);
+
+// The feature vocabulary of estimator/README.md, all after the pipeline's filtering.
+enum class Feature : std::uint8_t {
+  BoomHeadKPa,
+  BoomRodKPa,
+  BoomDiffKPa,  // head - rod
+  BucketHeadKPa,
+  BucketRodKPa,
+  BoomCylMm,
+  BucketCylMm,
+  BoomVelMmps,
+  BucketVelMmps,
+  AccelX,
+  AccelY,
+  StaticKg,
+  Eq1Kg,
+};
+inline constexpr int kFeatureCount = 13;
+constexpr int index(Feature f) { return static_cast<int>(f); }
+std::string_view name(Feature f);
+std::optional<Feature> feature_from_name(std::string_view s);
+// True for the features that need the log's accelerometer columns.
+bool needs_accelerometer(Feature f);
+
+enum class Activation : std::uint8_t { Tanh, Linear };
+std::string_view name(Activation a);
+
+// y = activation(weights * x + biases); weights has one row per output.
+struct Layer {
+  Eigen::MatrixXd weights;
+  Eigen::VectorXd biases;
+  Activation activation = Activation::Tanh;
+};
+
+// Linear map of [min, max] onto [-1, 1]. A range with min == max (a feature that was
+// constant in training) maps everything to 0.
+struct Range {
+  double min = -1.0;
+  double max = 1.0;
+  double to_unit(double x) const { return max > min ? -1.0 + 2.0 * (x - min) / (max - min) : 0.0; }
+  double from_unit(double u) const { return min + 0.5 * (u + 1.0) * (max - min); }
+};
+
+struct EstimatorModel {
+  Method method = Method::Static;
+  std::string machine_name;   // informative: the machine the model was made with
+  std::string geometry_hash;  // geometry_hash() of that machine's design; 16 hex digits
+  double sample_period_s = kDefaultSamplePeriod_s;
+  double input_cutoff_hz = 0.0;     // first-order low-pass on the inputs; 0 = none
+  double velocity_cutoff_hz = 0.0;  // first-order low-pass on the differentiated lengths; 0 = none
+  bool residual = false;            // output = static_kg + network when true
+  std::vector<Feature> features;
+  std::vector<Range> input_scaling;  // one per feature
+  Range output_scaling;              // the network's output (the residual for a residual model)
+  std::vector<Layer> layers;         // empty for static and thesis-eq1
+  nlohmann::ordered_json training = nlohmann::ordered_json::object();  // free-form record of the training
+
+  // Sizes chain (features -> layers -> 1 output), finite numbers, positive period,
+  // non-negative cutoffs below Nyquist, hash of 16 hex digits. `why` names the field.
+  bool IsValid(std::string* why) const;
+  int parameter_count() const;
+};
+
+// The parameter-free models: static (features [static_kg]) and thesis-eq1 ([eq1_kg]).
+EstimatorModel make_parameter_free_model(Method m, const Machine& machine, double input_cutoff_hz,
+                                         double sample_period_s = kDefaultSamplePeriod_s);
+
+// A model file that cannot be used. what() reads "FILE: JSON pointer '/p': message".
+class ModelFileError : public std::runtime_error {
+ public:
+  ModelFileError(std::string source, std::string pointer, const std::string& message);
+  const std::string& source() const { return source_; }
+  const std::string& pointer() const { return pointer_; }
+
+ private:
+  std::string source_;
+  std::string pointer_;
+};
+
+EstimatorModel parse_model_json(std::string_view text, const std::string& source);
+EstimatorModel read_model_json(const std::filesystem::path& path);
+nlohmann::ordered_json to_json(const EstimatorModel& model);
+// to_json as text (finite numbers only, two-space indent, trailing newline).
+std::string to_json_text(const EstimatorModel& model);
+
+// 64-bit FNV-1a of the machine's design, as 16 lower-case hex digits: nominal joints, full
+// scale, body masses and centres of gravity, payload centre of gravity and both cylinders'
+// specifications. Not the name, the as-built [bores], the [sensors] offsets, inertias or the
+// tolerance: a model trained on the drawing serves every calibrated machine of that design,
+// calibration changing only the machine file, while a model of another design is refused.
+std::string geometry_hash(const Machine& machine);
+
+// Throws ModelFileError (pointer "/machine/geometry_hash") when the model was made for
+// another design than `machine`'s.
+void require_same_design(const EstimatorModel& model, const Machine& machine, const std::string& model_source);
+
+}  // namespace zbar::estimator

@@ -1,0 +1,88 @@
+#pragma once
+// The online payload estimator in double precision: one update per log row, causal, as
+// estimator/README.md defines it step by step. An immutable Pipeline (machine, model) is
+// shared; each stream of rows keeps its own PipelineState (filters, network scratch), so an
+// update allocates nothing and takes no lock.
+//
+// Units: pressures kPa (as logged), lengths mm, velocities mm/s, specific force m/s^2 in
+// the machine file's axes (x forward, y up: parked on level ground (0, +9.80665)), kg.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "zbar/estimator/model.hpp"
+#include "zbar/kinematics/model.hpp"
+
+namespace zbar::estimator {
+
+// What a controller reads, one row. accel_* are ignored by a pipeline built without the
+// accelerometer (then f = (0, g)).
+struct SensorRow {
+  double boom_rod_kPa = 0.0;
+  double boom_head_kPa = 0.0;
+  double boom_pos_pct = 0.0;
+  double bucket_rod_kPa = 0.0;
+  double bucket_head_kPa = 0.0;
+  double bucket_pos_pct = 0.0;
+  double accel_x_mps2 = 0.0;
+  double accel_y_mps2 = 9.80665;
+};
+
+enum class EstimateStatus : std::uint8_t {
+  Ok = 0,
+  BoomDoesNotAssemble,       // the filtered lengths do not pose the linkage
+  BellCrankDoesNotAssemble,
+  BucketDoesNotAssemble,
+  PayloadCannotBeWeighed,    // the payload's lever vanishes here (static: f . dy/dL ~ 0; eq1: payload CG over A)
+};
+const char* describe(EstimateStatus s);
+// Short machine-readable reason for EST.csv's status column ("ok", "boom-does-not-assemble", ...).
+const char* status_code(EstimateStatus s);
+
+struct Estimate {
+  EstimateStatus status = EstimateStatus::Ok;
+  double payload_kg = 0.0;  // meaningful only when status == Ok
+  std::array<double, kFeatureCount> features{};  // the whole vocabulary at this row (when Ok)
+};
+
+// Filter memory and network scratch of one stream of rows.
+struct PipelineState {
+  bool started = false;
+  std::array<double, 8> filtered{};  // boom rod, boom head, bucket rod, bucket head kPa; boom, bucket mm; ax, ay
+  std::array<double, 2> velocity{};  // boom, bucket mm/s (filtered)
+  std::vector<double> scratch_a, scratch_b;
+};
+
+class Pipeline {
+ public:
+  // machine: the machine the estimator runs on (drawing or as built, with its [sensors]
+  // offsets). Throws std::invalid_argument when the model is invalid or needs the
+  // accelerometer and `accelerometer` is false. Does not check the design hash (see
+  // require_same_design): tests pose synthetic machines.
+  Pipeline(const Model& machine, EstimatorModel model, bool accelerometer);
+
+  const EstimatorModel& model() const { return model_; }
+  const Model& machine() const { return machine_; }
+  bool uses_accelerometer() const { return accelerometer_; }
+  double filter_gain() const { return input_gain_; }
+
+  PipelineState make_state() const;
+  // One row. The state advances even when the row cannot be served.
+  Estimate update(const SensorRow& row, PipelineState& state) const;
+
+  // The network alone on an unscaled feature vector of the vocabulary (training and tests).
+  double network_output(const std::array<double, kFeatureCount>& features, PipelineState& state) const;
+
+ private:
+  Model machine_;
+  EstimatorModel model_;
+  bool accelerometer_;
+  double input_gain_ = 1.0;     // a of step 2
+  double velocity_gain_ = 1.0;  // a of step 3
+};
+
+// The first-order low-pass gain of estimator/README.md step 2: 1 - exp(-2 pi fc dt), 1 when fc = 0.
+double low_pass_gain(double cutoff_hz, double sample_period_s);
+
+}  // namespace zbar::estimator

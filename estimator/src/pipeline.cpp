@@ -1,0 +1,173 @@
+#include "zbar/estimator/pipeline.hpp"
+
+#include <cmath>
+#include <algorithm>
+#include <numbers>
+#include <stdexcept>
+
+#include "zbar/kinematics/pose.hpp"
+#include "zbar/kinematics/statics.hpp"
+
+namespace zbar::estimator {
+
+const char* describe(EstimateStatus s) {
+  switch (s) {
+    case EstimateStatus::Ok: return "ok";
+    case EstimateStatus::BoomDoesNotAssemble: return "the boom does not assemble at the filtered boom cylinder length";
+    case EstimateStatus::BellCrankDoesNotAssemble:
+      return "the bell crank does not assemble at the filtered bucket cylinder length";
+    case EstimateStatus::BucketDoesNotAssemble: return "the bucket four-bar does not close at this pose";
+    case EstimateStatus::PayloadCannotBeWeighed: return "the payload has no lever on the boom cylinders at this pose";
+  }
+  return "unknown";
+}
+
+const char* status_code(EstimateStatus s) {
+  switch (s) {
+    case EstimateStatus::Ok: return "ok";
+    case EstimateStatus::BoomDoesNotAssemble: return "boom-does-not-assemble";
+    case EstimateStatus::BellCrankDoesNotAssemble: return "bell-crank-does-not-assemble";
+    case EstimateStatus::BucketDoesNotAssemble: return "bucket-does-not-assemble";
+    case EstimateStatus::PayloadCannotBeWeighed: return "payload-cannot-be-weighed";
+  }
+  return "unknown";
+}
+
+double low_pass_gain(double cutoff_hz, double sample_period_s) {
+  if (cutoff_hz <= 0.0) return 1.0;
+  return 1.0 - std::exp(-2.0 * std::numbers::pi * cutoff_hz * sample_period_s);
+}
+
+Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer)
+    : machine_(machine), model_(std::move(model)), accelerometer_(accelerometer) {
+  std::string why;
+  if (!model_.IsValid(&why)) throw std::invalid_argument("estimator model: " + why);
+  if (!accelerometer_)
+    for (Feature f : model_.features)
+      if (needs_accelerometer(f))
+        throw std::invalid_argument("method " + std::string(name(model_.method)) + " uses feature '" +
+                                    std::string(name(f)) + "', but the log has no accelerometer columns");
+  input_gain_ = low_pass_gain(model_.input_cutoff_hz, model_.sample_period_s);
+  velocity_gain_ = low_pass_gain(model_.velocity_cutoff_hz, model_.sample_period_s);
+}
+
+PipelineState Pipeline::make_state() const {
+  PipelineState s;
+  std::size_t widest = model_.features.size();
+  for (const Layer& l : model_.layers) widest = std::max(widest, static_cast<std::size_t>(l.weights.rows()));
+  s.scratch_a.assign(widest, 0.0);
+  s.scratch_b.assign(widest, 0.0);
+  return s;
+}
+
+double Pipeline::network_output(const std::array<double, kFeatureCount>& features, PipelineState& state) const {
+  double* in = state.scratch_a.data();
+  double* out = state.scratch_b.data();
+  const std::size_t n = model_.features.size();
+  for (std::size_t i = 0; i < n; ++i)
+    in[i] = model_.input_scaling[i].to_unit(features[static_cast<std::size_t>(index(model_.features[i]))]);
+  for (const Layer& l : model_.layers) {
+    const Eigen::Index rows = l.weights.rows(), cols = l.weights.cols();
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      double s = l.biases(r);
+      for (Eigen::Index c = 0; c < cols; ++c) s += l.weights(r, c) * in[c];
+      out[r] = l.activation == Activation::Tanh ? std::tanh(s) : s;
+    }
+    std::swap(in, out);
+  }
+  return model_.output_scaling.from_unit(in[0]);
+}
+
+Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
+  const Machine& m = machine_.machine();
+  const CylinderSpec& boom = m.boom_cylinder;
+  const CylinderSpec& bucket = m.bucket_cylinder;
+  // 1. Lengths from the stroke sensors and the machine's sensor offsets.
+  const double boom_mm = boom.retracted_mm + boom.stroke_mm * row.boom_pos_pct / 100.0 + m.sensors.boom_stroke_offset_mm;
+  const double bucket_mm =
+      bucket.retracted_mm + bucket.stroke_mm * row.bucket_pos_pct / 100.0 + m.sensors.bucket_stroke_offset_mm;
+  const double ax = accelerometer_ ? row.accel_x_mps2 : 0.0;
+  const double ay = accelerometer_ ? row.accel_y_mps2 : kStandardGravity;
+  const std::array<double, 8> x{row.boom_rod_kPa, row.boom_head_kPa, row.bucket_rod_kPa, row.bucket_head_kPa,
+                                boom_mm,          bucket_mm,         ax,                 ay};
+  // 2. Input low-pass; 3. velocities of the filtered lengths, low-passed.
+  auto& y = st.filtered;
+  if (!st.started) {
+    y = x;
+    st.velocity = {0.0, 0.0};
+    st.started = true;
+  } else {
+    const double previous[2] = {y[4], y[5]};
+    for (std::size_t i = 0; i < 8; ++i) y[i] += input_gain_ * (x[i] - y[i]);
+    for (std::size_t k = 0; k < 2; ++k) {
+      const double d = (y[4 + k] - previous[k]) / model_.sample_period_s;
+      st.velocity[k] += velocity_gain_ * (d - st.velocity[k]);
+    }
+  }
+  Estimate e;
+  auto& f = e.features;
+  f[index(Feature::BoomRodKPa)] = y[0];
+  f[index(Feature::BoomHeadKPa)] = y[1];
+  f[index(Feature::BoomDiffKPa)] = y[1] - y[0];
+  f[index(Feature::BucketRodKPa)] = y[2];
+  f[index(Feature::BucketHeadKPa)] = y[3];
+  f[index(Feature::BoomCylMm)] = y[4];
+  f[index(Feature::BucketCylMm)] = y[5];
+  f[index(Feature::BoomVelMmps)] = st.velocity[0];
+  f[index(Feature::BucketVelMmps)] = st.velocity[1];
+  f[index(Feature::AccelX)] = y[6];
+  f[index(Feature::AccelY)] = y[7];
+
+  // 4. Boom force (kPa / 1000 = MPa; MPa * mm^2 = N).
+  const double force_N = boom.count * (y[1] / 1000.0 * boom.head_area_mm2() - y[0] / 1000.0 * boom.rod_side_area_mm2());
+
+  PoseData<double> d;
+  switch (solve_pose(machine_.geometry(), y[4], y[5], d)) {
+    case PoseStatus::Ok: break;
+    case PoseStatus::BoomDoesNotAssemble: e.status = EstimateStatus::BoomDoesNotAssemble; return e;
+    case PoseStatus::BellCrankDoesNotAssemble: e.status = EstimateStatus::BellCrankDoesNotAssemble; return e;
+    case PoseStatus::BucketDoesNotAssemble: e.status = EstimateStatus::BucketDoesNotAssemble; return e;
+  }
+  solve_rates(machine_.geometry(), y[4], y[5], d);
+
+  // 5. The exact quasi-static inverse under the filtered specific force.
+  const BoomLoadCoefficients<double> c = boom_load_coefficients(m, d);
+  const Vec2 sf(y[6], y[7]);
+  const double per_kg = sf.dot(c.payload_rate);
+  if (!(per_kg > 1e-6)) {
+    e.status = EstimateStatus::PayloadCannotBeWeighed;
+    return e;
+  }
+  f[index(Feature::StaticKg)] = (force_N - sf.dot(c.linkage_kg)) / per_kg;
+
+  // The reference study's equation 1: moments about A of the boom cylinders' force and of
+  // gravity on each body and the payload; the bucket cylinder is left out, no accelerations.
+  const Vec2& A = d.joints[index(Joint::A)];
+  const Vec2& B = d.joints[index(Joint::B)];
+  const Vec2& D = d.joints[index(Joint::D)];
+  const Vec2 push = (D - B).normalized() * force_N;
+  const double cylinder_moment_Nmm = cross<double>(D - A, push);
+  double body_moment_kgmm = 0.0;
+  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket})
+    body_moment_kgmm += m.bodies[index(b)].mass_kg * (d.cg[index(b)].x() - A.x());
+  const double payload_arm_mm = d.payload_cg.x() - A.x();
+  const double eq1_weighable = payload_arm_mm > 1.0;  // a payload over the pivot has no lever
+  if (eq1_weighable)
+    f[index(Feature::Eq1Kg)] = (cylinder_moment_Nmm / kStandardGravity - body_moment_kgmm) / payload_arm_mm;
+  else if (model_.method == Method::ThesisEq1 ||
+           std::find(model_.features.begin(), model_.features.end(), Feature::Eq1Kg) != model_.features.end()) {
+    e.status = EstimateStatus::PayloadCannotBeWeighed;
+    return e;
+  }
+
+  // 6. The method's output.
+  if (model_.layers.empty()) {
+    e.payload_kg = f[static_cast<std::size_t>(index(model_.features[0]))];
+  } else {
+    const double net = network_output(f, st);
+    e.payload_kg = model_.residual ? f[index(Feature::StaticKg)] + net : net;
+  }
+  return e;
+}
+
+}  // namespace zbar::estimator

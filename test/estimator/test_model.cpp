@@ -1,0 +1,114 @@
+#include <gtest/gtest.h>
+
+#include "zbar/estimator/model.hpp"
+#include "zbar/estimator/pipeline.hpp"
+#include "zbar/kinematics/machine_file.hpp"
+
+namespace zbar::estimator {
+namespace {
+
+EstimatorModel small_network(const Machine& m) {
+  EstimatorModel em;
+  em.method = Method::Default;
+  em.machine_name = m.name;
+  em.geometry_hash = geometry_hash(m);
+  em.input_cutoff_hz = 0.8;
+  em.velocity_cutoff_hz = 1.5;
+  em.residual = true;
+  em.features = {Feature::StaticKg, Feature::BoomVelMmps};
+  em.input_scaling = {Range{-500, 7000}, Range{-200, 200}};
+  em.output_scaling = Range{-300, 250};
+  Layer h;
+  h.weights.resize(3, 2);
+  h.weights << 0.1, -0.2, 0.3, 0.4, -0.5, 0.6;
+  h.biases = Eigen::Vector3d(0.01, -0.02, 0.03);
+  Layer o;
+  o.weights.resize(1, 3);
+  o.weights << 0.7, -0.8, 0.9;
+  o.biases = Eigen::VectorXd::Constant(1, 0.05);
+  o.activation = Activation::Linear;
+  em.layers = {h, o};
+  em.training = {{"seed", 7}};
+  return em;
+}
+
+TEST(ModelFile, RoundTripsExactly) {
+  const Machine m = default_model().machine();
+  const EstimatorModel em = small_network(m);
+  const EstimatorModel back = parse_model_json(to_json_text(em), "mem.json");
+  EXPECT_EQ(to_json_text(back), to_json_text(em));
+  EXPECT_EQ(back.layers[0].weights, em.layers[0].weights);
+  EXPECT_EQ(back.training["seed"], 7);
+}
+
+void expect_error(const std::string& text, const std::string& pointer, const std::string& fragment) {
+  try {
+    parse_model_json(text, "m.json");
+    FAIL() << "accepted: " << text;
+  } catch (const ModelFileError& e) {
+    EXPECT_EQ(e.pointer(), pointer) << e.what();
+    EXPECT_NE(std::string(e.what()).find("m.json: JSON pointer '" + pointer + "'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(ModelFile, ErrorsNameTheFileAndPointer) {
+  const Machine m = default_model().machine();
+  auto j = to_json(small_network(m));
+  auto with = [&](auto edit) {
+    auto k = j;
+    edit(k);
+    return k.dump();
+  };
+  expect_error("{", "", "not valid JSON");
+  expect_error(with([](auto& k) { k["format"] = "other/2"; }), "/format", "other/2");
+  expect_error(with([](auto& k) { k["method"] = "magic"; }), "/method", "magic");
+  expect_error(with([](auto& k) { k.erase("residual"); }), "/residual", "missing");
+  expect_error(with([](auto& k) { k["features"][1] = "speed"; }), "/features/1", "speed");
+  expect_error(with([](auto& k) { k["layers"][0]["weights"][2][1] = "x"; }), "/layers/0/weights/2/1", "number");
+  expect_error(with([](auto& k) { k["layers"][1]["weights"][0].push_back(1.0); }), "/layers/1/weights",
+               "3 inputs reach");
+  expect_error(with([](auto& k) { k["input_scaling"][0]["max"] = -1e9; }), "/input_scaling/0", "below min");
+  expect_error(with([](auto& k) { k["machine"]["geometry_hash"] = "xyz"; }), "/machine/geometry_hash", "16");
+  expect_error(with([](auto& k) { k["input_cutoff_hz"] = 40.0; }), "/input_cutoff_hz", "half the sample rate");
+}
+
+// The hash follows the design, not the individual: a calibrated machine (as-built bores,
+// sensor offsets, another name) keeps it; a moved joint or another mass changes it.
+TEST(GeometryHash, CoversTheDesignNotTheIndividual) {
+  const Machine drawing = default_model().machine();
+  const std::string h = geometry_hash(drawing);
+  EXPECT_EQ(h.size(), 16u);
+  Machine built = drawing;
+  built.name = "serial 0042";
+  built.sensors.boom_stroke_offset_mm = 2.0;
+  built.bores[index(Bore::BoomD)] += Vec2(0.3, -0.1);
+  built.bore_is_as_built[index(Bore::BoomD)] = true;
+  EXPECT_EQ(geometry_hash(built), h);
+  Machine other = drawing;
+  other.joints[index(Joint::F)] += Vec2(1.0, 0.0);
+  EXPECT_NE(geometry_hash(other), h);
+  Machine heavier = drawing;
+  heavier.bodies[index(Body::Bucket)].mass_kg += 1.0;
+  EXPECT_NE(geometry_hash(heavier), h);
+  EXPECT_NO_THROW(require_same_design(small_network(drawing), built, "m.json"));
+  EXPECT_THROW(require_same_design(small_network(drawing), other, "m.json"), ModelFileError);
+}
+
+// The network's arithmetic: one hand-computed evaluation.
+TEST(Network, TanhHiddenLinearOutputScaled) {
+  const Model model = default_model();
+  const EstimatorModel em = small_network(model.machine());
+  const Pipeline p(model, em, false);
+  PipelineState s = p.make_state();
+  std::array<double, kFeatureCount> f{};
+  f[index(Feature::StaticKg)] = 3250.0;   // unit 0
+  f[index(Feature::BoomVelMmps)] = 100.0;  // unit 0.5
+  const double h0 = std::tanh(0.01 + 0.1 * 0 - 0.2 * 0.5), h1 = std::tanh(-0.02 + 0.3 * 0 + 0.4 * 0.5),
+               h2 = std::tanh(0.03 - 0.5 * 0 + 0.6 * 0.5);
+  const double u = 0.05 + 0.7 * h0 - 0.8 * h1 + 0.9 * h2;
+  EXPECT_NEAR(p.network_output(f, s), -300.0 + 0.5 * (u + 1.0) * 550.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace zbar::estimator
