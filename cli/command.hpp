@@ -33,5 +33,6 @@ void add_report_command(CLI::App& app, Runner& run);
 void add_study_command(CLI::App& app, Runner& run);
 void add_simulate_measurements_command(CLI::App& app, Runner& run);
 void add_calibrate_command(CLI::App& app, Runner& run);
+void add_estimate_commands(CLI::App& app, Runner& run);  // estimate, train, ambiguity
 
 }  // namespace zbar::cli

@@ -1,0 +1,296 @@
+// zbar estimate, zbar train and zbar ambiguity: the payload estimator run over a log, its
+// networks trained on logs, and the ambiguity of a training set.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "zbar/estimator/ambiguity.hpp"
+#include "zbar/estimator/evaluate.hpp"
+#include "zbar/estimator/log.hpp"
+#include "zbar/estimator/model.hpp"
+#include "zbar/estimator/train.hpp"
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/io.hpp"
+
+namespace zbar::cli {
+
+namespace {
+
+using namespace zbar::estimator;
+using Json = nlohmann::ordered_json;
+
+void write_text(const std::string& path, const std::string& text, const std::string& option) {
+  try {
+    reports::write_file_atomically(path, text);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("option " + option + ": " + e.what());
+  }
+}
+
+// An output that cannot be written is refused before any work.
+void require_writable(const std::string& path, const std::string& option) {
+  if (path.empty()) return;
+  const std::filesystem::path p(path);
+  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    throw UsageError("option " + option + ": directory '" + dir.string() + "' does not exist");
+  if (std::filesystem::is_directory(p, ec)) throw UsageError("option " + option + ": '" + path + "' is a directory");
+}
+
+Method parse_method(const std::string& m, const std::string& option) {
+  const auto mm = method_from_name(m);
+  if (!mm) throw UsageError("option " + option + ": unknown method '" + m + "'; expected one of " + method_list());
+  return *mm;
+}
+
+template <class F>
+auto with_file_errors(F&& f) {
+  try {
+    return f();
+  } catch (const LogFileError& e) {
+    throw UsageError(e.what());
+  } catch (const ModelFileError& e) {
+    throw UsageError(e.what());
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
+void list_skipped(const SensorLog& log) {
+  for (const SkippedRow& s : log.skipped)
+    std::cerr << "zbar: skipped " << log.source << ":" << s.line << ": "
+              << (s.column.empty() ? std::string() : "column '" + s.column + "': ") << s.reason << "\n";
+}
+
+Json skipped_json(const SensorLog& log) {
+  Json a = Json::array();
+  for (const SkippedRow& s : log.skipped) a.push_back({{"line", s.line}, {"column", s.column}, {"reason", s.reason}});
+  return a;
+}
+
+// ---------------------------------------------------------------- estimate
+
+struct EstimateArgs {
+  std::vector<std::string> files;
+  std::string out, method, model, json, report;
+  bool skip_bad_rows = false;
+  std::optional<double> input_cutoff_hz;
+  bool score_second_half = false;
+};
+
+int run_estimate(const EstimateArgs& a) {
+  if (a.files.empty() || a.files.size() > 2)
+    throw UsageError("expected [MACHINE] LOG.csv: zbar estimate [MACHINE] LOG.csv --out EST.csv");
+  if (!a.report.empty()) throw UsageError("option --report: not built yet in this version; use --json");
+  require_writable(a.out, "--out");
+  require_writable(a.json, "--json");
+  const Model machine = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
+  EstimatorModel model;
+  if (!a.model.empty()) {
+    model = with_file_errors([&] { return read_model_json(a.model); });
+    if (!a.method.empty() && parse_method(a.method, "--method") != model.method)
+      throw UsageError("option --method: " + a.method + " given, but " + a.model + " is a " +
+                       std::string(name(model.method)) + " model; leave --method out with --model");
+    if (a.input_cutoff_hz) throw UsageError("option --input-cutoff-hz: a model carries its own filters");
+    with_file_errors([&] {
+      require_same_design(model, machine.machine(), a.model);
+      return 0;
+    });
+  } else {
+    const Method m = parse_method(a.method.empty() ? "static" : a.method, "--method");
+    if (has_network(m))
+      throw UsageError("option --method: " + std::string(name(m)) + " needs --model MODEL.json from zbar train");
+    const double fc = a.input_cutoff_hz.value_or(1.0);
+    model = with_file_errors([&] { return make_parameter_free_model(m, machine.machine(), fc); });
+  }
+  LogReadOptions ro;
+  ro.skip_bad_rows = a.skip_bad_rows;
+  const SensorLog log = with_file_errors([&] { return read_log(a.files.back(), ro); });
+  list_skipped(log);
+  if (a.model.empty()) model.sample_period_s = log.median_period_s();
+  else if (std::abs(log.median_period_s() - model.sample_period_s) > 1e-6 * model.sample_period_s)
+    throw UsageError(log.source + ": rows every " + std::to_string(log.median_period_s()) + " s, but the model " +
+                     a.model + " was trained on rows every " + std::to_string(model.sample_period_s) + " s");
+  const Pipeline pipeline = with_file_errors([&] { return Pipeline(machine, model, log.has_accelerometer); });
+  const std::vector<Estimate> est = run_pipeline(pipeline, log);
+  std::size_t served = 0;
+  for (const Estimate& e : est) served += e.status == EstimateStatus::Ok;
+  std::printf("estimated %zu rows of %s with %s (%zu served, %zu not served, %zu skipped as damaged)\n", log.size(),
+              log.source.c_str(), std::string(name(model.method)).c_str(), served, log.size() - served,
+              log.skipped.size());
+  Json j;
+  j["log"] = log.source;
+  j["machine"] = machine.machine().name;
+  j["method"] = name(model.method);
+  j["model"] = a.model.empty() ? Json(nullptr) : Json(a.model);
+  j["accelerometer"] = log.has_accelerometer;
+  j["rows"] = log.size();
+  j["rows_served"] = served;
+  j["skipped_rows"] = skipped_json(log);
+  if (log.column("true_payload_kg")) {
+    ScoringOptions so;
+    so.score_from_fraction = a.score_second_half ? 0.5 : 0.0;
+    const Scores s = score(log, est, machine.machine().full_scale_payload_kg, so);
+    std::cout << brief(s);
+    j["scored"] = a.score_second_half ? "second half" : "whole log";
+    j["scores"] = to_json(s);
+  }
+  if (!a.out.empty()) write_text(a.out, estimates_csv(log, est), "--out");
+  if (!a.json.empty()) write_text(a.json, reports::to_json_text(j), "--json");
+  return kExitOk;
+}
+
+// ---------------------------------------------------------------- train
+
+struct TrainArgs {
+  std::vector<std::string> files;
+  std::string out, method = "default", json, split = "half";
+  std::uint64_t seed = 1;
+  std::vector<int> hidden;
+  std::optional<double> input_cutoff_hz, velocity_cutoff_hz;
+  int max_iterations = 200;
+  std::size_t max_rows = 60000;
+  bool skip_bad_rows = false;
+};
+
+int run_train(const TrainArgs& a) {
+  if (a.files.empty()) throw UsageError("expected [MACHINE] LOG.csv...: zbar train [MACHINE] LOG.csv... --out MODEL.json");
+  require_writable(a.out, "--out");
+  require_writable(a.json, "--json");
+  // A first argument that is a machine file (TOML) is the machine; every other is a log.
+  std::vector<std::string> logs = a.files;
+  std::string machine_path;
+  if (std::filesystem::path(logs.front()).extension() == ".toml") {
+    machine_path = logs.front();
+    logs.erase(logs.begin());
+  }
+  if (logs.empty()) throw UsageError("no logs given: zbar train [MACHINE] LOG.csv... --out MODEL.json");
+  const Model machine = load_model_or_default(machine_path);
+  TrainingOptions o;
+  o.method = parse_method(a.method, "--method");
+  if (!has_network(o.method))
+    throw UsageError("option --method: " + a.method + " has no network to train; zbar estimate --method " + a.method +
+                     " runs it directly");
+  if (a.split == "half") o.split = Split::Half;
+  else if (a.split == "none") o.split = Split::None;
+  else throw UsageError("option --split: '" + a.split + "'; expected half or none");
+  o.fit.seed = a.seed;
+  o.fit.max_iterations = a.max_iterations;
+  o.hidden = a.hidden;
+  o.max_rows = a.max_rows;
+  if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
+  if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
+  if (std::string why; !o.IsValid(&why)) throw UsageError("zbar train: " + why);
+  LogReadOptions ro;
+  ro.skip_bad_rows = a.skip_bad_rows;
+  std::vector<SensorLog> data;
+  for (const std::string& p : logs) {
+    data.push_back(with_file_errors([&] { return read_log(p, ro); }));
+    list_skipped(data.back());
+  }
+  TrainingSummary s;
+  const EstimatorModel model = with_file_errors([&] { return train(machine, data, o, &s); });
+  std::cout << s.FullReport() << "\n";
+  write_text(a.out, to_json_text(model), "--out");
+  if (!a.json.empty()) {
+    Json j = model.training;
+    j["method"] = name(model.method);
+    j["seconds"] = s.fit.seconds;
+    Json skipped = Json::object();
+    for (const SensorLog& l : data) skipped[l.source] = skipped_json(l);
+    j["skipped_rows"] = skipped;
+    write_text(a.json, reports::to_json_text(j), "--json");
+  }
+  std::printf("wrote the model to %s\n", a.out.c_str());
+  return kExitOk;
+}
+
+// ---------------------------------------------------------------- ambiguity
+
+struct AmbiguityArgs {
+  std::string data, output, json;
+  std::vector<std::string> inputs;
+  double radius = 0.02, jump = 0.1;
+  bool skip_bad_rows = false;
+};
+
+int run_ambiguity(const AmbiguityArgs& a) {
+  require_writable(a.json, "--json");
+  AmbiguityOptions o;
+  o.radius = a.radius;
+  o.jump = a.jump;
+  if (std::string why; !o.IsValid(&why)) throw UsageError("zbar ambiguity: " + why);
+  const NumericTable t = with_file_errors([&] { return read_table(a.data, a.skip_bad_rows); });
+  const AmbiguityReport r = with_file_errors([&] { return find_ambiguity(t, a.inputs, a.output, o); });
+  std::cout << r.BriefReport() << "\n";
+  const std::size_t shown = std::min<std::size_t>(r.pairs.size(), 20);
+  for (std::size_t i = 0; i < shown; ++i) {
+    const AmbiguousPair& p = r.pairs[i];
+    std::printf("  lines %d and %d: distance %.4g, outputs differ by %.6g\n", p.line_a, p.line_b, p.distance,
+                p.output_difference);
+  }
+  if (r.pairs.size() > shown) std::printf("  ... %zu more pairs (all in --json)\n", r.pairs.size() - shown);
+  if (!a.json.empty()) write_text(a.json, reports::to_json_text(to_json(r), -1), "--json");
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_estimate_commands(CLI::App& app, Runner& run) {
+  {
+    auto a = std::make_shared<EstimateArgs>();
+    CLI::App* sub = app.add_subcommand("estimate", "Run the online payload estimator over a sensor log");
+    sub->add_option("files", a->files, "[MACHINE] LOG.csv (the embedded zbar-15t when no machine is given)");
+    sub->add_option("--out", a->out, "EST.csv to write: time_s,payload_kg,status")->required();
+    sub->add_option("--method", a->method, "static (default without --model) or thesis-eq1; trained methods need --model");
+    sub->add_option("--model", a->model, "A model from zbar train (its method is used)");
+    sub->add_option("--json", a->json, "Write the summary (and scores when the log has true_payload_kg) as JSON");
+    sub->add_option("--report", a->report, "Write a report page into this directory (not built yet)");
+    sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of a damaged log, listing each skipped line");
+    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default 1 Hz)");
+    sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
+    sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });
+  }
+  {
+    auto a = std::make_shared<TrainArgs>();
+    CLI::App* sub = app.add_subcommand("train", "Train an estimator network on logs with true_payload_kg (Ceres LM)");
+    sub->add_option("files", a->files, "[MACHINE.toml] LOG.csv...");
+    sub->add_option("--method", a->method, "ann3, hybrid-velocity, hybrid-accel or default")->capture_default_str();
+    sub->add_option("--out", a->out, "MODEL.json to write")->required();
+    sub->add_option("--split", a->split, "half: train on the first half of each log; none: on all of it")
+        ->capture_default_str();
+    sub->add_option("--seed", a->seed, "Seed of the initial weights")->capture_default_str();
+    sub->add_option("--hidden", a->hidden, "Hidden layer widths, e.g. 5,10,10 (default: the method's)")->delimiter(',');
+    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Input low-pass cutoff (default: the method's)");
+    sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "Velocity low-pass cutoff (default: the method's)");
+    sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();
+    sub->add_option("--max-rows", a->max_rows, "Thin the training rows by a constant stride beyond this many")
+        ->capture_default_str();
+    sub->add_option("--json", a->json, "Write the training report as JSON");
+    sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of damaged logs");
+    sub->callback([&run, a] { run = [a] { return run_train(*a); }; });
+  }
+  {
+    auto a = std::make_shared<AmbiguityArgs>();
+    CLI::App* sub = app.add_subcommand("ambiguity", "Find rows whose inputs nearly agree and whose outputs do not");
+    sub->add_option("data", a->data, "DATA.csv with a header")->required();
+    sub->add_option("--inputs", a->inputs, "Input columns, comma-separated")->delimiter(',')->required();
+    sub->add_option("--output", a->output, "Output column")->required();
+    sub->add_option("--radius", a->radius, "Inputs closer than this (each scaled to [-1, 1] by its range)")
+        ->capture_default_str();
+    sub->add_option("--jump", a->jump, "Outputs differing by more than this (output scaled to [-1, 1])")
+        ->capture_default_str();
+    sub->add_option("--json", a->json, "Write every pair as JSON");
+    sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of a damaged file");
+    sub->callback([&run, a] { run = [a] { return run_ambiguity(*a); }; });
+  }
+}
+
+}  // namespace zbar::cli

@@ -1,0 +1,90 @@
+#pragma once
+// Training the estimator's networks with Ceres' Levenberg-Marquardt (the reference study
+// trained with Levenberg-Marquardt): tanh hidden layers, a linear output, inputs and output
+// scaled to [-1, 1] by the training data's range, weights initialised from a seeded
+// counter-based generator, stopping on held-out validation error. Deterministic for a seed
+// (one thread).
+//
+// Units: features' own (see model.hpp), kg.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "zbar/estimator/evaluate.hpp"
+#include "zbar/estimator/log.hpp"
+#include "zbar/estimator/model.hpp"
+
+namespace zbar::estimator {
+
+// -------------------------------------------------------------- the network fit alone
+
+struct NetworkFitOptions {
+  std::vector<int> hidden{5, 10, 10};  // tanh layer widths; the output layer (1, linear) is added
+  std::uint64_t seed = 1;
+  int max_iterations = 200;  // Levenberg-Marquardt iterations
+  int patience = 6;          // stop after this many iterations without a better validation error
+  int rows_per_block = 64;   // residuals per Ceres residual block
+  bool IsValid(std::string* why) const;
+};
+
+struct NetworkFitSummary {
+  int iterations = 0;
+  int best_iteration = 0;
+  double train_mse = 0.0;       // scaled units, at the best iteration
+  double validation_mse = 0.0;  // scaled units; 0 when there is no validation set
+  std::string termination;      // Ceres' message, or the validation stop
+  double seconds = 0.0;
+};
+
+// Inputs and targets already scaled (rows = samples). Validation may be empty (then the fit
+// runs until Ceres converges or max_iterations). Returns the layers, output layer last.
+std::vector<Layer> fit_network(const Eigen::MatrixXd& inputs, const Eigen::VectorXd& targets,
+                               const Eigen::MatrixXd& validation_inputs, const Eigen::VectorXd& validation_targets,
+                               const NetworkFitOptions& options, NetworkFitSummary* summary = nullptr);
+
+// Forward pass of layers on one scaled input row (the arithmetic of Pipeline::network_output).
+double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd& scaled_input);
+
+// -------------------------------------------------------------- estimator training
+
+enum class Split { Half, None };
+
+struct TrainingOptions {
+  Method method = Method::Default;
+  // Empty: the method's own (ann3: boom_diff, boom_cyl, bucket_cyl; hybrid-velocity: + boom_vel,
+  // eq1_kg; hybrid-accel: + accel_x; default: see default_features()).
+  std::vector<Feature> features;
+  std::vector<int> hidden;       // empty: the method's own (the study's 5x10x10; default 8)
+  double input_cutoff_hz = -1.0;     // < 0: the method's own
+  double velocity_cutoff_hz = -1.0;  // < 0: the method's own
+  Split split = Split::Half;           // half: train on the first half of each log
+  double validation_fraction = 0.2;    // of the training rows, in contiguous blocks, for stopping
+  double settle_after_change_s = 3.0;  // rows after the start and each change of true load are left out
+  std::size_t max_rows = 60000;        // training rows beyond this are thinned by a constant stride
+  NetworkFitOptions fit;
+  bool IsValid(std::string* why) const;
+};
+
+struct TrainingSummary {
+  Method method = Method::Default;
+  std::size_t logs = 0;
+  std::size_t rows_used = 0, rows_validation = 0, stride = 1;
+  NetworkFitSummary fit;
+  double train_rmse_kg = 0.0, validation_rmse_kg = 0.0;
+  std::string BriefReport() const;
+  std::string FullReport() const;
+};
+
+std::vector<Feature> method_features(Method m);
+std::vector<int> method_hidden(Method m);
+double method_input_cutoff_hz(Method m);
+double method_velocity_cutoff_hz(Method m);
+
+// Needs true_payload_kg in every log. Throws std::invalid_argument naming the log or option.
+EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, const TrainingOptions& options,
+                     TrainingSummary* summary = nullptr);
+
+}  // namespace zbar::estimator

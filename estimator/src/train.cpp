@@ -1,0 +1,480 @@
+#include "zbar/estimator/train.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include <Random123/philox.h>
+#include <Random123/uniform.hpp>
+#include <ceres/ceres.h>
+
+namespace zbar::estimator {
+
+namespace {
+
+// Flat parameter layout: per layer, weights row-major then biases.
+struct Shape {
+  std::vector<int> widths;  // input, hidden..., 1
+  int parameters() const {
+    int n = 0;
+    for (std::size_t i = 1; i < widths.size(); ++i) n += widths[i] * (widths[i - 1] + 1);
+    return n;
+  }
+};
+
+// Output and gradient of the output with respect to every parameter, for one row.
+class Network {
+ public:
+  explicit Network(Shape s) : shape_(std::move(s)) {
+    const std::size_t L = shape_.widths.size();
+    act_.resize(L);
+    delta_.resize(L);
+    for (std::size_t i = 0; i < L; ++i) {
+      act_[i].resize(static_cast<std::size_t>(shape_.widths[i]));
+      delta_[i].resize(static_cast<std::size_t>(shape_.widths[i]));
+    }
+  }
+  // grad may be null.
+  double run(const double* p, const double* x, double* grad) {
+    const std::size_t L = shape_.widths.size();
+    std::copy(x, x + shape_.widths[0], act_[0].begin());
+    const double* q = p;
+    for (std::size_t l = 1; l < L; ++l) {
+      const int n_in = shape_.widths[l - 1], n_out = shape_.widths[l];
+      const double* w = q;
+      const double* b = q + n_out * n_in;
+      const bool last = l + 1 == L;
+      for (int o = 0; o < n_out; ++o) {
+        double s = b[o];
+        for (int i = 0; i < n_in; ++i) s += w[o * n_in + i] * act_[l - 1][static_cast<std::size_t>(i)];
+        act_[l][static_cast<std::size_t>(o)] = last ? s : std::tanh(s);
+      }
+      q = b + n_out;
+    }
+    const double y = act_[L - 1][0];
+    if (!grad) return y;
+    // Backward: delta = d y / d (pre-activation) of each unit.
+    delta_[L - 1][0] = 1.0;
+    std::vector<const double*> starts(L);
+    q = p;
+    for (std::size_t l = 1; l < L; ++l) {
+      starts[l] = q;
+      q += shape_.widths[l] * (shape_.widths[l - 1] + 1);
+    }
+    for (std::size_t l = L - 1; l >= 1; --l) {
+      const int n_in = shape_.widths[l - 1], n_out = shape_.widths[l];
+      const double* w = starts[l];
+      double* gw = grad + (starts[l] - p);
+      double* gb = gw + n_out * n_in;
+      for (int o = 0; o < n_out; ++o) {
+        const double d = delta_[l][static_cast<std::size_t>(o)];
+        for (int i = 0; i < n_in; ++i) gw[o * n_in + i] = d * act_[l - 1][static_cast<std::size_t>(i)];
+        gb[o] = d;
+      }
+      if (l > 1)
+        for (int i = 0; i < n_in; ++i) {
+          double s = 0.0;
+          for (int o = 0; o < n_out; ++o) s += w[o * n_in + i] * delta_[l][static_cast<std::size_t>(o)];
+          const double a = act_[l - 1][static_cast<std::size_t>(i)];
+          delta_[l - 1][static_cast<std::size_t>(i)] = s * (1.0 - a * a);
+        }
+    }
+    return y;
+  }
+
+ private:
+  Shape shape_;
+  std::vector<std::vector<double>> act_, delta_;
+};
+
+// Residuals y(x_i) - t_i of a block of rows.
+class BlockCost : public ceres::CostFunction {
+ public:
+  BlockCost(const Shape& s, const Eigen::MatrixXd& x, const Eigen::VectorXd& t, Eigen::Index first, int count)
+      : shape_(s), x_(x), t_(t), first_(first), net_(s) {
+    set_num_residuals(count);
+    mutable_parameter_block_sizes()->push_back(s.parameters());
+    row_.resize(static_cast<std::size_t>(x.cols()));
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const int P = shape_.parameters();
+    for (int r = 0; r < num_residuals(); ++r) {
+      const Eigen::Index i = first_ + r;
+      for (Eigen::Index c = 0; c < x_.cols(); ++c) row_[static_cast<std::size_t>(c)] = x_(i, c);
+      double* g = jacobians && jacobians[0] ? jacobians[0] + static_cast<std::ptrdiff_t>(r) * P : nullptr;
+      residuals[r] = net_.run(params[0], row_.data(), g) - t_(i);
+    }
+    return true;
+  }
+
+ private:
+  Shape shape_;
+  const Eigen::MatrixXd& x_;
+  const Eigen::VectorXd& t_;
+  Eigen::Index first_;
+  mutable Network net_;
+  mutable std::vector<double> row_;
+};
+
+double mse(const Shape& s, const double* p, const Eigen::MatrixXd& x, const Eigen::VectorXd& t) {
+  if (x.rows() == 0) return 0.0;
+  Network net(s);
+  std::vector<double> row(static_cast<std::size_t>(x.cols()));
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    for (Eigen::Index c = 0; c < x.cols(); ++c) row[static_cast<std::size_t>(c)] = x(i, c);
+    const double e = net.run(p, row.data(), nullptr) - t(i);
+    sum += e * e;
+  }
+  return sum / static_cast<double>(x.rows());
+}
+
+class ValidationStop : public ceres::IterationCallback {
+ public:
+  ValidationStop(const Shape& s, const double* p, const Eigen::MatrixXd& vx, const Eigen::VectorXd& vt, int patience)
+      : shape_(s), p_(p), vx_(vx), vt_(vt), patience_(patience), best_(static_cast<std::size_t>(s.parameters())) {
+    std::copy(p, p + s.parameters(), best_.begin());
+    best_mse_ = vx.rows() > 0 ? mse(s, p, vx, vt) : std::numeric_limits<double>::infinity();
+  }
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+    iterations_ = it.iteration;
+    if (vx_.rows() == 0) {
+      std::copy(p_, p_ + shape_.parameters(), best_.begin());
+      best_iteration_ = it.iteration;
+      return ceres::SOLVER_CONTINUE;
+    }
+    if (!it.step_is_successful && it.iteration > 0) return ceres::SOLVER_CONTINUE;
+    const double v = mse(shape_, p_, vx_, vt_);
+    if (v < best_mse_) {
+      best_mse_ = v;
+      best_iteration_ = it.iteration;
+      std::copy(p_, p_ + shape_.parameters(), best_.begin());
+      failures_ = 0;
+    } else if (++failures_ >= patience_) {
+      stopped_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  const std::vector<double>& best() const { return best_; }
+  double best_mse() const { return best_mse_; }
+  int best_iteration() const { return best_iteration_; }
+  int iterations() const { return iterations_; }
+  bool stopped() const { return stopped_; }
+
+ private:
+  Shape shape_;
+  const double* p_;
+  const Eigen::MatrixXd& vx_;
+  const Eigen::VectorXd& vt_;
+  int patience_;
+  std::vector<double> best_;
+  double best_mse_;
+  int best_iteration_ = 0, iterations_ = 0, failures_ = 0;
+  bool stopped_ = false;
+};
+
+}  // namespace
+
+bool NetworkFitOptions::IsValid(std::string* why) const {
+  auto bad = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  for (int h : hidden)
+    if (h < 1 || h > 256) return bad("hidden: layer width " + std::to_string(h) + " must be 1..256");
+  if (max_iterations < 1) return bad("max_iterations: " + std::to_string(max_iterations) + " must be positive");
+  if (patience < 1) return bad("patience: " + std::to_string(patience) + " must be positive");
+  if (rows_per_block < 1) return bad("rows_per_block must be positive");
+  return true;
+}
+
+double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd& x) {
+  Eigen::VectorXd a = x;
+  for (const Layer& l : layers) {
+    Eigen::VectorXd s = l.weights * a + l.biases;
+    if (l.activation == Activation::Tanh) s = s.array().tanh();
+    a = std::move(s);
+  }
+  return a(0);
+}
+
+std::vector<Layer> fit_network(const Eigen::MatrixXd& x, const Eigen::VectorXd& t, const Eigen::MatrixXd& vx,
+                               const Eigen::VectorXd& vt, const NetworkFitOptions& o, NetworkFitSummary* summary) {
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("network fit: " + why);
+  if (x.rows() < 1 || x.rows() != t.size()) throw std::invalid_argument("network fit: no training rows");
+  if (vx.rows() != vt.size() || (vx.rows() > 0 && vx.cols() != x.cols()))
+    throw std::invalid_argument("network fit: validation rows do not match");
+  const auto t0 = std::chrono::steady_clock::now();
+  Shape shape;
+  shape.widths.push_back(static_cast<int>(x.cols()));
+  for (int h : o.hidden) shape.widths.push_back(h);
+  shape.widths.push_back(1);
+  const int P = shape.parameters();
+  std::vector<double> p(static_cast<std::size_t>(P));
+  {
+    // Uniform in +-1/sqrt(fan-in) (inputs are in [-1, 1]), from Philox so the draw is the
+    // same on every platform for a seed.
+    const r123::Philox4x64::key_type key{{o.seed, 0x65737469ULL}};
+    std::size_t k = 0;
+    for (std::size_t l = 1; l < shape.widths.size(); ++l) {
+      const int n = shape.widths[l] * (shape.widths[l - 1] + 1);
+      const double bound = 1.0 / std::sqrt(static_cast<double>(shape.widths[l - 1]));
+      for (int i = 0; i < n; ++i, ++k) {
+        const r123::Philox4x64::ctr_type c{{k, 0, 0, 0}};
+        const double u = r123::u01<double>(r123::Philox4x64()(c, key).v[0]);  // (0, 1]
+        p[k] = bound * (2.0 * u - 1.0);
+      }
+    }
+  }
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (Eigen::Index first = 0; first < x.rows(); first += o.rows_per_block) {
+    const int count = static_cast<int>(std::min<Eigen::Index>(o.rows_per_block, x.rows() - first));
+    problem.AddResidualBlock(new BlockCost(shape, x, t, first, count), nullptr, p.data());
+  }
+  ValidationStop stop(shape, p.data(), vx, vt, o.patience);
+  ceres::Solver::Options so;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = o.max_iterations;
+  so.num_threads = 1;  // deterministic
+  so.function_tolerance = 1e-10;
+  so.gradient_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.update_state_every_iteration = true;
+  so.callbacks.push_back(&stop);
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary cs;
+  ceres::Solve(so, &problem, &cs);
+  if (vx.rows() > 0) p = stop.best();
+  std::vector<Layer> layers;
+  std::size_t k = 0;
+  for (std::size_t l = 1; l < shape.widths.size(); ++l) {
+    const int n_in = shape.widths[l - 1], n_out = shape.widths[l];
+    Layer layer;
+    layer.weights.resize(n_out, n_in);
+    layer.biases.resize(n_out);
+    for (int r = 0; r < n_out; ++r)
+      for (int c = 0; c < n_in; ++c) layer.weights(r, c) = p[k++];
+    for (int r = 0; r < n_out; ++r) layer.biases(r) = p[k++];
+    layer.activation = l + 1 == shape.widths.size() ? Activation::Linear : Activation::Tanh;
+    layers.push_back(std::move(layer));
+  }
+  if (summary) {
+    summary->iterations = static_cast<int>(cs.iterations.size()) - 1;
+    summary->best_iteration = vx.rows() > 0 ? stop.best_iteration() : summary->iterations;
+    summary->train_mse = mse(shape, p.data(), x, t);
+    summary->validation_mse = vx.rows() > 0 ? stop.best_mse() : 0.0;
+    summary->termination = stop.stopped() ? "validation error did not improve for " + std::to_string(o.patience) +
+                                                " iterations"
+                                          : cs.message;
+    summary->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return layers;
+}
+
+// -------------------------------------------------------------- estimator training
+
+std::vector<Feature> method_features(Method m) {
+  using F = Feature;
+  switch (m) {
+    case Method::Static: return {F::StaticKg};
+    case Method::ThesisEq1: return {F::Eq1Kg};
+    case Method::Ann3: return {F::BoomDiffKPa, F::BoomCylMm, F::BucketCylMm};
+    case Method::HybridVelocity: return {F::BoomDiffKPa, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::Eq1Kg};
+    case Method::HybridAccel:
+      return {F::BoomDiffKPa, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::Eq1Kg, F::AccelX};
+    case Method::Default:
+      return {F::StaticKg, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::BoomRodKPa, F::AccelX};
+  }
+  return {};
+}
+std::vector<int> method_hidden(Method m) {
+  if (m == Method::Default) return {8};
+  return {5, 10, 10};  // the study's 5x10x10x1
+}
+double method_input_cutoff_hz(Method m) { return m == Method::Default ? 1.0 : 0.0; }
+double method_velocity_cutoff_hz(Method) { return 2.0; }
+
+bool TrainingOptions::IsValid(std::string* why) const {
+  auto bad = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!has_network(method)) return bad("method " + std::string(name(method)) + " has nothing to train");
+  if (!(validation_fraction >= 0.0 && validation_fraction < 0.9))
+    return bad("validation_fraction must be in [0, 0.9)");
+  if (!(settle_after_change_s >= 0.0)) return bad("settle_after_change_s must be zero or positive");
+  if (max_rows < 10) return bad("max_rows must be at least 10");
+  return fit.IsValid(why);
+}
+
+std::string TrainingSummary::BriefReport() const {
+  std::ostringstream s;
+  s << "trained " << name(method) << " on " << rows_used << " rows of " << logs << " logs (" << rows_validation
+    << " held out for stopping): rmse " << train_rmse_kg << " kg train, " << validation_rmse_kg
+    << " kg validation, " << fit.iterations << " iterations (best " << fit.best_iteration << "), " << fit.seconds
+    << " s";
+  return s.str();
+}
+std::string TrainingSummary::FullReport() const {
+  std::ostringstream s;
+  s << BriefReport() << "\n  stride " << stride << ", termination: " << fit.termination;
+  return s.str();
+}
+
+EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, const TrainingOptions& options,
+                     TrainingSummary* summary) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("training: " + why);
+  if (logs.empty()) throw std::invalid_argument("training: no logs");
+  EstimatorModel model;
+  model.method = options.method;
+  model.machine_name = machine.machine().name;
+  model.geometry_hash = geometry_hash(machine.machine());
+  model.sample_period_s = logs.front().median_period_s();
+  model.input_cutoff_hz = options.input_cutoff_hz >= 0 ? options.input_cutoff_hz : method_input_cutoff_hz(options.method);
+  model.velocity_cutoff_hz =
+      options.velocity_cutoff_hz >= 0 ? options.velocity_cutoff_hz : method_velocity_cutoff_hz(options.method);
+  model.residual = options.method == Method::Default;
+  model.features = options.features.empty() ? method_features(options.method) : options.features;
+  const bool accel = std::all_of(logs.begin(), logs.end(), [](const SensorLog& l) { return l.has_accelerometer; });
+
+  // Features through the same pipeline that will serve them (a static model carries the
+  // filter settings: the network sees exactly what it will see online).
+  EstimatorModel probe = make_parameter_free_model(Method::Static, machine.machine(), model.input_cutoff_hz,
+                                                   model.sample_period_s);
+  probe.velocity_cutoff_hz = model.velocity_cutoff_hz;
+  const Pipeline pipeline(machine, probe, accel);
+  for (Feature f : model.features)
+    if (needs_accelerometer(f) && !accel)
+      throw std::invalid_argument("training: method " + std::string(name(options.method)) + " uses '" +
+                                  std::string(name(f)) + "', and not every log has the accelerometer columns");
+
+  struct Row {
+    std::array<double, kFeatureCount> f;
+    double target;
+    bool validation;
+  };
+  std::vector<Row> rows;
+  for (const SensorLog& log : logs) {
+    if (std::abs(log.median_period_s() - model.sample_period_s) > 1e-6 * model.sample_period_s)
+      throw std::invalid_argument(log.source + ": rows every " + std::to_string(log.median_period_s()) +
+                                  " s, but the first log's are every " + std::to_string(model.sample_period_s) + " s");
+    const std::vector<double>* truth = log.column("true_payload_kg");
+    if (!truth) throw std::invalid_argument(log.source + ": column 'true_payload_kg' is needed for training");
+    const std::vector<Estimate> est = run_pipeline(pipeline, log);
+    const double t0 = log.time_s.front(), t1 = log.time_s.back();
+    const double t_end = options.split == Split::Half ? t0 + 0.5 * (t1 - t0) : t1;
+    // Validation: two contiguous blocks of the training span (rows next to each other are
+    // nearly equal, so interleaved rows would not test anything).
+    const double span = t_end - t0;
+    const int blocks = 10;
+    const int val_blocks = static_cast<int>(std::lround(options.validation_fraction * blocks));
+    double last_change = t0;
+    for (std::size_t i = 0; i < log.size(); ++i) {
+      if (i > 0 && (*truth)[i] != (*truth)[i - 1]) last_change = log.time_s[i];
+      if (log.time_s[i] > t_end) break;
+      if (log.time_s[i] - last_change < options.settle_after_change_s) continue;
+      if (est[i].status != EstimateStatus::Ok) continue;
+      const int block = std::min(blocks - 1, static_cast<int>((log.time_s[i] - t0) / span * blocks));
+      // Blocks 4 and 9 for the default 20 %: spread over the span, not only its end.
+      bool val = false;
+      for (int b = 0; b < val_blocks; ++b)
+        if (block == (b + 1) * blocks / std::max(val_blocks, 1) - 1) val = true;
+      rows.push_back(Row{est[i].features, (*truth)[i], val});
+    }
+  }
+  std::size_t n_train = 0, n_val = 0;
+  for (const Row& r : rows) (r.validation ? n_val : n_train)++;
+  if (n_train < 10) throw std::invalid_argument("training: fewer than 10 usable rows in the training span");
+  const std::size_t stride = std::max<std::size_t>(1, (n_train + n_val + options.max_rows - 1) / options.max_rows);
+
+  const std::size_t k = model.features.size();
+  auto feature = [&](const Row& r, std::size_t j) { return r.f[static_cast<std::size_t>(index(model.features[j]))]; };
+  auto target = [&](const Row& r) { return model.residual ? r.target - r.f[index(Feature::StaticKg)] : r.target; };
+  // Scaling from the training rows.
+  model.input_scaling.assign(k, Range{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()});
+  Range out{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (const Row& r : rows) {
+    if (r.validation) continue;
+    for (std::size_t j = 0; j < k; ++j) {
+      model.input_scaling[j].min = std::min(model.input_scaling[j].min, feature(r, j));
+      model.input_scaling[j].max = std::max(model.input_scaling[j].max, feature(r, j));
+    }
+    out.min = std::min(out.min, target(r));
+    out.max = std::max(out.max, target(r));
+  }
+  if (!(out.max > out.min)) {  // a constant target (one payload): give the output a range around it
+    out.min -= 1.0;
+    out.max += 1.0;
+  }
+  model.output_scaling = out;
+
+  Eigen::MatrixXd x((n_train + stride - 1) / stride, static_cast<Eigen::Index>(k));
+  Eigen::VectorXd t(x.rows());
+  Eigen::MatrixXd vx((n_val + stride - 1) / stride, static_cast<Eigen::Index>(k));
+  Eigen::VectorXd vt(vx.rows());
+  Eigen::Index ti = 0, vi = 0;
+  std::size_t seen_t = 0, seen_v = 0;
+  for (const Row& r : rows) {
+    std::size_t& seen = r.validation ? seen_v : seen_t;
+    if (seen++ % stride != 0) continue;
+    Eigen::MatrixXd& m = r.validation ? vx : x;
+    Eigen::VectorXd& y = r.validation ? vt : t;
+    Eigen::Index& at = r.validation ? vi : ti;
+    for (std::size_t j = 0; j < k; ++j)
+      m(at, static_cast<Eigen::Index>(j)) = model.input_scaling[j].to_unit(feature(r, j));
+    y(at) = out.to_unit(target(r));
+    ++at;
+  }
+  x.conservativeResize(ti, Eigen::NoChange);
+  t.conservativeResize(ti);
+  vx.conservativeResize(vi, Eigen::NoChange);
+  vt.conservativeResize(vi);
+
+  NetworkFitOptions fo = options.fit;
+  fo.hidden = options.hidden.empty() ? method_hidden(options.method) : options.hidden;
+  NetworkFitSummary fs;
+  model.layers = fit_network(x, t, vx, vt, fo, &fs);
+  const double half_range = 0.5 * (out.max - out.min);
+  nlohmann::ordered_json sources = nlohmann::ordered_json::array();
+  for (const SensorLog& l : logs) sources.push_back(l.source);
+  model.training = {{"optimizer", "ceres levenberg-marquardt"},
+                    {"seed", fo.seed},
+                    {"hidden", fo.hidden},
+                    {"logs", sources},
+                    {"split", options.split == Split::Half ? "half" : "none"},
+                    {"rows", ti},
+                    {"validation_rows", vi},
+                    {"stride", stride},
+                    {"iterations", fs.iterations},
+                    {"best_iteration", fs.best_iteration},
+                    {"train_rmse_kg", std::sqrt(fs.train_mse) * half_range},
+                    {"validation_rmse_kg", std::sqrt(fs.validation_mse) * half_range},
+                    {"termination", fs.termination}};
+  if (summary) {
+    summary->method = options.method;
+    summary->logs = logs.size();
+    summary->rows_used = static_cast<std::size_t>(ti);
+    summary->rows_validation = static_cast<std::size_t>(vi);
+    summary->stride = stride;
+    summary->fit = fs;
+    summary->train_rmse_kg = std::sqrt(fs.train_mse) * half_range;
+    summary->validation_rmse_kg = std::sqrt(fs.validation_mse) * half_range;
+  }
+  std::string invalid;
+  if (!model.IsValid(&invalid)) throw std::logic_error("trained model invalid: " + invalid);
+  return model;
+}
+
+}  // namespace zbar::estimator

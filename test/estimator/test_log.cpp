@@ -1,0 +1,98 @@
+#include <gtest/gtest.h>
+
+#include "zbar/estimator/log.hpp"
+
+namespace zbar::estimator {
+namespace {
+
+const std::string kHeader =
+    "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,accel_x_mps2,"
+    "accel_y_mps2,true_payload_kg\n";
+
+void expect_error(const std::string& text, int line, const std::string& column, const std::string& fragment) {
+  try {
+    parse_log(text, "run.csv");
+    FAIL() << "accepted";
+  } catch (const LogFileError& e) {
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.column(), column) << e.what();
+    EXPECT_NE(std::string(e.what()).find("run.csv:" + std::to_string(line) + ":"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(Log, ReadsTheVirtualLoaderLayout) {
+  const SensorLog log = parse_log(kHeader + "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n0.015,301,9001,10.1,-51,2001,50,0,9.81,3436\n",
+                                  "run.csv");
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_TRUE(log.has_accelerometer);
+  EXPECT_EQ(log.rows[1].boom_head_kPa, 9001.0);
+  EXPECT_EQ(log.rows[1].bucket_rod_kPa, -51.0);  // negative gauge readings are data
+  EXPECT_EQ(log.lines[1], 3);
+  EXPECT_EQ((*log.column("true_payload_kg"))[0], 3436.0);
+  EXPECT_NEAR(log.median_period_s(), 0.015, 1e-12);
+}
+
+TEST(Log, AccelerometerColumnsAreOptional) {
+  const SensorLog log = parse_log(
+      "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct\n0,1,2,3,4,5,6\n",
+      "run.csv");
+  EXPECT_FALSE(log.has_accelerometer);
+}
+
+TEST(Log, DamageNamesLineAndColumn) {
+  const std::string ok = "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n";
+  expect_error(kHeader + ok + "0.015,301,abc,10.1,-51,2001,50,0,9.81,3436\n", 3, "boom_head_kPa", "'abc'");
+  expect_error(kHeader + ok + "0.015,301,9000,10.1,-51,2001,50,0,9.81\n", 3, "", "9 cells");
+  expect_error(kHeader + ok + "0.015,301,9000,10.1,-51,2001,50,0,9.81,1,2\n", 3, "", "11 cells");
+  expect_error(kHeader + ok + "0,301,9000,10.1,-51,2001,50,0,9.81,3436\n", 3, "time_s", "does not increase");
+  expect_error(kHeader + ok + "0.015,301,9000,nan,-51,2001,50,0,9.81,3436\n", 3, "boom_pos_pct", "finite");
+  expect_error(kHeader + ok + "0.015,301,9000,inf,-51,2001,50,0,9.81,3436\n", 3, "boom_pos_pct", "finite");
+  expect_error("time_s,boom_rod_kPa\n0,1\n", 1, "boom_head_kPa", "missing from the header");
+}
+
+TEST(Log, SkipBadRowsKeepsTheCleanOnesAndListsTheRest) {
+  LogReadOptions o;
+  o.skip_bad_rows = true;
+  const SensorLog log = parse_log(kHeader + "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n" +
+                                      "0.015,x,9000,10,-50,2000,50,0.1,9.8,3436\n" +
+                                      "0.03,300,9000,10,-50,2000,50,0.1,9.8,3436\n" +
+                                      "0.02,300,9000,10,-50,2000,50,0.1,9.8,3436\n",
+                                  "run.csv", o);
+  EXPECT_EQ(log.size(), 2u);
+  ASSERT_EQ(log.skipped.size(), 2u);
+  EXPECT_EQ(log.skipped[0].line, 3);
+  EXPECT_EQ(log.skipped[0].column, "boom_rod_kPa");
+  EXPECT_EQ(log.skipped[1].line, 5);
+  EXPECT_EQ(log.skipped[1].column, "time_s");
+}
+
+// The reference study's printed sample (appendix E): a real machine's data with scanning
+// defects. Strict reading stops at the first (line 3: two numbers in one cell); skipping
+// keeps the clean rows, and time stays increasing over them.
+TEST(Log, ReadsTheReferenceStudysAppendixE) {
+  const std::string path = std::string(ZBAR_TEST_DATA_DIR) + "/appendix_e_sample.tsv";
+  try {
+    read_log(path);
+    FAIL() << "the damaged sample was accepted";
+  } catch (const LogFileError& e) {
+    EXPECT_EQ(e.line(), 3) << e.what();
+    EXPECT_EQ(e.column(), "BoomHead (kpa)") << e.what();
+  }
+  LogReadOptions o;
+  o.skip_bad_rows = true;
+  const SensorLog log = read_log(path, o);
+  EXPECT_EQ(log.layout, LogLayout::ReferenceStudy);
+  EXPECT_FALSE(log.has_accelerometer);
+  EXPECT_EQ(log.size() + log.skipped.size(), 47u);
+  EXPECT_GE(log.size(), 20u);
+  EXPECT_GT(log.skipped.size(), 10u);
+  for (std::size_t i = 1; i < log.size(); ++i) EXPECT_GT(log.time_s[i], log.time_s[i - 1]);
+  EXPECT_EQ(log.time_s.front(), 0.015);
+  EXPECT_EQ(log.rows.front().boom_rod_kPa, 307.0);
+  EXPECT_EQ(log.rows.front().bucket_rod_kPa, -1630.0);
+  EXPECT_EQ(log.rows.back().boom_head_kPa, 10300.0);
+}
+
+}  // namespace
+}  // namespace zbar::estimator
