@@ -1,0 +1,133 @@
+// zbar estimate, train and ambiguity through the built binary: exit codes, messages, files.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "estimator/synthetic_log.hpp"
+#include "support/run_command.hpp"
+#include "zbar/kinematics/machine_file.hpp"
+
+namespace {
+
+using zbar::test::run_command;
+using zbar::test::TempDir;
+
+zbar::test::CommandResult zbar_cli(const std::string& args) {
+  return run_command(std::string(ZBAR_BINARY) + " " + args);
+}
+
+// A held machine swept over the boom stroke; the load changes from `kg` to `kg2` at 20 s.
+std::string sweep_csv(double kg, double kg2, double seconds, bool accel = true) {
+  const zbar::Model model = zbar::default_model();
+  std::string csv = "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct";
+  csv += accel ? ",accel_x_mps2,accel_y_mps2,true_payload_kg\n" : ",true_payload_kg\n";
+  char line[256];
+  for (int i = 0; i * 0.015 < seconds; ++i) {
+    const double t = i * 0.015, payload = t < 20.0 ? kg : kg2;
+    const auto r = zbar::test::held_row(model, 1500.0 + 300.0 * std::sin(0.3 * t), 1500.0, payload);
+    int n = std::snprintf(line, sizeof line, "%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f", t, r.boom_rod_kPa, r.boom_head_kPa,
+                          r.boom_pos_pct, r.bucket_rod_kPa, r.bucket_head_kPa, r.bucket_pos_pct);
+    if (accel) n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), ",0,9.80665");
+    std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), ",%.1f\n", payload);
+    csv += line;
+  }
+  return csv;
+}
+
+TEST(EstimateCli, StaticFollowsALoadChangeAndWritesOneRowPerLogRow) {
+  TempDir dir;
+  const auto log = dir.write("run.csv", sweep_csv(2000.0, 5000.0, 40.0));
+  const auto r = zbar_cli("estimate " + log.string() + " --out " + (dir.path() / "est.csv").string() + " --json " +
+                          (dir.path() / "s.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string est = zbar::test::read_text(dir.path() / "est.csv");
+  EXPECT_EQ(est.substr(0, est.find('\n')), "time_s,payload_kg,status");
+  EXPECT_EQ(std::count(est.begin(), est.end(), '\n'), 1 + static_cast<long>(40.0 / 0.015) + 1);
+  EXPECT_EQ(est.find("nan"), std::string::npos);
+  const auto j = nlohmann::json::parse(zbar::test::read_text(dir.path() / "s.json"));
+  // Exact statics, a 1 Hz input filter: scored outside the 3 s after the change, the error is
+  // only the filter's lag on the sweep.
+  EXPECT_LT(j["scores"]["parked"]["p95_abs_error_kg"].get<double>(), 10.0);
+  EXPECT_GT(j["scores"]["rows_settling_after_change"].get<int>(), 300);
+}
+
+TEST(EstimateCli, BadInputIsExitTwoWithFileLineAndColumn) {
+  TempDir dir;
+  std::string csv = sweep_csv(1000.0, 1000.0, 1.0);
+  const auto second = csv.find('\n', csv.find('\n') + 1);
+  csv.insert(second + 1, "0.0075,1,2,x,4,5,6,0,9.8,1000\n");  // line 3
+  const auto log = dir.write("bad.csv", csv);
+  const std::string out = (dir.path() / "est.csv").string();
+  auto r = zbar_cli("estimate " + log.string() + " --out " + out);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad.csv:3: column 'boom_pos_pct': value 'x'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  r = zbar_cli("estimate " + log.string() + " --out " + out + " --skip-bad-rows --json " +
+               (dir.path() / "s.json").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("skipped " + log.string() + ":3: column 'boom_pos_pct'"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(zbar::test::read_text(dir.path() / "s.json"));
+  ASSERT_EQ(j["skipped_rows"].size(), 1u);
+  EXPECT_EQ(j["skipped_rows"][0]["line"], 3);
+  r = zbar_cli("estimate " + log.string() + " --out " + out + " --method ann3");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("needs --model"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + log.string() + " --out /nonexistent-dir/est.csv");
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+// Train a tiny network, estimate with it; the model refuses another design and a second
+// method beside it.
+TEST(EstimateCli, TrainThenEstimateAndRefuseAnotherDesign) {
+  TempDir dir;
+  const auto a = dir.write("a.csv", sweep_csv(0.0, 3000.0, 40.0));
+  const auto b = dir.write("b.csv", sweep_csv(5000.0, 1500.0, 40.0));
+  const std::string model = (dir.path() / "m.json").string();
+  auto r = zbar_cli("train " + a.string() + " " + b.string() + " --method ann3 --hidden 3 --max-iterations 15 "
+                    "--max-rows 1500 --out " + model + " --json " + (dir.path() / "t.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto m = nlohmann::json::parse(zbar::test::read_text(model));
+  EXPECT_EQ(m["format"], "zbar.estimator-model/1");
+  EXPECT_EQ(m["method"], "ann3");
+  EXPECT_EQ(m["layers"].size(), 2u);
+  r = zbar_cli("estimate " + a.string() + " --model " + model + " --out " + (dir.path() / "e.csv").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + model + " --method static --out " +
+               (dir.path() / "e.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("ann3 model"), std::string::npos) << r.err;
+  std::string other = std::string(zbar::default_machine_text());
+  other.replace(other.find("F = [2874.7, 0.0]"), 17, "F = [2880.0, 0.0]");
+  const auto machine = dir.write("other.toml", other);
+  r = zbar_cli("estimate " + machine.string() + " " + a.string() + " --model " + model + " --out " +
+               (dir.path() / "e.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("JSON pointer '/machine/geometry_hash'"), std::string::npos) << r.err;
+  // A log without the accelerometer cannot feed a method that reads it.
+  const auto bare = dir.write("bare.csv", sweep_csv(0.0, 3000.0, 30.0, false));
+  r = zbar_cli("train " + bare.string() + " --method hybrid-accel --out " + model);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("accel_x_mps2"), std::string::npos) << r.err;
+}
+
+TEST(AmbiguityCli, FindsTheNonUniquePairByLine) {
+  TempDir dir;
+  std::string csv = "x,y,product\n";
+  for (int a = 0; a <= 10; ++a)
+    for (int b = 0; b <= 10; ++b) csv += std::to_string(a) + "," + std::to_string(b) + "," + std::to_string(a * b) + "\n";
+  csv += "5,5,50\n";
+  const auto data = dir.write("xy.csv", csv);
+  const auto r = zbar_cli("ambiguity " + data.string() + " --inputs x,y --output product --json " +
+                          (dir.path() / "a.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("lines 62 and 123"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(zbar::test::read_text(dir.path() / "a.json"));
+  EXPECT_EQ(j["pair_count"], 1);
+  const auto bad = zbar_cli("ambiguity " + data.string() + " --inputs x,z --output product");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("column 'z'"), std::string::npos) << bad.err;
+}
+
+}  // namespace
