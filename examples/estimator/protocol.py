@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""The reference study's protocol on the virtual loader, for every estimator method.
+
+Training runs: for each of 0, 3945 and 5563 kg one `transport` and one
+`transport-raise-lower` run; each method is trained on the first half of each run
+(`zbar train --split half`) and tested on the second halves (`--score-second-half`).
+Held-out runs that training never saw: `transport-raise-lower` at 3436 kg, the same with
+the load changed partway (5563 -> 2500 kg: a partial dump), and `truck-loading` at several
+payloads. Scores leave out the 3 s after the start and after each change of load.
+
+Prints a Markdown table (mean error, standard deviation and 95th percentile of |error|,
+kg and % of full scale, parked and moving rows apart) and writes every log, model and
+summary under --work (default ./protocol-work; large: keep it out of git).
+
+    python3 examples/estimator/protocol.py --zbar build/cli/zbar
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+STUDY = {  # the reference study's figures (95 % of |error|, % of full scale), for beside ours
+    "thesis-eq1": "8 (kinematic model)",
+    "static": "-",
+    "ann3": "worse than 8 (network alone)",
+    "hybrid-velocity": "3.47",
+    "hybrid-accel": "1.96",
+    "default": "target 1",
+}
+METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default"]
+
+
+def run(cmd, quiet=True):
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
+    return r.stdout
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--zbar", default="build/cli/zbar")
+    ap.add_argument("--work", default="protocol-work")
+    ap.add_argument("--runs", default="examples/runs", help="folder of the scenario files")
+    ap.add_argument("--machine", default="", help="machine file (default: the embedded zbar-15t)")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--seed", type=int, default=1, help="training seed")
+    ap.add_argument("--json", default="", help="also write every score as JSON here")
+    a = ap.parse_args()
+    os.makedirs(a.work, exist_ok=True)
+    machine = [a.machine] if a.machine else []
+
+    def simulate(name, scenario, payload, seed, after=None, change_at=None):
+        out = os.path.join(a.work, name + ".csv")
+        if not os.path.exists(out):
+            cmd = [a.zbar, "simulate-run", *machine, os.path.join(a.runs, scenario + ".toml"),
+                   "--payload", str(payload), "--seed", str(seed), "--out", out]
+            if after is not None:
+                cmd += ["--payload-after", str(after), "--change-at", str(change_at)]
+            run(cmd)
+        return out
+
+    train_logs = []
+    seed = 100
+    for kg in (0, 3945, 5563):
+        for scenario in ("transport", "transport-raise-lower"):
+            seed += 1
+            train_logs.append(simulate(f"train-{scenario}-{kg}", scenario, kg, seed))
+    held_out = {
+        "transport-raise-lower 3436 kg": simulate("test-trl-3436", "transport-raise-lower", 3436, 201),
+        "transport-raise-lower 5563->2500 kg": simulate("test-trl-change", "transport-raise-lower", 5563, 202,
+                                                         after=2500, change_at=40),
+    }
+    for kg in (1500, 3436, 5000):
+        held_out[f"truck-loading {kg} kg"] = simulate(f"test-truck-{kg}", "truck-loading", kg, 210 + kg // 100)
+
+    results = {}
+    for method in a.methods.split(","):
+        model = []
+        if method not in ("static", "thesis-eq1"):
+            path = os.path.join(a.work, f"model-{method}.json")
+            run([a.zbar, "train", *machine, *train_logs, "--method", method, "--split", "half", "--seed",
+                 str(a.seed), "--out", path, "--json", os.path.join(a.work, f"train-{method}.json")])
+            model = ["--model", path]
+        else:
+            model = ["--method", method]
+        sets = {"training runs, second halves": [(l, True) for l in train_logs]}
+        for name, log in held_out.items():
+            sets[name] = [(log, False)]
+        results[method] = {}
+        for set_name, logs in sets.items():
+            errs = {"parked": [], "moving": []}
+            merged = {}
+            for log, second_half in logs:
+                summary = os.path.join(a.work, f"est-{method}-{os.path.basename(log)}.json")
+                cmd = [a.zbar, "estimate", *machine, log, *model, "--out",
+                       os.path.join(a.work, f"est-{method}-{os.path.basename(log)}"), "--json", summary]
+                if second_half:
+                    cmd.append("--score-second-half")
+                run(cmd)
+                with open(summary) as f:
+                    s = json.load(f)["scores"]
+                for seg in ("parked", "moving"):
+                    merged.setdefault(seg, []).append(s[seg])
+                merged.setdefault("lifts", []).append(s["lifts"]["summary"])
+            results[method][set_name] = merged
+    fs = None
+    print("| method | test | segment (lifts: the raise-averaged weight, one per raise) | rows | mean kg | std kg "
+          "| p95 kg (worst run) | p95 % FS | study p95 % FS |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for method, sets in results.items():
+        for set_name, merged in sets.items():
+            for seg in ("parked", "moving", "lifts"):
+                parts = [p for p in merged[seg] if p["rows"] > 0]
+                if not parts:
+                    continue
+                rows = sum(p["rows"] for p in parts)
+                mean = sum(p["mean_error_kg"] * p["rows"] for p in parts) / rows
+                std = max(p["std_kg"] for p in parts) if len(parts) == 1 else \
+                    (sum((p["std_kg"] ** 2 + (p["mean_error_kg"] - mean) ** 2) * p["rows"] for p in parts) / rows) ** 0.5
+                p95 = max(p["p95_abs_error_kg"] for p in parts)  # the worst run's 95th percentile
+                pct = max(p["p95_abs_error_pct_fs"] for p in parts)
+                print(f"| {method} | {set_name} | {seg} | {rows} | {mean:+.1f} | {std:.1f} | {p95:.1f} | {pct:.2f} | "
+                      f"{STUDY.get(method, '-')} |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(results, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
