@@ -123,6 +123,20 @@ def main():
                 pct = max(p["p95_abs_error_pct_fs"] for p in parts)
                 print(f"| {method} | {set_name} | {seg} | {rows} | {mean:+.1f} | {std:.1f} | {p95:.1f} | {pct:.2f} | "
                       f"{STUDY.get(method, '-')} |")
+    # The study's chapter 6 on our training logs: the fraction of ambiguous rows without and
+    # with the fore-aft acceleration among the inputs.
+    print()
+    print("| training log | ambiguous rows, pressures + strokes | + accel_x_mps2 |")
+    print("|---|---|---|")
+    base = "boom_head_kPa,boom_rod_kPa,boom_pos_pct,bucket_pos_pct"
+    for log in train_logs:
+        fractions = []
+        for inputs in (base, base + ",accel_x_mps2"):
+            out = os.path.join(a.work, f"ambiguity-{len(inputs)}-{os.path.basename(log)}.json")
+            run([a.zbar, "ambiguity", log, "--inputs", inputs, "--output", "true_payload_kg", "--json", out])
+            with open(out) as f:
+                fractions.append(json.load(f)["ambiguous_fraction"])
+        print(f"| {os.path.basename(log)} | {100 * fractions[0]:.2f}% | {100 * fractions[1]:.2f}% |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)
