@@ -5,5 +5,6 @@ add_executable(zbar
   report_command.cpp
   study_command.cpp
   calibrate_command.cpp
+  simulate_command.cpp
   estimate_command.cpp)
-target_link_libraries(zbar PRIVATE zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::estimator CLI11::CLI11 zbar::warnings)
+target_link_libraries(zbar PRIVATE zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::simulation zbar::estimator CLI11::CLI11 zbar::warnings)
