@@ -107,7 +107,9 @@ int run_estimate(const EstimateArgs& a) {
     const Method m = parse_method(a.method.empty() ? "static" : a.method, "--method");
     if (has_network(m))
       throw UsageError("option --method: " + std::string(name(m)) + " needs --model MODEL.json from zbar train");
-    const double fc = a.input_cutoff_hz.value_or(1.0);
+    // static: 0.25 Hz, the default method's filter (the boom bounces at 1 to 3 Hz; a step
+    // in load is followed to 0.9 % 3 s later); thesis-eq1: none, as the study computed it.
+    const double fc = a.input_cutoff_hz.value_or(m == Method::Static ? 0.25 : 0.0);
     model = with_file_errors([&] { return make_parameter_free_model(m, machine.machine(), fc); });
   }
   LogReadOptions ro;
@@ -254,7 +256,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--json", a->json, "Write the summary (and scores when the log has true_payload_kg) as JSON");
     sub->add_option("--report", a->report, "Write a report page into this directory (not built yet)");
     sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of a damaged log, listing each skipped line");
-    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default 1 Hz)");
+    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
     sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });
   }

@@ -123,20 +123,42 @@ def main():
                 pct = max(p["p95_abs_error_pct_fs"] for p in parts)
                 print(f"| {method} | {set_name} | {seg} | {rows} | {mean:+.1f} | {std:.1f} | {p95:.1f} | {pct:.2f} | "
                       f"{STUDY.get(method, '-')} |")
-    # The study's chapter 6 on our training logs: the fraction of ambiguous rows without and
-    # with the fore-aft acceleration among the inputs.
+    # The compact view: p95 of |error| in % of full scale, parked / moving, the worst run of each set.
     print()
-    print("| training log | ambiguous rows, pressures + strokes | + accel_x_mps2 |")
-    print("|---|---|---|")
+    names = list(next(iter(results.values())).keys())
+    print("| method (p95 % FS, parked / moving) | " + " | ".join(names) + " | study |")
+    print("|---" * (len(names) + 2) + "|")
+    for method, sets in results.items():
+        cells = []
+        for n in names:
+            c = []
+            for seg in ("parked", "moving"):
+                parts = [p for p in sets[n][seg] if p["rows"] > 0]
+                c.append(f"{max(p['p95_abs_error_pct_fs'] for p in parts):.1f}" if parts else "-")
+            cells.append(" / ".join(c))
+        print(f"| {method} | " + " | ".join(cells) + f" | {STUDY.get(method, '-')} |")
+    # The study's chapter 6 on the training set (the six training runs' first halves together):
+    # the fraction of ambiguous rows without and with the fore-aft acceleration among the inputs.
+    combined = os.path.join(a.work, "training-set.csv")
+    with open(combined, "w") as out:
+        for i, log in enumerate(train_logs):
+            with open(log) as f:
+                lines = f.read().splitlines()
+            body = lines[1:1 + (len(lines) - 1) // 2]
+            if i == 0:
+                out.write(lines[0] + "\n")
+            out.write("\n".join(body) + "\n")
+    print()
+    print("| training set (first halves), radius 0.02, jump 0.1 | ambiguous rows |")
+    print("|---|---|")
     base = "boom_head_kPa,boom_rod_kPa,boom_pos_pct,bucket_pos_pct"
-    for log in train_logs:
-        fractions = []
-        for inputs in (base, base + ",accel_x_mps2"):
-            out = os.path.join(a.work, f"ambiguity-{len(inputs)}-{os.path.basename(log)}.json")
-            run([a.zbar, "ambiguity", log, "--inputs", inputs, "--output", "true_payload_kg", "--json", out])
-            with open(out) as f:
-                fractions.append(json.load(f)["ambiguous_fraction"])
-        print(f"| {os.path.basename(log)} | {100 * fractions[0]:.2f}% | {100 * fractions[1]:.2f}% |")
+    for label, inputs in (("pressures + strokes", base), ("+ accel_x_mps2", base + ",accel_x_mps2")):
+        out = os.path.join(a.work, f"ambiguity-{len(inputs)}.json")
+        run([a.zbar, "ambiguity", combined, "--inputs", inputs, "--output", "true_payload_kg", "--json", out])
+        with open(out) as f:
+            r = json.load(f)
+        print(f"| {label} | {100 * r['ambiguous_fraction']:.2f}% ({r['ambiguous_rows']} of {r['rows']}, "
+              f"{r['pair_count']} pairs) |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)

@@ -67,13 +67,21 @@ struct Layer {
   Activation activation = Activation::Tanh;
 };
 
-// Linear map of [min, max] onto [-1, 1]. A range with min == max (a feature that was
-// constant in training) maps everything to 0.
+// Linear map of [min, max] onto [-1, 1], saturating outside it (a network is never asked
+// to extrapolate beyond what it was trained on). A range with min == max (a feature that
+// was constant in training) maps everything to 0.
 struct Range {
   double min = -1.0;
   double max = 1.0;
-  double to_unit(double x) const { return max > min ? -1.0 + 2.0 * (x - min) / (max - min) : 0.0; }
-  double from_unit(double u) const { return min + 0.5 * (u + 1.0) * (max - min); }
+  double to_unit(double x) const {
+    if (!(max > min)) return 0.0;
+    const double u = -1.0 + 2.0 * (x - min) / (max - min);
+    return u < -1.0 ? -1.0 : u > 1.0 ? 1.0 : u;
+  }
+  double from_unit(double u) const {
+    const double c = u < -1.0 ? -1.0 : u > 1.0 ? 1.0 : u;
+    return min + 0.5 * (c + 1.0) * (max - min);
+  }
 };
 
 struct EstimatorModel {
