@@ -40,6 +40,7 @@ add_subdirectory(calibration)
 add_subdirectory(reports)
 add_subdirectory(tolerance)
 add_subdirectory(simulation)
+add_subdirectory(estimator)
 add_subdirectory(cli)
 
 if(ZBAR_BUILD_TESTS)

@@ -7,3 +7,6 @@ target_link_libraries(bench_calibration PRIVATE zbar::calibration benchmark::ben
 add_executable(bench_simulation bench_simulation.cpp)
 target_link_libraries(bench_simulation PRIVATE zbar::simulation benchmark::benchmark)
 target_compile_definitions(bench_simulation PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+add_executable(bench_estimator bench_estimator.cpp)
+target_include_directories(bench_estimator PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_link_libraries(bench_estimator PRIVATE zbar::estimator benchmark::benchmark)
