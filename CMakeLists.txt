@@ -29,6 +29,8 @@ add_subdirectory(kinematics)
 add_subdirectory(kinematics/calibration)
 add_subdirectory(reports)
 add_subdirectory(tolerance)
+add_subdirectory(estimator/core)
+add_subdirectory(estimator/firmware/host)
 add_subdirectory(cli)
 
 if(ZBAR_BUILD_TESTS)

@@ -33,5 +33,6 @@ void add_report_command(CLI::App& app, Runner& run);
 void add_study_command(CLI::App& app, Runner& run);
 void add_simulate_measurements_command(CLI::App& app, Runner& run);
 void add_calibrate_command(CLI::App& app, Runner& run);
+void add_firmware_commands(CLI::App& app, Runner& run);  // export-estimator, firmware-run
 
 }  // namespace zbar::cli

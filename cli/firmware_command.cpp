@@ -1,0 +1,219 @@
+// zbar export-estimator: one machine's parameter set for the fixed-point estimator.
+// zbar firmware-run: a log through the AVR firmware in simavr, with its cycle counts.
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "zbar/firmware/export.hpp"
+#include "zbar/firmware/run.hpp"
+#include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/io.hpp"
+
+namespace zbar::cli {
+namespace {
+
+void write_output(const std::string& path, const std::string& content, const std::string& option) {
+  try {
+    reports::write_file_atomically(path, content);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("option " + option + ": " + e.what());
+  }
+}
+
+// Refused before any work: a directory, or a folder that does not exist.
+void check_output(const std::string& path, const std::string& option) {
+  if (path.empty()) return;
+  std::error_code ec;
+  const std::filesystem::path p(path);
+  if (std::filesystem::is_directory(p, ec)) throw UsageError("option " + option + ": " + path + " is a directory");
+  const auto parent = p.parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+    throw UsageError("option " + option + ": the folder " + parent.string() + " does not exist");
+}
+
+std::string shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+firmware::TransducerRange range_option(const std::vector<double>& v, const firmware::TransducerRange& dflt,
+                                       const std::string& option) {
+  if (v.empty()) return dflt;
+  if (v.size() != 2 || !(v[1] > v[0]))
+    throw UsageError("option " + option + ": needs MIN,MAX with MIN < MAX");
+  return {v[0], v[1]};
+}
+
+struct ExportArgs {
+  std::string machine, model, method, out, header;
+  int nodes = 49;
+  std::optional<double> input_cutoff_hz, velocity_cutoff_hz;
+  bool no_accelerometer = false;
+  std::vector<double> pressure_range, position_range, accel_range;
+};
+
+int run_export(const ExportArgs& a) {
+  check_output(a.out, "--out");
+  check_output(a.header, "--header");
+  const Model model = load_model_or_default(a.machine);
+  firmware::ExportOptions o;
+  o.boom_nodes = o.bucket_nodes = a.nodes;
+  if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
+  if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
+  o.use_accelerometer = !a.no_accelerometer;
+  o.transducers.pressure_kPa = range_option(a.pressure_range, o.transducers.pressure_kPa, "--pressure-range");
+  o.transducers.position_pct = range_option(a.position_range, o.transducers.position_pct, "--position-range");
+  o.transducers.accel_mps2 = range_option(a.accel_range, o.transducers.accel_mps2, "--accel-range");
+  std::string why;
+  if (!o.IsValid(&why)) throw UsageError(why);
+  std::optional<firmware::NetworkModel> network;
+  if (!a.model.empty()) {
+    try {
+      network = firmware::read_network_model(a.model);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+    if (!a.method.empty() && a.method != network->method)
+      throw UsageError("option --method: '" + a.method + "' but " + a.model + " was trained for '" + network->method + "'");
+    if (network->machine_name != model.machine().name)
+      throw UsageError(a.model + ": field 'machine.name': the model is for '" + network->machine_name +
+                       "', the machine is '" + model.machine().name + "'");
+    if (network->method == "static") network.reset();
+  } else if (!a.method.empty() && a.method != "static") {
+    throw UsageError("option --method: '" + a.method + "' needs a trained network (--model MODEL.json)");
+  }
+  firmware::ExportSummary summary;
+  std::vector<std::uint8_t> bytes;
+  try {
+    bytes = firmware::export_parameter_set(model, network, o, &summary);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  } catch (const std::domain_error& e) {
+    throw AssemblyError(e.what());
+  }
+  write_output(a.out, std::string(bytes.begin(), bytes.end()), "--out");
+  if (!a.header.empty()) write_output(a.header, firmware::parameter_set_header(bytes, "zbar_estimator_params"), "--header");
+  std::cout << summary.BriefReport() << "wrote " << a.out << "\n";
+  return kExitOk;
+}
+
+struct RunArgs {
+  std::vector<std::string> files;
+  std::string out, json, elf;
+  bool host = false;
+};
+
+int run_firmware(const RunArgs& a) {
+  if (a.files.size() != 2) throw UsageError("expected PARAMS.bin LOG.csv: zbar firmware-run PARAMS.bin LOG.csv --out EST.csv");
+  check_output(a.out, "--out");
+  check_output(a.json, "--json");
+  const std::vector<std::uint8_t> bytes = [&] {
+    try {
+      return firmware::read_parameter_file(a.files[0]);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }();
+  fxcore::Params params;
+  try {
+    params = firmware::read_parameter_header(bytes, a.files[0]);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  firmware::SensorLog log;
+  try {
+    log = firmware::read_sensor_log(a.files[1]);
+  } catch (const firmware::LogError& e) {
+    throw UsageError(e.what());
+  }
+  if (log.rows.empty()) throw UsageError(a.files[1] + ": the log has no rows");
+  if ((params.flags & fxcore::kFlagAccelerometer) && !log.has_accelerometer)
+    throw UsageError(a.files[1] + ": column 'accel_x_mps2': missing, and the parameter set uses the accelerometer "
+                     "(export with --no-accelerometer)");
+  const firmware::CodedLog coded = firmware::to_codes(params, log);
+  const std::string elf = a.elf.empty() ? firmware::default_firmware_elf() : a.elf;
+  const firmware::LogRun run = a.host ? firmware::run_on_host(bytes, coded) : firmware::run_in_simavr(elf, bytes, coded);
+
+  std::ostringstream csv;
+  csv << "time_s,payload_kg,status\n";
+  for (std::size_t i = 0; i < log.rows.size(); ++i) {
+    const fxcore::Estimate& e = run.estimates[i];
+    csv << shortest(log.rows[i].time_s) << ",";
+    if (!(e.status & fxcore::kStatusNoParams)) csv << e.payload_kg;
+    csv << "," << firmware::describe_status(e.status) << "\n";
+  }
+  write_output(a.out, csv.str(), "--out");
+  for (int j = 0; j < 8; ++j)
+    if (coded.saturated_rows[j])
+      std::cerr << "zbar: warning: " << coded.saturated_rows[j] << " rows of " << firmware::kChannelNames[j]
+                << " beyond the transducer's span: held at the converter's end (status rail:)\n";
+  if (a.host) {
+    std::cout << "estimated " << log.rows.size() << " rows on the host build of the core; wrote " << a.out << "\n";
+    if (!a.json.empty()) throw UsageError("option --json: cycle counts need the AVR (drop --host)");
+    return kExitOk;
+  }
+  const firmware::CycleStats st = firmware::cycle_stats(run.cycles);
+  nlohmann::ordered_json j;
+  j["mcu"] = firmware::FirmwareSimulator::kMcu;
+  j["f_cpu_hz"] = firmware::FirmwareSimulator::kFrequencyHz;
+  j["updates"] = run.cycles.size();
+  j["cycles"] = {{"max", st.max}, {"mean", st.mean}, {"p99", st.p99}};
+  j["budget_cycles"] = firmware::kBudgetCycles;
+  j["flash_bytes"] = run.resources.flash_bytes;
+  j["sram_bytes"] = run.resources.sram_bytes;
+  j["stack_bytes"] = run.resources.stack_bytes;
+  if (!a.json.empty()) write_output(a.json, reports::to_json_text(j), "--json");
+  std::printf("%zu updates on the %s at %u Hz: cycles max %llu, mean %.1f, p99 %llu (budget %llu); flash %zu B, "
+              "SRAM %zu B + stack %zu B\nwrote %s\n",
+              run.cycles.size(), firmware::FirmwareSimulator::kMcu, unsigned(firmware::FirmwareSimulator::kFrequencyHz),
+              static_cast<unsigned long long>(st.max), st.mean, static_cast<unsigned long long>(st.p99),
+              static_cast<unsigned long long>(firmware::kBudgetCycles), run.resources.flash_bytes,
+              run.resources.sram_bytes, run.resources.stack_bytes, a.out.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_firmware_commands(CLI::App& app, Runner& run) {
+  {
+    auto a = std::make_shared<ExportArgs>();
+    CLI::App* sub = app.add_subcommand("export-estimator",
+                                       "Write one machine's parameter set for the fixed-point estimator firmware");
+    sub->add_option("machine", a->machine, "Machine file, as drawn or as built (default: the embedded zbar-15t)");
+    sub->add_option("--model", a->model, "Trained network (zbar train) for a network method");
+    sub->add_option("--method", a->method, "static (default without --model), or the model's method");
+    sub->add_option("--out", a->out, "Parameter set to write (binary)")->required();
+    sub->add_option("--header", a->header, "Also write the set as a C header");
+    sub->add_option("--nodes", a->nodes, "Table nodes over each cylinder's stroke")->capture_default_str();
+    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "static: input low-pass cutoff (default 2; 0 = none)");
+    sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "static: velocity low-pass cutoff (default 2)");
+    sub->add_flag("--no-accelerometer", a->no_accelerometer, "Use f = (0, g) instead of the accelerometer");
+    sub->add_option("--pressure-range", a->pressure_range, "Pressure transducers' span MIN,MAX, kPa (default -2500,37500)")
+        ->delimiter(',');
+    sub->add_option("--position-range", a->position_range, "Stroke sensors' span MIN,MAX, % (default -5,105)")
+        ->delimiter(',');
+    sub->add_option("--accel-range", a->accel_range, "Accelerometer's span MIN,MAX, m/s^2 (default -39.2266,39.2266)")
+        ->delimiter(',');
+    sub->callback([&run, a] { run = [a] { return run_export(*a); }; });
+  }
+  {
+    auto a = std::make_shared<RunArgs>();
+    CLI::App* sub = app.add_subcommand(
+        "firmware-run", "Run a log through the estimator firmware on a simulated ATmega2560 (simavr, 16 MHz)");
+    sub->add_option("files", a->files, "PARAMS.bin LOG.csv")->required();
+    sub->add_option("--out", a->out, "Estimates to write (time_s,payload_kg,status)")->required();
+    sub->add_option("--json", a->json, "Write the timing and memory figures (TIMING.json)");
+    sub->add_option("--elf", a->elf, "Firmware ELF (default: the one this build made)");
+    sub->add_flag("--host", a->host, "Run the host build of the same core instead (no cycle counts)");
+    sub->callback([&run, a] { run = [a] { return run_firmware(*a); }; });
+  }
+}
+
+}  // namespace zbar::cli

@@ -1,0 +1,303 @@
+#pragma once
+// The fixed-point online payload estimator: one update per log row, causal, the pipeline of
+// estimator/README.md computed in the Q formats of params.hpp. Freestanding C++14; the same
+// source runs on the host (tests, `zbar firmware-run --host`) and on the ATmega2560.
+//
+// Mem is the parameter set's byte source: `uint8_t byte(uint32_t offset) const`. The host
+// passes a RAM buffer; the firmware a far-flash reader. Nothing is allocated.
+
+#include <stdint.h>
+
+#include "zbar/estimator_core/fixed.hpp"
+#include "zbar/estimator_core/params.hpp"
+
+namespace zbar {
+namespace fxcore {
+
+// Status bits of one update. A set bit never hides: the estimate is still the pipeline's
+// value with the saturated quantity held at its limit.
+enum StatusBit : uint16_t {
+  kStatusRailMask = 0x00FF,           // bit j: channel j's code at 0 or 4095 (transducer at its end)
+  kStatusBoomOutsideTable = 0x0100,   // boom length outside the table: held at its edge
+  kStatusBucketOutsideTable = 0x0200,
+  kStatusCannotLift = 0x0400,         // f . payload_rate <= 0.25 m/s^2: static_kg set to 0
+  kStatusSaturated = 0x0800,          // an intermediate reached the int32 limit (held there)
+  kStatusFeatureClamped = 0x1000,     // a network input beyond [-2, 2] of its training range
+  kStatusNoParams = 0x8000,           // no valid parameter set: no estimate
+};
+
+struct Estimate {
+  int32_t payload_kg;
+  uint16_t status;
+};
+
+// Everything one update computes, kept for tests and for the no-overflow argument.
+struct Trace {
+  int32_t filtered_code[kChannelCount];  // Q16
+  int32_t engineering[kChannelCount];    // kPa Q8, mm Q16, m/s^2 Q16
+  int32_t velocity[2];                   // mm/s Q12, filtered
+  int32_t force_q4;
+  int32_t cell[2];                       // Q15
+  int32_t coef[4];                       // table value q * 2^15: Lx, Ly, Rx, Ry
+  int32_t numerator_q4;
+  int32_t denominator_q16;
+  int32_t static_q4;
+  int32_t network_q4;
+  int32_t payload_q4;
+};
+
+template <class Mem>
+class Estimator {
+ public:
+  // Parses and checks the parameter set; false (and every update reports kStatusNoParams)
+  // when it is not a valid one.
+  LoadStatus load(const Mem& mem) {
+    mem_ = &mem;
+    valid_ = false;
+    first_ = true;
+    FieldReader<Mem> r{mem, 0};
+    visit_header(r, p_);
+    if (p_.magic != kParamsMagic) return kLoadBadMagic;
+    if (p_.version != kParamsVersion) return kLoadBadVersion;
+    SizeCounter sc;
+    visit_header(sc, p_);
+    if (p_.header_bytes != sc.bytes || p_.total_bytes < uint32_t(p_.header_bytes) + 4u) return kLoadBadSize;
+    const uint32_t body_end = p_.total_bytes - 4u;
+    if (uint32_t(read_i32(mem, body_end)) != crc32(mem, body_end)) return kLoadBadChecksum;
+    if (!layout_ok(body_end)) return kLoadBadLayout;
+    valid_ = true;
+    return kLoadOk;
+  }
+
+  void reset() { first_ = true; }
+  const Params& params() const { return p_; }
+  const Trace& trace() const { return t_; }
+
+  // codes: the eight 12-bit conversions in Channel order.
+  Estimate update(const uint16_t* codes) {
+    Estimate e{0, 0};
+    if (!valid_) {
+      e.status = kStatusNoParams;
+      return e;
+    }
+    Saturation sat{false};
+    uint16_t status = 0;
+    for (uint8_t j = 0; j < kChannelCount; ++j) {
+      uint16_t c = codes[j];
+      if (c >= uint16_t(kAdcMax)) {
+        c = uint16_t(kAdcMax);
+        status |= uint16_t(1u << j);
+      } else if (c == 0) {
+        status |= uint16_t(1u << j);
+      }
+      const int32_t x = int32_t(c) << kCodeFrac;
+      y_[j] = first_ ? x : lowpass(y_[j], x, p_.input_a_q15, sat);
+      t_.filtered_code[j] = y_[j];
+      t_.engineering[j] = apply(y_[j], p_.channel[j], sat);
+    }
+    const int32_t* eng = t_.engineering;
+
+    // Cylinder velocities from the filtered lengths, then their own low-pass.
+    for (uint8_t k = 0; k < 2; ++k) {
+      const int32_t length = eng[kBoomPos + k];
+      if (first_) {
+        v_[k] = 0;
+      } else {
+        const int32_t d = scale(sub_sat(length, last_length_[k], sat), p_.inv_dt, sat);
+        v_[k] = lowpass(v_[k], d, p_.velocity_a_q15, sat);
+      }
+      last_length_[k] = length;
+      t_.velocity[k] = v_[k];
+    }
+    first_ = false;
+
+    t_.force_q4 = sub_sat(scale(eng[kBoomHead], p_.head_force, sat), scale(eng[kBoomRod], p_.rod_force, sat), sat);
+    static_estimate(eng, status, sat);
+
+    int32_t kg_q4 = t_.static_q4;
+    t_.network_q4 = 0;
+    if (p_.method != kMethodStatic) {
+      t_.network_q4 = network(eng, status, sat);
+      kg_q4 = p_.method == kMethodResidual ? add_sat(t_.static_q4, t_.network_q4, sat) : t_.network_q4;
+    }
+    t_.payload_q4 = kg_q4;
+    if (sat.hit) status |= kStatusSaturated;
+    e.payload_kg = int32_t(round_shift64(kg_q4, kMassFrac));
+    e.status = status;
+    return e;
+  }
+
+ private:
+  bool layout_ok(uint32_t body_end) const {
+    if (p_.method > kMethodResidual) return false;
+    if (p_.input_a_q15 > 32768u || p_.velocity_a_q15 > 32768u) return false;
+    for (int i = 0; i < kChannelCount; ++i)
+      if (p_.channel[i].k.s > 62) return false;
+    const Scale* scales[3] = {&p_.inv_dt, &p_.head_force, &p_.rod_force};
+    for (int i = 0; i < 3; ++i)
+      if (scales[i]->s > 62) return false;
+    const Axis* axes[2] = {&p_.boom_axis, &p_.bucket_axis};
+    for (int i = 0; i < 2; ++i)
+      if (axes[i]->nodes < 2 || axes[i]->nodes > 256 || axes[i]->inv_step.s > 62) return false;
+    if (int(p_.linkage_exp) + 27 < 0 || int(p_.linkage_exp) + 27 > 62) return false;
+    if (int(p_.rate_exp) + 15 < 0 || int(p_.rate_exp) + 15 > 62) return false;
+    const uint32_t table_bytes = uint32_t(p_.boom_axis.nodes) * p_.bucket_axis.nodes * 8u;
+    if (p_.table_offset < p_.header_bytes || p_.table_offset > body_end || body_end - p_.table_offset < table_bytes)
+      return false;
+    if (p_.method == kMethodStatic) return true;
+    if (p_.feature_count < 1 || p_.feature_count > kMaxFeatures) return false;
+    for (uint8_t i = 0; i < p_.feature_count; ++i)
+      if (p_.feature_id[i] >= kFeatureCount || p_.feature_scale[i].k.s > 62) return false;
+    if (p_.output.k.s > 62) return false;
+    if (p_.tanh_offset > body_end || body_end - p_.tanh_offset < uint32_t(kTanhEntries) * 2u) return false;
+    if (p_.layer_count < 1 || p_.layer_count > kMaxLayers) return false;
+    uint32_t at = p_.network_offset;
+    uint8_t width = p_.feature_count;
+    for (uint8_t l = 0; l < p_.layer_count; ++l) {
+      if (at > body_end || body_end - at < 4u) return false;
+      const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act = mem_->byte(at + 2),
+                    shift = mem_->byte(at + 3);
+      if (n_in != width || n_out < 1 || n_out > kMaxWidth || act > kTanh || shift > 40) return false;
+      if (l + 1 == p_.layer_count && act != kLinear) return false;
+      const uint32_t bytes = 4u + 4u * n_out + 2u * uint32_t(n_out) * n_in;
+      if (body_end - at < bytes) return false;
+      at += bytes;
+      width = n_out;
+    }
+    return width == 1;
+  }
+
+  // Table coordinate of one length: Q15 cells, held inside the table.
+  int32_t cell(int32_t length_q16, const Axis& axis, uint16_t outside_bit, uint16_t& status, Saturation& sat) {
+    const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
+    bool clamped = false;
+    const int32_t v = clamp32(u, 0, int32_t(axis.nodes - 1) << kCellFrac, clamped);
+    if (clamped) status |= outside_bit;
+    return v;
+  }
+
+  void static_estimate(const int32_t* eng, uint16_t& status, Saturation& sat) {
+    const int32_t ub = cell(eng[kBoomPos], p_.boom_axis, kStatusBoomOutsideTable, status, sat);
+    const int32_t uk = cell(eng[kBucketPos], p_.bucket_axis, kStatusBucketOutsideTable, status, sat);
+    t_.cell[0] = ub;
+    t_.cell[1] = uk;
+    const uint16_t nb = p_.boom_axis.nodes, nk = p_.bucket_axis.nodes;
+    uint16_t ib = uint16_t(ub >> kCellFrac), ik = uint16_t(uk >> kCellFrac);
+    if (ib > nb - 2) ib = uint16_t(nb - 2);  // the last node: the previous cell at t = 1
+    if (ik > nk - 2) ik = uint16_t(nk - 2);
+    const int32_t tb = ub - (int32_t(ib) << kCellFrac);  // [0, 32768]
+    const int32_t tk = uk - (int32_t(ik) << kCellFrac);
+    const uint32_t row = 8u * nk;
+    const uint32_t c00 = p_.table_offset + (uint32_t(ib) * nk + ik) * 8u;
+    for (uint8_t q = 0; q < 4; ++q) {
+      const uint32_t at = c00 + 2u * q;
+      // Bilinear: |q| <= 32767 so each first-direction lerp is below 2^30 (exact in int32).
+      const int32_t a0 = int32_t(read_i16(*mem_, at)) * (32768 - tk) + int32_t(read_i16(*mem_, at + 8u)) * tk;
+      const int32_t a1 =
+          int32_t(read_i16(*mem_, at + row)) * (32768 - tk) + int32_t(read_i16(*mem_, at + row + 8u)) * tk;
+      t_.coef[q] = int32_t(round_shift64(int64_t(a0) * (32768 - tb) + int64_t(a1) * tb, 15));
+    }
+    int32_t fx = 0, fy = p_.gravity_q16;
+    if (p_.flags & kFlagAccelerometer) {
+      fx = eng[kAccelX];
+      fy = eng[kAccelY];
+    }
+    // f . linkage_kg: Q16 * q 2^(15+e) -> N Q4. f . payload_rate: -> m/s^2 Q16.
+    const int32_t fl = saturate32(
+        round_shift64(int64_t(fx) * t_.coef[0] + int64_t(fy) * t_.coef[1], uint8_t(27 + p_.linkage_exp)), sat);
+    const int32_t fr = saturate32(
+        round_shift64(int64_t(fx) * t_.coef[2] + int64_t(fy) * t_.coef[3], uint8_t(15 + p_.rate_exp)), sat);
+    t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
+    t_.denominator_q16 = fr;
+    if (fr <= (int32_t(1) << (kAccelFrac - 2))) {
+      status |= kStatusCannotLift;
+      t_.static_q4 = 0;
+      return;
+    }
+    t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
+  }
+
+  int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
+    switch (id) {
+      case kFeatBoomHead: return eng[kBoomHead];
+      case kFeatBoomRod: return eng[kBoomRod];
+      case kFeatBoomDiff: return sub_sat(eng[kBoomHead], eng[kBoomRod], sat);
+      case kFeatBucketHead: return eng[kBucketHead];
+      case kFeatBucketRod: return eng[kBucketRod];
+      case kFeatBoomCyl: return eng[kBoomPos];
+      case kFeatBucketCyl: return eng[kBucketPos];
+      case kFeatBoomVel: return v_[0];
+      case kFeatBucketVel: return v_[1];
+      case kFeatAccelX: return eng[kAccelX];
+      case kFeatAccelY: return eng[kAccelY];
+      case kFeatStatic: return t_.static_q4;
+    }
+    return 0;
+  }
+
+  int16_t tanh_q12(int32_t z) const {
+    const bool negative = z < 0;
+    const uint32_t mag = negative ? uint32_t(-int64_t(z)) : uint32_t(z);
+    int32_t y;
+    const uint32_t index = mag >> 7;  // steps of 1/32 in Q12
+    if (index >= uint32_t(kTanhEntries - 1)) {
+      y = read_i16(*mem_, p_.tanh_offset + 2u * (kTanhEntries - 1));
+    } else {
+      const uint32_t at = p_.tanh_offset + 2u * index;
+      const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
+      y = t0 + int32_t(round_shift64(int64_t(t1 - t0) * int32_t(mag & 127u), 7));
+    }
+    return int16_t(negative ? -y : y);
+  }
+
+  int32_t network(const int32_t* eng, uint16_t& status, Saturation& sat) {
+    int16_t buf[2][kMaxWidth];
+    int16_t* in = buf[0];
+    int16_t* out = buf[1];
+    for (uint8_t i = 0; i < p_.feature_count; ++i) {
+      bool clamped = false;
+      const int32_t x = apply(feature_value(p_.feature_id[i], eng, sat), p_.feature_scale[i], sat);
+      in[i] = int16_t(clamp32(x, -2 * (1 << kFeatureFrac), 2 * (1 << kFeatureFrac), clamped));
+      if (clamped) status |= kStatusFeatureClamped;
+    }
+    uint32_t at = p_.network_offset;
+    int32_t result = 0;
+    for (uint8_t l = 0; l < p_.layer_count; ++l) {
+      const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act = mem_->byte(at + 2),
+                    shift = mem_->byte(at + 3);
+      const uint32_t bias_at = at + 4u;
+      uint32_t w_at = bias_at + 4u * n_out;
+      for (uint8_t o = 0; o < n_out; ++o) {
+        int64_t acc = read_i32(*mem_, bias_at + 4u * o);
+        for (uint8_t i = 0; i < n_in; ++i, w_at += 2u) acc += int32_t(read_i16(*mem_, w_at)) * int32_t(in[i]);
+        const int32_t z = saturate32(round_shift64(acc, shift), sat);  // Q12
+        if (l + 1 == p_.layer_count) {
+          result = z;
+        } else if (act == kTanh) {
+          out[o] = tanh_q12(z);
+        } else {
+          bool clamped = false;
+          out[o] = int16_t(clamp32(z, -32768, 32767, clamped));
+          if (clamped) sat.hit = true;
+        }
+      }
+      at = w_at;
+      int16_t* swap = in;
+      in = out;
+      out = swap;
+    }
+    return apply(result, p_.output, sat);
+  }
+
+  const Mem* mem_ = nullptr;
+  Params p_{};
+  Trace t_{};
+  bool valid_ = false;
+  bool first_ = true;
+  int32_t y_[kChannelCount] = {};
+  int32_t v_[2] = {};
+  int32_t last_length_[2] = {};
+};
+
+}  // namespace fxcore
+}  // namespace zbar

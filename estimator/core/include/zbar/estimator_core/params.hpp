@@ -1,0 +1,244 @@
+#pragma once
+// The parameter set: everything one machine's estimator needs, as one little-endian byte
+// block that the firmware reads from a fixed flash region (format "zbar.estimator-params",
+// version 1, described field by field in estimator/README.md). `zbar export-estimator`
+// writes it; the firmware is the same for every machine.
+//
+// Layout: the header (visit_header, in that order, fixed size kHeaderBytes), then the
+// static table, the network layers and the tanh table at the offsets the header gives,
+// then a CRC-32 (IEEE 802.3, reflected, init and final xor 0xFFFFFFFF) of every byte
+// before it.
+//
+// The header's field order is written once, in visit_header, which both the core's reader
+// and the host's writer run: the two cannot disagree.
+
+#include <stdint.h>
+
+#include "zbar/estimator_core/fixed.hpp"
+
+namespace zbar {
+namespace fxcore {
+
+constexpr uint32_t kParamsMagic = 0x5045425Au;  // bytes "ZBEP"
+constexpr uint16_t kParamsVersion = 1;
+constexpr int kChannelCount = 8;
+constexpr int kMaxFeatures = 16;
+constexpr int kMaxLayers = 4;
+constexpr int kMaxWidth = 32;
+constexpr int kTanhEntries = 257;  // tanh(k / 32), k = 0..256, Q12
+constexpr int32_t kAdcMax = 4095;  // 12-bit converters
+
+// Input channels, in the order of the codes the firmware receives.
+enum Channel : uint8_t {
+  kBoomHead = 0,
+  kBoomRod = 1,
+  kBucketHead = 2,
+  kBucketRod = 3,
+  kBoomPos = 4,
+  kBucketPos = 5,
+  kAccelX = 6,
+  kAccelY = 7,
+};
+
+// The Q formats (fraction bits) of the pipeline's engineering values.
+constexpr uint8_t kCodeFrac = 16;      // filtered ADC codes
+constexpr uint8_t kPressureFrac = 8;   // kPa
+constexpr uint8_t kLengthFrac = 16;    // mm
+constexpr uint8_t kAccelFrac = 16;     // m/s^2 (also the specific-force dot products)
+constexpr uint8_t kVelocityFrac = 12;  // mm/s
+constexpr uint8_t kForceFrac = 4;      // N
+constexpr uint8_t kMassFrac = 4;       // kg
+constexpr uint8_t kFeatureFrac = 12;   // network activations, [-1, 1] = [-4096, 4096]
+constexpr uint8_t kCellFrac = 15;      // table coordinates, in cells
+
+enum Method : uint8_t { kMethodStatic = 0, kMethodNetwork = 1, kMethodResidual = 2 };
+enum Flags : uint8_t { kFlagAccelerometer = 1 };
+enum Activation : uint8_t { kLinear = 0, kTanh = 1 };
+
+// Network input vocabulary (estimator/README.md), in the fixed-point formats above.
+enum Feature : uint8_t {
+  kFeatBoomHead = 0,    // kPa Q8
+  kFeatBoomRod = 1,     // kPa Q8
+  kFeatBoomDiff = 2,    // kPa Q8
+  kFeatBucketHead = 3,  // kPa Q8
+  kFeatBucketRod = 4,   // kPa Q8
+  kFeatBoomCyl = 5,     // mm Q16
+  kFeatBucketCyl = 6,   // mm Q16
+  kFeatBoomVel = 7,     // mm/s Q12
+  kFeatBucketVel = 8,   // mm/s Q12
+  kFeatAccelX = 9,      // m/s^2 Q16
+  kFeatAccelY = 10,     // m/s^2 Q16
+  kFeatStatic = 11,     // kg Q4
+  kFeatureCount = 12,
+};
+
+// One table axis over a cylinder's pin-to-pin length: cell coordinate (Q15) =
+// round((length_q16 - origin) * inv_step), nodes equally spaced from node 0 at origin.
+struct Axis {
+  int32_t origin;  // mm Q16
+  Scale inv_step;  // mm Q16 -> cells Q15
+  uint16_t nodes;
+};
+
+struct Params {
+  uint32_t magic;
+  uint16_t version;
+  uint16_t header_bytes;
+  uint32_t total_bytes;  // including the CRC
+  uint8_t method;
+  uint8_t flags;
+  uint16_t input_a_q15;     // first-order filter coefficients, Q15 (32768 = no filter)
+  uint16_t velocity_a_q15;
+  // Each transducer's span in thousandths of its unit (kPa, %, m/s^2): code 0 reads min,
+  // 4095 reads max. The core uses `channel`; the span is kept for the host's conversion.
+  int32_t range_min_milli[kChannelCount];
+  int32_t range_max_milli[kChannelCount];
+  Affine channel[kChannelCount];  // filtered code Q16 -> kPa Q8 / mm Q16 / m/s^2 Q16
+  Scale inv_dt;                   // length difference mm Q16 -> velocity mm/s Q12
+  Scale head_force;               // kPa Q8 -> N Q4: count * head area
+  Scale rod_force;                // kPa Q8 -> N Q4: count * annulus area
+  Axis boom_axis;
+  Axis bucket_axis;
+  int8_t linkage_exp;  // table entries: linkage_kg = q * 2^-linkage_exp
+  int8_t rate_exp;     //                payload_rate = q * 2^-rate_exp
+  int32_t gravity_q16;  // f = (0, g) when the accelerometer is not used
+  uint32_t table_offset;  // nodes(boom) x nodes(bucket) x {Lx, Ly, Rx, Ry} int16, bucket fastest
+  uint8_t feature_count;
+  uint8_t layer_count;
+  uint32_t network_offset;  // layer_count x {u8 in, u8 out, u8 activation, u8 shift, i32 bias[out], i16 w[out][in]}
+  uint32_t tanh_offset;     // kTanhEntries int16
+  Affine output;            // network output Q12 -> kg Q4
+  uint8_t feature_id[kMaxFeatures];
+  Affine feature_scale[kMaxFeatures];  // feature value -> [-1, 1] in Q12
+};
+
+// Field order of the header, shared by reader and writer. V has u8/i8/u16/i32/u32 taking
+// references and returns nothing.
+template <class V>
+void visit_scale(V& v, Scale& s) {
+  v.i32(s.m);
+  v.u8(s.s);
+}
+template <class V>
+void visit_affine(V& v, Affine& a) {
+  v.i32(a.offset);
+  visit_scale(v, a.k);
+}
+template <class V>
+void visit_header(V& v, Params& p) {
+  v.u32(p.magic);
+  v.u16(p.version);
+  v.u16(p.header_bytes);
+  v.u32(p.total_bytes);
+  v.u8(p.method);
+  v.u8(p.flags);
+  v.u16(p.input_a_q15);
+  v.u16(p.velocity_a_q15);
+  for (int i = 0; i < kChannelCount; ++i) {
+    v.i32(p.range_min_milli[i]);
+    v.i32(p.range_max_milli[i]);
+  }
+  for (int i = 0; i < kChannelCount; ++i) visit_affine(v, p.channel[i]);
+  visit_scale(v, p.inv_dt);
+  visit_scale(v, p.head_force);
+  visit_scale(v, p.rod_force);
+  Axis* axes[2] = {&p.boom_axis, &p.bucket_axis};
+  for (int i = 0; i < 2; ++i) {
+    v.i32(axes[i]->origin);
+    visit_scale(v, axes[i]->inv_step);
+    v.u16(axes[i]->nodes);
+  }
+  v.i8(p.linkage_exp);
+  v.i8(p.rate_exp);
+  v.i32(p.gravity_q16);
+  v.u32(p.table_offset);
+  v.u8(p.feature_count);
+  v.u8(p.layer_count);
+  v.u32(p.network_offset);
+  v.u32(p.tanh_offset);
+  visit_affine(v, p.output);
+  for (int i = 0; i < kMaxFeatures; ++i) {
+    v.u8(p.feature_id[i]);
+    visit_affine(v, p.feature_scale[i]);
+  }
+}
+
+// Counts the header's bytes (a visitor that only adds up sizes).
+struct SizeCounter {
+  uint32_t bytes = 0;
+  void u8(uint8_t&) { bytes += 1; }
+  void i8(int8_t&) { bytes += 1; }
+  void u16(uint16_t&) { bytes += 2; }
+  void i32(int32_t&) { bytes += 4; }
+  void u32(uint32_t&) { bytes += 4; }
+};
+
+// Reads little-endian fields from a byte source (Mem::byte(uint32_t offset)).
+template <class Mem>
+struct FieldReader {
+  const Mem& mem;
+  uint32_t at;
+  uint8_t next() { return mem.byte(at++); }
+  void u8(uint8_t& x) { x = next(); }
+  void i8(int8_t& x) { x = int8_t(next()); }
+  void u16(uint16_t& x) {
+    const uint16_t lo = next();
+    x = uint16_t(lo | uint16_t(uint16_t(next()) << 8));
+  }
+  void u32(uint32_t& x) {
+    uint32_t r = 0;
+    for (uint8_t i = 0; i < 4; ++i) r |= uint32_t(next()) << (8 * i);
+    x = r;
+  }
+  void i32(int32_t& x) {
+    uint32_t r;
+    u32(r);
+    x = int32_t(r);
+  }
+};
+
+template <class Mem>
+inline int16_t read_i16(const Mem& mem, uint32_t at) {
+  return int16_t(uint16_t(uint16_t(mem.byte(at)) | uint16_t(uint16_t(mem.byte(at + 1)) << 8)));
+}
+template <class Mem>
+inline int32_t read_i32(const Mem& mem, uint32_t at) {
+  uint32_t r = 0;
+  for (uint8_t i = 0; i < 4; ++i) r |= uint32_t(mem.byte(at + i)) << (8 * i);
+  return int32_t(r);
+}
+
+// CRC-32 (IEEE 802.3) of bytes [0, n), bit by bit: no table to keep in RAM or flash.
+template <class Mem>
+uint32_t crc32(const Mem& mem, uint32_t n) {
+  uint32_t crc = 0xFFFFFFFFu;
+  for (uint32_t i = 0; i < n; ++i) {
+    crc ^= mem.byte(i);
+    for (uint8_t b = 0; b < 8; ++b) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+  }
+  return crc ^ 0xFFFFFFFFu;
+}
+
+enum LoadStatus : uint8_t {
+  kLoadOk = 0,
+  kLoadBadMagic,
+  kLoadBadVersion,
+  kLoadBadSize,
+  kLoadBadChecksum,
+  kLoadBadLayout,  // an offset, count or shift outside what the core handles
+};
+
+inline const char* describe(LoadStatus s) {
+  switch (s) {
+    case kLoadOk: return "ok";
+    case kLoadBadMagic: return "not a zbar parameter set (magic)";
+    case kLoadBadVersion: return "unsupported parameter-set version";
+    case kLoadBadSize: return "size field inconsistent with the data";
+    case kLoadBadChecksum: return "checksum mismatch";
+    case kLoadBadLayout: return "offsets, counts or shifts outside the core's limits";
+  }
+  return "unknown";
+}
+
+}  // namespace fxcore
+}  // namespace zbar

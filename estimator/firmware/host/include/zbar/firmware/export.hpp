@@ -1,0 +1,139 @@
+#pragma once
+// Host side of the fixed-point estimator: the parameter set from a machine (and a model),
+// the transducers' conversion of engineering values to 12-bit codes, and the same pipeline
+// in double precision on the decoded values (the yardstick of the fixed-point arithmetic).
+//
+// Units: kPa, mm, %, m/s^2, kg, s, Hz.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "zbar/estimator_core/params.hpp"
+#include "zbar/kinematics/model.hpp"
+
+namespace zbar::firmware {
+
+// A transducer's span: code 0 reads `min`, code 4095 reads `max`, linear between.
+struct TransducerRange {
+  double min = 0.0;
+  double max = 0.0;
+};
+
+// The eight input channels in fxcore::Channel order.
+inline constexpr std::array<const char*, 8> kChannelNames = {
+    "boom_head_kPa", "boom_rod_kPa", "bucket_head_kPa", "bucket_rod_kPa",
+    "boom_pos_pct",  "bucket_pos_pct", "accel_x_mps2",  "accel_y_mps2"};
+
+struct Transducers {
+  // Wide enough for a relief-limited 25 MPa circuit with pressure peaks and for gauges that
+  // read below zero (the reference study's sample reads -1.6 MPa on a rod side).
+  TransducerRange pressure_kPa{-2500.0, 37500.0};
+  TransducerRange position_pct{-5.0, 105.0};
+  TransducerRange accel_mps2{-39.2266, 39.2266};  // +-4 g
+
+  TransducerRange channel(int j) const;
+  bool IsValid(std::string* why) const;
+};
+
+// The spans a parameter set was exported with.
+Transducers transducers_of(const fxcore::Params& p);
+
+// One layer of a trained network: weights[out][in].
+struct Layer {
+  std::vector<std::vector<double>> weights;
+  std::vector<double> biases;
+  bool tanh = true;
+};
+
+// The part of a zbar.estimator-model/1 file the core needs.
+struct NetworkModel {
+  std::string method;
+  std::string machine_name;
+  double sample_period_s = 0.015;
+  double input_cutoff_hz = 0.0;
+  double velocity_cutoff_hz = 0.0;
+  bool residual = false;
+  std::vector<std::string> features;
+  std::vector<TransducerRange> input_scaling;  // per feature: training min, max
+  TransducerRange output_scaling;
+  std::vector<Layer> layers;
+};
+// Reads a model file; throws std::invalid_argument "FILE: field 'x': message".
+NetworkModel read_network_model(const std::string& path);
+
+struct ExportOptions {
+  double sample_period_s = 0.015;
+  double input_cutoff_hz = 2.0;     // used by `static` (a model brings its own)
+  double velocity_cutoff_hz = 2.0;
+  bool use_accelerometer = true;    // false: f = (0, g)
+  int boom_nodes = 49;              // table nodes over each cylinder's stroke
+  int bucket_nodes = 49;
+  Transducers transducers;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct ExportSummary {
+  std::string method;
+  std::size_t bytes = 0;
+  std::uint32_t crc32 = 0;
+  int linkage_exp = 0;
+  int rate_exp = 0;
+  double max_linkage_kg = 0.0;
+  double max_payload_rate = 0.0;
+  std::string BriefReport() const;
+};
+
+// Builds the parameter set. Throws std::invalid_argument (bad options or model) and
+// std::domain_error (a table node where the linkage does not assemble).
+std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::optional<NetworkModel>& network,
+                                               const ExportOptions& options, ExportSummary* summary = nullptr);
+
+// The parameter set as a C header (`--header`): a byte array for a build that links it in.
+std::string parameter_set_header(const std::vector<std::uint8_t>& bytes, const std::string& name);
+
+// A real factor as a 32-bit mantissa over a power of two (|m| in [2^29, 2^30) when it can).
+fxcore::Scale make_scale(double k);
+double scale_value(const fxcore::Scale& s);
+
+// Engineering value -> 12-bit code the way a transducer with that span converts it:
+// rounded, held at 0 and 4095 beyond the span (`saturated` then set).
+std::uint16_t to_code(double value, const TransducerRange& r, bool& saturated);
+double from_code(double code, const TransducerRange& r);
+
+// Host byte source for fxcore::Estimator.
+struct ByteSpan {
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+  std::uint8_t byte(std::uint32_t offset) const { return offset < size ? data[offset] : std::uint8_t(0); }
+};
+
+// One row of the double-precision pipeline (estimator/README.md) on decoded inputs.
+struct DoubleEstimate {
+  double payload_kg = 0.0;
+  double static_kg = 0.0;
+  bool assembled = true;
+};
+
+// The same pipeline in double: exact statics at the filtered lengths (no table), the
+// model's own weights and tanh; fed the values the codes decode to, so that its difference
+// from the core is the fixed-point arithmetic alone (tables, Q formats, tanh by table).
+class DoublePipeline {
+ public:
+  DoublePipeline(const Model& model, const std::optional<NetworkModel>& network, const ExportOptions& options);
+  DoubleEstimate update(const std::array<double, 8>& engineering);  // Channel order; positions in %
+
+ private:
+  const Model& model_;
+  std::optional<NetworkModel> network_;
+  ExportOptions options_;
+  bool first_ = true;
+  std::array<double, 8> y_{};
+  double a_in_ = 1.0, a_vel_ = 1.0, dt_ = 0.015;
+  std::array<double, 2> last_length_{}, v_{};
+};
+
+}  // namespace zbar::firmware

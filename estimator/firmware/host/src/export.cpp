@@ -1,0 +1,521 @@
+#include "zbar/firmware/export.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "zbar/kinematics/statics.hpp"
+
+namespace zbar::firmware {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << std::setprecision(9) << v;
+  return s.str();
+}
+
+// Appends little-endian fields; runs fxcore::visit_header for the header.
+struct ByteWriter {
+  std::vector<std::uint8_t>& out;
+  std::size_t at;
+  void put(std::uint32_t v, int n) {
+    for (int i = 0; i < n; ++i) {
+      const auto b = std::uint8_t((v >> (8 * i)) & 0xFFu);
+      if (at < out.size())
+        out[at] = b;
+      else
+        out.push_back(b);
+      ++at;
+    }
+  }
+  void u8(std::uint8_t& x) { put(x, 1); }
+  void i8(std::int8_t& x) { put(std::uint8_t(x), 1); }
+  void u16(std::uint16_t& x) { put(x, 2); }
+  void i32(std::int32_t& x) { put(std::uint32_t(x), 4); }
+  void u32(std::uint32_t& x) { put(x, 4); }
+};
+
+std::uint16_t filter_q15(double cutoff_hz, double dt) {
+  if (cutoff_hz <= 0.0) return 32768;
+  const double a = 1.0 - std::exp(-2.0 * kPi * cutoff_hz * dt);
+  return std::uint16_t(std::lround(a * 32768.0));
+}
+
+double filter_coefficient(double cutoff_hz, double dt) {
+  return cutoff_hz <= 0.0 ? 1.0 : 1.0 - std::exp(-2.0 * kPi * cutoff_hz * dt);
+}
+
+std::int32_t to_i32(double v, const std::string& what) {
+  const double r = std::round(v);
+  if (!(r >= -2147483648.0 && r <= 2147483647.0))
+    throw std::invalid_argument("parameter set: " + what + " = " + num(v) + " does not fit 32 bits");
+  return std::int32_t(r);
+}
+
+// The largest e with max_abs * 2^e <= 32767.
+int int16_exponent(double max_abs) {
+  if (max_abs <= 0.0) return 14;
+  return int(std::floor(std::log2(32767.0 / max_abs)));
+}
+
+std::int16_t to_i16(double v, int e) {
+  const double r = std::round(std::ldexp(v, e));
+  return std::int16_t(std::max(-32767.0, std::min(32767.0, r)));
+}
+
+// Feature values in the core's Q formats: fraction bits and the decoded engineering unit.
+int feature_frac(std::uint8_t id) {
+  using namespace fxcore;
+  switch (id) {
+    case kFeatBoomHead: case kFeatBoomRod: case kFeatBoomDiff: case kFeatBucketHead: case kFeatBucketRod:
+      return kPressureFrac;
+    case kFeatBoomCyl: case kFeatBucketCyl: return kLengthFrac;
+    case kFeatBoomVel: case kFeatBucketVel: return kVelocityFrac;
+    case kFeatAccelX: case kFeatAccelY: return kAccelFrac;
+    case kFeatStatic: return kMassFrac;
+  }
+  return 0;
+}
+
+constexpr std::array<const char*, fxcore::kFeatureCount> kFeatureNames = {
+    "boom_head_kPa", "boom_rod_kPa",  "boom_diff_kPa",  "bucket_head_kPa", "bucket_rod_kPa", "boom_cyl_mm",
+    "bucket_cyl_mm", "boom_vel_mmps", "bucket_vel_mmps", "accel_x_mps2",   "accel_y_mps2",   "static_kg"};
+
+std::uint8_t feature_id(const std::string& name) {
+  for (std::size_t i = 0; i < kFeatureNames.size(); ++i)
+    if (name == kFeatureNames[i]) return std::uint8_t(i);
+  throw std::invalid_argument("model: feature '" + name + "' is not one the fixed-point core computes" +
+                              (name == "eq1_kg" ? " (eq1_kg is not ported to the core)" : ""));
+}
+
+}  // namespace
+
+Transducers transducers_of(const fxcore::Params& p) {
+  Transducers t;
+  auto r = [&](int j) { return TransducerRange{p.range_min_milli[j] / 1000.0, p.range_max_milli[j] / 1000.0}; };
+  t.pressure_kPa = r(0);
+  t.position_pct = r(4);
+  t.accel_mps2 = r(6);
+  return t;
+}
+
+TransducerRange Transducers::channel(int j) const {
+  if (j < 4) return pressure_kPa;
+  if (j < 6) return position_pct;
+  return accel_mps2;
+}
+
+bool Transducers::IsValid(std::string* why) const {
+  const std::pair<const char*, TransducerRange> all[] = {
+      {"pressure_kPa", pressure_kPa}, {"position_pct", position_pct}, {"accel_mps2", accel_mps2}};
+  for (const auto& [name, r] : all)
+    if (!(std::isfinite(r.min) && std::isfinite(r.max) && r.max > r.min)) {
+      if (why) *why = std::string("transducer range '") + name + "' = [" + num(r.min) + ", " + num(r.max) +
+                      "]: needs finite min < max";
+      return false;
+    }
+  return true;
+}
+
+bool ExportOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(sample_period_s > 0.0 && sample_period_s < 10.0))
+    return fail("sample_period_s = " + num(sample_period_s) + ": needs 0 < dt < 10 s");
+  if (!(input_cutoff_hz >= 0.0 && input_cutoff_hz < 0.5 / sample_period_s))
+    return fail("input_cutoff_hz = " + num(input_cutoff_hz) + ": needs 0 <= fc < the Nyquist frequency");
+  if (!(velocity_cutoff_hz >= 0.0 && velocity_cutoff_hz < 0.5 / sample_period_s))
+    return fail("velocity_cutoff_hz = " + num(velocity_cutoff_hz) + ": needs 0 <= fc < the Nyquist frequency");
+  if (boom_nodes < 2 || boom_nodes > 129) return fail("boom_nodes = " + std::to_string(boom_nodes) + ": needs 2..129");
+  if (bucket_nodes < 2 || bucket_nodes > 129)
+    return fail("bucket_nodes = " + std::to_string(bucket_nodes) + ": needs 2..129");
+  return transducers.IsValid(why);
+}
+
+fxcore::Scale make_scale(double k) {
+  if (!std::isfinite(k)) throw std::invalid_argument("parameter set: a scale factor is not finite");
+  if (k == 0.0) return {0, 0};
+  int s = 29 - int(std::floor(std::log2(std::abs(k))));
+  if (s < 0) throw std::invalid_argument("parameter set: scale factor " + num(k) + " is too large for the core");
+  if (s > 62) s = 62;
+  double m = std::round(std::ldexp(k, s));
+  if (std::abs(m) >= 2147483647.0) {  // the floor landed on a power of two's edge
+    --s;
+    m = std::round(std::ldexp(k, s));
+  }
+  return {std::int32_t(m), std::uint8_t(s)};
+}
+
+double scale_value(const fxcore::Scale& s) { return std::ldexp(double(s.m), -int(s.s)); }
+
+std::uint16_t to_code(double value, const TransducerRange& r, bool& saturated) {
+  const double c = std::round((value - r.min) / (r.max - r.min) * fxcore::kAdcMax);
+  saturated = !(c > 0.0 && c < fxcore::kAdcMax);
+  if (!(c > 0.0)) return 0;  // also NaN: the converter reads its bottom
+  if (c >= fxcore::kAdcMax) return std::uint16_t(fxcore::kAdcMax);
+  return std::uint16_t(c);
+}
+
+double from_code(double code, const TransducerRange& r) { return r.min + code * (r.max - r.min) / fxcore::kAdcMax; }
+
+NetworkModel read_network_model(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot open the model file");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(path + ": not JSON: " + e.what());
+  }
+  auto field = [&](const nlohmann::json& o, const char* key) -> const nlohmann::json& {
+    if (!o.is_object() || !o.contains(key)) throw std::invalid_argument(path + ": field '" + key + "': missing");
+    return o.at(key);
+  };
+  auto number = [&](const nlohmann::json& v, const std::string& key) {
+    if (!v.is_number() || !std::isfinite(v.get<double>()))
+      throw std::invalid_argument(path + ": field '" + key + "': not a finite number");
+    return v.get<double>();
+  };
+  NetworkModel m;
+  const auto& format = field(j, "format");
+  if (!format.is_string() || format.get<std::string>() != "zbar.estimator-model/1")
+    throw std::invalid_argument(path + ": field 'format': " + format.dump() + " is not \"zbar.estimator-model/1\"");
+  m.method = field(j, "method").get<std::string>();
+  m.machine_name = field(field(j, "machine"), "name").get<std::string>();
+  m.sample_period_s = number(field(j, "sample_period_s"), "sample_period_s");
+  m.input_cutoff_hz = number(field(j, "input_cutoff_hz"), "input_cutoff_hz");
+  m.velocity_cutoff_hz = number(field(j, "velocity_cutoff_hz"), "velocity_cutoff_hz");
+  m.residual = field(j, "residual").get<bool>();
+  for (const auto& f : field(j, "features")) m.features.push_back(f.get<std::string>());
+  for (const auto& s : field(j, "input_scaling"))
+    m.input_scaling.push_back({number(field(s, "min"), "input_scaling.min"), number(field(s, "max"), "input_scaling.max")});
+  const auto& os = field(j, "output_scaling");
+  m.output_scaling = {number(field(os, "min"), "output_scaling.min"), number(field(os, "max"), "output_scaling.max")};
+  for (const auto& l : field(j, "layers")) {
+    Layer layer;
+    for (const auto& row : field(l, "weights")) {
+      std::vector<double> r;
+      for (const auto& w : row) r.push_back(number(w, "layers.weights"));
+      layer.weights.push_back(std::move(r));
+    }
+    for (const auto& b : field(l, "biases")) layer.biases.push_back(number(b, "layers.biases"));
+    const std::string act = field(l, "activation").get<std::string>();
+    if (act != "tanh" && act != "linear")
+      throw std::invalid_argument(path + ": field 'activation': '" + act + "' is neither tanh nor linear");
+    layer.tanh = act == "tanh";
+    m.layers.push_back(std::move(layer));
+  }
+  if (m.features.empty() || m.features.size() != m.input_scaling.size())
+    throw std::invalid_argument(path + ": field 'input_scaling': needs one {min, max} per feature");
+  std::size_t width = m.features.size();
+  for (std::size_t l = 0; l < m.layers.size(); ++l) {
+    const auto& layer = m.layers[l];
+    if (layer.weights.empty() || layer.weights.size() != layer.biases.size())
+      throw std::invalid_argument(path + ": field 'layers[" + std::to_string(l) + "]': rows and biases differ");
+    for (const auto& row : layer.weights)
+      if (row.size() != width)
+        throw std::invalid_argument(path + ": field 'layers[" + std::to_string(l) + "].weights': a row has " +
+                                    std::to_string(row.size()) + " entries, the layer has " + std::to_string(width) +
+                                    " inputs");
+    width = layer.weights.size();
+  }
+  if (m.layers.empty() || width != 1 || m.layers.back().tanh)
+    throw std::invalid_argument(path + ": field 'layers': needs a last linear layer with one output");
+  for (std::size_t i = 0; i < m.input_scaling.size(); ++i)
+    if (!(m.input_scaling[i].max > m.input_scaling[i].min))
+      throw std::invalid_argument(path + ": field 'input_scaling[" + std::to_string(i) + "]': max <= min");
+  if (!(m.output_scaling.max > m.output_scaling.min))
+    throw std::invalid_argument(path + ": field 'output_scaling': max <= min");
+  return m;
+}
+
+std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::optional<NetworkModel>& network,
+                                               const ExportOptions& options_in, ExportSummary* summary) {
+  using namespace fxcore;
+  ExportOptions options = options_in;
+  if (network) {
+    options.sample_period_s = network->sample_period_s;
+    options.input_cutoff_hz = network->input_cutoff_hz;
+    options.velocity_cutoff_hz = network->velocity_cutoff_hz;
+    if (network->features.size() > std::size_t(kMaxFeatures))
+      throw std::invalid_argument("model: " + std::to_string(network->features.size()) + " features, the core takes " +
+                                  std::to_string(kMaxFeatures));
+    if (network->layers.size() > std::size_t(kMaxLayers))
+      throw std::invalid_argument("model: " + std::to_string(network->layers.size()) + " layers, the core takes " +
+                                  std::to_string(kMaxLayers));
+    for (const auto& l : network->layers)
+      if (l.weights.size() > std::size_t(kMaxWidth))
+        throw std::invalid_argument("model: a layer of " + std::to_string(l.weights.size()) +
+                                    " neurons, the core takes " + std::to_string(kMaxWidth));
+  }
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument(why);
+  const Machine& m = model.machine();
+  const CylinderSpec& boom = m.boom_cylinder;
+  const CylinderSpec& bucket = m.bucket_cylinder;
+
+  Params p{};
+  p.magic = kParamsMagic;
+  p.version = kParamsVersion;
+  SizeCounter sc;
+  visit_header(sc, p);
+  p.header_bytes = std::uint16_t(sc.bytes);
+  p.method = network ? (network->residual ? kMethodResidual : kMethodNetwork) : kMethodStatic;
+  p.flags = options.use_accelerometer ? kFlagAccelerometer : 0;
+  p.input_a_q15 = filter_q15(options.input_cutoff_hz, options.sample_period_s);
+  p.velocity_a_q15 = filter_q15(options.velocity_cutoff_hz, options.sample_period_s);
+
+  // Filtered code (Q16) -> engineering value in the channel's Q format.
+  const double per_code = 1.0 / kAdcMax;
+  for (int j = 0; j < kChannelCount; ++j) {
+    // The span as stored (thousandths), so that the host's conversion and the core agree.
+    const TransducerRange given = options.transducers.channel(j);
+    p.range_min_milli[j] = to_i32(given.min * 1000.0, std::string("range min of ") + kChannelNames[j]);
+    p.range_max_milli[j] = to_i32(given.max * 1000.0, std::string("range max of ") + kChannelNames[j]);
+    const TransducerRange r{p.range_min_milli[j] / 1000.0, p.range_max_milli[j] / 1000.0};
+    double offset = r.min, gain = (r.max - r.min) * per_code;  // engineering units per code
+    int frac = kPressureFrac;
+    if (j == kBoomPos || j == kBucketPos) {
+      const CylinderSpec& c = j == kBoomPos ? boom : bucket;
+      const double sensor_offset =
+          j == kBoomPos ? m.sensors.boom_stroke_offset_mm : m.sensors.bucket_stroke_offset_mm;
+      offset = c.retracted_mm + c.stroke_mm * r.min / 100.0 + sensor_offset;  // mm
+      gain = c.stroke_mm * (r.max - r.min) / 100.0 * per_code;
+      frac = kLengthFrac;
+    } else if (j == kAccelX || j == kAccelY) {
+      frac = kAccelFrac;
+    }
+    p.channel[j].offset = to_i32(std::ldexp(offset, frac), std::string("offset of ") + kChannelNames[j]);
+    p.channel[j].k = make_scale(std::ldexp(gain, frac - kCodeFrac));
+  }
+  p.inv_dt = make_scale(std::ldexp(1.0 / options.sample_period_s, kVelocityFrac - kLengthFrac));
+  // kPa * mm^2 = mN.
+  p.head_force = make_scale(std::ldexp(boom.count * boom.head_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
+  p.rod_force = make_scale(std::ldexp(boom.count * boom.rod_side_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
+  p.gravity_q16 = to_i32(std::ldexp(kStandardGravity, kAccelFrac), "gravity");
+
+  // Table over the true pin-to-pin lengths the cylinders can take, retracted to extended.
+  Axis* axes[2] = {&p.boom_axis, &p.bucket_axis};
+  const CylinderSpec* cyl[2] = {&boom, &bucket};
+  const int nodes[2] = {options.boom_nodes, options.bucket_nodes};
+  for (int a = 0; a < 2; ++a) {
+    const double step = cyl[a]->stroke_mm / (nodes[a] - 1);
+    axes[a]->origin = to_i32(std::ldexp(cyl[a]->retracted_mm, kLengthFrac), "table origin");
+    axes[a]->inv_step = make_scale(std::ldexp(1.0 / step, kCellFrac - kLengthFrac));
+    axes[a]->nodes = std::uint16_t(nodes[a]);
+  }
+  const std::size_t node_count = std::size_t(nodes[0]) * std::size_t(nodes[1]);
+  std::vector<std::array<double, 4>> coef(node_count);
+  double max_l = 0.0, max_r = 0.0;
+  for (int i = 0; i < nodes[0]; ++i)
+    for (int k = 0; k < nodes[1]; ++k) {
+      const double lb = boom.retracted_mm + boom.stroke_mm * i / (nodes[0] - 1);
+      const double lk = bucket.retracted_mm + bucket.stroke_mm * k / (nodes[1] - 1);
+      PoseData<double> d;
+      if (solve_pose(model.geometry(), lb, lk, d) != PoseStatus::Ok)
+        throw std::domain_error("table node (boom " + num(lb) + " mm, bucket " + num(lk) +
+                                " mm): the linkage does not assemble there");
+      solve_rates(model.geometry(), lb, lk, d);
+      const auto c = boom_load_coefficients(m, d);
+      auto& e = coef[std::size_t(i) * nodes[1] + k];
+      e = {c.linkage_kg.x(), c.linkage_kg.y(), c.payload_rate.x(), c.payload_rate.y()};
+      max_l = std::max({max_l, std::abs(e[0]), std::abs(e[1])});
+      max_r = std::max({max_r, std::abs(e[2]), std::abs(e[3])});
+    }
+  p.linkage_exp = std::int8_t(std::clamp(int16_exponent(max_l), -27, 35));
+  p.rate_exp = std::int8_t(std::clamp(int16_exponent(max_r), -15, 47));
+
+  std::vector<std::uint8_t> out;
+  ByteWriter w{out, 0};
+  visit_header(w, p);  // placeholders for the offsets, rewritten below
+  p.table_offset = std::uint32_t(out.size());
+  for (const auto& e : coef) {
+    std::uint16_t q[4] = {std::uint16_t(to_i16(e[0], p.linkage_exp)), std::uint16_t(to_i16(e[1], p.linkage_exp)),
+                          std::uint16_t(to_i16(e[2], p.rate_exp)), std::uint16_t(to_i16(e[3], p.rate_exp))};
+    for (auto& v : q) w.u16(v);
+  }
+
+  if (network) {
+    const NetworkModel& n = *network;
+    p.feature_count = std::uint8_t(n.features.size());
+    p.layer_count = std::uint8_t(n.layers.size());
+    for (std::size_t i = 0; i < n.features.size(); ++i) {
+      const std::uint8_t id = feature_id(n.features[i]);
+      if (!options.use_accelerometer && (id == kFeatAccelX || id == kFeatAccelY))
+        throw std::invalid_argument("model: feature '" + n.features[i] + "' needs the accelerometer");
+      const TransducerRange r = n.input_scaling[i];
+      // x_scaled = 2 (v - min) / (max - min) - 1, v in its Q format -> Q12.
+      const double half = 0.5 * (r.max - r.min), mid = 0.5 * (r.max + r.min);
+      p.feature_id[i] = id;
+      p.feature_scale[i].offset = to_i32(-mid / half * (1 << kFeatureFrac), "feature offset");
+      p.feature_scale[i].k = make_scale(std::ldexp(1.0 / half, kFeatureFrac - feature_frac(id)));
+    }
+    const double out_half = 0.5 * (n.output_scaling.max - n.output_scaling.min);
+    const double out_mid = 0.5 * (n.output_scaling.max + n.output_scaling.min);
+    p.output.offset = to_i32(std::ldexp(out_mid, kMassFrac), "output offset");
+    p.output.k = make_scale(std::ldexp(out_half, kMassFrac - kFeatureFrac));
+
+    p.network_offset = std::uint32_t(out.size());
+    for (const auto& layer : n.layers) {
+      double max_w = 0.0;
+      for (const auto& row : layer.weights)
+        for (double v : row) max_w = std::max(max_w, std::abs(v));
+      // Weights Q(e) int16, biases Q(e + 12) int32; the accumulator is int64 in the core.
+      const int e = std::clamp(int16_exponent(max_w), 0, 18);
+      std::uint8_t header[4] = {std::uint8_t(layer.weights[0].size()), std::uint8_t(layer.weights.size()),
+                                std::uint8_t(layer.tanh ? kTanh : kLinear), std::uint8_t(e)};
+      for (auto& b : header) w.u8(b);
+      for (double b : layer.biases) {
+        std::int32_t q = to_i32(std::ldexp(b, e + kFeatureFrac), "layer bias");
+        w.i32(q);
+      }
+      for (const auto& row : layer.weights)
+        for (double v : row) {
+          if (std::abs(v) * std::ldexp(1.0, e) > 32767.5)
+            throw std::invalid_argument("model: weight " + num(v) + " is too large for 16 bits");
+          std::uint16_t q = std::uint16_t(to_i16(v, e));
+          w.u16(q);
+        }
+    }
+    p.tanh_offset = std::uint32_t(out.size());
+    for (int k = 0; k < kTanhEntries; ++k) {
+      std::uint16_t q = std::uint16_t(std::int16_t(std::lround(std::tanh(k / 32.0) * (1 << kFeatureFrac))));
+      w.u16(q);
+    }
+  }
+  p.total_bytes = std::uint32_t(out.size() + 4);
+  ByteWriter header{out, 0};
+  visit_header(header, p);
+  const ByteSpan span{out.data(), out.size()};
+  std::uint32_t crc = crc32(span, std::uint32_t(out.size()));
+  ByteWriter tail{out, out.size()};
+  tail.u32(crc);
+  if (out.size() > 0x6000)
+    throw std::invalid_argument("parameter set of " + std::to_string(out.size()) +
+                                " bytes exceeds the firmware's 24576-byte flash region (fewer table nodes?)");
+  if (summary) {
+    summary->method = network ? network->method : "static";
+    summary->bytes = out.size();
+    summary->crc32 = crc;
+    summary->linkage_exp = p.linkage_exp;
+    summary->rate_exp = p.rate_exp;
+    summary->max_linkage_kg = max_l;
+    summary->max_payload_rate = max_r;
+  }
+  return out;
+}
+
+std::string ExportSummary::BriefReport() const {
+  std::ostringstream s;
+  s << "parameter set: method " << method << ", " << bytes << " bytes, crc32 0x" << std::hex << std::setw(8)
+    << std::setfill('0') << crc32 << std::dec << "; tables linkage_kg Q" << linkage_exp << " (max " << num(max_linkage_kg)
+    << " kg), payload_rate Q" << rate_exp << " (max " << num(max_payload_rate) << ")\n";
+  return s.str();
+}
+
+std::string parameter_set_header(const std::vector<std::uint8_t>& bytes, const std::string& name) {
+  std::ostringstream s;
+  s << "// Generated by `zbar export-estimator`: a zbar.estimator-params/1 parameter set.\n#pragma once\n#include "
+       "<stdint.h>\n\nstatic const uint32_t "
+    << name << "_size = " << bytes.size() << "u;\nstatic const uint8_t " << name << "[" << bytes.size() << "] = {";
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    if (i % 16 == 0) s << "\n   ";
+    s << " 0x" << std::hex << std::setw(2) << std::setfill('0') << int(bytes[i]) << std::dec << ",";
+  }
+  s << "\n};\n";
+  return s.str();
+}
+
+DoublePipeline::DoublePipeline(const Model& model, const std::optional<NetworkModel>& network,
+                               const ExportOptions& options)
+    : model_(model), network_(network), options_(options) {
+  if (network_) {
+    options_.sample_period_s = network_->sample_period_s;
+    options_.input_cutoff_hz = network_->input_cutoff_hz;
+    options_.velocity_cutoff_hz = network_->velocity_cutoff_hz;
+  }
+  dt_ = options_.sample_period_s;
+  a_in_ = filter_coefficient(options_.input_cutoff_hz, dt_);
+  a_vel_ = filter_coefficient(options_.velocity_cutoff_hz, dt_);
+}
+
+DoubleEstimate DoublePipeline::update(const std::array<double, 8>& x) {
+  using namespace fxcore;
+  const Machine& m = model_.machine();
+  std::array<double, 8> in = x;
+  // Positions -> lengths (step 1), then the input filter (step 2).
+  in[kBoomPos] = m.boom_cylinder.retracted_mm + m.boom_cylinder.stroke_mm * x[kBoomPos] / 100.0 +
+                 m.sensors.boom_stroke_offset_mm;
+  in[kBucketPos] = m.bucket_cylinder.retracted_mm + m.bucket_cylinder.stroke_mm * x[kBucketPos] / 100.0 +
+                   m.sensors.bucket_stroke_offset_mm;
+  for (int j = 0; j < 8; ++j) y_[j] = first_ ? in[j] : y_[j] + a_in_ * (in[j] - y_[j]);
+  for (int k = 0; k < 2; ++k) {
+    const double length = y_[kBoomPos + k];
+    v_[k] = first_ ? 0.0 : v_[k] + a_vel_ * ((length - last_length_[k]) / dt_ - v_[k]);
+    last_length_[k] = length;
+  }
+  first_ = false;
+  DoubleEstimate e;
+  const double force = boom_cylinder_force_N(m.boom_cylinder, y_[kBoomHead] / 1000.0, y_[kBoomRod] / 1000.0);
+  // The table spans the physical stroke; the core holds lengths at its edge, so does this.
+  const double lb = std::clamp(y_[kBoomPos], m.boom_cylinder.retracted_mm, m.boom_cylinder.extended_mm());
+  const double lk = std::clamp(y_[kBucketPos], m.bucket_cylinder.retracted_mm, m.bucket_cylinder.extended_mm());
+  PoseData<double> d;
+  if (solve_pose(model_.geometry(), lb, lk, d) != PoseStatus::Ok) {
+    e.assembled = false;
+    return e;
+  }
+  solve_rates(model_.geometry(), lb, lk, d);
+  const auto c = boom_load_coefficients(m, d);
+  const Vec2 f = options_.use_accelerometer ? Vec2(y_[kAccelX], y_[kAccelY]) : Vec2(0.0, kStandardGravity);
+  const double den = f.dot(c.payload_rate);
+  e.static_kg = den > 0.25 ? (force - f.dot(c.linkage_kg)) / den : 0.0;
+  e.payload_kg = e.static_kg;
+  if (!network_) return e;
+  const NetworkModel& n = *network_;
+  std::vector<double> a(n.features.size());
+  for (std::size_t i = 0; i < n.features.size(); ++i) {
+    const std::uint8_t id = feature_id(n.features[i]);
+    double v = 0.0;
+    switch (id) {
+      case kFeatBoomHead: v = y_[kBoomHead]; break;
+      case kFeatBoomRod: v = y_[kBoomRod]; break;
+      case kFeatBoomDiff: v = y_[kBoomHead] - y_[kBoomRod]; break;
+      case kFeatBucketHead: v = y_[kBucketHead]; break;
+      case kFeatBucketRod: v = y_[kBucketRod]; break;
+      case kFeatBoomCyl: v = y_[kBoomPos]; break;
+      case kFeatBucketCyl: v = y_[kBucketPos]; break;
+      case kFeatBoomVel: v = v_[0]; break;
+      case kFeatBucketVel: v = v_[1]; break;
+      case kFeatAccelX: v = y_[kAccelX]; break;
+      case kFeatAccelY: v = y_[kAccelY]; break;
+      case kFeatStatic: v = e.static_kg; break;
+    }
+    const auto& r = n.input_scaling[i];
+    a[i] = std::clamp(2.0 * (v - r.min) / (r.max - r.min) - 1.0, -2.0, 2.0);
+  }
+  for (const auto& layer : n.layers) {
+    std::vector<double> z(layer.weights.size());
+    for (std::size_t o = 0; o < z.size(); ++o) {
+      double s = layer.biases[o];
+      for (std::size_t i = 0; i < a.size(); ++i) s += layer.weights[o][i] * a[i];
+      z[o] = layer.tanh ? std::tanh(s) : s;
+    }
+    a = std::move(z);
+  }
+  const double net = n.output_scaling.min + (a[0] + 1.0) * 0.5 * (n.output_scaling.max - n.output_scaling.min);
+  e.payload_kg = n.residual ? e.static_kg + net : net;
+  return e;
+}
+
+}  // namespace zbar::firmware

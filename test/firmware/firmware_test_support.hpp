@@ -1,0 +1,94 @@
+#pragma once
+// Shared pieces of the fixed-point estimator tests: parameter sets, coded logs, a network.
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "synthetic_log.hpp"
+#include "zbar/firmware/export.hpp"
+#include "zbar/firmware/run.hpp"
+#include "zbar/kinematics/machine_file.hpp"
+
+namespace zbar::test {
+
+inline std::vector<std::uint8_t> static_params(const Model& model, bool accelerometer = true) {
+  firmware::ExportOptions o;
+  o.use_accelerometer = accelerometer;
+  return firmware::export_parameter_set(model, std::nullopt, o);
+}
+
+// A network in the agreed model format (the study's 5x10x10x1 on the hybrid-velocity
+// inputs, as a residual on static_kg), with seeded random weights of a trained network's
+// size: the fixed-point evaluator is judged against the same weights in double.
+inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 7) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> w(0.0, 0.6);
+  nlohmann::json j;
+  j["format"] = "zbar.estimator-model/1";
+  j["method"] = "default";
+  j["machine"] = {{"name", model.machine().name}, {"geometry_hash", "test"}};
+  j["sample_period_s"] = 0.015;
+  j["input_cutoff_hz"] = 2.0;
+  j["velocity_cutoff_hz"] = 2.0;
+  j["residual"] = true;
+  j["features"] = {"boom_diff_kPa", "boom_cyl_mm", "bucket_cyl_mm", "boom_vel_mmps", "static_kg", "accel_x_mps2"};
+  j["input_scaling"] = {{{"min", -2000.0}, {"max", 25000.0}}, {{"min", 1175.0}, {"max", 2185.0}},
+                        {{"min", 1100.0}, {"max", 1900.0}}, {{"min", -400.0}, {"max", 400.0}},
+                        {{"min", -500.0}, {"max", 8000.0}}, {{"min", -4.0}, {"max", 4.0}}};
+  j["output_scaling"] = {{"min", -300.0}, {"max", 300.0}};
+  const int widths[] = {6, 10, 10, 1};
+  nlohmann::json layers = nlohmann::json::array();
+  for (int l = 0; l < 3; ++l) {
+    nlohmann::json weights = nlohmann::json::array(), biases = nlohmann::json::array();
+    for (int o = 0; o < widths[l + 1]; ++o) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int i = 0; i < widths[l]; ++i) row.push_back(w(rng));
+      weights.push_back(row);
+      biases.push_back(0.3 * w(rng));
+    }
+    layers.push_back({{"weights", weights}, {"biases", biases}, {"activation", l < 2 ? "tanh" : "linear"}});
+  }
+  j["layers"] = layers;
+  return j;
+}
+
+inline firmware::NetworkModel write_and_read_model(const nlohmann::json& j, const std::string& path) {
+  std::ofstream(path) << j.dump(1);
+  return firmware::read_network_model(path);
+}
+
+inline firmware::SensorLog log_of(const Model& model, const SyntheticLogOptions& o) {
+  return firmware::parse_sensor_log(synthetic_log(model, o), "<synthetic>");
+}
+
+// Every channel at both converter ends (256 rows), then table corners: the stroke sensors
+// at the codes nearest each table edge, the rest mid-scale.
+inline std::vector<std::array<std::uint16_t, 8>> extreme_codes(const fxcore::Params& p) {
+  std::vector<std::array<std::uint16_t, 8>> rows;
+  for (int mask = 0; mask < 256; ++mask) {
+    std::array<std::uint16_t, 8> c{};
+    for (int j = 0; j < 8; ++j) c[j] = (mask >> j) & 1 ? 4095 : 0;
+    rows.push_back(c);
+  }
+  const firmware::Transducers t = firmware::transducers_of(p);
+  for (int corner = 0; corner < 4; ++corner)
+    for (int step = 0; step < 40; ++step) {
+      std::array<std::uint16_t, 8> c{2048, 300, 1000, 400, 0, 0, 2048, 2560};
+      // Codes of the stroke ends: retracted (0 %) and extended (100 %).
+      bool sat = false;
+      c[4] = firmware::to_code(corner & 1 ? 100.0 : 0.0, t.position_pct, sat);
+      c[5] = firmware::to_code(corner & 2 ? 100.0 : 0.0, t.position_pct, sat);
+      c[4] = std::uint16_t(c[4] + (step % 3) - 1);
+      c[5] = std::uint16_t(c[5] + (step % 5) - 2);
+      rows.push_back(c);
+    }
+  return rows;
+}
+
+}  // namespace zbar::test

@@ -1,0 +1,85 @@
+// zbar export-estimator and zbar firmware-run through the binary.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "firmware_test_support.hpp"
+#include "run_command.hpp"
+
+namespace zbar::test {
+namespace {
+
+const std::string kZbar = ZBAR_BINARY;
+
+TEST(FirmwareCli, ExportThenRunWritesEstimatesAndTiming) {
+  TempDir dir;
+  const auto params = dir.path() / "params.bin";
+  const auto header = dir.path() / "params.h";
+  const auto log = dir.path() / "log.csv";
+  SyntheticLogOptions o;
+  o.payload_kg = 3945.0;
+  o.duration_s = 1.5;
+  std::ofstream(log) << synthetic_log(default_model(), o);
+  auto r = run_command(kZbar + " export-estimator --out " + params.string() + " --header " + header.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(read_text(header).find("zbar_estimator_params"), std::string::npos);
+  const auto est = dir.path() / "est.csv";
+  const auto timing = dir.path() / "timing.json";
+  r = run_command(kZbar + " firmware-run " + params.string() + " " + log.string() + " --out " + est.string() +
+                  " --json " + timing.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string csv = read_text(est);
+  EXPECT_EQ(csv.rfind("time_s,payload_kg,status\n", 0), 0u);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 101);
+  const auto j = nlohmann::json::parse(read_text(timing));
+  for (const char* key : {"mcu", "f_cpu_hz", "updates", "cycles", "budget_cycles", "flash_bytes", "sram_bytes", "stack_bytes"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["mcu"], "atmega2560");
+  EXPECT_EQ(j["f_cpu_hz"], 16000000);
+  EXPECT_EQ(j["updates"], 100);
+  EXPECT_EQ(j["budget_cycles"], 2400000);
+  EXPECT_LE(j["cycles"]["max"].get<double>(), 2400000.0);
+  EXPECT_LE(j["cycles"]["p99"].get<double>(), j["cycles"]["max"].get<double>());
+
+  // The host build of the same core writes the same estimates.
+  const auto host = dir.path() / "host.csv";
+  r = run_command(kZbar + " firmware-run --host " + params.string() + " " + log.string() + " --out " + host.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_text(host), csv);
+}
+
+TEST(FirmwareCli, BadInputIsExitTwoWithTheReason) {
+  TempDir dir;
+  const auto params = dir.path() / "params.bin";
+  auto r = run_command(kZbar + " export-estimator --method default --out " + params.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--model"), std::string::npos) << r.err;
+  r = run_command(kZbar + " export-estimator --nodes 1 --out " + params.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("boom_nodes = 1"), std::string::npos) << r.err;
+  r = run_command(kZbar + " export-estimator --out " + (dir.path() / "missing" / "p.bin").string());
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(run_command(kZbar + " export-estimator --out " + params.string()).exit_code, 0);
+
+  const auto log = dir.path() / "log.csv";
+  std::ofstream(log) << "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,"
+                        "accel_x_mps2,accel_y_mps2\n0,1,2,3,4,5,6,7,8\n0.015,1,2,x,4,5,6,7,8\n";
+  r = run_command(kZbar + " firmware-run " + params.string() + " " + log.string() + " --out " +
+                  (dir.path() / "e.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(":3: column 'boom_pos_pct'"), std::string::npos) << r.err;
+
+  const auto damaged = dir.path() / "damaged.bin";
+  std::string bytes = read_text(params);
+  bytes[bytes.size() / 2] = char(bytes[bytes.size() / 2] ^ 1);
+  std::ofstream(damaged, std::ios::binary) << bytes;
+  r = run_command(kZbar + " firmware-run " + damaged.string() + " " + log.string() + " --out " +
+                  (dir.path() / "e.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("checksum"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace zbar::test

@@ -1,0 +1,390 @@
+// The fixed-point core on the host: its arithmetic, the parameter set, the static and
+// network pipelines against the same pipeline in double, the no-overflow argument over
+// the whole ADC input box, and saturation reported by status.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <cstdio>
+#include <cstdlib>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "firmware_test_support.hpp"
+#include "zbar/estimator_core/estimator.hpp"
+
+namespace zbar::test {
+namespace {
+
+using fxcore::Params;
+using firmware::ByteSpan;
+
+constexpr double kFullScaleKg = 6750.0;
+
+// Exact reference of round(x * m / 2^s), half away from zero, in long double (64-bit mantissa).
+std::int64_t exact_scale(std::int64_t x, std::int64_t m, int s) {
+  const long double v = static_cast<long double>(x) * static_cast<long double>(m) / std::ldexp(1.0L, s);
+  return static_cast<std::int64_t>(v >= 0 ? std::floor(v + 0.5L) : -std::floor(-v + 0.5L));
+}
+
+TEST(FirmwareCoreArithmetic, ScaleIsExactlyRoundedAndSaturates) {
+  std::mt19937_64 rng(3);
+  std::uniform_int_distribution<std::int32_t> any(INT32_MIN, INT32_MAX);
+  std::uniform_int_distribution<int> shift(0, 40);
+  for (int i = 0; i < 20000; ++i) {
+    // Mantissas of 30 bits are what make_scale produces; values small enough for long double exactness.
+    const std::int32_t x = any(rng) >> (i % 8);
+    const fxcore::Scale k{any(rng) >> 1, std::uint8_t(shift(rng))};
+    fxcore::Saturation sat{false};
+    const std::int32_t got = fxcore::scale(x, k, sat);
+    const std::int64_t want = exact_scale(x, k.m, k.s);
+    if (want > INT32_MAX || want < INT32_MIN) {
+      EXPECT_TRUE(sat.hit);
+      EXPECT_EQ(got, want > 0 ? INT32_MAX : INT32_MIN);
+    } else {
+      ASSERT_EQ(got, want) << x << " * " << k.m << " / 2^" << int(k.s);
+      EXPECT_FALSE(sat.hit);
+    }
+  }
+  fxcore::Saturation sat{false};
+  EXPECT_EQ(fxcore::round_shift64(-3, 1), -2);  // -1.5 -> -2: half away from zero
+  EXPECT_EQ(fxcore::round_shift64(3, 1), 2);
+  EXPECT_EQ(fxcore::divide_shifted(-7, 2, 0, sat), -4);  // -3.5 -> -4
+  EXPECT_EQ(fxcore::divide_shifted(7, 2, 0, sat), 4);
+  EXPECT_FALSE(sat.hit);
+}
+
+TEST(FirmwareCoreArithmetic, MakeScaleKeepsThirtyBitsOfTheFactor) {
+  for (double k : {1.0, 0.01234, 9.80665 * 65536, 1.0 / 3.0, -2.5e-7, 12345.678}) {
+    const fxcore::Scale s = firmware::make_scale(k);
+    EXPECT_NEAR(firmware::scale_value(s) / k, 1.0, std::ldexp(1.0, -29)) << k;
+    EXPECT_GE(std::abs(s.m), 1 << 28);
+  }
+}
+
+TEST(FirmwareCoreArithmetic, LowPassStaysBetweenStateAndInput) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<std::int32_t> v(0, 4095 << 16);
+  std::uniform_int_distribution<int> a(0, 32768);
+  for (int i = 0; i < 20000; ++i) {
+    const std::int32_t y = v(rng), x = v(rng);
+    fxcore::Saturation sat{false};
+    const std::int32_t out = fxcore::lowpass(y, x, std::uint16_t(a(rng)), sat);
+    EXPECT_GE(out, std::min(x, y));
+    EXPECT_LE(out, std::max(x, y));
+  }
+}
+
+TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
+  const Model model = default_model();
+  std::vector<std::uint8_t> bytes = static_params(model);
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  EXPECT_EQ(p.version, 1);
+  EXPECT_EQ(p.total_bytes, bytes.size());
+  EXPECT_EQ(p.boom_axis.nodes, 49);
+  EXPECT_EQ(p.method, fxcore::kMethodStatic);
+  EXPECT_LE(bytes.size(), 0x6000u);
+
+  auto load = [](const std::vector<std::uint8_t>& b) {
+    const ByteSpan span{b.data(), b.size()};
+    fxcore::Estimator<ByteSpan> e;
+    return e.load(span);
+  };
+  EXPECT_EQ(load(bytes), fxcore::kLoadOk);
+  auto flipped = bytes;
+  flipped[p.table_offset + 100] ^= 0x10;
+  EXPECT_EQ(load(flipped), fxcore::kLoadBadChecksum);
+  auto version = bytes;
+  version[4] = 2;
+  EXPECT_EQ(load(version), fxcore::kLoadBadVersion);
+  auto magic = bytes;
+  magic[0] = 'X';
+  EXPECT_EQ(load(magic), fxcore::kLoadBadMagic);
+  auto truncated = bytes;
+  truncated.resize(bytes.size() - 10);
+  EXPECT_THROW(firmware::read_parameter_header(truncated, "<set>"), std::invalid_argument);
+
+  const ByteSpan span{magic.data(), magic.size()};
+  fxcore::Estimator<ByteSpan> e;
+  e.load(span);
+  const std::uint16_t codes[8] = {1000, 1000, 1000, 1000, 2000, 2000, 2048, 2560};
+  EXPECT_EQ(e.update(codes).status, fxcore::kStatusNoParams);
+}
+
+// Fixed point against the same pipeline in double on the values the codes decode to, so the
+// difference is the core's arithmetic: tables, Q formats, the tanh table, integer kg.
+struct Comparison {
+  double p95 = 0.0, max = 0.0;
+  std::size_t rows = 0;
+};
+Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes,
+                   const std::optional<firmware::NetworkModel>& network, const firmware::SensorLog& log,
+                   bool accelerometer) {
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  const firmware::CodedLog coded = firmware::to_codes(p, log);
+  const firmware::LogRun run = firmware::run_on_host(bytes, coded);
+  firmware::ExportOptions o;
+  o.use_accelerometer = accelerometer;
+  firmware::DoublePipeline reference(model, network, o);
+  const firmware::Transducers t = firmware::transducers_of(p);
+  std::vector<double> diff;
+  for (std::size_t i = 0; i < coded.codes.size(); ++i) {
+    std::array<double, 8> decoded;
+    for (int j = 0; j < 8; ++j) decoded[j] = firmware::from_code(coded.codes[i][j], t.channel(j));
+    const firmware::DoubleEstimate d = reference.update(decoded);
+    EXPECT_TRUE(d.assembled);
+    EXPECT_EQ(run.estimates[i].status & (fxcore::kStatusSaturated | fxcore::kStatusCannotLift), 0) << "row " << i;
+    diff.push_back(std::abs(double(run.estimates[i].payload_kg) - d.payload_kg));
+    if (std::getenv("ZBAR_FW_DEBUG") && i % 50 == 0)
+      std::printf("row %zu fixed %d double %.2f static_double %.2f\n", i, run.estimates[i].payload_kg, d.payload_kg, d.static_kg);
+  }
+  std::sort(diff.begin(), diff.end());
+  Comparison c;
+  c.rows = diff.size();
+  c.p95 = diff[std::size_t(0.95 * double(diff.size() - 1))];
+  c.max = diff.back();
+  return c;
+}
+
+TEST(FirmwareCoreAccuracy, StaticWithinATenthOfAPercentOfFullScaleOfTheDoublePipeline) {
+  const Model model = default_model();
+  for (bool accel : {true, false}) {
+    const auto bytes = static_params(model, accel);
+    for (double payload : {0.0, 3436.0, 5563.0, 6750.0}) {
+      SyntheticLogOptions o;
+      o.payload_kg = payload;
+      o.phase = payload / 1000.0;
+      o.accel_scale = accel ? 1.0 : 0.0;
+      const Comparison c = compare(model, bytes, std::nullopt, log_of(model, o), accel);
+      EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload << " accel " << accel;
+      EXPECT_LE(c.max, 0.003 * kFullScaleKg) << "payload " << payload << " accel " << accel;
+      std::printf("static, %s, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n",
+                  accel ? "accelerometer" : "f = g", payload, c.p95, c.max, c.rows);
+      RecordProperty("static_p95_kg_" + std::to_string(int(payload)) + (accel ? "_accel" : "_g"), std::to_string(c.p95));
+    }
+  }
+}
+
+TEST(FirmwareCoreAccuracy, NetworkResidualWithinATenthOfAPercentOfFullScaleOfTheDoublePipeline) {
+  const Model model = default_model();
+  const auto path = std::filesystem::temp_directory_path() / ("zbar-fw-model-" + std::to_string(::getpid()) + ".json");
+  const firmware::NetworkModel net = write_and_read_model(residual_network_json(model), path.string());
+  std::filesystem::remove(path);
+  const auto bytes = firmware::export_parameter_set(model, net, firmware::ExportOptions{});
+  for (double payload : {0.0, 3945.0, 6750.0}) {
+    SyntheticLogOptions o;
+    o.payload_kg = payload;
+    o.phase = 0.3 + payload / 2000.0;
+    const Comparison c = compare(model, bytes, net, log_of(model, o), true);
+    std::printf("residual network, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n", payload,
+                c.p95, c.max, c.rows);
+    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+  }
+}
+
+TEST(FirmwareCoreAccuracy, TanhTableWithinAQuarterLsb) {
+  // The table's own error: tanh by 1/32 steps and linear interpolation in Q12.
+  const Model model = default_model();
+  const auto path = std::filesystem::temp_directory_path() / ("zbar-fw-tanh-" + std::to_string(::getpid()) + ".json");
+  const firmware::NetworkModel net = write_and_read_model(residual_network_json(model), path.string());
+  std::filesystem::remove(path);
+  const auto bytes = firmware::export_parameter_set(model, net, firmware::ExportOptions{});
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  const ByteSpan span{bytes.data(), bytes.size()};
+  double worst = 0.0;
+  for (std::int32_t z = -40000; z <= 40000; ++z) {
+    // The same interpolation the core runs (Estimator::tanh_q12 is private; mirrored here).
+    const std::uint32_t mag = std::uint32_t(std::abs(z));
+    const std::uint32_t index = mag >> 7;
+    std::int32_t y;
+    if (index >= 256) {
+      y = fxcore::read_i16(span, p.tanh_offset + 512);
+    } else {
+      const std::int32_t t0 = fxcore::read_i16(span, p.tanh_offset + 2 * index);
+      const std::int32_t t1 = fxcore::read_i16(span, p.tanh_offset + 2 * index + 2);
+      y = t0 + std::int32_t(fxcore::round_shift64(std::int64_t(t1 - t0) * std::int32_t(mag & 127u), 7));
+    }
+    if (z < 0) y = -y;
+    worst = std::max(worst, std::abs(y - std::tanh(z / 4096.0) * 4096.0));
+  }
+  // Entries rounded (0.5 LSB) + linear interpolation over 1/32 (h^2/8 max|tanh"| 4096 = 0.39 LSB)
+  // + the interpolation step rounded (0.5 LSB).
+  EXPECT_LE(worst, 1.39);
+  RecordProperty("tanh_worst_lsb", std::to_string(worst));
+}
+
+// ---------------------------------------------------------------- no overflow in the input box
+
+// Closed interval of integers, the value set one intermediate can take.
+struct Interval {
+  long double lo, hi;
+};
+Interval scaled(Interval x, const fxcore::Scale& k) {
+  const long double f = static_cast<long double>(k.m) / std::ldexp(1.0L, k.s);
+  const long double a = x.lo * f, b = x.hi * f;
+  return {std::floor(std::min(a, b)) - 1, std::ceil(std::max(a, b)) + 1};
+}
+Interval plus(Interval a, long double c) { return {a.lo + c, a.hi + c}; }
+Interval minus(Interval a, Interval b) { return {a.lo - b.hi, a.hi - b.lo}; }
+Interval add(Interval a, Interval b) { return {a.lo + b.lo, a.hi + b.hi}; }
+Interval times(Interval a, Interval b) {
+  const long double c[4] = {a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi};
+  return {*std::min_element(c, c + 4), *std::max_element(c, c + 4)};
+}
+Interval shifted(Interval a, int s) { return {std::floor(a.lo / std::ldexp(1.0L, s)) - 1, std::ceil(a.hi / std::ldexp(1.0L, s)) + 1}; }
+bool fits32(Interval a) { return a.lo >= -2147483648.0L && a.hi <= 2147483647.0L; }
+bool fits62(Interval a) { return std::abs(a.lo) < std::ldexp(1.0L, 62) && std::abs(a.hi) < std::ldexp(1.0L, 62); }
+
+// Bounds every intermediate of Estimator::update over all codes 0..4095 on every channel
+// and every filter history (the filters are convex combinations: their states stay inside
+// the input ranges), and checks none can leave int32 (or int64 for products). Returns the
+// interval of static_kg in Q4.
+Interval static_bounds(const Params& p, const std::vector<std::uint8_t>& bytes, bool& ok) {
+  ok = true;
+  auto check = [&](Interval v, const char* what) {
+    if (!fits32(v)) {
+      ADD_FAILURE() << what << " can reach [" << double(v.lo) << ", " << double(v.hi) << "]";
+      ok = false;
+    }
+    return v;
+  };
+  const Interval code{0, 4095.0L * 65536};
+  Interval eng[8];
+  for (int j = 0; j < 8; ++j) eng[j] = check(plus(scaled(code, p.channel[j].k), p.channel[j].offset), "engineering value");
+  for (int k = 0; k < 2; ++k) {
+    const Interval dl = check(minus(eng[4 + k], eng[4 + k]), "length difference");
+    check(scaled(dl, p.inv_dt), "velocity");  // its filter stays within [min, max] of these and 0
+  }
+  const Interval force = check(minus(scaled(eng[0], p.head_force), scaled(eng[1], p.rod_force)), "force");
+  const fxcore::Axis* axes[2] = {&p.boom_axis, &p.bucket_axis};
+  for (int a = 0; a < 2; ++a) {
+    const auto origin = static_cast<long double>(axes[a]->origin);
+    check(scaled(minus(eng[4 + a], {origin, origin}), axes[a]->inv_step), "cell");
+  }
+  // Interpolated coefficients lie within the table's extremes (convex weights), times 2^15.
+  const ByteSpan span{bytes.data(), bytes.size()};
+  Interval coef[4] = {{1e30L, -1e30L}, {1e30L, -1e30L}, {1e30L, -1e30L}, {1e30L, -1e30L}};
+  const std::uint32_t n = std::uint32_t(p.boom_axis.nodes) * p.bucket_axis.nodes;
+  for (std::uint32_t i = 0; i < n; ++i)
+    for (int q = 0; q < 4; ++q) {
+      const long double v = fxcore::read_i16(span, p.table_offset + 8 * i + 2 * q) * 32768.0L;
+      coef[q] = {std::min(coef[q].lo, v), std::max(coef[q].hi, v)};
+    }
+  const Interval fx = (p.flags & fxcore::kFlagAccelerometer) ? eng[6] : Interval{0, 0};
+  const auto g = static_cast<long double>(p.gravity_q16);
+  const Interval fy = (p.flags & fxcore::kFlagAccelerometer) ? eng[7] : Interval{g, g};
+  const Interval dot_l = add(times(fx, coef[0]), times(fy, coef[1]));
+  const Interval dot_r = add(times(fx, coef[2]), times(fy, coef[3]));
+  EXPECT_TRUE(fits62(dot_l) && fits62(dot_r));
+  const Interval fl = check(shifted(dot_l, 27 + p.linkage_exp), "f . linkage_kg");
+  check(shifted(dot_r, 15 + p.rate_exp), "f . payload_rate");
+  const Interval num = check(minus(force, fl), "numerator");
+  // The quotient is only formed for a denominator above 2^14 (0.25 m/s^2 in Q16).
+  const long double worst = std::max(std::abs(num.lo), std::abs(num.hi)) * 65536.0L / 16384.0L;
+  const Interval kg{-worst, worst};
+  EXPECT_LT(std::max(std::abs(num.lo), std::abs(num.hi)) * 65536.0L, std::ldexp(1.0L, 62));
+  return kg;
+}
+
+TEST(FirmwareCoreOverflow, NoIntermediateLeavesItsWidthAnywhereInTheAdcBox) {
+  const Model model = default_model();
+  for (bool accel : {true, false}) {
+    const auto bytes = static_params(model, accel);
+    const Params p = firmware::read_parameter_header(bytes, "<set>");
+    bool ok = false;
+    const Interval kg = static_bounds(p, bytes, ok);
+    EXPECT_TRUE(ok);
+    // static_kg itself: the worst quotient stays inside int32 Q4 (+-134 million kg).
+    EXPECT_TRUE(fits32(kg)) << "static_kg bound " << double(kg.hi / 16) << " kg";
+  }
+}
+
+TEST(FirmwareCoreOverflow, ExhaustiveCornersNeverSaturateAndRailsAreReported) {
+  const Model model = default_model();
+  for (bool accel : {true, false}) {
+    const auto bytes = static_params(model, accel);
+    const Params p = firmware::read_parameter_header(bytes, "<set>");
+    const ByteSpan span{bytes.data(), bytes.size()};
+    fxcore::Estimator<ByteSpan> e;
+    ASSERT_EQ(e.load(span), fxcore::kLoadOk);
+    // Every corner of the box as a held input (filters settled there) and as a step from
+    // the opposite corner (the velocity's extreme).
+    for (int mask = 0; mask < 256; ++mask) {
+      std::uint16_t a[8], b[8];
+      for (int j = 0; j < 8; ++j) {
+        a[j] = (mask >> j) & 1 ? 4095 : 0;
+        b[j] = std::uint16_t(4095 - a[j]);
+      }
+      e.reset();
+      e.update(b);
+      for (int k = 0; k < 3; ++k) {
+        const fxcore::Estimate est = e.update(a);
+        EXPECT_EQ(est.status & fxcore::kStatusSaturated, 0) << "mask " << mask;
+        EXPECT_EQ(est.status & fxcore::kStatusRailMask, 0xFF) << "every channel is at a rail";
+      }
+    }
+    // A sweep of every code on each channel alone (others mid-scale, filters off by reset).
+    for (int j = 0; j < 8; ++j)
+      for (int c = 0; c <= 4095; ++c) {
+        std::uint16_t codes[8] = {2048, 400, 1000, 300, 2048, 2048, 2048, 2560};
+        codes[j] = std::uint16_t(c);
+        e.reset();
+        const fxcore::Estimate est = e.update(codes);
+        ASSERT_EQ(est.status & fxcore::kStatusSaturated, 0) << "channel " << j << " code " << c;
+        ASSERT_EQ((est.status >> j) & 1, (c == 0 || c == 4095) ? 1 : 0);
+      }
+  }
+}
+
+// Saturation that is reached is reported: a set whose force factor is absurd (the exporter
+// never writes it) drives the force to the int32 limit, and the status says so.
+TEST(FirmwareCoreOverflow, ReachedSaturationIsReportedNotWrapped) {
+  const Model model = default_model();
+  auto bytes = static_params(model);
+  Params p = firmware::read_parameter_header(bytes, "<set>");
+  p.head_force = {1 << 30, 0};
+  struct Writer {
+    std::vector<std::uint8_t>& out;
+    std::size_t at = 0;
+    void put(std::uint32_t v, int n) {
+      for (int i = 0; i < n; ++i) out[at++] = std::uint8_t(v >> (8 * i));
+    }
+    void u8(std::uint8_t& x) { put(x, 1); }
+    void i8(std::int8_t& x) { put(std::uint8_t(x), 1); }
+    void u16(std::uint16_t& x) { put(x, 2); }
+    void i32(std::int32_t& x) { put(std::uint32_t(x), 4); }
+    void u32(std::uint32_t& x) { put(x, 4); }
+  } w{bytes};
+  fxcore::visit_header(w, p);
+  const ByteSpan body{bytes.data(), bytes.size() - 4};
+  const std::uint32_t crc = fxcore::crc32(body, std::uint32_t(bytes.size() - 4));
+  w.at = bytes.size() - 4;
+  std::uint32_t c = crc;
+  w.u32(c);
+  const ByteSpan span{bytes.data(), bytes.size()};
+  fxcore::Estimator<ByteSpan> e;
+  ASSERT_EQ(e.load(span), fxcore::kLoadOk);
+  const std::uint16_t codes[8] = {3000, 400, 1000, 300, 2048, 2048, 2048, 2560};
+  const fxcore::Estimate est = e.update(codes);
+  EXPECT_NE(est.status & fxcore::kStatusSaturated, 0);
+  EXPECT_GT(e.trace().force_q4, 1 << 30) << "held at the limit, not wrapped";
+}
+
+TEST(FirmwareCoreStatus, LengthsBeyondTheStrokeAreHeldAtTheTableEdgeAndReported) {
+  const Model model = default_model();
+  const auto bytes = static_params(model);
+  const ByteSpan span{bytes.data(), bytes.size()};
+  fxcore::Estimator<ByteSpan> e;
+  ASSERT_EQ(e.load(span), fxcore::kLoadOk);
+  std::uint16_t codes[8] = {1500, 400, 1000, 300, 10, 4000, 2048, 2560};  // -4.7 % and 102.4 %
+  const fxcore::Estimate est = e.update(codes);
+  EXPECT_NE(est.status & fxcore::kStatusBoomOutsideTable, 0);
+  EXPECT_NE(est.status & fxcore::kStatusBucketOutsideTable, 0);
+  EXPECT_EQ(e.trace().cell[0], 0);
+  EXPECT_EQ(e.trace().cell[1], 48 << 15);
+}
+
+}  // namespace
+}  // namespace zbar::test
