@@ -17,10 +17,7 @@ std::vector<std::uint8_t> params_for(int method) {
   const Model model = default_model();
   if (method == 0) return test::static_params(model, true);
   if (method == 1) return test::static_params(model, false);
-  const auto path = std::filesystem::temp_directory_path() / ("zbar-bench-fw-" + std::to_string(::getpid()) + ".json");
-  const firmware::NetworkModel net = test::write_and_read_model(test::residual_network_json(model), path.string());
-  std::filesystem::remove(path);
-  return firmware::export_parameter_set(model, net, firmware::ExportOptions{});
+  return firmware::export_parameter_set(model, test::residual_network(model), firmware::ExportOptions{});
 }
 
 void BM_FirmwareUpdate(benchmark::State& state) {

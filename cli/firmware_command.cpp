@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "zbar/estimator/log.hpp"
+#include "zbar/estimator/model.hpp"
 #include "zbar/firmware/export.hpp"
 #include "zbar/firmware/run.hpp"
 #include "zbar/kinematics/machine_file.hpp"
@@ -54,7 +56,7 @@ firmware::TransducerRange range_option(const std::vector<double>& v, const firmw
 struct ExportArgs {
   std::string machine, model, method, out, header;
   int nodes = 49;
-  std::optional<double> input_cutoff_hz, velocity_cutoff_hz;
+  std::optional<double> input_cutoff_hz;
   bool no_accelerometer = false;
   std::vector<double> pressure_range, position_range, accel_range;
 };
@@ -65,34 +67,33 @@ int run_export(const ExportArgs& a) {
   const Model model = load_model_or_default(a.machine);
   firmware::ExportOptions o;
   o.boom_nodes = o.bucket_nodes = a.nodes;
-  if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
-  if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
   o.use_accelerometer = !a.no_accelerometer;
   o.transducers.pressure_kPa = range_option(a.pressure_range, o.transducers.pressure_kPa, "--pressure-range");
   o.transducers.position_pct = range_option(a.position_range, o.transducers.position_pct, "--position-range");
   o.transducers.accel_mps2 = range_option(a.accel_range, o.transducers.accel_mps2, "--accel-range");
   std::string why;
   if (!o.IsValid(&why)) throw UsageError(why);
-  std::optional<firmware::NetworkModel> network;
+  estimator::EstimatorModel est;
   if (!a.model.empty()) {
+    if (a.input_cutoff_hz) throw UsageError("option --input-cutoff-hz: a model carries its own filters");
     try {
-      network = firmware::read_network_model(a.model);
-    } catch (const std::invalid_argument& e) {
+      est = estimator::read_model_json(a.model);
+      estimator::require_same_design(est, model.machine(), a.model);
+    } catch (const estimator::ModelFileError& e) {
       throw UsageError(e.what());
     }
-    if (!a.method.empty() && a.method != network->method)
-      throw UsageError("option --method: '" + a.method + "' but " + a.model + " was trained for '" + network->method + "'");
-    if (network->machine_name != model.machine().name)
-      throw UsageError(a.model + ": field 'machine.name': the model is for '" + network->machine_name +
-                       "', the machine is '" + model.machine().name + "'");
-    if (network->method == "static") network.reset();
+    const std::string trained(estimator::name(est.method));
+    if (!a.method.empty() && a.method != trained)
+      throw UsageError("option --method: '" + a.method + "' but " + a.model + " was trained for '" + trained + "'");
   } else if (!a.method.empty() && a.method != "static") {
     throw UsageError("option --method: '" + a.method + "' needs a trained network (--model MODEL.json)");
+  } else {
+    est = firmware::static_model(model, a.input_cutoff_hz.value_or(1.0));
   }
   firmware::ExportSummary summary;
   std::vector<std::uint8_t> bytes;
   try {
-    bytes = firmware::export_parameter_set(model, network, o, &summary);
+    bytes = firmware::export_parameter_set(model, est, o, &summary);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   } catch (const std::domain_error& e) {
@@ -127,10 +128,10 @@ int run_firmware(const RunArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
-  firmware::SensorLog log;
+  estimator::SensorLog log;
   try {
-    log = firmware::read_sensor_log(a.files[1]);
-  } catch (const firmware::LogError& e) {
+    log = estimator::read_log(a.files[1]);
+  } catch (const estimator::LogFileError& e) {
     throw UsageError(e.what());
   }
   if (log.rows.empty()) throw UsageError(a.files[1] + ": the log has no rows");
@@ -145,8 +146,9 @@ int run_firmware(const RunArgs& a) {
   csv << "time_s,payload_kg,status\n";
   for (std::size_t i = 0; i < log.rows.size(); ++i) {
     const fxcore::Estimate& e = run.estimates[i];
-    csv << shortest(log.rows[i].time_s) << ",";
-    if (!(e.status & fxcore::kStatusNoParams)) csv << e.payload_kg;
+    csv << shortest(log.time_s[i]) << ",";
+    // Rows the core cannot serve have no payload, as zbar estimate writes them.
+    if (!(e.status & (fxcore::kStatusNoParams | fxcore::kStatusCannotLift))) csv << e.payload_kg;
     csv << "," << firmware::describe_status(e.status) << "\n";
   }
   write_output(a.out, csv.str(), "--out");
@@ -192,8 +194,8 @@ void add_firmware_commands(CLI::App& app, Runner& run) {
     sub->add_option("--out", a->out, "Parameter set to write (binary)")->required();
     sub->add_option("--header", a->header, "Also write the set as a C header");
     sub->add_option("--nodes", a->nodes, "Table nodes over each cylinder's stroke")->capture_default_str();
-    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "static: input low-pass cutoff (default 2; 0 = none)");
-    sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "static: velocity low-pass cutoff (default 2)");
+    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz,
+                    "static without a model: input low-pass cutoff (default 1, as zbar estimate; 0 = none)");
     sub->add_flag("--no-accelerometer", a->no_accelerometer, "Use f = (0, g) instead of the accelerometer");
     sub->add_option("--pressure-range", a->pressure_range, "Pressure transducers' span MIN,MAX, kPa (default -2500,37500)")
         ->delimiter(',');

@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "synthetic_log.hpp"
+#include "zbar/estimator/log.hpp"
+#include "zbar/estimator/model.hpp"
 #include "zbar/firmware/export.hpp"
 #include "zbar/firmware/run.hpp"
 #include "zbar/kinematics/machine_file.hpp"
@@ -20,7 +22,7 @@ namespace zbar::test {
 inline std::vector<std::uint8_t> static_params(const Model& model, bool accelerometer = true) {
   firmware::ExportOptions o;
   o.use_accelerometer = accelerometer;
-  return firmware::export_parameter_set(model, std::nullopt, o);
+  return firmware::export_parameter_set(model, firmware::static_model(model), o);
 }
 
 // A network in the agreed model format (the study's 5x10x10x1 on the hybrid-velocity
@@ -32,7 +34,7 @@ inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 
   nlohmann::json j;
   j["format"] = "zbar.estimator-model/1";
   j["method"] = "default";
-  j["machine"] = {{"name", model.machine().name}, {"geometry_hash", "test"}};
+  j["machine"] = {{"name", model.machine().name}, {"geometry_hash", estimator::geometry_hash(model.machine())}};
   j["sample_period_s"] = 0.015;
   j["input_cutoff_hz"] = 2.0;
   j["velocity_cutoff_hz"] = 2.0;
@@ -58,13 +60,13 @@ inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 
   return j;
 }
 
-inline firmware::NetworkModel write_and_read_model(const nlohmann::json& j, const std::string& path) {
-  std::ofstream(path) << j.dump(1);
-  return firmware::read_network_model(path);
+// Through the estimator's own reader, as `zbar export-estimator --model` reads it.
+inline estimator::EstimatorModel residual_network(const Model& model, unsigned seed = 7) {
+  return estimator::parse_model_json(residual_network_json(model, seed).dump(1), "<network>");
 }
 
-inline firmware::SensorLog log_of(const Model& model, const SyntheticLogOptions& o) {
-  return firmware::parse_sensor_log(synthetic_log(model, o), "<synthetic>");
+inline estimator::SensorLog log_of(const Model& model, const SyntheticLogOptions& o) {
+  return estimator::parse_log(synthetic_log(model, o), "<synthetic>");
 }
 
 // Every channel at both converter ends (256 rows), then table corners: the stroke sensors

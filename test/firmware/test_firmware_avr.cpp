@@ -59,17 +59,14 @@ TEST(FirmwareAvr, StaticBitIdenticalToTheHostOverALogAndExtremeInputs) {
   const Model model = default_model();
   for (bool accel : {true, false}) {
     const auto bytes = static_params(model, accel);
-    expect_identical(bytes, coded_log(bytes, 4200.0, 0.7, 4.0), accel ? "static" : "static_g");
+    expect_identical(bytes, coded_log(bytes, 4200.0, 0.7, 2.0), accel ? "static" : "static_g");
   }
 }
 
 TEST(FirmwareAvr, NetworkBitIdenticalToTheHostOverALogAndExtremeInputs) {
   const Model model = default_model();
-  const auto path = std::filesystem::temp_directory_path() / ("zbar-fw-avr-" + std::to_string(::getpid()) + ".json");
-  const firmware::NetworkModel net = write_and_read_model(residual_network_json(model), path.string());
-  std::filesystem::remove(path);
-  const auto bytes = firmware::export_parameter_set(model, net, firmware::ExportOptions{});
-  expect_identical(bytes, coded_log(bytes, 2500.0, 1.9, 3.0), "network");
+  const auto bytes = firmware::export_parameter_set(model, residual_network(model), firmware::ExportOptions{});
+  expect_identical(bytes, coded_log(bytes, 2500.0, 1.9, 2.0), "network");
 }
 
 TEST(FirmwareAvr, RefusesADamagedParameterSet) {

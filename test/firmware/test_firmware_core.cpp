@@ -82,6 +82,7 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   std::vector<std::uint8_t> bytes = static_params(model);
   const Params p = firmware::read_parameter_header(bytes, "<set>");
   EXPECT_EQ(p.version, 1);
+  EXPECT_EQ(p.header_bytes, 380);  // as estimator/firmware/README.md says
   EXPECT_EQ(p.total_bytes, bytes.size());
   EXPECT_EQ(p.boom_axis.nodes, 49);
   EXPECT_EQ(p.method, fxcore::kMethodStatic);
@@ -119,26 +120,35 @@ struct Comparison {
   double p95 = 0.0, max = 0.0;
   std::size_t rows = 0;
 };
-Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes,
-                   const std::optional<firmware::NetworkModel>& network, const firmware::SensorLog& log,
-                   bool accelerometer) {
+// The yardstick is the estimator's own double-precision pipeline (zbar::estimator::Pipeline).
+Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, const estimator::EstimatorModel& est,
+                   const estimator::SensorLog& log, bool accelerometer) {
   const Params p = firmware::read_parameter_header(bytes, "<set>");
   const firmware::CodedLog coded = firmware::to_codes(p, log);
   const firmware::LogRun run = firmware::run_on_host(bytes, coded);
-  firmware::ExportOptions o;
-  o.use_accelerometer = accelerometer;
-  firmware::DoublePipeline reference(model, network, o);
+  const estimator::Pipeline reference(model, est, accelerometer);
+  estimator::PipelineState state = reference.make_state();
   const firmware::Transducers t = firmware::transducers_of(p);
   std::vector<double> diff;
   for (std::size_t i = 0; i < coded.codes.size(); ++i) {
-    std::array<double, 8> decoded;
-    for (int j = 0; j < 8; ++j) decoded[j] = firmware::from_code(coded.codes[i][j], t.channel(j));
-    const firmware::DoubleEstimate d = reference.update(decoded);
-    EXPECT_TRUE(d.assembled);
+    std::array<double, 8> v;
+    for (int j = 0; j < 8; ++j) v[j] = firmware::from_code(coded.codes[i][j], t.channel(j));
+    estimator::SensorRow row;
+    row.boom_head_kPa = v[0];
+    row.boom_rod_kPa = v[1];
+    row.bucket_head_kPa = v[2];
+    row.bucket_rod_kPa = v[3];
+    row.boom_pos_pct = v[4];
+    row.bucket_pos_pct = v[5];
+    row.accel_x_mps2 = v[6];
+    row.accel_y_mps2 = v[7];
+    const estimator::Estimate d = reference.update(row, state);
+    EXPECT_EQ(d.status, estimator::EstimateStatus::Ok) << "row " << i;
     EXPECT_EQ(run.estimates[i].status & (fxcore::kStatusSaturated | fxcore::kStatusCannotLift), 0) << "row " << i;
     diff.push_back(std::abs(double(run.estimates[i].payload_kg) - d.payload_kg));
     if (std::getenv("ZBAR_FW_DEBUG") && i % 50 == 0)
-      std::printf("row %zu fixed %d double %.2f static_double %.2f\n", i, run.estimates[i].payload_kg, d.payload_kg, d.static_kg);
+      std::printf("row %zu fixed %d double %.2f static_double %.2f\n", i, run.estimates[i].payload_kg, d.payload_kg,
+                  d.features[estimator::index(estimator::Feature::StaticKg)]);
   }
   std::sort(diff.begin(), diff.end());
   Comparison c;
@@ -157,7 +167,7 @@ TEST(FirmwareCoreAccuracy, StaticWithinATenthOfAPercentOfFullScaleOfTheDoublePip
       o.payload_kg = payload;
       o.phase = payload / 1000.0;
       o.accel_scale = accel ? 1.0 : 0.0;
-      const Comparison c = compare(model, bytes, std::nullopt, log_of(model, o), accel);
+      const Comparison c = compare(model, bytes, firmware::static_model(model), log_of(model, o), accel);
       EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload << " accel " << accel;
       EXPECT_LE(c.max, 0.003 * kFullScaleKg) << "payload " << payload << " accel " << accel;
       std::printf("static, %s, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n",
@@ -169,9 +179,7 @@ TEST(FirmwareCoreAccuracy, StaticWithinATenthOfAPercentOfFullScaleOfTheDoublePip
 
 TEST(FirmwareCoreAccuracy, NetworkResidualWithinATenthOfAPercentOfFullScaleOfTheDoublePipeline) {
   const Model model = default_model();
-  const auto path = std::filesystem::temp_directory_path() / ("zbar-fw-model-" + std::to_string(::getpid()) + ".json");
-  const firmware::NetworkModel net = write_and_read_model(residual_network_json(model), path.string());
-  std::filesystem::remove(path);
+  const estimator::EstimatorModel net = residual_network(model);
   const auto bytes = firmware::export_parameter_set(model, net, firmware::ExportOptions{});
   for (double payload : {0.0, 3945.0, 6750.0}) {
     SyntheticLogOptions o;
@@ -187,10 +195,7 @@ TEST(FirmwareCoreAccuracy, NetworkResidualWithinATenthOfAPercentOfFullScaleOfThe
 TEST(FirmwareCoreAccuracy, TanhTableWithinAQuarterLsb) {
   // The table's own error: tanh by 1/32 steps and linear interpolation in Q12.
   const Model model = default_model();
-  const auto path = std::filesystem::temp_directory_path() / ("zbar-fw-tanh-" + std::to_string(::getpid()) + ".json");
-  const firmware::NetworkModel net = write_and_read_model(residual_network_json(model), path.string());
-  std::filesystem::remove(path);
-  const auto bytes = firmware::export_parameter_set(model, net, firmware::ExportOptions{});
+  const auto bytes = firmware::export_parameter_set(model, residual_network(model), firmware::ExportOptions{});
   const Params p = firmware::read_parameter_header(bytes, "<set>");
   const ByteSpan span{bytes.data(), bytes.size()};
   double worst = 0.0;

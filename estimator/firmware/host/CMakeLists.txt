@@ -3,17 +3,15 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SIMAVR REQUIRED IMPORTED_TARGET simavr)
 
-find_path(LIBCSV_INCLUDE_DIR csv.h REQUIRED)
-find_library(LIBCSV_LIBRARY csv REQUIRED)
-add_library(zbar_firmware_host src/export.cpp src/log.cpp src/run.cpp src/simulator.cpp)
+add_library(zbar_firmware_host src/export.cpp src/run.cpp src/simulator.cpp)
 add_library(zbar::firmware_host ALIAS zbar_firmware_host)
 target_include_directories(zbar_firmware_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(zbar_firmware_host PUBLIC zbar::estimator_core zbar::kinematics
-  PRIVATE PkgConfig::SIMAVR ${LIBCSV_LIBRARY} nlohmann_json::nlohmann_json zbar::warnings)
+target_link_libraries(zbar_firmware_host PUBLIC zbar::estimator_core zbar::estimator zbar::kinematics
+  PRIVATE PkgConfig::SIMAVR nlohmann_json::nlohmann_json zbar::warnings)
 # simavr's headers are C with GNU extensions: include them as system headers.
 get_target_property(_simavr_inc PkgConfig::SIMAVR INTERFACE_INCLUDE_DIRECTORIES)
-target_include_directories(zbar_firmware_host SYSTEM PRIVATE ${_simavr_inc} ${LIBCSV_INCLUDE_DIR})
+target_include_directories(zbar_firmware_host SYSTEM PRIVATE ${_simavr_inc})
 
 # The firmware, built by avr-g++ through its own configure when the toolchain is installed.
 find_program(ZBAR_AVR_GXX avr-g++)

@@ -7,7 +7,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <nlohmann/json.hpp>
 
 #include "zbar/kinematics/statics.hpp"
 
@@ -49,9 +48,6 @@ std::uint16_t filter_q15(double cutoff_hz, double dt) {
   return std::uint16_t(std::lround(a * 32768.0));
 }
 
-double filter_coefficient(double cutoff_hz, double dt) {
-  return cutoff_hz <= 0.0 ? 1.0 : 1.0 - std::exp(-2.0 * kPi * cutoff_hz * dt);
-}
 
 std::int32_t to_i32(double v, const std::string& what) {
   const double r = std::round(v);
@@ -130,12 +126,6 @@ bool ExportOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (!(sample_period_s > 0.0 && sample_period_s < 10.0))
-    return fail("sample_period_s = " + num(sample_period_s) + ": needs 0 < dt < 10 s");
-  if (!(input_cutoff_hz >= 0.0 && input_cutoff_hz < 0.5 / sample_period_s))
-    return fail("input_cutoff_hz = " + num(input_cutoff_hz) + ": needs 0 <= fc < the Nyquist frequency");
-  if (!(velocity_cutoff_hz >= 0.0 && velocity_cutoff_hz < 0.5 / sample_period_s))
-    return fail("velocity_cutoff_hz = " + num(velocity_cutoff_hz) + ": needs 0 <= fc < the Nyquist frequency");
   if (boom_nodes < 2 || boom_nodes > 129) return fail("boom_nodes = " + std::to_string(boom_nodes) + ": needs 2..129");
   if (bucket_nodes < 2 || bucket_nodes > 129)
     return fail("bucket_nodes = " + std::to_string(bucket_nodes) + ": needs 2..129");
@@ -168,98 +158,37 @@ std::uint16_t to_code(double value, const TransducerRange& r, bool& saturated) {
 
 double from_code(double code, const TransducerRange& r) { return r.min + code * (r.max - r.min) / fxcore::kAdcMax; }
 
-NetworkModel read_network_model(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open the model file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(path + ": not JSON: " + e.what());
-  }
-  auto field = [&](const nlohmann::json& o, const char* key) -> const nlohmann::json& {
-    if (!o.is_object() || !o.contains(key)) throw std::invalid_argument(path + ": field '" + key + "': missing");
-    return o.at(key);
-  };
-  auto number = [&](const nlohmann::json& v, const std::string& key) {
-    if (!v.is_number() || !std::isfinite(v.get<double>()))
-      throw std::invalid_argument(path + ": field '" + key + "': not a finite number");
-    return v.get<double>();
-  };
-  NetworkModel m;
-  const auto& format = field(j, "format");
-  if (!format.is_string() || format.get<std::string>() != "zbar.estimator-model/1")
-    throw std::invalid_argument(path + ": field 'format': " + format.dump() + " is not \"zbar.estimator-model/1\"");
-  m.method = field(j, "method").get<std::string>();
-  m.machine_name = field(field(j, "machine"), "name").get<std::string>();
-  m.sample_period_s = number(field(j, "sample_period_s"), "sample_period_s");
-  m.input_cutoff_hz = number(field(j, "input_cutoff_hz"), "input_cutoff_hz");
-  m.velocity_cutoff_hz = number(field(j, "velocity_cutoff_hz"), "velocity_cutoff_hz");
-  m.residual = field(j, "residual").get<bool>();
-  for (const auto& f : field(j, "features")) m.features.push_back(f.get<std::string>());
-  for (const auto& s : field(j, "input_scaling"))
-    m.input_scaling.push_back({number(field(s, "min"), "input_scaling.min"), number(field(s, "max"), "input_scaling.max")});
-  const auto& os = field(j, "output_scaling");
-  m.output_scaling = {number(field(os, "min"), "output_scaling.min"), number(field(os, "max"), "output_scaling.max")};
-  for (const auto& l : field(j, "layers")) {
-    Layer layer;
-    for (const auto& row : field(l, "weights")) {
-      std::vector<double> r;
-      for (const auto& w : row) r.push_back(number(w, "layers.weights"));
-      layer.weights.push_back(std::move(r));
-    }
-    for (const auto& b : field(l, "biases")) layer.biases.push_back(number(b, "layers.biases"));
-    const std::string act = field(l, "activation").get<std::string>();
-    if (act != "tanh" && act != "linear")
-      throw std::invalid_argument(path + ": field 'activation': '" + act + "' is neither tanh nor linear");
-    layer.tanh = act == "tanh";
-    m.layers.push_back(std::move(layer));
-  }
-  if (m.features.empty() || m.features.size() != m.input_scaling.size())
-    throw std::invalid_argument(path + ": field 'input_scaling': needs one {min, max} per feature");
-  std::size_t width = m.features.size();
-  for (std::size_t l = 0; l < m.layers.size(); ++l) {
-    const auto& layer = m.layers[l];
-    if (layer.weights.empty() || layer.weights.size() != layer.biases.size())
-      throw std::invalid_argument(path + ": field 'layers[" + std::to_string(l) + "]': rows and biases differ");
-    for (const auto& row : layer.weights)
-      if (row.size() != width)
-        throw std::invalid_argument(path + ": field 'layers[" + std::to_string(l) + "].weights': a row has " +
-                                    std::to_string(row.size()) + " entries, the layer has " + std::to_string(width) +
-                                    " inputs");
-    width = layer.weights.size();
-  }
-  if (m.layers.empty() || width != 1 || m.layers.back().tanh)
-    throw std::invalid_argument(path + ": field 'layers': needs a last linear layer with one output");
-  for (std::size_t i = 0; i < m.input_scaling.size(); ++i)
-    if (!(m.input_scaling[i].max > m.input_scaling[i].min))
-      throw std::invalid_argument(path + ": field 'input_scaling[" + std::to_string(i) + "]': max <= min");
-  if (!(m.output_scaling.max > m.output_scaling.min))
-    throw std::invalid_argument(path + ": field 'output_scaling': max <= min");
-  return m;
+estimator::EstimatorModel static_model(const Model& machine, double input_cutoff_hz) {
+  return estimator::make_parameter_free_model(estimator::Method::Static, machine.machine(), input_cutoff_hz);
 }
 
-std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::optional<NetworkModel>& network,
-                                               const ExportOptions& options_in, ExportSummary* summary) {
+std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimator::EstimatorModel& est,
+                                               const ExportOptions& options, ExportSummary* summary) {
   using namespace fxcore;
-  ExportOptions options = options_in;
-  if (network) {
-    options.sample_period_s = network->sample_period_s;
-    options.input_cutoff_hz = network->input_cutoff_hz;
-    options.velocity_cutoff_hz = network->velocity_cutoff_hz;
-    if (network->features.size() > std::size_t(kMaxFeatures))
-      throw std::invalid_argument("model: " + std::to_string(network->features.size()) + " features, the core takes " +
-                                  std::to_string(kMaxFeatures));
-    if (network->layers.size() > std::size_t(kMaxLayers))
-      throw std::invalid_argument("model: " + std::to_string(network->layers.size()) + " layers, the core takes " +
-                                  std::to_string(kMaxLayers));
-    for (const auto& l : network->layers)
-      if (l.weights.size() > std::size_t(kMaxWidth))
-        throw std::invalid_argument("model: a layer of " + std::to_string(l.weights.size()) +
-                                    " neurons, the core takes " + std::to_string(kMaxWidth));
-  }
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument(why);
+  if (!est.IsValid(&why)) throw std::invalid_argument("model: " + why);
+  const std::string method_name(estimator::name(est.method));
+  if (est.method == estimator::Method::ThesisEq1)
+    throw std::invalid_argument("model: method 'thesis-eq1' is not ported to the fixed-point core");
+  const bool network = !est.layers.empty();
+  if (network) {
+    if (est.features.size() > std::size_t(kMaxFeatures))
+      throw std::invalid_argument("model: " + std::to_string(est.features.size()) + " features, the core takes " +
+                                  std::to_string(kMaxFeatures));
+    if (est.layers.size() > std::size_t(kMaxLayers))
+      throw std::invalid_argument("model: " + std::to_string(est.layers.size()) + " layers, the core takes " +
+                                  std::to_string(kMaxLayers));
+    for (const auto& l : est.layers)
+      if (l.weights.rows() > kMaxWidth)
+        throw std::invalid_argument("model: a layer of " + std::to_string(l.weights.rows()) +
+                                    " neurons, the core takes " + std::to_string(kMaxWidth));
+    if (est.layers.back().activation != estimator::Activation::Linear || est.layers.back().weights.rows() != 1)
+      throw std::invalid_argument("model: the last layer must be linear with one output");
+  } else if (est.features.size() != 1 || est.features[0] != estimator::Feature::StaticKg) {
+    throw std::invalid_argument("model: method '" + method_name + "' without a network is not one the core runs");
+  }
+  const double sample_period_s = est.sample_period_s;
   const Machine& m = model.machine();
   const CylinderSpec& boom = m.boom_cylinder;
   const CylinderSpec& bucket = m.bucket_cylinder;
@@ -270,10 +199,10 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::op
   SizeCounter sc;
   visit_header(sc, p);
   p.header_bytes = std::uint16_t(sc.bytes);
-  p.method = network ? (network->residual ? kMethodResidual : kMethodNetwork) : kMethodStatic;
+  p.method = network ? (est.residual ? kMethodResidual : kMethodNetwork) : kMethodStatic;
   p.flags = options.use_accelerometer ? kFlagAccelerometer : 0;
-  p.input_a_q15 = filter_q15(options.input_cutoff_hz, options.sample_period_s);
-  p.velocity_a_q15 = filter_q15(options.velocity_cutoff_hz, options.sample_period_s);
+  p.input_a_q15 = filter_q15(est.input_cutoff_hz, sample_period_s);
+  p.velocity_a_q15 = filter_q15(est.velocity_cutoff_hz, sample_period_s);
 
   // Filtered code (Q16) -> engineering value in the channel's Q format.
   const double per_code = 1.0 / kAdcMax;
@@ -298,7 +227,7 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::op
     p.channel[j].offset = to_i32(std::ldexp(offset, frac), std::string("offset of ") + kChannelNames[j]);
     p.channel[j].k = make_scale(std::ldexp(gain, frac - kCodeFrac));
   }
-  p.inv_dt = make_scale(std::ldexp(1.0 / options.sample_period_s, kVelocityFrac - kLengthFrac));
+  p.inv_dt = make_scale(std::ldexp(1.0 / sample_period_s, kVelocityFrac - kLengthFrac));
   // kPa * mm^2 = mN.
   p.head_force = make_scale(std::ldexp(boom.count * boom.head_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
   p.rod_force = make_scale(std::ldexp(boom.count * boom.rod_side_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
@@ -346,19 +275,24 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::op
   }
 
   if (network) {
-    const NetworkModel& n = *network;
+    const estimator::EstimatorModel& n = est;
     p.feature_count = std::uint8_t(n.features.size());
     p.layer_count = std::uint8_t(n.layers.size());
     for (std::size_t i = 0; i < n.features.size(); ++i) {
-      const std::uint8_t id = feature_id(n.features[i]);
+      const std::string fname(estimator::name(n.features[i]));
+      const std::uint8_t id = feature_id(fname);
       if (!options.use_accelerometer && (id == kFeatAccelX || id == kFeatAccelY))
-        throw std::invalid_argument("model: feature '" + n.features[i] + "' needs the accelerometer");
-      const TransducerRange r = n.input_scaling[i];
-      // x_scaled = 2 (v - min) / (max - min) - 1, v in its Q format -> Q12.
-      const double half = 0.5 * (r.max - r.min), mid = 0.5 * (r.max + r.min);
+        throw std::invalid_argument("model: feature '" + fname + "' needs the accelerometer");
+      const estimator::Range r = n.input_scaling[i];
+      // u = -1 + 2 (v - min) / (max - min), v in its Q format -> Q12; u = 0 when max == min.
       p.feature_id[i] = id;
-      p.feature_scale[i].offset = to_i32(-mid / half * (1 << kFeatureFrac), "feature offset");
-      p.feature_scale[i].k = make_scale(std::ldexp(1.0 / half, kFeatureFrac - feature_frac(id)));
+      if (r.max > r.min) {
+        const double half = 0.5 * (r.max - r.min), mid = 0.5 * (r.max + r.min);
+        p.feature_scale[i].offset = to_i32(-mid / half * (1 << kFeatureFrac), "feature offset");
+        p.feature_scale[i].k = make_scale(std::ldexp(1.0 / half, kFeatureFrac - feature_frac(id)));
+      } else {
+        p.feature_scale[i] = {0, {0, 0}};
+      }
     }
     const double out_half = 0.5 * (n.output_scaling.max - n.output_scaling.min);
     const double out_mid = 0.5 * (n.output_scaling.max + n.output_scaling.min);
@@ -366,21 +300,37 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::op
     p.output.k = make_scale(std::ldexp(out_half, kMassFrac - kFeatureFrac));
 
     p.network_offset = std::uint32_t(out.size());
+    double max_input = 2.0 * (1 << kFeatureFrac);  // features held in [-2, 2]
     for (const auto& layer : n.layers) {
-      double max_w = 0.0;
-      for (const auto& row : layer.weights)
-        for (double v : row) max_w = std::max(max_w, std::abs(v));
-      // Weights Q(e) int16, biases Q(e + 12) int32; the accumulator is int64 in the core.
-      const int e = std::clamp(int16_exponent(max_w), 0, 18);
-      std::uint8_t header[4] = {std::uint8_t(layer.weights[0].size()), std::uint8_t(layer.weights.size()),
-                                std::uint8_t(layer.tanh ? kTanh : kLinear), std::uint8_t(e)};
+      const double max_w = layer.weights.cwiseAbs().maxCoeff();
+      // Weights Q(e) int16, biases Q(e + 12) int32, accumulated in int32 by the core: take
+      // the finest e whose worst neuron sum |b| + sum |w| max|x| stays below 2^31.
+      int e = std::clamp(int16_exponent(max_w), 0, 18);
+      auto worst_sum = [&](int ex) {
+        double worst = 0.0;
+        for (Eigen::Index o = 0; o < layer.weights.rows(); ++o) {
+          double sum = std::abs(std::round(std::ldexp(layer.biases[o], ex + kFeatureFrac)));
+          for (Eigen::Index i = 0; i < layer.weights.cols(); ++i)
+            sum += std::abs(std::round(std::ldexp(layer.weights(o, i), ex))) * max_input;
+          worst = std::max(worst, sum);
+        }
+        return worst;
+      };
+      while (e > 0 && worst_sum(e) >= 2147483647.0) --e;
+      if (worst_sum(e) >= 2147483647.0)
+        throw std::invalid_argument("model: a neuron's weighted sum can exceed 32 bits even at Q0 weights");
+      const bool tanh = layer.activation == estimator::Activation::Tanh;
+      max_input = tanh ? double(1 << kFeatureFrac) : 32767.0;
+      std::uint8_t header[4] = {std::uint8_t(layer.weights.cols()), std::uint8_t(layer.weights.rows()),
+                                std::uint8_t(tanh ? kTanh : kLinear), std::uint8_t(e)};
       for (auto& b : header) w.u8(b);
-      for (double b : layer.biases) {
-        std::int32_t q = to_i32(std::ldexp(b, e + kFeatureFrac), "layer bias");
+      for (Eigen::Index o = 0; o < layer.biases.size(); ++o) {
+        std::int32_t q = to_i32(std::ldexp(layer.biases[o], e + kFeatureFrac), "layer bias");
         w.i32(q);
       }
-      for (const auto& row : layer.weights)
-        for (double v : row) {
+      for (Eigen::Index o = 0; o < layer.weights.rows(); ++o)
+        for (Eigen::Index i = 0; i < layer.weights.cols(); ++i) {
+          const double v = layer.weights(o, i);
           if (std::abs(v) * std::ldexp(1.0, e) > 32767.5)
             throw std::invalid_argument("model: weight " + num(v) + " is too large for 16 bits");
           std::uint16_t q = std::uint16_t(to_i16(v, e));
@@ -404,7 +354,7 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::op
     throw std::invalid_argument("parameter set of " + std::to_string(out.size()) +
                                 " bytes exceeds the firmware's 24576-byte flash region (fewer table nodes?)");
   if (summary) {
-    summary->method = network ? network->method : "static";
+    summary->method = method_name;
     summary->bytes = out.size();
     summary->crc32 = crc;
     summary->linkage_exp = p.linkage_exp;
@@ -434,88 +384,6 @@ std::string parameter_set_header(const std::vector<std::uint8_t>& bytes, const s
   }
   s << "\n};\n";
   return s.str();
-}
-
-DoublePipeline::DoublePipeline(const Model& model, const std::optional<NetworkModel>& network,
-                               const ExportOptions& options)
-    : model_(model), network_(network), options_(options) {
-  if (network_) {
-    options_.sample_period_s = network_->sample_period_s;
-    options_.input_cutoff_hz = network_->input_cutoff_hz;
-    options_.velocity_cutoff_hz = network_->velocity_cutoff_hz;
-  }
-  dt_ = options_.sample_period_s;
-  a_in_ = filter_coefficient(options_.input_cutoff_hz, dt_);
-  a_vel_ = filter_coefficient(options_.velocity_cutoff_hz, dt_);
-}
-
-DoubleEstimate DoublePipeline::update(const std::array<double, 8>& x) {
-  using namespace fxcore;
-  const Machine& m = model_.machine();
-  std::array<double, 8> in = x;
-  // Positions -> lengths (step 1), then the input filter (step 2).
-  in[kBoomPos] = m.boom_cylinder.retracted_mm + m.boom_cylinder.stroke_mm * x[kBoomPos] / 100.0 +
-                 m.sensors.boom_stroke_offset_mm;
-  in[kBucketPos] = m.bucket_cylinder.retracted_mm + m.bucket_cylinder.stroke_mm * x[kBucketPos] / 100.0 +
-                   m.sensors.bucket_stroke_offset_mm;
-  for (int j = 0; j < 8; ++j) y_[j] = first_ ? in[j] : y_[j] + a_in_ * (in[j] - y_[j]);
-  for (int k = 0; k < 2; ++k) {
-    const double length = y_[kBoomPos + k];
-    v_[k] = first_ ? 0.0 : v_[k] + a_vel_ * ((length - last_length_[k]) / dt_ - v_[k]);
-    last_length_[k] = length;
-  }
-  first_ = false;
-  DoubleEstimate e;
-  const double force = boom_cylinder_force_N(m.boom_cylinder, y_[kBoomHead] / 1000.0, y_[kBoomRod] / 1000.0);
-  // The table spans the physical stroke; the core holds lengths at its edge, so does this.
-  const double lb = std::clamp(y_[kBoomPos], m.boom_cylinder.retracted_mm, m.boom_cylinder.extended_mm());
-  const double lk = std::clamp(y_[kBucketPos], m.bucket_cylinder.retracted_mm, m.bucket_cylinder.extended_mm());
-  PoseData<double> d;
-  if (solve_pose(model_.geometry(), lb, lk, d) != PoseStatus::Ok) {
-    e.assembled = false;
-    return e;
-  }
-  solve_rates(model_.geometry(), lb, lk, d);
-  const auto c = boom_load_coefficients(m, d);
-  const Vec2 f = options_.use_accelerometer ? Vec2(y_[kAccelX], y_[kAccelY]) : Vec2(0.0, kStandardGravity);
-  const double den = f.dot(c.payload_rate);
-  e.static_kg = den > 0.25 ? (force - f.dot(c.linkage_kg)) / den : 0.0;
-  e.payload_kg = e.static_kg;
-  if (!network_) return e;
-  const NetworkModel& n = *network_;
-  std::vector<double> a(n.features.size());
-  for (std::size_t i = 0; i < n.features.size(); ++i) {
-    const std::uint8_t id = feature_id(n.features[i]);
-    double v = 0.0;
-    switch (id) {
-      case kFeatBoomHead: v = y_[kBoomHead]; break;
-      case kFeatBoomRod: v = y_[kBoomRod]; break;
-      case kFeatBoomDiff: v = y_[kBoomHead] - y_[kBoomRod]; break;
-      case kFeatBucketHead: v = y_[kBucketHead]; break;
-      case kFeatBucketRod: v = y_[kBucketRod]; break;
-      case kFeatBoomCyl: v = y_[kBoomPos]; break;
-      case kFeatBucketCyl: v = y_[kBucketPos]; break;
-      case kFeatBoomVel: v = v_[0]; break;
-      case kFeatBucketVel: v = v_[1]; break;
-      case kFeatAccelX: v = y_[kAccelX]; break;
-      case kFeatAccelY: v = y_[kAccelY]; break;
-      case kFeatStatic: v = e.static_kg; break;
-    }
-    const auto& r = n.input_scaling[i];
-    a[i] = std::clamp(2.0 * (v - r.min) / (r.max - r.min) - 1.0, -2.0, 2.0);
-  }
-  for (const auto& layer : n.layers) {
-    std::vector<double> z(layer.weights.size());
-    for (std::size_t o = 0; o < z.size(); ++o) {
-      double s = layer.biases[o];
-      for (std::size_t i = 0; i < a.size(); ++i) s += layer.weights[o][i] * a[i];
-      z[o] = layer.tanh ? std::tanh(s) : s;
-    }
-    a = std::move(z);
-  }
-  const double net = n.output_scaling.min + (a[0] + 1.0) * 0.5 * (n.output_scaling.max - n.output_scaling.min);
-  e.payload_kg = n.residual ? e.static_kg + net : net;
-  return e;
 }
 
 }  // namespace zbar::firmware

@@ -34,15 +34,21 @@ fxcore::Params read_parameter_header(const std::vector<std::uint8_t>& bytes, con
   return e.params();
 }
 
-CodedLog to_codes(const fxcore::Params& params, const SensorLog& log) {
+std::array<double, 8> channels(const estimator::SensorRow& r) {
+  return {r.boom_head_kPa, r.boom_rod_kPa, r.bucket_head_kPa, r.bucket_rod_kPa,
+          r.boom_pos_pct,  r.bucket_pos_pct, r.accel_x_mps2, r.accel_y_mps2};
+}
+
+CodedLog to_codes(const fxcore::Params& params, const estimator::SensorLog& log) {
   const Transducers t = transducers_of(params);
   CodedLog c;
   c.codes.reserve(log.rows.size());
-  for (const LogRow& row : log.rows) {
+  for (const estimator::SensorRow& row : log.rows) {
     std::array<std::uint16_t, 8> codes{};
+    const std::array<double, 8> v = channels(row);
     for (int j = 0; j < 8; ++j) {
       bool saturated = false;
-      codes[j] = to_code(row.channel[j], t.channel(j), saturated);
+      codes[j] = to_code(v[j], t.channel(j), saturated);
       if (saturated) ++c.saturated_rows[j];
     }
     c.codes.push_back(codes);

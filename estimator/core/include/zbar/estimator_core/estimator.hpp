@@ -157,7 +157,7 @@ class Estimator {
       if (at > body_end || body_end - at < 4u) return false;
       const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act = mem_->byte(at + 2),
                     shift = mem_->byte(at + 3);
-      if (n_in != width || n_out < 1 || n_out > kMaxWidth || act > kTanh || shift > 40) return false;
+      if (n_in != width || n_out < 1 || n_out > kMaxWidth || act > kTanh || shift > 30) return false;
       if (l + 1 == p_.layer_count && act != kLinear) return false;
       const uint32_t bytes = 4u + 4u * n_out + 2u * uint32_t(n_out) * n_in;
       if (body_end - at < bytes) return false;
@@ -195,7 +195,9 @@ class Estimator {
       const int32_t a0 = int32_t(read_i16(*mem_, at)) * (32768 - tk) + int32_t(read_i16(*mem_, at + 8u)) * tk;
       const int32_t a1 =
           int32_t(read_i16(*mem_, at + row)) * (32768 - tk) + int32_t(read_i16(*mem_, at + row + 8u)) * tk;
-      t_.coef[q] = int32_t(round_shift64(int64_t(a0) * (32768 - tb) + int64_t(a1) * tb, 15));
+      // a0 + round((a1 - a0) tb / 2^15): |a1 - a0| < 2^31, |result| < 2^30.
+      const Scale weight{tb, 15};
+      t_.coef[q] = a0 + scale(a1 - a0, weight, sat);
     }
     int32_t fx = 0, fy = p_.gravity_q16;
     if (p_.flags & kFlagAccelerometer) {
@@ -268,9 +270,11 @@ class Estimator {
       const uint32_t bias_at = at + 4u;
       uint32_t w_at = bias_at + 4u * n_out;
       for (uint8_t o = 0; o < n_out; ++o) {
-        int64_t acc = read_i32(*mem_, bias_at + 4u * o);
+        // int32 accumulator: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every
+        // neuron (inputs held in [-2, 2], tanh outputs in [-1, 1]), so no sum can overflow.
+        int32_t acc = read_i32(*mem_, bias_at + 4u * o);
         for (uint8_t i = 0; i < n_in; ++i, w_at += 2u) acc += int32_t(read_i16(*mem_, w_at)) * int32_t(in[i]);
-        const int32_t z = saturate32(round_shift64(acc, shift), sat);  // Q12
+        const int32_t z = shift == 0 ? acc : round_shift32(acc, shift);  // Q12
         if (l + 1 == p_.layer_count) {
           result = z;
         } else if (act == kTanh) {

@@ -56,7 +56,17 @@ inline int64_t round_shift64(int64_t v, uint8_t s) {
   return -((-v + half) >> s);
 }
 
-// round(x * k.m / 2^k.s). |x * m| < 2^62: exact.
+// round(v / 2^s), half away from zero, on 32 bits; s in [1, 31].
+inline int32_t round_shift32(int32_t v, uint8_t s) {
+  const bool negative = v < 0;
+  const uint32_t m = negative ? 0u - uint32_t(v) : uint32_t(v);
+  const uint32_t r = (m >> s) + ((m >> (s - 1)) & 1u);
+  return negative ? -int32_t(r) : int32_t(r);
+}
+
+// round(x * k.m / 2^k.s), half away from zero: |x * m| < 2^62, exact in int64. (A version
+// on 16-bit pieces with 32-bit shifts measured slower on the AVR: 35.0k against 31.8k
+// cycles per static update, its variable shifts being bit loops there.)
 inline int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
   return saturate32(round_shift64(int64_t(x) * int64_t(k.m), k.s), sat);
 }
@@ -84,19 +94,39 @@ inline int32_t clamp32(int32_t v, int32_t lo, int32_t hi, bool& clamped) {
   return v;
 }
 
-// round(num * 2^s / den), den > 0, |num| < 2^31, s <= 30: |num * 2^s| < 2^61, exact.
+// round(num * 2^s / den), half away from zero; den > 0, s <= 30. One 32-bit division for
+// the integer part, then s bits of restoring long division: no 64-bit division.
 inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& sat) {
-  const int64_t n = int64_t(num) * (int64_t(1) << s);
-  const int64_t d = int64_t(den);
-  const int64_t q = n >= 0 ? (n + d / 2) / d : -((-n + d / 2) / d);
-  return saturate32(q, sat);
+  const bool negative = num < 0;
+  const uint32_t n = negative ? 0u - uint32_t(num) : uint32_t(num);
+  const uint32_t d = uint32_t(den);
+  uint32_t q = n / d, r = n % d;
+  for (uint8_t i = 0; i < s; ++i) {
+    if (q >= (uint32_t(1) << 31)) {  // the next bit would not fit
+      sat.hit = true;
+      return negative ? kInt32Min : kInt32Max;
+    }
+    q <<= 1;
+    r <<= 1;  // r < d < 2^31: no overflow
+    if (r >= d) {
+      r -= d;
+      q |= 1u;
+    }
+  }
+  if (r >= d - r) ++q;  // the remainder is at least half the divisor: round away from zero
+  if (q > uint32_t(kInt32Max)) {
+    if (negative && q == uint32_t(1) << 31) return kInt32Min;
+    sat.hit = true;
+    return negative ? kInt32Min : kInt32Max;
+  }
+  return negative ? -int32_t(q) : int32_t(q);
 }
 
 // First-order low-pass y += round(a * (x - y) / 2^15) with a in Q15 (0..32768 = 0..1).
-// |x|, |y| < 2^30 so the difference and the product are exact in int64.
 inline int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
-  const int64_t step = round_shift64((int64_t(x) - int64_t(y)) * int64_t(a_q15), 15);
-  return saturate32(int64_t(y) + step, sat);
+  const int32_t d = sub_sat(x, y, sat);
+  const Scale a{int32_t(a_q15), 15};
+  return add_sat(y, scale(d, a, sat), sat);
 }
 
 }  // namespace fxcore

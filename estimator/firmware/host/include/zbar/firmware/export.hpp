@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "zbar/estimator/model.hpp"
 #include "zbar/estimator_core/params.hpp"
 #include "zbar/kinematics/model.hpp"
 
@@ -41,33 +42,9 @@ struct Transducers {
 // The spans a parameter set was exported with.
 Transducers transducers_of(const fxcore::Params& p);
 
-// One layer of a trained network: weights[out][in].
-struct Layer {
-  std::vector<std::vector<double>> weights;
-  std::vector<double> biases;
-  bool tanh = true;
-};
-
-// The part of a zbar.estimator-model/1 file the core needs.
-struct NetworkModel {
-  std::string method;
-  std::string machine_name;
-  double sample_period_s = 0.015;
-  double input_cutoff_hz = 0.0;
-  double velocity_cutoff_hz = 0.0;
-  bool residual = false;
-  std::vector<std::string> features;
-  std::vector<TransducerRange> input_scaling;  // per feature: training min, max
-  TransducerRange output_scaling;
-  std::vector<Layer> layers;
-};
-// Reads a model file; throws std::invalid_argument "FILE: field 'x': message".
-NetworkModel read_network_model(const std::string& path);
-
+// What the parameter set adds to the model: the controller's converters and the tables.
+// The filters and the sample period are the model's (zbar::estimator::EstimatorModel).
 struct ExportOptions {
-  double sample_period_s = 0.015;
-  double input_cutoff_hz = 2.0;     // used by `static` (a model brings its own)
-  double velocity_cutoff_hz = 2.0;
   bool use_accelerometer = true;    // false: f = (0, g)
   int boom_nodes = 49;              // table nodes over each cylinder's stroke
   int bucket_nodes = 49;
@@ -87,10 +64,14 @@ struct ExportSummary {
   std::string BriefReport() const;
 };
 
-// Builds the parameter set. Throws std::invalid_argument (bad options or model) and
-// std::domain_error (a table node where the linkage does not assemble).
-std::vector<std::uint8_t> export_parameter_set(const Model& model, const std::optional<NetworkModel>& network,
+// Builds the parameter set for `estimator` (static, or a network method whose features the
+// core computes: every one but eq1_kg) on `machine` (as drawn or as built). Throws
+// std::invalid_argument (bad options, a model the core cannot run) and std::domain_error
+// (a table node where the linkage does not assemble).
+std::vector<std::uint8_t> export_parameter_set(const Model& machine, const estimator::EstimatorModel& estimator,
                                                const ExportOptions& options, ExportSummary* summary = nullptr);
+// The parameter-free static model with the double-precision estimator's default filter (1 Hz).
+estimator::EstimatorModel static_model(const Model& machine, double input_cutoff_hz = 1.0);
 
 // The parameter set as a C header (`--header`): a byte array for a build that links it in.
 std::string parameter_set_header(const std::vector<std::uint8_t>& bytes, const std::string& name);
@@ -109,31 +90,6 @@ struct ByteSpan {
   const std::uint8_t* data = nullptr;
   std::size_t size = 0;
   std::uint8_t byte(std::uint32_t offset) const { return offset < size ? data[offset] : std::uint8_t(0); }
-};
-
-// One row of the double-precision pipeline (estimator/README.md) on decoded inputs.
-struct DoubleEstimate {
-  double payload_kg = 0.0;
-  double static_kg = 0.0;
-  bool assembled = true;
-};
-
-// The same pipeline in double: exact statics at the filtered lengths (no table), the
-// model's own weights and tanh; fed the values the codes decode to, so that its difference
-// from the core is the fixed-point arithmetic alone (tables, Q formats, tanh by table).
-class DoublePipeline {
- public:
-  DoublePipeline(const Model& model, const std::optional<NetworkModel>& network, const ExportOptions& options);
-  DoubleEstimate update(const std::array<double, 8>& engineering);  // Channel order; positions in %
-
- private:
-  const Model& model_;
-  std::optional<NetworkModel> network_;
-  ExportOptions options_;
-  bool first_ = true;
-  std::array<double, 8> y_{};
-  double a_in_ = 1.0, a_vel_ = 1.0, dt_ = 0.015;
-  std::array<double, 2> last_length_{}, v_{};
 };
 
 }  // namespace zbar::firmware

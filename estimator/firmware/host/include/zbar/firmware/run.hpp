@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "zbar/estimator_core/params.hpp"
-#include "zbar/firmware/log.hpp"
+#include "zbar/estimator/log.hpp"
 #include "zbar/firmware/simulator.hpp"
 
 namespace zbar::firmware {
@@ -25,7 +25,10 @@ struct CodedLog {
 fxcore::Params read_parameter_header(const std::vector<std::uint8_t>& bytes, const std::string& source);
 std::vector<std::uint8_t> read_parameter_file(const std::string& path);
 
-CodedLog to_codes(const fxcore::Params& params, const SensorLog& log);
+// The log's engineering values as the parameter set's transducers convert them.
+CodedLog to_codes(const fxcore::Params& params, const estimator::SensorLog& log);
+// One row in fxcore::Channel order (kPa, %, m/s^2).
+std::array<double, 8> channels(const estimator::SensorRow& row);
 
 struct LogRun {
   std::vector<fxcore::Estimate> estimates;
