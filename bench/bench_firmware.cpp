@@ -39,7 +39,7 @@ void BM_FirmwareUpdate(benchmark::State& state) {
   state.counters["sram_B"] = double(run.resources.sram_bytes);
   state.counters["stack_B"] = double(run.resources.stack_bytes);
   state.counters["params_B"] = double(bytes.size());
-  state.SetLabel(state.range(0) == 0 ? "static" : state.range(0) == 1 ? "static (f = g)" : "6x10x10x1 residual network");
+  state.SetLabel(state.range(0) == 0 ? "static" : state.range(0) == 1 ? "static (f = g)" : "default: 6x10x10x1 residual network");
 }
 BENCHMARK(BM_FirmwareUpdate)->Arg(0)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
 

@@ -6,5 +6,6 @@ add_executable(zbar
   study_command.cpp
   calibrate_command.cpp
   estimate_command.cpp
+  simulate_command.cpp
   firmware_command.cpp)
-target_link_libraries(zbar PRIVATE zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::estimator zbar::firmware_host CLI11::CLI11 zbar::warnings)
+target_link_libraries(zbar PRIVATE zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::simulation zbar::estimator zbar::firmware_host CLI11::CLI11 zbar::warnings)

@@ -33,6 +33,7 @@ void add_report_command(CLI::App& app, Runner& run);
 void add_study_command(CLI::App& app, Runner& run);
 void add_simulate_measurements_command(CLI::App& app, Runner& run);
 void add_calibrate_command(CLI::App& app, Runner& run);
+void add_simulate_run_command(CLI::App& app, Runner& run);
 void add_estimate_commands(CLI::App& app, Runner& run);  // estimate, train, ambiguity
 void add_firmware_commands(CLI::App& app, Runner& run);  // export-estimator, firmware-run
 

@@ -25,9 +25,10 @@ inline std::vector<std::uint8_t> static_params(const Model& model, bool accelero
   return firmware::export_parameter_set(model, firmware::static_model(model), o);
 }
 
-// A network in the agreed model format (the study's 5x10x10x1 on the hybrid-velocity
-// inputs, as a residual on static_kg), with seeded random weights of a trained network's
-// size: the fixed-point evaluator is judged against the same weights in double.
+// A network in the agreed model format with the `default` method's inputs (zbar train's
+// method_features: static_kg, both lengths, boom velocity, boom rod pressure, fore-aft
+// acceleration) as a 6x10x10x1 residual on static_kg, with seeded random weights: the
+// fixed-point evaluator is judged against the same weights in double.
 inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 7) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> w(0.0, 0.6);
@@ -39,10 +40,10 @@ inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 
   j["input_cutoff_hz"] = 2.0;
   j["velocity_cutoff_hz"] = 2.0;
   j["residual"] = true;
-  j["features"] = {"boom_diff_kPa", "boom_cyl_mm", "bucket_cyl_mm", "boom_vel_mmps", "static_kg", "accel_x_mps2"};
-  j["input_scaling"] = {{{"min", -2000.0}, {"max", 25000.0}}, {{"min", 1175.0}, {"max", 2185.0}},
+  j["features"] = {"static_kg", "boom_cyl_mm", "bucket_cyl_mm", "boom_vel_mmps", "boom_rod_kPa", "accel_x_mps2"};
+  j["input_scaling"] = {{{"min", -500.0}, {"max", 8000.0}}, {{"min", 1175.0}, {"max", 2185.0}},
                         {{"min", 1100.0}, {"max", 1900.0}}, {{"min", -400.0}, {"max", 400.0}},
-                        {{"min", -500.0}, {"max", 8000.0}}, {{"min", -4.0}, {"max", 4.0}}};
+                        {{"min", -2000.0}, {"max", 3000.0}}, {{"min", -4.0}, {"max", 4.0}}};
   j["output_scaling"] = {{"min", -300.0}, {"max", 300.0}};
   const int widths[] = {6, 10, 10, 1};
   nlohmann::json layers = nlohmann::json::array();
