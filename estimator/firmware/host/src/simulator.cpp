@@ -17,6 +17,11 @@ extern "C" {
 static_assert(offsetof(zbar::firmware::Io, payload_kg) == 20 && sizeof(zbar::firmware::Io) == 28,
               "Io must have the AVR's unpadded layout");
 
+// simavr keeps a few small allocations of its I/O modules past avr_terminate; under the
+// sanitizer build (.ci/run) LeakSanitizer would report them as ours. The hook is only read
+// by LeakSanitizer and costs nothing elsewhere.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libsimavr\n"; }
+
 namespace zbar::firmware {
 namespace {
 
