@@ -115,6 +115,7 @@ int run_firmware(const RunArgs& a) {
   if (a.files.size() != 2) throw UsageError("expected PARAMS.bin LOG.csv: zbar firmware-run PARAMS.bin LOG.csv --out EST.csv");
   check_output(a.out, "--out");
   check_output(a.json, "--json");
+  if (a.host && !a.json.empty()) throw UsageError("option --json: cycle counts need the AVR (drop --host)");
   const std::vector<std::uint8_t> bytes = [&] {
     try {
       return firmware::read_parameter_file(a.files[0]);
@@ -158,7 +159,6 @@ int run_firmware(const RunArgs& a) {
                 << " beyond the transducer's span: held at the converter's end (status rail:)\n";
   if (a.host) {
     std::cout << "estimated " << log.rows.size() << " rows on the host build of the core; wrote " << a.out << "\n";
-    if (!a.json.empty()) throw UsageError("option --json: cycle counts need the AVR (drop --host)");
     return kExitOk;
   }
   const firmware::CycleStats st = firmware::cycle_stats(run.cycles);
