@@ -41,6 +41,8 @@ add_subdirectory(reports)
 add_subdirectory(tolerance)
 add_subdirectory(simulation)
 add_subdirectory(estimator)
+add_subdirectory(estimator/core)
+add_subdirectory(estimator/firmware/host)
 add_subdirectory(cli)
 
 if(ZBAR_BUILD_TESTS)

@@ -10,3 +10,8 @@ target_compile_definitions(bench_simulation PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT
 add_executable(bench_estimator bench_estimator.cpp)
 target_include_directories(bench_estimator PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_link_libraries(bench_estimator PRIVATE zbar::estimator benchmark::benchmark)
+if(ZBAR_HAVE_AVR)
+  add_executable(bench_firmware bench_firmware.cpp)
+  target_link_libraries(bench_firmware PRIVATE zbar::firmware_host nlohmann_json::nlohmann_json benchmark::benchmark)
+  target_include_directories(bench_firmware PRIVATE ${PROJECT_SOURCE_DIR}/test/firmware)
+endif()

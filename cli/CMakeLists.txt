@@ -5,6 +5,7 @@ add_executable(zbar
   report_command.cpp
   study_command.cpp
   calibrate_command.cpp
+  estimate_command.cpp
   simulate_command.cpp
-  estimate_command.cpp)
-target_link_libraries(zbar PRIVATE zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::simulation zbar::estimator CLI11::CLI11 zbar::warnings)
+  firmware_command.cpp)
+target_link_libraries(zbar PRIVATE zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::simulation zbar::estimator zbar::firmware_host CLI11::CLI11 zbar::warnings)

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   add_calibrate_command(app, run);
   add_simulate_run_command(app, run);
   add_estimate_commands(app, run);
+  add_firmware_commands(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
