@@ -22,7 +22,7 @@ enum StatusBit : uint16_t {
   kStatusBucketOutsideTable = 0x0200,
   kStatusCannotLift = 0x0400,         // f . payload_rate <= 0.25 m/s^2: static_kg set to 0
   kStatusSaturated = 0x0800,          // an intermediate reached the int32 limit (held there)
-  kStatusFeatureClamped = 0x1000,     // a network input beyond [-2, 2] of its training range
+  kStatusFeatureClamped = 0x1000,     // a network input beyond [-1, 1] of its training range
   kStatusNoParams = 0x8000,           // no valid parameter set: no estimate
 };
 
@@ -259,7 +259,7 @@ class Estimator {
     for (uint8_t i = 0; i < p_.feature_count; ++i) {
       bool clamped = false;
       const int32_t x = apply(feature_value(p_.feature_id[i], eng, sat), p_.feature_scale[i], sat);
-      in[i] = int16_t(clamp32(x, -2 * (1 << kFeatureFrac), 2 * (1 << kFeatureFrac), clamped));
+      in[i] = int16_t(clamp32(x, -(1 << kFeatureFrac), 1 << kFeatureFrac, clamped));
       if (clamped) status |= kStatusFeatureClamped;
     }
     uint32_t at = p_.network_offset;
@@ -271,12 +271,14 @@ class Estimator {
       uint32_t w_at = bias_at + 4u * n_out;
       for (uint8_t o = 0; o < n_out; ++o) {
         // int32 accumulator: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every
-        // neuron (inputs held in [-2, 2], tanh outputs in [-1, 1]), so no sum can overflow.
+        // neuron (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), so no sum can overflow.
         int32_t acc = read_i32(*mem_, bias_at + 4u * o);
         for (uint8_t i = 0; i < n_in; ++i, w_at += 2u) acc += int32_t(read_i16(*mem_, w_at)) * int32_t(in[i]);
         const int32_t z = shift == 0 ? acc : round_shift32(acc, shift);  // Q12
         if (l + 1 == p_.layer_count) {
-          result = z;
+          // As the double pipeline: the output never leaves the range it was trained on.
+          bool held = false;
+          result = clamp32(z, -(1 << kFeatureFrac), 1 << kFeatureFrac, held);
         } else if (act == kTanh) {
           out[o] = tanh_q12(z);
         } else {
