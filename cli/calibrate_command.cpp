@@ -164,6 +164,8 @@ struct CalibrateArgs {
   int max_iterations = 100;
   double unidentifiable_ratio = 0.9;
   std::string prior_scale = "auto";
+  double misfit_probability = 1e-6;
+  bool verbose = false;
   // --plan
   bool plan = false;
   std::string kind = "point";
@@ -182,7 +184,13 @@ Json calibration_json(const CalibrationSummary& s, const MeasurementSet& m, cons
   j["machine"] = prior.machine().name;
   j["measurements"] = m.source;
   j["status"] = name(s.status);
+  j["message"] = s.message;
   j["iterations"] = s.iterations;
+  j["total_iterations"] = s.total_iterations;
+  j["misfit_test"] = {{"chi_square", s.kept_chi_square},
+                      {"degrees_of_freedom", s.kept_degrees_of_freedom},
+                      {"limit", s.misfit_chi_square_limit},
+                      {"rows", s.loss == "none" ? "all" : "all but the suspected outliers"}};
   j["loss"] = s.loss;
   j["prior_scale"] = {{"value", s.prior_scale}, {"estimated", s.prior_scale_estimated}};
   Json lengths = Json::object();
@@ -280,6 +288,16 @@ Json calibration_json(const CalibrationSummary& s, const MeasurementSet& m, cons
   return j;
 }
 
+void write_report_page(const Json& report, const CalibrateArgs& a) {
+  reports::CalibrationReportOptions options;
+  options.source_name = a.json.empty() ? std::string("calibration") : a.json;
+  options.figures.pdf = a.report_pdf;
+  reports::require_finite(report);
+  reports::write_calibration_report(report, a.report_dir, options);
+  std::printf("report written: %s (open it in a browser)\n",
+              (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
+}
+
 int run_plan(const CalibrateArgs& a) {
   if (a.files.size() > 1)
     throw UsageError("--plan takes at most one file (the machine); measurements are what the plan is for");
@@ -346,6 +364,7 @@ int run_calibrate(const CalibrateArgs& a) {
   o.fit_sensor_offsets = !a.fix_offsets;
   o.max_iterations = a.max_iterations;
   o.unidentifiable_std_ratio = a.unidentifiable_ratio;
+  o.misfit_probability = a.misfit_probability;
   if (a.prior_scale != "auto") {
     double k = 0.0;
     std::istringstream in(a.prior_scale);
@@ -354,7 +373,20 @@ int run_calibrate(const CalibrateArgs& a) {
     o.prior_scale = k;
   }
   const CalibrationSummary s = with_option_names([&] { return calibrate(prior, m, o); });
-  std::cout << s.FullReport() << "\n";
+  std::cout << (a.verbose ? s.FullReport() + "\n" : s.BriefReport() + "\n" + s.OutlierReport());
+  if (s.status == CalibrationStatus::Misfit) {
+    // Not a result: no as-built file. The report, when asked for, says what went wrong and where.
+    const Json report = calibration_json(s, m, prior);
+    if (!a.json.empty()) {
+      write_text(a.json, reports::to_json_text(report), "--json");
+      std::printf("wrote the report of the misfit to %s\n", a.json.c_str());
+    }
+    if (!a.report_dir.empty()) write_report_page(report, a);
+    std::cerr << "zbar: error: calibration misfit: " << s.message
+              << (a.loss == "none" ? " (--loss huber)" : "") << "; the as-built machine was not written to "
+              << a.out << "\n";
+    return kExitMisfit;
+  }
   if (s.status != CalibrationStatus::Converged) {
     std::cerr << "zbar: error: calibration " << name(s.status) << ": " << s.message << "; nothing was written\n";
     return kExitFailure;
@@ -372,15 +404,7 @@ int run_calibrate(const CalibrateArgs& a) {
   if (!a.json.empty()) write_text(a.json, json, "--json");
   std::printf("wrote the as-built machine to %s%s%s\n", a.out.c_str(), a.json.empty() ? "" : " and the report to ",
               a.json.c_str());
-  if (!a.report_dir.empty()) {
-    reports::CalibrationReportOptions options;
-    options.source_name = a.json.empty() ? std::string("calibration") : a.json;
-    options.figures.pdf = a.report_pdf;
-    reports::require_finite(report);
-    reports::write_calibration_report(report, a.report_dir, options);
-    std::printf("report written: %s (open it in a browser)\n",
-                (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
-  }
+  if (!a.report_dir.empty()) write_report_page(report, a);
   return kExitOk;
 }
 
@@ -432,6 +456,11 @@ void add_calibrate_command(CLI::App& app, Runner& run) {
   sub->add_option("--prior-scale", a->prior_scale,
                   "Prior sigma = tolerance sigma x this; auto: estimated from the data, never below 1")
       ->capture_default_str();
+  sub->add_option("--misfit-probability", a->misfit_probability,
+                  "Exit 4 and write no as-built file when correct data would give residuals this large with less "
+                  "than this probability (chi-square test; 0: never)")
+      ->capture_default_str();
+  sub->add_flag("-v,--verbose", a->verbose, "Print every table and the solver's full report, not the one-line summary");
   sub->add_flag("--plan", a->plan, "Propose the poses to measure (D-optimal over the stroke grid) instead of fitting");
   sub->add_option("--kind", a->kind, "--plan: measurement kind, point or angle")->capture_default_str();
   sub->add_option("--poses", a->poses, "--plan: number of poses")->capture_default_str();

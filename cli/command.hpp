@@ -14,6 +14,7 @@ enum ExitCode : int {
   kExitFailure = 1,         // an internal failure (a bug, an unwritable disk)
   kExitBadInput = 2,        // bad option, bad machine or measurement file
   kExitDoesNotAssemble = 3, // the requested pose does not assemble
+  kExitMisfit = 4,          // zbar calibrate: the fit converged but does not fit the data
 };
 
 // Bad options or values: exit 2. The message names the option and the value.

@@ -1,3 +1,4 @@
+find_package(Boost 1.74 REQUIRED)
 # libcsv (Debian libcsv-dev) ships neither a CMake package nor a pkg-config file.
 find_path(LIBCSV_INCLUDE_DIR csv.h REQUIRED)
 find_library(LIBCSV_LIBRARY csv REQUIRED)
@@ -14,4 +15,4 @@ target_include_directories(zbar_calibration SYSTEM PRIVATE ${LIBCSV_INCLUDE_DIR}
 # Only zbar and Eigen types appear in the public headers; Ceres, libcsv and Random123 stay inside.
 target_link_libraries(zbar_calibration
   PUBLIC zbar::kinematics
-  PRIVATE Ceres::ceres ${LIBCSV_LIBRARY} Random123::Random123 zbar::warnings)
+  PRIVATE Ceres::ceres Boost::headers ${LIBCSV_LIBRARY} Random123::Random123 zbar::warnings)

@@ -88,6 +88,9 @@ TEST(Calibrate, RejectsBadOptions) {
   o.unidentifiable_std_ratio = 1.5;
   EXPECT_THROW(calibrate(c.prior, c.data, o), std::invalid_argument);
   o = CalibrationOptions{};
+  o.misfit_probability = 1.0;
+  EXPECT_THROW(calibrate(c.prior, c.data, o), std::invalid_argument);
+  o = CalibrationOptions{};
   o.prior_scale = -2.0;
   try {
     calibrate(c.prior, c.data, o);
@@ -294,12 +297,71 @@ TEST(Calibrate, RobustLossListsTheOutlier) {
               3.0 * L.std_mm)
         << L.key;
   }
-  // The robust fit leaves the outlier out instead of bending towards it, as the plain fit does.
+  // The robust fit leaves the outlier out instead of bending towards it, as the plain fit
+  // does; the plain fit is then a misfit that names the row.
   const CalibrationSummary plain = calibrate(c.prior, c.data, CalibrationOptions{});
-  EXPECT_TRUE(plain.suspected_outliers.empty());
+  EXPECT_EQ(plain.status, CalibrationStatus::Misfit);
+  ASSERT_EQ(plain.suspected_outliers.size(), 1u);
+  EXPECT_EQ(plain.residuals[plain.suspected_outliers[0]].line, bad.line);
   const std::size_t k = s.suspected_outliers[0];
   EXPECT_GT(s.residuals[k].whitened_after, 45.0);
   EXPECT_LT(plain.residuals[k].whitened_after, s.residuals[k].whitened_after - 1.0);
+}
+
+// A tracker operator's slip: one row's target typed A where D was measured. The plain fit
+// must not pass it as a result; it names the row and suggests the robust loss, which then
+// fits the rest correctly.
+TEST(Calibrate, PlantedWrongTargetIsAMisfitNamingItsLine) {
+  Case c = acceptance_case(3, true, false);
+  Observation* planted = nullptr;
+  for (Observation& o : c.data.observations)
+    if (o.kind == ObservationKind::Point && o.joint == Joint::D) {
+      planted = &o;
+      break;
+    }
+  ASSERT_NE(planted, nullptr);
+  planted->joint = Joint::A;
+  const CalibrationSummary plain = calibrate(c.prior, c.data, CalibrationOptions{});
+  EXPECT_EQ(plain.status, CalibrationStatus::Misfit);
+  EXPECT_GT(plain.kept_chi_square, plain.misfit_chi_square_limit);
+  ASSERT_EQ(plain.suspected_outliers.size(), 1u);
+  EXPECT_EQ(plain.residuals[plain.suspected_outliers[0]].line, planted->line);
+  EXPECT_NE(plain.message.find("line " + std::to_string(planted->line)), std::string::npos) << plain.message;
+  EXPECT_NE(plain.message.find("robust loss"), std::string::npos) << plain.message;
+  EXPECT_NE(plain.BriefReport().find("misfit"), std::string::npos);
+
+  CalibrationOptions huber;
+  huber.loss = RobustLoss::Huber;
+  const CalibrationSummary robust = calibrate(c.prior, c.data, huber);
+  EXPECT_EQ(robust.status, CalibrationStatus::Converged) << robust.message;
+  ASSERT_EQ(robust.suspected_outliers.size(), 1u);
+  EXPECT_EQ(robust.residuals[robust.suspected_outliers[0]].line, planted->line);
+  EXPECT_LT(robust.kept_chi_square, robust.misfit_chi_square_limit);
+  for (int i = 0; i < kBorePairCount; ++i) {
+    const LengthEstimate& L = robust.lengths[static_cast<std::size_t>(i)];
+    EXPECT_LT(std::abs(L.estimate_mm - true_length(c.truth_machine, bore_pairs()[static_cast<std::size_t>(i)])),
+              4.0 * L.std_mm)
+        << L.key;
+  }
+
+  // Turned off, the same fit passes (what an expert may ask for on purpose).
+  CalibrationOptions lenient;
+  lenient.misfit_probability = 0.0;
+  EXPECT_EQ(calibrate(c.prior, c.data, lenient).status, CalibrationStatus::Converged);
+}
+
+// Correct data with correct sigmas pass the test, and the iteration count is Ceres's own.
+TEST(Calibrate, CleanDataIsNoMisfit) {
+  const Case c = acceptance_case(3, true, false);
+  const CalibrationSummary s = calibrate(c.prior, c.data, CalibrationOptions{});
+  EXPECT_EQ(s.status, CalibrationStatus::Converged) << s.message;
+  EXPECT_TRUE(s.suspected_outliers.empty());
+  EXPECT_LT(s.kept_chi_square, s.misfit_chi_square_limit);
+  const std::size_t at = s.ceres_full_report.find("Minimizer iterations");
+  ASSERT_NE(at, std::string::npos) << s.ceres_full_report;
+  EXPECT_EQ(std::stoi(s.ceres_full_report.substr(at + 20)), s.iterations) << s.ceres_full_report;
+  EXPECT_EQ(s.BriefReport().find('\n'), std::string::npos);
+  EXPECT_GE(s.total_iterations, s.iterations);
 }
 
 TEST(Calibrate, RefusesTooFewObservations) {
@@ -309,6 +371,7 @@ TEST(Calibrate, RefusesTooFewObservations) {
   EXPECT_THROW(calibrate(c.prior, few, CalibrationOptions{}), CalibrationRefused);
   CalibrationOptions fixed;
   fixed.fit_sensor_offsets = false;
+  fixed.misfit_probability = 0.0;  // the true offsets are not zero: fixing them may well misfit
   EXPECT_EQ(calibrate(c.prior, few, fixed).status, CalibrationStatus::Converged);
   MeasurementSet boom_only = c.data;
   std::erase_if(boom_only.observations, [](const Observation& o) { return o.body != Body::Boom; });

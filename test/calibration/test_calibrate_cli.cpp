@@ -72,6 +72,52 @@ TEST_F(CalibrateCli, SimulateThenCalibrateWritesAnAsBuiltMachineThatPoses) {
   EXPECT_NE(r.output.find("at 6 poses"), std::string::npos) << r.output;
 }
 
+// One row's target typed A instead of D: exit 4, the line named, the robust loss suggested,
+// no as-built file; with --loss huber the fit passes and still names the row.
+TEST_F(CalibrateCli, PlantedWrongRowIsAMisfitWithItsOwnExitCode) {
+  CommandResult r = run("simulate-measurements --perturb-seed 3 --poses 12 --out " + path("m.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(path("m.csv"));
+  std::string header, first, rest, line;
+  std::getline(in, header);
+  std::getline(in, first);
+  while (std::getline(in, line)) rest += line + "\n";
+  const std::string planted = ",point,D,";
+  ASSERT_NE(first.find(planted), std::string::npos) << first;
+  first.replace(first.find(planted), planted.size(), ",point,A,");
+  write("bad.csv", header + "\n" + first + "\n" + rest);
+
+  r = run("calibrate " + path("bad.csv") + " --out " + path("as-built.toml") + " --json " + path("r.json"));
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_NE(r.output.find("misfit"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("line 2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--loss huber"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("as-built.toml")));
+  ASSERT_TRUE(fs::exists(path("r.json")));  // the report of what went wrong
+  const std::string json = zbar::test::read_text(path("r.json"));
+  EXPECT_NE(json.find("\"status\": \"misfit\""), std::string::npos);
+
+  r = run("calibrate " + path("bad.csv") + " --out " + path("as-built.toml") + " --loss huber");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("line 2"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(path("as-built.toml")));
+}
+
+// The default output is one line of summary; --verbose gives the tables and the solver's report.
+TEST_F(CalibrateCli, BriefByDefaultFullWithVerbose) {
+  CommandResult r = run("simulate-measurements --perturb-seed 3 --poses 6 --out " + path("m.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run("calibrate " + path("m.csv") + " --out " + path("a.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("Minimizer iterations"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("link length"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Calibration: converged after"), std::string::npos) << r.output;
+  r = run("calibrate " + path("m.csv") + " --out " + path("a.toml") + " --verbose");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("Minimizer iterations"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("link length"), std::string::npos) << r.output;
+}
+
 TEST_F(CalibrateCli, PlanProposesPoses) {
   const CommandResult r = run("calibrate --plan --poses 6 --grid 5 --out " + path("plan.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.output;

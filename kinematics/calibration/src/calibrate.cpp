@@ -9,6 +9,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <boost/math/distributions/chi_squared.hpp>
 
 #include "observation_model.hpp"
 
@@ -27,6 +28,7 @@ const char* name(CalibrationStatus s) {
   switch (s) {
     case CalibrationStatus::Converged: return "converged";
     case CalibrationStatus::NoConvergence: return "no convergence";
+    case CalibrationStatus::Misfit: return "misfit";
     case CalibrationStatus::Failed: return "failed";
   }
   return "unknown";
@@ -58,6 +60,9 @@ void CalibrationOptions::validate() const {
       throw std::invalid_argument(std::string(field) + ": value " + num(v) + " must be positive");
   if (!(prior_scale >= 0.0) || !std::isfinite(prior_scale))
     throw std::invalid_argument("prior_scale: value " + num(prior_scale) + " must be positive, or 0 to estimate it");
+  if (!(misfit_probability >= 0.0 && misfit_probability < 1.0))
+    throw std::invalid_argument("misfit_probability: value " + num(misfit_probability) +
+                                " must lie in [0, 1) (0: never a misfit)");
   if (!(unidentifiable_std_ratio > 0.0 && unidentifiable_std_ratio < 1.0))
     throw std::invalid_argument("unidentifiable_std_ratio: value " + num(unidentifiable_std_ratio) +
                                 " must lie strictly between 0 and 1");
@@ -303,11 +308,14 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
   double kappa = estimate_scale ? 1.0 : options.prior_scale;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary cs;
+  int total_iterations = 0, solves = 0;
   // With an estimated prior scale: solve, re-estimate the scale at the estimate, and solve
   // again until the scale settles (it moves little after the first round).
   for (int round = 0; round < 6; ++round) {
     problem = build_problem(context, m, options, tolerance_sigma * kappa, geometry, offsets);
     solve(*problem, options, cs);
+    total_iterations += cs.num_successful_steps + cs.num_unsuccessful_steps;
+    ++solves;
     if (!estimate_scale || cs.termination_type == ceres::FAILURE || cs.termination_type == ceres::USER_FAILURE) break;
     Eigen::VectorXd r;
     Eigen::MatrixXd J;
@@ -322,7 +330,10 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
   CalibrationSummary s;
   s.ceres_brief_report = cs.BriefReport();
   s.ceres_full_report = cs.FullReport();
-  s.iterations = static_cast<int>(cs.iterations.size()) - 1;
+  // Counted as Ceres's own report counts them, so the two never disagree.
+  s.iterations = cs.num_successful_steps + cs.num_unsuccessful_steps;
+  s.total_iterations = total_iterations;
+  s.solves = solves;
   s.loss = name(options.loss);
   s.prior_scale = kappa;
   s.prior_scale_estimated = estimate_scale;
@@ -511,19 +522,92 @@ CalibrationSummary calibrate(const Model& prior, const MeasurementSet& m, const 
   s.chi_square = r_after.squaredNorm() + prior_terms;
   s.degrees_of_freedom = values - n_offsets;
   s.chi_square_per_dof = s.chi_square / s.degrees_of_freedom;
+
+  // The misfit test, on the rows the fit keeps: with a robust loss the rows it down-weights
+  // are reported, and must not make a good fit of the others a misfit.
+  s.kept_chi_square = prior_terms;
+  int kept_values = 0;
+  for (const ObservationResidual& res : s.residuals) {
+    if (res.suspected_outlier) continue;
+    s.kept_chi_square += res.whitened_after * res.whitened_after;
+    kept_values += detail::residual_count(m.observations[res.observation]);
+  }
+  s.kept_degrees_of_freedom = kept_values - n_offsets;
+  if (options.misfit_probability > 0.0 && s.kept_degrees_of_freedom > 0 && s.status == CalibrationStatus::Converged) {
+    const boost::math::chi_squared_distribution<double> chi2(s.kept_degrees_of_freedom);
+    s.misfit_chi_square_limit = boost::math::quantile(boost::math::complement(chi2, options.misfit_probability));
+    if (s.kept_chi_square > s.misfit_chi_square_limit) {
+      s.status = CalibrationStatus::Misfit;
+      std::ostringstream why;
+      why << "the residuals are far beyond their sigmas: chi-square " << fixed(s.kept_chi_square, 1) << " on "
+          << s.kept_degrees_of_freedom << " degrees of freedom (" << fixed(s.kept_chi_square / s.kept_degrees_of_freedom, 2)
+          << " per dof), where correct data would exceed " << fixed(s.misfit_chi_square_limit, 1)
+          << " with probability " << num(options.misfit_probability) << "; ";
+      if (options.loss == RobustLoss::None) {
+        // Name the rows that carry the misfit: a least-squares fit spreads one wrong row over
+        // all the others, a robust refit from the prior leaves it standing out.
+        CalibrationOptions diagnostic = options;
+        diagnostic.loss = RobustLoss::Huber;
+        diagnostic.misfit_probability = 0.0;
+        const CalibrationSummary d = calibrate(prior, m, diagnostic);
+        for (std::size_t i : d.suspected_outliers) {
+          s.residuals[i].suspected_outlier = true;
+          s.suspected_outliers.push_back(i);
+        }
+        if (!s.suspected_outliers.empty()) {
+          why << "a robust (huber) refit puts " << s.suspected_outliers.size() << " row(s) beyond "
+              << num(options.loss_scale) << " sigma, which carry the misfit: line";
+          for (std::size_t k = 0; k < s.suspected_outliers.size() && k < 10; ++k)
+            why << (k ? ", " : " ") << d.residuals[s.suspected_outliers[k]].line;
+          if (s.suspected_outliers.size() > 10) why << ", ...";
+          why << "; correct or remove them, or fit with a robust loss (huber or cauchy) to down-weight them";
+          if (d.kept_degrees_of_freedom > 0 && d.misfit_chi_square_limit > 0.0 &&
+              d.kept_chi_square > d.misfit_chi_square_limit)
+            why << "; even without them the rest does not fit (chi-square " << fixed(d.kept_chi_square, 1) << " on "
+                << d.kept_degrees_of_freedom << "): the sigmas may be too small or the machine file not this machine's";
+        } else {
+          why << "no few rows carry it (a robust refit down-weights none): the sigmas may be too small, or the "
+                 "machine file not this machine's";
+        }
+      } else {
+        why << "besides the " << s.suspected_outliers.size() << " row(s) the " << s.loss
+            << " loss down-weights, the rest does not fit: the sigmas may be too small, or the machine file not "
+               "this machine's";
+      }
+      s.message = why.str();
+    }
+  }
   return s;
 }
 
 std::string CalibrationSummary::BriefReport() const {
   std::ostringstream os;
-  os << "Calibration: " << name(status) << " after " << iterations << " iterations; " << observation_count
-     << " observations (" << value_count << " values), residual RMS " << fixed(rms_before, 3) << " -> "
-     << fixed(rms_after, 3) << " sigma, chi2/dof " << fixed(chi_square_per_dof, 3) << ", condition number "
-     << fixed(condition_number, 1) << ", " << unidentifiable_lengths.size() << " of " << kBorePairCount
-     << " lengths unidentifiable";
+  os << "Calibration: " << name(status) << " after " << iterations << " iterations";
+  if (solves > 1) os << " (" << total_iterations << " over " << solves << " solves as the prior scale settled)";
+  os << "; " << observation_count << " observations (" << value_count << " values), residual RMS "
+     << fixed(rms_before, 3) << " -> " << fixed(rms_after, 3) << " sigma, chi2/dof " << fixed(chi_square_per_dof, 3);
+  if (!suspected_outliers.empty() && loss != "none" && kept_degrees_of_freedom > 0)
+    os << " (" << fixed(kept_chi_square / kept_degrees_of_freedom, 3) << " without the suspected outliers)";
+  os << ", " << unidentifiable_lengths.size() << " of " << kBorePairCount << " lengths unidentifiable";
   if (!suspected_outliers.empty()) os << ", " << suspected_outliers.size() << " suspected outlier(s)";
-  if (!message.empty()) os << " (" << message << ")";
+  if (status == CalibrationStatus::Misfit)
+    os << " (chi-square " << fixed(kept_chi_square, 1) << " beyond " << fixed(misfit_chi_square_limit, 1)
+       << ": not a result)";
+  else if (!message.empty())
+    os << " (" << message << ")";
   return os.str();
+}
+
+std::string CalibrationSummary::OutlierReport() const {
+  std::ostringstream os;
+  if (suspected_outliers.empty()) return std::string();
+  os << (loss == "none" ? "rows a robust refit puts far beyond their sigmas (the fit kept them)"
+                        : "suspected outliers (robust loss " + loss + ")");
+  for (std::size_t i : suspected_outliers) {
+    os << "\n  line " << residuals[i].line << ": " << fixed(residuals[i].whitened_after, 2) << " sigma";
+    os << (loss != "none" ? ", weight " + fixed(residuals[i].weight, 3) : std::string(" in this fit"));
+  }
+  return os.str() + "\n";
 }
 
 std::string CalibrationSummary::FullReport() const {
@@ -564,12 +648,7 @@ std::string CalibrationSummary::FullReport() const {
   os << "\nunidentifiable directions (posterior std >= prior std x ratio):";
   if (unidentifiable.empty()) os << " none";
   for (const UnseenDirection& u : unidentifiable) os << "\n  " << u.description();
-  if (!suspected_outliers.empty()) {
-    os << "\n\nsuspected outliers (robust loss " << loss << ")";
-    for (std::size_t i : suspected_outliers)
-      os << "\n  line " << residuals[i].line << ": " << fixed(residuals[i].whitened_after, 2)
-         << " sigma, weight " << fixed(residuals[i].weight, 3);
-  }
+  if (!suspected_outliers.empty()) os << "\n\n" << OutlierReport();
   os << "\n\n" << ceres_full_report;
   return os.str();
 }

@@ -48,6 +48,12 @@ struct CalibrationOptions {
   // A length (or combination) whose posterior std is at least this fraction of its prior std
   // is reported as unidentifiable: the data barely improve on the tolerance drawing.
   double unidentifiable_std_ratio = 0.9;
+  // A converged fit is a misfit (CalibrationStatus::Misfit) when the chi-square of the rows
+  // it keeps (all rows without a robust loss; the suspected outliers left out with one) is
+  // one that correct data with correct sigmas would exceed with less than this probability.
+  // One wrong row (a target mistyped) or sigmas far too small then cannot pass as a result.
+  // 0: never a misfit.
+  double misfit_probability = 1e-6;
 
   // Throws std::invalid_argument naming the field and its value.
   void validate() const;
@@ -63,6 +69,7 @@ class CalibrationRefused : public std::invalid_argument {
 enum class CalibrationStatus {
   Converged,
   NoConvergence,  // iteration limit reached; the estimate is the last iterate
+  Misfit,         // converged, but the residuals are far beyond their sigmas: not a result
   Failed,         // the solver or the covariance failed; nothing is usable
 };
 const char* name(CalibrationStatus s);
@@ -109,8 +116,10 @@ struct UnseenDirection {
 struct CalibrationSummary {
   CalibrationStatus status = CalibrationStatus::Failed;
   std::string message;  // why, when not Converged
-  std::string ceres_brief_report, ceres_full_report;
-  int iterations = 0;
+  std::string ceres_brief_report, ceres_full_report;  // of the last solve
+  int iterations = 0;        // of the last solve, as Ceres counts them ("Minimizer iterations")
+  int total_iterations = 0;  // over every solve (the prior-scale rounds)
+  int solves = 0;
   std::string loss;
   double prior_scale = 1.0;         // used: given, or estimated
   bool prior_scale_estimated = false;
@@ -146,9 +155,22 @@ struct CalibrationSummary {
   int degrees_of_freedom = 0;
   double chi_square_per_dof = 0.0;
   std::vector<ObservationResidual> residuals;  // one per observation
-  std::vector<std::size_t> suspected_outliers;  // indices into residuals
+  // Indices into residuals. With a robust loss: the rows it down-weights (beyond loss_scale
+  // after the fit). Without one, after a misfit: the rows a diagnostic robust (Huber) refit
+  // puts beyond loss_scale, i.e. the rows that carry the misfit; the fit itself kept them.
+  std::vector<std::size_t> suspected_outliers;
+  // The misfit test: chi-square of the rows kept (data and prior terms) on its degrees of
+  // freedom, and the value beyond which it is a misfit (0 when misfit_probability is 0).
+  double kept_chi_square = 0.0;
+  int kept_degrees_of_freedom = 0;
+  double misfit_chi_square_limit = 0.0;
 
+  // One line: status, iterations, residual RMS, chi2/dof, suspected outliers; why, when not
+  // converged (a misfit: only the test; its message says which rows and what to do).
   std::string BriefReport() const;
+  // Each suspected outlier's line and residual, one a line (empty without any).
+  std::string OutlierReport() const;
+  // Every table, then Ceres's full report of the last solve.
   std::string FullReport() const;
 };
 
