@@ -144,7 +144,10 @@ int run_simulate(const SimulateArgs& a) {
     Machine true_machine = truth.machine();
     true_machine.sensors.boom_stroke_offset_mm = o.boom_offset_mm;
     true_machine.sensors.bucket_stroke_offset_mm = o.bucket_offset_mm;
-    write_text(a.truth, to_toml(true_machine), "--truth");
+    std::ostringstream provenance;
+    provenance << "The true machine '" << true_machine.name << "' of the simulated measurements " << a.out
+               << ",\nwritten by zbar simulate-measurements; stroke-sensor offsets as simulated.";
+    write_text(a.truth, to_toml(true_machine, provenance.str()), "--truth");
   }
   std::printf("wrote %zu observations at %zu poses of '%s' to %s\n", m.observations.size(), m.poses.size(),
               truth.machine().name.c_str(), a.out.c_str());
@@ -156,7 +159,7 @@ int run_simulate(const SimulateArgs& a) {
 
 struct CalibrateArgs {
   std::vector<std::string> files;
-  std::string out, json, report_dir;
+  std::string out, json, report_dir, name;
   bool report_pdf = true;
   std::string loss = "none";
   double loss_scale = 3.0;
@@ -178,6 +181,12 @@ struct CalibrateArgs {
 };
 
 Json vec2(const Vec2& v) { return Json::array({v.x(), v.y()}); }
+
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
 
 Json calibration_json(const CalibrationSummary& s, const MeasurementSet& m, const Model& prior) {
   Json j;
@@ -396,7 +405,16 @@ int run_calibrate(const CalibrateArgs& a) {
   // The estimator reads the stroke sensors through these, so the as-built file carries them.
   if (s.boom_offset.fitted) as_built.sensors.boom_stroke_offset_mm = s.boom_offset.estimate_mm;
   if (s.bucket_offset.fitted) as_built.sensors.bucket_stroke_offset_mm = s.bucket_offset.estimate_mm;
-  const std::string toml = to_toml(as_built);
+  // Its own name, so an as-built file is never taken for the drawing it came from.
+  as_built.name = a.name.empty() ? std::filesystem::path(a.files.back()).stem().string() : a.name;
+  std::ostringstream provenance;
+  provenance << "As-built machine '" << as_built.name << "', written by zbar calibrate from the measurements "
+             << a.files.back() << "\non the prior machine '" << prior.machine().name << "'"
+             << (a.files.size() == 2 ? " (" + a.files[0] + ")" : std::string(" (embedded)")) << ": "
+             << s.observation_count << " observations, loss " << s.loss << ", prior scale "
+             << short_number(s.prior_scale) << ", residual RMS " << short_number(s.rms_after)
+             << " sigma.";
+  const std::string toml = to_toml(as_built, provenance.str());
   parse_model(toml, a.out);
   const Json report = a.json.empty() && a.report_dir.empty() ? Json() : calibration_json(s, m, prior);
   const std::string json = a.json.empty() ? std::string() : reports::to_json_text(report);
@@ -443,6 +461,7 @@ void add_calibrate_command(CLI::App& app, Runner& run) {
   sub->add_option("files", a->files, "[MACHINE] MEASUREMENTS.csv (the embedded zbar-15t when no machine is given)");
   sub->add_option("--out", a->out, "As-built machine file to write (with --plan: the planned poses as CSV)");
   sub->add_option("--json", a->json, "Write the calibration (or plan) report as JSON");
+  sub->add_option("--name", a->name, "Name of the as-built machine (default: the measurement file's stem)");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
   sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
   sub->add_option("--loss", a->loss, "Robust loss: none, huber or cauchy")->capture_default_str();

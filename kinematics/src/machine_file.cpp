@@ -1,5 +1,6 @@
 #include "zbar/kinematics/machine_file.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -235,8 +236,6 @@ Machine parse_machine(Reader& r, std::string_view text) {
   return m;
 }
 
-toml::array to_array(const Vec2& v) { return toml::array{v.x(), v.y()}; }
-
 }  // namespace
 
 Model parse_model(std::string_view toml_text, const std::string& source) {
@@ -260,54 +259,100 @@ Model default_model() { return parse_model(default_machine_text(), "<default:zba
 
 Model load_model_or_default(const std::string& path) { return path.empty() ? default_model() : load_model(path); }
 
-std::string to_toml(const Machine& m) {
-  toml::table root;
-  root.insert("machine", toml::table{{"name", m.name}, {"full_scale_payload_kg", m.full_scale_payload_kg}});
-  toml::table joints;
-  for (int j = 0; j < kJointCount; ++j) joints.insert(kJointNames[j], to_array(m.joints[j]));
-  root.insert("joints", std::move(joints));
-  toml::table bores;
-  for (int b = 0; b < kBoreCount; ++b) {
-    if (!m.bore_is_as_built[b] && m.bores[b] == m.joints[index(kBoreInfo[b].joint)]) continue;
-    const std::string body(name(kBoreInfo[b].body));
-    if (!bores.contains(body)) bores.insert(body, toml::table{});
-    bores[body].as_table()->insert(name(kBoreInfo[b].joint), to_array(m.bores[b]));
-  }
-  if (!bores.empty()) root.insert("bores", std::move(bores));
-  const ToleranceSpec& t = m.tolerance;
-  toml::table tol{{"model", t.model == ToleranceModel::Bore ? "bore" : "joint"},
-                  {"radius_mm", t.radius_mm},
-                  {"distribution", t.distribution == ToleranceDistribution::Normal        ? "normal"
-                                   : t.distribution == ToleranceDistribution::UniformDisk ? "uniform-disk"
-                                                                                          : "uniform-square"},
-                  {"containment", t.containment}};
-  toml::table overrides;
-  for (int j = 0; j < kJointCount; ++j)
-    if (t.joint_radius_mm[j]) overrides.insert(kJointNames[j], *t.joint_radius_mm[j]);
-  if (!overrides.empty()) tol.insert("overrides", std::move(overrides));
-  root.insert("tolerance", std::move(tol));
-  toml::table bodies;
-  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket}) {
-    const MassProperties& mp = m.bodies[index(b)];
-    toml::table body{{"mass_kg", mp.mass_kg}, {"cg", to_array(mp.cg)}};
-    if (mp.inertia_kgm2) body.insert("inertia_kgm2", *mp.inertia_kgm2);
-    bodies.insert(name(b), std::move(body));
-  }
-  root.insert("bodies", std::move(bodies));
-  root.insert("payload", toml::table{{"cg", to_array(m.payload_cg)}});
-  auto cyl = [](const CylinderSpec& c) {
-    return toml::table{{"count", c.count},         {"bore_mm", c.bore_mm},     {"rod_mm", c.rod_mm},
-                       {"retracted_mm", c.retracted_mm}, {"stroke_mm", c.stroke_mm}, {"relief_MPa", c.relief_MPa}};
-  };
-  root.insert("cylinders", toml::table{{"boom", cyl(m.boom_cylinder)}, {"bucket", cyl(m.bucket_cylinder)}});
-  // Written only when set, so a drawing's file stays as it was.
-  if (m.sensors.boom_stroke_offset_mm != 0.0 || m.sensors.bucket_stroke_offset_mm != 0.0)
-    root.insert("sensors", toml::table{{"boom_stroke_offset_mm", m.sensors.boom_stroke_offset_mm},
-                                       {"bucket_stroke_offset_mm", m.sensors.bucket_stroke_offset_mm}});
+namespace {
+
+// Shortest text that reads back to the same double (std::to_chars), so a value carries the
+// precision it has: 0.95, not 0.94999999999999996. Always with a '.' or exponent: TOML floats.
+std::string number_text(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  std::string out(buf, res.ptr);
+  if (out.find_first_of(".en") == std::string::npos) out += ".0";
+  return out;
+}
+std::string pair_text(const Vec2& v) { return "[" + number_text(v.x()) + ", " + number_text(v.y()) + "]"; }
+std::string string_text(const std::string& v) {
+  std::ostringstream os;
+  os << toml::value<std::string>(v);  // toml++ quotes and escapes
+  return os.str();
+}
+
+}  // namespace
+
+std::string to_toml(const Machine& m, std::string_view provenance) {
+  // Written section by section in the order of examples/machines/zbar-15t.toml, so a written
+  // file reads like one written by hand (toml++ would sort the tables by name).
   std::ostringstream os;
   os << "# zbar machine file. Lengths mm, masses kg, pressures MPa; front-frame system at the\n"
-        "# reference pose, x forward, y up.\n\n"
-     << root << "\n";
+        "# reference pose, x forward, y up.\n";
+  std::string_view rest = provenance;
+  while (!rest.empty()) {
+    const std::size_t nl = rest.find('\n');
+    os << "# " << rest.substr(0, nl) << "\n";
+    rest = nl == std::string_view::npos ? std::string_view() : rest.substr(nl + 1);
+  }
+  auto key = [&](std::string_view k, const std::string& text) { os << k << " = " << text << "\n"; };
+
+  os << "\n[machine]\n";
+  key("name", string_text(m.name));
+  key("full_scale_payload_kg", number_text(m.full_scale_payload_kg));
+
+  os << "\n[joints]\n";
+  for (int j = 0; j < kJointCount; ++j) key(kJointNames[j], pair_text(m.joints[j]));
+
+  for (Body body : {Body::Frame, Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket}) {
+    bool header = false;
+    for (int b = 0; b < kBoreCount; ++b) {
+      if (kBoreInfo[b].body != body) continue;
+      if (!m.bore_is_as_built[b] && m.bores[b] == m.joints[index(kBoreInfo[b].joint)]) continue;
+      if (!header) os << "\n[bores." << name(body) << "]\n";
+      header = true;
+      key(name(kBoreInfo[b].joint), pair_text(m.bores[b]));
+    }
+  }
+
+  const ToleranceSpec& t = m.tolerance;
+  os << "\n[tolerance]\n";
+  key("model", string_text(t.model == ToleranceModel::Bore ? "bore" : "joint"));
+  key("radius_mm", number_text(t.radius_mm));
+  key("distribution", string_text(t.distribution == ToleranceDistribution::Normal        ? "normal"
+                                  : t.distribution == ToleranceDistribution::UniformDisk ? "uniform-disk"
+                                                                                         : "uniform-square"));
+  key("containment", number_text(t.containment));
+  bool overrides = false;
+  for (int j = 0; j < kJointCount; ++j) {
+    if (!t.joint_radius_mm[j]) continue;
+    if (!overrides) os << "\n[tolerance.overrides]\n";
+    overrides = true;
+    key(kJointNames[j], number_text(*t.joint_radius_mm[j]));
+  }
+
+  for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket}) {
+    const MassProperties& mp = m.bodies[index(b)];
+    os << "\n[bodies." << name(b) << "]\n";
+    key("mass_kg", number_text(mp.mass_kg));
+    key("cg", pair_text(mp.cg));
+    if (mp.inertia_kgm2) key("inertia_kgm2", number_text(*mp.inertia_kgm2));
+  }
+
+  os << "\n[payload]\n";
+  key("cg", pair_text(m.payload_cg));
+
+  for (auto [label, c] : {std::pair{"boom", &m.boom_cylinder}, std::pair{"bucket", &m.bucket_cylinder}}) {
+    os << "\n[cylinders." << label << "]\n";
+    key("count", std::to_string(c->count));
+    key("bore_mm", number_text(c->bore_mm));
+    key("rod_mm", number_text(c->rod_mm));
+    key("retracted_mm", number_text(c->retracted_mm));
+    key("stroke_mm", number_text(c->stroke_mm));
+    key("relief_MPa", number_text(c->relief_MPa));
+  }
+  // Written only when set, so a drawing's file stays as it was.
+  if (m.sensors.boom_stroke_offset_mm != 0.0 || m.sensors.bucket_stroke_offset_mm != 0.0) {
+    os << "\n[sensors]\n";
+    key("boom_stroke_offset_mm", number_text(m.sensors.boom_stroke_offset_mm));
+    key("bucket_stroke_offset_mm", number_text(m.sensors.bucket_stroke_offset_mm));
+  }
   return os.str();
 }
 

@@ -61,6 +61,19 @@ TEST_F(CalibrateCli, SimulateThenCalibrateWritesAnAsBuiltMachineThatPoses) {
   EXPECT_EQ(j.find("NaN"), std::string::npos);
   r = run("pose " + path("as-built.toml"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
+  // Its own name (the measurement file's stem), never the drawing's, and where it came from.
+  EXPECT_NE(r.output.find("machine m\n"), std::string::npos) << r.output;
+  const std::string as_built = zbar::test::read_text(path("as-built.toml"));
+  EXPECT_NE(as_built.find("written by zbar calibrate from the measurements " + path("m.csv")), std::string::npos)
+      << as_built;
+  EXPECT_NE(as_built.find("prior machine 'zbar-15t'"), std::string::npos) << as_built;
+  EXPECT_NE(as_built.find("containment = 0.95\n"), std::string::npos) << as_built;
+  const std::string truth = zbar::test::read_text(path("truth.toml"));
+  EXPECT_NE(truth.find("boom_stroke_offset_mm = 2.0\nbucket_stroke_offset_mm = -1.0\n"), std::string::npos) << truth;
+  EXPECT_NE(truth.find("written by zbar simulate-measurements"), std::string::npos) << truth;
+  r = run("calibrate " + path("m.csv") + " --name serial-4711 --out " + path("named.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(zbar::test::read_text(path("named.toml")).find("name = 'serial-4711'"), std::string::npos);
   r = run("pose " + path("truth.toml") + " --json");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   // A machine given explicitly, and the truth file as the true machine of a new simulation.

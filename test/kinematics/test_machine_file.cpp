@@ -82,6 +82,43 @@ TEST(MachineFile, WrittenFileReadsBackToTheSameMachine) {
   EXPECT_FALSE(b.machine().bore_is_as_built[index(Bore::BoomA)]);
 }
 
+// Written files read like the example: its section order, numbers at the precision they
+// carry, a header saying where the file came from; and still exactly the same machine.
+TEST(MachineFile, WrittenFileReadsAsIfByHand) {
+  Machine m = default_model().machine();
+  m.bores[index(Bore::BoomD)] += Vec2(0.1 + 0.2, -1.0 / 3.0);  // values with no short decimal form
+  m.bore_is_as_built[index(Bore::BoomD)] = true;
+  m.bodies[index(Body::Bucket)].mass_kg = 1e-300 + 1650.0;
+  m.tolerance.joint_radius_mm[index(Joint::I)] = 0.25;
+  m.sensors.boom_stroke_offset_mm = 2.5;
+  const std::string text = to_toml(m, "written by a test\nfrom nothing");
+  EXPECT_EQ(text.rfind("# zbar machine file.", 0), 0u) << text;
+  EXPECT_NE(text.find("\n# written by a test\n# from nothing\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("containment = 0.95\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("radius_mm = 0.2\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("F = [2874.7, 0.0]\n"), std::string::npos) << text;
+  EXPECT_EQ(text.find("0.9499999"), std::string::npos) << text;
+  // Sections in the order of examples/machines/zbar-15t.toml, bores after the joints.
+  std::size_t at = 0;
+  for (const char* section : {"[machine]", "[joints]", "[bores.boom]", "[tolerance]", "[tolerance.overrides]",
+                              "[bodies.boom]", "[bodies.bell_crank]", "[bodies.bucket_link]", "[bodies.bucket]",
+                              "[payload]", "[cylinders.boom]", "[cylinders.bucket]", "[sensors]"}) {
+    const std::size_t next = text.find(std::string("\n") + section + "\n");
+    ASSERT_NE(next, std::string::npos) << section << "\n" << text;
+    EXPECT_GT(next, at) << section;
+    at = next;
+  }
+  // The keys of a section in the example's order too.
+  EXPECT_LT(text.find("count = 2"), text.find("bore_mm = 140.0"));
+  EXPECT_LT(text.find("mass_kg = 1850.0"), text.find("cg = [1350.0, 120.0]"));
+  const Machine back = parse_model(text, "back.toml").machine();
+  for (int b = 0; b < kBoreCount; ++b) EXPECT_EQ(back.bores[b], m.bores[b]) << b;
+  EXPECT_EQ(back.bodies[index(Body::Bucket)].mass_kg, m.bodies[index(Body::Bucket)].mass_kg);
+  EXPECT_EQ(back.tolerance.containment, m.tolerance.containment);
+  EXPECT_EQ(back.tolerance.joint_radius_mm[index(Joint::I)], 0.25);
+  EXPECT_EQ(to_toml(back, "written by a test\nfrom nothing"), text);  // a fixed point
+}
+
 TEST(MachineFile, SensorOffsetsAndInertiasReadBack) {
   std::string t = reference_text();
   t = with_line(t, "mass_kg = 1850.0", "mass_kg = 1850.0\ninertia_kgm2 = 1400.0");

@@ -35,8 +35,10 @@ std::string_view default_machine_text();
 // `path` empty -> the default machine.
 Model load_model_or_default(const std::string& path);
 
-// The machine as a TOML file that parse_model reads back to the same machine. Bores that
-// differ from their joint's nominal centre are written under [bores.<body>].
-std::string to_toml(const Machine& machine);
+// The machine as a TOML file that parse_model reads back to the same machine (every number
+// in its shortest round-trip form), sections in the order of the example file. Bores that
+// differ from their joint's nominal centre are written under [bores.<body>]. `provenance`
+// (what produced the file, from what; lines split at '\n') becomes comment lines at the top.
+std::string to_toml(const Machine& machine, std::string_view provenance = {});
 
 }  // namespace zbar
