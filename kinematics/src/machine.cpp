@@ -94,6 +94,24 @@ std::optional<MachineProblem> find_problem(const Machine& m) {
     if (!(cyl->stroke_mm > 0.0)) return problem(base + ".stroke_mm", cyl->stroke_mm, "must be positive");
     if (!(cyl->relief_MPa > 0.0)) return problem(base + ".relief_MPa", cyl->relief_MPa, "must be positive");
   }
+  // The reference pose is where the machine file's coordinates are given: a cylinder that
+  // cannot reach it is a slip in the joints or the cylinder, and every study around it would
+  // quietly lose poses.
+  for (auto [cyl, key, base, pin] :
+       {std::tuple{&m.boom_cylinder, "cylinders.boom", Bore::FrameB, Bore::BoomD},
+        std::tuple{&m.bucket_cylinder, "cylinders.bucket", Bore::FrameC, Bore::BellCrankH}}) {
+    const double length = (m.bores[index(pin)] - m.bores[index(base)]).norm();
+    const double shortest = cyl->retracted_mm, longest = cyl->retracted_mm + cyl->stroke_mm;
+    if (!(length >= shortest && length <= longest)) {
+      std::ostringstream os;
+      os.precision(12);
+      os << "the reference pose puts the " << (cyl == &m.boom_cylinder ? "boom" : "bucket") << " cylinder ("
+         << bore_name(base) << " to " << bore_name(pin) << ") at " << std::round(length * 1000.0) / 1000.0
+         << " mm, outside its stroke " << shortest << " to " << longest
+         << " mm (retracted_mm to retracted_mm + stroke_mm); correct the joints or the cylinder";
+      return MachineProblem{key, os.str()};
+    }
+  }
   for (auto [offset, cyl, key] : {std::tuple{m.sensors.boom_stroke_offset_mm, &m.boom_cylinder, "sensors.boom_stroke_offset_mm"},
                                   std::tuple{m.sensors.bucket_stroke_offset_mm, &m.bucket_cylinder, "sensors.bucket_stroke_offset_mm"}})
     if (!(std::abs(offset) < cyl->stroke_mm))

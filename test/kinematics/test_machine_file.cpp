@@ -119,6 +119,23 @@ TEST(MachineFile, WrittenFileReadsAsIfByHand) {
   EXPECT_EQ(to_toml(back, "written by a test\nfrom nothing"), text);  // a fixed point
 }
 
+// A reference pose outside a cylinder's own stroke is refused when the file is read, naming
+// the cylinder, the reference length and the stroke.
+TEST(MachineFile, ReferencePoseOutsideTheStrokeIsRefused) {
+  const std::string moved = with_line(reference_text(), "D = ", "D = [5000.0, -10.0]");
+  expect_error(moved, line_of(moved, "[cylinders.boom]"), "cylinders.boom",
+               "the reference pose puts the boom cylinder (frame:B to boom:D) at 5129.22 mm, outside its stroke 1175 "
+               "to 2185 mm");
+  std::string retracted = reference_text();
+  retracted.replace(retracted.find("retracted_mm = 1175.0"), 21, "retracted_mm = 1800.0");
+  expect_error(retracted, line_of(retracted, "[cylinders.boom]"), "cylinders.boom",
+               "boom cylinder (frame:B to boom:D) at 1670.748 mm, outside its stroke 1800 to 2810 mm");
+  std::string bucket = reference_text();
+  bucket.replace(bucket.find("stroke_mm = 780.0"), 17, "stroke_mm = 100.0");
+  expect_error(bucket, line_of(bucket, "[cylinders.bucket]"), "cylinders.bucket",
+               "bucket cylinder (frame:C to bell_crank:H) at 1449.966 mm, outside its stroke 1200 to 1300 mm");
+}
+
 TEST(MachineFile, SensorOffsetsAndInertiasReadBack) {
   std::string t = reference_text();
   t = with_line(t, "mass_kg = 1850.0", "mass_kg = 1850.0\ninertia_kgm2 = 1400.0");
