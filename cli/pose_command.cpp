@@ -62,6 +62,25 @@ int run_pose(const PoseArgs& a) {
       warnings.push_back(std::string(text));
     }
   if (cap_status != StaticsStatus::Ok) warnings.push_back(describe(cap_status));
+  // Head-side pressure of all cylinders of a kind together (negative: the cylinder pulls).
+  const CylinderSpec& boom_cyl = model.boom_cylinder();
+  const CylinderSpec& bucket_cyl = model.bucket_cylinder();
+  const double boom_MPa = f.boom_N / (boom_cyl.count * boom_cyl.head_area_mm2());
+  const double bucket_MPa = f.bucket_N / (bucket_cyl.count * bucket_cyl.head_area_mm2());
+  if (cap_status == StaticsStatus::Ok && a.payload_kg > capacity) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "the payload %.1f kg is above the lift capacity %.1f kg here: the boom cylinders would need %.2f MPa, "
+                  "above their %.2f MPa relief",
+                  a.payload_kg, capacity, boom_MPa, boom_cyl.relief_MPa);
+    warnings.push_back(std::string(text));
+  }
+  if (bucket_MPa > bucket_cyl.relief_MPa) {
+    char text[200];
+    std::snprintf(text, sizeof text, "the bucket cylinder would need %.2f MPa, above its %.2f MPa relief", bucket_MPa,
+                  bucket_cyl.relief_MPa);
+    warnings.push_back(std::string(text));
+  }
 
   const double to_deg = 180.0 / std::numbers::pi;
   if (a.json) {
@@ -77,6 +96,7 @@ int run_pose(const PoseArgs& a) {
                        {"bell_crank", body_angle(g, d, Body::BellCrank) * to_deg},
                        {"bucket", body_angle(g, d, Body::Bucket) * to_deg}};
     j["cylinder_force_N"] = {{"boom", f.boom_N}, {"bucket", f.bucket_N}};
+    j["cylinder_head_pressure_MPa"] = {{"boom", boom_MPa}, {"bucket", bucket_MPa}};
     j["lift_capacity_kg"] = cap_status == StaticsStatus::Ok ? nlohmann::ordered_json(capacity) : nlohmann::ordered_json(nullptr);
     j["warnings"] = warnings;
     std::cout << reports::to_json_text(j);
@@ -91,8 +111,9 @@ int run_pose(const PoseArgs& a) {
   std::printf("\nrotation from the reference pose (deg, counter-clockwise)\n");
   std::printf("  boom %.4f   bell_crank %.4f   bucket %.4f\n", shown(body_angle(g, d, Body::Boom) * to_deg, 1e-4),
               shown(body_angle(g, d, Body::BellCrank) * to_deg, 1e-4), shown(body_angle(g, d, Body::Bucket) * to_deg, 1e-4));
-  std::printf("\nstatic cylinder force (N, + pushes)\n  boom (all %d) %.1f   bucket %.1f\n",
-              model.boom_cylinder().count, f.boom_N, f.bucket_N);
+  std::printf("\nstatic cylinder force (N, + pushes) and head-side pressure (MPa) at %.1f kg payload\n"
+              "  boom (all %d) %.1f N, %.2f MPa   bucket %.1f N, %.2f MPa\n",
+              a.payload_kg, boom_cyl.count, f.boom_N, boom_MPa, f.bucket_N, bucket_MPa);
   if (cap_status == StaticsStatus::Ok)
     std::printf("\nlift capacity at this pose: %.1f kg (boom cylinders at %.1f MPa relief)\n", capacity,
                 model.boom_cylinder().relief_MPa);

@@ -239,29 +239,55 @@ int run_study(const StudyArgs& a) {
                    r.pose.boom_cyl_mm, r.pose.bucket_cyl_mm, describe(r.nominal_status));
 
   const nlohmann::ordered_json study = tolerance::to_json(res);
+  std::vector<std::string> written;
   // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
-  reports::write_file_atomically(a.json_path, reports::to_json_text(study, a.plot_samples > 0 ? -1 : 2));
-  if (!a.csv_path.empty()) reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
-  if (!a.dump_path.empty()) reports::write_file_atomically(a.dump_path, res.samples_csv);
+  if (!a.json_path.empty()) {
+    reports::write_file_atomically(a.json_path, reports::to_json_text(study, a.plot_samples > 0 ? -1 : 2));
+    written.push_back(a.json_path + " (the study, JSON)");
+  }
+  if (!a.csv_path.empty()) {
+    reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
+    written.push_back(a.csv_path + " (per-pose summary, CSV)");
+  }
+  if (!a.dump_path.empty()) {
+    reports::write_file_atomically(a.dump_path, res.samples_csv);
+    written.push_back(a.dump_path + " (every sample, CSV)");
+  }
 
   std::printf("%s\n", res.summary.BriefReport().c_str());
-  std::printf("pose  boom_cyl_mm  bucket_cyl_mm  assembled  F_std_x_mm  F_std_y_mm  lift_nominal_kg  lift_std_kg\n");
+  std::printf("cylinder forces and head-side pressures at the full-scale payload, %.1f kg; worst joint: the largest "
+              "99.73%% semi-axis\n",
+              res.force_payload_kg);
+  std::printf("pose  boom_cyl_mm  bucket_cyl_mm  assembled  F_std_x_mm  F_std_y_mm  worst  a9973_mm  lift_nominal_kg  "
+              "lift_std_kg  boom_MPa  bucket_MPa\n");
   for (std::size_t p = 0; p < res.poses.size(); ++p) {
     const tolerance::PoseResult& r = res.poses[p];
     if (r.nominal_status != PoseStatus::Ok) continue;
     const auto& F = r.joints[index(Joint::F)];
-    std::printf("%4zu  %11.3f  %13.3f  %9.4f  %10.4f  %10.4f  %15.1f  %11.3f\n", p, r.pose.boom_cyl_mm,
-                r.pose.bucket_cyl_mm, method == tolerance::Method::Dlm ? 1.0 : r.assembled_fraction(), F.std.x(),
-                F.std.y(), r.lift_defined ? r.lift_capacity_kg.nominal : 0.0, r.lift_defined ? r.lift_capacity_kg.std : 0.0);
+    int worst = 0;
+    double worst_a = -1.0;
+    for (int j = 0; j < kJointCount; ++j)
+      if (const double semi = tolerance::error_ellipse(r.joints[j].cov, 0.9973).a; semi > worst_a) {
+        worst_a = semi;
+        worst = j;
+      }
+    std::printf("%4zu  %11.3f  %13.3f  %9.4f  %10.4f  %10.4f  %5s  %8.4f  %15.1f  %11.3f  %8.2f  %10.2f\n", p + 1,
+                r.pose.boom_cyl_mm, r.pose.bucket_cyl_mm,
+                method == tolerance::Method::Dlm ? 1.0 : r.assembled_fraction(), F.std.x(), F.std.y(),
+                kJointNames[worst].data(), worst_a, r.lift_defined ? r.lift_capacity_kg.nominal : 0.0,
+                r.lift_defined ? r.lift_capacity_kg.std : 0.0, r.boom_force_N.mean / res.boom_head_area_mm2,
+                r.bucket_force_N.mean / res.bucket_head_area_mm2);
   }
-  std::printf("wrote %s\n", a.json_path.c_str());
+  for (const std::string& w : written) std::printf("wrote %s\n", w.c_str());
+  if (written.empty() && a.report_dir.empty()) std::printf("wrote nothing (--json FILE, --csv FILE or --report DIR to keep it)\n");
   if (!a.report_dir.empty()) {
     reports::StudyReportOptions options;
-    options.source_name = a.json_path;
+    options.source_name = a.json_path.empty() ? std::string("this study (not saved)") : a.json_path;
     options.figures.pdf = a.report_pdf;
     reports::write_study_report(study, model, a.report_dir, options);
-    std::printf("report written: %s (open it in a browser)\n",
-                (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
+    std::printf("report written: %s (open it in a browser), its figures in %s\n",
+                (std::filesystem::path(a.report_dir) / "index.html").string().c_str(),
+                (std::filesystem::path(a.report_dir) / "figures").string().c_str());
   }
   return kExitOk;
 }
@@ -297,7 +323,7 @@ void add_study_command(CLI::App& app, Runner& run) {
       ->capture_default_str();
   sub->add_option("--plot-samples", a->plot_samples, "Samples per pose kept in the JSON for plots (0: none)")
       ->capture_default_str();
-  sub->add_option("--json", a->json_path, "Write the study here (JSON)")->required();
+  sub->add_option("--json", a->json_path, "Write the study here (JSON); without it the summary is printed only");
   sub->add_option("--csv", a->csv_path, "Also write a per-pose summary table (CSV)");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
   sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");

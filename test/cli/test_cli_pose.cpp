@@ -35,7 +35,8 @@ TEST(CliPose, DefaultIsTheReferencePoseInTheDocumentedShape) {
   std::vector<std::string> keys;
   for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
   const std::vector<std::string> want{"machine", "boom_cyl_mm", "bucket_cyl_mm", "payload_kg", "joints",
-                                      "angles_deg", "cylinder_force_N", "lift_capacity_kg"};
+                                      "angles_deg", "cylinder_force_N", "cylinder_head_pressure_MPa",
+                                      "lift_capacity_kg"};
   ASSERT_GE(keys.size(), want.size());
   EXPECT_TRUE(std::equal(want.begin(), want.end(), keys.begin()));
 }
@@ -44,6 +45,27 @@ TEST(CliPose, ForcesAtFullScalePayload) {
   const nlohmann::ordered_json j = pose_json(kMachine + " --payload 6750");
   EXPECT_NEAR(j["cylinder_force_N"]["boom"].get<double>(), 434.7e3, 50.0);
   EXPECT_NEAR(j["cylinder_force_N"]["bucket"].get<double>(), 82.49e3, 5.0);
+}
+
+// Head-side pressure beside each force: force / (count x head area); a payload above the
+// lift capacity needs more than relief pressure, and says so.
+TEST(CliPose, PressuresBesideForcesAndAWarningAboveRelief) {
+  const nlohmann::ordered_json j = pose_json(kMachine + " --payload 6750");
+  const double pi = 3.14159265358979323846;
+  EXPECT_NEAR(j["cylinder_head_pressure_MPa"]["boom"].get<double>(),
+              j["cylinder_force_N"]["boom"].get<double>() / (2 * pi / 4 * 140.0 * 140.0), 1e-9);
+  EXPECT_NEAR(j["cylinder_head_pressure_MPa"]["bucket"].get<double>(),
+              j["cylinder_force_N"]["bucket"].get<double>() / (pi / 4 * 180.0 * 180.0), 1e-9);
+  EXPECT_TRUE(j["warnings"].empty()) << j["warnings"];
+  const nlohmann::ordered_json heavy = pose_json(kMachine + " --payload 14000");  // capacity 13790 kg
+  ASSERT_EQ(heavy["warnings"].size(), 1u) << heavy["warnings"];
+  EXPECT_NE(heavy["warnings"][0].get<std::string>().find("above the lift capacity 13790.2 kg"), std::string::npos);
+  EXPECT_GT(heavy["cylinder_head_pressure_MPa"]["boom"].get<double>(), 25.0);
+  const CommandResult table = run_command(kZbar + " pose --payload 14000");
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("MPa   bucket"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("warning: the payload 14000.0 kg is above the lift capacity"), std::string::npos)
+      << table.out;
 }
 
 TEST(CliPose, AnglesGoThroughTheInverse) {

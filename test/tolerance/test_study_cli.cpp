@@ -61,7 +61,6 @@ TEST(StudyCli, MalformedPoseGridAndMethodAreBadOptions) {
   EXPECT_EQ(zbar("study --pose lift=3 --json " + out_json()).exit_code, 2);
   EXPECT_EQ(zbar("study --grid 5by5 --json " + out_json()).exit_code, 2);
   EXPECT_EQ(zbar("study --method bogus --json " + out_json()).exit_code, 2);
-  EXPECT_EQ(zbar("study --samples 100").exit_code, 2);  // --json is required
 }
 
 TEST(StudyCli, SmallStudyWritesJsonAndCsv) {

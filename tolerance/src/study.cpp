@@ -331,7 +331,7 @@ void append_csv_row(std::string& s, std::int64_t sample, int pose, const StudyPo
                     const SampleOutputs& o, const std::array<double, kBorePairCount>& links) {
   append_number(s, double(sample));
   s += ',';
-  append_number(s, pose);
+  append_number(s, pose + 1);  // poses are numbered from 1 everywhere
   s += ',';
   append_number(s, p.boom_cyl_mm);
   s += ',';
@@ -510,7 +510,10 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
   options.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const Perturbation pert = Perturbation::create(tolerance, options.truncated);
-  StudyResult result{model.machine().name, options, tolerance, pert, {}, {}, {}};
+  StudyResult result{model.machine().name, options, tolerance, pert, {}, {}, {},
+                     model.machine().full_scale_payload_kg,
+                     model.boom_cylinder().count * model.boom_cylinder().head_area_mm2(),
+                     model.bucket_cylinder().count * model.bucket_cylinder().head_area_mm2()};
   const int P = static_cast<int>(poses.size());
   const bool sampled = options.method != Method::Dlm;
   const std::int64_t N = sampled ? options.samples : 0;

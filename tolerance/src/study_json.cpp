@@ -48,9 +48,10 @@ json contributions(const std::vector<Contribution>& list, const Perturbation& pe
   return out;
 }
 
-json pose_json(const StudyResult& res, const PoseResult& r) {
+json pose_json(const StudyResult& res, const PoseResult& r, std::size_t number) {
   const bool sampled = res.options.method != Method::Dlm;
   json p;
+  p["pose"] = number;  // from 1, as on the terminal, in the CSV, the page and the figure names
   p["boom_cyl_mm"] = r.pose.boom_cyl_mm;
   p["bucket_cyl_mm"] = r.pose.bucket_cyl_mm;
   if (r.nominal_status != PoseStatus::Ok) {
@@ -114,6 +115,16 @@ json pose_json(const StudyResult& res, const PoseResult& r) {
     p["lift_capacity_kg"] = nullptr;
   }
   p["cylinder_force_N"] = {{"boom", scalar(r.boom_force_N, true)}, {"bucket", scalar(r.bucket_force_N, true)}};
+  // The same forces as head-side pressures (all cylinders of a kind together; negative: the
+  // cylinder pulls, and the rod side carries it).
+  auto pressure = [&](const ScalarStats& force, double area_mm2) {
+    ScalarStats s = force;
+    for (double* v : {&s.nominal, &s.mean, &s.std, &s.min, &s.max, &s.se_mean, &s.se_std}) *v /= area_mm2;
+    return scalar(s, true);
+  };
+  if (res.boom_head_area_mm2 > 0.0 && res.bucket_head_area_mm2 > 0.0)
+    p["cylinder_head_pressure_MPa"] = {{"boom", pressure(r.boom_force_N, res.boom_head_area_mm2)},
+                                       {"bucket", pressure(r.bucket_force_N, res.bucket_head_area_mm2)}};
   json links = json::object();
   for (int k = 0; k < kBorePairCount; ++k) links[bore_pair_name(bore_pairs()[k])] = scalar(r.link_lengths_mm[k], true);
   p["link_lengths_mm"] = links;
@@ -164,6 +175,8 @@ nlohmann::ordered_json to_json(const StudyResult& res) {
   j["model"] = res.tolerance.model == ToleranceModel::Bore ? "bore" : "joint";
   j["samples"] = res.options.method == Method::Dlm ? 0 : res.options.samples;
   j["seed"] = res.options.seed;
+  // Cylinder forces and pressures are those holding this payload (the full-scale payload).
+  j["cylinder_forces_payload_kg"] = res.force_payload_kg;
   json t;
   t["distribution"] = distribution_name(res.tolerance.distribution);
   t["radius_mm"] = res.tolerance.radius_mm;
@@ -179,7 +192,7 @@ nlohmann::ordered_json to_json(const StudyResult& res) {
   if (res.options.method == Method::Qmc || res.options.method == Method::LatinHypercube)
     j["replicates"] = res.options.replicates;
   json poses = json::array();
-  for (const PoseResult& r : res.poses) poses.push_back(pose_json(res, r));
+  for (std::size_t k = 0; k < res.poses.size(); ++k) poses.push_back(pose_json(res, res.poses[k], k + 1));
   j["poses"] = poses;
   return j;
 }
@@ -191,7 +204,8 @@ std::string summary_csv(const StudyResult& res) {
     s += "," + J + "_std_x_mm," + J + "_std_y_mm," + J + "_ellipse95_a_mm," + J + "_ellipse95_b_mm";
   }
   s += ",lift_nominal_kg,lift_mean_kg,lift_std_kg,lift_min_kg,lift_max_kg,lift_q00135_kg,lift_q99865_kg";
-  s += ",boom_force_mean_N,boom_force_std_N,bucket_force_mean_N,bucket_force_std_N\n";
+  s += ",force_payload_kg,boom_force_mean_N,boom_force_std_N,bucket_force_mean_N,bucket_force_std_N";
+  s += ",boom_head_pressure_mean_MPa,boom_head_pressure_std_MPa,bucket_head_pressure_mean_MPa,bucket_head_pressure_std_MPa\n";
   auto num = [&](double v) {
     char buf[32];
     const auto r = std::to_chars(buf, buf + sizeof buf, v);
@@ -200,12 +214,12 @@ std::string summary_csv(const StudyResult& res) {
   };
   for (std::size_t p = 0; p < res.poses.size(); ++p) {
     const PoseResult& r = res.poses[p];
-    s += std::to_string(p);
+    s += std::to_string(p + 1);  // poses are numbered from 1 everywhere
     num(r.pose.boom_cyl_mm);
     num(r.pose.bucket_cyl_mm);
     if (r.nominal_status != PoseStatus::Ok) {
       num(0.0);
-      for (int k = 0; k < 4 * kJointCount + 11; ++k) s += ',';
+      for (int k = 0; k < 4 * kJointCount + 16; ++k) s += ',';
       s += '\n';
       continue;
     }
@@ -223,10 +237,17 @@ std::string summary_csv(const StudyResult& res) {
     } else {
       s += ",,,,,,,";
     }
+    num(res.force_payload_kg);
     num(r.boom_force_N.mean);
     num(r.boom_force_N.std);
     num(r.bucket_force_N.mean);
     num(r.bucket_force_N.std);
+    const double boom_area = res.boom_head_area_mm2 > 0.0 ? res.boom_head_area_mm2 : 1.0;
+    const double bucket_area = res.bucket_head_area_mm2 > 0.0 ? res.bucket_head_area_mm2 : 1.0;
+    num(r.boom_force_N.mean / boom_area);
+    num(r.boom_force_N.std / boom_area);
+    num(r.bucket_force_N.mean / bucket_area);
+    num(r.bucket_force_N.std / bucket_area);
     s += '\n';
   }
   return s;

@@ -162,6 +162,10 @@ struct StudyResult {
   StudySummary summary;
   // options.keep_samples: one CSV row per sample and pose, header first.
   std::string samples_csv;
+  // What the cylinder forces are taken at, so outputs can say so: the machine's full-scale
+  // payload, and the head-side area of all cylinders of each kind (pressure = force / area).
+  double force_payload_kg = 0.0;
+  double boom_head_area_mm2 = 0.0, bucket_head_area_mm2 = 0.0;
 };
 
 // progress(done, total) is called now and then from worker threads (serialised).
