@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   add_study_command(app, run);
   add_simulate_measurements_command(app, run);
   add_calibrate_command(app, run);
+  add_compare_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

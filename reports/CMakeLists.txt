@@ -10,7 +10,8 @@ add_library(zbar_reports
   src/figures.cpp
   src/page.cpp
   src/study_report.cpp
-  src/calibration_report.cpp)
+  src/calibration_report.cpp
+  src/compare_report.cpp)
 add_library(zbar::reports ALIAS zbar_reports)
 target_include_directories(zbar_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Eigen and the Model appear in the public headers; PLplot and CGAL stay implementation details.

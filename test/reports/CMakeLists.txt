@@ -3,6 +3,7 @@ find_package(LibXml2 REQUIRED)
 add_executable(test_reports
   test_reports.cpp
   test_calibration_report.cpp
+  test_compare_report.cpp
   synthetic_study.cpp)
 target_link_libraries(test_reports PRIVATE zbar::reports zbar::kinematics LibXml2::LibXml2 GTest::gtest_main zbar::warnings)
 target_compile_definitions(test_reports PRIVATE ZBAR_EXECUTABLE="$<TARGET_FILE:zbar>"
