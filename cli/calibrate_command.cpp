@@ -99,8 +99,8 @@ int run_simulate(const SimulateArgs& a) {
   if (a.as_built.empty() && !a.perturb_seed)
     throw UsageError("give the true machine: --as-built FILE, or --perturb-seed S (with --perturb-scale K)");
   if (!(a.perturb_scale >= 0.0) || !std::isfinite(a.perturb_scale))
-    throw UsageError("option --perturb-scale: value " + std::to_string(a.perturb_scale) + " must be zero or positive");
-  if (a.offsets.size() != 2) throw UsageError("option --offsets: expected two numbers B,K (boom, bucket; mm)");
+    throw UsageError("option --perturb-scale: value " + number_text(a.perturb_scale) + " must be zero or positive");
+  if (a.offsets.size() != 2) throw UsageError("option --offsets: expected two numbers BOOM,BUCKET (mm)");
   SimulationOptions o;
   o.poses = a.poses;
   o.points = o.angles = false;
@@ -443,9 +443,12 @@ void add_simulate_measurements_command(CLI::App& app, Runner& run) {
   sub->add_option("--angle-targets", a->angle_targets, "Bodies carrying inclinometers")->delimiter(',')->capture_default_str();
   sub->add_option("--noise-mm", a->noise_mm, "Point noise, standard deviation per axis, mm")->capture_default_str();
   sub->add_option("--noise-deg", a->noise_deg, "Angle noise, standard deviation, deg")->capture_default_str();
-  sub->add_option("--offsets", a->offsets, "Stroke-sensor offsets B,K in mm (true length = reading + offset)")
+  sub->add_option("--offsets", a->offsets,
+                  "Stroke-sensor offsets of the boom and the bucket cylinder, mm, as BOOM,BUCKET (true length = "
+                  "reading + offset); default 0,0")
       ->delimiter(',')
-      ->expected(2);
+      ->expected(2)
+      ->type_name("BOOM_MM,BUCKET_MM");
   sub->add_option("--noise-seed", a->noise_seed, "Seed of the poses and the noise (default: the perturbation seed, or 1)");
   sub->add_option("--min-transmission", a->min_transmission_deg, "Only poses whose dyads transmit at least this well, deg")
       ->capture_default_str();
@@ -459,11 +462,12 @@ void add_calibrate_command(CLI::App& app, Runner& run) {
   auto a = std::make_shared<CalibrateArgs>();
   CLI::App* sub = app.add_subcommand("calibrate", "Fit one machine's as-built bores and stroke-sensor offsets to measurements");
   sub->add_option("files", a->files, "[MACHINE] MEASUREMENTS.csv (the embedded zbar-15t when no machine is given)");
-  sub->add_option("--out", a->out, "As-built machine file to write (with --plan: the planned poses as CSV)");
+  sub->add_option("--out", a->out,
+                  "Required: the as-built machine file to write (with --plan optional: the planned poses as CSV)");
   sub->add_option("--json", a->json, "Write the calibration (or plan) report as JSON");
   sub->add_option("--name", a->name, "Name of the as-built machine (default: the measurement file's stem)");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
-  sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
+  sub->add_flag("--no-pdf", [a](std::int64_t) { a->report_pdf = false; }, "With --report: skip the PDF copy of each figure (PNG and SVG are written)");
   sub->add_option("--loss", a->loss, "Robust loss: none, huber or cauchy")->capture_default_str();
   sub->add_option("--loss-scale", a->loss_scale, "Residual, in sigmas, beyond which the loss down-weights")
       ->capture_default_str();

@@ -1,6 +1,7 @@
 #pragma once
 // The pieces every `zbar` subcommand shares: exit codes and the errors that map to them.
 
+#include <charconv>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -26,6 +27,13 @@ struct AssemblyError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A number in messages in its natural precision: "-1", "0.25", not "-1.000000".
+inline std::string number_text(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
 // Each subcommand registers itself on the app and sets `run` to the work it does once
 // parsing succeeded; main() maps exceptions to exit codes in one place.
 using Runner = std::function<int()>;
@@ -35,5 +43,9 @@ void add_study_command(CLI::App& app, Runner& run);
 void add_simulate_measurements_command(CLI::App& app, Runner& run);
 void add_calibrate_command(CLI::App& app, Runner& run);
 void add_compare_command(CLI::App& app, Runner& run);
+
+// After a parse error naming an unknown option of `sub`: " (did you mean --boom-cyl?)" for the
+// option of `sub` nearest to it, or empty.
+std::string suggest_option(const CLI::App& sub, const std::string& unknown);
 
 }  // namespace zbar::cli

@@ -33,7 +33,7 @@ struct PoseArgs {
 int run_pose(const PoseArgs& a) {
   const Model model = load_model_or_default(a.machine);
   if (!(a.payload_kg >= 0.0) || !std::isfinite(a.payload_kg))
-    throw UsageError("option --payload: " + std::to_string(a.payload_kg) + " kg must be zero or positive");
+    throw UsageError("option --payload: " + number_text(a.payload_kg) + " kg must be zero or positive");
   const CylinderLengths L =
       resolve_pose(model, a.boom_cyl, a.bucket_cyl, a.boom_angle, a.bucket_angle, "--boom-cyl", "--bucket-cyl",
                    "--boom-angle", "--bucket-angle");
@@ -129,8 +129,11 @@ void add_pose_command(CLI::App& app, Runner& run) {
   sub->add_option("machine", args->machine, "Machine file (TOML); the embedded zbar-15t when omitted");
   auto* bc = sub->add_option("--boom-cyl", args->boom_cyl, "Boom cylinder pin-to-pin length, mm (default: reference pose)");
   auto* kc = sub->add_option("--bucket-cyl", args->bucket_cyl, "Bucket cylinder pin-to-pin length, mm (default: reference pose)");
-  auto* ba = sub->add_option("--boom-angle", args->boom_angle, "Boom rotation from the reference pose, deg");
-  auto* ka = sub->add_option("--bucket-angle", args->bucket_angle, "Bucket rotation from the reference pose, deg");
+  auto* ba = sub->add_option("--boom-angle", args->boom_angle,
+                             "Boom rotation from its reference orientation, deg, counter-clockwise");
+  auto* ka = sub->add_option("--bucket-angle", args->bucket_angle,
+                             "Bucket rotation from its reference orientation, deg, counter-clockwise, measured from the "
+                             "frame (not from the boom)");
   bc->excludes(ba);
   kc->excludes(ka);
   sub->add_option("--payload", args->payload_kg, "Payload in the bucket, kg")->capture_default_str();

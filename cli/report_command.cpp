@@ -96,7 +96,7 @@ void add_report_command(CLI::App& app, Runner& run) {
   sub->add_option("machine", args->machine, "Machine file the study was run on; the embedded zbar-15t when omitted");
   sub->add_option("--out", args->out, "Directory for index.html and figures/ (created when absent)")->required();
   sub->add_flag("--all-poses", args->all_poses, "Per-pose figures for every pose, not only the first");
-  sub->add_flag("--pdf,!--no-pdf", args->pdf, "Write (default) or skip the PDF copy of each figure");
+  sub->add_flag("--no-pdf", [args](std::int64_t) { args->pdf = false; }, "Skip the PDF copy of each figure (PNG and SVG are written)");
   sub->add_option("--magnification", args->magnification,
                   "Ellipse magnification in the linkage drawing (default: automatic)");
   sub->callback([&run, args] { run = [args] { return run_report(*args); }; });

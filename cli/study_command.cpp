@@ -40,6 +40,7 @@ struct StudyArgs {
   int plot_samples = 2000;
   std::string json_path, csv_path, dump_path, report_dir;
   bool report_pdf = true;
+  bool samples_given = false, replicates_given = false;
 };
 
 double parse_number(std::string_view text, const std::string& context) {
@@ -125,12 +126,12 @@ ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
                                                          : ToleranceDistribution::UniformSquare;
   if (a.radius_mm) {
     if (!(*a.radius_mm > 0.0) || !std::isfinite(*a.radius_mm))
-      throw UsageError("option --radius: " + std::to_string(*a.radius_mm) + " mm must be positive");
+      throw UsageError("option --radius: " + number_text(*a.radius_mm) + " mm must be positive");
     t.radius_mm = *a.radius_mm;
   }
   if (a.containment) {
     if (!(*a.containment > 0.0 && *a.containment < 1.0))
-      throw UsageError("option --containment: " + std::to_string(*a.containment) + " must lie strictly between 0 and 1");
+      throw UsageError("option --containment: " + number_text(*a.containment) + " must lie strictly between 0 and 1");
     t.containment = *a.containment;
   }
   for (const std::string& item : a.joint_radius) {
@@ -195,6 +196,18 @@ int run_study(const StudyArgs& a) {
     poses.push_back({model.reference_boom_cyl_mm(), model.reference_bucket_cyl_mm()});
     for (const auto& p : grid_poses(model, 5, 5)) poses.push_back(p);
   }
+
+  // Options this choice ignores are said to be ignored, not silently dropped.
+  if (a.truncate && tol.distribution != ToleranceDistribution::Normal)
+    std::fprintf(stderr, "zbar study: warning: --truncate applies to the normal distribution only; ignored with %s\n",
+                 a.distribution.value_or("the machine file's distribution").c_str());
+  if (method == tolerance::Method::Dlm && a.samples_given)
+    std::fprintf(stderr, "zbar study: warning: --samples is ignored with --method dlm (the linearisation draws none)\n");
+  if (method != tolerance::Method::Qmc && method != tolerance::Method::LatinHypercube && a.replicates_given)
+    std::fprintf(stderr, "zbar study: warning: --replicates applies to qmc and lhs only; ignored with %s\n",
+                 a.method.c_str());
+  if (a.containment && tol.distribution != ToleranceDistribution::Normal)
+    std::fprintf(stderr, "zbar study: warning: --containment applies to the normal distribution only; ignored\n");
 
   tolerance::StudyOptions opt;
   opt.method = method;
@@ -316,9 +329,13 @@ void add_study_command(CLI::App& app, Runner& run) {
   sub->add_flag("--truncate", a->truncate, "normal: condition the normal on the zone (no bore outside it)");
   sub->add_option("--joint-radius", a->joint_radius, "Zone radius of one joint's bores, JOINT=MM (repeatable)");
   sub->add_option("--pose", a->poses,
-                  "A pose: boom=MM,bucket=MM or boom-angle=DEG,bucket-angle=DEG (repeatable); default: the "
+                  "A pose: boom=MM,bucket=MM (cylinder lengths) or boom-angle=DEG,bucket-angle=DEG (rotations from "
+                  "the reference orientation, the bucket's measured from the frame; repeatable); default: the "
                   "reference pose and a 5x5 grid");
-  sub->add_option("--grid", a->grid, "RxC poses evenly over both strokes, e.g. 5x5");
+  sub->add_option("--grid", a->grid,
+                  "RxC poses evenly over both strokes, ends included: R boom-cylinder lengths (rows) by C "
+                  "bucket-cylinder lengths (columns), e.g. 5x5")
+      ->type_name("RxC");
   sub->add_option("--replicates", a->replicates, "qmc, lhs: independent designs, for standard errors")
       ->capture_default_str();
   sub->add_option("--plot-samples", a->plot_samples, "Samples per pose kept in the JSON for plots (0: none)")
@@ -326,9 +343,13 @@ void add_study_command(CLI::App& app, Runner& run) {
   sub->add_option("--json", a->json_path, "Write the study here (JSON); without it the summary is printed only");
   sub->add_option("--csv", a->csv_path, "Also write a per-pose summary table (CSV)");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
-  sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
+  sub->add_flag("--no-pdf", [a](std::int64_t) { a->report_pdf = false; }, "With --report: skip the PDF copy of each figure (PNG and SVG are written)");
   sub->add_option("--dump-samples", a->dump_path, "Write every sample's outputs (CSV; memory grows with samples)");
-  sub->callback([&run, a] { run = [a] { return run_study(*a); }; });
+  sub->callback([&run, a, sub] {
+    a->samples_given = sub->count("--samples") > 0;
+    a->replicates_given = sub->count("--replicates") > 0;
+    run = [a] { return run_study(*a); };
+  });
 }
 
 }  // namespace zbar::cli

@@ -68,6 +68,48 @@ TEST(CliPose, PressuresBesideForcesAndAWarningAboveRelief) {
       << table.out;
 }
 
+// Help texts and messages a new user reads: a misspelt option names the near one, numbers in
+// their natural precision, a wrong type echoes the value, --no-pdf reads as it does.
+TEST(CliHelp, MessagesReadWell) {
+  CommandResult r = run_command(kZbar + " pose --boom 1600");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("(did you mean --boom-cyl?)"), std::string::npos) << r.err;
+  r = run_command(kZbar + " pose --paylaod 3");
+  EXPECT_NE(r.err.find("(did you mean --payload?)"), std::string::npos) << r.err;
+  r = run_command(kZbar + " pose --payload -1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("option --payload: -1 kg must be zero or positive"), std::string::npos) << r.err;
+  r = run_command(kZbar + " pose --payload abc");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("abc"), std::string::npos) << r.err;
+  for (const char* command : {"study", "calibrate", "report"}) {
+    r = run_command(kZbar + " " + command + " --help");
+    EXPECT_EQ(r.out.find("--pdf,"), std::string::npos) << command;
+    EXPECT_NE(r.out.find("--no-pdf"), std::string::npos) << command;
+  }
+  r = run_command(kZbar + " calibrate --help");
+  EXPECT_NE(r.out.find("Required: the as-built machine file"), std::string::npos) << r.out;
+  r = run_command(kZbar + " simulate-measurements --help");
+  EXPECT_NE(r.out.find("BOOM_MM,BUCKET_MM"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("default 0,0"), std::string::npos) << r.out;
+  r = run_command(kZbar + " study --help");
+  EXPECT_NE(r.out.find("R boom-cylinder lengths (rows)"), std::string::npos) << r.out;
+  r = run_command(kZbar + " pose --help");
+  EXPECT_NE(r.out.find("measured from the frame"), std::string::npos) << r.out;
+}
+
+// Options a choice ignores are said to be ignored.
+TEST(CliHelp, IgnoredOptionsAreWarnedAbout) {
+  const CommandResult r = run_command(kZbar + " study --distribution uniform-disk --truncate --grid 1x1 --samples 50");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("--truncate applies to the normal distribution only"), std::string::npos) << r.err;
+  const CommandResult d = run_command(kZbar + " study --method dlm --samples 50 --grid 1x1");
+  EXPECT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_NE(d.err.find("--samples is ignored with --method dlm"), std::string::npos) << d.err;
+  const CommandResult quiet = run_command(kZbar + " study --method dlm --grid 1x1");
+  EXPECT_EQ(quiet.err, "");
+}
+
 TEST(CliPose, AnglesGoThroughTheInverse) {
   const nlohmann::ordered_json j = pose_json("--boom-angle 20 --bucket-angle 30");
   EXPECT_NEAR(j["angles_deg"]["boom"].get<double>(), 20.0, 1e-9);
