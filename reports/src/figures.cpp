@@ -572,7 +572,15 @@ void draw(const HeatMap& m) {
     zr.lo -= w;
     zr.hi += w;
   }
-  const std::vector<double> xe = edges_of(m.x), ye = edges_of(m.y);
+  std::vector<double> xe = edges_of(m.x), ye = edges_of(m.y);
+  auto bound = [](std::vector<double>& e, const std::vector<double>& centres, const std::optional<std::array<double, 2>>& b) {
+    if (b && (*b)[0] <= centres.front() && (*b)[1] >= centres.back() && (*b)[1] > (*b)[0]) {
+      e.front() = centres.size() > 1 ? std::max((*b)[0], e.front()) : (*b)[0];
+      e.back() = centres.size() > 1 ? std::min((*b)[1], e.back()) : (*b)[1];
+    }
+  };
+  bound(xe, m.x, m.x_bounds);
+  bound(ye, m.y, m.y_bounds);
   pladv(0);
   standard_viewport(true);
   plwind(xe.front(), xe.back(), ye.front(), ye.back());
@@ -588,7 +596,9 @@ void draw(const HeatMap& m) {
       plfill(4, bx, by);
       if (m.annotate) {
         plcol0(t > 0.6 ? pl_color(Color::Black) : 0);  // dark text on light cells, white on dark
-        plptex(m.x[c], m.y[r], 1.0, 0.0, 0.5, significant(v, m.annotate_digits).c_str());
+        // In the middle of the drawn cell (its centre unless bounds clip it).
+        plptex(0.5 * (xe[c] + xe[c + 1]), 0.5 * (ye[r] + ye[r + 1]), 1.0, 0.0, 0.5,
+               significant(v, m.annotate_digits).c_str());
       }
     }
   }

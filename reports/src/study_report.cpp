@@ -273,7 +273,14 @@ Table settings_table(const Node& study, size_t pose_count, const StudyReportOpti
     }
   }
   row("poses", std::to_string(pose_count));
-  row("scatter points per joint panel (at most)", std::to_string(o.max_scatter_points));
+  // What a panel shows: every stored sample, or an even subsample of them.
+  size_t stored = 0;
+  if (auto ps = study.at("poses").array_size() > 0 ? study.at("poses").at(0).find("plot_samples") : std::nullopt)
+    if (auto c = ps->find("count")) stored = static_cast<size_t>(c->number());
+  row("scatter points per joint panel",
+      stored == 0 ? std::string("none (the study stored no samples for plotting)")
+                  : std::to_string(std::min(stored, static_cast<size_t>(o.max_scatter_points))) + " of the " +
+                        std::to_string(stored) + " samples stored at the first pose");
   return t;
 }
 
@@ -714,8 +721,13 @@ std::optional<GridCells> stroke_grid(const std::vector<PoseStats>& poses) {
 }
 
 template <class Value>
-HeatMap grid_map(const GridCells& g, std::string title, std::string z_label, Value&& value) {
+HeatMap grid_map(const Model& model, const GridCells& g, std::string title, std::string z_label, Value&& value) {
   HeatMap m;
+  // The cells cover the strokes, not beyond them: the grid's outer poses are the stroke ends.
+  const CylinderSpec& boom = model.boom_cylinder();
+  const CylinderSpec& bucket = model.bucket_cylinder();
+  m.x_bounds = std::array<double, 2>{boom.retracted_mm, boom.retracted_mm + boom.stroke_mm};
+  m.y_bounds = std::array<double, 2>{bucket.retracted_mm, bucket.retracted_mm + bucket.stroke_mm};
   m.title = std::move(title);
   m.x_label = "boom cylinder length (mm)";
   m.y_label = "bucket cylinder length (mm)";
@@ -913,13 +925,13 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
   summary.blocks.emplace_back(grid_table(poses));
   if (const std::optional<GridCells> g = stroke_grid(poses)) {
     Plot ellipse_map;
-    ellipse_map.panels.emplace_back(grid_map(*g, "Largest 99.73 % ellipse semi-axis", "semi-axis (mm)", [](const PoseStats& p) -> std::optional<double> {
+    ellipse_map.panels.emplace_back(grid_map(model, *g, "Largest 99.73 % ellipse semi-axis", "semi-axis (mm)", [](const PoseStats& p) -> std::optional<double> {
       const JointStats* j = largest_ellipse_joint(p);
       return j ? std::optional<double>(j->e9973.a) : std::nullopt;
     }));
     summary.blocks.emplace_back(Figure{"grid-largest-ellipse", "Over the stroke grid: the largest 99.73 % ellipse semi-axis of any joint (mm).", std::move(ellipse_map)});
     Plot lift_map;
-    lift_map.panels.emplace_back(grid_map(*g, "Lift-capacity spread", "σ (kg)", [](const PoseStats& p) -> std::optional<double> {
+    lift_map.panels.emplace_back(grid_map(model, *g, "Lift-capacity spread", "σ (kg)", [](const PoseStats& p) -> std::optional<double> {
       return p.lift ? optional_number(*p.lift, "std") : std::nullopt;
     }));
     summary.blocks.emplace_back(Figure{"grid-lift-capacity-std", "Over the stroke grid: the standard deviation of the lift capacity (kg).", std::move(lift_map)});

@@ -448,3 +448,39 @@ TEST(ReferenceStudy, TheEnginesStudyReportsAndAgreesWithTheReportsEllipses) {
       EXPECT_EQ(t->rows[2][1], buf);
     }
 }
+
+namespace zbar::reports {
+namespace {
+
+// The stroke maps' cells lie over the strokes, and the settings say how many stored samples a
+// scatter panel shows.
+TEST(StudyPageText, StrokeMapsCoverTheStrokeAndScatterCountsAreTheStoredOnes) {
+  const Model model = default_model();
+  test::SyntheticStudyOptions so;
+  so.samples = 500;
+  const Page page = build_study_page(test::synthetic_study(model, so), model);
+  int maps = 0;
+  for (const Figure* f : figures_of(page))
+    if (f->stem.rfind("grid-", 0) == 0) {
+      const auto& m = std::get<HeatMap>(f->plot.panels.at(0));
+      ASSERT_TRUE(m.x_bounds && m.y_bounds);
+      EXPECT_EQ((*m.x_bounds)[0], 1175.0);
+      EXPECT_EQ((*m.x_bounds)[1], 2185.0);
+      EXPECT_EQ((*m.y_bounds)[0], 1200.0);
+      EXPECT_EQ((*m.y_bounds)[1], 1980.0);
+      ++maps;
+    }
+  EXPECT_EQ(maps, 2);
+  bool found = false;
+  for (const Table* t : tables_of(page))
+    for (const auto& row : t->rows)
+      if (row.size() == 2 && row[0] == "scatter points per joint panel") {
+        found = true;
+        EXPECT_NE(row[1].find(" of the "), std::string::npos) << row[1];
+        EXPECT_EQ(row[1].find("3000"), std::string::npos) << row[1];
+      }
+  EXPECT_TRUE(found);
+}
+
+}  // namespace
+}  // namespace zbar::reports

@@ -116,6 +116,9 @@ struct HeatMap {
   std::vector<std::vector<double>> z;  // z[row][column]
   bool annotate = true;  // print each cell's value
   int annotate_digits = 3;  // significant digits of the annotation
+  // Outer edges of the first and last cells, e.g. the ends of a stroke whose ends are the
+  // outer centres (used when they enclose the centres); absent: mirrored from the inner edges.
+  std::optional<std::array<double, 2>> x_bounds, y_bounds;
 };
 
 using Panel = std::variant<XYPlot, Histogram, BarChart, ErrorBarChart, HeatMap>;
