@@ -331,6 +331,7 @@ int run_plan(const CalibrateArgs& a) {
       csv += line;
     }
     write_text(a.out, csv, "--out");
+    std::printf("wrote the planned poses to %s\n", a.out.c_str());
   }
   if (!a.json.empty()) {
     Json j;
@@ -349,6 +350,7 @@ int run_plan(const CalibrateArgs& a) {
                                                              {"planned_std", s.planned_std_mm[static_cast<std::size_t>(i)]}};
     j["link_lengths_mm"] = lengths;
     write_text(a.json, reports::to_json_text(j), "--json");
+    std::printf("wrote the plan to %s\n", a.json.c_str());
   }
   return kExitOk;
 }

@@ -136,6 +136,7 @@ TEST_F(CalibrateCli, PlanProposesPoses) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("planned std"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(path("plan.csv")));
+  EXPECT_NE(r.output.find("wrote the planned poses to " + path("plan.csv")), std::string::npos) << r.output;
   EXPECT_EQ(run("calibrate --plan --kind distance").exit_code, 2);
 }
 
