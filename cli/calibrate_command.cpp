@@ -111,8 +111,8 @@ int run_simulate(const SimulateArgs& a) {
   if (a.as_built.empty() && !a.perturb_seed)
     throw UsageError("give the true machine: --as-built FILE, or --perturb-seed S (with --perturb-scale K)");
   if (!(a.perturb_scale >= 0.0) || !std::isfinite(a.perturb_scale))
-    throw UsageError("option --perturb-scale: value " + std::to_string(a.perturb_scale) + " must be zero or positive");
-  if (a.offsets.size() != 2) throw UsageError("option --offsets: expected two numbers B,K (boom, bucket; mm)");
+    throw UsageError("option --perturb-scale: value " + number_text(a.perturb_scale) + " must be zero or positive");
+  if (a.offsets.size() != 2) throw UsageError("option --offsets: expected two numbers BOOM,BUCKET (mm)");
   SimulationOptions o = a.options;
   o.points = o.angles = false;
   for (const std::string& k : a.kinds) (parse_kind(k, "--kinds") == ObservationKind::Point ? o.points : o.angles) = true;
@@ -153,7 +153,10 @@ int run_simulate(const SimulateArgs& a) {
     Machine true_machine = truth.machine();
     true_machine.sensors.boom_stroke_offset_mm = o.boom_offset_mm;
     true_machine.sensors.bucket_stroke_offset_mm = o.bucket_offset_mm;
-    write_text(a.truth, to_toml(true_machine), "--truth");
+    std::ostringstream provenance;
+    provenance << "The true machine '" << true_machine.name << "' of the simulated measurements " << a.out
+               << ",\nwritten by zbar simulate-measurements; stroke-sensor offsets as simulated.";
+    write_text(a.truth, to_toml(true_machine, provenance.str()), "--truth");
   }
   std::printf("wrote %zu observations at %zu poses of '%s' to %s\n", m.observations.size(), m.poses.size(),
               truth.machine().name.c_str(), a.out.c_str());
@@ -169,14 +172,31 @@ struct CalibrateArgs {
   PlanOptions plan_options;  // --plan
   std::optional<OptionBinding> binding;
   std::vector<std::string> files;
-  std::string out, json, report_dir;
+  std::string out, json, report_dir, name;
   bool report_pdf = true;
   bool fix_offsets = false;
   std::string prior_scale = "auto";
+  bool verbose = false;
   bool plan = false;
   std::vector<std::string> point_targets = names(PlanOptions{}.point_targets);
   std::vector<std::string> angle_targets = names(PlanOptions{}.angle_targets);
 };
+
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+void write_report_page(const Json& report, const CalibrateArgs& a) {
+  reports::CalibrationReportOptions options;
+  options.source_name = a.json.empty() ? std::string("calibration") : a.json;
+  options.figures.pdf = a.report_pdf;
+  reports::require_finite(report);
+  reports::write_calibration_report(report, a.report_dir, options);
+  std::printf("report written: %s (open it in a browser)\n",
+              (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
+}
 
 int run_plan(const CalibrateArgs& a) {
   if (a.files.size() > 1)
@@ -198,8 +218,10 @@ int run_plan(const CalibrateArgs& a) {
       csv += line;
     }
     write_text(a.out, csv, "--out");
+    std::printf("wrote the planned poses to %s\n", a.out.c_str());
   }
   if (!a.json.empty()) write_text(a.json, reports::to_json_text(to_json(s, prior, o.kind)), "--json");
+  if (!a.json.empty()) std::printf("wrote the plan to %s\n", a.json.c_str());
   return kExitOk;
 }
 
@@ -225,7 +247,20 @@ int run_calibrate(const CalibrateArgs& a) {
   }
   a.binding->check(o);
   const CalibrationSummary s = with_option_names([&] { return calibrate(prior, m, o); });
-  std::cout << s.FullReport() << "\n";
+  std::cout << (a.verbose ? s.FullReport() + "\n" : s.BriefReport() + "\n" + s.OutlierReport());
+  if (s.status == CalibrationStatus::Misfit) {
+    // Not a result: no as-built file. The report, when asked for, says what went wrong and where.
+    const Json report = to_json(s, m, prior);
+    if (!a.json.empty()) {
+      write_text(a.json, reports::to_json_text(report), "--json");
+      std::printf("wrote the report of the misfit to %s\n", a.json.c_str());
+    }
+    if (!a.report_dir.empty()) write_report_page(report, a);
+    std::cerr << "zbar: error: calibration misfit: " << s.message
+              << (o.loss == RobustLoss::None ? " (--loss huber)" : "") << "; the as-built machine was not written to "
+              << a.out << "\n";
+    return kExitMisfit;
+  }
   if (s.status != CalibrationStatus::Converged) {
     std::cerr << "zbar: error: calibration " << name(s.status) << ": " << s.message << "; nothing was written\n";
     return kExitFailure;
@@ -235,7 +270,16 @@ int run_calibrate(const CalibrateArgs& a) {
   // The estimator reads the stroke sensors through these, so the as-built file carries them.
   if (s.boom_offset.fitted) as_built.sensors.boom_stroke_offset_mm = s.boom_offset.estimate_mm;
   if (s.bucket_offset.fitted) as_built.sensors.bucket_stroke_offset_mm = s.bucket_offset.estimate_mm;
-  const std::string toml = to_toml(as_built);
+  // Its own name, so an as-built file is never taken for the drawing it came from.
+  as_built.name = a.name.empty() ? std::filesystem::path(a.files.back()).stem().string() : a.name;
+  std::ostringstream provenance;
+  provenance << "As-built machine '" << as_built.name << "', written by zbar calibrate from the measurements "
+             << a.files.back() << "\non the prior machine '" << prior.machine().name << "'"
+             << (a.files.size() == 2 ? " (" + a.files[0] + ")" : std::string(" (embedded)")) << ": "
+             << s.observation_count << " observations, loss " << s.loss << ", prior scale "
+             << short_number(s.prior_scale) << ", residual RMS " << short_number(s.rms_after)
+             << " sigma.";
+  const std::string toml = to_toml(as_built, provenance.str());
   parse_model(toml, a.out);
   const Json report = a.json.empty() && a.report_dir.empty() ? Json() : to_json(s, m, prior);
   const std::string json = a.json.empty() ? std::string() : reports::to_json_text(report);
@@ -243,15 +287,7 @@ int run_calibrate(const CalibrateArgs& a) {
   if (!a.json.empty()) write_text(a.json, json, "--json");
   std::printf("wrote the as-built machine to %s%s%s\n", a.out.c_str(), a.json.empty() ? "" : " and the report to ",
               a.json.c_str());
-  if (!a.report_dir.empty()) {
-    reports::CalibrationReportOptions options;
-    options.source_name = a.json.empty() ? std::string("calibration") : a.json;
-    options.figures.pdf = a.report_pdf;
-    reports::require_finite(report);
-    reports::write_calibration_report(report, a.report_dir, options);
-    std::printf("report written: %s (open it in a browser)\n",
-                (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
-  }
+  if (!a.report_dir.empty()) write_report_page(report, a);
   return kExitOk;
 }
 
@@ -275,9 +311,12 @@ void add_simulate_measurements_command(CLI::App& app, Runner& run) {
   sub->add_option("--angle-targets", a->angle_targets, "Bodies carrying inclinometers")->delimiter(',')->capture_default_str();
   bind.bind("--noise-mm", "noise_mm", o.noise_mm, "Point noise, standard deviation per axis, mm");
   bind.bind("--noise-deg", "noise_deg", o.noise_deg, "Angle noise, standard deviation, deg");
-  sub->add_option("--offsets", a->offsets, "Stroke-sensor offsets B,K in mm (true length = reading + offset)")
+  sub->add_option("--offsets", a->offsets,
+                  "Stroke-sensor offsets of the boom and the bucket cylinder, mm, as BOOM,BUCKET (true length = "
+                  "reading + offset); default 0,0")
       ->delimiter(',')
-      ->expected(2);
+      ->expected(2)
+      ->type_name("BOOM_MM,BUCKET_MM");
   sub->add_option("--noise-seed", a->noise_seed, "Seed of the poses and the noise (default: the perturbation seed, or 1)");
   bind.bind("--min-transmission", "min_transmission_deg", o.min_transmission_deg,
             "Only poses whose dyads transmit at least this well, deg");
@@ -291,10 +330,12 @@ void add_calibrate_command(CLI::App& app, Runner& run) {
   auto a = std::make_shared<CalibrateArgs>();
   CLI::App* sub = app.add_subcommand("calibrate", "Fit one machine's as-built bores and stroke-sensor offsets to measurements");
   sub->add_option("files", a->files, "[MACHINE] MEASUREMENTS.csv (the embedded zbar-15t when no machine is given)");
-  sub->add_option("--out", a->out, "As-built machine file to write (with --plan: the planned poses as CSV)");
+  sub->add_option("--out", a->out,
+                  "Required: the as-built machine file to write (with --plan optional: the planned poses as CSV)");
   sub->add_option("--json", a->json, "Write the calibration (or plan) report as JSON");
+  sub->add_option("--name", a->name, "Name of the as-built machine (default: the measurement file's stem)");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
-  sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
+  sub->add_flag("--no-pdf", [a](std::int64_t) { a->report_pdf = false; }, "With --report: skip the PDF copy of each figure (PNG and SVG are written)");
   a->binding.emplace(sub);
   OptionBinding& bind = *a->binding;
   CalibrationOptions& o = a->options;
@@ -308,6 +349,10 @@ void add_calibrate_command(CLI::App& app, Runner& run) {
   sub->add_option("--prior-scale", a->prior_scale,
                   "Prior sigma = tolerance sigma x this; auto: estimated from the data, never below 1")
       ->capture_default_str();
+  bind.bind("--misfit-probability", "misfit_probability", o.misfit_probability,
+            "Exit 4 and write no as-built file when correct data would give residuals this large with less "
+            "than this probability (chi-square test; 0: never)");
+  sub->add_flag("-v,--verbose", a->verbose, "Print every table and the solver's full report, not the one-line summary");
   sub->add_flag("--plan", a->plan, "Propose the poses to measure (D-optimal over the stroke grid) instead of fitting");
   bind.bind_enum("--kind", "kind", po.kind, kObservationKinds, "--plan: measurement kind");
   bind.bind("--poses", "poses", po.poses, "--plan: number of poses");

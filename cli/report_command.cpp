@@ -104,7 +104,7 @@ void add_report_command(CLI::App& app, Runner& run) {
   sub->add_option("machine", args->machine, "Machine file the study was run on; the embedded zbar-15t when omitted");
   sub->add_option("--out", args->out, "Directory for index.html and figures/ (created when absent)")->required();
   sub->add_flag("--all-poses", args->all_poses, "Per-pose figures for every pose, not only the first");
-  sub->add_flag("--pdf,!--no-pdf", args->options.figures.pdf, "Write (default) or skip the PDF copy of each figure");
+  sub->add_flag("--no-pdf", [args](std::int64_t) { args->options.figures.pdf = false; }, "Skip the PDF copy of each figure (PNG and SVG are written)");
   args->binding.emplace(sub);
   args->binding->bind("--magnification", "study report options: linkage_magnification",
                       args->options.linkage_magnification, "Ellipse magnification in the linkage drawing (0: automatic)");

@@ -38,6 +38,7 @@ struct StudyArgs {
   std::string plot_poses = "first";
   std::string json_path, csv_path, dump_path, report_dir;
   bool report_pdf = true;
+  bool samples_given = false, replicates_given = false;
 };
 
 double parse_number(std::string_view text, const std::string& context) {
@@ -120,12 +121,12 @@ ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
   if (a.distribution) FromString(*a.distribution, &t.distribution);
   if (a.radius_mm) {
     if (!(*a.radius_mm > 0.0) || !std::isfinite(*a.radius_mm))
-      throw UsageError("option --radius: " + std::to_string(*a.radius_mm) + " mm must be positive");
+      throw UsageError("option --radius: " + number_text(*a.radius_mm) + " mm must be positive");
     t.radius_mm = *a.radius_mm;
   }
   if (a.containment) {
     if (!(*a.containment > 0.0 && *a.containment < 1.0))
-      throw UsageError("option --containment: " + std::to_string(*a.containment) + " must lie strictly between 0 and 1");
+      throw UsageError("option --containment: " + number_text(*a.containment) + " must lie strictly between 0 and 1");
     t.containment = *a.containment;
   }
   for (const std::string& item : a.joint_radius) {
@@ -164,16 +165,17 @@ void write_study_json_streamed(const std::string& path, tolerance::StudyResult& 
     if (!out) throw std::runtime_error(path + ": cannot create " + tmp.string());
     out << head << '[';
     const std::string pad = indent < 0 ? "" : "\n" + std::string(2 * static_cast<std::size_t>(indent), ' ');
-    tolerance::StudyResult one;
-    one.machine = res.machine;
-    one.options = res.options;
-    one.tolerance = res.tolerance;
-    one.perturbation = res.perturbation;
+    // Every study-level field as in the whole document (the poses were moved out; the sample
+    // dump, which can be large, is set aside rather than copied).
+    std::string samples_csv = std::move(res.samples_csv);
+    tolerance::StudyResult one = res;
+    res.samples_csv = std::move(samples_csv);
     one.poses.resize(1);
     for (std::size_t p = 0; p < poses.size(); ++p) {
       std::swap(one.poses[0], poses[p]);
-      const nlohmann::ordered_json doc = tolerance::to_json(one);
+      nlohmann::ordered_json doc = tolerance::to_json(one);
       std::swap(one.poses[0], poses[p]);
+      doc["poses"][0]["pose"] = p + 1;  // its number in the whole study, not in the one-pose document
       std::string text = reports::to_json_text(doc["poses"][0], indent);  // checks every number
       text.pop_back();  // the newline
       if (indent >= 0) {  // nested two levels deeper than on its own
@@ -233,6 +235,19 @@ int run_study(const StudyArgs& a) {
 
   opt.plot_poses = a.plot_poses == "all" ? tolerance::PlotPoses::All : tolerance::PlotPoses::First;
 
+  // Options this choice ignores are said to be ignored, not silently dropped.
+  if (opt.truncated && tol.distribution != ToleranceDistribution::Normal)
+    std::fprintf(stderr, "zbar study: warning: --truncate applies to the normal distribution only; ignored with %s\n",
+                 a.distribution.value_or("the machine file's distribution").c_str());
+  if (method == tolerance::Method::Dlm && a.samples_given)
+    std::fprintf(stderr, "zbar study: warning: --samples is ignored with --method dlm (the linearisation draws none)\n");
+  if (method != tolerance::Method::Qmc && method != tolerance::Method::LatinHypercube && a.replicates_given)
+    std::fprintf(stderr, "zbar study: warning: --replicates applies to qmc and lhs only; ignored with %s\n",
+                 ToString(method));
+  if (a.containment && tol.distribution != ToleranceDistribution::Normal)
+    std::fprintf(stderr, "zbar study: warning: --containment applies to the normal distribution only; ignored\n");
+
+
   // A progress bar only for a person watching, and only once the run has lasted a second.
   const bool tty = isatty(fileno(stderr)) != 0;
   const auto start = std::chrono::steady_clock::now();
@@ -269,33 +284,58 @@ int run_study(const StudyArgs& a) {
   const int indent = opt.plot_samples > 0 ? -1 : 2;
   // The report reads the whole document; without one, it is written pose by pose.
   nlohmann::ordered_json study;
-  if (a.report_dir.empty()) {
-    write_study_json_streamed(a.json_path, res, indent);
-  } else {
-    study = tolerance::to_json(res);
-    reports::write_file_atomically(a.json_path, reports::to_json_text(study, indent));
+  std::vector<std::string> written;
+  if (!a.report_dir.empty()) study = tolerance::to_json(res);
+  if (!a.json_path.empty()) {
+    if (a.report_dir.empty())
+      write_study_json_streamed(a.json_path, res, indent);
+    else
+      reports::write_file_atomically(a.json_path, reports::to_json_text(study, indent));
+    written.push_back(a.json_path + " (the study, JSON)");
   }
-  if (!a.csv_path.empty()) reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
-  if (!a.dump_path.empty()) reports::write_file_atomically(a.dump_path, res.samples_csv);
+  if (!a.csv_path.empty()) {
+    reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
+    written.push_back(a.csv_path + " (per-pose summary, CSV)");
+  }
+  if (!a.dump_path.empty()) {
+    reports::write_file_atomically(a.dump_path, res.samples_csv);
+    written.push_back(a.dump_path + " (every sample, CSV)");
+  }
 
   std::printf("%s\n", res.summary.BriefReport().c_str());
-  std::printf("pose  boom_cyl_mm  bucket_cyl_mm  assembled  F_std_x_mm  F_std_y_mm  lift_nominal_kg  lift_std_kg\n");
+  std::printf("cylinder forces and head-side pressures at the full-scale payload, %.1f kg; worst joint: the largest "
+              "99.73%% semi-axis\n",
+              res.force_payload_kg);
+  std::printf("pose  boom_cyl_mm  bucket_cyl_mm  assembled  F_std_x_mm  F_std_y_mm  worst  a9973_mm  lift_nominal_kg  "
+              "lift_std_kg  boom_MPa  bucket_MPa\n");
   for (std::size_t p = 0; p < res.poses.size(); ++p) {
     const tolerance::PoseResult& r = res.poses[p];
     if (r.nominal_status != PoseStatus::Ok) continue;
     const auto& F = r.joints[index(Joint::F)];
-    std::printf("%4zu  %11.3f  %13.3f  %9.4f  %10.4f  %10.4f  %15.1f  %11.3f\n", p, r.pose.boom_cyl_mm,
-                r.pose.bucket_cyl_mm, method == tolerance::Method::Dlm ? 1.0 : r.assembled_fraction(), F.std.x(),
-                F.std.y(), r.lift_defined ? r.lift_capacity_kg.nominal : 0.0, r.lift_defined ? r.lift_capacity_kg.std : 0.0);
+    int worst = 0;
+    double worst_a = -1.0;
+    for (int j = 0; j < kJointCount; ++j)
+      if (const double semi = error_ellipse(r.joints[j].cov, 0.9973).a; semi > worst_a) {
+        worst_a = semi;
+        worst = j;
+      }
+    std::printf("%4zu  %11.3f  %13.3f  %9.4f  %10.4f  %10.4f  %5s  %8.4f  %15.1f  %11.3f  %8.2f  %10.2f\n", p + 1,
+                r.pose.boom_cyl_mm, r.pose.bucket_cyl_mm,
+                method == tolerance::Method::Dlm ? 1.0 : r.assembled_fraction(), F.std.x(), F.std.y(),
+                kJointNames[worst].data(), worst_a, r.lift_defined ? r.lift_capacity_kg.nominal : 0.0,
+                r.lift_defined ? r.lift_capacity_kg.std : 0.0, r.boom_force_N.mean / res.boom_head_area_mm2,
+                r.bucket_force_N.mean / res.bucket_head_area_mm2);
   }
-  std::printf("wrote %s\n", a.json_path.c_str());
+  for (const std::string& w : written) std::printf("wrote %s\n", w.c_str());
+  if (written.empty() && a.report_dir.empty()) std::printf("wrote nothing (--json FILE, --csv FILE or --report DIR to keep it)\n");
   if (!a.report_dir.empty()) {
     reports::StudyReportOptions options;
-    options.source_name = a.json_path;
+    options.source_name = a.json_path.empty() ? std::string("this study (not saved)") : a.json_path;
     options.figures.pdf = a.report_pdf;
     reports::write_study_report(study, model, a.report_dir, options);
-    std::printf("report written: %s (open it in a browser)\n",
-                (std::filesystem::path(a.report_dir) / "index.html").string().c_str());
+    std::printf("report written: %s (open it in a browser), its figures in %s\n",
+                (std::filesystem::path(a.report_dir) / "index.html").string().c_str(),
+                (std::filesystem::path(a.report_dir) / "figures").string().c_str());
   }
   return kExitOk;
 }
@@ -325,9 +365,13 @@ void add_study_command(CLI::App& app, Runner& run) {
   sub->add_flag("--truncate", o.truncated, "normal: condition the normal on the zone (no bore outside it)");
   sub->add_option("--joint-radius", a->joint_radius, "Zone radius of one joint's bores, JOINT=MM (repeatable)");
   sub->add_option("--pose", a->poses,
-                  "A pose: boom=MM,bucket=MM or boom-angle=DEG,bucket-angle=DEG (repeatable); default: the "
+                  "A pose: boom=MM,bucket=MM (cylinder lengths) or boom-angle=DEG,bucket-angle=DEG (rotations from "
+                  "the reference orientation, the bucket's measured from the frame; repeatable); default: the "
                   "reference pose and a 5x5 grid");
-  sub->add_option("--grid", a->grid, "RxC poses evenly over both strokes, e.g. 5x5");
+  sub->add_option("--grid", a->grid,
+                  "RxC poses evenly over both strokes, ends included: R boom-cylinder lengths (rows) by C "
+                  "bucket-cylinder lengths (columns), e.g. 5x5")
+      ->type_name("RxC");
   bind.bind("--replicates", "replicates", o.replicates, "qmc, lhs: independent designs, for standard errors");
   bind.bind("--plot-samples", "plot_samples", o.plot_samples, "Samples per pose kept in the JSON for plots (0: none)");
   sub->add_option("--plot-poses", a->plot_poses,
@@ -335,12 +379,16 @@ void add_study_command(CLI::App& app, Runner& run) {
                   "all (for zbar report --all-poses)")
       ->check(CLI::IsMember({"first", "all"}))
       ->capture_default_str();
-  sub->add_option("--json", a->json_path, "Write the study here (JSON)")->required();
+  sub->add_option("--json", a->json_path, "Write the study here (JSON); without it the summary is printed only");
   sub->add_option("--csv", a->csv_path, "Also write a per-pose summary table (CSV)");
   sub->add_option("--report", a->report_dir, "Also write figures and an offline index.html into this directory");
-  sub->add_flag("--pdf,!--no-pdf", a->report_pdf, "With --report: write (default) or skip the PDF copy of each figure");
+  sub->add_flag("--no-pdf", [a](std::int64_t) { a->report_pdf = false; }, "With --report: skip the PDF copy of each figure (PNG and SVG are written)");
   sub->add_option("--dump-samples", a->dump_path, "Write every sample's outputs (CSV; memory grows with samples)");
-  sub->callback([&run, a] { run = [a] { return run_study(*a); }; });
+  sub->callback([&run, a, sub] {
+    a->samples_given = sub->count("--samples") > 0;
+    a->replicates_given = sub->count("--replicates") > 0;
+    run = [a] { return run_study(*a); };
+  });
 }
 
 }  // namespace zbar::cli

@@ -21,7 +21,13 @@ Json to_json(const CalibrationSummary& s, const MeasurementSet& m, const Model& 
   j["machine"] = prior.machine().name;
   j["measurements"] = m.source;
   j["status"] = name(s.status);
+  j["message"] = s.message;
   j["iterations"] = s.iterations;
+  j["total_iterations"] = s.total_iterations;
+  j["misfit_test"] = {{"chi_square", s.kept_chi_square},
+                      {"degrees_of_freedom", s.kept_degrees_of_freedom},
+                      {"limit", s.misfit_chi_square_limit},
+                      {"rows", s.loss == "none" ? "all" : "all but the suspected outliers"}};
   j["loss"] = s.loss;
   j["prior_scale"] = {{"value", s.prior_scale}, {"estimated", s.prior_scale_estimated}};
   Json lengths = Json::object();

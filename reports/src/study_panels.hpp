@@ -26,8 +26,13 @@ struct GridCells {
 };
 
 template <class Value>
-HeatMap grid_map(const GridCells& g, std::string title, std::string z_label, Value&& value) {
+HeatMap grid_map(const Model& model, const GridCells& g, std::string title, std::string z_label, Value&& value) {
   HeatMap m;
+  // The cells cover the strokes, not beyond them: the grid's outer poses are the stroke ends.
+  const CylinderSpec& boom = model.boom_cylinder();
+  const CylinderSpec& bucket = model.bucket_cylinder();
+  m.x_bounds = std::array<double, 2>{boom.retracted_mm, boom.retracted_mm + boom.stroke_mm};
+  m.y_bounds = std::array<double, 2>{bucket.retracted_mm, bucket.retracted_mm + bucket.stroke_mm};
   m.title = std::move(title);
   m.x_label = "boom cylinder length (mm)";
   m.y_label = "bucket cylinder length (mm)";

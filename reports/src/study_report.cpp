@@ -231,13 +231,13 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
   summary.blocks.emplace_back(grid_table(poses));
   if (const std::optional<GridCells> g = stroke_grid(poses)) {
     Plot ellipse_map;
-    ellipse_map.panels.emplace_back(grid_map(*g, "Largest 99.73 % ellipse semi-axis", "semi-axis (mm)", [](const PoseStats& p) -> std::optional<double> {
+    ellipse_map.panels.emplace_back(grid_map(model, *g, "Largest 99.73 % ellipse semi-axis", "semi-axis (mm)", [](const PoseStats& p) -> std::optional<double> {
       const JointStats* j = largest_ellipse_joint(p);
       return j ? std::optional<double>(j->e9973.a) : std::nullopt;
     }));
     summary.blocks.emplace_back(Figure{"grid-largest-ellipse", "Over the stroke grid: the largest 99.73 % ellipse semi-axis of any joint (mm).", std::move(ellipse_map)});
     Plot lift_map;
-    lift_map.panels.emplace_back(grid_map(*g, "Lift-capacity spread", "σ (kg)", [](const PoseStats& p) -> std::optional<double> {
+    lift_map.panels.emplace_back(grid_map(model, *g, "Lift-capacity spread", "σ (kg)", [](const PoseStats& p) -> std::optional<double> {
       return p.lift ? optional_number(*p.lift, "std") : std::nullopt;
     }));
     summary.blocks.emplace_back(Figure{"grid-lift-capacity-std", "Over the stroke grid: the standard deviation of the lift capacity (kg).", std::move(lift_map)});

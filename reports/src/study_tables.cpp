@@ -37,7 +37,14 @@ Table settings_table(const Node& study, size_t pose_count, const StudyReportOpti
     }
   }
   row("poses", std::to_string(pose_count));
-  row("scatter points per joint panel (at most)", std::to_string(o.max_scatter_points));
+  // What a panel shows: every stored sample, or an even subsample of them.
+  size_t stored = 0;
+  if (auto ps = study.at("poses").array_size() > 0 ? study.at("poses").at(0).find("plot_samples") : std::nullopt)
+    if (auto c = ps->find("count")) stored = static_cast<size_t>(c->number());
+  row("scatter points per joint panel",
+      stored == 0 ? std::string("none (the study stored no samples for plotting)")
+                  : std::to_string(std::min(stored, static_cast<size_t>(o.max_scatter_points))) + " of the " +
+                        std::to_string(stored) + " samples stored at the first pose");
   return t;
 }
 

@@ -34,7 +34,8 @@ TEST(CliPose, DefaultIsTheReferencePoseInTheDocumentedShape) {
   std::vector<std::string> keys;
   for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
   const std::vector<std::string> want{"machine", "boom_cyl_mm", "bucket_cyl_mm", "payload_kg", "joints",
-                                      "angles_deg", "cylinder_force_N", "lift_capacity_kg"};
+                                      "angles_deg", "cylinder_force_N", "cylinder_head_pressure_MPa",
+                                      "lift_capacity_kg"};
   ASSERT_GE(keys.size(), want.size());
   EXPECT_TRUE(std::equal(want.begin(), want.end(), keys.begin()));
 }
@@ -43,6 +44,69 @@ TEST(CliPose, ForcesAtFullScalePayload) {
   const nlohmann::ordered_json j = pose_json(kMachine + " --payload 6750");
   EXPECT_NEAR(j["cylinder_force_N"]["boom"].get<double>(), 434.7e3, 50.0);
   EXPECT_NEAR(j["cylinder_force_N"]["bucket"].get<double>(), 82.49e3, 5.0);
+}
+
+// Head-side pressure beside each force: force / (count x head area); a payload above the
+// lift capacity needs more than relief pressure, and says so.
+TEST(CliPose, PressuresBesideForcesAndAWarningAboveRelief) {
+  const nlohmann::ordered_json j = pose_json(kMachine + " --payload 6750");
+  const double pi = 3.14159265358979323846;
+  EXPECT_NEAR(j["cylinder_head_pressure_MPa"]["boom"].get<double>(),
+              j["cylinder_force_N"]["boom"].get<double>() / (2 * pi / 4 * 140.0 * 140.0), 1e-9);
+  EXPECT_NEAR(j["cylinder_head_pressure_MPa"]["bucket"].get<double>(),
+              j["cylinder_force_N"]["bucket"].get<double>() / (pi / 4 * 180.0 * 180.0), 1e-9);
+  EXPECT_TRUE(j["warnings"].empty()) << j["warnings"];
+  const nlohmann::ordered_json heavy = pose_json(kMachine + " --payload 14000");  // capacity 13790 kg
+  ASSERT_EQ(heavy["warnings"].size(), 1u) << heavy["warnings"];
+  EXPECT_NE(heavy["warnings"][0].get<std::string>().find("above the lift capacity 13790.2 kg"), std::string::npos);
+  EXPECT_GT(heavy["cylinder_head_pressure_MPa"]["boom"].get<double>(), 25.0);
+  const CommandResult table = run_zbar("pose --payload 14000");
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("MPa   bucket"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("warning: the payload 14000.0 kg is above the lift capacity"), std::string::npos)
+      << table.out;
+}
+
+// Help texts and messages a new user reads: a misspelt option names the near one, numbers in
+// their natural precision, a wrong type echoes the value, --no-pdf reads as it does.
+TEST(CliHelp, MessagesReadWell) {
+  CommandResult r = run_zbar("pose --boom 1600");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("(did you mean --boom-cyl?)"), std::string::npos) << r.err;
+  r = run_zbar("pose --paylaod 3");
+  EXPECT_NE(r.err.find("(did you mean --payload?)"), std::string::npos) << r.err;
+  r = run_zbar("pose --payload -1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("option --payload: -1 kg must be zero or positive"), std::string::npos) << r.err;
+  r = run_zbar("pose --payload abc");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("abc"), std::string::npos) << r.err;
+  for (const char* command : {"study", "calibrate", "report"}) {
+    r = run_zbar(std::string(command) + " --help");
+    EXPECT_EQ(r.out.find("--pdf,"), std::string::npos) << command;
+    EXPECT_NE(r.out.find("--no-pdf"), std::string::npos) << command;
+  }
+  r = run_zbar("calibrate --help");
+  EXPECT_NE(r.out.find("Required: the as-built machine file"), std::string::npos) << r.out;
+  r = run_zbar("simulate-measurements --help");
+  EXPECT_NE(r.out.find("BOOM_MM,BUCKET_MM"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("default 0,0"), std::string::npos) << r.out;
+  r = run_zbar("study --help");
+  EXPECT_NE(r.out.find("R boom-cylinder lengths (rows)"), std::string::npos) << r.out;
+  r = run_zbar("pose --help");
+  EXPECT_NE(r.out.find("measured from the frame"), std::string::npos) << r.out;
+}
+
+// Options a choice ignores are said to be ignored.
+TEST(CliHelp, IgnoredOptionsAreWarnedAbout) {
+  const CommandResult r = run_zbar("study --distribution uniform-disk --truncate --grid 1x1 --samples 50");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("--truncate applies to the normal distribution only"), std::string::npos) << r.err;
+  const CommandResult d = run_zbar("study --method dlm --samples 50 --grid 1x1");
+  EXPECT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_NE(d.err.find("--samples is ignored with --method dlm"), std::string::npos) << d.err;
+  const CommandResult quiet = run_zbar("study --method dlm --grid 1x1");
+  EXPECT_EQ(quiet.err, "");
 }
 
 TEST(CliPose, AnglesGoThroughTheInverse) {

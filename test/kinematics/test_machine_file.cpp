@@ -82,6 +82,60 @@ TEST(MachineFile, WrittenFileReadsBackToTheSameMachine) {
   EXPECT_FALSE(b.machine().bore_is_as_built[index(Bore::BoomA)]);
 }
 
+// Written files read like the example: its section order, numbers at the precision they
+// carry, a header saying where the file came from; and still exactly the same machine.
+TEST(MachineFile, WrittenFileReadsAsIfByHand) {
+  Machine m = default_model().machine();
+  m.bores[index(Bore::BoomD)] += Vec2(0.1 + 0.2, -1.0 / 3.0);  // values with no short decimal form
+  m.bore_is_as_built[index(Bore::BoomD)] = true;
+  m.bodies[index(Body::Bucket)].mass_kg = 1e-300 + 1650.0;
+  m.tolerance.joint_radius_mm[index(Joint::I)] = 0.25;
+  m.sensors.boom_stroke_offset_mm = 2.5;
+  const std::string text = to_toml(m, "written by a test\nfrom nothing");
+  EXPECT_EQ(text.rfind("# zbar machine file.", 0), 0u) << text;
+  EXPECT_NE(text.find("\n# written by a test\n# from nothing\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("containment = 0.95\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("radius_mm = 0.2\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("F = [2874.7, 0.0]\n"), std::string::npos) << text;
+  EXPECT_EQ(text.find("0.9499999"), std::string::npos) << text;
+  // Sections in the order of examples/machines/zbar-15t.toml, bores after the joints.
+  std::size_t at = 0;
+  for (const char* section : {"[machine]", "[joints]", "[bores.boom]", "[tolerance]", "[tolerance.overrides]",
+                              "[bodies.boom]", "[bodies.bell_crank]", "[bodies.bucket_link]", "[bodies.bucket]",
+                              "[payload]", "[cylinders.boom]", "[cylinders.bucket]", "[sensors]"}) {
+    const std::size_t next = text.find(std::string("\n") + section + "\n");
+    ASSERT_NE(next, std::string::npos) << section << "\n" << text;
+    EXPECT_GT(next, at) << section;
+    at = next;
+  }
+  // The keys of a section in the example's order too.
+  EXPECT_LT(text.find("count = 2"), text.find("bore_mm = 140.0"));
+  EXPECT_LT(text.find("mass_kg = 1850.0"), text.find("cg = [1350.0, 120.0]"));
+  const Machine back = parse_model(text, "back.toml").machine();
+  for (int b = 0; b < kBoreCount; ++b) EXPECT_EQ(back.bores[b], m.bores[b]) << b;
+  EXPECT_EQ(back.bodies[index(Body::Bucket)].mass_kg, m.bodies[index(Body::Bucket)].mass_kg);
+  EXPECT_EQ(back.tolerance.containment, m.tolerance.containment);
+  EXPECT_EQ(back.tolerance.joint_radius_mm[index(Joint::I)], 0.25);
+  EXPECT_EQ(to_toml(back, "written by a test\nfrom nothing"), text);  // a fixed point
+}
+
+// A reference pose outside a cylinder's own stroke is refused when the file is read, naming
+// the cylinder, the reference length and the stroke.
+TEST(MachineFile, ReferencePoseOutsideTheStrokeIsRefused) {
+  const std::string moved = with_line(reference_text(), "D = ", "D = [5000.0, -10.0]");
+  expect_error(moved, line_of(moved, "[cylinders.boom]"), "cylinders.boom",
+               "the reference pose puts the boom cylinder (frame:B to boom:D) at 5129.22 mm, outside its stroke 1175 "
+               "to 2185 mm");
+  std::string retracted = reference_text();
+  retracted.replace(retracted.find("retracted_mm = 1175.0"), 21, "retracted_mm = 1800.0");
+  expect_error(retracted, line_of(retracted, "[cylinders.boom]"), "cylinders.boom",
+               "boom cylinder (frame:B to boom:D) at 1670.748 mm, outside its stroke 1800 to 2810 mm");
+  std::string bucket = reference_text();
+  bucket.replace(bucket.find("stroke_mm = 780.0"), 17, "stroke_mm = 100.0");
+  expect_error(bucket, line_of(bucket, "[cylinders.bucket]"), "cylinders.bucket",
+               "bucket cylinder (frame:C to bell_crank:H) at 1449.966 mm, outside its stroke 1200 to 1300 mm");
+}
+
 TEST(MachineFile, SensorOffsetsAndInertiasReadBack) {
   std::string t = reference_text();
   t = with_line(t, "mass_kg = 1850.0", "mass_kg = 1850.0\ninertia_kgm2 = 1400.0");

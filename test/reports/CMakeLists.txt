@@ -3,6 +3,7 @@ find_package(LibXml2 REQUIRED)
 add_executable(test_reports
   test_reports.cpp
   test_calibration_report.cpp
+  test_compare_report.cpp
   synthetic_study.cpp)
 # The study and calibration documents come from the libraries that own them.
 target_link_libraries(test_reports PRIVATE zbar::reports zbar::tolerance zbar::calibration zbar::kinematics

@@ -259,7 +259,7 @@ TEST(Study, NonAssemblingSamplesAreCountedNotPropagated) {
     std::string cell;
     for (std::istringstream row(line); std::getline(row, cell, ',');) cells.push_back(cell);
     ASSERT_GE(cells.size(), 6u) << line;
-    if (cells[1] != "0") continue;  // the edge pose only
+    if (cells[1] != "1") continue;  // the edge pose only (poses are numbered from 1)
     if (cells[4] == "0") {
       ++failed_rows;
       EXPECT_TRUE(cells[5].empty()) << line;

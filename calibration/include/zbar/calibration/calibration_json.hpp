@@ -8,8 +8,12 @@
 //   format                "zbar.calibration/1"
 //   machine               the prior machine's name
 //   measurements          the measurement file as given
-//   status                "converged" | "no convergence" | "failed" (ToString(CalibrationStatus))
-//   iterations, loss      solver iterations; "none" | "huber" | "cauchy"
+//   status                "converged" | "no convergence" | "failed" | "misfit" (ToString(CalibrationStatus))
+//   message               why, when the status is not "converged" (empty otherwise)
+//   iterations            the last solve's iterations, as Ceres counts them
+//   total_iterations      over every solve of the prior-scale estimate
+//   misfit_test           {chi_square, degrees_of_freedom, limit, rows}: the chi-square test of the fit
+//   loss                  "none" | "huber" | "cauchy"
 //   prior_scale           {value, estimated}: the scale the posterior covariance was computed with
 //   link_lengths_mm       {"<body>:<J1>-<J2>": {nominal, prior, estimate, shift, std, prior_std,
 //                          tolerance_std, identified}} in bore_pairs() order
