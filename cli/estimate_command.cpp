@@ -109,7 +109,7 @@ int run_estimate(const EstimateArgs& a) {
       throw UsageError("option --method: " + std::string(name(m)) + " needs --model MODEL.json from zbar train");
     // static: 0.25 Hz, the default method's filter (the boom bounces at 1 to 3 Hz; a step
     // in load is followed to 0.9 % 3 s later); thesis-eq1: none, as the study computed it.
-    const double fc = a.input_cutoff_hz.value_or(m == Method::Static ? 0.25 : 0.0);
+    const double fc = a.input_cutoff_hz.value_or(default_input_cutoff_hz(m));
     model = with_file_errors([&] { return make_parameter_free_model(m, machine.machine(), fc); });
   }
   LogReadOptions ro;

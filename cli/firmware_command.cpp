@@ -88,7 +88,7 @@ int run_export(const ExportArgs& a) {
   } else if (!a.method.empty() && a.method != "static") {
     throw UsageError("option --method: '" + a.method + "' needs a trained network (--model MODEL.json)");
   } else {
-    est = firmware::static_model(model, a.input_cutoff_hz.value_or(1.0));
+    est = firmware::static_model(model, a.input_cutoff_hz.value_or(estimator::default_input_cutoff_hz(estimator::Method::Static)));
   }
   firmware::ExportSummary summary;
   std::vector<std::uint8_t> bytes;
@@ -195,7 +195,7 @@ void add_firmware_commands(CLI::App& app, Runner& run) {
     sub->add_option("--header", a->header, "Also write the set as a C header");
     sub->add_option("--nodes", a->nodes, "Table nodes over each cylinder's stroke")->capture_default_str();
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz,
-                    "static without a model: input low-pass cutoff (default 1, as zbar estimate; 0 = none)");
+                    "static without a model: input low-pass cutoff (default 0.25, as zbar estimate; 0 = none)");
     sub->add_flag("--no-accelerometer", a->no_accelerometer, "Use f = (0, g) instead of the accelerometer");
     sub->add_option("--pressure-range", a->pressure_range, "Pressure transducers' span MIN,MAX, kPa (default -2500,37500)")
         ->delimiter(',');

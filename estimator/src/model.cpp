@@ -153,6 +153,8 @@ bool EstimatorModel::IsValid(std::string* why) const {
   return true;
 }
 
+double default_input_cutoff_hz(Method m) { return m == Method::Default || m == Method::Static ? 0.25 : 0.0; }
+
 EstimatorModel make_parameter_free_model(Method m, const Machine& machine, double input_cutoff_hz,
                                          double sample_period_s) {
   if (has_network(m))

@@ -302,11 +302,6 @@ std::vector<int> method_hidden(Method m) {
   if (m == Method::Default) return {8};
   return {5, 10, 10};  // the study's 5x10x10x1
 }
-// The study's networks see the logged signals as they are (its data were already through a
-// 3 Hz filter, like the virtual loader's). The default method low-passes at 0.25 Hz: the
-// boom bounces on its oil at 1 to 3 Hz, and a step in load is still followed to 0.9 % of the
-// step 3 s later (exp(-2 pi 0.25 3)).
-double method_input_cutoff_hz(Method m) { return m == Method::Default ? 0.25 : 0.0; }
 double method_velocity_cutoff_hz(Method) { return 2.0; }
 
 bool TrainingOptions::IsValid(std::string* why) const {
@@ -346,7 +341,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
   model.machine_name = machine.machine().name;
   model.geometry_hash = geometry_hash(machine.machine());
   model.sample_period_s = logs.front().median_period_s();
-  model.input_cutoff_hz = options.input_cutoff_hz >= 0 ? options.input_cutoff_hz : method_input_cutoff_hz(options.method);
+  model.input_cutoff_hz = options.input_cutoff_hz >= 0 ? options.input_cutoff_hz : default_input_cutoff_hz(options.method);
   model.velocity_cutoff_hz =
       options.velocity_cutoff_hz >= 0 ? options.velocity_cutoff_hz : method_velocity_cutoff_hz(options.method);
   model.residual = options.method == Method::Default;

@@ -104,6 +104,14 @@ struct EstimatorModel {
   int parameter_count() const;
 };
 
+// Each method's input low-pass cutoff, Hz (0: none), when neither the command nor a model
+// sets one. The study's methods see the logged signals as they are (its data were already
+// through a 3 Hz filter, like the virtual loader's); static and default low-pass at 0.25 Hz:
+// the boom bounces on its oil at 1 to 3 Hz, and a step in load is still followed to 0.9 % of
+// the step 3 s later (exp(-2 pi 0.25 3)). One definition for zbar estimate, zbar train and
+// zbar export-estimator, so the double and the fixed-point estimators filter alike.
+double default_input_cutoff_hz(Method m);
+
 // The parameter-free models: static (features [static_kg]) and thesis-eq1 ([eq1_kg]).
 EstimatorModel make_parameter_free_model(Method m, const Machine& machine, double input_cutoff_hz,
                                          double sample_period_s = kDefaultSamplePeriod_s);
