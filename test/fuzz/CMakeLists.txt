@@ -7,8 +7,8 @@
 # go here once their branches have landed.
 # The measurement reader alone: the rest of zbar::calibration (the Ceres fit) takes many
 # minutes to build under the sanitizers and reads nothing from outside.
-add_library(zbar_fuzz_measurements STATIC ${PROJECT_SOURCE_DIR}/kinematics/calibration/src/measurements.cpp)
-target_include_directories(zbar_fuzz_measurements PUBLIC ${PROJECT_SOURCE_DIR}/kinematics/calibration/include)
+add_library(zbar_fuzz_measurements STATIC ${PROJECT_SOURCE_DIR}/calibration/src/measurements.cpp)
+target_include_directories(zbar_fuzz_measurements PUBLIC ${PROJECT_SOURCE_DIR}/calibration/include)
 target_include_directories(zbar_fuzz_measurements SYSTEM PRIVATE ${LIBCSV_INCLUDE_DIR})
 target_link_libraries(zbar_fuzz_measurements PUBLIC zbar::kinematics PRIVATE ${LIBCSV_LIBRARY})
 
