@@ -18,7 +18,14 @@ using zbar::test::CommandResult;
 
 CommandResult zbar(const std::string& args) { return zbar::test::run_zbar(args); }
 
-std::string out_json() { return (std::filesystem::temp_directory_path() / "zbar_study_cli.json").string(); }
+// CTest runs each test as its own process, several at once: every process gets its own
+// scratch folder so that one test never reads the file another has just written.
+const zbar::test::TempDir& scratch() {
+  static const zbar::test::TempDir dir;
+  return dir;
+}
+
+std::string out_json() { return (scratch().path() / "study.json").string(); }
 
 std::string read_file(const std::string& path) { return zbar::test::read_text(path); }
 
@@ -83,7 +90,7 @@ TEST(StudyCli, MalformedPoseGridAndMethodAreBadOptions) {
 }
 
 TEST(StudyCli, SmallStudyWritesJsonAndCsv) {
-  const std::string csv = (std::filesystem::temp_directory_path() / "zbar_study_cli.csv").string();
+  const std::string csv = (scratch().path() / "study.csv").string();
   const CommandResult r = zbar("study --samples 200 --grid 2x2 --model joint --json " + out_json() + " --csv " + csv);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(out_json()));
