@@ -6,8 +6,6 @@ gtest_discover_tests(test_simulation DISCOVERY_TIMEOUT 60)
 # The command's output and error paths, through the built binary.
 add_executable(test_simulate_cli test_simulate_cli.cpp)
 target_link_libraries(test_simulate_cli PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json zbar::warnings)
-target_compile_definitions(test_simulate_cli PRIVATE ZBAR_BINARY="$<TARGET_FILE:zbar>"
-  ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
-target_include_directories(test_simulate_cli PRIVATE ${PROJECT_SOURCE_DIR}/test)
-add_dependencies(test_simulate_cli zbar)
+target_compile_definitions(test_simulate_cli PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+zbar_test_runs_binary(test_simulate_cli)
 gtest_discover_tests(test_simulate_cli DISCOVERY_TIMEOUT 60)

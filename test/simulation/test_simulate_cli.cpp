@@ -11,7 +11,6 @@
 namespace zbar::test {
 namespace {
 
-const std::string kZbar = ZBAR_BINARY;
 const std::string kExamples = ZBAR_EXAMPLES_DIR;
 
 const char* kShort = R"(
@@ -34,10 +33,10 @@ TEST(CliSimulate, HeaderIsTheIssuesThenTruthAndSameSeedSameBytes) {
   TempDir dir;
   const auto scen = dir.write("short.toml", kShort);
   const auto a = dir.path() / "a.csv", b = dir.path() / "b.csv", j = dir.path() / "a.json";
-  const std::string cmd = kZbar + " simulate-run " + scen.string() + " --payload 3436 --seed 5";
-  CommandResult r = run_command(cmd + " --out " + a.string() + " --json " + j.string());
+  const std::string cmd = "simulate-run " + scen.string() + " --payload 3436 --seed 5";
+  CommandResult r = run_zbar(cmd + " --out " + a.string() + " --json " + j.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = run_command(cmd + " --out " + b.string());
+  r = run_zbar(cmd + " --out " + b.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = read_text(a);
   EXPECT_EQ(text, read_text(b));
@@ -64,7 +63,7 @@ TEST(CliSimulate, AllFourScenariosParse) {
     // An unwritable --json stops the run before any work, after the scenario is read: a bad
     // scenario would be reported first, so exit 2 with the --json message proves it parsed.
     TempDir dir;
-    const CommandResult r = run_command(kZbar + " simulate-run " + kExamples + "/runs/" + name + ".toml --payload 0 --out " +
+    const CommandResult r = run_zbar("simulate-run " + kExamples + "/runs/" + name + ".toml --payload 0 --out " +
                                         (dir.path() / "x.csv").string() + " --json /nonexistent-dir/x.json");
     EXPECT_EQ(r.exit_code, 2) << name;
     EXPECT_NE(r.err.find("--json"), std::string::npos) << r.err;
@@ -76,7 +75,7 @@ TEST(CliSimulate, UnwritableOutIsExit2BeforeAnyWork) {
   TempDir dir;
   const auto scen = dir.write("short.toml", kShort);
   const CommandResult r =
-      run_command(kZbar + " simulate-run " + scen.string() + " --payload 0 --out /nonexistent-dir/log.csv");
+      run_zbar("simulate-run " + scen.string() + " --payload 0 --out /nonexistent-dir/log.csv");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("option --out"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("/nonexistent-dir/log.csv"), std::string::npos) << r.err;
@@ -86,7 +85,7 @@ TEST(CliSimulate, BadScenarioNamesFileLineFieldAndValue) {
   TempDir dir;
   const auto scen = dir.write("bad.toml", "[scenario]\nname = \"bad\"\n[[segment]]\nduration_s = 2.0\nboom_lever = 1.5\n");
   const CommandResult r =
-      run_command(kZbar + " simulate-run " + scen.string() + " --payload 0 --out " + (dir.path() / "x.csv").string());
+      run_zbar("simulate-run " + scen.string() + " --payload 0 --out " + (dir.path() / "x.csv").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("bad.toml:5: field 'segment[0].boom_lever'"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("1.5"), std::string::npos) << r.err;
@@ -95,13 +94,13 @@ TEST(CliSimulate, BadScenarioNamesFileLineFieldAndValue) {
 TEST(CliSimulate, BadOptionsAreExit2) {
   TempDir dir;
   const auto scen = dir.write("short.toml", kShort);
-  const std::string base = kZbar + " simulate-run " + scen.string() + " --out " + (dir.path() / "x.csv").string();
-  CommandResult r = run_command(base + " --payload -5");
+  const std::string base = "simulate-run " + scen.string() + " --out " + (dir.path() / "x.csv").string();
+  CommandResult r = run_zbar(base + " --payload -5");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--payload"), std::string::npos) << r.err;
-  r = run_command(base + " --payload 100 --payload-after 50");
+  r = run_zbar(base + " --payload 100 --payload-after 50");
   EXPECT_EQ(r.exit_code, 2);
-  r = run_command(base + " --payload 100 --payload-after 50 --change-at 99");
+  r = run_zbar(base + " --payload 100 --payload-after 50 --change-at 99");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--change-at"), std::string::npos) << r.err;
 }
@@ -124,7 +123,7 @@ duration_s = 8.0
 engine_rpm = 2100
 boom_lever = 1.0
 )");
-  const CommandResult r = run_command(kZbar + " simulate-run " + m.string() + " " + scen.string() + " --payload 0 --out " +
+  const CommandResult r = run_zbar("simulate-run " + m.string() + " " + scen.string() + " --payload 0 --out " +
                                       (dir.path() / "x.csv").string());
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("at t = "), std::string::npos) << r.err;
@@ -142,7 +141,7 @@ TEST(CliSimulate, AsBuiltCarriesItsSensorOffsets) {
   auto first_row = [&](const std::string& extra) {
     const auto out = dir.path() / "x.csv";
     const CommandResult r =
-        run_command(kZbar + " simulate-run " + drawing + " " + scen.string() + " --payload 0 --out " + out.string() + extra);
+        run_zbar("simulate-run " + drawing + " " + scen.string() + " --payload 0 --out " + out.string() + extra);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     const std::string text = read_text(out);
     const size_t a = text.find('\n') + 1;
