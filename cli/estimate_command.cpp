@@ -14,8 +14,10 @@
 #include "zbar/estimator/evaluate.hpp"
 #include "zbar/estimator/log.hpp"
 #include "zbar/estimator/model.hpp"
+#include "zbar/estimator/summary.hpp"
 #include "zbar/estimator/train.hpp"
 #include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/estimate_report.hpp"
 #include "zbar/reports/io.hpp"
 
 namespace zbar::cli {
@@ -83,14 +85,19 @@ struct EstimateArgs {
   bool skip_bad_rows = false;
   std::optional<double> input_cutoff_hz;
   bool score_second_half = false;
+  bool pdf = true;
 };
 
 int run_estimate(const EstimateArgs& a) {
   if (a.files.empty() || a.files.size() > 2)
     throw UsageError("expected [MACHINE] LOG.csv: zbar estimate [MACHINE] LOG.csv --out EST.csv");
-  if (!a.report.empty()) throw UsageError("option --report: not built yet in this version; use --json");
-  require_writable(a.out, "--out");
-  require_writable(a.json, "--json");
+  // Refused before any work, not after it.
+  std::vector<std::filesystem::path> inputs(a.files.begin(), a.files.end());
+  if (!a.model.empty()) inputs.emplace_back(a.model);
+  reports::check_outputs({{"--out", a.out},
+                          {"--json", a.json},
+                          {"--report", a.report, reports::OutputPath::Kind::Directory}},
+                         inputs);
   const Model machine = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
   EstimatorModel model;
   if (!a.model.empty()) {
@@ -127,25 +134,31 @@ int run_estimate(const EstimateArgs& a) {
   std::printf("estimated %zu rows of %s with %s (%zu served, %zu not served, %zu skipped as damaged)\n", log.size(),
               log.source.c_str(), std::string(name(model.method)).c_str(), served, log.size() - served,
               log.skipped.size());
-  Json j;
-  j["log"] = log.source;
-  j["machine"] = machine.machine().name;
-  j["method"] = name(model.method);
-  j["model"] = a.model.empty() ? Json(nullptr) : Json(a.model);
-  j["accelerometer"] = log.has_accelerometer;
-  j["rows"] = log.size();
-  j["rows_served"] = served;
-  j["skipped_rows"] = skipped_json(log);
+  ScoringOptions so;
+  so.score_from_fraction = a.score_second_half ? 0.5 : 0.0;
+  std::optional<Scores> scores;
   if (log.column("true_payload_kg")) {
-    ScoringOptions so;
-    so.score_from_fraction = a.score_second_half ? 0.5 : 0.0;
-    const Scores s = score(log, est, machine.machine().full_scale_payload_kg, so);
-    std::cout << brief(s);
-    j["scored"] = a.score_second_half ? "second half" : "whole log";
-    j["scores"] = to_json(s);
+    scores = score(log, est, machine.machine().full_scale_payload_kg, so);
+    std::cout << brief(*scores);
   }
   if (!a.out.empty()) write_text(a.out, estimates_csv(log, est), "--out");
-  if (!a.json.empty()) write_text(a.json, reports::to_json_text(j), "--json");
+  if (a.json.empty() && a.report.empty()) return kExitOk;
+  EstimateRunInfo info;
+  info.machine_name = machine.machine().name;
+  info.full_scale_kg = machine.machine().full_scale_payload_kg;
+  info.model = &model;
+  info.model_path = a.model;
+  const Json summary = estimate_summary(log, est, info, scores ? &*scores : nullptr, so);
+  // One line: the series put one number on a line when indented.
+  if (!a.json.empty()) write_text(a.json, reports::to_json_text(summary, -1), "--json");
+  if (!a.report.empty()) {
+    // The page is drawn from the summary, exactly as zbar report SUMMARY.json draws it.
+    reports::EstimateReportOptions options;
+    options.source_name = a.json.empty() ? log.source : a.json;
+    options.figures.pdf = a.pdf;
+    reports::write_estimate_report(summary, a.report, options);
+    std::printf("report written: %s\n", (std::filesystem::path(a.report) / "index.html").string().c_str());
+  }
   return kExitOk;
 }
 
@@ -253,8 +266,11 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--out", a->out, "EST.csv to write: time_s,payload_kg,status")->required();
     sub->add_option("--method", a->method, "static (default without --model) or thesis-eq1; trained methods need --model");
     sub->add_option("--model", a->model, "A model from zbar train (its method is used)");
-    sub->add_option("--json", a->json, "Write the summary (and scores when the log has true_payload_kg) as JSON");
-    sub->add_option("--report", a->report, "Write a report page into this directory (not built yet)");
+    sub->add_option("--json", a->json,
+                    "Write the summary (zbar.estimate-summary/1: scores when the log has true_payload_kg, and the series)");
+    sub->add_option("--report", a->report,
+                    "Write a page (estimate against truth over time, error histograms, tables) into this directory");
+    sub->add_flag("--no-pdf", [a](std::int64_t) { a->pdf = false; }, "With --report: skip the PDF copy of each figure (PNG and SVG are written)");
     sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of a damaged log, listing each skipped line");
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");

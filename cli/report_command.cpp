@@ -1,4 +1,4 @@
-// zbar report: re-plot a saved study (or calibration) as figures and one offline page.
+// zbar report: re-plot a saved study (or calibration, or estimate summary) as figures and one offline page.
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -11,8 +11,10 @@
 #include "command.hpp"
 #include "option_binding.hpp"
 #include "zbar/calibration/calibration_json.hpp"
+#include "zbar/estimator/summary.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/calibration_report.hpp"
+#include "zbar/reports/estimate_report.hpp"
 #include "zbar/reports/io.hpp"
 #include "zbar/reports/study_report.hpp"
 #include "zbar/tolerance/study_json.hpp"
@@ -55,8 +57,9 @@ int run_report(const ReportArgs& a) {
   // Every document says what it is; its schema lives in the library that writes it.
   if (!study.is_object() || !study.contains("format") || !study["format"].is_string())
     throw UsageError(a.study + ": /format: missing; zbar report reads a study (zbar study --json, format \"" +
-                     tolerance::kStudyFormat + "\") or a calibration (zbar calibrate --json, format \"" +
-                     calibration::kCalibrationFormat + "\")");
+                     tolerance::kStudyFormat + "\"), a calibration (zbar calibrate --json, format \"" +
+                     calibration::kCalibrationFormat + "\") or an estimate summary (zbar estimate --json, format \"" +
+                     estimator::kEstimateSummaryFormat + "\")");
   const std::string format = study["format"].get<std::string>();
   if (format == calibration::kCalibrationFormat) {
     reports::CalibrationReportOptions options;
@@ -70,9 +73,22 @@ int run_report(const ReportArgs& a) {
     std::cout << "report written: " << (std::filesystem::path(a.out) / "index.html").string() << "\n";
     return kExitOk;
   }
+  if (format == estimator::kEstimateSummaryFormat) {
+    reports::EstimateReportOptions options;
+    options.source_name = a.study;
+    options.figures.pdf = a.options.figures.pdf;
+    try {
+      reports::write_estimate_report(study, a.out, options);
+    } catch (const reports::EstimateFormatError& e) {
+      throw UsageError(e.what());
+    }
+    std::cout << "report written: " << (std::filesystem::path(a.out) / "index.html").string() << "\n";
+    return kExitOk;
+  }
   if (format != tolerance::kStudyFormat)
     throw UsageError(a.study + ": /format: '" + format + "' is not a document zbar report draws; expected \"" +
-                     tolerance::kStudyFormat + "\" or \"" + calibration::kCalibrationFormat + "\"");
+                     tolerance::kStudyFormat + "\", \"" + calibration::kCalibrationFormat + "\" or \"" +
+                     estimator::kEstimateSummaryFormat + "\"");
   if (!study.is_object() || !study.contains("machine") || !study["machine"].is_string())
     throw UsageError(a.study + ": /machine: missing (is this a zbar study JSON?)");
   Model model = load_model_or_default(a.machine);
@@ -99,8 +115,8 @@ int run_report(const ReportArgs& a) {
 
 void add_report_command(CLI::App& app, Runner& run) {
   auto args = std::make_shared<ReportArgs>();
-  CLI::App* sub = app.add_subcommand("report", "Re-plot a saved study or calibration: figures and an offline index.html");
-  sub->add_option("study", args->study, "Study JSON (zbar study --json) or calibration JSON (zbar calibrate --json)")->required();
+  CLI::App* sub = app.add_subcommand("report", "Re-plot a saved study, calibration or estimate: figures and an offline index.html");
+  sub->add_option("study", args->study, "Study JSON (zbar study --json), calibration JSON (zbar calibrate --json) or estimate summary (zbar estimate --json)")->required();
   sub->add_option("machine", args->machine, "Machine file the study was run on; the embedded zbar-15t when omitted");
   sub->add_option("--out", args->out, "Directory for index.html and figures/ (created when absent)")->required();
   sub->add_flag("--all-poses", args->all_poses, "Per-pose figures for every pose, not only the first");

@@ -8,6 +8,7 @@ add_library(zbar_estimator
   src/pipeline.cpp
   src/log.cpp
   src/evaluate.cpp
+  src/summary.cpp
   src/train.cpp
   src/ambiguity.cpp)
 add_library(zbar::estimator ALIAS zbar_estimator)

@@ -14,7 +14,8 @@ add_library(zbar_reports
   src/study_panels.cpp
   src/study_report.cpp
   src/calibration_report.cpp
-  src/compare_report.cpp)
+  src/compare_report.cpp
+  src/estimate_report.cpp)
 add_library(zbar::reports ALIAS zbar_reports)
 target_include_directories(zbar_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Eigen and the Model appear in the public headers; PLplot and CGAL stay implementation details.

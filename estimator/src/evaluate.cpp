@@ -43,6 +43,17 @@ std::string estimates_csv(const SensorLog& log, const std::vector<Estimate>& est
   return s;
 }
 
+const char* row_class_code(RowClass c) {
+  switch (c) {
+    case RowClass::NotScored: return "not-scored";
+    case RowClass::Settling: return "settling";
+    case RowClass::NotServed: return "not-served";
+    case RowClass::Parked: return "parked";
+    case RowClass::Moving: return "moving";
+  }
+  return "not-scored";
+}
+
 bool ScoringOptions::IsValid(std::string* why) const {
   auto bad = [&](const std::string& m) {
     if (why) *why = m;
@@ -89,21 +100,26 @@ Scores score(const SensorLog& log, const std::vector<Estimate>& est, double full
   const double t_end = log.time_s.back(), t0 = log.time_s.front();
   const double t_from = t0 + o.score_from_fraction * (t_end - t0);
   std::vector<double> all, parked, moving;
+  s.row_class.assign(n, RowClass::NotScored);
   double last_change = t0;
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0 && (*truth)[i] != (*truth)[i - 1]) last_change = log.time_s[i];
     if (log.time_s[i] < t_from) continue;
     if (log.time_s[i] - last_change < o.settle_after_change_s) {
       ++s.not_scored_settling;
+      s.row_class[i] = RowClass::Settling;
       continue;
     }
     if (est[i].status != EstimateStatus::Ok) {
       ++s.not_served;
+      s.row_class[i] = RowClass::NotServed;
       continue;
     }
     const double err = est[i].payload_kg - (*truth)[i];
     all.push_back(err);
-    (speed && std::abs((*speed)[i]) >= o.parked_speed_mps ? moving : parked).push_back(err);
+    const bool is_moving = speed && std::abs((*speed)[i]) >= o.parked_speed_mps;
+    (is_moving ? moving : parked).push_back(err);
+    s.row_class[i] = is_moving ? RowClass::Moving : RowClass::Parked;
   }
   s.all = error_stats(std::move(all));
   s.parked = error_stats(std::move(parked));

@@ -6,9 +6,10 @@ load resource"), no script exception, and a screenshot that is not blank.
 Talks to Chromium over the DevTools protocol on --remote-debugging-pipe (file descriptors 3
 and 4, JSON messages ended by NUL), so it needs nothing but Python and Chromium.
 
-  check_page.py --chromium PATH --zbar PATH --kind study|calibration --work DIR
+  check_page.py --chromium PATH --zbar PATH --kind study|calibration|estimate --work DIR
 
-builds the page with the zbar binary first (a small study, or a simulated calibration), then
+builds the page with the zbar binary first (a small study, a simulated calibration, or the estimate
+of a short virtual-loader run), then
 checks DIR/<kind>-report/index.html and saves DIR/<kind>-screenshot.png. Exit 0 passed, 1
 failed, 77 skipped (no Chromium; CTest shows it as skipped with the reason).
 """
@@ -196,6 +197,14 @@ def build_report(zbar, kind, work):
     if kind == "study":
         run([zbar, "study", "--samples", "300", "--plot-samples", "300", "--grid", "2x2", "--no-pdf",
              "--json", os.path.join(work, "study.json"), "--report", report])
+    elif kind == "estimate":
+        # A short virtual-loader run with truth (parked raise and lower), estimated with statics.
+        scenario = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "runs",
+                                "static-raise-lower.toml")
+        log = os.path.join(work, "log.csv")
+        run([zbar, "simulate-run", scenario, "--payload", "3945", "--seed", "1", "--out", log])
+        run([zbar, "estimate", log, "--out", os.path.join(work, "est.csv"), "--json",
+             os.path.join(work, "summary.json"), "--report", report, "--no-pdf"])
     else:
         m = os.path.join(work, "measurements.csv")
         run([zbar, "simulate-measurements", "--perturb-seed", "3", "--poses", "6", "--kinds", "point,angle",
@@ -209,7 +218,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--chromium", default="")
     ap.add_argument("--zbar")
-    ap.add_argument("--kind", choices=["study", "calibration"])
+    ap.add_argument("--kind", choices=["study", "calibration", "estimate"])
     ap.add_argument("--work", default=tempfile.gettempdir())
     ap.add_argument("--page", help="check this index.html instead of building one")
     a = ap.parse_args()

@@ -1,6 +1,7 @@
 // zbar estimate, train and ambiguity through the built binary: exit codes, messages, files.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 
 namespace {
 
+namespace fs = std::filesystem;
 using zbar::test::run_command;
 using zbar::test::TempDir;
 
@@ -51,6 +53,63 @@ TEST(EstimateCli, StaticFollowsALoadChangeAndWritesOneRowPerLogRow) {
   // only the filter's lag on the sweep.
   EXPECT_LT(j["scores"]["parked"]["p95_abs_error_kg"].get<double>(), 10.0);
   EXPECT_GT(j["scores"]["rows_settling_after_change"].get<int>(), 300);
+}
+
+TEST(EstimateCli, ReportIsDrawnFromTheSummaryAndZbarReportRedrawsIt) {
+  TempDir dir;
+  const auto log = dir.write("run.csv", sweep_csv(2000.0, 5000.0, 30.0));
+  const fs::path summary = dir.path() / "s.json", first = dir.path() / "page", again = dir.path() / "again";
+  auto r = zbar_cli("estimate " + log.string() + " --out " + (dir.path() / "est.csv").string() + " --json " +
+                    summary.string() + " --report " + first.string() + " --no-pdf");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("report written: " + (first / "index.html").string()), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(zbar::test::read_text(summary));
+  EXPECT_EQ(j["format"], "zbar.estimate-summary/1");
+  EXPECT_EQ(j["series"]["time_s"].size(), j["rows"].get<std::size_t>());
+  EXPECT_TRUE(fs::is_regular_file(first / "figures" / "estimate_over_time.png"));
+  EXPECT_TRUE(fs::is_regular_file(first / "figures" / "error_histograms.svg"));
+  EXPECT_FALSE(fs::exists(first / "figures" / "estimate_over_time.pdf"));
+  r = zbar_cli("report " + summary.string() + " --out " + again.string() + " --no-pdf");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(zbar::test::read_text(again / "index.html"), zbar::test::read_text(first / "index.html"));
+  // A summary whose series was cut short is refused by zbar report, naming the pointer.
+  auto cut = nlohmann::ordered_json::parse(zbar::test::read_text(summary));
+  cut["series"]["boom_pos_pct"].erase(0);
+  const auto bad = dir.write("cut.json", cut.dump());
+  r = zbar_cli("report " + bad.string() + " --out " + (dir.path() / "cut").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cut.json: /series/boom_pos_pct: has "), std::string::npos) << r.err;
+}
+
+TEST(EstimateCli, ReportWithoutTruthAndOutputsCheckedBeforeAnyWork) {
+  TempDir dir;
+  std::string csv = sweep_csv(2000.0, 2000.0, 10.0, false);
+  // Drop the truth column: the page shows the estimate and says there is nothing to score.
+  std::string bare;
+  for (std::size_t at = 0; at < csv.size();) {
+    const std::size_t end = csv.find('\n', at);
+    const std::string line = csv.substr(at, end - at);
+    bare += line.substr(0, line.rfind(',')) + "\n";
+    at = end + 1;
+  }
+  const auto log = dir.write("bare.csv", bare);
+  const fs::path out = dir.path() / "est.csv";
+  auto r = zbar_cli("estimate " + log.string() + " --out " + out.string() + " --report " + (dir.path() / "p").string() +
+                    " --no-pdf");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(zbar::test::read_text(dir.path() / "p" / "index.html").find("there is no truth to score against"),
+            std::string::npos);
+  fs::remove(out);
+  // --report on a file, --json on the log itself: exit 2 before anything is written.
+  const auto file = dir.write("a-file", "x");
+  r = zbar_cli("estimate " + log.string() + " --out " + out.string() + " --report " + file.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("option --report"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  r = zbar_cli("estimate " + log.string() + " --out " + out.string() + " --json " + log.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("option --json"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(EstimateCli, BadInputIsExitTwoWithFileLineAndColumn) {

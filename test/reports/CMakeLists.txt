@@ -4,9 +4,10 @@ add_executable(test_reports
   test_reports.cpp
   test_calibration_report.cpp
   test_compare_report.cpp
+  test_estimate_report.cpp
   synthetic_study.cpp)
-# The study and calibration documents come from the libraries that own them.
-target_link_libraries(test_reports PRIVATE zbar::reports zbar::tolerance zbar::calibration zbar::kinematics
+# The study, calibration and estimate documents come from the libraries that own them.
+target_link_libraries(test_reports PRIVATE zbar::reports zbar::tolerance zbar::calibration zbar::estimator zbar::kinematics
                                            LibXml2::LibXml2 GTest::gtest_main zbar::warnings)
 target_compile_definitions(test_reports PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 zbar_test_runs_binary(test_reports)

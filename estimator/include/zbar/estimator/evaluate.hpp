@@ -6,6 +6,7 @@
 //
 // Units: s, kg, percent of full scale, m/s.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,8 +48,19 @@ struct LiftScore {
   double true_kg = 0.0;
 };
 
+// What the scoring made of each log row, for the report's marked segments.
+enum class RowClass : std::uint8_t {
+  NotScored,  // before score_from_fraction of the log
+  Settling,   // inside the settle window after the start or a change of true load
+  NotServed,  // scored, but the estimator could not serve the row
+  Parked,
+  Moving,
+};
+const char* row_class_code(RowClass c);  // "not-scored", "settling", "not-served", "parked", "moving"
+
 struct Scores {
   double full_scale_kg = 0.0;
+  std::vector<RowClass> row_class;  // one per log row
   ErrorStats all, parked, moving;
   std::size_t not_scored_settling = 0;  // rows inside the settle window
   std::size_t not_served = 0;           // scored rows the estimator could not serve
