@@ -2,6 +2,7 @@ add_executable(zbar
   main.cpp
   pose_options.cpp
   pose_command.cpp
+  json_document.cpp
   report_command.cpp
   study_command.cpp
   calibrate_command.cpp

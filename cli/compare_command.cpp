@@ -1,13 +1,11 @@
 // zbar compare: two saved studies side by side (after a change of tolerance or model).
-#include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "json_document.hpp"
 #include "zbar/reports/compare_report.hpp"
 #include "zbar/reports/io.hpp"
 
@@ -22,26 +20,11 @@ struct CompareArgs {
   double pose_match_mm = 1e-3;
 };
 
-nlohmann::ordered_json read_json(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError(path + ": cannot open the study file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  try {
-    return nlohmann::ordered_json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    const std::string s = text.str();
-    const size_t upto = std::min<size_t>(e.byte, s.size());
-    const auto line = 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
-    throw UsageError(path + ":" + std::to_string(line) + ": not valid JSON: " + e.what());
-  }
-}
-
 int run_compare(const CompareArgs& a) {
-  if (std::error_code ec; !a.report_dir.empty() && std::filesystem::exists(a.report_dir, ec) &&
-                          !std::filesystem::is_directory(a.report_dir, ec))
-    throw UsageError("option --report: " + a.report_dir + " exists and is not a directory");
-  const nlohmann::ordered_json ja = read_json(a.a), jb = read_json(a.b);
+  reports::check_outputs({{"--json", a.json}, {"--report", a.report_dir, reports::OutputPath::Kind::Directory}},
+                         {a.a, a.b});
+  const nlohmann::ordered_json ja = read_json_document(a.a, "the study file"),
+                               jb = read_json_document(a.b, "the study file");
   reports::CompareOptions options;
   options.pose_match_mm = a.pose_match_mm;
   reports::StudyComparison c;

@@ -1,14 +1,12 @@
 // zbar report: re-plot a saved study (or calibration, or estimate summary) as figures and one offline page.
-#include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "json_document.hpp"
 #include "option_binding.hpp"
 #include "zbar/calibration/calibration_json.hpp"
 #include "zbar/estimator/summary.hpp"
@@ -32,28 +30,9 @@ struct ReportArgs {
   bool all_poses = false;
 };
 
-nlohmann::ordered_json read_study(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError(path + ": cannot open the study file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  try {
-    return nlohmann::ordered_json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    // e.byte is the offset of the offending character; turn it into a line.
-    const std::string s = text.str();
-    const size_t upto = std::min<size_t>(e.byte, s.size());
-    const auto line = 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
-    throw UsageError(path + ":" + std::to_string(line) + ": not valid JSON: " + e.what());
-  } catch (const nlohmann::json::out_of_range& e) {
-    // A number beyond double (1e999) is refused by the parser this way, without a position.
-    throw UsageError(path + ": not valid JSON: " + e.what());
-  }
-}
-
 int run_report(const ReportArgs& a) {
   reports::check_outputs({{"--out", a.out, reports::OutputPath::Kind::Directory}});
-  const nlohmann::ordered_json study = read_study(a.study);
+  const nlohmann::ordered_json study = read_json_document(a.study, "the document");
   // Every document says what it is; its schema lives in the library that writes it.
   if (!study.is_object() || !study.contains("format") || !study["format"].is_string())
     throw UsageError(a.study + ": /format: missing; zbar report reads a study (zbar study --json, format \"" +
