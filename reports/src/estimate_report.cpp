@@ -191,7 +191,20 @@ XYPlot time_panel(std::string title, std::string y_label, const Series& series, 
   return p;
 }
 
-Section time_section(const Series& series, const std::vector<Segment>& segments, bool truth) {
+struct Lift {
+  double start_s = 0.0, end_s = 0.0;
+};
+
+std::vector<Lift> read_lifts(const Node& root) {
+  std::vector<Lift> out;
+  const Node each = root.at("scores").at("lifts").at("each");
+  for (std::size_t i = 0; i < each.array_size(); ++i)
+    out.push_back({each.at(i).at("start_s").number(), each.at(i).at("end_s").number()});
+  return out;
+}
+
+Section time_section(const Series& series, const std::vector<Segment>& segments, const std::vector<Lift>& lifts,
+                     bool truth) {
   Section s;
   s.heading = "Estimate over time";
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -237,7 +250,13 @@ Section time_section(const Series& series, const std::vector<Segment>& segments,
     const auto [a, b] = std::minmax_element(v.begin(), v.end());
     return padded(*a * scale, *b * scale);
   };
-  XYPlot stroke = time_panel("boom stroke (logged)", "boom stroke (%)", series, segments, range_of(series.boom_pos_pct, 1.0));
+  const YRange stroke_range = range_of(series.boom_pos_pct, 1.0);
+  XYPlot stroke = time_panel("boom stroke (logged)", "boom stroke (%)", series, segments, stroke_range);
+  // Each raise of the per-lift table, numbered over its middle.
+  for (std::size_t i = 0; i < lifts.size(); ++i)
+    stroke.labels.push_back(Label{0.5 * (lifts[i].start_s + lifts[i].end_s),
+                                  stroke_range.hi - 0.1 * (stroke_range.hi - stroke_range.lo), std::to_string(i + 1),
+                                  Color::Black, 0.5});
   Curve sc;
   sc.x = series.time_s;
   sc.y = series.boom_pos_pct;
@@ -269,7 +288,8 @@ Section time_section(const Series& series, const std::vector<Segment>& segments,
   if (truth)
     caption += " Behind all three: moving rows (light blue; parked rows are left white), the rows not scored "
                "in the seconds after the start and after each change of load (grey) and rows the estimator could "
-               "not serve (pink).";
+               "not serve (pink); the numbers over the boom stroke name the raises of the table \"Weight per boom "
+               "raise\".";
   if (series.stride > 1) caption += " Every " + std::to_string(series.stride) + "th row of the log is drawn.";
   s.blocks.emplace_back(Figure{"estimate_over_time", caption, std::move(plot)});
   return s;
@@ -390,7 +410,7 @@ Page build_estimate_page(const json& summary, const EstimateReportOptions& optio
                   root.at("rows_served").text() + " of " + root.at("rows").text() + " rows served" +
                   (truth ? "" : "; no truth to score against");
   page.sections.push_back(run_section(root, truth));
-  page.sections.push_back(time_section(series, segments, truth));
+  page.sections.push_back(time_section(series, segments, truth ? read_lifts(root) : std::vector<Lift>{}, truth));
   if (truth) {
     page.sections.push_back(error_section(root, series, classes));
     page.sections.push_back(lift_section(root));
