@@ -189,7 +189,7 @@ def main():
                   results.append(row)
     elapsed = time.time() - started
 
-    print(f"`{a.scenario}` at at {', '.join(f'{p:g}' for p in payloads)} kg; "
+    print(f"`{a.scenario}` at {', '.join(f'{p:g}' for p in payloads)} kg; "
           f"{a.machines} machines per scale; p95 |error| in % of the {fs_kg:g} kg full scale, "
           f"per machine, then median / largest over the machines\n")
     print("| method | tolerance | plant | rows | estimator given the drawing | the calibrated machine | the true machine |")
