@@ -30,7 +30,7 @@ namespace {
 
 // 40 s at 15 ms: the boom swept, 2000 kg then 4500 kg from 20 s, driving from 8 to 14 s and
 // 28 to 34 s, the head pressure off by a slow wave of 150 kPa (an error to score).
-std::string log_csv(bool truth) {
+std::string log_csv(bool truth, bool beyond_stroke = false) {
   const zbar::Model model = zbar::default_model();
   std::string csv = "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,"
                     "accel_x_mps2,accel_y_mps2";
@@ -40,8 +40,10 @@ std::string log_csv(bool truth) {
     const double t = i * 0.015, payload = t < 20.0 ? 2000.0 : 4500.0;
     const auto r = held_row(model, 1500.0 + 300.0 * std::sin(0.3 * t), 1500.0, payload);
     const bool moving = (t >= 8.0 && t < 14.0) || (t >= 28.0 && t < 34.0);
+    // A stroke sensor reading far beyond its range for 3 s: poses that do not assemble.
+    const double boom_pct = beyond_stroke && t >= 35.0 && t < 38.0 ? 400.0 : r.boom_pos_pct;
     int n = std::snprintf(line, sizeof line, "%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,0,9.80665", t, r.boom_rod_kPa,
-                          r.boom_head_kPa + 150.0 * std::sin(0.7 * t), r.boom_pos_pct, r.bucket_rod_kPa,
+                          r.boom_head_kPa + 150.0 * std::sin(0.7 * t), boom_pct, r.bucket_rod_kPa,
                           r.bucket_head_kPa, r.bucket_pos_pct);
     if (truth) n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), ",%.1f,%.2f", payload, moving ? 2.5 : 0.0);
     std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "\n");
@@ -51,9 +53,9 @@ std::string log_csv(bool truth) {
 }
 
 // What zbar estimate --json writes for that log, through the libraries.
-json summary_of(bool truth, std::size_t max_series_rows = 20000) {
+json summary_of(bool truth, std::size_t max_series_rows = 20000, bool beyond_stroke = false) {
   const zbar::Model machine = zbar::default_model();
-  const est::SensorLog log = est::parse_log(log_csv(truth), truth ? "run.csv" : "run-no-truth.csv");
+  const est::SensorLog log = est::parse_log(log_csv(truth, beyond_stroke), truth ? "run.csv" : "run-no-truth.csv");
   est::EstimatorModel model = est::make_parameter_free_model(est::Method::Static, machine.machine(),
                                                              est::default_input_cutoff_hz(est::Method::Static));
   model.sample_period_s = log.median_period_s();
@@ -188,6 +190,30 @@ TEST(EstimateReport, WithoutTruthShowsTheEstimateAndSaysThereIsNothingToScore) {
   const std::string html = read_all(dir.path() / "report" / "index.html");
   EXPECT_NE(html.find("there is no truth to score against"), std::string::npos);
   expect_page_links_resolve(dir.path() / "report");
+}
+
+TEST(EstimateReport, RowsTheEstimatorCouldNotServeAreGapsNotNumbers) {
+  TempDir dir;
+  const json j = summary_of(true, 20000, true);
+  const std::size_t served = j["rows_served"].get<std::size_t>(), rows = j["rows"].get<std::size_t>();
+  ASSERT_LT(served, rows);
+  std::size_t nulls = 0;
+  for (const auto& v : j["series"]["payload_kg"]) nulls += v.is_null();
+  EXPECT_EQ(nulls, rows - served);
+  bool marked = false;
+  for (const auto& s : j["segments"]) marked = marked || s["kind"] == "not-served";
+  EXPECT_TRUE(marked);
+  EXPECT_GT(j["scores"]["rows_not_served"].get<int>(), 0);
+  write_estimate_report(j, dir.path() / "report");
+  expect_page_links_resolve(dir.path() / "report");
+  const EstimateReportOptions options;
+  const Page page = build_estimate_page(j, options);
+  for (const Figure* f : figures_of(page)) {
+    FigureOptions o = options.figures;
+    o.width_px = f->plot.width_px(options.figures);
+    o.height_px = f->plot.height_px(options.figures);
+    expect_figure_files(dir.path() / "report" / kFigureDirectory / f->stem, o);
+  }
 }
 
 TEST(EstimateReport, ADamagedSummaryIsRefusedNamingThePointer) {
