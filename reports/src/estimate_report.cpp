@@ -36,17 +36,22 @@ struct Series {
   std::vector<double> boom_pos_pct, boom_head_kPa;
 };
 
+// A count or row index: a whole number in [lo, 2^53] (any size_t the writer can have written
+// and exactly representable; larger values would overflow the conversion).
+std::size_t whole(const Node& n, double lo, const char* what) {
+  const double v = n.number();
+  if (!(v >= lo && v <= 9007199254740992.0) || v != std::floor(v)) n.fail(std::string("expected ") + what);
+  return static_cast<std::size_t>(v);
+}
+
 Series read_series(const Node& root, bool truth) {
   const Node s = root.at("series");
   Series out;
-  const double stride = s.at("stride").number();
-  if (!(stride >= 1.0) || stride != std::floor(stride)) s.at("stride").fail("expected a whole number of rows >= 1");
-  out.stride = static_cast<std::size_t>(stride);
+  out.stride = whole(s.at("stride"), 1.0, "a whole number of rows >= 1");
   const Node rows = s.at("row");
   for (std::size_t i = 0; i < rows.array_size(); ++i) {
-    const double r = rows.at(i).number();
-    if (r < 0.0 || r != std::floor(r)) rows.at(i).fail("expected a row index");
-    out.row.push_back(static_cast<std::size_t>(r));
+    out.row.push_back(whole(rows.at(i), 0.0, "a row index"));
+    if (i > 0 && out.row[i] <= out.row[i - 1]) rows.at(i).fail("row indices do not increase");
   }
   const std::size_t n = out.row.size();
   if (n == 0) rows.fail("holds no row");
@@ -80,10 +85,9 @@ std::vector<Segment> read_segments(const Node& root) {
     s.kind = n.at("kind").text();
     if (s.kind != "not-scored" && s.kind != "settling" && s.kind != "not-served" && s.kind != "parked" && s.kind != "moving")
       n.at("kind").fail("unknown kind '" + s.kind + "'; expected not-scored, settling, not-served, parked or moving");
-    const double first = n.at("first_row").number(), last = n.at("last_row").number();
-    if (first < 0.0 || last < first) n.fail("expected 0 <= first_row <= last_row");
-    s.first_row = static_cast<std::size_t>(first);
-    s.last_row = static_cast<std::size_t>(last);
+    s.first_row = whole(n.at("first_row"), 0.0, "a row index");
+    s.last_row = whole(n.at("last_row"), 0.0, "a row index");
+    if (s.last_row < s.first_row) n.fail("expected first_row <= last_row");
     s.start_s = n.at("start_s").number();
     s.end_s = n.at("end_s").number();
     if (!out.empty() && s.first_row != out.back().last_row + 1) n.fail("does not follow the previous segment's last row");

@@ -17,6 +17,7 @@ set(ZBAR_FUZZ_READERS
   "measurements_csv=zbar_fuzz_measurements"
   "study_json=zbar::reports"
   "calibration_json=zbar::reports"
+  "estimate_summary_json=zbar::reports"
 )
 
 foreach(entry ${ZBAR_FUZZ_READERS})
