@@ -1,18 +1,18 @@
-// zbar report: re-plot a saved study (or calibration) as figures and one offline page.
-#include <algorithm>
+// zbar report: re-plot a saved study (or calibration, or estimate summary) as figures and one offline page.
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "json_document.hpp"
 #include "option_binding.hpp"
 #include "zbar/calibration/calibration_json.hpp"
+#include "zbar/estimator/summary.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/calibration_report.hpp"
+#include "zbar/reports/estimate_report.hpp"
 #include "zbar/reports/io.hpp"
 #include "zbar/reports/study_report.hpp"
 #include "zbar/tolerance/study_json.hpp"
@@ -30,33 +30,15 @@ struct ReportArgs {
   bool all_poses = false;
 };
 
-nlohmann::ordered_json read_study(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError(path + ": cannot open the study file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  try {
-    return nlohmann::ordered_json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    // e.byte is the offset of the offending character; turn it into a line.
-    const std::string s = text.str();
-    const size_t upto = std::min<size_t>(e.byte, s.size());
-    const auto line = 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
-    throw UsageError(path + ":" + std::to_string(line) + ": not valid JSON: " + e.what());
-  } catch (const nlohmann::json::out_of_range& e) {
-    // A number beyond double (1e999) is refused by the parser this way, without a position.
-    throw UsageError(path + ": not valid JSON: " + e.what());
-  }
-}
-
 int run_report(const ReportArgs& a) {
   reports::check_outputs({{"--out", a.out, reports::OutputPath::Kind::Directory}});
-  const nlohmann::ordered_json study = read_study(a.study);
+  const nlohmann::ordered_json study = read_json_document(a.study, "the document");
   // Every document says what it is; its schema lives in the library that writes it.
   if (!study.is_object() || !study.contains("format") || !study["format"].is_string())
     throw UsageError(a.study + ": /format: missing; zbar report reads a study (zbar study --json, format \"" +
-                     tolerance::kStudyFormat + "\") or a calibration (zbar calibrate --json, format \"" +
-                     calibration::kCalibrationFormat + "\")");
+                     tolerance::kStudyFormat + "\"), a calibration (zbar calibrate --json, format \"" +
+                     calibration::kCalibrationFormat + "\") or an estimate summary (zbar estimate --json, format \"" +
+                     estimator::kEstimateSummaryFormat + "\")");
   const std::string format = study["format"].get<std::string>();
   if (format == calibration::kCalibrationFormat) {
     reports::CalibrationReportOptions options;
@@ -70,9 +52,22 @@ int run_report(const ReportArgs& a) {
     std::cout << "report written: " << (std::filesystem::path(a.out) / "index.html").string() << "\n";
     return kExitOk;
   }
+  if (format == estimator::kEstimateSummaryFormat) {
+    reports::EstimateReportOptions options;
+    options.source_name = a.study;
+    options.figures.pdf = a.options.figures.pdf;
+    try {
+      reports::write_estimate_report(study, a.out, options);
+    } catch (const reports::EstimateFormatError& e) {
+      throw UsageError(e.what());
+    }
+    std::cout << "report written: " << (std::filesystem::path(a.out) / "index.html").string() << "\n";
+    return kExitOk;
+  }
   if (format != tolerance::kStudyFormat)
     throw UsageError(a.study + ": /format: '" + format + "' is not a document zbar report draws; expected \"" +
-                     tolerance::kStudyFormat + "\" or \"" + calibration::kCalibrationFormat + "\"");
+                     tolerance::kStudyFormat + "\", \"" + calibration::kCalibrationFormat + "\" or \"" +
+                     estimator::kEstimateSummaryFormat + "\"");
   if (!study.is_object() || !study.contains("machine") || !study["machine"].is_string())
     throw UsageError(a.study + ": /machine: missing (is this a zbar study JSON?)");
   Model model = load_model_or_default(a.machine);
@@ -99,8 +94,8 @@ int run_report(const ReportArgs& a) {
 
 void add_report_command(CLI::App& app, Runner& run) {
   auto args = std::make_shared<ReportArgs>();
-  CLI::App* sub = app.add_subcommand("report", "Re-plot a saved study or calibration: figures and an offline index.html");
-  sub->add_option("study", args->study, "Study JSON (zbar study --json) or calibration JSON (zbar calibrate --json)")->required();
+  CLI::App* sub = app.add_subcommand("report", "Re-plot a saved study, calibration or estimate: figures and an offline index.html");
+  sub->add_option("study", args->study, "Study JSON (zbar study --json), calibration JSON (zbar calibrate --json) or estimate summary (zbar estimate --json)")->required();
   sub->add_option("machine", args->machine, "Machine file the study was run on; the embedded zbar-15t when omitted");
   sub->add_option("--out", args->out, "Directory for index.html and figures/ (created when absent)")->required();
   sub->add_flag("--all-poses", args->all_poses, "Per-pose figures for every pose, not only the first");
