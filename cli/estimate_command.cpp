@@ -82,6 +82,7 @@ struct EstimateArgs {
   std::string out, method, model, json, report;
   bool skip_bad_rows = false;
   std::optional<double> input_cutoff_hz;
+  std::optional<int> input_filter_order;
   bool score_second_half = false;
 };
 
@@ -99,6 +100,7 @@ int run_estimate(const EstimateArgs& a) {
       throw UsageError("option --method: " + a.method + " given, but " + a.model + " is a " +
                        std::string(name(model.method)) + " model; leave --method out with --model");
     if (a.input_cutoff_hz) throw UsageError("option --input-cutoff-hz: a model carries its own filters");
+    if (a.input_filter_order) throw UsageError("option --input-filter-order: a model carries its own filters");
     with_file_errors([&] {
       require_same_design(model, machine.machine(), a.model);
       return 0;
@@ -111,6 +113,12 @@ int run_estimate(const EstimateArgs& a) {
     // in load is followed to 0.9 % 3 s later); thesis-eq1: none, as the study computed it.
     const double fc = a.input_cutoff_hz.value_or(default_input_cutoff_hz(m));
     model = with_file_errors([&] { return make_parameter_free_model(m, machine.machine(), fc); });
+    if (a.input_filter_order) {
+      if (*a.input_filter_order < 1 || *a.input_filter_order > 4)
+        throw UsageError("option --input-filter-order: " + std::to_string(*a.input_filter_order) +
+                         ": must be 1 to 4 stages");
+      model.input_filter_order = *a.input_filter_order;
+    }
   }
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -157,6 +165,7 @@ struct TrainArgs {
   std::uint64_t seed = 1;
   std::vector<int> hidden;
   std::optional<double> input_cutoff_hz, velocity_cutoff_hz;
+  std::optional<int> input_filter_order;
   int max_iterations = 200;
   std::size_t max_rows = 60000;
   bool skip_bad_rows = false;
@@ -189,6 +198,11 @@ int run_train(const TrainArgs& a) {
   o.max_rows = a.max_rows;
   if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
   if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
+  if (a.input_filter_order) {
+    if (*a.input_filter_order < 1 || *a.input_filter_order > 4)
+      throw UsageError("option --input-filter-order: " + std::to_string(*a.input_filter_order) + ": must be 1 to 4 stages");
+    o.input_filter_order = *a.input_filter_order;
+  }
   if (std::string why; !o.IsValid(&why)) throw UsageError("zbar train: " + why);
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -251,12 +265,13 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     CLI::App* sub = app.add_subcommand("estimate", "Run the online payload estimator over a sensor log");
     sub->add_option("files", a->files, "[MACHINE] LOG.csv (the embedded zbar-15t when no machine is given)");
     sub->add_option("--out", a->out, "EST.csv to write: time_s,payload_kg,status")->required();
-    sub->add_option("--method", a->method, "static (default without --model) or thesis-eq1; trained methods need --model");
+    sub->add_option("--method", a->method, "static (default without --model), thesis-eq1 or dynamic; trained methods need --model");
     sub->add_option("--model", a->model, "A model from zbar train (its method is used)");
     sub->add_option("--json", a->json, "Write the summary (and scores when the log has true_payload_kg) as JSON");
     sub->add_option("--report", a->report, "Write a report page into this directory (not built yet)");
     sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of a damaged log, listing each skipped line");
-    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none)");
+    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none, dynamic 0.45 Hz)");
+    sub->add_option("--input-filter-order", a->input_filter_order, "Parameter-free methods: first-order stages of the input low-pass, 1 to 4 (default: dynamic 3, else 1)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
     sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });
   }
@@ -264,7 +279,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     auto a = std::make_shared<TrainArgs>();
     CLI::App* sub = app.add_subcommand("train", "Train an estimator network on logs with true_payload_kg (Ceres LM)");
     sub->add_option("files", a->files, "[MACHINE.toml] LOG.csv...");
-    sub->add_option("--method", a->method, "ann3, hybrid-velocity, hybrid-accel or default")->capture_default_str();
+    sub->add_option("--method", a->method, "ann3, hybrid-velocity, hybrid-accel, default or dynamic-net")->capture_default_str();
     sub->add_option("--out", a->out, "MODEL.json to write")->required();
     sub->add_option("--split", a->split, "half: train on the first half of each log; none: on all of it")
         ->capture_default_str();
@@ -272,6 +287,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--hidden", a->hidden, "Hidden layer widths, e.g. 5,10,10 (default: the method's)")->delimiter(',');
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Input low-pass cutoff (default: the method's)");
     sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "Velocity low-pass cutoff (default: the method's)");
+    sub->add_option("--input-filter-order", a->input_filter_order, "First-order stages of the input low-pass, 1 to 4 (default: the method's)");
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();
     sub->add_option("--max-rows", a->max_rows, "Thin the training rows by a constant stride beyond this many")
         ->capture_default_str();

@@ -13,12 +13,12 @@ namespace zbar::estimator {
 
 namespace {
 
-constexpr std::array<std::string_view, kMethodCount> kMethodNames{"static",          "thesis-eq1",   "ann3",
-                                                                  "hybrid-velocity", "hybrid-accel", "default"};
+constexpr std::array<std::string_view, kMethodCount> kMethodNames{
+    "static", "thesis-eq1", "ann3", "hybrid-velocity", "hybrid-accel", "default", "dynamic", "dynamic-net"};
 constexpr std::array<std::string_view, kFeatureCount> kFeatureNames{
     "boom_head_kPa", "boom_rod_kPa",    "boom_diff_kPa",   "bucket_head_kPa", "bucket_rod_kPa",
     "boom_cyl_mm",   "bucket_cyl_mm",   "boom_vel_mmps",   "bucket_vel_mmps", "accel_x_mps2",
-    "accel_y_mps2",  "static_kg",       "eq1_kg"};
+    "accel_y_mps2",  "static_kg",       "eq1_kg",          "dynamic_kg"};
 
 using Json = nlohmann::ordered_json;
 
@@ -90,7 +90,8 @@ std::string method_list() {
   for (auto n : kMethodNames) s += (s.empty() ? "" : ", ") + std::string(n);
   return s;
 }
-bool has_network(Method m) { return m != Method::Static && m != Method::ThesisEq1; }
+bool has_network(Method m) { return m != Method::Static && m != Method::ThesisEq1 && m != Method::Dynamic; }
+bool is_dynamic(Method m) { return m == Method::Dynamic || m == Method::DynamicNet; }
 
 std::string_view name(Feature f) { return kFeatureNames[static_cast<std::size_t>(f)]; }
 std::optional<Feature> feature_from_name(std::string_view s) {
@@ -116,6 +117,8 @@ bool EstimatorModel::IsValid(std::string* why) const {
     if (!(v >= 0.0 && v < nyquist))
       return fail(why, std::string(field) + ": " + number_text(v) + " must be 0 (no filter) or positive below " +
                            number_text(nyquist) + " Hz (half the sample rate)");
+  if (!(input_filter_order >= 1 && input_filter_order <= 4))
+    return fail(why, "input_filter_order: " + std::to_string(input_filter_order) + " must be 1 to 4 stages");
   if (geometry_hash.size() != 16 || geometry_hash.find_first_not_of("0123456789abcdef") != std::string::npos)
     return fail(why, "machine.geometry_hash: '" + geometry_hash + "' must be 16 lower-case hex digits");
   if (features.empty()) return fail(why, "features: empty; a model needs at least one feature");
@@ -125,7 +128,9 @@ bool EstimatorModel::IsValid(std::string* why) const {
   if (!has_network(method)) {
     if (!layers.empty()) return fail(why, "layers: method " + std::string(name(method)) + " has no network");
     if (residual) return fail(why, "residual: method " + std::string(name(method)) + " has no network");
-    const Feature expected = method == Method::Static ? Feature::StaticKg : Feature::Eq1Kg;
+    const Feature expected = method == Method::Static      ? Feature::StaticKg
+                             : method == Method::ThesisEq1 ? Feature::Eq1Kg
+                                                           : Feature::DynamicKg;
     if (features.size() != 1 || features[0] != expected)
       return fail(why, "features: method " + std::string(name(method)) + " takes exactly [\"" +
                            std::string(name(expected)) + "\"]");
@@ -153,7 +158,12 @@ bool EstimatorModel::IsValid(std::string* why) const {
   return true;
 }
 
-double default_input_cutoff_hz(Method m) { return m == Method::Default || m == Method::Static ? 0.25 : 0.0; }
+double default_input_cutoff_hz(Method m) {
+  if (is_dynamic(m)) return 0.45;
+  return m == Method::Default || m == Method::Static ? 0.25 : 0.0;
+}
+Feature residual_base(Method m) { return m == Method::DynamicNet ? Feature::DynamicKg : Feature::StaticKg; }
+int default_input_filter_order(Method m) { return is_dynamic(m) ? 3 : 1; }
 
 EstimatorModel make_parameter_free_model(Method m, const Machine& machine, double input_cutoff_hz,
                                          double sample_period_s) {
@@ -166,7 +176,10 @@ EstimatorModel make_parameter_free_model(Method m, const Machine& machine, doubl
   model.sample_period_s = sample_period_s;
   model.input_cutoff_hz = input_cutoff_hz;
   model.velocity_cutoff_hz = 0.0;
-  model.features = {m == Method::Static ? Feature::StaticKg : Feature::Eq1Kg};
+  model.input_filter_order = default_input_filter_order(m);
+  model.features = {m == Method::Static      ? Feature::StaticKg
+                    : m == Method::ThesisEq1 ? Feature::Eq1Kg
+                                             : Feature::DynamicKg};
   model.input_scaling = {Range{-machine.full_scale_payload_kg, machine.full_scale_payload_kg}};
   model.output_scaling = Range{-machine.full_scale_payload_kg, machine.full_scale_payload_kg};
   return model;
@@ -200,6 +213,12 @@ EstimatorModel parse_model_json(std::string_view text, const std::string& source
   m.sample_period_s = r.number(r.at(doc, "", "sample_period_s"), "/sample_period_s");
   m.input_cutoff_hz = r.number(r.at(doc, "", "input_cutoff_hz"), "/input_cutoff_hz");
   m.velocity_cutoff_hz = r.number(r.at(doc, "", "velocity_cutoff_hz"), "/velocity_cutoff_hz");
+  if (const auto it = doc.find("input_filter_order"); it != doc.end()) {
+    const double order = r.number(*it, "/input_filter_order");
+    if (!(order >= 1 && order <= 4 && order == std::floor(order)))
+      r.fail("/input_filter_order", "value " + number_text(order) + ": must be a whole number of stages, 1 to 4");
+    m.input_filter_order = static_cast<int>(order);
+  }
   m.residual = r.boolean(r.at(doc, "", "residual"), "/residual");
   const Json& features = r.array(r.at(doc, "", "features"), "/features");
   for (std::size_t i = 0; i < features.size(); ++i) {
@@ -274,6 +293,7 @@ nlohmann::ordered_json to_json(const EstimatorModel& m) {
   j["sample_period_s"] = m.sample_period_s;
   j["input_cutoff_hz"] = m.input_cutoff_hz;
   j["velocity_cutoff_hz"] = m.velocity_cutoff_hz;
+  if (m.input_filter_order != 1) j["input_filter_order"] = m.input_filter_order;  // optional, default 1
   j["residual"] = m.residual;
   j["features"] = Json::array();
   for (Feature f : m.features) j["features"].push_back(name(f));

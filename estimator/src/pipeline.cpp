@@ -49,6 +49,7 @@ Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool acceleromete
                                     std::string(name(f)) + "', but the log has no accelerometer columns");
   input_gain_ = low_pass_gain(model_.input_cutoff_hz, model_.sample_period_s);
   velocity_gain_ = low_pass_gain(model_.velocity_cutoff_hz, model_.sample_period_s);
+  dynamic_ = std::find(model_.features.begin(), model_.features.end(), Feature::DynamicKg) != model_.features.end();
 }
 
 PipelineState Pipeline::make_state() const {
@@ -92,18 +93,33 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
                                 boom_mm,          bucket_mm,         ax,                 ay};
   // 2. Input low-pass; 3. velocities of the filtered lengths, low-passed.
   auto& y = st.filtered;
+  const int stages = model_.input_filter_order;
+  const double previous[2] = {y[4], y[5]};
   if (!st.started) {
     y = x;
+    for (auto& s : st.stage) s = x;
     st.velocity = {0.0, 0.0};
+    st.dynamic_rows = 0;
     st.started = true;
   } else {
-    const double previous[2] = {y[4], y[5]};
-    for (std::size_t i = 0; i < 8; ++i) y[i] += input_gain_ * (x[i] - y[i]);
+    // Stages in series, each y += a (input - y); the last stage is `filtered`.
+    for (std::size_t i = 0; i < 8; ++i) {
+      double in = x[i];
+      for (int k = 0; k + 1 < stages; ++k) {
+        double& s = st.stage[static_cast<std::size_t>(k)][i];
+        s += input_gain_ * (in - s);
+        in = s;
+      }
+      y[i] += input_gain_ * (in - y[i]);
+    }
     for (std::size_t k = 0; k < 2; ++k) {
       const double d = (y[4 + k] - previous[k]) / model_.sample_period_s;
       st.velocity[k] += velocity_gain_ * (d - st.velocity[k]);
     }
   }
+  // Rows of dynamic-inverse history; a row that is not served (below) breaks the history.
+  const int dynamic_rows = st.dynamic_rows;
+  st.dynamic_rows = 0;
   Estimate e;
   auto& f = e.features;
   f[index(Feature::BoomRodKPa)] = y[0];
@@ -140,6 +156,56 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
   }
   f[index(Feature::StaticKg)] = (force_N - sf.dot(c.linkage_kg)) / per_kg;
 
+  // 5b. The dynamic inverse: the same virtual work along the boom cylinder (bucket cylinder
+  // held), each body's and the payload's own acceleration relative to the frame added to
+  // the specific force, and the bodies' rotational inertia. Velocities are the first
+  // differences of the filtered lengths through the pose's rates; accelerations the first
+  // differences of those velocities (no further filter: the input low-pass already is one,
+  // and pressures and accelerations then pass the same filter).
+  if (dynamic_) {
+    const double dt = model_.sample_period_s;
+    const double boom_rate = dynamic_rows > 0 ? (y[4] - previous[0]) / dt : 0.0;
+    const double bucket_rate = dynamic_rows > 0 ? (y[5] - previous[1]) / dt : 0.0;
+    std::array<double, 10> v{};
+    std::array<double, 4> w{};
+    const Body bodies[4] = {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket};
+    for (int k = 0; k < 5; ++k) {
+      const Vec2 vk = k < 4 ? Vec2(d.cg_rate[0][index(bodies[k])] * boom_rate + d.cg_rate[1][index(bodies[k])] * bucket_rate)
+                            : Vec2(d.payload_cg_rate[0] * boom_rate + d.payload_cg_rate[1] * bucket_rate);
+      v[static_cast<std::size_t>(2 * k)] = vk.x();
+      v[static_cast<std::size_t>(2 * k + 1)] = vk.y();
+      if (k < 4)
+        w[static_cast<std::size_t>(k)] =
+            d.angular_rate[0][index(bodies[k])] * boom_rate + d.angular_rate[1][index(bodies[k])] * bucket_rate;
+    }
+    const bool accelerations = dynamic_rows >= 2;
+    // mm/s^2 -> m/s^2.
+    auto accel = [&](int k) {
+      if (!accelerations) return Vec2(0.0, 0.0);
+      const std::size_t i = static_cast<std::size_t>(2 * k);
+      return Vec2((v[i] - st.cg_velocity[i]) / dt / 1000.0, (v[i + 1] - st.cg_velocity[i + 1]) / dt / 1000.0);
+    };
+    double linkage_N = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const MassProperties& mp = m.bodies[index(bodies[k])];
+      linkage_N += mp.mass_kg * (sf + accel(k)).dot(d.cg_rate[0][index(bodies[k])]);
+      if (mp.inertia_kgm2 && accelerations) {
+        const double alpha = (w[static_cast<std::size_t>(k)] - st.angular_velocity[static_cast<std::size_t>(k)]) / dt;
+        // kg m^2 * rad/s^2 * rad/mm = N m / mm = 1000 N.
+        linkage_N += *mp.inertia_kgm2 * alpha * d.angular_rate[0][index(bodies[k])] * 1000.0;
+      }
+    }
+    const double dynamic_per_kg = (sf + accel(4)).dot(d.payload_cg_rate[0]);
+    st.cg_velocity = v;
+    st.angular_velocity = w;
+    st.dynamic_rows = std::min(dynamic_rows + 1, 2);
+    if (!(dynamic_per_kg > 1e-6)) {
+      e.status = EstimateStatus::PayloadCannotBeWeighed;
+      return e;
+    }
+    f[index(Feature::DynamicKg)] = (force_N - linkage_N) / dynamic_per_kg;
+  }
+
   // The reference study's equation 1: moments about A of the boom cylinders' force and of
   // gravity on each body and the payload; the bucket cylinder is left out, no accelerations.
   const Vec2& A = d.joints[index(Joint::A)];
@@ -165,7 +231,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     e.payload_kg = f[static_cast<std::size_t>(index(model_.features[0]))];
   } else {
     const double net = network_output(f, st);
-    e.payload_kg = model_.residual ? f[index(Feature::StaticKg)] + net : net;
+    e.payload_kg = model_.residual ? f[index(residual_base(model_.method))] + net : net;
   }
   return e;
 }

@@ -295,11 +295,14 @@ std::vector<Feature> method_features(Method m) {
       return {F::BoomDiffKPa, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::Eq1Kg, F::AccelX};
     case Method::Default:
       return {F::StaticKg, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::BoomRodKPa, F::AccelX};
+    case Method::Dynamic: return {F::DynamicKg};
+    case Method::DynamicNet:
+      return {F::DynamicKg, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::BoomRodKPa, F::AccelX};
   }
   return {};
 }
 std::vector<int> method_hidden(Method m) {
-  if (m == Method::Default) return {8};
+  if (m == Method::Default || m == Method::DynamicNet) return {8};
   return {5, 10, 10};  // the study's 5x10x10x1
 }
 double method_velocity_cutoff_hz(Method) { return 2.0; }
@@ -314,6 +317,8 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("validation_fraction must be in [0, 0.9)");
   if (!(settle_after_change_s >= 0.0)) return bad("settle_after_change_s must be zero or positive");
   if (max_rows < 10) return bad("max_rows must be at least 10");
+  if (input_filter_order < 0 || input_filter_order > 4)
+    return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
   return fit.IsValid(why);
 }
 
@@ -344,15 +349,21 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
   model.input_cutoff_hz = options.input_cutoff_hz >= 0 ? options.input_cutoff_hz : default_input_cutoff_hz(options.method);
   model.velocity_cutoff_hz =
       options.velocity_cutoff_hz >= 0 ? options.velocity_cutoff_hz : method_velocity_cutoff_hz(options.method);
-  model.residual = options.method == Method::Default;
+  model.residual = options.method == Method::Default || options.method == Method::DynamicNet;
+  model.input_filter_order = options.input_filter_order > 0 ? options.input_filter_order
+                                                            : default_input_filter_order(options.method);
   model.features = options.features.empty() ? method_features(options.method) : options.features;
   const bool accel = std::all_of(logs.begin(), logs.end(), [](const SensorLog& l) { return l.has_accelerometer; });
 
   // Features through the same pipeline that will serve them (a static model carries the
   // filter settings: the network sees exactly what it will see online).
-  EstimatorModel probe = make_parameter_free_model(Method::Static, machine.machine(), model.input_cutoff_hz,
-                                                   model.sample_period_s);
+  const bool dynamic = std::find(model.features.begin(), model.features.end(), Feature::DynamicKg) !=
+                       model.features.end();
+  EstimatorModel probe = make_parameter_free_model(dynamic || is_dynamic(options.method) ? Method::Dynamic
+                                                                                          : Method::Static,
+                                                   machine.machine(), model.input_cutoff_hz, model.sample_period_s);
   probe.velocity_cutoff_hz = model.velocity_cutoff_hz;
+  probe.input_filter_order = model.input_filter_order;
   const Pipeline pipeline(machine, probe, accel);
   for (Feature f : model.features)
     if (needs_accelerometer(f) && !accel)
@@ -400,7 +411,8 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
 
   const std::size_t k = model.features.size();
   auto feature = [&](const Row& r, std::size_t j) { return r.f[static_cast<std::size_t>(index(model.features[j]))]; };
-  auto target = [&](const Row& r) { return model.residual ? r.target - r.f[index(Feature::StaticKg)] : r.target; };
+  const auto base = static_cast<std::size_t>(index(residual_base(model.method)));
+  auto target = [&](const Row& r) { return model.residual ? r.target - r.f[base] : r.target; };
   // Scaling from the training rows.
   model.input_scaling.assign(k, Range{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()});
   Range out{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};

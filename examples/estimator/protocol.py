@@ -27,8 +27,10 @@ STUDY = {  # the reference study's figures (95 % of |error|, % of full scale), f
     "hybrid-velocity": "3.47",
     "hybrid-accel": "1.96",
     "default": "target 1",
+    "dynamic": "-",
+    "dynamic-net": "target 1",
 }
-METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default"]
+METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default", "dynamic", "dynamic-net"]
 
 
 def run(cmd, quiet=True):
@@ -78,7 +80,7 @@ def main():
     results = {}
     for method in a.methods.split(","):
         model = []
-        if method not in ("static", "thesis-eq1"):
+        if method not in ("static", "thesis-eq1", "dynamic"):
             path = os.path.join(a.work, f"model-{method}.json")
             run([a.zbar, "train", *machine, *train_logs, "--method", method, "--split", "half", "--seed",
                  str(a.seed), "--out", path, "--json", os.path.join(a.work, f"train-{method}.json")])

@@ -171,6 +171,11 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   const std::string method_name(estimator::name(est.method));
   if (est.method == estimator::Method::ThesisEq1)
     throw std::invalid_argument("model: method 'thesis-eq1' is not ported to the fixed-point core");
+  if (estimator::is_dynamic(est.method))
+    throw std::invalid_argument("model: method '" + method_name + "' (the dynamic inverse) is not ported to the fixed-point core");
+  if (est.input_filter_order != 1)
+    throw std::invalid_argument("model: input_filter_order " + std::to_string(est.input_filter_order) +
+                                ": the fixed-point core's input low-pass has one stage");
   const bool network = !est.layers.empty();
   if (network) {
     if (est.features.size() > std::size_t(kMaxFeatures))

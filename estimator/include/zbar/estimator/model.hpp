@@ -25,11 +25,13 @@ inline constexpr std::string_view kModelFormat = "zbar.estimator-model/1";
 // The reference study's row interval (its appendix E), and the virtual loader's.
 inline constexpr double kDefaultSamplePeriod_s = 0.015;
 
-enum class Method : std::uint8_t { Static, ThesisEq1, Ann3, HybridVelocity, HybridAccel, Default };
-inline constexpr int kMethodCount = 6;
+// Dynamic and DynamicNet (the dynamic inverse, alone and with a residual network) are not
+// in the fixed-point core: zbar export-estimator refuses them.
+enum class Method : std::uint8_t { Static, ThesisEq1, Ann3, HybridVelocity, HybridAccel, Default, Dynamic, DynamicNet };
+inline constexpr int kMethodCount = 8;
 std::string_view name(Method m);
 std::optional<Method> method_from_name(std::string_view s);
-// "static, thesis-eq1, ann3, hybrid-velocity, hybrid-accel, default" for messages.
+// "static, thesis-eq1, ann3, hybrid-velocity, hybrid-accel, default, dynamic, dynamic-net" for messages.
 std::string method_list();
 // Methods without a network: their model has no layers and one feature, the output itself.
 bool has_network(Method m);
@@ -49,8 +51,9 @@ enum class Feature : std::uint8_t {
   AccelY,
   StaticKg,
   Eq1Kg,
+  DynamicKg,  // the dynamic inverse (estimator/README.md step 5b); not in the fixed-point core
 };
-inline constexpr int kFeatureCount = 13;
+inline constexpr int kFeatureCount = 14;
 constexpr int index(Feature f) { return static_cast<int>(f); }
 std::string_view name(Feature f);
 std::optional<Feature> feature_from_name(std::string_view s);
@@ -91,6 +94,9 @@ struct EstimatorModel {
   double sample_period_s = kDefaultSamplePeriod_s;
   double input_cutoff_hz = 0.0;     // first-order low-pass on the inputs; 0 = none
   double velocity_cutoff_hz = 0.0;  // first-order low-pass on the differentiated lengths; 0 = none
+  // Number of identical first-order stages of the input low-pass (1..4); each stage has
+  // input_cutoff_hz. 1 is the fixed-point core's; the file's field is optional, default 1.
+  int input_filter_order = 1;
   bool residual = false;            // output = static_kg + network when true
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
@@ -111,8 +117,18 @@ struct EstimatorModel {
 // the step 3 s later (exp(-2 pi 0.25 3)). One definition for zbar estimate, zbar train and
 // zbar export-estimator, so the double and the fixed-point estimators filter alike.
 double default_input_cutoff_hz(Method m);
+// Each method's number of input low-pass stages: 1, except dynamic and dynamic-net: 3 stages
+// at 0.45 Hz follow a load step to 0.9 % of the step within 3 s like one stage at 0.25 Hz,
+// attenuate the 1-3 Hz bounce three to ten times more, and leave the lengths smooth enough
+// to differentiate twice (the linkage's accelerations of the dynamic inverse).
+int default_input_filter_order(Method m);
+// Does the method's single feature or network use the dynamic inverse?
+bool is_dynamic(Method m);
+// What a residual method's network is added to: dynamic_kg for dynamic-net, else static_kg.
+Feature residual_base(Method m);
 
-// The parameter-free models: static (features [static_kg]) and thesis-eq1 ([eq1_kg]).
+// The parameter-free models: static (features [static_kg]), thesis-eq1 ([eq1_kg]) and
+// dynamic ([dynamic_kg], input_filter_order from default_input_filter_order).
 EstimatorModel make_parameter_free_model(Method m, const Machine& machine, double input_cutoff_hz,
                                          double sample_period_s = kDefaultSamplePeriod_s);
 

@@ -50,7 +50,14 @@ struct Estimate {
 struct PipelineState {
   bool started = false;
   std::array<double, 8> filtered{};  // boom rod, boom head, bucket rod, bucket head kPa; boom, bucket mm; ax, ay
+  std::array<std::array<double, 8>, 3> stage{};  // outputs of the earlier stages of a multi-stage input low-pass
   std::array<double, 2> velocity{};  // boom, bucket mm/s (filtered)
+  // The dynamic inverse (step 5b): the previous row's CG velocities (boom, bell crank,
+  // bucket link, bucket, payload; mm/s) and angular velocities (rad/s), and how many rows
+  // of them there are (accelerations need two).
+  std::array<double, 10> cg_velocity{};
+  std::array<double, 4> angular_velocity{};
+  int dynamic_rows = 0;
   std::vector<double> scratch_a, scratch_b;
 };
 
@@ -80,6 +87,7 @@ class Pipeline {
   bool accelerometer_;
   double input_gain_ = 1.0;     // a of step 2
   double velocity_gain_ = 1.0;  // a of step 3
+  bool dynamic_ = false;        // the dynamic inverse is needed (feature dynamic_kg)
 };
 
 // The first-order low-pass gain of estimator/README.md step 2: 1 - exp(-2 pi fc dt), 1 when fc = 0.

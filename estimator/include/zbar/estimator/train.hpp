@@ -60,6 +60,7 @@ struct TrainingOptions {
   std::vector<int> hidden;       // empty: the method's own (the study's 5x10x10; default 8)
   double input_cutoff_hz = -1.0;     // < 0: the method's own
   double velocity_cutoff_hz = -1.0;  // < 0: the method's own
+  int input_filter_order = 0;        // input low-pass stages; 0: the method's own
   Split split = Split::Half;           // half: train on the first half of each log
   double validation_fraction = 0.2;    // of the training rows, in contiguous blocks, for stopping
   double settle_after_change_s = 3.0;  // rows after the start and each change of true load are left out
