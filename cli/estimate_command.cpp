@@ -164,6 +164,7 @@ struct TrainArgs {
   std::string out, method = "default", json, split = "half";
   std::uint64_t seed = 1;
   std::vector<int> hidden;
+  std::vector<std::string> features;
   std::optional<double> input_cutoff_hz, velocity_cutoff_hz;
   std::optional<int> input_filter_order;
   int max_iterations = 200;
@@ -195,6 +196,11 @@ int run_train(const TrainArgs& a) {
   o.fit.seed = a.seed;
   o.fit.max_iterations = a.max_iterations;
   o.hidden = a.hidden;
+  for (const std::string& f : a.features) {
+    const auto feature = feature_from_name(f);
+    if (!feature) throw UsageError("option --features: unknown feature '" + f + "'; see estimator/README.md");
+    o.features.push_back(*feature);
+  }
   o.max_rows = a.max_rows;
   if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
   if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
@@ -285,6 +291,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
         ->capture_default_str();
     sub->add_option("--seed", a->seed, "Seed of the initial weights")->capture_default_str();
     sub->add_option("--hidden", a->hidden, "Hidden layer widths, e.g. 5,10,10 (default: the method's)")->delimiter(',');
+    sub->add_option("--features", a->features, "Network inputs from the feature vocabulary, e.g. dynamic_kg,boom_vel_mmps (default: the method's)")->delimiter(',');
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Input low-pass cutoff (default: the method's)");
     sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "Velocity low-pass cutoff (default: the method's)");
     sub->add_option("--input-filter-order", a->input_filter_order, "First-order stages of the input low-pass, 1 to 4 (default: the method's)");

@@ -296,13 +296,17 @@ std::vector<Feature> method_features(Method m) {
     case Method::Default:
       return {F::StaticKg, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::BoomRodKPa, F::AccelX};
     case Method::Dynamic: return {F::DynamicKg};
-    case Method::DynamicNet:
-      return {F::DynamicKg, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::BoomRodKPa, F::AccelX};
+    // What the dynamic inverse leaves out is mostly the boom cylinder's seal and pin friction:
+    // its sign and size follow the boom's velocity, it grows with the load (dynamic_kg), and
+    // its effect in kg with the lever (the boom's length). Nothing else: with six training
+    // runs, more inputs (pressures, the bucket, the accelerometer) made the held-out rows worse.
+    case Method::DynamicNet: return {F::DynamicKg, F::BoomVelMmps, F::BoomCylMm};
   }
   return {};
 }
 std::vector<int> method_hidden(Method m) {
-  if (m == Method::Default || m == Method::DynamicNet) return {8};
+  if (m == Method::Default) return {8};
+  if (m == Method::DynamicNet) return {4};
   return {5, 10, 10};  // the study's 5x10x10x1
 }
 double method_velocity_cutoff_hz(Method) { return 2.0; }

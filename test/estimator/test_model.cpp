@@ -41,6 +41,28 @@ TEST(ModelFile, RoundTripsExactly) {
   EXPECT_EQ(back.training["seed"], 7);
 }
 
+// The dynamic methods' multi-stage filter is written (the field is optional, default 1, and
+// left out of one-stage models so that their files stay as they were) and read back.
+TEST(ModelFile, InputFilterOrderRoundTripsAndDefaultsToOne) {
+  const Machine m = default_model().machine();
+  EstimatorModel em = small_network(m);
+  em.method = Method::DynamicNet;
+  em.features = {Feature::DynamicKg, Feature::BoomVelMmps};
+  em.input_filter_order = 3;
+  const EstimatorModel back = parse_model_json(to_json_text(em), "mem.json");
+  EXPECT_EQ(back.input_filter_order, 3);
+  EXPECT_EQ(back.method, Method::DynamicNet);
+  EXPECT_EQ(to_json_text(back), to_json_text(em));
+  const EstimatorModel one = small_network(m);
+  EXPECT_EQ(to_json(one).count("input_filter_order"), 0u);
+  EXPECT_EQ(parse_model_json(to_json_text(one), "mem.json").input_filter_order, 1);
+  const EstimatorModel dynamic = make_parameter_free_model(Method::Dynamic, m, 0.45);
+  EXPECT_EQ(dynamic.features, std::vector<Feature>{Feature::DynamicKg});
+  EXPECT_EQ(dynamic.input_filter_order, 3);
+  std::string why;
+  EXPECT_TRUE(dynamic.IsValid(&why)) << why;
+}
+
 void expect_error(const std::string& text, const std::string& pointer, const std::string& fragment) {
   try {
     parse_model_json(text, "m.json");
@@ -71,6 +93,8 @@ TEST(ModelFile, ErrorsNameTheFileAndPointer) {
   expect_error(with([](auto& k) { k["input_scaling"][0]["max"] = -1e9; }), "/input_scaling/0", "below min");
   expect_error(with([](auto& k) { k["machine"]["geometry_hash"] = "xyz"; }), "/machine/geometry_hash", "16");
   expect_error(with([](auto& k) { k["input_cutoff_hz"] = 40.0; }), "/input_cutoff_hz", "half the sample rate");
+  expect_error(with([](auto& k) { k["input_filter_order"] = 5; }), "/input_filter_order", "1 to 4");
+  expect_error(with([](auto& k) { k["input_filter_order"] = 2.5; }), "/input_filter_order", "whole number");
 }
 
 // The hash follows the design, not the individual: a calibrated machine (as-built bores,

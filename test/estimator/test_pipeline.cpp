@@ -1,4 +1,7 @@
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -138,6 +141,111 @@ TEST(Pipeline, RefusesAnAccelerometerFeatureWithoutTheColumns) {
   em.layers = {out};
   EXPECT_NO_THROW(Pipeline(model, em, true));
   EXPECT_THROW(Pipeline(model, em, false), std::invalid_argument);
+}
+
+// The dynamic inverse against a power balance computed from positions alone: the boom
+// swinging (L = L0 + A sin wt, bucket cylinder held), the boom force that drives it is
+// (dKE/dt + dPE/dt) / dL/dt, the bodies' and the payload's velocities by central differences
+// of their posed CG positions (no rates, no pipeline). Unfiltered rows every 3 ms (the
+// pipeline's differences lag by about one row: at 15 ms that alone is 3 % of this violent
+// swing's 2000 kg of dynamic load; at 3 ms 0.6 %): the dynamic estimate is within 1 % of the payload
+// where the boom moves fast, the static one is thousands of kg off.
+TEST(Pipeline, DynamicInverseMatchesThePowerBalanceOfASwingingBoom) {
+  const Model model = default_model();
+  const Machine& m = model.machine();
+  const double kg = 3436.0, L0 = 1700.0, A = 150.0, w = 2.5, bucket = 1500.0;
+  const Body bodies[4] = {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket};
+  auto boom_at = [&](double t) { return L0 + A * std::sin(w * t); };
+  // CG positions (m) of the four bodies and the payload at time t.
+  auto positions = [&](double t) {
+    PoseData<double> d;
+    if (solve_pose(model.geometry(), boom_at(t), bucket, d) != PoseStatus::Ok) throw std::logic_error("pose");
+    std::array<Vec2, 5> p;
+    for (int k = 0; k < 4; ++k) p[static_cast<std::size_t>(k)] = d.cg[index(bodies[k])] / 1000.0;
+    p[4] = d.payload_cg / 1000.0;
+    return p;
+  };
+  std::array<double, 5> mass{};
+  for (int k = 0; k < 4; ++k) mass[static_cast<std::size_t>(k)] = m.bodies[index(bodies[k])].mass_kg;
+  mass[4] = kg;
+  auto energy = [&](double t, bool kinetic) {
+    const double h = 1e-5;
+    const auto a = positions(t - h), b = positions(t + h), c = positions(t);
+    double e = 0.0;
+    for (std::size_t k = 0; k < 5; ++k)
+      e += kinetic ? 0.5 * mass[k] * ((b[k] - a[k]) / (2 * h)).squaredNorm() : mass[k] * kStandardGravity * c[k].y();
+    return e;
+  };
+  auto boom_force_N = [&](double t) {
+    const double h = 1e-4;
+    const double power = (energy(t + h, true) - energy(t - h, true) + energy(t + h, false) - energy(t - h, false)) / (2 * h);
+    const double rate_mps = A * w * std::cos(w * t) / 1000.0;
+    return power / rate_mps;  // W / (m/s) = N
+  };
+  const double dt = 0.003;
+  EstimatorModel dyn = make_parameter_free_model(Method::Dynamic, m, 0.0, dt);
+  dyn.input_filter_order = 1;
+  const Pipeline pd(model, dyn, false), ps(model, make_parameter_free_model(Method::Static, m, 0.0, dt), false);
+  PipelineState sd = pd.make_state(), ss = ps.make_state();
+  const CylinderSpec& b = model.boom_cylinder();
+  int checked = 0;
+  double worst_static = 0.0;
+  for (int n = 0; n < 2000; ++n) {
+    const double t = dt * n;
+    SensorRow r = held_row(model, boom_at(t), bucket, 0.0);
+    r.boom_rod_kPa = 0.0;
+    r.boom_head_kPa = 1000.0 * boom_force_N(t) / b.count / b.head_area_mm2();
+    const Estimate ed = pd.update(r, sd), es = ps.update(r, ss);
+    if (n < 3 || std::abs(std::cos(w * t)) < 0.5) continue;
+    ASSERT_EQ(ed.status, EstimateStatus::Ok);
+    EXPECT_NEAR(ed.payload_kg, kg, 0.01 * kg) << "t " << t << " static " << es.payload_kg;
+    worst_static = std::max(worst_static, std::abs(es.payload_kg - kg));
+    ++checked;
+  }
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(worst_static, 0.3 * kg);
+}
+
+// A held linkage: no accelerations, so the dynamic inverse is the static one, through any
+// number of filter stages.
+TEST(Pipeline, DynamicEqualsStaticOnAHeldLinkage) {
+  const Model model = default_model();
+  const EstimatorModel dyn = make_parameter_free_model(Method::Dynamic, model.machine(), 0.45);
+  EXPECT_EQ(dyn.input_filter_order, 3);
+  const Pipeline p(model, dyn, true);
+  PipelineState s = p.make_state();
+  const SensorRow r = held_row(model, 1600.0, 1500.0, 3945.0, Vec2(-1.5, 10.5));
+  for (int n = 0; n < 20; ++n) {
+    const Estimate e = p.update(r, s);
+    ASSERT_EQ(e.status, EstimateStatus::Ok);
+    EXPECT_NEAR(e.payload_kg, 3945.0, 1e-6);
+    EXPECT_NEAR(e.features[index(Feature::DynamicKg)], e.features[index(Feature::StaticKg)], 1e-6);
+  }
+}
+
+// Stages in series: a unit step through three first-order stages is 1 - (1 + x + x^2/2) e^-x
+// after n rows, x = n * -ln(1 - a) (the discrete stages are exact exponentials per row).
+TEST(Pipeline, MultiStageInputLowPassFollowsAStepLikeTheCascade) {
+  const Model model = default_model();
+  EstimatorModel dyn = make_parameter_free_model(Method::Dynamic, model.machine(), 0.45);
+  const Pipeline p(model, dyn, true);
+  PipelineState s = p.make_state();
+  SensorRow r = held_row(model, 1600.0, 1500.0, 0.0);
+  p.update(r, s);
+  r.accel_x_mps2 = 1.0;
+  const double a = p.filter_gain();
+  double y = 0.0;
+  for (int n = 1; n <= 200; ++n) y = p.update(r, s).features[index(Feature::AccelX)];
+  // Three stages of y[n] = y[n-1] + a (x - y[n-1]) on a step: the output after N steps.
+  double s1 = 0, s2 = 0, s3 = 0;
+  for (int n = 1; n <= 200; ++n) {
+    s1 += a * (1.0 - s1);
+    s2 += a * (s1 - s2);
+    s3 += a * (s2 - s3);
+  }
+  EXPECT_NEAR(y, s3, 1e-12);
+  // 200 rows = 3 s: the step is followed to within 1 %.
+  EXPECT_GT(y, 0.99);
 }
 
 }  // namespace
