@@ -14,6 +14,7 @@
 #include "zbar/estimator/evaluate.hpp"
 #include "zbar/estimator/log.hpp"
 #include "zbar/estimator/model.hpp"
+#include "zbar/estimator/tare.hpp"
 #include "zbar/estimator/train.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/io.hpp"
@@ -79,7 +80,7 @@ Json skipped_json(const SensorLog& log) {
 
 struct EstimateArgs {
   std::vector<std::string> files;
-  std::string out, method, model, json, report;
+  std::string out, method, model, json, report, tare;
   bool skip_bad_rows = false;
   std::optional<double> input_cutoff_hz;
   std::optional<int> input_filter_order;
@@ -128,7 +129,15 @@ int run_estimate(const EstimateArgs& a) {
   else if (std::abs(log.median_period_s() - model.sample_period_s) > 1e-6 * model.sample_period_s)
     throw UsageError(log.source + ": rows every " + std::to_string(log.median_period_s()) + " s, but the model " +
                      a.model + " was trained on rows every " + std::to_string(model.sample_period_s) + " s");
-  const Pipeline pipeline = with_file_errors([&] { return Pipeline(machine, model, log.has_accelerometer); });
+  double tare_N = 0.0;
+  if (!a.tare.empty())
+    tare_N = with_file_errors([&] {
+      const Tare t = read_tare_json(a.tare);
+      require_same_design(t, machine.machine(), a.tare);
+      return t.boom_force_offset_N;
+    });
+  const Pipeline pipeline =
+      with_file_errors([&] { return Pipeline(machine, model, log.has_accelerometer, tare_N); });
   const std::vector<Estimate> est = run_pipeline(pipeline, log);
   std::size_t served = 0;
   for (const Estimate& e : est) served += e.status == EstimateStatus::Ok;
@@ -140,6 +149,7 @@ int run_estimate(const EstimateArgs& a) {
   j["machine"] = machine.machine().name;
   j["method"] = name(model.method);
   j["model"] = a.model.empty() ? Json(nullptr) : Json(a.model);
+  j["tare"] = a.tare.empty() ? Json(nullptr) : Json({{"file", a.tare}, {"boom_force_offset_N", tare_N}});
   j["accelerometer"] = log.has_accelerometer;
   j["rows"] = log.size();
   j["rows_served"] = served;
@@ -154,6 +164,33 @@ int run_estimate(const EstimateArgs& a) {
   }
   if (!a.out.empty()) write_text(a.out, estimates_csv(log, est), "--out");
   if (!a.json.empty()) write_text(a.json, reports::to_json_text(j), "--json");
+  return kExitOk;
+}
+
+// ---------------------------------------------------------------- tare
+
+struct TareArgs {
+  std::vector<std::string> files;
+  std::string out, method = "dynamic";
+  double from_s = 5.0, to_s = -1.0;
+};
+
+int run_tare(const TareArgs& a) {
+  if (a.files.empty() || a.files.size() > 2)
+    throw UsageError("expected [MACHINE] LOG.csv: zbar tare [MACHINE] LOG.csv --out TARE.json");
+  require_writable(a.out, "--out");
+  const Model machine = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
+  TareOptions o;
+  o.method = parse_method(a.method, "--method");
+  o.from_s = a.from_s;
+  o.to_s = a.to_s;
+  if (std::string why; !o.IsValid(&why)) throw UsageError("zbar tare: " + why);
+  const SensorLog log = with_file_errors([&] { return read_log(a.files.back(), LogReadOptions{}); });
+  const Tare t = with_file_errors([&] { return measure_tare(machine, log, o); });
+  std::printf("tare of %s from %zu rows (%.3f to %.3f s): boom force offset %+.0f N (spread %.0f N), worth %+.1f kg "
+              "of payload at that pose\n",
+              log.source.c_str(), t.rows, t.from_s, t.to_s, t.boom_force_offset_N, t.std_N, t.payload_kg_equivalent);
+  write_text(a.out, reports::to_json_text(to_json(t)), "--out");
   return kExitOk;
 }
 
@@ -279,6 +316,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none, dynamic 0.45 Hz)");
     sub->add_option("--input-filter-order", a->input_filter_order, "Parameter-free methods: first-order stages of the input low-pass, 1 to 4 (default: dynamic 3, else 1)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
+    sub->add_option("--tare", a->tare, "A tare from zbar tare: its boom force offset is subtracted from the boom force");
     sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });
   }
   {
@@ -301,6 +339,17 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--json", a->json, "Write the training report as JSON");
     sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of damaged logs");
     sub->callback([&run, a] { run = [a] { return run_train(*a); }; });
+  }
+  {
+    auto a = std::make_shared<TareArgs>();
+    CLI::App* sub = app.add_subcommand(
+        "tare", "Measure the boom force offset from a parked hold with the bucket empty (the operator's tare)");
+    sub->add_option("files", a->files, "[MACHINE] LOG.csv: parked, bucket empty, boom held");
+    sub->add_option("--out", a->out, "TARE.json to write (zbar estimate --tare)")->required();
+    sub->add_option("--from", a->from_s, "Start of the hold, s")->capture_default_str();
+    sub->add_option("--to", a->to_s, "End of the hold, s (default: the end of the log)");
+    sub->add_option("--method", a->method, "Pipeline that averages: dynamic or static")->capture_default_str();
+    sub->callback([&run, a] { run = [a] { return run_tare(*a); }; });
   }
   {
     auto a = std::make_shared<AmbiguityArgs>();

@@ -9,7 +9,8 @@ add_library(zbar_estimator
   src/log.cpp
   src/evaluate.cpp
   src/train.cpp
-  src/ambiguity.cpp)
+  src/ambiguity.cpp
+  src/tare.cpp)
 add_library(zbar::estimator ALIAS zbar_estimator)
 target_include_directories(zbar_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(zbar_estimator SYSTEM PRIVATE ${LIBCSV_INCLUDE_DIR})

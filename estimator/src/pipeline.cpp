@@ -38,8 +38,9 @@ double low_pass_gain(double cutoff_hz, double sample_period_s) {
   return 1.0 - std::exp(-2.0 * std::numbers::pi * cutoff_hz * sample_period_s);
 }
 
-Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer)
-    : machine_(machine), model_(std::move(model)), accelerometer_(accelerometer) {
+Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N)
+    : machine_(machine), model_(std::move(model)), accelerometer_(accelerometer), boom_force_offset_N_(boom_force_offset_N) {
+  if (!std::isfinite(boom_force_offset_N_)) throw std::invalid_argument("estimator: the tare's boom force offset is not finite");
   std::string why;
   if (!model_.IsValid(&why)) throw std::invalid_argument("estimator model: " + why);
   if (!accelerometer_)
@@ -135,7 +136,10 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
   f[index(Feature::AccelY)] = y[7];
 
   // 4. Boom force (kPa / 1000 = MPa; MPa * mm^2 = N).
-  const double force_N = boom.count * (y[1] / 1000.0 * boom.head_area_mm2() - y[0] / 1000.0 * boom.rod_side_area_mm2());
+  // Less the tare: the force an empty, held linkage read above its weight (tare.hpp).
+  const double force_N =
+      boom.count * (y[1] / 1000.0 * boom.head_area_mm2() - y[0] / 1000.0 * boom.rod_side_area_mm2()) -
+      boom_force_offset_N_;
 
   PoseData<double> d;
   switch (solve_pose(machine_.geometry(), y[4], y[5], d)) {
@@ -155,6 +159,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     return e;
   }
   f[index(Feature::StaticKg)] = (force_N - sf.dot(c.linkage_kg)) / per_kg;
+  e.payload_force_N = force_N - sf.dot(c.linkage_kg);
 
   // 5b. The dynamic inverse: the same virtual work along the boom cylinder (bucket cylinder
   // held), each body's and the payload's own acceleration relative to the frame added to
@@ -204,6 +209,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
       return e;
     }
     f[index(Feature::DynamicKg)] = (force_N - linkage_N) / dynamic_per_kg;
+    e.payload_force_N = force_N - linkage_N;
   }
 
   // The reference study's equation 1: moments about A of the boom cylinders' force and of

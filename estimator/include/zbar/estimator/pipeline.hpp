@@ -44,6 +44,10 @@ struct Estimate {
   EstimateStatus status = EstimateStatus::Ok;
   double payload_kg = 0.0;  // meaningful only when status == Ok
   std::array<double, kFeatureCount> features{};  // the whole vocabulary at this row (when Ok)
+  // The boom force the payload has to explain (when Ok): the filtered boom force (after the
+  // tare) less the linkage's own share (static, or dynamic for a dynamic model), N. On an
+  // empty bucket it is the force offset a tare measures (tare.hpp).
+  double payload_force_N = 0.0;
 };
 
 // Filter memory and network scratch of one stream of rows.
@@ -67,7 +71,9 @@ class Pipeline {
   // offsets). Throws std::invalid_argument when the model is invalid or needs the
   // accelerometer and `accelerometer` is false. Does not check the design hash (see
   // require_same_design): tests pose synthetic machines.
-  Pipeline(const Model& machine, EstimatorModel model, bool accelerometer);
+  //
+  // boom_force_offset_N: a tare (tare.hpp), subtracted from the boom force of step 4.
+  Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N = 0.0);
 
   const EstimatorModel& model() const { return model_; }
   const Model& machine() const { return machine_; }
@@ -85,6 +91,7 @@ class Pipeline {
   Model machine_;
   EstimatorModel model_;
   bool accelerometer_;
+  double boom_force_offset_N_ = 0.0;  // the tare, N
   double input_gain_ = 1.0;     // a of step 2
   double velocity_gain_ = 1.0;  // a of step 3
   bool dynamic_ = false;        // the dynamic inverse is needed (feature dynamic_kg)
