@@ -201,7 +201,7 @@ struct TrainArgs {
   std::string out, method = "default", json, split = "half";
   std::uint64_t seed = 1;
   std::vector<int> hidden;
-  std::vector<std::string> features;
+  std::vector<std::string> features, tares;
   std::optional<double> input_cutoff_hz, velocity_cutoff_hz;
   std::optional<int> input_filter_order;
   int max_iterations = 200;
@@ -246,6 +246,15 @@ int run_train(const TrainArgs& a) {
       throw UsageError("option --input-filter-order: " + std::to_string(*a.input_filter_order) + ": must be 1 to 4 stages");
     o.input_filter_order = *a.input_filter_order;
   }
+  if (!a.tares.empty() && a.tares.size() != logs.size())
+    throw UsageError("option --tares: " + std::to_string(a.tares.size()) + " tares for " + std::to_string(logs.size()) +
+                     " logs; give one per log, in the logs' order");
+  for (const std::string& path : a.tares)
+    o.boom_force_offsets_N.push_back(with_file_errors([&] {
+      const Tare t = read_tare_json(path);
+      require_same_design(t, machine.machine(), path);
+      return t.boom_force_offset_N;
+    }));
   if (std::string why; !o.IsValid(&why)) throw UsageError("zbar train: " + why);
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -333,6 +342,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Input low-pass cutoff (default: the method's)");
     sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "Velocity low-pass cutoff (default: the method's)");
     sub->add_option("--input-filter-order", a->input_filter_order, "First-order stages of the input low-pass, 1 to 4 (default: the method's)");
+    sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();
     sub->add_option("--max-rows", a->max_rows, "Thin the training rows by a constant stride beyond this many")
         ->capture_default_str();

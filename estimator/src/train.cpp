@@ -368,7 +368,9 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
                                                    machine.machine(), model.input_cutoff_hz, model.sample_period_s);
   probe.velocity_cutoff_hz = model.velocity_cutoff_hz;
   probe.input_filter_order = model.input_filter_order;
-  const Pipeline pipeline(machine, probe, accel);
+  if (!options.boom_force_offsets_N.empty() && options.boom_force_offsets_N.size() != logs.size())
+    throw std::invalid_argument("training: " + std::to_string(options.boom_force_offsets_N.size()) + " tares for " +
+                                std::to_string(logs.size()) + " logs; give one per log or none");
   for (Feature f : model.features)
     if (needs_accelerometer(f) && !accel)
       throw std::invalid_argument("training: method " + std::string(name(options.method)) + " uses '" +
@@ -386,6 +388,9 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
                                   " s, but the first log's are every " + std::to_string(model.sample_period_s) + " s");
     const std::vector<double>* truth = log.column("true_payload_kg");
     if (!truth) throw std::invalid_argument(log.source + ": column 'true_payload_kg' is needed for training");
+    const std::size_t log_index = static_cast<std::size_t>(&log - logs.data());
+    const Pipeline pipeline(machine, probe, accel,
+                            options.boom_force_offsets_N.empty() ? 0.0 : options.boom_force_offsets_N[log_index]);
     const std::vector<Estimate> est = run_pipeline(pipeline, log);
     const double t0 = log.time_s.front(), t1 = log.time_s.back();
     const double t_end = options.split == Split::Half ? t0 + 0.5 * (t1 - t0) : t1;

@@ -13,6 +13,12 @@ kg and % of full scale, parked and moving rows apart) and writes every log, mode
 summary under --work (default ./protocol-work; large: keep it out of git).
 
     python3 examples/estimator/protocol.py --zbar build/cli/zbar
+
+With --tare, every run is preceded by the operator's tare on the same machine: the same
+seed (so the same transducers: their offsets and gains are drawn from the seed alone) in
+examples/runs/tare.toml (parked, bucket empty, boom held), measured by `zbar tare` and
+given to `zbar train --tares` and `zbar estimate --tare`. Everything else is the study's
+protocol, unchanged.
 """
 import argparse
 import json
@@ -49,12 +55,22 @@ def main():
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--seed", type=int, default=1, help="training seed")
     ap.add_argument("--json", default="", help="also write every score as JSON here")
+    ap.add_argument("--tare", action="store_true", help="tare every run first (an empty parked hold, same machine)")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     machine = [a.machine] if a.machine else []
 
+    tares = {}  # log -> its tare document
+
     def simulate(name, scenario, payload, seed, after=None, change_at=None):
         out = os.path.join(a.work, name + ".csv")
+        if a.tare:
+            tare_log = os.path.join(a.work, f"tare-{seed}.csv")
+            if not os.path.exists(tare_log):
+                run([a.zbar, "simulate-run", *machine, os.path.join(a.runs, "tare.toml"), "--payload", "0",
+                     "--seed", str(seed), "--out", tare_log])
+            tares[out] = os.path.join(a.work, f"tare-{seed}.json")
+            run([a.zbar, "tare", *machine, tare_log, "--out", tares[out]])
         if not os.path.exists(out):
             cmd = [a.zbar, "simulate-run", *machine, os.path.join(a.runs, scenario + ".toml"),
                    "--payload", str(payload), "--seed", str(seed), "--out", out]
@@ -80,10 +96,12 @@ def main():
     results = {}
     for method in a.methods.split(","):
         model = []
+        tag = "-tared" if a.tare else ""
         if method not in ("static", "thesis-eq1", "dynamic"):
-            path = os.path.join(a.work, f"model-{method}.json")
+            path = os.path.join(a.work, f"model-{method}{tag}.json")
             run([a.zbar, "train", *machine, *train_logs, "--method", method, "--split", "half", "--seed",
-                 str(a.seed), "--out", path, "--json", os.path.join(a.work, f"train-{method}.json")])
+                 str(a.seed), "--out", path, "--json", os.path.join(a.work, f"train-{method}{tag}.json")] +
+                (["--tares", ",".join(tares[l] for l in train_logs)] if a.tare else []))
             model = ["--model", path]
         else:
             model = ["--method", method]
@@ -95,9 +113,11 @@ def main():
             errs = {"parked": [], "moving": []}
             merged = {}
             for log, second_half in logs:
-                summary = os.path.join(a.work, f"est-{method}-{os.path.basename(log)}.json")
+                summary = os.path.join(a.work, f"est-{method}{tag}-{os.path.basename(log)}.json")
                 cmd = [a.zbar, "estimate", *machine, log, *model, "--out",
-                       os.path.join(a.work, f"est-{method}-{os.path.basename(log)}"), "--json", summary]
+                       os.path.join(a.work, f"est-{method}{tag}-{os.path.basename(log)}"), "--json", summary]
+                if a.tare:
+                    cmd += ["--tare", tares[log]]
                 if second_half:
                     cmd.append("--score-second-half")
                 run(cmd)
