@@ -64,6 +64,8 @@ void BM_Pipeline(benchmark::State& state, Method method) {
 BENCHMARK_CAPTURE(BM_Pipeline, static, Method::Static);
 BENCHMARK_CAPTURE(BM_Pipeline, hybrid_accel, Method::HybridAccel);
 BENCHMARK_CAPTURE(BM_Pipeline, default, Method::Default);
+BENCHMARK_CAPTURE(BM_Pipeline, dynamic, Method::Dynamic);
+BENCHMARK_CAPTURE(BM_Pipeline, dynamic_net, Method::DynamicNet);
 
 // The study's network (hybrid-accel, 6 inputs x 5x10x10x1) on an hour of rows (240,000;
 // thinned to the default 60,000 training rows), split half, validation stopping.

@@ -19,6 +19,12 @@ seed (so the same transducers: their offsets and gains are drawn from the seed a
 examples/runs/tare.toml (parked, bucket empty, boom held), measured by `zbar tare` and
 given to `zbar train --tares` and `zbar estimate --tare`. Everything else is the study's
 protocol, unchanged.
+
+With --rich, a second, richer training protocol beside the study's (use another --work):
+eight more training runs, also trained on their first halves: `static-raise-lower` (parked,
+boom raised and lowered at three speeds) at 0, 1500, 3000, 4500 and 5000 kg and
+`transport-raise-lower` at 1000, 2000 and 4500 kg, seeds 301 to 308. The held-out runs are
+the study's, unchanged; `truck-loading` stays out of training, a manoeuvre never seen.
 """
 import argparse
 import json
@@ -56,6 +62,7 @@ def main():
     ap.add_argument("--seed", type=int, default=1, help="training seed")
     ap.add_argument("--json", default="", help="also write every score as JSON here")
     ap.add_argument("--tare", action="store_true", help="tare every run first (an empty parked hold, same machine)")
+    ap.add_argument("--rich", action="store_true", help="eight more training runs (a second protocol; not the study's)")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     machine = [a.machine] if a.machine else []
@@ -83,6 +90,14 @@ def main():
     seed = 100
     for kg in (0, 3945, 5563):
         for scenario in ("transport", "transport-raise-lower"):
+            seed += 1
+            train_logs.append(simulate(f"train-{scenario}-{kg}", scenario, kg, seed))
+    if a.rich:
+        seed = 300
+        for scenario, kg in [("static-raise-lower", 0), ("static-raise-lower", 1500), ("static-raise-lower", 3000),
+                             ("static-raise-lower", 4500), ("static-raise-lower", 5000),
+                             ("transport-raise-lower", 1000), ("transport-raise-lower", 2000),
+                             ("transport-raise-lower", 4500)]:
             seed += 1
             train_logs.append(simulate(f"train-{scenario}-{kg}", scenario, kg, seed))
     held_out = {
