@@ -86,6 +86,9 @@ int run_export(const ExportArgs& a) {
     if (!a.method.empty() && a.method != trained)
       throw UsageError("option --method: '" + a.method + "' but " + a.model + " was trained for '" + trained + "'");
   } else if (!a.method.empty() && a.method != "static") {
+    const auto m = estimator::method_from_name(a.method);
+    if (m && !estimator::has_network(*m))  // thesis-eq1, dynamic: parameter-free, not in the core
+      throw UsageError("option --method: '" + a.method + "' is not ported to the fixed-point core");
     throw UsageError("option --method: '" + a.method + "' needs a trained network (--model MODEL.json)");
   } else {
     est = firmware::static_model(model, a.input_cutoff_hz.value_or(estimator::default_input_cutoff_hz(estimator::Method::Static)));

@@ -130,4 +130,53 @@ TEST(AmbiguityCli, FindsTheNonUniquePairByLine) {
   EXPECT_NE(bad.err.find("column 'z'"), std::string::npos) << bad.err;
 }
 
+// The tare end to end: a held, empty log read 300 kPa high on the boom heads gives a tare that
+// brings the estimate of a loaded log with the same offset back; a moving boom is refused
+// with its file line, a tare file that is not one names its pointer.
+TEST(EstimateCli, TareMeasuresTheOffsetAndEstimateUsesIt) {
+  TempDir dir;
+  const zbar::Model model = zbar::default_model();
+  auto held_csv = [&](double kg, double swing_mm) {
+    std::string csv =
+        "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,accel_x_mps2,"
+        "accel_y_mps2,true_payload_kg\n";
+    char line[256];
+    for (int i = 0; i < 1400; ++i) {
+      const double t = i * 0.015;
+      const auto r = zbar::test::held_row(model, 1400.0 + swing_mm * std::sin(t), 1500.0, kg);
+      std::snprintf(line, sizeof line, "%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,0,9.80665,%.1f\n", t, r.boom_rod_kPa,
+                    r.boom_head_kPa + 300.0, r.boom_pos_pct, r.bucket_rod_kPa, r.bucket_head_kPa, r.bucket_pos_pct, kg);
+      csv += line;
+    }
+    return csv;
+  };
+  const auto empty = dir.write("empty.csv", held_csv(0.0, 0.0));
+  const auto loaded = dir.write("loaded.csv", held_csv(4000.0, 0.0));
+  const auto tare = dir.path() / "tare.json";
+  auto r = zbar_cli("tare " + empty.string() + " --out " + tare.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto t = nlohmann::json::parse(zbar::test::read_text(tare));
+  EXPECT_EQ(t["format"], "zbar.estimator-tare/1");
+  EXPECT_GT(t["boom_force_offset_N"].get<double>(), 1000.0);
+  for (const std::string& tare_option : {std::string(), " --tare " + tare.string()}) {
+    r = zbar_cli("estimate " + loaded.string() + " --method dynamic --out " + (dir.path() / "e.csv").string() +
+                 " --json " + (dir.path() / "s.json").string() + tare_option);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto s = nlohmann::json::parse(zbar::test::read_text(dir.path() / "s.json"));
+    const double mean = s["scores"]["parked"]["mean_error_kg"].get<double>();
+    if (tare_option.empty()) EXPECT_GT(mean, 20.0);
+    else EXPECT_NEAR(mean, 0.0, 0.5);
+  }
+  const auto moving = dir.write("moving.csv", held_csv(0.0, 60.0));
+  r = zbar_cli("tare " + moving.string() + " --out " + (dir.path() / "t2.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("moving.csv:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("boom moves"), std::string::npos) << r.err;
+  const auto bad = dir.write("bad.json", "{\"format\": \"zbar.estimator-tare/1\", \"machine\": {\"geometry_hash\": \"x\"}}");
+  r = zbar_cli("estimate " + loaded.string() + " --method dynamic --out " + (dir.path() / "e.csv").string() +
+               " --tare " + bad.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/boom_force_offset_N"), std::string::npos) << r.err;
+}
+
 }  // namespace
