@@ -15,6 +15,7 @@
 #include "zbar/estimator/log.hpp"
 #include "zbar/estimator/model.hpp"
 #include "zbar/estimator/summary.hpp"
+#include "zbar/estimator/tare.hpp"
 #include "zbar/estimator/train.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/estimate_report.hpp"
@@ -81,9 +82,10 @@ Json skipped_json(const SensorLog& log) {
 
 struct EstimateArgs {
   std::vector<std::string> files;
-  std::string out, method, model, json, report;
+  std::string out, method, model, json, report, tare;
   bool skip_bad_rows = false;
   std::optional<double> input_cutoff_hz;
+  std::optional<int> input_filter_order;
   bool score_second_half = false;
   bool pdf = true;
 };
@@ -106,6 +108,7 @@ int run_estimate(const EstimateArgs& a) {
       throw UsageError("option --method: " + a.method + " given, but " + a.model + " is a " +
                        std::string(name(model.method)) + " model; leave --method out with --model");
     if (a.input_cutoff_hz) throw UsageError("option --input-cutoff-hz: a model carries its own filters");
+    if (a.input_filter_order) throw UsageError("option --input-filter-order: a model carries its own filters");
     with_file_errors([&] {
       require_same_design(model, machine.machine(), a.model);
       return 0;
@@ -118,6 +121,12 @@ int run_estimate(const EstimateArgs& a) {
     // in load is followed to 0.9 % 3 s later); thesis-eq1: none, as the study computed it.
     const double fc = a.input_cutoff_hz.value_or(default_input_cutoff_hz(m));
     model = with_file_errors([&] { return make_parameter_free_model(m, machine.machine(), fc); });
+    if (a.input_filter_order) {
+      if (*a.input_filter_order < 1 || *a.input_filter_order > 4)
+        throw UsageError("option --input-filter-order: " + std::to_string(*a.input_filter_order) +
+                         ": must be 1 to 4 stages");
+      model.input_filter_order = *a.input_filter_order;
+    }
   }
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -127,7 +136,15 @@ int run_estimate(const EstimateArgs& a) {
   else if (std::abs(log.median_period_s() - model.sample_period_s) > 1e-6 * model.sample_period_s)
     throw UsageError(log.source + ": rows every " + std::to_string(log.median_period_s()) + " s, but the model " +
                      a.model + " was trained on rows every " + std::to_string(model.sample_period_s) + " s");
-  const Pipeline pipeline = with_file_errors([&] { return Pipeline(machine, model, log.has_accelerometer); });
+  double tare_N = 0.0;
+  if (!a.tare.empty())
+    tare_N = with_file_errors([&] {
+      const Tare t = read_tare_json(a.tare);
+      require_same_design(t, machine.machine(), a.tare);
+      return t.boom_force_offset_N;
+    });
+  const Pipeline pipeline =
+      with_file_errors([&] { return Pipeline(machine, model, log.has_accelerometer, tare_N); });
   const std::vector<Estimate> est = run_pipeline(pipeline, log);
   std::size_t served = 0;
   for (const Estimate& e : est) served += e.status == EstimateStatus::Ok;
@@ -148,6 +165,8 @@ int run_estimate(const EstimateArgs& a) {
   info.full_scale_kg = machine.machine().full_scale_payload_kg;
   info.model = &model;
   info.model_path = a.model;
+  info.tare_path = a.tare;
+  info.tare_boom_force_offset_N = tare_N;
   const Json summary = estimate_summary(log, est, info, scores ? &*scores : nullptr, so);
   // One line: the series put one number on a line when indented.
   if (!a.json.empty()) write_text(a.json, reports::to_json_text(summary, -1), "--json");
@@ -162,6 +181,33 @@ int run_estimate(const EstimateArgs& a) {
   return kExitOk;
 }
 
+// ---------------------------------------------------------------- tare
+
+struct TareArgs {
+  std::vector<std::string> files;
+  std::string out, method = "dynamic";
+  double from_s = 5.0, to_s = -1.0;
+};
+
+int run_tare(const TareArgs& a) {
+  if (a.files.empty() || a.files.size() > 2)
+    throw UsageError("expected [MACHINE] LOG.csv: zbar tare [MACHINE] LOG.csv --out TARE.json");
+  require_writable(a.out, "--out");
+  const Model machine = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
+  TareOptions o;
+  o.method = parse_method(a.method, "--method");
+  o.from_s = a.from_s;
+  o.to_s = a.to_s;
+  if (std::string why; !o.IsValid(&why)) throw UsageError("zbar tare: " + why);
+  const SensorLog log = with_file_errors([&] { return read_log(a.files.back(), LogReadOptions{}); });
+  const Tare t = with_file_errors([&] { return measure_tare(machine, log, o); });
+  std::printf("tare of %s from %zu rows (%.3f to %.3f s): boom force offset %+.0f N (spread %.0f N), worth %+.1f kg "
+              "of payload at that pose\n",
+              log.source.c_str(), t.rows, t.from_s, t.to_s, t.boom_force_offset_N, t.std_N, t.payload_kg_equivalent);
+  write_text(a.out, reports::to_json_text(to_json(t)), "--out");
+  return kExitOk;
+}
+
 // ---------------------------------------------------------------- train
 
 struct TrainArgs {
@@ -169,7 +215,9 @@ struct TrainArgs {
   std::string out, method = "default", json, split = "half";
   std::uint64_t seed = 1;
   std::vector<int> hidden;
+  std::vector<std::string> features, tares;
   std::optional<double> input_cutoff_hz, velocity_cutoff_hz;
+  std::optional<int> input_filter_order;
   int max_iterations = 200;
   std::size_t max_rows = 60000;
   bool skip_bad_rows = false;
@@ -199,9 +247,28 @@ int run_train(const TrainArgs& a) {
   o.fit.seed = a.seed;
   o.fit.max_iterations = a.max_iterations;
   o.hidden = a.hidden;
+  for (const std::string& f : a.features) {
+    const auto feature = feature_from_name(f);
+    if (!feature) throw UsageError("option --features: unknown feature '" + f + "'; see estimator/README.md");
+    o.features.push_back(*feature);
+  }
   o.max_rows = a.max_rows;
   if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
   if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
+  if (a.input_filter_order) {
+    if (*a.input_filter_order < 1 || *a.input_filter_order > 4)
+      throw UsageError("option --input-filter-order: " + std::to_string(*a.input_filter_order) + ": must be 1 to 4 stages");
+    o.input_filter_order = *a.input_filter_order;
+  }
+  if (!a.tares.empty() && a.tares.size() != logs.size())
+    throw UsageError("option --tares: " + std::to_string(a.tares.size()) + " tares for " + std::to_string(logs.size()) +
+                     " logs; give one per log, in the logs' order");
+  for (const std::string& path : a.tares)
+    o.boom_force_offsets_N.push_back(with_file_errors([&] {
+      const Tare t = read_tare_json(path);
+      require_same_design(t, machine.machine(), path);
+      return t.boom_force_offset_N;
+    }));
   if (std::string why; !o.IsValid(&why)) throw UsageError("zbar train: " + why);
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -264,7 +331,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     CLI::App* sub = app.add_subcommand("estimate", "Run the online payload estimator over a sensor log");
     sub->add_option("files", a->files, "[MACHINE] LOG.csv (the embedded zbar-15t when no machine is given)");
     sub->add_option("--out", a->out, "EST.csv to write: time_s,payload_kg,status")->required();
-    sub->add_option("--method", a->method, "static (default without --model) or thesis-eq1; trained methods need --model");
+    sub->add_option("--method", a->method, "static (default without --model), thesis-eq1 or dynamic; trained methods need --model");
     sub->add_option("--model", a->model, "A model from zbar train (its method is used)");
     sub->add_option("--json", a->json,
                     "Write the summary (zbar.estimate-summary/1: scores when the log has true_payload_kg, and the series)");
@@ -272,28 +339,44 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
                     "Write a page (estimate against truth over time, error histograms, tables) into this directory");
     sub->add_flag("--no-pdf", [a](std::int64_t) { a->pdf = false; }, "With --report: skip the PDF copy of each figure (PNG and SVG are written)");
     sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of a damaged log, listing each skipped line");
-    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none)");
+    sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none, dynamic 0.45 Hz)");
+    sub->add_option("--input-filter-order", a->input_filter_order, "Parameter-free methods: first-order stages of the input low-pass, 1 to 4 (default: dynamic 3, else 1)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
+    sub->add_option("--tare", a->tare, "A tare from zbar tare: its boom force offset is subtracted from the boom force");
     sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });
   }
   {
     auto a = std::make_shared<TrainArgs>();
     CLI::App* sub = app.add_subcommand("train", "Train an estimator network on logs with true_payload_kg (Ceres LM)");
     sub->add_option("files", a->files, "[MACHINE.toml] LOG.csv...");
-    sub->add_option("--method", a->method, "ann3, hybrid-velocity, hybrid-accel or default")->capture_default_str();
+    sub->add_option("--method", a->method, "ann3, hybrid-velocity, hybrid-accel, default or dynamic-net")->capture_default_str();
     sub->add_option("--out", a->out, "MODEL.json to write")->required();
     sub->add_option("--split", a->split, "half: train on the first half of each log; none: on all of it")
         ->capture_default_str();
     sub->add_option("--seed", a->seed, "Seed of the initial weights")->capture_default_str();
     sub->add_option("--hidden", a->hidden, "Hidden layer widths, e.g. 5,10,10 (default: the method's)")->delimiter(',');
+    sub->add_option("--features", a->features, "Network inputs from the feature vocabulary, e.g. dynamic_kg,boom_vel_mmps (default: the method's)")->delimiter(',');
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Input low-pass cutoff (default: the method's)");
     sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "Velocity low-pass cutoff (default: the method's)");
+    sub->add_option("--input-filter-order", a->input_filter_order, "First-order stages of the input low-pass, 1 to 4 (default: the method's)");
+    sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();
     sub->add_option("--max-rows", a->max_rows, "Thin the training rows by a constant stride beyond this many")
         ->capture_default_str();
     sub->add_option("--json", a->json, "Write the training report as JSON");
     sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of damaged logs");
     sub->callback([&run, a] { run = [a] { return run_train(*a); }; });
+  }
+  {
+    auto a = std::make_shared<TareArgs>();
+    CLI::App* sub = app.add_subcommand(
+        "tare", "Measure the boom force offset from a parked hold with the bucket empty (the operator's tare)");
+    sub->add_option("files", a->files, "[MACHINE] LOG.csv: parked, bucket empty, boom held");
+    sub->add_option("--out", a->out, "TARE.json to write (zbar estimate --tare)")->required();
+    sub->add_option("--from", a->from_s, "Start of the hold, s")->capture_default_str();
+    sub->add_option("--to", a->to_s, "End of the hold, s (default: the end of the log)");
+    sub->add_option("--method", a->method, "Pipeline that averages: dynamic or static")->capture_default_str();
+    sub->callback([&run, a] { run = [a] { return run_tare(*a); }; });
   }
   {
     auto a = std::make_shared<AmbiguityArgs>();

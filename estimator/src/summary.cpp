@@ -62,9 +62,13 @@ Json estimate_summary(const SensorLog& log, const std::vector<Estimate>& est, co
   j["full_scale_kg"] = run.full_scale_kg;
   j["method"] = name(run.model->method);
   j["model"] = run.model_path.empty() ? Json(nullptr) : Json(run.model_path);
+  j["tare"] = run.tare_path.empty()
+                  ? Json(nullptr)
+                  : Json({{"file", run.tare_path}, {"boom_force_offset_N", run.tare_boom_force_offset_N}});
   j["accelerometer"] = log.has_accelerometer;
   j["sample_period_s"] = run.model->sample_period_s;
   j["input_cutoff_hz"] = run.model->input_cutoff_hz;
+  j["input_filter_order"] = run.model->input_filter_order;
   j["rows"] = log.size();
   j["rows_served"] = served;
   Json skipped = Json::array();

@@ -295,11 +295,18 @@ std::vector<Feature> method_features(Method m) {
       return {F::BoomDiffKPa, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::Eq1Kg, F::AccelX};
     case Method::Default:
       return {F::StaticKg, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::BoomRodKPa, F::AccelX};
+    case Method::Dynamic: return {F::DynamicKg};
+    // What the dynamic inverse leaves out is mostly the boom cylinder's seal and pin friction:
+    // its sign and size follow the boom's velocity, it grows with the load (dynamic_kg), and
+    // its effect in kg with the lever (the boom's length). Nothing else: with six training
+    // runs, more inputs (pressures, the bucket, the accelerometer) made the held-out rows worse.
+    case Method::DynamicNet: return {F::DynamicKg, F::BoomVelMmps, F::BoomCylMm};
   }
   return {};
 }
 std::vector<int> method_hidden(Method m) {
   if (m == Method::Default) return {8};
+  if (m == Method::DynamicNet) return {4};
   return {5, 10, 10};  // the study's 5x10x10x1
 }
 double method_velocity_cutoff_hz(Method) { return 2.0; }
@@ -314,6 +321,8 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("validation_fraction must be in [0, 0.9)");
   if (!(settle_after_change_s >= 0.0)) return bad("settle_after_change_s must be zero or positive");
   if (max_rows < 10) return bad("max_rows must be at least 10");
+  if (input_filter_order < 0 || input_filter_order > 4)
+    return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
   return fit.IsValid(why);
 }
 
@@ -344,16 +353,24 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
   model.input_cutoff_hz = options.input_cutoff_hz >= 0 ? options.input_cutoff_hz : default_input_cutoff_hz(options.method);
   model.velocity_cutoff_hz =
       options.velocity_cutoff_hz >= 0 ? options.velocity_cutoff_hz : method_velocity_cutoff_hz(options.method);
-  model.residual = options.method == Method::Default;
+  model.residual = options.method == Method::Default || options.method == Method::DynamicNet;
+  model.input_filter_order = options.input_filter_order > 0 ? options.input_filter_order
+                                                            : default_input_filter_order(options.method);
   model.features = options.features.empty() ? method_features(options.method) : options.features;
   const bool accel = std::all_of(logs.begin(), logs.end(), [](const SensorLog& l) { return l.has_accelerometer; });
 
   // Features through the same pipeline that will serve them (a static model carries the
   // filter settings: the network sees exactly what it will see online).
-  EstimatorModel probe = make_parameter_free_model(Method::Static, machine.machine(), model.input_cutoff_hz,
-                                                   model.sample_period_s);
+  const bool dynamic = std::find(model.features.begin(), model.features.end(), Feature::DynamicKg) !=
+                       model.features.end();
+  EstimatorModel probe = make_parameter_free_model(dynamic || is_dynamic(options.method) ? Method::Dynamic
+                                                                                          : Method::Static,
+                                                   machine.machine(), model.input_cutoff_hz, model.sample_period_s);
   probe.velocity_cutoff_hz = model.velocity_cutoff_hz;
-  const Pipeline pipeline(machine, probe, accel);
+  probe.input_filter_order = model.input_filter_order;
+  if (!options.boom_force_offsets_N.empty() && options.boom_force_offsets_N.size() != logs.size())
+    throw std::invalid_argument("training: " + std::to_string(options.boom_force_offsets_N.size()) + " tares for " +
+                                std::to_string(logs.size()) + " logs; give one per log or none");
   for (Feature f : model.features)
     if (needs_accelerometer(f) && !accel)
       throw std::invalid_argument("training: method " + std::string(name(options.method)) + " uses '" +
@@ -371,6 +388,9 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
                                   " s, but the first log's are every " + std::to_string(model.sample_period_s) + " s");
     const std::vector<double>* truth = log.column("true_payload_kg");
     if (!truth) throw std::invalid_argument(log.source + ": column 'true_payload_kg' is needed for training");
+    const std::size_t log_index = static_cast<std::size_t>(&log - logs.data());
+    const Pipeline pipeline(machine, probe, accel,
+                            options.boom_force_offsets_N.empty() ? 0.0 : options.boom_force_offsets_N[log_index]);
     const std::vector<Estimate> est = run_pipeline(pipeline, log);
     const double t0 = log.time_s.front(), t1 = log.time_s.back();
     const double t_end = options.split == Split::Half ? t0 + 0.5 * (t1 - t0) : t1;
@@ -400,7 +420,8 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
 
   const std::size_t k = model.features.size();
   auto feature = [&](const Row& r, std::size_t j) { return r.f[static_cast<std::size_t>(index(model.features[j]))]; };
-  auto target = [&](const Row& r) { return model.residual ? r.target - r.f[index(Feature::StaticKg)] : r.target; };
+  const auto base = static_cast<std::size_t>(index(residual_base(model.method)));
+  auto target = [&](const Row& r) { return model.residual ? r.target - r.f[base] : r.target; };
   // Scaling from the training rows.
   model.input_scaling.assign(k, Range{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()});
   Range out{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};

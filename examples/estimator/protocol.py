@@ -13,6 +13,18 @@ kg and % of full scale, parked and moving rows apart) and writes every log, mode
 summary under --work (default ./protocol-work; large: keep it out of git).
 
     python3 examples/estimator/protocol.py --zbar build/cli/zbar
+
+With --tare, every run is preceded by the operator's tare on the same machine: the same
+seed (so the same transducers: their offsets and gains are drawn from the seed alone) in
+examples/runs/tare.toml (parked, bucket empty, boom held), measured by `zbar tare` and
+given to `zbar train --tares` and `zbar estimate --tare`. Everything else is the study's
+protocol, unchanged.
+
+With --rich, a second, richer training protocol beside the study's (use another --work):
+eight more training runs, also trained on their first halves: `static-raise-lower` (parked,
+boom raised and lowered at three speeds) at 0, 1500, 3000, 4500 and 5000 kg and
+`transport-raise-lower` at 1000, 2000 and 4500 kg, seeds 301 to 308. The held-out runs are
+the study's, unchanged; `truck-loading` stays out of training, a manoeuvre never seen.
 """
 import argparse
 import json
@@ -27,8 +39,10 @@ STUDY = {  # the reference study's figures (95 % of |error|, % of full scale), f
     "hybrid-velocity": "3.47",
     "hybrid-accel": "1.96",
     "default": "target 1",
+    "dynamic": "-",
+    "dynamic-net": "target 1",
 }
-METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default"]
+METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default", "dynamic", "dynamic-net"]
 
 
 def run(cmd, quiet=True):
@@ -47,12 +61,23 @@ def main():
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--seed", type=int, default=1, help="training seed")
     ap.add_argument("--json", default="", help="also write every score as JSON here")
+    ap.add_argument("--tare", action="store_true", help="tare every run first (an empty parked hold, same machine)")
+    ap.add_argument("--rich", action="store_true", help="eight more training runs (a second protocol; not the study's)")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     machine = [a.machine] if a.machine else []
 
+    tares = {}  # log -> its tare document
+
     def simulate(name, scenario, payload, seed, after=None, change_at=None):
         out = os.path.join(a.work, name + ".csv")
+        if a.tare:
+            tare_log = os.path.join(a.work, f"tare-{seed}.csv")
+            if not os.path.exists(tare_log):
+                run([a.zbar, "simulate-run", *machine, os.path.join(a.runs, "tare.toml"), "--payload", "0",
+                     "--seed", str(seed), "--out", tare_log])
+            tares[out] = os.path.join(a.work, f"tare-{seed}.json")
+            run([a.zbar, "tare", *machine, tare_log, "--out", tares[out]])
         if not os.path.exists(out):
             cmd = [a.zbar, "simulate-run", *machine, os.path.join(a.runs, scenario + ".toml"),
                    "--payload", str(payload), "--seed", str(seed), "--out", out]
@@ -67,6 +92,14 @@ def main():
         for scenario in ("transport", "transport-raise-lower"):
             seed += 1
             train_logs.append(simulate(f"train-{scenario}-{kg}", scenario, kg, seed))
+    if a.rich:
+        seed = 300
+        for scenario, kg in [("static-raise-lower", 0), ("static-raise-lower", 1500), ("static-raise-lower", 3000),
+                             ("static-raise-lower", 4500), ("static-raise-lower", 5000),
+                             ("transport-raise-lower", 1000), ("transport-raise-lower", 2000),
+                             ("transport-raise-lower", 4500)]:
+            seed += 1
+            train_logs.append(simulate(f"train-{scenario}-{kg}", scenario, kg, seed))
     held_out = {
         "transport-raise-lower 3436 kg": simulate("test-trl-3436", "transport-raise-lower", 3436, 201),
         "transport-raise-lower 5563->2500 kg": simulate("test-trl-change", "transport-raise-lower", 5563, 202,
@@ -78,10 +111,12 @@ def main():
     results = {}
     for method in a.methods.split(","):
         model = []
-        if method not in ("static", "thesis-eq1"):
-            path = os.path.join(a.work, f"model-{method}.json")
+        tag = "-tared" if a.tare else ""
+        if method not in ("static", "thesis-eq1", "dynamic"):
+            path = os.path.join(a.work, f"model-{method}{tag}.json")
             run([a.zbar, "train", *machine, *train_logs, "--method", method, "--split", "half", "--seed",
-                 str(a.seed), "--out", path, "--json", os.path.join(a.work, f"train-{method}.json")])
+                 str(a.seed), "--out", path, "--json", os.path.join(a.work, f"train-{method}{tag}.json")] +
+                (["--tares", ",".join(tares[l] for l in train_logs)] if a.tare else []))
             model = ["--model", path]
         else:
             model = ["--method", method]
@@ -93,9 +128,11 @@ def main():
             errs = {"parked": [], "moving": []}
             merged = {}
             for log, second_half in logs:
-                summary = os.path.join(a.work, f"est-{method}-{os.path.basename(log)}.json")
+                summary = os.path.join(a.work, f"est-{method}{tag}-{os.path.basename(log)}.json")
                 cmd = [a.zbar, "estimate", *machine, log, *model, "--out",
-                       os.path.join(a.work, f"est-{method}-{os.path.basename(log)}"), "--json", summary]
+                       os.path.join(a.work, f"est-{method}{tag}-{os.path.basename(log)}"), "--json", summary]
+                if a.tare:
+                    cmd += ["--tare", tares[log]]
                 if second_half:
                     cmd.append("--score-second-half")
                 run(cmd)

@@ -44,13 +44,24 @@ struct Estimate {
   EstimateStatus status = EstimateStatus::Ok;
   double payload_kg = 0.0;  // meaningful only when status == Ok
   std::array<double, kFeatureCount> features{};  // the whole vocabulary at this row (when Ok)
+  // The boom force the payload has to explain (when Ok): the filtered boom force (after the
+  // tare) less the linkage's own share (static, or dynamic for a dynamic model), N. On an
+  // empty bucket it is the force offset a tare measures (tare.hpp).
+  double payload_force_N = 0.0;
 };
 
 // Filter memory and network scratch of one stream of rows.
 struct PipelineState {
   bool started = false;
   std::array<double, 8> filtered{};  // boom rod, boom head, bucket rod, bucket head kPa; boom, bucket mm; ax, ay
+  std::array<std::array<double, 8>, 3> stage{};  // outputs of the earlier stages of a multi-stage input low-pass
   std::array<double, 2> velocity{};  // boom, bucket mm/s (filtered)
+  // The dynamic inverse (step 5b): the previous row's CG velocities (boom, bell crank,
+  // bucket link, bucket, payload; mm/s) and angular velocities (rad/s), and how many rows
+  // of them there are (accelerations need two).
+  std::array<double, 10> cg_velocity{};
+  std::array<double, 4> angular_velocity{};
+  int dynamic_rows = 0;
   std::vector<double> scratch_a, scratch_b;
 };
 
@@ -60,7 +71,9 @@ class Pipeline {
   // offsets). Throws std::invalid_argument when the model is invalid or needs the
   // accelerometer and `accelerometer` is false. Does not check the design hash (see
   // require_same_design): tests pose synthetic machines.
-  Pipeline(const Model& machine, EstimatorModel model, bool accelerometer);
+  //
+  // boom_force_offset_N: a tare (tare.hpp), subtracted from the boom force of step 4.
+  Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N = 0.0);
 
   const EstimatorModel& model() const { return model_; }
   const Model& machine() const { return machine_; }
@@ -78,8 +91,10 @@ class Pipeline {
   Model machine_;
   EstimatorModel model_;
   bool accelerometer_;
+  double boom_force_offset_N_ = 0.0;  // the tare, N
   double input_gain_ = 1.0;     // a of step 2
   double velocity_gain_ = 1.0;  // a of step 3
+  bool dynamic_ = false;        // the dynamic inverse is needed (feature dynamic_kg)
 };
 
 // The first-order low-pass gain of estimator/README.md step 2: 1 - exp(-2 pi fc dt), 1 when fc = 0.

@@ -9,8 +9,9 @@
 //   log             the log's file name
 //   machine         the machine's name; full_scale_kg its full-scale payload
 //   method          the method's name; model: the model file, or null (parameter-free method)
+//   tare            null, or {file, boom_force_offset_N}: the tare subtracted from the boom force
 //   accelerometer   whether the log has the accelerometer columns (used when it has)
-//   sample_period_s, input_cutoff_hz   the pipeline's settings
+//   sample_period_s, input_cutoff_hz, input_filter_order   the pipeline's settings
 //   rows, rows_served, skipped_rows    rows of the log, rows with a payload, and every damaged
 //                   line skipped by --skip-bad-rows ([{line, column, reason}])
 //   truth           whether the log has true_payload_kg; when false the keys scored, scoring,
@@ -62,6 +63,8 @@ struct EstimateRunInfo {
   double full_scale_kg = 0.0;
   const EstimatorModel* model = nullptr;  // method and filters (required)
   std::string model_path;                 // empty: a parameter-free method
+  std::string tare_path;                  // empty: no tare (zbar estimate --tare)
+  double tare_boom_force_offset_N = 0.0;  // the tare's offset, subtracted from the boom force
 };
 
 // The summary document. `scores` is null for a log without true_payload_kg; otherwise the
