@@ -122,7 +122,7 @@ class Estimator {
     }
     t_.payload_q4 = kg_q4;
     if (sat.hit) status |= kStatusSaturated;
-    e.payload_kg = int32_t(round_shift64(kg_q4, kMassFrac));
+    e.payload_kg = round_shift32(kg_q4, kMassFrac);
     e.status = status;
     return e;
   }
@@ -192,9 +192,11 @@ class Estimator {
     for (uint8_t q = 0; q < 4; ++q) {
       const uint32_t at = c00 + 2u * q;
       // Bilinear: |q| <= 32767 so each first-direction lerp is below 2^30 (exact in int32).
-      const int32_t a0 = int32_t(read_i16(*mem_, at)) * (32768 - tk) + int32_t(read_i16(*mem_, at + 8u)) * tk;
+      // (signed 16 x unsigned 16 -> 32 products: the weights are in [0, 2^15])
+      const uint16_t wk1 = uint16_t(tk), wk0 = uint16_t(32768 - tk);
+      const int32_t a0 = int32_t(read_i16(*mem_, at)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + 8u)) * int32_t(wk1);
       const int32_t a1 =
-          int32_t(read_i16(*mem_, at + row)) * (32768 - tk) + int32_t(read_i16(*mem_, at + row + 8u)) * tk;
+          int32_t(read_i16(*mem_, at + row)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + row + 8u)) * int32_t(wk1);
       // a0 + round((a1 - a0) tb / 2^15): |a1 - a0| < 2^31, |result| < 2^30.
       const Scale weight{tb, 15};
       t_.coef[q] = a0 + scale(a1 - a0, weight, sat);
@@ -205,10 +207,8 @@ class Estimator {
       fy = eng[kAccelY];
     }
     // f . linkage_kg: Q16 * q 2^(15+e) -> N Q4. f . payload_rate: -> m/s^2 Q16.
-    const int32_t fl = saturate32(
-        round_shift64(int64_t(fx) * t_.coef[0] + int64_t(fy) * t_.coef[1], uint8_t(27 + p_.linkage_exp)), sat);
-    const int32_t fr = saturate32(
-        round_shift64(int64_t(fx) * t_.coef[2] + int64_t(fy) * t_.coef[3], uint8_t(15 + p_.rate_exp)), sat);
+    const int32_t fl = dot2_shifted(fx, t_.coef[0], fy, t_.coef[1], uint8_t(27 + p_.linkage_exp), sat);
+    const int32_t fr = dot2_shifted(fx, t_.coef[2], fy, t_.coef[3], uint8_t(15 + p_.rate_exp), sat);
     t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
     t_.denominator_q16 = fr;
     if (fr <= (int32_t(1) << (kAccelFrac - 2))) {
@@ -247,7 +247,8 @@ class Estimator {
     } else {
       const uint32_t at = p_.tanh_offset + 2u * index;
       const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
-      y = t0 + int32_t(round_shift64(int64_t(t1 - t0) * int32_t(mag & 127u), 7));
+      // t1 >= t0 (tanh rises) and t1 - t0 < 2^12: the product fits 16 x 16 -> 32.
+      y = t0 + round_shift32(int32_t(mul16(uint16_t(t1 - t0), uint16_t(mag & 127u))), 7);
     }
     return int16_t(negative ? -y : y);
   }
@@ -273,7 +274,8 @@ class Estimator {
         // int32 accumulator: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every
         // neuron (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), so no sum can overflow.
         int32_t acc = read_i32(*mem_, bias_at + 4u * o);
-        for (uint8_t i = 0; i < n_in; ++i, w_at += 2u) acc += int32_t(read_i16(*mem_, w_at)) * int32_t(in[i]);
+        acc = dot_i16(*mem_, w_at, in, n_in, acc);
+        w_at += 2u * n_in;
         const int32_t z = shift == 0 ? acc : round_shift32(acc, shift);  // Q12
         if (l + 1 == p_.layer_count) {
           // As the double pipeline: the output never leaves the range it was trained on.

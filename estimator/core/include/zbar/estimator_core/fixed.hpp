@@ -49,6 +49,7 @@ inline int32_t saturate32(int64_t v, Saturation& sat) {
 }
 
 // round(v / 2^s), half away from zero; s in [0, 62]. |v| < 2^62 so the half never overflows.
+// (The host's reference form: the core itself no longer forms 64-bit values, see U64.)
 inline int64_t round_shift64(int64_t v, uint8_t s) {
   if (s == 0) return v;
   const int64_t half = int64_t(1) << (s - 1);
@@ -56,31 +57,178 @@ inline int64_t round_shift64(int64_t v, uint8_t s) {
   return -((-v + half) >> s);
 }
 
+// Variable shifts of 32 bits: a whole-byte part the AVR does by moving registers, then at
+// most 7 single-bit steps (a plain `v >> s` is a loop of s single-bit steps there). s in [0, 31].
+inline uint32_t shr32(uint32_t v, uint8_t s) {
+  if (s & 16u) v >>= 16;
+  if (s & 8u) v >>= 8;
+  return v >> (s & 7u);
+}
+inline uint32_t shl32(uint32_t v, uint8_t s) {
+  if (s & 16u) v <<= 16;
+  if (s & 8u) v <<= 8;
+  return v << (s & 7u);
+}
+
 // round(v / 2^s), half away from zero, on 32 bits; s in [1, 31].
 inline int32_t round_shift32(int32_t v, uint8_t s) {
   const bool negative = v < 0;
   const uint32_t m = negative ? 0u - uint32_t(v) : uint32_t(v);
-  const uint32_t r = (m >> s) + ((m >> (s - 1)) & 1u);
-  return negative ? -int32_t(r) : int32_t(r);
+  const uint32_t t = shr32(m, uint8_t(s - 1));
+  const uint32_t r = (t >> 1) + (t & 1u);
+  return negative ? int32_t(0u - r) : int32_t(r);
 }
 
-// round(x * k.m / 2^k.s), half away from zero: |x * m| < 2^62, exact in int64. (A version
-// on 16-bit pieces with 32-bit shifts measured slower on the AVR: 35.0k against 31.8k
-// cycles per static update, its variable shifts being bit loops there.)
+// An unsigned 64-bit magnitude as two 32-bit halves. avr-gcc 5.4 turns every int64_t
+// operation into a library call (a 64 x 64 product, shifts one bit per step, even additions
+// and comparisons): these halves keep products on the AVR's hardware multiplier as 16 x 16
+// -> 32 widening products and shifts byte-wise. Every result equals the int64_t one bit for
+// bit (exact integer arithmetic, the same rounding), so host and AVR still agree.
+struct U64 {
+  uint32_t hi;
+  uint32_t lo;
+};
+
+// 16 x 16 -> 32 unsigned. On the AVR four hardware MULs inline: avr-gcc 5.4 keeps the
+// widening pattern only where it sees both operands' zero extension, and after inlining it
+// often does not (it then calls the 32 x 32 __mulsi3, about three times slower).
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+inline uint32_t mul16(uint16_t a, uint16_t b) {
+  uint32_t r;
+  __asm__(
+      "mul  %A1, %A2\n\t"
+      "mov  %A0, r0\n\t"
+      "mov  %B0, r1\n\t"
+      "mul  %B1, %B2\n\t"
+      "mov  %C0, r0\n\t"
+      "mov  %D0, r1\n\t"
+      "mul  %B1, %A2\n\t"
+      "add  %B0, r0\n\t"
+      "adc  %C0, r1\n\t"
+      "clr  __zero_reg__\n\t"  // EOR leaves the carry alone
+      "adc  %D0, __zero_reg__\n\t"
+      "mul  %A1, %B2\n\t"
+      "add  %B0, r0\n\t"
+      "adc  %C0, r1\n\t"
+      "clr  __zero_reg__\n\t"
+      "adc  %D0, __zero_reg__"
+      : "=&r"(r)
+      : "r"(a), "r"(b)
+      : "r0");
+  return r;
+}
+#else
+inline uint32_t mul16(uint16_t a, uint16_t b) { return uint32_t(a) * uint32_t(b); }
+#endif
+
+// r += m * 2^16.
+inline void add_shifted16(U64& r, uint32_t m) {
+  const uint32_t low = m << 16;
+  r.lo += low;
+  if (r.lo < low) ++r.hi;
+  r.hi += m >> 16;
+}
+
+// The full product a * b; pieces that are zero (a factor below 2^16: filter gains, cell
+// weights) cost no multiply.
+inline U64 mul_u32(uint32_t a, uint32_t b) {
+  const uint16_t a1 = uint16_t(a >> 16), a0 = uint16_t(a), b1 = uint16_t(b >> 16), b0 = uint16_t(b);
+  U64 r{0u, mul16(a0, b0)};
+  if (a1 != 0u) {
+    add_shifted16(r, mul16(a1, b0));
+    if (b1 != 0u) r.hi += mul16(a1, b1);
+  }
+  if (b1 != 0u) add_shifted16(r, mul16(a0, b1));
+  return r;
+}
+
+inline U64 add_u64(U64 a, U64 b) {
+  U64 r{a.hi + b.hi, a.lo + b.lo};
+  if (r.lo < a.lo) ++r.hi;
+  return r;
+}
+inline bool less_u64(U64 a, U64 b) { return a.hi < b.hi || (a.hi == b.hi && a.lo < b.lo); }
+// a - b for a >= b.
+inline U64 sub_u64(U64 a, U64 b) {
+  U64 r{a.hi - b.hi, a.lo - b.lo};
+  if (a.lo < b.lo) --r.hi;
+  return r;
+}
+
+// v / 2^s truncated; s in [0, 63].
+inline U64 shr64(U64 v, uint8_t s) {
+  if (s >= 32u) return U64{0u, shr32(v.hi, uint8_t(s - 32u))};
+  if (s == 0u) return v;
+  return U64{shr32(v.hi, s), shr32(v.lo, s) | shl32(v.hi, uint8_t(32u - s))};
+}
+
+// round(v / 2^s), half up on the magnitude (so half away from zero once the sign is put
+// back); s in [0, 62], v < 2^62.
+inline U64 round_shr64(U64 v, uint8_t s) {
+  if (s == 0u) return v;
+  const U64 t = shr64(v, uint8_t(s - 1u));  // keeps the rounding bit as its lowest
+  U64 r{t.hi >> 1, (t.lo >> 1) | (t.hi << 31)};
+  if (t.lo & 1u) r = add_u64(r, U64{0u, 1u});
+  return r;
+}
+
+inline uint32_t magnitude(int32_t v) { return v < 0 ? 0u - uint32_t(v) : uint32_t(v); }
+
+// The signed value -mag (negative) or mag, saturated to int32.
+inline int32_t signed_saturated(U64 mag, bool negative, Saturation& sat) {
+  const uint32_t limit = negative ? uint32_t(1) << 31 : uint32_t(kInt32Max);
+  if (mag.hi != 0u || mag.lo > limit) {
+    sat.hit = true;
+    return negative ? kInt32Min : kInt32Max;
+  }
+  return negative ? int32_t(0u - mag.lo) : int32_t(mag.lo);
+}
+
+// round(x * k.m / 2^k.s), half away from zero, saturated: |x * m| < 2^62 is exact in U64.
+// (Before U64 this was an int64_t product and shift: 31.8k cycles per static update on the
+// AVR, of which the 64-bit library calls were about two thirds.)
 inline int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
-  return saturate32(round_shift64(int64_t(x) * int64_t(k.m), k.s), sat);
+  const bool negative = (x < 0) != (k.m < 0);
+  return signed_saturated(round_shr64(mul_u32(magnitude(x), magnitude(k.m)), k.s), negative, sat);
 }
 
-inline int32_t apply(int32_t x, const Affine& a, Saturation& sat) {
-  return saturate32(int64_t(a.offset) + int64_t(scale(x, a.k, sat)), sat);
+// round((a * b + c * d) / 2^s), half away from zero, saturated to int32; |a b + c d| < 2^62.
+inline int32_t dot2_shifted(int32_t a, int32_t b, int32_t c, int32_t d, uint8_t s, Saturation& sat) {
+  const bool n1 = (a < 0) != (b < 0), n2 = (c < 0) != (d < 0);
+  const U64 p1 = mul_u32(magnitude(a), magnitude(b)), p2 = mul_u32(magnitude(c), magnitude(d));
+  U64 sum;
+  bool negative;
+  if (n1 == n2) {
+    sum = add_u64(p1, p2);
+    negative = n1;
+  } else if (less_u64(p1, p2)) {
+    sum = sub_u64(p2, p1);
+    negative = n2;
+  } else {
+    sum = sub_u64(p1, p2);
+    negative = n1;
+  }
+  return signed_saturated(round_shr64(sum, s), negative, sat);
 }
 
 inline int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
-  return saturate32(int64_t(a) + int64_t(b), sat);
+  int32_t r;
+  if (__builtin_add_overflow(a, b, &r)) {
+    sat.hit = true;
+    return b > 0 ? kInt32Max : kInt32Min;
+  }
+  return r;
 }
 inline int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
-  return saturate32(int64_t(a) - int64_t(b), sat);
+  int32_t r;
+  if (__builtin_sub_overflow(a, b, &r)) {
+    sat.hit = true;
+    return b < 0 ? kInt32Max : kInt32Min;
+  }
+  return r;
 }
+
+inline int32_t apply(int32_t x, const Affine& a, Saturation& sat) { return add_sat(a.offset, scale(x, a.k, sat), sat); }
 
 inline int32_t clamp32(int32_t v, int32_t lo, int32_t hi, bool& clamped) {
   if (v < lo) {

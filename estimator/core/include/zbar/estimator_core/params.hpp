@@ -197,15 +197,85 @@ struct FieldReader {
   }
 };
 
+// A byte source needs only `uint8_t byte(uint32_t offset) const`. It may also offer faster
+// reads, which the core then uses (the firmware's far-flash reader does; the host's do not):
+//   uint16_t word(uint32_t offset) const: the little-endian 16 bits at offset;
+//   int32_t dot_i16(uint32_t offset, const int16_t* x, uint8_t n, int32_t acc) const:
+//     acc + sum_i w_i x_i over the n little-endian int16 w_i from offset, exactly (the
+//     caller guarantees that the sum fits int32), n >= 1.
+// Both must give exactly what byte() composes, so host and AVR agree bit for bit.
+namespace detail {
+template <class T>
+struct Voider {
+  typedef void type;
+};
+template <class Mem, class = void>
+struct HasWord {
+  static const bool value = false;
+};
+template <class Mem>
+struct HasWord<Mem, typename Voider<decltype(&Mem::word)>::type> {
+  static const bool value = true;
+};
+template <class Mem, class = void>
+struct HasDot {
+  static const bool value = false;
+};
+template <class Mem>
+struct HasDot<Mem, typename Voider<decltype(&Mem::dot_i16)>::type> {
+  static const bool value = true;
+};
+template <bool>
+struct Words {
+  template <class Mem>
+  static uint16_t get(const Mem& mem, uint32_t at) {
+    return uint16_t(uint16_t(mem.byte(at)) | uint16_t(uint16_t(mem.byte(at + 1)) << 8));
+  }
+};
+template <>
+struct Words<true> {
+  template <class Mem>
+  static uint16_t get(const Mem& mem, uint32_t at) {
+    return mem.word(at);
+  }
+};
+}  // namespace detail
+
+template <class Mem>
+inline uint16_t read_u16(const Mem& mem, uint32_t at) {
+  return detail::Words<detail::HasWord<Mem>::value>::get(mem, at);
+}
 template <class Mem>
 inline int16_t read_i16(const Mem& mem, uint32_t at) {
-  return int16_t(uint16_t(uint16_t(mem.byte(at)) | uint16_t(uint16_t(mem.byte(at + 1)) << 8)));
+  return int16_t(read_u16(mem, at));
 }
 template <class Mem>
 inline int32_t read_i32(const Mem& mem, uint32_t at) {
-  uint32_t r = 0;
-  for (uint8_t i = 0; i < 4; ++i) r |= uint32_t(mem.byte(at + i)) << (8 * i);
-  return int32_t(r);
+  return int32_t(uint32_t(read_u16(mem, at)) | (uint32_t(read_u16(mem, at + 2u)) << 16));
+}
+
+namespace detail {
+template <bool>
+struct Dot {
+  template <class Mem>
+  static int32_t get(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n, int32_t acc) {
+    for (uint8_t i = 0; i < n; ++i, at += 2u) acc += int32_t(read_i16(mem, at)) * int32_t(x[i]);
+    return acc;
+  }
+};
+template <>
+struct Dot<true> {
+  template <class Mem>
+  static int32_t get(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n, int32_t acc) {
+    return mem.dot_i16(at, x, n, acc);
+  }
+};
+}  // namespace detail
+
+// acc + sum_i w_i x_i, the n int16 weights w_i stored from `at`; the sum must fit int32.
+template <class Mem>
+inline int32_t dot_i16(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n, int32_t acc) {
+  return detail::Dot<detail::HasDot<Mem>::value>::get(mem, at, x, n, acc);
 }
 
 // CRC-32 (IEEE 802.3) of bytes [0, n), bit by bit: no table to keep in RAM or flash.
