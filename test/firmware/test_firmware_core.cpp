@@ -56,11 +56,13 @@ TEST(FirmwareCoreArithmetic, ScaleIsExactlyRoundedAndSaturates) {
   EXPECT_FALSE(sat.hit);
 }
 
-TEST(FirmwareCoreArithmetic, MakeScaleKeepsThirtyBitsOfTheFactor) {
-  for (double k : {1.0, 0.01234, 9.80665 * 65536, 1.0 / 3.0, -2.5e-7, 12345.678}) {
+TEST(FirmwareCoreArithmetic, MakeScaleKeepsTwentyThreeBitsOfTheFactorOnAByteAlignedShift) {
+  for (double k : {1.0, 0.01234, 9.80665 * 65536, 1.0 / 3.0, -2.5e-7, 12345.678, 0.75, 3.0e-4}) {
     const fxcore::Scale s = firmware::make_scale(k);
-    EXPECT_NEAR(firmware::scale_value(s) / k, 1.0, std::ldexp(1.0, -29)) << k;
-    EXPECT_GE(std::abs(s.m), 1 << 28);
+    EXPECT_NEAR(firmware::scale_value(s) / k, 1.0, std::ldexp(1.0, -23)) << k;
+    EXPECT_GE(std::abs(s.m), 1 << 22) << k;
+    EXPECT_LT(std::abs(s.m), 1 << 30) << k;
+    EXPECT_EQ(s.s % 8, 1) << k << ": the rounding shift by s - 1 is by whole bytes";
   }
 }
 

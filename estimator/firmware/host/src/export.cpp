@@ -137,6 +137,10 @@ fxcore::Scale make_scale(double k) {
   if (k == 0.0) return {0, 0};
   int s = 29 - int(std::floor(std::log2(std::abs(k))));
   if (s < 0) throw std::invalid_argument("parameter set: scale factor " + num(k) + " is too large for the core");
+  // s = 1 (mod 8) where that costs at most 7 of the mantissa's bits (|m| >= 2^22): the
+  // core's rounding shift by s is then a shift by whole bytes and one bit, which the AVR
+  // does by moving registers instead of looping bit by bit.
+  if (s >= 1 && s <= 57 + 7) s = std::min(57, s - (s - 1) % 8);
   if (s > 62) s = 62;
   double m = std::round(std::ldexp(k, s));
   if (std::abs(m) >= 2147483647.0) {  // the floor landed on a power of two's edge

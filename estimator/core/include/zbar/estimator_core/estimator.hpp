@@ -34,7 +34,7 @@ struct Estimate {
 // Everything one update computes, kept for tests and for the no-overflow argument.
 struct Trace {
   int32_t filtered_code[kChannelCount];  // Q16
-  int32_t engineering[kChannelCount];    // kPa Q8, mm Q16, m/s^2 Q16
+  int32_t engineering[kChannelCount];    // kPa Q8, mm Q16, m/s^2 Q16 (0: a channel the method does not read)
   int32_t velocity[2];                   // mm/s Q12, filtered
   int32_t force_q4;
   int32_t cell[2];                       // Q15
@@ -65,6 +65,7 @@ class Estimator {
     const uint32_t body_end = p_.total_bytes - 4u;
     if (uint32_t(read_i32(mem, body_end)) != crc32(mem, body_end)) return kLoadBadChecksum;
     if (!layout_ok(body_end)) return kLoadBadLayout;
+    used_channels_ = used_channels();
     valid_ = true;
     return kLoadOk;
   }
@@ -93,7 +94,8 @@ class Estimator {
       const int32_t x = int32_t(c) << kCodeFrac;
       y_[j] = first_ ? x : lowpass(y_[j], x, p_.input_a_q15, sat);
       t_.filtered_code[j] = y_[j];
-      t_.engineering[j] = apply(y_[j], p_.channel[j], sat);
+      // Only the channels this method reads are converted (the others stay 0 in the trace).
+      t_.engineering[j] = (used_channels_ >> j) & 1u ? apply(y_[j], p_.channel[j], sat) : 0;
     }
     const int32_t* eng = t_.engineering;
 
@@ -171,7 +173,7 @@ class Estimator {
   int32_t cell(int32_t length_q16, const Axis& axis, uint16_t outside_bit, uint16_t& status, Saturation& sat) {
     const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
     bool clamped = false;
-    const int32_t v = clamp32(u, 0, int32_t(axis.nodes - 1) << kCellFrac, clamped);
+    const int32_t v = clamp32(u, 0, int32_t(uint32_t(axis.nodes - 1u) * 32768u), clamped);  // (nodes - 1) << kCellFrac
     if (clamped) status |= outside_bit;
     return v;
   }
@@ -182,24 +184,31 @@ class Estimator {
     t_.cell[0] = ub;
     t_.cell[1] = uk;
     const uint16_t nb = p_.boom_axis.nodes, nk = p_.bucket_axis.nodes;
-    uint16_t ib = uint16_t(ub >> kCellFrac), ik = uint16_t(uk >> kCellFrac);
-    if (ib > nb - 2) ib = uint16_t(nb - 2);  // the last node: the previous cell at t = 1
-    if (ik > nk - 2) ik = uint16_t(nk - 2);
-    const int32_t tb = ub - (int32_t(ib) << kCellFrac);  // [0, 32768]
-    const int32_t tk = uk - (int32_t(ik) << kCellFrac);
+    // ib = ub >> kCellFrac and tb = ub - (ib << kCellFrac) in [0, 32768], by whole-byte
+    // moves (ub < 2^23); the last node is the previous cell at t = 1.
+    uint16_t ib = uint16_t((uint16_t(uint32_t(ub) >> 16) << 1) | (uint8_t(uint32_t(ub) >> 8) >> 7));
+    uint16_t ik = uint16_t((uint16_t(uint32_t(uk) >> 16) << 1) | (uint8_t(uint32_t(uk) >> 8) >> 7));
+    uint16_t tb = uint16_t(uint16_t(ub) & 0x7FFFu), tk = uint16_t(uint16_t(uk) & 0x7FFFu);
+    if (ib > nb - 2) {
+      ib = uint16_t(nb - 2);
+      tb = 32768u;
+    }
+    if (ik > nk - 2) {
+      ik = uint16_t(nk - 2);
+      tk = 32768u;
+    }
     const uint32_t row = 8u * nk;
     const uint32_t c00 = p_.table_offset + (uint32_t(ib) * nk + ik) * 8u;
     for (uint8_t q = 0; q < 4; ++q) {
       const uint32_t at = c00 + 2u * q;
       // Bilinear: |q| <= 32767 so each first-direction lerp is below 2^30 (exact in int32).
       // (signed 16 x unsigned 16 -> 32 products: the weights are in [0, 2^15])
-      const uint16_t wk1 = uint16_t(tk), wk0 = uint16_t(32768 - tk);
+      const uint16_t wk1 = tk, wk0 = uint16_t(32768u - tk);
       const int32_t a0 = int32_t(read_i16(*mem_, at)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + 8u)) * int32_t(wk1);
       const int32_t a1 =
           int32_t(read_i16(*mem_, at + row)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + row + 8u)) * int32_t(wk1);
       // a0 + round((a1 - a0) tb / 2^15): |a1 - a0| < 2^31, |result| < 2^30.
-      const Scale weight{tb, 15};
-      t_.coef[q] = a0 + scale(a1 - a0, weight, sat);
+      t_.coef[q] = a0 + mul_q15(a1 - a0, tb, sat);
     }
     int32_t fx = 0, fy = p_.gravity_q16;
     if (p_.flags & kFlagAccelerometer) {
@@ -239,16 +248,20 @@ class Estimator {
 
   int16_t tanh_q12(int32_t z) const {
     const bool negative = z < 0;
-    const uint32_t mag = negative ? uint32_t(-int64_t(z)) : uint32_t(z);
+    const uint32_t mag = magnitude(z);
     int32_t y;
-    const uint32_t index = mag >> 7;  // steps of 1/32 in Q12
-    if (index >= uint32_t(kTanhEntries - 1)) {
+    // Steps of 1/32 in Q12: index mag >> 7, beyond the table's last entry from mag >= 2^15.
+    if (mag >= uint32_t(kTanhEntries - 1) << 7) {
       y = read_i16(*mem_, p_.tanh_offset + 2u * (kTanhEntries - 1));
     } else {
+      const uint16_t m16 = uint16_t(mag);
+      const uint8_t index = uint8_t(uint16_t(m16 << 1) >> 8);
       const uint32_t at = p_.tanh_offset + 2u * index;
       const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
       // t1 >= t0 (tanh rises) and t1 - t0 < 2^12: the product fits 16 x 16 -> 32.
-      y = t0 + round_shift32(int32_t(mul16(uint16_t(t1 - t0), uint16_t(mag & 127u))), 7);
+      // round(v / 2^7) for v < 2^19: (v << 1) >> 8 plus bit 6, by whole-byte moves.
+      const uint32_t v = mul16(uint16_t(t1 - t0), uint16_t(m16 & 127u));
+      y = t0 + int32_t((uint32_t(v << 1) >> 8) + uint32_t((uint8_t(v) >> 6) & 1u));
     }
     return int16_t(negative ? -y : y);
   }
@@ -297,7 +310,24 @@ class Estimator {
     return apply(result, p_.output, sat);
   }
 
+  // Bit j: channel j is read by the static inverse (boom pressures, both lengths, the
+  // accelerometer when used) or by a network feature.
+  uint8_t used_channels() const {
+    uint8_t used = uint8_t((1u << kBoomHead) | (1u << kBoomRod) | (1u << kBoomPos) | (1u << kBucketPos));
+    if (p_.flags & kFlagAccelerometer) used |= uint8_t((1u << kAccelX) | (1u << kAccelY));
+    if (p_.method != kMethodStatic)
+      for (uint8_t i = 0; i < p_.feature_count; ++i) {
+        const uint8_t id = p_.feature_id[i];
+        if (id == kFeatBucketHead) used |= uint8_t(1u << kBucketHead);
+        if (id == kFeatBucketRod) used |= uint8_t(1u << kBucketRod);
+        if (id == kFeatAccelX) used |= uint8_t(1u << kAccelX);
+        if (id == kFeatAccelY) used |= uint8_t(1u << kAccelY);
+      }
+    return used;
+  }
+
   const Mem* mem_ = nullptr;
+  uint8_t used_channels_ = 0xFF;
   Params p_{};
   Trace t_{};
   bool valid_ = false;

@@ -14,6 +14,10 @@
 namespace zbar {
 namespace fxcore {
 
+// The hot helpers are inlined into the update: as out-of-line calls avr-gcc saves and
+// restores up to 18 registers around each (flash is plentiful, cycles are not).
+#define ZBAR_FX_INLINE inline __attribute__((always_inline))
+
 // x -> round(x * m / 2^s): a real factor m / 2^s with a 32-bit mantissa (|m| < 2^31) and
 // s in [0, 62]. The exporter picks s so that |m| lies in [2^29, 2^30): the factor's relative
 // rounding error is then below 2^-30.
@@ -59,19 +63,19 @@ inline int64_t round_shift64(int64_t v, uint8_t s) {
 
 // Variable shifts of 32 bits: a whole-byte part the AVR does by moving registers, then at
 // most 7 single-bit steps (a plain `v >> s` is a loop of s single-bit steps there). s in [0, 31].
-inline uint32_t shr32(uint32_t v, uint8_t s) {
+ZBAR_FX_INLINE uint32_t shr32(uint32_t v, uint8_t s) {
   if (s & 16u) v >>= 16;
   if (s & 8u) v >>= 8;
   return v >> (s & 7u);
 }
-inline uint32_t shl32(uint32_t v, uint8_t s) {
+ZBAR_FX_INLINE uint32_t shl32(uint32_t v, uint8_t s) {
   if (s & 16u) v <<= 16;
   if (s & 8u) v <<= 8;
   return v << (s & 7u);
 }
 
 // round(v / 2^s), half away from zero, on 32 bits; s in [1, 31].
-inline int32_t round_shift32(int32_t v, uint8_t s) {
+ZBAR_FX_INLINE int32_t round_shift32(int32_t v, uint8_t s) {
   const bool negative = v < 0;
   const uint32_t m = negative ? 0u - uint32_t(v) : uint32_t(v);
   const uint32_t t = shr32(m, uint8_t(s - 1));
@@ -93,7 +97,7 @@ struct U64 {
 // widening pattern only where it sees both operands' zero extension, and after inlining it
 // often does not (it then calls the 32 x 32 __mulsi3, about three times slower).
 #if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
-inline uint32_t mul16(uint16_t a, uint16_t b) {
+ZBAR_FX_INLINE uint32_t mul16(uint16_t a, uint16_t b) {
   uint32_t r;
   __asm__(
       "mul  %A1, %A2\n\t"
@@ -122,7 +126,7 @@ inline uint32_t mul16(uint16_t a, uint16_t b) { return uint32_t(a) * uint32_t(b)
 #endif
 
 // r += m * 2^16.
-inline void add_shifted16(U64& r, uint32_t m) {
+ZBAR_FX_INLINE void add_shifted16(U64& r, uint32_t m) {
   const uint32_t low = m << 16;
   r.lo += low;
   if (r.lo < low) ++r.hi;
@@ -131,7 +135,7 @@ inline void add_shifted16(U64& r, uint32_t m) {
 
 // The full product a * b; pieces that are zero (a factor below 2^16: filter gains, cell
 // weights) cost no multiply.
-inline U64 mul_u32(uint32_t a, uint32_t b) {
+ZBAR_FX_INLINE U64 mul_u32(uint32_t a, uint32_t b) {
   const uint16_t a1 = uint16_t(a >> 16), a0 = uint16_t(a), b1 = uint16_t(b >> 16), b0 = uint16_t(b);
   U64 r{0u, mul16(a0, b0)};
   if (a1 != 0u) {
@@ -142,21 +146,21 @@ inline U64 mul_u32(uint32_t a, uint32_t b) {
   return r;
 }
 
-inline U64 add_u64(U64 a, U64 b) {
+ZBAR_FX_INLINE U64 add_u64(U64 a, U64 b) {
   U64 r{a.hi + b.hi, a.lo + b.lo};
   if (r.lo < a.lo) ++r.hi;
   return r;
 }
-inline bool less_u64(U64 a, U64 b) { return a.hi < b.hi || (a.hi == b.hi && a.lo < b.lo); }
+ZBAR_FX_INLINE bool less_u64(U64 a, U64 b) { return a.hi < b.hi || (a.hi == b.hi && a.lo < b.lo); }
 // a - b for a >= b.
-inline U64 sub_u64(U64 a, U64 b) {
+ZBAR_FX_INLINE U64 sub_u64(U64 a, U64 b) {
   U64 r{a.hi - b.hi, a.lo - b.lo};
   if (a.lo < b.lo) --r.hi;
   return r;
 }
 
 // v / 2^s truncated; s in [0, 63].
-inline U64 shr64(U64 v, uint8_t s) {
+ZBAR_FX_INLINE U64 shr64(U64 v, uint8_t s) {
   if (s >= 32u) return U64{0u, shr32(v.hi, uint8_t(s - 32u))};
   if (s == 0u) return v;
   return U64{shr32(v.hi, s), shr32(v.lo, s) | shl32(v.hi, uint8_t(32u - s))};
@@ -164,7 +168,7 @@ inline U64 shr64(U64 v, uint8_t s) {
 
 // round(v / 2^s), half up on the magnitude (so half away from zero once the sign is put
 // back); s in [0, 62], v < 2^62.
-inline U64 round_shr64(U64 v, uint8_t s) {
+ZBAR_FX_INLINE U64 round_shr64(U64 v, uint8_t s) {
   if (s == 0u) return v;
   const U64 t = shr64(v, uint8_t(s - 1u));  // keeps the rounding bit as its lowest
   U64 r{t.hi >> 1, (t.lo >> 1) | (t.hi << 31)};
@@ -172,10 +176,10 @@ inline U64 round_shr64(U64 v, uint8_t s) {
   return r;
 }
 
-inline uint32_t magnitude(int32_t v) { return v < 0 ? 0u - uint32_t(v) : uint32_t(v); }
+ZBAR_FX_INLINE uint32_t magnitude(int32_t v) { return v < 0 ? 0u - uint32_t(v) : uint32_t(v); }
 
 // The signed value -mag (negative) or mag, saturated to int32.
-inline int32_t signed_saturated(U64 mag, bool negative, Saturation& sat) {
+ZBAR_FX_INLINE int32_t signed_saturated(U64 mag, bool negative, Saturation& sat) {
   const uint32_t limit = negative ? uint32_t(1) << 31 : uint32_t(kInt32Max);
   if (mag.hi != 0u || mag.lo > limit) {
     sat.hit = true;
@@ -187,7 +191,7 @@ inline int32_t signed_saturated(U64 mag, bool negative, Saturation& sat) {
 // round(x * k.m / 2^k.s), half away from zero, saturated: |x * m| < 2^62 is exact in U64.
 // (Before U64 this was an int64_t product and shift: 31.8k cycles per static update on the
 // AVR, of which the 64-bit library calls were about two thirds.)
-inline int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
+ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
   const bool negative = (x < 0) != (k.m < 0);
   return signed_saturated(round_shr64(mul_u32(magnitude(x), magnitude(k.m)), k.s), negative, sat);
 }
@@ -211,7 +215,7 @@ inline int32_t dot2_shifted(int32_t a, int32_t b, int32_t c, int32_t d, uint8_t 
   return signed_saturated(round_shr64(sum, s), negative, sat);
 }
 
-inline int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
+ZBAR_FX_INLINE int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
   int32_t r;
   if (__builtin_add_overflow(a, b, &r)) {
     sat.hit = true;
@@ -219,7 +223,7 @@ inline int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
   }
   return r;
 }
-inline int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
+ZBAR_FX_INLINE int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
   int32_t r;
   if (__builtin_sub_overflow(a, b, &r)) {
     sat.hit = true;
@@ -228,7 +232,7 @@ inline int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
   return r;
 }
 
-inline int32_t apply(int32_t x, const Affine& a, Saturation& sat) { return add_sat(a.offset, scale(x, a.k, sat), sat); }
+ZBAR_FX_INLINE int32_t apply(int32_t x, const Affine& a, Saturation& sat) { return add_sat(a.offset, scale(x, a.k, sat), sat); }
 
 inline int32_t clamp32(int32_t v, int32_t lo, int32_t hi, bool& clamped) {
   if (v < lo) {
@@ -270,11 +274,19 @@ inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& s
   return negative ? -int32_t(q) : int32_t(q);
 }
 
+// round(x * w / 2^15), half away from zero, saturated; w in [0, 2^16). scale() with the
+// shift a constant: p / 2^15 rounded = 2 (p >> 16) + bit 15 + bit 14, taken by whole-byte
+// moves (avr-gcc 5.4 makes a bit loop of any other 32-bit shift, even by a constant).
+ZBAR_FX_INLINE int32_t mul_q15(int32_t x, uint16_t w, Saturation& sat) {
+  const U64 p = mul_u32(magnitude(x), w);  // < 2^48
+  const uint32_t q16 = (p.hi << 16) | (p.lo >> 16);
+  const uint8_t b = uint8_t(p.lo >> 8);
+  return signed_saturated(U64{q16 >> 31, (q16 << 1) + uint32_t(b >> 7) + uint32_t((b >> 6) & 1u)}, x < 0, sat);
+}
+
 // First-order low-pass y += round(a * (x - y) / 2^15) with a in Q15 (0..32768 = 0..1).
-inline int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
-  const int32_t d = sub_sat(x, y, sat);
-  const Scale a{int32_t(a_q15), 15};
-  return add_sat(y, scale(d, a, sat), sat);
+ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
+  return add_sat(y, mul_q15(sub_sat(x, y, sat), a_q15, sat), sat);
 }
 
 }  // namespace fxcore

@@ -76,7 +76,8 @@ estimator::EstimatorModel static_model(const Model& machine, double input_cutoff
 // The parameter set as a C header (`--header`): a byte array for a build that links it in.
 std::string parameter_set_header(const std::vector<std::uint8_t>& bytes, const std::string& name);
 
-// A real factor as a 32-bit mantissa over a power of two (|m| in [2^29, 2^30) when it can).
+// A real factor as a 32-bit mantissa over a power of two: s = 1 (mod 8) and |m| in
+// [2^22, 2^30) when it can (relative error below 2^-23).
 fxcore::Scale make_scale(double k);
 double scale_value(const fxcore::Scale& s);
 
