@@ -15,7 +15,7 @@ target_include_directories(zbar-estimator-fw PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_compile_options(zbar-estimator-fw PRIVATE -std=c++14 -O2 -ffreestanding -fno-exceptions -fno-rtti
   -fno-threadsafe-statics -Wall -Wextra -Werror)
 target_compile_definitions(zbar-estimator-fw PRIVATE F_CPU=${ZBAR_AVR_F_CPU}UL)
-# The parameter set's flash region: section .zbar_params at 0x10000 (64 KiB), 24 KiB long
+# The parameter set's flash region: section .zbar_params at 0x10000 (64 KiB), 32,512 bytes long
 # (kParamsFlashAddress / kParamsCapacity in firmware_interface.hpp). The code sits below it;
 # the linker refuses an overlap. The loader (zbar firmware-run) writes the set there.
 target_link_options(zbar-estimator-fw PRIVATE -Wl,--section-start=.zbar_params=0x10000)

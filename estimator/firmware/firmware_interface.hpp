@@ -18,7 +18,7 @@ namespace zbar {
 namespace firmware {
 
 constexpr uint32_t kParamsFlashAddress = 0x10000;  // 64 KiB: clear of the code below it
-constexpr uint16_t kParamsCapacity = 0x6000;       // 24 KiB (avr-gcc objects stay below 32 KiB)
+constexpr uint16_t kParamsCapacity = 0x7F00;       // 31.75 KiB (an avr-gcc object stays below 32 KiB)
 constexpr uint8_t kGpior0DataAddress = 0x3E;       // GPIOR0 in data space (I/O 0x1E), ATmega2560
 constexpr uint8_t kMarkerReady = 0xA0;
 constexpr uint8_t kMarkerStart = 0xA1;

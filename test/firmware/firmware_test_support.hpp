@@ -25,13 +25,18 @@ inline std::vector<std::uint8_t> static_params(const Model& model, bool accelero
   return firmware::export_parameter_set(model, firmware::static_model(model), o);
 }
 
+inline std::vector<std::uint8_t> eq1_params(const Model& model) {
+  return firmware::export_parameter_set(model, firmware::eq1_model(model), firmware::ExportOptions{});
+}
+
 // A network in the agreed model format with the `default` method's inputs (zbar train's
 // method_features: static_kg, both lengths, boom velocity, boom rod pressure, fore-aft
 // acceleration) as a 6x10x10x1 residual on static_kg, with seeded random weights: the
 // fixed-point evaluator is judged against the same weights in double.
+// The layers: inputs x 10 x 10 x 1, tanh hidden, seeded normal weights.
+inline nlohmann::json random_layers(int inputs, unsigned seed);
+
 inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 7) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> w(0.0, 0.6);
   nlohmann::json j;
   j["format"] = "zbar.estimator-model/1";
   j["method"] = "default";
@@ -45,7 +50,33 @@ inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 
                         {{"min", 1100.0}, {"max", 1900.0}}, {{"min", -400.0}, {"max", 400.0}},
                         {{"min", -2000.0}, {"max", 3000.0}}, {{"min", -4.0}, {"max", 4.0}}};
   j["output_scaling"] = {{"min", -300.0}, {"max", 300.0}};
-  const int widths[] = {6, 10, 10, 1};
+  j["layers"] = random_layers(6, seed);
+  return j;
+}
+
+// The hybrid-accel method's inputs (zbar train: boom_diff, both lengths, boom velocity,
+// eq1_kg, fore-aft acceleration) as a 6x10x10x1 network on the payload itself.
+inline nlohmann::json hybrid_network_json(const Model& model, unsigned seed = 11) {
+  nlohmann::json j = residual_network_json(model, seed);
+  j["method"] = "hybrid-accel";
+  j["residual"] = false;
+  j["input_cutoff_hz"] = 0.0;
+  j["features"] = {"boom_diff_kPa", "boom_cyl_mm", "bucket_cyl_mm", "boom_vel_mmps", "eq1_kg", "accel_x_mps2"};
+  j["input_scaling"] = {{{"min", -2000.0}, {"max", 20000.0}}, {{"min", 1175.0}, {"max", 2185.0}},
+                        {{"min", 1100.0}, {"max", 1900.0}}, {{"min", -400.0}, {"max", 400.0}},
+                        {{"min", -3000.0}, {"max", 12000.0}}, {{"min", -4.0}, {"max", 4.0}}};
+  j["output_scaling"] = {{"min", 0.0}, {"max", 6750.0}};
+  return j;
+}
+
+inline estimator::EstimatorModel hybrid_network(const Model& model, unsigned seed = 11) {
+  return estimator::parse_model_json(hybrid_network_json(model, seed).dump(1), "<hybrid network>");
+}
+
+inline nlohmann::json random_layers(int inputs, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> w(0.0, 0.6);
+  const int widths[] = {inputs, 10, 10, 1};
   nlohmann::json layers = nlohmann::json::array();
   for (int l = 0; l < 3; ++l) {
     nlohmann::json weights = nlohmann::json::array(), biases = nlohmann::json::array();
@@ -57,8 +88,7 @@ inline nlohmann::json residual_network_json(const Model& model, unsigned seed = 
     }
     layers.push_back({{"weights", weights}, {"biases", biases}, {"activation", l < 2 ? "tanh" : "linear"}});
   }
-  j["layers"] = layers;
-  return j;
+  return layers;
 }
 
 // Through the estimator's own reader, as `zbar export-estimator --model` reads it.

@@ -69,6 +69,14 @@ TEST(FirmwareAvr, NetworkBitIdenticalToTheHostOverALogAndExtremeInputs) {
   expect_identical(bytes, coded_log(bytes, 2500.0, 1.9, 2.0), "network");
 }
 
+TEST(FirmwareAvr, ThesisEq1AndAnEq1NetworkBitIdenticalToTheHostOverALogAndExtremeInputs) {
+  const Model model = default_model();
+  const auto eq1 = eq1_params(model);
+  expect_identical(eq1, coded_log(eq1, 3100.0, 0.4, 2.0), "thesis-eq1");
+  const auto hybrid = firmware::export_parameter_set(model, hybrid_network(model), firmware::ExportOptions{});
+  expect_identical(hybrid, coded_log(hybrid, 5200.0, 1.3, 2.0), "hybrid_network");
+}
+
 TEST(FirmwareAvr, RefusesADamagedParameterSet) {
   const Model model = default_model();
   auto bytes = static_params(model);

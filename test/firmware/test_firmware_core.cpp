@@ -83,12 +83,12 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   const Model model = default_model();
   std::vector<std::uint8_t> bytes = static_params(model);
   const Params p = firmware::read_parameter_header(bytes, "<set>");
-  EXPECT_EQ(p.version, 1);
-  EXPECT_EQ(p.header_bytes, 380);  // as estimator/firmware/README.md says
+  EXPECT_EQ(p.version, 2);
+  EXPECT_EQ(p.header_bytes, 386);  // as estimator/firmware/README.md says
   EXPECT_EQ(p.total_bytes, bytes.size());
   EXPECT_EQ(p.boom_axis.nodes, 49);
   EXPECT_EQ(p.method, fxcore::kMethodStatic);
-  EXPECT_LE(bytes.size(), 0x6000u);
+  EXPECT_LE(bytes.size(), firmware::parameter_set_capacity());
 
   auto load = [](const std::vector<std::uint8_t>& b) {
     const ByteSpan span{b.data(), b.size()};
@@ -100,8 +100,19 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   flipped[p.table_offset + 100] ^= 0x10;
   EXPECT_EQ(load(flipped), fxcore::kLoadBadChecksum);
   auto version = bytes;
-  version[4] = 2;
+  version[4] = 1;  // a version 1 set (before the eq1 table) is refused, not misread
   EXPECT_EQ(load(version), fxcore::kLoadBadVersion);
+  EXPECT_THROW(
+      {
+        try {
+          firmware::read_parameter_header(version, "old.bin");
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("old.bin: unsupported parameter-set version 1"), std::string::npos)
+              << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
   auto magic = bytes;
   magic[0] = 'X';
   EXPECT_EQ(load(magic), fxcore::kLoadBadMagic);
@@ -190,6 +201,42 @@ TEST(FirmwareCoreAccuracy, NetworkResidualWithinATenthOfAPercentOfFullScaleOfThe
     const Comparison c = compare(model, bytes, net, log_of(model, o), true);
     std::printf("residual network, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n", payload,
                 c.p95, c.max, c.rows);
+    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+  }
+}
+
+TEST(FirmwareCoreAccuracy, ThesisEq1WithinATenthOfAPercentOfFullScaleOfTheDoublePipeline) {
+  const Model model = default_model();
+  const auto bytes = eq1_params(model);
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  EXPECT_EQ(p.method, fxcore::kMethodEq1);
+  EXPECT_GT(p.eq1_offset, p.table_offset);
+  for (double payload : {0.0, 3436.0, 5563.0, 6750.0}) {
+    SyntheticLogOptions o;
+    o.payload_kg = payload;
+    o.phase = 0.2 + payload / 1500.0;
+    const Comparison c = compare(model, bytes, firmware::eq1_model(model), log_of(model, o), true);
+    std::printf("thesis-eq1, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n", payload, c.p95,
+                c.max, c.rows);
+    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+    EXPECT_LE(c.max, 0.003 * kFullScaleKg) << "payload " << payload;
+  }
+}
+
+TEST(FirmwareCoreAccuracy, HybridNetworkOnEq1WithinATenthOfAPercentOfFullScaleOfTheDoublePipeline) {
+  const Model model = default_model();
+  const estimator::EstimatorModel net = hybrid_network(model);
+  const auto bytes = firmware::export_parameter_set(model, net, firmware::ExportOptions{});
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  EXPECT_EQ(p.method, fxcore::kMethodNetwork);
+  EXPECT_EQ(p.feature_id[4], fxcore::kFeatEq1);
+  for (double payload : {0.0, 3945.0, 6750.0}) {
+    SyntheticLogOptions o;
+    o.payload_kg = payload;
+    o.phase = 0.9 + payload / 2500.0;
+    const Comparison c = compare(model, bytes, net, log_of(model, o), true);
+    std::printf("hybrid-accel-shaped network, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n",
+                payload, c.p95, c.max, c.rows);
     EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
   }
 }
@@ -288,6 +335,22 @@ Interval static_bounds(const Params& p, const std::vector<std::uint8_t>& bytes, 
   const Interval fl = check(shifted(dot_l, 27 + p.linkage_exp), "f . linkage_kg");
   check(shifted(dot_r, 15 + p.rate_exp), "f . payload_rate");
   const Interval num = check(minus(force, fl), "numerator");
+  // eq1_kg (when the set carries its table): F_q4 * rate - bias * 2^shift, rate and bias
+  // interpolated inside their table's extremes (times 2^15), then / 2^(15 + rate_exp).
+  if (p.eq1_offset != 0) {
+    Interval rate{1e30L, -1e30L}, bias{1e30L, -1e30L};
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const long double r = fxcore::read_i16(span, p.eq1_offset + 4 * i) * 32768.0L;
+      const long double b = fxcore::read_i16(span, p.eq1_offset + 4 * i + 2) * 32768.0L;
+      rate = {std::min(rate.lo, r), std::max(rate.hi, r)};
+      bias = {std::min(bias.lo, b), std::max(bias.hi, b)};
+    }
+    const int shift = 4 + p.eq1_rate_exp - p.eq1_bias_exp;
+    const long double k = std::ldexp(1.0L, shift);
+    const Interval dot = minus(times(force, rate), times(bias, {k, k}));
+    EXPECT_TRUE(fits62(dot)) << "eq1 sum";
+    check(shifted(dot, 15 + p.eq1_rate_exp), "eq1_kg");
+  }
   // The quotient is only formed for a denominator above 2^14 (0.25 m/s^2 in Q16).
   const long double worst = std::max(std::abs(num.lo), std::abs(num.hi)) * 65536.0L / 16384.0L;
   const Interval kg{-worst, worst};
@@ -297,8 +360,9 @@ Interval static_bounds(const Params& p, const std::vector<std::uint8_t>& bytes, 
 
 TEST(FirmwareCoreOverflow, NoIntermediateLeavesItsWidthAnywhereInTheAdcBox) {
   const Model model = default_model();
-  for (bool accel : {true, false}) {
-    const auto bytes = static_params(model, accel);
+  for (int set = 0; set < 3; ++set) {
+    const bool accel = set != 1;
+    const auto bytes = set == 2 ? eq1_params(model) : static_params(model, accel);
     const Params p = firmware::read_parameter_header(bytes, "<set>");
     bool ok = false;
     const Interval kg = static_bounds(p, bytes, ok);
@@ -310,8 +374,9 @@ TEST(FirmwareCoreOverflow, NoIntermediateLeavesItsWidthAnywhereInTheAdcBox) {
 
 TEST(FirmwareCoreOverflow, ExhaustiveCornersNeverSaturateAndRailsAreReported) {
   const Model model = default_model();
-  for (bool accel : {true, false}) {
-    const auto bytes = static_params(model, accel);
+  for (int set = 0; set < 3; ++set) {
+    const bool accel = set != 1;
+    const auto bytes = set == 2 ? eq1_params(model) : static_params(model, accel);
     const Params p = firmware::read_parameter_header(bytes, "<set>");
     const ByteSpan span{bytes.data(), bytes.size()};
     fxcore::Estimator<ByteSpan> e;

@@ -8,6 +8,8 @@
 #include <stdexcept>
 
 
+#include "firmware_interface.hpp"
+#include "zbar/kinematics/pose.hpp"
 #include "zbar/kinematics/statics.hpp"
 
 namespace zbar::firmware {
@@ -76,20 +78,20 @@ int feature_frac(std::uint8_t id) {
     case kFeatBoomCyl: case kFeatBucketCyl: return kLengthFrac;
     case kFeatBoomVel: case kFeatBucketVel: return kVelocityFrac;
     case kFeatAccelX: case kFeatAccelY: return kAccelFrac;
-    case kFeatStatic: return kMassFrac;
+    case kFeatStatic: case kFeatEq1: return kMassFrac;
   }
   return 0;
 }
 
 constexpr std::array<const char*, fxcore::kFeatureCount> kFeatureNames = {
     "boom_head_kPa", "boom_rod_kPa",  "boom_diff_kPa",  "bucket_head_kPa", "bucket_rod_kPa", "boom_cyl_mm",
-    "bucket_cyl_mm", "boom_vel_mmps", "bucket_vel_mmps", "accel_x_mps2",   "accel_y_mps2",   "static_kg"};
+    "bucket_cyl_mm", "boom_vel_mmps", "bucket_vel_mmps", "accel_x_mps2",   "accel_y_mps2",   "static_kg",
+    "eq1_kg"};
 
 std::uint8_t feature_id(const std::string& name) {
   for (std::size_t i = 0; i < kFeatureNames.size(); ++i)
     if (name == kFeatureNames[i]) return std::uint8_t(i);
-  throw std::invalid_argument("model: feature '" + name + "' is not one the fixed-point core computes" +
-                              (name == "eq1_kg" ? " (eq1_kg is not ported to the core)" : ""));
+  throw std::invalid_argument("model: feature '" + name + "' is not one the fixed-point core computes");
 }
 
 }  // namespace
@@ -166,6 +168,12 @@ estimator::EstimatorModel static_model(const Model& machine, double input_cutoff
   return estimator::make_parameter_free_model(estimator::Method::Static, machine.machine(), input_cutoff_hz);
 }
 
+std::size_t parameter_set_capacity() { return firmware::kParamsCapacity; }
+
+estimator::EstimatorModel eq1_model(const Model& machine, double input_cutoff_hz) {
+  return estimator::make_parameter_free_model(estimator::Method::ThesisEq1, machine.machine(), input_cutoff_hz);
+}
+
 std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimator::EstimatorModel& est,
                                                const ExportOptions& options, ExportSummary* summary) {
   using namespace fxcore;
@@ -173,8 +181,6 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   if (!options.IsValid(&why)) throw std::invalid_argument(why);
   if (!est.IsValid(&why)) throw std::invalid_argument("model: " + why);
   const std::string method_name(estimator::name(est.method));
-  if (est.method == estimator::Method::ThesisEq1)
-    throw std::invalid_argument("model: method 'thesis-eq1' is not ported to the fixed-point core");
   const bool network = !est.layers.empty();
   if (network) {
     if (est.features.size() > std::size_t(kMaxFeatures))
@@ -189,9 +195,11 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
                                     " neurons, the core takes " + std::to_string(kMaxWidth));
     if (est.layers.back().activation != estimator::Activation::Linear || est.layers.back().weights.rows() != 1)
       throw std::invalid_argument("model: the last layer must be linear with one output");
-  } else if (est.features.size() != 1 || est.features[0] != estimator::Feature::StaticKg) {
+  } else if (est.features.size() != 1 ||
+             (est.features[0] != estimator::Feature::StaticKg && est.features[0] != estimator::Feature::Eq1Kg)) {
     throw std::invalid_argument("model: method '" + method_name + "' without a network is not one the core runs");
   }
+  const bool eq1 = std::find(est.features.begin(), est.features.end(), estimator::Feature::Eq1Kg) != est.features.end();
   const double sample_period_s = est.sample_period_s;
   const Machine& m = model.machine();
   const CylinderSpec& boom = m.boom_cylinder;
@@ -203,7 +211,7 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   SizeCounter sc;
   visit_header(sc, p);
   p.header_bytes = std::uint16_t(sc.bytes);
-  p.method = network ? (est.residual ? kMethodResidual : kMethodNetwork) : kMethodStatic;
+  p.method = network ? (est.residual ? kMethodResidual : kMethodNetwork) : eq1 ? kMethodEq1 : kMethodStatic;
   p.flags = options.use_accelerometer ? kFlagAccelerometer : 0;
   p.input_a_q15 = filter_q15(est.input_cutoff_hz, sample_period_s);
   p.velocity_a_q15 = filter_q15(est.velocity_cutoff_hz, sample_period_s);
@@ -249,7 +257,8 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   }
   const std::size_t node_count = std::size_t(nodes[0]) * std::size_t(nodes[1]);
   std::vector<std::array<double, 4>> coef(node_count);
-  double max_l = 0.0, max_r = 0.0;
+  std::vector<std::array<double, 2>> eq1_coef(eq1 ? node_count : 0);
+  double max_l = 0.0, max_r = 0.0, max_eq1_rate = 0.0, max_eq1_bias = 0.0;
   for (int i = 0; i < nodes[0]; ++i)
     for (int k = 0; k < nodes[1]; ++k) {
       const double lb = boom.retracted_mm + boom.stroke_mm * i / (nodes[0] - 1);
@@ -264,9 +273,37 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
       e = {c.linkage_kg.x(), c.linkage_kg.y(), c.payload_rate.x(), c.payload_rate.y()};
       max_l = std::max({max_l, std::abs(e[0]), std::abs(e[1])});
       max_r = std::max({max_r, std::abs(e[2]), std::abs(e[3])});
+      if (eq1) {
+        // The reference study's equation 1 as in the double pipeline (estimator/README.md):
+        // eq1_kg = F * rate - bias, rate = cross(D - A, unit(D - B)) / (g arm) kg/N,
+        // bias = sum m_i (x_cg,i - x_A) / arm kg, arm = x_payload - x_A.
+        const Vec2& A = d.joints[index(Joint::A)];
+        const Vec2& B = d.joints[index(Joint::B)];
+        const Vec2& D = d.joints[index(Joint::D)];
+        const double arm = d.payload_cg.x() - A.x();
+        if (!(arm > 1.0))
+          throw std::invalid_argument("table node (boom " + num(lb) + " mm, bucket " + num(lk) + " mm): the payload is " +
+                                  num(arm) + " mm ahead of A, eq1_kg has no lever there (needs > 1 mm)");
+        double body_kgmm = 0.0;
+        for (Body b : {Body::Boom, Body::BellCrank, Body::BucketLink, Body::Bucket})
+          body_kgmm += m.bodies[index(b)].mass_kg * (d.cg[index(b)].x() - A.x());
+        auto& q = eq1_coef[std::size_t(i) * nodes[1] + k];
+        q = {cross<double>(D - A, (D - B).normalized()) / kStandardGravity / arm, body_kgmm / arm};
+        max_eq1_rate = std::max(max_eq1_rate, std::abs(q[0]));
+        max_eq1_bias = std::max(max_eq1_bias, std::abs(q[1]));
+      }
     }
   p.linkage_exp = std::int8_t(std::clamp(int16_exponent(max_l), -27, 35));
   p.rate_exp = std::int8_t(std::clamp(int16_exponent(max_r), -15, 47));
+  if (eq1) {
+    // The finest of each, then eq1_shift = 4 + rate_exp - bias_exp brought into [0, 30] by
+    // coarsening the finer one.
+    int er = std::clamp(int16_exponent(max_eq1_rate), -15, 47), eb = std::clamp(int16_exponent(max_eq1_bias), -30, 40);
+    if (4 + er - eb > 30) er = eb + 26;
+    if (4 + er - eb < 0) eb = er + 4;
+    p.eq1_rate_exp = std::int8_t(er);
+    p.eq1_bias_exp = std::int8_t(eb);
+  }
 
   std::vector<std::uint8_t> out;
   ByteWriter w{out, 0};
@@ -276,6 +313,13 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     std::uint16_t q[4] = {std::uint16_t(to_i16(e[0], p.linkage_exp)), std::uint16_t(to_i16(e[1], p.linkage_exp)),
                           std::uint16_t(to_i16(e[2], p.rate_exp)), std::uint16_t(to_i16(e[3], p.rate_exp))};
     for (auto& v : q) w.u16(v);
+  }
+  if (eq1) {
+    p.eq1_offset = std::uint32_t(out.size());
+    for (const auto& e : eq1_coef) {
+      std::uint16_t q[2] = {std::uint16_t(to_i16(e[0], p.eq1_rate_exp)), std::uint16_t(to_i16(e[1], p.eq1_bias_exp))};
+      for (auto& v : q) w.u16(v);
+    }
   }
 
   if (network) {
@@ -354,9 +398,10 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   std::uint32_t crc = crc32(span, std::uint32_t(out.size()));
   ByteWriter tail{out, out.size()};
   tail.u32(crc);
-  if (out.size() > 0x6000)
+  if (out.size() > firmware::kParamsCapacity)
     throw std::invalid_argument("parameter set of " + std::to_string(out.size()) +
-                                " bytes exceeds the firmware's 24576-byte flash region (fewer table nodes?)");
+                                " bytes exceeds the firmware's " + std::to_string(firmware::kParamsCapacity) +
+                                "-byte flash region (fewer table nodes?)");
   if (summary) {
     summary->method = method_name;
     summary->bytes = out.size();
@@ -365,6 +410,11 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     summary->rate_exp = p.rate_exp;
     summary->max_linkage_kg = max_l;
     summary->max_payload_rate = max_r;
+    summary->eq1 = eq1;
+    summary->eq1_rate_exp = p.eq1_rate_exp;
+    summary->eq1_bias_exp = p.eq1_bias_exp;
+    summary->max_eq1_rate = max_eq1_rate;
+    summary->max_eq1_bias_kg = max_eq1_bias;
   }
   return out;
 }
@@ -373,7 +423,11 @@ std::string ExportSummary::BriefReport() const {
   std::ostringstream s;
   s << "parameter set: method " << method << ", " << bytes << " bytes, crc32 0x" << std::hex << std::setw(8)
     << std::setfill('0') << crc32 << std::dec << "; tables linkage_kg Q" << linkage_exp << " (max " << num(max_linkage_kg)
-    << " kg), payload_rate Q" << rate_exp << " (max " << num(max_payload_rate) << ")\n";
+    << " kg), payload_rate Q" << rate_exp << " (max " << num(max_payload_rate) << ")";
+  if (eq1)
+    s << "; eq1 rate Q" << eq1_rate_exp << " (max " << num(max_eq1_rate) << " kg/N), bias Q" << eq1_bias_exp << " (max "
+      << num(max_eq1_bias_kg) << " kg)";
+  s << "\n";
   return s.str();
 }
 

@@ -26,6 +26,10 @@ fxcore::Params read_parameter_header(const std::vector<std::uint8_t>& bytes, con
   fxcore::visit_header(r, p);
   if (bytes.size() < 12 || p.magic != fxcore::kParamsMagic)
     throw std::invalid_argument(source + ": " + fxcore::describe(fxcore::kLoadBadMagic));
+  if (p.version != fxcore::kParamsVersion)
+    throw std::invalid_argument(source + ": " + fxcore::describe(fxcore::kLoadBadVersion) + " " +
+                                std::to_string(p.version) + ", this core reads version " +
+                                std::to_string(fxcore::kParamsVersion) + " (export it again with zbar export-estimator)");
   if (p.total_bytes != bytes.size())
     throw std::invalid_argument(source + ": size field " + std::to_string(p.total_bytes) + " but the file has " +
                                 std::to_string(bytes.size()) + " bytes");

@@ -42,6 +42,8 @@ struct Trace {
   int32_t numerator_q4;
   int32_t denominator_q16;
   int32_t static_q4;
+  int32_t eq1_coef[2];                   // eq1 table value q * 2^15: rate, bias
+  int32_t eq1_q4;                        // 0 unless the method or a feature reads eq1_kg
   int32_t network_q4;
   int32_t payload_q4;
 };
@@ -66,6 +68,11 @@ class Estimator {
     if (uint32_t(read_i32(mem, body_end)) != crc32(mem, body_end)) return kLoadBadChecksum;
     if (!layout_ok(body_end)) return kLoadBadLayout;
     used_channels_ = used_channels();
+    uses_eq1_ = p_.method == kMethodEq1;
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+      for (uint8_t i = 0; i < p_.feature_count; ++i)
+        if (p_.feature_id[i] == kFeatEq1) uses_eq1_ = true;
+    eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
     valid_ = true;
     return kLoadOk;
   }
@@ -116,9 +123,9 @@ class Estimator {
     t_.force_q4 = sub_sat(scale(eng[kBoomHead], p_.head_force, sat), scale(eng[kBoomRod], p_.rod_force, sat), sat);
     static_estimate(eng, status, sat);
 
-    int32_t kg_q4 = t_.static_q4;
+    int32_t kg_q4 = p_.method == kMethodEq1 ? t_.eq1_q4 : t_.static_q4;
     t_.network_q4 = 0;
-    if (p_.method != kMethodStatic) {
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual) {
       t_.network_q4 = network(eng, status, sat);
       kg_q4 = p_.method == kMethodResidual ? add_sat(t_.static_q4, t_.network_q4, sat) : t_.network_q4;
     }
@@ -131,7 +138,7 @@ class Estimator {
 
  private:
   bool layout_ok(uint32_t body_end) const {
-    if (p_.method > kMethodResidual) return false;
+    if (p_.method > kMethodEq1) return false;
     if (p_.input_a_q15 > 32768u || p_.velocity_a_q15 > 32768u) return false;
     for (int i = 0; i < kChannelCount; ++i)
       if (p_.channel[i].k.s > 62) return false;
@@ -146,7 +153,18 @@ class Estimator {
     const uint32_t table_bytes = uint32_t(p_.boom_axis.nodes) * p_.bucket_axis.nodes * 8u;
     if (p_.table_offset < p_.header_bytes || p_.table_offset > body_end || body_end - p_.table_offset < table_bytes)
       return false;
-    if (p_.method == kMethodStatic) return true;
+    bool eq1 = p_.method == kMethodEq1;
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+      for (uint8_t i = 0; i < p_.feature_count && i < kMaxFeatures; ++i)
+        if (p_.feature_id[i] == kFeatEq1) eq1 = true;
+    if (eq1) {
+      const int shift = 4 + int(p_.eq1_rate_exp) - int(p_.eq1_bias_exp);
+      if (shift < 0 || shift > 30 || int(p_.eq1_rate_exp) + 15 < 0 || int(p_.eq1_rate_exp) + 15 > 62) return false;
+      const uint32_t eq1_bytes = uint32_t(p_.boom_axis.nodes) * p_.bucket_axis.nodes * 4u;
+      if (p_.eq1_offset < p_.header_bytes || p_.eq1_offset > body_end || body_end - p_.eq1_offset < eq1_bytes)
+        return false;
+    }
+    if (p_.method == kMethodStatic || p_.method == kMethodEq1) return true;
     if (p_.feature_count < 1 || p_.feature_count > kMaxFeatures) return false;
     for (uint8_t i = 0; i < p_.feature_count; ++i)
       if (p_.feature_id[i] >= kFeatureCount || p_.feature_scale[i].k.s > 62) return false;
@@ -197,18 +215,19 @@ class Estimator {
       ik = uint16_t(nk - 2);
       tk = 32768u;
     }
-    const uint32_t row = 8u * nk;
-    const uint32_t c00 = p_.table_offset + (uint32_t(ib) * nk + ik) * 8u;
-    for (uint8_t q = 0; q < 4; ++q) {
-      const uint32_t at = c00 + 2u * q;
-      // Bilinear: |q| <= 32767 so each first-direction lerp is below 2^30 (exact in int32).
-      // (signed 16 x unsigned 16 -> 32 products: the weights are in [0, 2^15])
-      const uint16_t wk1 = tk, wk0 = uint16_t(32768u - tk);
-      const int32_t a0 = int32_t(read_i16(*mem_, at)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + 8u)) * int32_t(wk1);
-      const int32_t a1 =
-          int32_t(read_i16(*mem_, at + row)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + row + 8u)) * int32_t(wk1);
-      // a0 + round((a1 - a0) tb / 2^15): |a1 - a0| < 2^31, |result| < 2^30.
-      t_.coef[q] = a0 + mul_q15(a1 - a0, tb, sat);
+    const uint32_t node = uint32_t(ib) * nk + ik;
+    const uint32_t c00 = p_.table_offset + node * 8u;
+    for (uint8_t q = 0; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    t_.eq1_q4 = 0;
+    t_.eq1_coef[0] = t_.eq1_coef[1] = 0;
+    if (uses_eq1_) {
+      const uint32_t e00 = p_.eq1_offset + node * 4u;
+      t_.eq1_coef[0] = bilinear(e00, 4u, 4u * nk, tk, tb, sat);
+      t_.eq1_coef[1] = bilinear(e00 + 2u, 4u, 4u * nk, tk, tb, sat);
+      // eq1_kg Q4 = round((F_q4 * rate - bias * 2^shift) / 2^(15 + rate_exp)): |F rate| < 2^61,
+      // |bias 2^shift| < 2^60.
+      t_.eq1_q4 = dot2_shifted(t_.force_q4, t_.eq1_coef[0], t_.eq1_coef[1], -eq1_bias_factor_,
+                               uint8_t(15 + p_.eq1_rate_exp), sat);
     }
     int32_t fx = 0, fy = p_.gravity_q16;
     if (p_.flags & kFlagAccelerometer) {
@@ -228,6 +247,18 @@ class Estimator {
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
   }
 
+  // One table quantity at the cell: entries q (int16) at `at` (node ib, ik), `next` bytes to
+  // node (ib, ik + 1), `row` bytes to (ib + 1, ik); weights tk, tb in [0, 2^15]. Returns the
+  // bilinear value times 2^15: |q| <= 32767 so each first-direction lerp is below 2^30
+  // (exact in int32; signed 16 x unsigned 16 -> 32 products), then a0 + round((a1 - a0) tb / 2^15).
+  int32_t bilinear(uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) const {
+    const uint16_t wk1 = tk, wk0 = uint16_t(32768u - tk);
+    const int32_t a0 = int32_t(read_i16(*mem_, at)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + next)) * int32_t(wk1);
+    const int32_t a1 =
+        int32_t(read_i16(*mem_, at + row)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + row + next)) * int32_t(wk1);
+    return a0 + mul_q15(a1 - a0, tb, sat);
+  }
+
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
     switch (id) {
       case kFeatBoomHead: return eng[kBoomHead];
@@ -242,6 +273,7 @@ class Estimator {
       case kFeatAccelX: return eng[kAccelX];
       case kFeatAccelY: return eng[kAccelY];
       case kFeatStatic: return t_.static_q4;
+      case kFeatEq1: return t_.eq1_q4;
     }
     return 0;
   }
@@ -328,6 +360,8 @@ class Estimator {
 
   const Mem* mem_ = nullptr;
   uint8_t used_channels_ = 0xFF;
+  bool uses_eq1_ = false;
+  int32_t eq1_bias_factor_ = 1;  // 2^eq1_shift
   Params p_{};
   Trace t_{};
   bool valid_ = false;

@@ -1,11 +1,11 @@
 #pragma once
 // The parameter set: everything one machine's estimator needs, as one little-endian byte
 // block that the firmware reads from a fixed flash region (format "zbar.estimator-params",
-// version 1, described field by field in estimator/README.md). `zbar export-estimator`
+// version 2, described field by field in estimator/firmware/README.md). `zbar export-estimator`
 // writes it; the firmware is the same for every machine.
 //
 // Layout: the header (visit_header, in that order, fixed size kHeaderBytes), then the
-// static table, the network layers and the tanh table at the offsets the header gives,
+// static table, the eq1 table, the network layers and the tanh table at the offsets the header gives,
 // then a CRC-32 (IEEE 802.3, reflected, init and final xor 0xFFFFFFFF) of every byte
 // before it.
 //
@@ -20,7 +20,7 @@ namespace zbar {
 namespace fxcore {
 
 constexpr uint32_t kParamsMagic = 0x5045425Au;  // bytes "ZBEP"
-constexpr uint16_t kParamsVersion = 1;
+constexpr uint16_t kParamsVersion = 2;  // 2: the eq1 table (version 1 sets are refused)
 constexpr int kChannelCount = 8;
 constexpr int kMaxFeatures = 16;
 constexpr int kMaxLayers = 4;
@@ -51,7 +51,7 @@ constexpr uint8_t kMassFrac = 4;       // kg
 constexpr uint8_t kFeatureFrac = 12;   // network activations, [-1, 1] = [-4096, 4096]
 constexpr uint8_t kCellFrac = 15;      // table coordinates, in cells
 
-enum Method : uint8_t { kMethodStatic = 0, kMethodNetwork = 1, kMethodResidual = 2 };
+enum Method : uint8_t { kMethodStatic = 0, kMethodNetwork = 1, kMethodResidual = 2, kMethodEq1 = 3 };
 enum Flags : uint8_t { kFlagAccelerometer = 1 };
 enum Activation : uint8_t { kLinear = 0, kTanh = 1 };
 
@@ -69,7 +69,8 @@ enum Feature : uint8_t {
   kFeatAccelX = 9,      // m/s^2 Q16
   kFeatAccelY = 10,     // m/s^2 Q16
   kFeatStatic = 11,     // kg Q4
-  kFeatureCount = 12,
+  kFeatEq1 = 12,        // kg Q4
+  kFeatureCount = 13,
 };
 
 // One table axis over a cylinder's pin-to-pin length: cell coordinate (Q15) =
@@ -110,6 +111,13 @@ struct Params {
   Affine output;            // network output Q12 -> kg Q4
   uint8_t feature_id[kMaxFeatures];
   Affine feature_scale[kMaxFeatures];  // feature value -> [-1, 1] in Q12
+  // The reference study's equation 1 as eq1_kg = F * rate - bias at the pose (N Q4 -> kg):
+  // nodes x nodes x {rate, bias} int16 (same axes as the static table), rate = q * 2^-eq1_rate_exp
+  // kg/N, bias = q * 2^-eq1_bias_exp kg; eq1_shift = 4 + eq1_rate_exp - eq1_bias_exp in [0, 30].
+  // 0 / absent unless the method or a feature needs eq1_kg.
+  uint32_t eq1_offset;
+  int8_t eq1_rate_exp;
+  int8_t eq1_bias_exp;
 };
 
 // Field order of the header, shared by reader and writer. V has u8/i8/u16/i32/u32 taking
@@ -161,6 +169,9 @@ void visit_header(V& v, Params& p) {
     v.u8(p.feature_id[i]);
     visit_affine(v, p.feature_scale[i]);
   }
+  v.u32(p.eq1_offset);
+  v.i8(p.eq1_rate_exp);
+  v.i8(p.eq1_bias_exp);
 }
 
 // Counts the header's bytes (a visitor that only adds up sizes).

@@ -61,17 +61,27 @@ struct ExportSummary {
   int rate_exp = 0;
   double max_linkage_kg = 0.0;
   double max_payload_rate = 0.0;
+  bool eq1 = false;  // the set carries the eq1 table
+  int eq1_rate_exp = 0;
+  int eq1_bias_exp = 0;
+  double max_eq1_rate = 0.0;
+  double max_eq1_bias_kg = 0.0;
   std::string BriefReport() const;
 };
 
-// Builds the parameter set for `estimator` (static, or a network method whose features the
-// core computes: every one but eq1_kg) on `machine` (as drawn or as built). Throws
+// Builds the parameter set for `estimator` (static, thesis-eq1, or a network method: the core
+// computes every feature of the vocabulary) on `machine` (as drawn or as built). Throws
 // std::invalid_argument (bad options, a model the core cannot run) and std::domain_error
 // (a table node where the linkage does not assemble).
 std::vector<std::uint8_t> export_parameter_set(const Model& machine, const estimator::EstimatorModel& estimator,
                                                const ExportOptions& options, ExportSummary* summary = nullptr);
 // The parameter-free static model with the double-precision estimator's default filter (1 Hz).
 estimator::EstimatorModel static_model(const Model& machine, double input_cutoff_hz = 1.0);
+// The parameter-free thesis-eq1 model (input filter as given; zbar estimate's default is none).
+estimator::EstimatorModel eq1_model(const Model& machine, double input_cutoff_hz = 0.0);
+
+// The firmware's flash region for the set, bytes (firmware_interface.hpp).
+std::size_t parameter_set_capacity();
 
 // The parameter set as a C header (`--header`): a byte array for a build that links it in.
 std::string parameter_set_header(const std::vector<std::uint8_t>& bytes, const std::string& name);
