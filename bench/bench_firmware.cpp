@@ -17,6 +17,8 @@ std::vector<std::uint8_t> params_for(int method) {
   const Model model = default_model();
   if (method == 0) return test::static_params(model, true);
   if (method == 1) return test::static_params(model, false);
+  if (method == 3) return test::eq1_params(model);
+  if (method == 4) return firmware::export_parameter_set(model, test::hybrid_network(model), firmware::ExportOptions{});
   return firmware::export_parameter_set(model, test::residual_network(model), firmware::ExportOptions{});
 }
 
@@ -39,9 +41,11 @@ void BM_FirmwareUpdate(benchmark::State& state) {
   state.counters["sram_B"] = double(run.resources.sram_bytes);
   state.counters["stack_B"] = double(run.resources.stack_bytes);
   state.counters["params_B"] = double(bytes.size());
-  state.SetLabel(state.range(0) == 0 ? "static" : state.range(0) == 1 ? "static (f = g)" : "default: 6x10x10x1 residual network");
+  static const char* const kLabels[] = {"static", "static (f = g)", "default: 6x10x10x1 residual network", "thesis-eq1",
+                                        "hybrid-accel: 6x10x10x1 network on eq1_kg"};
+  state.SetLabel(kLabels[state.range(0)]);
 }
-BENCHMARK(BM_FirmwareUpdate)->Arg(0)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FirmwareUpdate)->DenseRange(0, 4)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
