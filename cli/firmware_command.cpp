@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "zbar/estimator/evaluate.hpp"
 #include "zbar/estimator/log.hpp"
 #include "zbar/estimator/model.hpp"
 #include "zbar/firmware/export.hpp"
@@ -109,14 +110,15 @@ int run_export(const ExportArgs& a) {
 
 struct RunArgs {
   std::vector<std::string> files;
-  std::string out, json, elf;
-  bool host = false;
+  std::string out, json, elf, scores, machine;
+  bool host = false, score_second_half = false;
 };
 
 int run_firmware(const RunArgs& a) {
   if (a.files.size() != 2) throw UsageError("expected PARAMS.bin LOG.csv: zbar firmware-run PARAMS.bin LOG.csv --out EST.csv");
   check_output(a.out, "--out");
   check_output(a.json, "--json");
+  check_output(a.scores, "--scores");
   if (a.host && !a.json.empty()) throw UsageError("option --json: cycle counts need the AVR (drop --host)");
   const std::vector<std::uint8_t> bytes = [&] {
     try {
@@ -138,6 +140,8 @@ int run_firmware(const RunArgs& a) {
     throw UsageError(e.what());
   }
   if (log.rows.empty()) throw UsageError(a.files[1] + ": the log has no rows");
+  if (!a.scores.empty() && !log.column("true_payload_kg"))
+    throw UsageError("option --scores: " + a.files[1] + " has no true_payload_kg column to score against");
   if ((params.flags & fxcore::kFlagAccelerometer) && !log.has_accelerometer)
     throw UsageError(a.files[1] + ": column 'accel_x_mps2': missing, and the parameter set uses the accelerometer "
                      "(export with --no-accelerometer)");
@@ -155,6 +159,35 @@ int run_firmware(const RunArgs& a) {
     csv << "," << firmware::describe_status(e.status) << "\n";
   }
   write_output(a.out, csv.str(), "--out");
+  if (log.column("true_payload_kg")) {
+    // Scored as zbar estimate scores (estimator/evaluate.hpp), the boom raises found from the
+    // core's own filtered boom velocity (the host build's: the AVR's estimates are the same bits).
+    const Model machine = load_model_or_default(a.machine);
+    const std::vector<double> velocity =
+        a.host ? run.boom_velocity_mmps : firmware::run_on_host(bytes, coded).boom_velocity_mmps;
+    std::vector<estimator::Estimate> est(log.rows.size());
+    for (std::size_t i = 0; i < est.size(); ++i) {
+      const fxcore::Estimate& e = run.estimates[i];
+      est[i].status = (e.status & (fxcore::kStatusNoParams | fxcore::kStatusCannotLift))
+                          ? estimator::EstimateStatus::PayloadCannotBeWeighed
+                          : estimator::EstimateStatus::Ok;
+      est[i].payload_kg = e.payload_kg;
+      est[i].features[estimator::index(estimator::Feature::BoomVelMmps)] = velocity[i];
+    }
+    estimator::ScoringOptions so;
+    so.score_from_fraction = a.score_second_half ? 0.5 : 0.0;
+    const estimator::Scores s = estimator::score(log, est, machine.machine().full_scale_payload_kg, so);
+    std::cout << estimator::brief(s);
+    if (!a.scores.empty()) {
+      nlohmann::ordered_json j;
+      j["log"] = log.source;
+      j["parameter_set"] = a.files[0];
+      j["core"] = a.host ? "host" : "avr";
+      j["scored"] = a.score_second_half ? "second half" : "whole log";
+      j["scores"] = estimator::to_json(s);
+      write_output(a.scores, reports::to_json_text(j), "--scores");
+    }
+  }
   for (int j = 0; j < 8; ++j)
     if (coded.saturated_rows[j])
       std::cerr << "zbar: warning: " << coded.saturated_rows[j] << " rows of " << firmware::kChannelNames[j]
@@ -216,6 +249,10 @@ void add_firmware_commands(CLI::App& app, Runner& run) {
     sub->add_option("--json", a->json, "Write the timing and memory figures (TIMING.json)");
     sub->add_option("--elf", a->elf, "Firmware ELF (default: the one this build made)");
     sub->add_flag("--host", a->host, "Run the host build of the same core instead (no cycle counts)");
+    sub->add_option("--scores", a->scores,
+                    "Write the scores against the log's true_payload_kg as zbar estimate --json has them");
+    sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
+    sub->add_option("--machine", a->machine, "Machine file for the full scale of the scores (default: the embedded zbar-15t)");
     sub->callback([&run, a] { run = [a] { return run_firmware(*a); }; });
   }
 }

@@ -50,6 +50,45 @@ TEST(FirmwareCli, ExportThenRunWritesEstimatesAndTiming) {
   EXPECT_EQ(read_text(host), csv);
 }
 
+// thesis-eq1 exports without a model, and firmware-run scores its estimates against the log's
+// truth as zbar estimate --json does (the synthetic log is exact statics, so the scores are
+// the method's own: eq1 leaves out the bucket cylinder and the accelerations).
+TEST(FirmwareCli, ThesisEq1ExportsAndTheRunIsScoredLikeZbarEstimate) {
+  TempDir dir;
+  const auto params = dir.path() / "eq1.bin";
+  const auto log = dir.path() / "log.csv";
+  SyntheticLogOptions o;
+  o.payload_kg = 3000.0;
+  o.duration_s = 6.0;
+  std::ofstream(log) << synthetic_log(default_model(), o);
+  auto r = run_command(kZbar + " export-estimator --method thesis-eq1 --out " + params.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("method thesis-eq1"), std::string::npos) << r.out;
+  const auto scores = dir.path() / "scores.json";
+  r = run_command(kZbar + " firmware-run --host " + params.string() + " " + log.string() + " --out " +
+                  (dir.path() / "e.csv").string() + " --scores " + scores.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto fw = nlohmann::json::parse(read_text(scores));
+  EXPECT_EQ(fw["core"], "host");
+  r = run_command(kZbar + " estimate " + log.string() + " --method thesis-eq1 --out " + (dir.path() / "d.csv").string() +
+                  " --json " + (dir.path() / "d.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto dbl = nlohmann::json::parse(read_text(dir.path() / "d.json"));
+  // The same rows scored (settle window, segments), errors within the core's 0.1 % FS.
+  EXPECT_EQ(fw["scores"]["parked"]["rows"], dbl["scores"]["parked"]["rows"]);
+  EXPECT_EQ(fw["scores"]["all"]["rows"], dbl["scores"]["all"]["rows"]);
+  EXPECT_NEAR(fw["scores"]["all"]["p95_abs_error_kg"].get<double>(), dbl["scores"]["all"]["p95_abs_error_kg"].get<double>(),
+              6.75);
+  // --scores needs the truth column.
+  const auto bare = dir.path() / "bare.csv";
+  std::ofstream(bare) << "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,"
+                         "accel_x_mps2,accel_y_mps2\n0,1,2,3,4,5,6,7,8\n";
+  r = run_command(kZbar + " firmware-run --host " + params.string() + " " + bare.string() + " --out " +
+                  (dir.path() / "b.csv").string() + " --scores " + scores.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("true_payload_kg"), std::string::npos) << r.err;
+}
+
 TEST(FirmwareCli, BadInputIsExitTwoWithTheReason) {
   TempDir dir;
   const auto params = dir.path() / "params.bin";

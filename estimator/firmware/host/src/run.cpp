@@ -83,7 +83,11 @@ LogRun run_on_host(const std::vector<std::uint8_t>& params, const CodedLog& log)
   if (s != fxcore::kLoadOk) throw std::runtime_error(std::string("parameter set: ") + fxcore::describe(s));
   LogRun r;
   r.estimates.reserve(log.codes.size());
-  for (const auto& codes : log.codes) r.estimates.push_back(e.update(codes.data()));
+  r.boom_velocity_mmps.reserve(log.codes.size());
+  for (const auto& codes : log.codes) {
+    r.estimates.push_back(e.update(codes.data()));
+    r.boom_velocity_mmps.push_back(std::ldexp(double(e.trace().velocity[0]), -fxcore::kVelocityFrac));
+  }
   return r;
 }
 

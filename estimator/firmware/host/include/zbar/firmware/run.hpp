@@ -33,6 +33,7 @@ std::array<double, 8> channels(const estimator::SensorRow& row);
 struct LogRun {
   std::vector<fxcore::Estimate> estimates;
   std::vector<std::uint64_t> cycles;  // empty on the host
+  std::vector<double> boom_velocity_mmps;  // the core's filtered boom velocity (host runs only)
   FirmwareResources resources;        // zero on the host
 };
 

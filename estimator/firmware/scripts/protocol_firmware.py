@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""The protocol's accuracy table again, with the firmware's own estimates.
+
+Run examples/estimator/protocol.py first: it writes the logs, the trained models and the
+double-precision scores (`zbar estimate --json`) into its work folder. This script then, for
+every method, exports the parameter set (`zbar export-estimator`, the trained model or the
+parameter-free method), runs every test log through the firmware on the simulated ATmega2560
+(`zbar firmware-run`, which scores its estimates the way `zbar estimate` does: the same
+segments, the same settle windows, the second halves of the training runs), and prints the
+table beside the double-precision figures: the 95th percentile of |error| in % of full scale,
+parked / moving, the worst run of each set, as protocol.py's compact table has them; and the
+worst cycles per update of each method over all its logs.
+
+    python3 estimator/firmware/scripts/protocol_firmware.py --zbar build/cli/zbar --work protocol-work
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default"]
+TRAIN = [f"train-{s}-{kg}" for kg in (0, 3945, 5563) for s in ("transport", "transport-raise-lower")]
+HELD_OUT = {
+    "transport-raise-lower 3436 kg": "test-trl-3436",
+    "transport-raise-lower 5563->2500 kg": "test-trl-change",
+    "truck-loading 1500 kg": "test-truck-1500",
+    "truck-loading 3436 kg": "test-truck-3436",
+    "truck-loading 5000 kg": "test-truck-5000",
+}
+
+
+def run(cmd):
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
+    return r.stdout
+
+
+def worst(scores, seg):
+    parts = [s[seg] for s in scores if s[seg]["rows"] > 0]
+    return max(p["p95_abs_error_pct_fs"] for p in parts) if parts else None
+
+
+def cell(scores):
+    return " / ".join("-" if v is None else f"{v:.1f}" for v in (worst(scores, "parked"), worst(scores, "moving")))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--zbar", default="build/cli/zbar")
+    ap.add_argument("--work", default="protocol-work", help="protocol.py's work folder")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--json", default="", help="also write every score as JSON here")
+    a = ap.parse_args()
+    fw = os.path.join(a.work, "firmware")
+    os.makedirs(fw, exist_ok=True)
+    sets = {"training runs, 2nd halves": [(t, True) for t in TRAIN]}
+    sets.update({name: [(log, False)] for name, log in HELD_OUT.items()})
+
+    results, cycles = {}, {}
+    for method in a.methods.split(","):
+        params = os.path.join(fw, f"params-{method}.bin")
+        model = os.path.join(a.work, f"model-{method}.json")
+        src = ["--model", model] if os.path.exists(model) else ["--method", method]
+        run([a.zbar, "export-estimator", *src, "--out", params])
+        results[method] = {}
+        cycles[method] = 0
+        for set_name, logs in sets.items():
+            double, firmware = [], []
+            for log, second_half in logs:
+                csv = os.path.join(a.work, log + ".csv")
+                with open(os.path.join(a.work, f"est-{method}-{log}.csv.json")) as f:
+                    double.append(json.load(f)["scores"])
+                base = os.path.join(fw, f"est-{method}-{log}")
+                cmd = [a.zbar, "firmware-run", params, csv, "--out", base + ".csv", "--json", base + "-timing.json",
+                       "--scores", base + "-scores.json"]
+                if second_half:
+                    cmd.append("--score-second-half")
+                run(cmd)
+                with open(base + "-scores.json") as f:
+                    firmware.append(json.load(f)["scores"])
+                with open(base + "-timing.json") as f:
+                    cycles[method] = max(cycles[method], json.load(f)["cycles"]["max"])
+            results[method][set_name] = {"double": double, "firmware": firmware}
+
+    names = list(sets.keys())
+    print("| method: p95 % FS parked / moving, double -> firmware | " + " | ".join(names) +
+          " | max cycles per update |")
+    print("|---" * (len(names) + 2) + "|")
+    for method, by_set in results.items():
+        cells = [f"{cell(r['double'])} -> {cell(r['firmware'])}" for r in by_set.values()]
+        print(f"| {method} | " + " | ".join(cells) + f" | {cycles[method]:,} |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"results": results, "cycles_max": cycles}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
