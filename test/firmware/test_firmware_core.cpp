@@ -56,6 +56,36 @@ TEST(FirmwareCoreArithmetic, ScaleIsExactlyRoundedAndSaturates) {
   EXPECT_FALSE(sat.hit);
 }
 
+// The AVR-friendly primitives (32-bit halves, byte-wise shifts) against plain int64 arithmetic.
+TEST(FirmwareCoreArithmetic, HalvesAndByteShiftsEqualTheInt64Forms) {
+  std::mt19937_64 rng(17);
+  std::uniform_int_distribution<std::uint32_t> u32;
+  std::uniform_int_distribution<int> bits(0, 31), shift(0, 62);
+  auto any32 = [&] { return std::int32_t(u32(rng) >> std::max(1, bits(rng))) * (u32(rng) & 1 ? 1 : -1); };
+  for (int i = 0; i < 50000; ++i) {
+    const std::uint32_t a = u32(rng) >> bits(rng), b = u32(rng) >> bits(rng);
+    const fxcore::U64 p = fxcore::mul_u32(a, b);
+    ASSERT_EQ((std::uint64_t(p.hi) << 32) | p.lo, std::uint64_t(a) * b) << a << " * " << b;
+    const std::uint8_t s = std::uint8_t(bits(rng));
+    ASSERT_EQ(fxcore::shr32(a, s), a >> s);
+    ASSERT_EQ(fxcore::shl32(a, s), std::uint32_t(a << s));
+    const std::int32_t x = any32(), y = any32(), c = any32() >> 1, d = any32() >> 1;
+    if (s >= 1) ASSERT_EQ(fxcore::round_shift32(x, s), fxcore::round_shift64(x, s)) << x << " >> " << int(s);
+    // dot2_shifted: |x c + y d| < 2^62 by the halved operands.
+    const std::uint8_t t = std::uint8_t(shift(rng));
+    fxcore::Saturation s1{false}, s2{false};
+    const std::int32_t got = fxcore::dot2_shifted(x, c, y, d, t, s1);
+    const std::int32_t want = fxcore::saturate32(fxcore::round_shift64(std::int64_t(x) * c + std::int64_t(y) * d, t), s2);
+    ASSERT_EQ(got, want) << x << "*" << c << " + " << y << "*" << d << " >> " << int(t);
+    ASSERT_EQ(s1.hit, s2.hit);
+    // mul_q15 and lowpass: round(x w / 2^15) as the generic scale gives it.
+    const std::uint16_t w = std::uint16_t(u32(rng) & 0xFFFF);
+    fxcore::Saturation s3{false}, s4{false};
+    ASSERT_EQ(fxcore::mul_q15(x, w, s3), fxcore::scale(x, fxcore::Scale{w, 15}, s4)) << x << " * " << w;
+    ASSERT_EQ(s3.hit, s4.hit);
+  }
+}
+
 TEST(FirmwareCoreArithmetic, MakeScaleKeepsTwentyThreeBitsOfTheFactorOnAByteAlignedShift) {
   for (double k : {1.0, 0.01234, 9.80665 * 65536, 1.0 / 3.0, -2.5e-7, 12345.678, 0.75, 3.0e-4}) {
     const fxcore::Scale s = firmware::make_scale(k);
