@@ -19,8 +19,8 @@ namespace fxcore {
 #define ZBAR_FX_INLINE inline __attribute__((always_inline))
 
 // x -> round(x * m / 2^s): a real factor m / 2^s with a 32-bit mantissa (|m| < 2^31) and
-// s in [0, 62]. The exporter picks s so that |m| lies in [2^29, 2^30): the factor's relative
-// rounding error is then below 2^-30.
+// s in [0, 62]. The exporter picks s = 1 (mod 8) with |m| in [2^22, 2^30): the factor's
+// relative rounding error is then below 2^-23, and the rounding shift goes by whole bytes.
 constexpr int32_t kInt32Max = 2147483647;
 constexpr int32_t kInt32Min = -kInt32Max - 1;
 
