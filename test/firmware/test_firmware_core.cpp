@@ -56,11 +56,43 @@ TEST(FirmwareCoreArithmetic, ScaleIsExactlyRoundedAndSaturates) {
   EXPECT_FALSE(sat.hit);
 }
 
-TEST(FirmwareCoreArithmetic, MakeScaleKeepsThirtyBitsOfTheFactor) {
-  for (double k : {1.0, 0.01234, 9.80665 * 65536, 1.0 / 3.0, -2.5e-7, 12345.678}) {
+// The AVR-friendly primitives (32-bit halves, byte-wise shifts) against plain int64 arithmetic.
+TEST(FirmwareCoreArithmetic, HalvesAndByteShiftsEqualTheInt64Forms) {
+  std::mt19937_64 rng(17);
+  std::uniform_int_distribution<std::uint32_t> u32;
+  std::uniform_int_distribution<int> bits(0, 31), shift(0, 62);
+  auto any32 = [&] { return std::int32_t(u32(rng) >> std::max(1, bits(rng))) * (u32(rng) & 1 ? 1 : -1); };
+  for (int i = 0; i < 50000; ++i) {
+    const std::uint32_t a = u32(rng) >> bits(rng), b = u32(rng) >> bits(rng);
+    const fxcore::U64 p = fxcore::mul_u32(a, b);
+    ASSERT_EQ((std::uint64_t(p.hi) << 32) | p.lo, std::uint64_t(a) * b) << a << " * " << b;
+    const std::uint8_t s = std::uint8_t(bits(rng));
+    ASSERT_EQ(fxcore::shr32(a, s), a >> s);
+    ASSERT_EQ(fxcore::shl32(a, s), std::uint32_t(a << s));
+    const std::int32_t x = any32(), y = any32(), c = any32() >> 1, d = any32() >> 1;
+    if (s >= 1) ASSERT_EQ(fxcore::round_shift32(x, s), fxcore::round_shift64(x, s)) << x << " >> " << int(s);
+    // dot2_shifted: |x c + y d| < 2^62 by the halved operands.
+    const std::uint8_t t = std::uint8_t(shift(rng));
+    fxcore::Saturation s1{false}, s2{false};
+    const std::int32_t got = fxcore::dot2_shifted(x, c, y, d, t, s1);
+    const std::int32_t want = fxcore::saturate32(fxcore::round_shift64(std::int64_t(x) * c + std::int64_t(y) * d, t), s2);
+    ASSERT_EQ(got, want) << x << "*" << c << " + " << y << "*" << d << " >> " << int(t);
+    ASSERT_EQ(s1.hit, s2.hit);
+    // mul_q15 and lowpass: round(x w / 2^15) as the generic scale gives it.
+    const std::uint16_t w = std::uint16_t(u32(rng) & 0xFFFF);
+    fxcore::Saturation s3{false}, s4{false};
+    ASSERT_EQ(fxcore::mul_q15(x, w, s3), fxcore::scale(x, fxcore::Scale{w, 15}, s4)) << x << " * " << w;
+    ASSERT_EQ(s3.hit, s4.hit);
+  }
+}
+
+TEST(FirmwareCoreArithmetic, MakeScaleKeepsTwentyThreeBitsOfTheFactorOnAByteAlignedShift) {
+  for (double k : {1.0, 0.01234, 9.80665 * 65536, 1.0 / 3.0, -2.5e-7, 12345.678, 0.75, 3.0e-4}) {
     const fxcore::Scale s = firmware::make_scale(k);
-    EXPECT_NEAR(firmware::scale_value(s) / k, 1.0, std::ldexp(1.0, -29)) << k;
-    EXPECT_GE(std::abs(s.m), 1 << 28);
+    EXPECT_NEAR(firmware::scale_value(s) / k, 1.0, std::ldexp(1.0, -23)) << k;
+    EXPECT_GE(std::abs(s.m), 1 << 22) << k;
+    EXPECT_LT(std::abs(s.m), 1 << 30) << k;
+    EXPECT_EQ(s.s % 8, 1) << k << ": the rounding shift by s - 1 is by whole bytes";
   }
 }
 
@@ -81,12 +113,12 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   const Model model = default_model();
   std::vector<std::uint8_t> bytes = static_params(model);
   const Params p = firmware::read_parameter_header(bytes, "<set>");
-  EXPECT_EQ(p.version, 1);
-  EXPECT_EQ(p.header_bytes, 380);  // as estimator/firmware/README.md says
+  EXPECT_EQ(p.version, 2);
+  EXPECT_EQ(p.header_bytes, 386);  // as estimator/firmware/README.md says
   EXPECT_EQ(p.total_bytes, bytes.size());
   EXPECT_EQ(p.boom_axis.nodes, 49);
   EXPECT_EQ(p.method, fxcore::kMethodStatic);
-  EXPECT_LE(bytes.size(), 0x6000u);
+  EXPECT_LE(bytes.size(), firmware::parameter_set_capacity());
 
   auto load = [](const std::vector<std::uint8_t>& b) {
     const ByteSpan span{b.data(), b.size()};
@@ -98,8 +130,19 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   flipped[p.table_offset + 100] ^= 0x10;
   EXPECT_EQ(load(flipped), fxcore::kLoadBadChecksum);
   auto version = bytes;
-  version[4] = 2;
+  version[4] = 1;  // a version 1 set (before the eq1 table) is refused, not misread
   EXPECT_EQ(load(version), fxcore::kLoadBadVersion);
+  EXPECT_THROW(
+      {
+        try {
+          firmware::read_parameter_header(version, "old.bin");
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("old.bin: unsupported parameter-set version 1"), std::string::npos)
+              << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
   auto magic = bytes;
   magic[0] = 'X';
   EXPECT_EQ(load(magic), fxcore::kLoadBadMagic);
@@ -188,6 +231,42 @@ TEST(FirmwareCoreAccuracy, NetworkResidualWithinATenthOfAPercentOfFullScaleOfThe
     const Comparison c = compare(model, bytes, net, log_of(model, o), true);
     std::printf("residual network, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n", payload,
                 c.p95, c.max, c.rows);
+    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+  }
+}
+
+TEST(FirmwareCoreAccuracy, ThesisEq1WithinATenthOfAPercentOfFullScaleOfTheDoublePipeline) {
+  const Model model = default_model();
+  const auto bytes = eq1_params(model);
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  EXPECT_EQ(p.method, fxcore::kMethodEq1);
+  EXPECT_GT(p.eq1_offset, p.table_offset);
+  for (double payload : {0.0, 3436.0, 5563.0, 6750.0}) {
+    SyntheticLogOptions o;
+    o.payload_kg = payload;
+    o.phase = 0.2 + payload / 1500.0;
+    const Comparison c = compare(model, bytes, firmware::eq1_model(model), log_of(model, o), true);
+    std::printf("thesis-eq1, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n", payload, c.p95,
+                c.max, c.rows);
+    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+    EXPECT_LE(c.max, 0.003 * kFullScaleKg) << "payload " << payload;
+  }
+}
+
+TEST(FirmwareCoreAccuracy, HybridNetworkOnEq1WithinATenthOfAPercentOfFullScaleOfTheDoublePipeline) {
+  const Model model = default_model();
+  const estimator::EstimatorModel net = hybrid_network(model);
+  const auto bytes = firmware::export_parameter_set(model, net, firmware::ExportOptions{});
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  EXPECT_EQ(p.method, fxcore::kMethodNetwork);
+  EXPECT_EQ(p.feature_id[4], fxcore::kFeatEq1);
+  for (double payload : {0.0, 3945.0, 6750.0}) {
+    SyntheticLogOptions o;
+    o.payload_kg = payload;
+    o.phase = 0.9 + payload / 2500.0;
+    const Comparison c = compare(model, bytes, net, log_of(model, o), true);
+    std::printf("hybrid-accel-shaped network, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n",
+                payload, c.p95, c.max, c.rows);
     EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
   }
 }
@@ -286,6 +365,22 @@ Interval static_bounds(const Params& p, const std::vector<std::uint8_t>& bytes, 
   const Interval fl = check(shifted(dot_l, 27 + p.linkage_exp), "f . linkage_kg");
   check(shifted(dot_r, 15 + p.rate_exp), "f . payload_rate");
   const Interval num = check(minus(force, fl), "numerator");
+  // eq1_kg (when the set carries its table): F_q4 * rate - bias * 2^shift, rate and bias
+  // interpolated inside their table's extremes (times 2^15), then / 2^(15 + rate_exp).
+  if (p.eq1_offset != 0) {
+    Interval rate{1e30L, -1e30L}, bias{1e30L, -1e30L};
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const long double r = fxcore::read_i16(span, p.eq1_offset + 4 * i) * 32768.0L;
+      const long double b = fxcore::read_i16(span, p.eq1_offset + 4 * i + 2) * 32768.0L;
+      rate = {std::min(rate.lo, r), std::max(rate.hi, r)};
+      bias = {std::min(bias.lo, b), std::max(bias.hi, b)};
+    }
+    const int shift = 4 + p.eq1_rate_exp - p.eq1_bias_exp;
+    const long double k = std::ldexp(1.0L, shift);
+    const Interval dot = minus(times(force, rate), times(bias, {k, k}));
+    EXPECT_TRUE(fits62(dot)) << "eq1 sum";
+    check(shifted(dot, 15 + p.eq1_rate_exp), "eq1_kg");
+  }
   // The quotient is only formed for a denominator above 2^14 (0.25 m/s^2 in Q16).
   const long double worst = std::max(std::abs(num.lo), std::abs(num.hi)) * 65536.0L / 16384.0L;
   const Interval kg{-worst, worst};
@@ -295,8 +390,9 @@ Interval static_bounds(const Params& p, const std::vector<std::uint8_t>& bytes, 
 
 TEST(FirmwareCoreOverflow, NoIntermediateLeavesItsWidthAnywhereInTheAdcBox) {
   const Model model = default_model();
-  for (bool accel : {true, false}) {
-    const auto bytes = static_params(model, accel);
+  for (int set = 0; set < 3; ++set) {
+    const bool accel = set != 1;
+    const auto bytes = set == 2 ? eq1_params(model) : static_params(model, accel);
     const Params p = firmware::read_parameter_header(bytes, "<set>");
     bool ok = false;
     const Interval kg = static_bounds(p, bytes, ok);
@@ -308,8 +404,9 @@ TEST(FirmwareCoreOverflow, NoIntermediateLeavesItsWidthAnywhereInTheAdcBox) {
 
 TEST(FirmwareCoreOverflow, ExhaustiveCornersNeverSaturateAndRailsAreReported) {
   const Model model = default_model();
-  for (bool accel : {true, false}) {
-    const auto bytes = static_params(model, accel);
+  for (int set = 0; set < 3; ++set) {
+    const bool accel = set != 1;
+    const auto bytes = set == 2 ? eq1_params(model) : static_params(model, accel);
     const Params p = firmware::read_parameter_header(bytes, "<set>");
     const ByteSpan span{bytes.data(), bytes.size()};
     fxcore::Estimator<ByteSpan> e;

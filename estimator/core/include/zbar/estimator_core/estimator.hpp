@@ -34,7 +34,7 @@ struct Estimate {
 // Everything one update computes, kept for tests and for the no-overflow argument.
 struct Trace {
   int32_t filtered_code[kChannelCount];  // Q16
-  int32_t engineering[kChannelCount];    // kPa Q8, mm Q16, m/s^2 Q16
+  int32_t engineering[kChannelCount];    // kPa Q8, mm Q16, m/s^2 Q16 (0: a channel the method does not read)
   int32_t velocity[2];                   // mm/s Q12, filtered
   int32_t force_q4;
   int32_t cell[2];                       // Q15
@@ -42,6 +42,8 @@ struct Trace {
   int32_t numerator_q4;
   int32_t denominator_q16;
   int32_t static_q4;
+  int32_t eq1_coef[2];                   // eq1 table value q * 2^15: rate, bias
+  int32_t eq1_q4;                        // 0 unless the method or a feature reads eq1_kg
   int32_t network_q4;
   int32_t payload_q4;
 };
@@ -65,6 +67,12 @@ class Estimator {
     const uint32_t body_end = p_.total_bytes - 4u;
     if (uint32_t(read_i32(mem, body_end)) != crc32(mem, body_end)) return kLoadBadChecksum;
     if (!layout_ok(body_end)) return kLoadBadLayout;
+    used_channels_ = used_channels();
+    uses_eq1_ = p_.method == kMethodEq1;
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+      for (uint8_t i = 0; i < p_.feature_count; ++i)
+        if (p_.feature_id[i] == kFeatEq1) uses_eq1_ = true;
+    eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
     valid_ = true;
     return kLoadOk;
   }
@@ -93,7 +101,8 @@ class Estimator {
       const int32_t x = int32_t(c) << kCodeFrac;
       y_[j] = first_ ? x : lowpass(y_[j], x, p_.input_a_q15, sat);
       t_.filtered_code[j] = y_[j];
-      t_.engineering[j] = apply(y_[j], p_.channel[j], sat);
+      // Only the channels this method reads are converted (the others stay 0 in the trace).
+      t_.engineering[j] = (used_channels_ >> j) & 1u ? apply(y_[j], p_.channel[j], sat) : 0;
     }
     const int32_t* eng = t_.engineering;
 
@@ -114,22 +123,22 @@ class Estimator {
     t_.force_q4 = sub_sat(scale(eng[kBoomHead], p_.head_force, sat), scale(eng[kBoomRod], p_.rod_force, sat), sat);
     static_estimate(eng, status, sat);
 
-    int32_t kg_q4 = t_.static_q4;
+    int32_t kg_q4 = p_.method == kMethodEq1 ? t_.eq1_q4 : t_.static_q4;
     t_.network_q4 = 0;
-    if (p_.method != kMethodStatic) {
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual) {
       t_.network_q4 = network(eng, status, sat);
       kg_q4 = p_.method == kMethodResidual ? add_sat(t_.static_q4, t_.network_q4, sat) : t_.network_q4;
     }
     t_.payload_q4 = kg_q4;
     if (sat.hit) status |= kStatusSaturated;
-    e.payload_kg = int32_t(round_shift64(kg_q4, kMassFrac));
+    e.payload_kg = round_shift32(kg_q4, kMassFrac);
     e.status = status;
     return e;
   }
 
  private:
   bool layout_ok(uint32_t body_end) const {
-    if (p_.method > kMethodResidual) return false;
+    if (p_.method > kMethodEq1) return false;
     if (p_.input_a_q15 > 32768u || p_.velocity_a_q15 > 32768u) return false;
     for (int i = 0; i < kChannelCount; ++i)
       if (p_.channel[i].k.s > 62) return false;
@@ -144,7 +153,18 @@ class Estimator {
     const uint32_t table_bytes = uint32_t(p_.boom_axis.nodes) * p_.bucket_axis.nodes * 8u;
     if (p_.table_offset < p_.header_bytes || p_.table_offset > body_end || body_end - p_.table_offset < table_bytes)
       return false;
-    if (p_.method == kMethodStatic) return true;
+    bool eq1 = p_.method == kMethodEq1;
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+      for (uint8_t i = 0; i < p_.feature_count && i < kMaxFeatures; ++i)
+        if (p_.feature_id[i] == kFeatEq1) eq1 = true;
+    if (eq1) {
+      const int shift = 4 + int(p_.eq1_rate_exp) - int(p_.eq1_bias_exp);
+      if (shift < 0 || shift > 30 || int(p_.eq1_rate_exp) + 15 < 0 || int(p_.eq1_rate_exp) + 15 > 62) return false;
+      const uint32_t eq1_bytes = uint32_t(p_.boom_axis.nodes) * p_.bucket_axis.nodes * 4u;
+      if (p_.eq1_offset < p_.header_bytes || p_.eq1_offset > body_end || body_end - p_.eq1_offset < eq1_bytes)
+        return false;
+    }
+    if (p_.method == kMethodStatic || p_.method == kMethodEq1) return true;
     if (p_.feature_count < 1 || p_.feature_count > kMaxFeatures) return false;
     for (uint8_t i = 0; i < p_.feature_count; ++i)
       if (p_.feature_id[i] >= kFeatureCount || p_.feature_scale[i].k.s > 62) return false;
@@ -171,7 +191,7 @@ class Estimator {
   int32_t cell(int32_t length_q16, const Axis& axis, uint16_t outside_bit, uint16_t& status, Saturation& sat) {
     const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
     bool clamped = false;
-    const int32_t v = clamp32(u, 0, int32_t(axis.nodes - 1) << kCellFrac, clamped);
+    const int32_t v = clamp32(u, 0, int32_t(uint32_t(axis.nodes - 1u) * 32768u), clamped);  // (nodes - 1) << kCellFrac
     if (clamped) status |= outside_bit;
     return v;
   }
@@ -182,22 +202,32 @@ class Estimator {
     t_.cell[0] = ub;
     t_.cell[1] = uk;
     const uint16_t nb = p_.boom_axis.nodes, nk = p_.bucket_axis.nodes;
-    uint16_t ib = uint16_t(ub >> kCellFrac), ik = uint16_t(uk >> kCellFrac);
-    if (ib > nb - 2) ib = uint16_t(nb - 2);  // the last node: the previous cell at t = 1
-    if (ik > nk - 2) ik = uint16_t(nk - 2);
-    const int32_t tb = ub - (int32_t(ib) << kCellFrac);  // [0, 32768]
-    const int32_t tk = uk - (int32_t(ik) << kCellFrac);
-    const uint32_t row = 8u * nk;
-    const uint32_t c00 = p_.table_offset + (uint32_t(ib) * nk + ik) * 8u;
-    for (uint8_t q = 0; q < 4; ++q) {
-      const uint32_t at = c00 + 2u * q;
-      // Bilinear: |q| <= 32767 so each first-direction lerp is below 2^30 (exact in int32).
-      const int32_t a0 = int32_t(read_i16(*mem_, at)) * (32768 - tk) + int32_t(read_i16(*mem_, at + 8u)) * tk;
-      const int32_t a1 =
-          int32_t(read_i16(*mem_, at + row)) * (32768 - tk) + int32_t(read_i16(*mem_, at + row + 8u)) * tk;
-      // a0 + round((a1 - a0) tb / 2^15): |a1 - a0| < 2^31, |result| < 2^30.
-      const Scale weight{tb, 15};
-      t_.coef[q] = a0 + scale(a1 - a0, weight, sat);
+    // ib = ub >> kCellFrac and tb = ub - (ib << kCellFrac) in [0, 32768], by whole-byte
+    // moves (ub < 2^23); the last node is the previous cell at t = 1.
+    uint16_t ib = uint16_t((uint16_t(uint32_t(ub) >> 16) << 1) | (uint8_t(uint32_t(ub) >> 8) >> 7));
+    uint16_t ik = uint16_t((uint16_t(uint32_t(uk) >> 16) << 1) | (uint8_t(uint32_t(uk) >> 8) >> 7));
+    uint16_t tb = uint16_t(uint16_t(ub) & 0x7FFFu), tk = uint16_t(uint16_t(uk) & 0x7FFFu);
+    if (ib > nb - 2) {
+      ib = uint16_t(nb - 2);
+      tb = 32768u;
+    }
+    if (ik > nk - 2) {
+      ik = uint16_t(nk - 2);
+      tk = 32768u;
+    }
+    const uint32_t node = uint32_t(ib) * nk + ik;
+    const uint32_t c00 = p_.table_offset + node * 8u;
+    for (uint8_t q = 0; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    t_.eq1_q4 = 0;
+    t_.eq1_coef[0] = t_.eq1_coef[1] = 0;
+    if (uses_eq1_) {
+      const uint32_t e00 = p_.eq1_offset + node * 4u;
+      t_.eq1_coef[0] = bilinear(e00, 4u, 4u * nk, tk, tb, sat);
+      t_.eq1_coef[1] = bilinear(e00 + 2u, 4u, 4u * nk, tk, tb, sat);
+      // eq1_kg Q4 = round((F_q4 * rate - bias * 2^shift) / 2^(15 + rate_exp)): |F rate| < 2^61,
+      // |bias 2^shift| < 2^60.
+      t_.eq1_q4 = dot2_shifted(t_.force_q4, t_.eq1_coef[0], t_.eq1_coef[1], -eq1_bias_factor_,
+                               uint8_t(15 + p_.eq1_rate_exp), sat);
     }
     int32_t fx = 0, fy = p_.gravity_q16;
     if (p_.flags & kFlagAccelerometer) {
@@ -205,10 +235,8 @@ class Estimator {
       fy = eng[kAccelY];
     }
     // f . linkage_kg: Q16 * q 2^(15+e) -> N Q4. f . payload_rate: -> m/s^2 Q16.
-    const int32_t fl = saturate32(
-        round_shift64(int64_t(fx) * t_.coef[0] + int64_t(fy) * t_.coef[1], uint8_t(27 + p_.linkage_exp)), sat);
-    const int32_t fr = saturate32(
-        round_shift64(int64_t(fx) * t_.coef[2] + int64_t(fy) * t_.coef[3], uint8_t(15 + p_.rate_exp)), sat);
+    const int32_t fl = dot2_shifted(fx, t_.coef[0], fy, t_.coef[1], uint8_t(27 + p_.linkage_exp), sat);
+    const int32_t fr = dot2_shifted(fx, t_.coef[2], fy, t_.coef[3], uint8_t(15 + p_.rate_exp), sat);
     t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
     t_.denominator_q16 = fr;
     if (fr <= (int32_t(1) << (kAccelFrac - 2))) {
@@ -217,6 +245,18 @@ class Estimator {
       return;
     }
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
+  }
+
+  // One table quantity at the cell: entries q (int16) at `at` (node ib, ik), `next` bytes to
+  // node (ib, ik + 1), `row` bytes to (ib + 1, ik); weights tk, tb in [0, 2^15]. Returns the
+  // bilinear value times 2^15: |q| <= 32767 so each first-direction lerp is below 2^30
+  // (exact in int32; signed 16 x unsigned 16 -> 32 products), then a0 + round((a1 - a0) tb / 2^15).
+  int32_t bilinear(uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) const {
+    const uint16_t wk1 = tk, wk0 = uint16_t(32768u - tk);
+    const int32_t a0 = int32_t(read_i16(*mem_, at)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + next)) * int32_t(wk1);
+    const int32_t a1 =
+        int32_t(read_i16(*mem_, at + row)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + row + next)) * int32_t(wk1);
+    return a0 + mul_q15(a1 - a0, tb, sat);
   }
 
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
@@ -233,21 +273,27 @@ class Estimator {
       case kFeatAccelX: return eng[kAccelX];
       case kFeatAccelY: return eng[kAccelY];
       case kFeatStatic: return t_.static_q4;
+      case kFeatEq1: return t_.eq1_q4;
     }
     return 0;
   }
 
   int16_t tanh_q12(int32_t z) const {
     const bool negative = z < 0;
-    const uint32_t mag = negative ? uint32_t(-int64_t(z)) : uint32_t(z);
+    const uint32_t mag = magnitude(z);
     int32_t y;
-    const uint32_t index = mag >> 7;  // steps of 1/32 in Q12
-    if (index >= uint32_t(kTanhEntries - 1)) {
+    // Steps of 1/32 in Q12: index mag >> 7, beyond the table's last entry from mag >= 2^15.
+    if (mag >= uint32_t(kTanhEntries - 1) << 7) {
       y = read_i16(*mem_, p_.tanh_offset + 2u * (kTanhEntries - 1));
     } else {
+      const uint16_t m16 = uint16_t(mag);
+      const uint8_t index = uint8_t(uint16_t(m16 << 1) >> 8);
       const uint32_t at = p_.tanh_offset + 2u * index;
       const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
-      y = t0 + int32_t(round_shift64(int64_t(t1 - t0) * int32_t(mag & 127u), 7));
+      // t1 >= t0 (tanh rises) and t1 - t0 < 2^12: the product fits 16 x 16 -> 32.
+      // round(v / 2^7) for v < 2^19: (v << 1) >> 8 plus bit 6, by whole-byte moves.
+      const uint32_t v = mul16(uint16_t(t1 - t0), uint16_t(m16 & 127u));
+      y = t0 + int32_t((uint32_t(v << 1) >> 8) + uint32_t((uint8_t(v) >> 6) & 1u));
     }
     return int16_t(negative ? -y : y);
   }
@@ -273,7 +319,8 @@ class Estimator {
         // int32 accumulator: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every
         // neuron (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), so no sum can overflow.
         int32_t acc = read_i32(*mem_, bias_at + 4u * o);
-        for (uint8_t i = 0; i < n_in; ++i, w_at += 2u) acc += int32_t(read_i16(*mem_, w_at)) * int32_t(in[i]);
+        acc = dot_i16(*mem_, w_at, in, n_in, acc);
+        w_at += 2u * n_in;
         const int32_t z = shift == 0 ? acc : round_shift32(acc, shift);  // Q12
         if (l + 1 == p_.layer_count) {
           // As the double pipeline: the output never leaves the range it was trained on.
@@ -295,7 +342,26 @@ class Estimator {
     return apply(result, p_.output, sat);
   }
 
+  // Bit j: channel j is read by the static inverse (boom pressures, both lengths, the
+  // accelerometer when used) or by a network feature.
+  uint8_t used_channels() const {
+    uint8_t used = uint8_t((1u << kBoomHead) | (1u << kBoomRod) | (1u << kBoomPos) | (1u << kBucketPos));
+    if (p_.flags & kFlagAccelerometer) used |= uint8_t((1u << kAccelX) | (1u << kAccelY));
+    if (p_.method != kMethodStatic)
+      for (uint8_t i = 0; i < p_.feature_count; ++i) {
+        const uint8_t id = p_.feature_id[i];
+        if (id == kFeatBucketHead) used |= uint8_t(1u << kBucketHead);
+        if (id == kFeatBucketRod) used |= uint8_t(1u << kBucketRod);
+        if (id == kFeatAccelX) used |= uint8_t(1u << kAccelX);
+        if (id == kFeatAccelY) used |= uint8_t(1u << kAccelY);
+      }
+    return used;
+  }
+
   const Mem* mem_ = nullptr;
+  uint8_t used_channels_ = 0xFF;
+  bool uses_eq1_ = false;
+  int32_t eq1_bias_factor_ = 1;  // 2^eq1_shift
   Params p_{};
   Trace t_{};
   bool valid_ = false;
