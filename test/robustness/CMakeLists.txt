@@ -6,7 +6,8 @@ add_executable(test_robustness
   test_machine_bounds.cpp
   test_sigkill.cpp
   test_fuzz_regressions.cpp)
-target_link_libraries(test_robustness PRIVATE zbar::reports zbar::kinematics zbar::tolerance GTest::gtest_main)
+target_link_libraries(test_robustness PRIVATE zbar::reports zbar::kinematics zbar::tolerance zbar::estimator_core
+  GTest::gtest_main)
 target_include_directories(test_robustness PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_compile_definitions(test_robustness PRIVATE
   ZBAR_EXE="$<TARGET_FILE:zbar>" ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples" ZBAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

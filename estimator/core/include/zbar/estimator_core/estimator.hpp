@@ -61,7 +61,9 @@ class Estimator {
     if (p_.version != kParamsVersion) return kLoadBadVersion;
     SizeCounter sc;
     visit_header(sc, p_);
-    if (p_.header_bytes != sc.bytes || p_.total_bytes < uint32_t(p_.header_bytes) + 4u) return kLoadBadSize;
+    if (p_.header_bytes != sc.bytes || p_.total_bytes < uint32_t(p_.header_bytes) + 4u ||
+        p_.total_bytes > kMaxParamsBytes)  // a corrupt size would have the CRC run over 4 GiB
+      return kLoadBadSize;
     const uint32_t body_end = p_.total_bytes - 4u;
     if (uint32_t(read_i32(mem, body_end)) != crc32(mem, body_end)) return kLoadBadChecksum;
     if (!layout_ok(body_end)) return kLoadBadLayout;
@@ -150,9 +152,17 @@ class Estimator {
       if (p_.feature_id[i] >= kFeatureCount || p_.feature_scale[i].k.s > 62) return false;
     if (p_.output.k.s > 62) return false;
     if (p_.tanh_offset > body_end || body_end - p_.tanh_offset < uint32_t(kTanhEntries) * 2u) return false;
+    // The tanh table rises from 0 to at most 1 (Q12), so a tanh layer's outputs, like the
+    // held features, lie in [-1, 1].
+    for (uint16_t k = 0, previous = 0; k < uint16_t(kTanhEntries); ++k) {
+      const int16_t t = read_i16(*mem_, p_.tanh_offset + 2u * k);
+      if (t < int16_t(previous) || t > (1 << kFeatureFrac)) return false;
+      previous = uint16_t(t);
+    }
     if (p_.layer_count < 1 || p_.layer_count > kMaxLayers) return false;
     uint32_t at = p_.network_offset;
     uint8_t width = p_.feature_count;
+    uint32_t max_input = uint32_t(1) << kFeatureFrac;  // features held in [-1, 1]
     for (uint8_t l = 0; l < p_.layer_count; ++l) {
       if (at > body_end || body_end - at < 4u) return false;
       const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act = mem_->byte(at + 2),
@@ -161,10 +171,32 @@ class Estimator {
       if (l + 1 == p_.layer_count && act != kLinear) return false;
       const uint32_t bytes = 4u + 4u * n_out + 2u * uint32_t(n_out) * n_in;
       if (body_end - at < bytes) return false;
+      if (!sums_fit(at, n_in, n_out, max_input)) return false;
       at += bytes;
       width = n_out;
+      max_input = act == kTanh ? uint32_t(1) << kFeatureFrac : 32768u;  // linear hidden outputs: int16
     }
     return width == 1;
+  }
+
+  // The update accumulates each neuron in int32: the exporter keeps |bias| + sum |w| max|x|
+  // below 2^31, and a set that does not (written by anything else) is refused here rather
+  // than overflowing there. Load time only; 32-bit arithmetic (|w| max|x| <= 2^30).
+  bool sums_fit(uint32_t at, uint8_t n_in, uint8_t n_out, uint32_t max_input) const {
+    const uint32_t limit = uint32_t(kInt32Max);
+    uint32_t w_at = at + 4u + 4u * n_out;
+    for (uint8_t o = 0; o < n_out; ++o) {
+      const int32_t b = read_i32(*mem_, at + 4u + 4u * o);
+      uint32_t sum = b < 0 ? 0u - uint32_t(b) : uint32_t(b);
+      for (uint8_t i = 0; i < n_in; ++i, w_at += 2u) {
+        const int16_t w = read_i16(*mem_, w_at);
+        const uint32_t term = uint32_t(w < 0 ? -int32_t(w) : int32_t(w)) * max_input;
+        if (sum > limit || term > limit - sum) return false;
+        sum += term;
+      }
+      if (sum > limit) return false;
+    }
+    return true;
   }
 
   // Table coordinate of one length: Q15 cells, held inside the table.

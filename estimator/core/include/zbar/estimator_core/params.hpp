@@ -27,6 +27,11 @@ constexpr int kMaxLayers = 4;
 constexpr int kMaxWidth = 32;
 constexpr int kTanhEntries = 257;  // tanh(k / 32), k = 0..256, Q12
 constexpr int32_t kAdcMax = 4095;  // 12-bit converters
+// The longest set the core takes (total_bytes, CRC included): room for a 512-byte header,
+// a 256 x 256 table, kMaxLayers layers kMaxWidth wide and the tanh table.
+constexpr uint32_t kMaxParamsBytes = 512u + uint32_t(256) * 256u * 8u +
+                                     uint32_t(kMaxLayers) * (4u + 4u * kMaxWidth + 2u * kMaxWidth * kMaxWidth) +
+                                     2u * uint32_t(kTanhEntries) + 4u;
 
 // Input channels, in the order of the codes the firmware receives.
 enum Channel : uint8_t {
