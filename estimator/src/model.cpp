@@ -111,6 +111,11 @@ int EstimatorModel::parameter_count() const {
 bool EstimatorModel::IsValid(std::string* why) const {
   if (!(sample_period_s > 0.0) || !std::isfinite(sample_period_s))
     return fail(why, "sample_period_s: " + number_text(sample_period_s) + " must be positive");
+  // Below a microsecond a length step over one row is an infinite velocity (and inf - inf
+  // the next row); no controller samples that fast.
+  if (sample_period_s < kMinSamplePeriod_s)
+    return fail(why, "sample_period_s: " + number_text(sample_period_s) + " is below " +
+                         number_text(kMinSamplePeriod_s) + " s; no controller samples that fast");
   const double nyquist = 0.5 / sample_period_s;
   for (auto [field, v] : {std::pair{"input_cutoff_hz", input_cutoff_hz}, {"velocity_cutoff_hz", velocity_cutoff_hz}})
     if (!(v >= 0.0 && v < nyquist))
@@ -122,6 +127,15 @@ bool EstimatorModel::IsValid(std::string* why) const {
   if (input_scaling.size() != features.size())
     return fail(why, "input_scaling: " + std::to_string(input_scaling.size()) + " ranges for " +
                          std::to_string(features.size()) + " features");
+  // A span beyond double (min -1e308, max 1e308) scales to 0 * inf = NaN.
+  auto range_ok = [&](const Range& r, const std::string& field) {
+    if (std::isfinite(r.min) && std::isfinite(r.max) && r.max >= r.min && std::isfinite(r.max - r.min)) return true;
+    return fail(why, field + ": [" + number_text(r.min) + ", " + number_text(r.max) +
+                         "] must be finite, max not below min, with a finite span");
+  };
+  for (std::size_t i = 0; i < input_scaling.size(); ++i)
+    if (!range_ok(input_scaling[i], "input_scaling." + std::to_string(i))) return false;
+  if (!range_ok(output_scaling, "output_scaling")) return false;
   if (!has_network(method)) {
     if (!layers.empty()) return fail(why, "layers: method " + std::string(name(method)) + " has no network");
     if (residual) return fail(why, "residual: method " + std::string(name(method)) + " has no network");
@@ -182,6 +196,8 @@ EstimatorModel parse_model_json(std::string_view text, const std::string& source
   try {
     doc = Json::parse(text.begin(), text.end());
   } catch (const Json::parse_error& e) {
+    throw ModelFileError(source, "", std::string("not valid JSON: ") + e.what());
+  } catch (const Json::out_of_range& e) {  // a number beyond double (1e999): refused this way, without a position
     throw ModelFileError(source, "", std::string("not valid JSON: ") + e.what());
   }
   const Reader r(source);

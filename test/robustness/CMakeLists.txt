@@ -7,6 +7,7 @@ add_executable(test_robustness
   test_sigkill.cpp
   test_fuzz_regressions.cpp)
 target_link_libraries(test_robustness PRIVATE zbar::reports zbar::kinematics zbar::tolerance zbar::estimator_core
+  zbar::simulation
   GTest::gtest_main)
 target_include_directories(test_robustness PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_compile_definitions(test_robustness PRIVATE

@@ -14,6 +14,7 @@
 
 #include "support/run_command.hpp"
 #include "zbar/estimator_core/estimator.hpp"
+#include "zbar/simulation/scenario.hpp"
 
 namespace zbar {
 namespace {
@@ -54,6 +55,39 @@ TEST(FuzzRegressions, MachineFilesAndMeasurementsAreRefusedOrUsed) {
   for (const fs::path& f : regressions("measurements_csv"))
     expect_clean_exit(std::string(ZBAR_EXE) + " calibrate " + f.string() + " --out " + (t.path() / "m.toml").string(),
                       {0, 1 /* a fit that does not converge says so */, 2});
+}
+
+// Estimator models run over a committed seed log: refused (exit 2) or estimated with a
+// finite payload on every row served (EST.csv says "not-finite" where one was not).
+TEST(FuzzRegressions, EstimatorModelsAreRefusedOrGiveFinitePayloads) {
+  test::TempDir t;
+  const std::string log = std::string(ZBAR_SOURCE_DIR) + "/test/fuzz/corpus/sensor_log/seed-loader.csv";
+  int n = 0;
+  for (const fs::path& f : regressions("estimator_model")) {
+    const fs::path est = t.path() / ("est" + std::to_string(n++) + ".csv");
+    const std::string command =
+        std::string(ZBAR_EXE) + " estimate --model " + f.string() + " " + log + " --out " + est.string();
+    expect_clean_exit(command, {0, 2});
+    if (fs::exists(est)) EXPECT_EQ(test::read_text(est).find("not-finite"), std::string::npos) << command;
+  }
+  EXPECT_GT(n, 0);
+}
+
+// Sensor logs and scenarios, should the fuzzers find any: read by the commands that read them.
+TEST(FuzzRegressions, SensorLogsAndScenariosAreRefusedOrRead) {
+  test::TempDir t;
+  for (const fs::path& f : regressions("sensor_log"))
+    for (const char* skip : {"", " --skip-bad-rows"})
+      expect_clean_exit(std::string(ZBAR_EXE) + " estimate " + f.string() + skip + " --out " +
+                            (t.path() / "est.csv").string(),
+                        {0, 2});
+  // Through the reader alone: a scenario that reads may run for a long (simulated) time.
+  for (const fs::path& f : regressions("scenario_toml")) {
+    try {
+      (void)simulation::load_scenario(f);
+    } catch (const simulation::ScenarioFileError&) {
+    }
+  }
 }
 
 // The parameter set as fuzz_parameter_set hands it to the core: the first byte is the

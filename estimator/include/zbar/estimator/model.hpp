@@ -24,6 +24,8 @@ namespace zbar::estimator {
 inline constexpr std::string_view kModelFormat = "zbar.estimator-model/1";
 // The reference study's row interval (its appendix E), and the virtual loader's.
 inline constexpr double kDefaultSamplePeriod_s = 0.015;
+// The shortest row interval a model takes (1 MHz): velocities stay finite.
+inline constexpr double kMinSamplePeriod_s = 1e-6;
 
 enum class Method : std::uint8_t { Static, ThesisEq1, Ann3, HybridVelocity, HybridAccel, Default };
 inline constexpr int kMethodCount = 6;
@@ -98,8 +100,9 @@ struct EstimatorModel {
   std::vector<Layer> layers;         // empty for static and thesis-eq1
   nlohmann::ordered_json training = nlohmann::ordered_json::object();  // free-form record of the training
 
-  // Sizes chain (features -> layers -> 1 output), finite numbers, positive period,
-  // non-negative cutoffs below Nyquist, hash of 16 hex digits. `why` names the field.
+  // Sizes chain (features -> layers -> 1 output), finite numbers, a period of at least
+  // kMinSamplePeriod_s, non-negative cutoffs below Nyquist, scaling ranges with a finite
+  // span, hash of 16 hex digits. `why` names the field.
   bool IsValid(std::string* why) const;
   int parameter_count() const;
 };
