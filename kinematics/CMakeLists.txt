@@ -3,6 +3,7 @@ add_library(zbar_kinematics
   src/topology.cpp
   src/machine.cpp
   src/machine_file.cpp
+  src/toml_reader.cpp
   src/inverse.cpp
   src/derivatives.cpp
   src/tolerance_zone.cpp

@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "zbar/kinematics/enum_names.hpp"
+#include "zbar/kinematics/toml_reader.hpp"
 #include "zbar/kinematics/validation.hpp"
 
 namespace zbar::embedded {
@@ -27,116 +28,23 @@ MachineFileError::MachineFileError(std::string source, int line, std::string fie
 
 namespace {
 
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
+TomlReader machine_reader(const std::string& source) {
+  return TomlReader(source, [source](int line, const std::string& field, const std::string& message) {
+    throw MachineFileError(source, line, field, message);
+  });
+}
 
-  [[noreturn]] void fail(const toml::node* at, const std::string& field, const std::string& message) const {
-    const int line = at ? static_cast<int>(at->source().begin.line) : 0;
-    throw MachineFileError(source_, line, field, message);
-  }
-  int line_of(const std::string& field) const {
-    auto it = lines_.find(field);
-    return it == lines_.end() ? 0 : it->second;
-  }
-  const std::string& source() const { return source_; }
-
-  const toml::table* table(const toml::table& parent, std::string_view key, const std::string& path, bool required,
-                           const toml::node* context) {
-    const toml::node* n = parent.get(key);
-    if (!n) {
-      if (required) fail(context, path, "missing table [" + path + "]");
-      return nullptr;
-    }
-    if (!n->is_table()) fail(n, path, "expected a table");
-    note(path, n);
-    return n->as_table();
-  }
-  std::optional<double> number(const toml::table& t, std::string_view key, const std::string& path, bool required) {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      if (required) fail(&t, path, "missing field '" + std::string(key) + "' (a number)");
-      return std::nullopt;
-    }
-    note(path, n);
-    if (auto v = n->value_exact<double>()) return finite(n, path, *v);
-    if (auto v = n->value_exact<int64_t>()) return static_cast<double>(*v);
-    fail(n, path, "expected a number");
-  }
-  int integer(const toml::table& t, std::string_view key, const std::string& path) {
-    const toml::node* n = t.get(key);
-    if (!n) fail(&t, path, "missing field '" + std::string(key) + "' (a whole number)");
-    note(path, n);
-    if (auto v = n->value_exact<int64_t>()) {
-      if (*v < 0 || *v > 1000) fail(n, path, "value " + std::to_string(*v) + ": out of range");
-      return static_cast<int>(*v);
-    }
-    fail(n, path, "expected a whole number");
-  }
-  std::optional<std::string> string(const toml::table& t, std::string_view key, const std::string& path,
-                                    bool required) {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      if (required) fail(&t, path, "missing field '" + std::string(key) + "' (a string)");
-      return std::nullopt;
-    }
-    note(path, n);
-    if (auto v = n->value_exact<std::string>()) return *v;
-    fail(n, path, "expected a string");
-  }
-  std::optional<Vec2> vec2(const toml::table& t, std::string_view key, const std::string& path, bool required) {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      if (required) fail(&t, path, "missing field '" + std::string(key) + "' (an array [x, y] in mm)");
-      return std::nullopt;
-    }
-    note(path, n);
-    const toml::array* a = n->as_array();
-    if (!a || a->size() != 2) fail(n, path, "expected an array of two numbers [x, y]");
-    Vec2 out;
-    for (int i = 0; i < 2; ++i) {
-      const toml::node& e = *a->get(static_cast<size_t>(i));
-      if (auto v = e.value_exact<double>()) out[i] = finite(&e, path, *v);
-      else if (auto w = e.value_exact<int64_t>()) out[i] = static_cast<double>(*w);
-      else fail(&e, path, "expected an array of two numbers [x, y]");
-    }
-    return out;
-  }
-  // Unknown keys are errors: a misspelt key silently falling back to a default is worse.
-  void only(const toml::table& t, const std::string& path, std::initializer_list<std::string_view> allowed) {
-    for (const auto& [k, v] : t) {
-      bool ok = false;
-      for (auto a : allowed) ok = ok || a == k.str();
-      if (!ok) {
-        std::string list;
-        for (auto a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(&v, path.empty() ? std::string(k.str()) : path + "." + std::string(k.str()),
-             "unknown key; expected one of: " + list);
-      }
-    }
-  }
-
- private:
-  void note(const std::string& path, const toml::node* n) { lines_[path] = static_cast<int>(n->source().begin.line); }
-  double finite(const toml::node* n, const std::string& path, double v) const {
-    if (!std::isfinite(v)) fail(n, path, "must be a finite number");
-    return v;
-  }
-  std::string source_;
-  std::map<std::string, int> lines_;
-};
-
-ToleranceModel parse_tolerance_model(Reader& r, const toml::table& t, const std::string& s) {
+ToleranceModel parse_tolerance_model(TomlReader& r, const toml::table& t, const std::string& s) {
   if (ToleranceModel m; FromString(s, &m)) return m;
   r.fail(t.get("model"), "tolerance.model", "value \"" + s + "\": expected " + name_list(kToleranceModels, "\""));
 }
-ToleranceDistribution parse_distribution(Reader& r, const toml::table& t, const std::string& s) {
+ToleranceDistribution parse_distribution(TomlReader& r, const toml::table& t, const std::string& s) {
   if (ToleranceDistribution d; FromString(s, &d)) return d;
   r.fail(t.get("distribution"), "tolerance.distribution",
          "value \"" + s + "\": expected " + name_list(kToleranceDistributions, "\""));
 }
 
-CylinderSpec parse_cylinder(Reader& r, const toml::table& t, const std::string& path) {
+CylinderSpec parse_cylinder(TomlReader& r, const toml::table& t, const std::string& path) {
   r.only(t, path, {"count", "bore_mm", "rod_mm", "retracted_mm", "stroke_mm", "relief_MPa"});
   CylinderSpec c;
   c.count = r.integer(t, "count", path + ".count");
@@ -148,14 +56,8 @@ CylinderSpec parse_cylinder(Reader& r, const toml::table& t, const std::string& 
   return c;
 }
 
-Machine parse_machine(Reader& r, std::string_view text) {
-  toml::table root;
-  try {
-    root = toml::parse(text, r.source());
-  } catch (const toml::parse_error& e) {
-    throw MachineFileError(r.source(), static_cast<int>(e.source().begin.line), "",
-                           "not valid TOML: " + std::string(e.description()));
-  }
+Machine parse_machine(TomlReader& r, std::string_view text) {
+  const toml::table root = r.parse(text);
   r.only(root, "", {"machine", "joints", "bores", "tolerance", "bodies", "payload", "cylinders", "sensors"});
   Machine m;
   const toml::table& mt = *r.table(root, "machine", "machine", true, nullptr);
@@ -237,7 +139,7 @@ Machine parse_machine(Reader& r, std::string_view text) {
 }  // namespace
 
 Model parse_model(std::string_view toml_text, const std::string& source) {
-  Reader r(source);
+  TomlReader r = machine_reader(source);
   Machine m = parse_machine(r, toml_text);
   if (auto p = find_problem(m)) throw MachineFileError(source, r.line_of(p->field), p->field, p->message);
   return Model::create(std::move(m));

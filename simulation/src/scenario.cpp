@@ -7,6 +7,8 @@
 
 #include <toml++/toml.h>
 
+#include "zbar/kinematics/toml_reader.hpp"
+
 namespace zbar::simulation {
 
 ScenarioFileError::ScenarioFileError(std::string source, int line, std::string field, const std::string& message)
@@ -45,63 +47,11 @@ std::string num(double v) {
   return os.str();
 }
 
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-  [[noreturn]] void fail(const toml::node* at, const std::string& field, const std::string& message) const {
-    throw ScenarioFileError(source_, at ? static_cast<int>(at->source().begin.line) : 0, field, message);
-  }
-  const std::string& source() const { return source_; }
-
-  // A number field with a range; returns false when absent.
-  bool number(const toml::table& t, std::string_view key, const std::string& path, double lo, double hi, double& out,
-              double scale = 1.0) {
-    const toml::node* n = t.get(key);
-    if (!n) return false;
-    double v;
-    if (auto d = n->value_exact<double>()) v = *d;
-    else if (auto i = n->value_exact<int64_t>()) v = static_cast<double>(*i);
-    else fail(n, path, "expected a number");
-    if (!std::isfinite(v)) fail(n, path, "value " + num(v) + ": must be a finite number");
-    if (v < lo || v > hi) fail(n, path, "value " + num(v) + ": must lie in [" + num(lo) + ", " + num(hi) + "]");
-    out = v * scale;
-    return true;
-  }
-  bool number(const toml::table& t, std::string_view key, const std::string& path, double lo, double hi,
-              std::optional<double>& out, double scale = 1.0) {
-    double v;
-    if (!number(t, key, path, lo, hi, v, scale)) return false;
-    out = v;
-    return true;
-  }
-  std::optional<std::string> string(const toml::table& t, std::string_view key, const std::string& path) {
-    const toml::node* n = t.get(key);
-    if (!n) return std::nullopt;
-    if (auto v = n->value_exact<std::string>()) return *v;
-    fail(n, path, "expected a string");
-  }
-  const toml::table* table(const toml::table& parent, std::string_view key, const std::string& path) {
-    const toml::node* n = parent.get(key);
-    if (!n) return nullptr;
-    if (!n->is_table()) fail(n, path, "expected a table");
-    return n->as_table();
-  }
-  void only(const toml::table& t, const std::string& path, std::initializer_list<std::string_view> allowed) {
-    for (const auto& [k, v] : t) {
-      bool ok = false;
-      for (auto a : allowed) ok = ok || a == k.str();
-      if (!ok) {
-        std::string list;
-        for (auto a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(&v, path.empty() ? std::string(k.str()) : path + "." + std::string(k.str()),
-             "unknown key; expected one of: " + list);
-      }
-    }
-  }
-
- private:
-  std::string source_;
-};
+TomlReader scenario_reader(const std::string& source) {
+  return TomlReader(source, [source](int line, const std::string& field, const std::string& message) {
+    throw ScenarioFileError(source, line, field, message);
+  });
+}
 
 constexpr double kInf = 1e300;
 
@@ -112,7 +62,7 @@ struct NumberField {
   std::function<void(double)> set;
 };
 
-void read_numbers(Reader& r, const toml::table& t, const std::string& path, const std::vector<NumberField>& fields,
+void read_numbers(TomlReader& r, const toml::table& t, const std::string& path, const std::vector<NumberField>& fields,
                   std::initializer_list<std::string_view> extra = {}) {
   for (const auto& [k, v] : t) {
     bool ok = false;
@@ -127,15 +77,15 @@ void read_numbers(Reader& r, const toml::table& t, const std::string& path, cons
   }
   for (const auto& f : fields) {
     double v;
-    if (r.number(t, f.key, path + "." + std::string(f.key), f.lo, f.hi, v)) f.set(v * f.scale);
+    if (r.number_in(t, f.key, path + "." + std::string(f.key), f.lo, f.hi, v)) f.set(v * f.scale);
   }
 }
 
-CylinderCommand parse_command(Reader& r, const toml::table& t, const std::string& path, const std::string& which) {
+CylinderCommand parse_command(TomlReader& r, const toml::table& t, const std::string& path, const std::string& which) {
   CylinderCommand c;
-  r.number(t, which + "_lever", path + "." + which + "_lever", -1.0, 1.0, c.lever);
+  r.number_in(t, which + "_lever", path + "." + which + "_lever", -1.0, 1.0, c.lever);
   double target;
-  if (r.number(t, which + "_target_pct", path + "." + which + "_target_pct", 0.0, 100.0, target)) {
+  if (r.number_in(t, which + "_target_pct", path + "." + which + "_target_pct", 0.0, 100.0, target)) {
     c.target_pct = target;
     if (!t.get(which + "_lever")) r.fail(t.get(which + "_target_pct"), path + "." + which + "_target_pct",
                                          "a target needs " + which + "_lever (how far the operator opens the lever)");
@@ -143,7 +93,7 @@ CylinderCommand parse_command(Reader& r, const toml::table& t, const std::string
   return c;
 }
 
-void parse_plant(Reader& r, const toml::table& root, PlantParameters& p) {
+void parse_plant(TomlReader& r, const toml::table& root, PlantParameters& p) {
   if (const toml::table* t = r.table(root, "vehicle", "vehicle")) {
     VehicleParameters& v = p.vehicle;
     auto opt = [](std::optional<double>& o) { return [&o](double x) { o = x; }; };
@@ -217,7 +167,7 @@ void parse_plant(Reader& r, const toml::table& root, PlantParameters& p) {
       r.only(*pr, "friction.pin_radius_mm", {"A", "B", "C", "D", "E", "F", "G", "H", "I"});
       for (int j = 0; j < kJointCount; ++j) {
         const std::string key(kJointNames[j]);
-        r.number(*pr, key, "friction.pin_radius_mm." + key, 1.0, 1000.0, f.pin_radius_m[j], 1e-3);
+        r.number_in(*pr, key, "friction.pin_radius_mm." + key, 1.0, 1000.0, f.pin_radius_m[j], 1e-3);
       }
     }
     if (f.viscosity_100C_mm2_per_s >= f.viscosity_40C_mm2_per_s)
@@ -257,14 +207,8 @@ void parse_plant(Reader& r, const toml::table& root, PlantParameters& p) {
 }  // namespace
 
 Scenario parse_scenario(std::string_view text, const std::string& source) {
-  Reader r(source);
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw ScenarioFileError(source, static_cast<int>(e.source().begin.line), "",
-                            "not valid TOML: " + std::string(e.description()));
-  }
+  TomlReader r = scenario_reader(source);
+  const toml::table root = r.parse(text);
   r.only(root, "", {"scenario", "start", "road", "segment", "vehicle", "hydraulics", "friction", "sensors", "solver",
                     "payload"});
   Scenario s;
@@ -279,8 +223,8 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
 
   if (const toml::table* t = r.table(root, "start", "start")) {
     r.only(*t, "start", {"boom_pct", "bucket_pct"});
-    r.number(*t, "boom_pct", "start.boom_pct", 0.0, 100.0, s.start_boom_pct);
-    r.number(*t, "bucket_pct", "start.bucket_pct", 0.0, 100.0, s.start_bucket_pct);
+    r.number_in(*t, "boom_pct", "start.boom_pct", 0.0, 100.0, s.start_boom_pct);
+    r.number_in(*t, "bucket_pct", "start.bucket_pct", 0.0, 100.0, s.start_bucket_pct);
   }
   if (const toml::table* t = r.table(root, "road", "road")) {
     r.only(*t, "road", {"class"});
@@ -308,14 +252,14 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
                       "bucket_target_pct"});
     Segment seg;
     seg.name = r.string(*t, "name", path + ".name").value_or("");
-    if (!r.number(*t, "duration_s", path + ".duration_s", 0.001, 1e6, seg.duration_s))
+    if (!r.number_in(*t, "duration_s", path + ".duration_s", 0.001, 1e6, seg.duration_s))
       r.fail(t, path + ".duration_s", "missing field 'duration_s' (a number of seconds)");
     if (std::abs(seg.duration_s * 1000.0 - std::round(seg.duration_s * 1000.0)) > 1e-6)
       r.fail(t->get("duration_s"), path + ".duration_s", "value " + num(seg.duration_s) + ": must be whole milliseconds");
     double kmh = 0.0;
-    r.number(*t, "speed_kmh", path + ".speed_kmh", -60.0, 60.0, kmh);
+    r.number_in(*t, "speed_kmh", path + ".speed_kmh", -60.0, 60.0, kmh);
     seg.speed_mps = kmh / 3.6;
-    r.number(*t, "engine_rpm", path + ".engine_rpm", 0.0, 5000.0, seg.engine_rpm);
+    r.number_in(*t, "engine_rpm", path + ".engine_rpm", 0.0, 5000.0, seg.engine_rpm);
     seg.boom = parse_command(r, *t, path, "boom");
     seg.bucket = parse_command(r, *t, path, "bucket");
     s.segments.push_back(seg);
