@@ -34,6 +34,9 @@ nlohmann::ordered_json read_json(const std::string& path) {
     const size_t upto = std::min<size_t>(e.byte, s.size());
     const auto line = 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
     throw UsageError(path + ":" + std::to_string(line) + ": not valid JSON: " + e.what());
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond double (1e999) is refused by the parser this way, without a position.
+    throw UsageError(path + ": not valid JSON: " + e.what());
   }
 }
 

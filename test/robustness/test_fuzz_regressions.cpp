@@ -48,6 +48,21 @@ TEST(FuzzRegressions, ReportJsonIsRefusedOrPlottedNeverAnInternalError) {
   EXPECT_GT(n, 0);
 }
 
+// zbar compare reads saved studies too: the same inputs, as either study.
+TEST(FuzzRegressions, CompareRefusesBrokenStudiesNeverAnInternalError) {
+  test::TempDir t;
+  const std::string good = std::string(ZBAR_SOURCE_DIR) + "/test/fuzz/corpus/study_json/seed-dlm.json";
+  int n = 0;
+  for (const std::string reader : {"study_json", "calibration_json"})
+    for (const fs::path& f : regressions(reader)) {
+      expect_clean_exit(std::string(ZBAR_EXE) + " compare " + f.string() + " " + good, {0, 2});
+      expect_clean_exit(std::string(ZBAR_EXE) + " compare " + good + " " + f.string() + " --json " +
+                            (t.path() / (std::to_string(n++) + ".json")).string(),
+                        {0, 2});
+    }
+  EXPECT_GT(n, 0);
+}
+
 TEST(FuzzRegressions, MachineFilesAndMeasurementsAreRefusedOrUsed) {
   for (const fs::path& f : regressions("machine_toml"))
     expect_clean_exit(std::string(ZBAR_EXE) + " pose " + f.string(), {0, 2, 3});
