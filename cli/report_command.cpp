@@ -30,18 +30,42 @@ struct ReportArgs {
   bool all_poses = false;
 };
 
-nlohmann::ordered_json read_study(const std::string& path) {
+// The document, parsed from the file as it is read. Of a study's poses it keeps whole those the
+// page details (the first that assembles, or all) and only the summary of the others
+// (tolerance::keep_pose_summary): a 100x100 grid's whole tree is over a gigabyte, and the page
+// reads nothing else of them. Calibration documents are kept whole.
+nlohmann::ordered_json read_study(const std::string& path, bool all_poses) {
+  using json = nlohmann::ordered_json;
   std::ifstream in(path, std::ios::binary);
   if (!in) throw UsageError(path + ": cannot open the study file");
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::string root_key;
+  bool detailed_seen = false;
+  const json::parser_callback_t reduce = [&](int depth, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::key && depth == 1 && parsed.is_string()) root_key = parsed.get<std::string>();
+    // A pose: an object ending two levels down, in the root's "poses".
+    if (event == json::parse_event_t::object_end && depth == 2 && root_key == "poses" && !all_poses) {
+      if (!detailed_seen && !parsed.contains("nominal_status"))
+        detailed_seen = true;  // the page details this one
+      else
+        tolerance::keep_pose_summary(parsed);
+    }
+    return true;
+  };
   try {
-    return nlohmann::ordered_json::parse(text.str());
+    json doc = json::parse(in, reduce);
+    // Only a study's poses may be summarised: a document of another format is read again whole.
+    if (!all_poses && !(doc.is_object() && doc.contains("format") && doc["format"] == tolerance::kStudyFormat)) {
+      std::ifstream again(path, std::ios::binary);
+      return json::parse(again);
+    }
+    return doc;
   } catch (const nlohmann::json::parse_error& e) {
     // e.byte is the offset of the offending character; turn it into a line.
-    const std::string s = text.str();
-    const size_t upto = std::min<size_t>(e.byte, s.size());
-    const auto line = 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
+    std::ifstream again(path, std::ios::binary);
+    std::size_t line = 1;
+    char c;
+    for (std::size_t k = 0; k < e.byte && again.get(c); ++k)
+      if (c == '\n') ++line;
     throw UsageError(path + ":" + std::to_string(line) + ": not valid JSON: " + e.what());
   } catch (const nlohmann::json::out_of_range& e) {
     // A number beyond double (1e999) is refused by the parser this way, without a position.
@@ -51,7 +75,7 @@ nlohmann::ordered_json read_study(const std::string& path) {
 
 int run_report(const ReportArgs& a) {
   reports::check_outputs({{"--out", a.out, reports::OutputPath::Kind::Directory}});
-  const nlohmann::ordered_json study = read_study(a.study);
+  const nlohmann::ordered_json study = read_study(a.study, a.all_poses);
   // Every document says what it is; its schema lives in the library that writes it.
   if (!study.is_object() || !study.contains("format") || !study["format"].is_string())
     throw UsageError(a.study + ": /format: missing; zbar report reads a study (zbar study --json, format \"" +

@@ -143,59 +143,20 @@ ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
   return t;
 }
 
-// The study JSON written pose by pose: the same bytes as to_json_text(to_json(res), indent)
-// without the whole document in memory (a 100x100 grid's tree is over a gigabyte). Atomic
-// like write_file_atomically: a temporary file beside `path`, renamed over it when complete.
-void write_study_json_streamed(const std::string& path, tolerance::StudyResult& res, int indent) {
+// The study JSON written pose by pose (tolerance::write_json_text): the same bytes as
+// to_json_text(to_json(res), indent) without the whole document in memory, as a tree or as
+// text. Atomic like write_file_atomically: a temporary file beside `path`, renamed over it
+// when complete.
+void write_study_json_streamed(const std::string& path, const tolerance::StudyResult& res, int indent) {
   namespace fs = std::filesystem;
-  std::vector<tolerance::PoseResult> poses = std::move(res.poses);
-  res.poses.clear();
-  std::string head = reports::to_json_text(tolerance::to_json(res), indent);
-  // The document ends with its poses: `"poses":[]}` (one line) or `"poses": []\n}` (indented).
-  const std::string empty_tail = indent < 0 ? "[]}\n" : "[]\n}\n";
-  if (head.size() < empty_tail.size() || head.compare(head.size() - empty_tail.size(), empty_tail.size(), empty_tail) != 0) {
-    res.poses = std::move(poses);  // a layout this writer does not know: the whole document
-    reports::write_file_atomically(path, reports::to_json_text(tolerance::to_json(res), indent));
-    return;
-  }
-  head.resize(head.size() - empty_tail.size());
   // The shared atomic writer: a killed run leaves at most a temporary that the next write removes.
   reports::write_file_atomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path + ": cannot create " + tmp.string());
-    out << head << '[';
-    const std::string pad = indent < 0 ? "" : "\n" + std::string(2 * static_cast<std::size_t>(indent), ' ');
-    // Every study-level field as in the whole document (the poses were moved out; the sample
-    // dump, which can be large, is set aside rather than copied).
-    std::string samples_csv = std::move(res.samples_csv);
-    tolerance::StudyResult one = res;
-    res.samples_csv = std::move(samples_csv);
-    one.poses.resize(1);
-    for (std::size_t p = 0; p < poses.size(); ++p) {
-      std::swap(one.poses[0], poses[p]);
-      nlohmann::ordered_json doc = tolerance::to_json(one);
-      std::swap(one.poses[0], poses[p]);
-      doc["poses"][0]["pose"] = p + 1;  // its number in the whole study, not in the one-pose document
-      std::string text = reports::to_json_text(doc["poses"][0], indent);  // checks every number
-      text.pop_back();  // the newline
-      if (indent >= 0) {  // nested two levels deeper than on its own
-        std::string shifted;
-        shifted.reserve(text.size() + text.size() / 8);
-        for (char c : text) {
-          shifted += c;
-          if (c == '\n') shifted += std::string(2 * static_cast<std::size_t>(indent), ' ');
-        }
-        text.swap(shifted);
-      }
-      if (p > 0) out << ',';
-      out << pad << text;
-    }
-    if (!poses.empty() && indent >= 0) out << "\n" << std::string(static_cast<std::size_t>(indent), ' ');
-    out << (indent < 0 ? "]}\n" : "]\n}\n");
+    tolerance::write_json_text(res, indent, [&](std::string_view piece) { out.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
     out.flush();
     if (!out) throw std::runtime_error(path + ": write failed");
   });
-  res.poses = std::move(poses);
 }
 
 int run_study(const StudyArgs& a) {
@@ -282,15 +243,19 @@ int run_study(const StudyArgs& a) {
 
   // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
   const int indent = opt.plot_samples > 0 ? -1 : 2;
-  // The report reads the whole document; without one, it is written pose by pose.
+  // The JSON is written pose by pose. The report is built from a document holding the pose
+  // it details whole and the others' summaries (tolerance::keep_pose_summary), as zbar report
+  // reads a saved study: the same page.
   nlohmann::ordered_json study;
   std::vector<std::string> written;
-  if (!a.report_dir.empty()) study = tolerance::to_json(res);
+  if (!a.report_dir.empty()) {
+    std::size_t detailed = res.poses.size();
+    for (std::size_t p = 0; p < res.poses.size() && detailed == res.poses.size(); ++p)
+      if (res.poses[p].nominal_status == PoseStatus::Ok) detailed = p;
+    study = tolerance::to_json(res, [detailed](std::size_t p) { return p == detailed; });
+  }
   if (!a.json_path.empty()) {
-    if (a.report_dir.empty())
-      write_study_json_streamed(a.json_path, res, indent);
-    else
-      reports::write_file_atomically(a.json_path, reports::to_json_text(study, indent));
+    write_study_json_streamed(a.json_path, res, indent);
     written.push_back(a.json_path + " (the study, JSON)");
   }
   if (!a.csv_path.empty()) {

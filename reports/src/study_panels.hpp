@@ -25,6 +25,8 @@ struct GridCells {
   std::vector<std::vector<const PoseStats*>> cell;  // [bucket row][boom column]
 };
 
+inline constexpr size_t kMaxAnnotatedGridSide = 12;
+
 template <class Value>
 HeatMap grid_map(const Model& model, const GridCells& g, std::string title, std::string z_label, Value&& value) {
   HeatMap m;
@@ -37,6 +39,9 @@ HeatMap grid_map(const Model& model, const GridCells& g, std::string title, std:
   m.x_label = "boom cylinder length (mm)";
   m.y_label = "bucket cylinder length (mm)";
   m.z_label = std::move(z_label);
+  // A value in every cell while the cells are wide enough to read one (a 100x100 grid's would
+  // be 8 px wide, and 10,000 labels cost more to draw than the rest of the page).
+  m.annotate = g.boom.size() <= kMaxAnnotatedGridSide && g.bucket.size() <= kMaxAnnotatedGridSide;
   m.x = g.boom;
   m.y = g.bucket;
   m.z.assign(g.bucket.size(), std::vector<double>(g.boom.size(), std::numeric_limits<double>::quiet_NaN()));

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "page_checks.hpp"
+#include "zbar/tolerance/study_json.hpp"
 #include "synthetic_study.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/reports/envelope.hpp"
@@ -495,6 +496,51 @@ TEST(StudyPageText, StrokeMapsCoverTheStrokeAndScatterCountsAreTheStoredOnes) {
         EXPECT_EQ(row[1].find("3000"), std::string::npos) << row[1];
       }
   EXPECT_TRUE(found);
+}
+
+}  // namespace
+}  // namespace zbar::reports
+
+namespace zbar::reports {
+namespace {
+
+// A page needs of every pose it does not detail only that pose's summary
+// (tolerance::keep_pose_summary): the page of the reduced document is the whole one's, which
+// is what lets zbar report and zbar study --report hold summaries instead of whole poses.
+TEST(StudyPageText, SummariesOfTheUndetailedPosesGiveTheSamePage) {
+  const Model model = default_model();
+  test::SyntheticStudyOptions so;
+  so.samples = 300;
+  const nlohmann::ordered_json whole = test::synthetic_study(model, so);
+  nlohmann::ordered_json reduced = whole;
+  for (std::size_t p = 1; p < reduced["poses"].size(); ++p) tolerance::keep_pose_summary(reduced["poses"][p]);
+  ASSERT_LT(reduced.dump().size() * 2, whole.dump().size());
+  const FigureOptions fo;
+  EXPECT_EQ(render_html(build_study_page(reduced, model), fo), render_html(build_study_page(whole, model), fo));
+}
+
+}  // namespace
+}  // namespace zbar::reports
+
+namespace zbar::reports {
+namespace {
+
+// The stroke maps print each cell's value while the cells are wide enough to read it.
+TEST(StudyPageText, StrokeMapsLabelTheirCellsOnSmallGridsOnly) {
+  const Model model = default_model();
+  for (const int grid : {3, 13}) {
+    test::SyntheticStudyOptions so;
+    so.samples = 40;
+    so.grid = grid;
+    const Page page = build_study_page(test::synthetic_study(model, so), model);
+    int maps = 0;
+    for (const Figure* f : figures_of(page))
+      if (f->stem.rfind("grid-", 0) == 0) {
+        EXPECT_EQ(std::get<HeatMap>(f->plot.panels.at(0)).annotate, grid <= 12) << grid;
+        ++maps;
+      }
+    EXPECT_EQ(maps, 2);
+  }
 }
 
 }  // namespace

@@ -198,6 +198,59 @@ TEST(Study, JsonIsByteIdenticalOnEverySimdTargetAndTheScalarPath) {
     }
 }
 
+// The study written as text pose by pose (write_json_text, what zbar study --json writes) is
+// the whole document's dump, byte for byte: on one line and indented, for every method and
+// model, with plot samples, poses that do not assemble, per-joint overrides and truncation.
+TEST(Study, StreamedJsonEqualsTheWholeDocument) {
+  const auto& b = model().bores();
+  const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
+                       (b[index(Bore::BoomD)] - b[index(Bore::BoomA)]).norm();
+  const std::vector<StudyPose> poses = {{reach + 5.0, 1500.0}, {reach - 0.05, model().reference_bucket_cyl_mm()},
+                                        reference_pose(), {1300.0, 1500.0}};
+  for (Method method : {Method::MonteCarlo, Method::Qmc, Method::LatinHypercube, Method::Dlm})
+    for (ToleranceModel tm : {ToleranceModel::Bore, ToleranceModel::Joint}) {
+      StudyOptions o = options(method, method == Method::Dlm ? 0 : 300, 3);
+      o.replicates = 3;
+      o.truncated = tm == ToleranceModel::Joint;
+      ToleranceSpec t = spec(tm);
+      t.joint_radius_mm[index(Joint::F)] = 0.35;
+      const StudyResult r = run_study(model(), t, poses, o);
+      for (int indent : {-1, 2}) {
+        std::string text;
+        write_json_text(r, indent, [&](std::string_view piece) { text += piece; });
+        EXPECT_EQ(text, reports::to_json_text(to_json(r), indent)) << name(method) << " indent " << indent;
+      }
+    }
+  StudyResult none = run_study(model(), spec(ToleranceModel::Bore), {reference_pose()}, options(Method::Dlm, 0));
+  none.poses.clear();
+  for (int indent : {-1, 2}) {
+    std::string text;
+    write_json_text(none, indent, [&](std::string_view piece) { text += piece; });
+    EXPECT_EQ(text, reports::to_json_text(to_json(none), indent)) << "no pose, indent " << indent;
+  }
+}
+
+// The document for a report (to_json with `detailed`) holds whole the poses asked for and of
+// the others exactly what keep_pose_summary leaves of the whole document.
+TEST(Study, SummaryPosesAreTheReducedWholeOnes) {
+  const auto& b = model().bores();
+  const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
+                       (b[index(Bore::BoomD)] - b[index(Bore::BoomA)]).norm();
+  const std::vector<StudyPose> poses = {{reach + 5.0, 1500.0}, reference_pose(), {1300.0, 1500.0}};
+  for (Method method : {Method::MonteCarlo, Method::Dlm}) {
+    const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), poses, options(method, method == Method::Dlm ? 0 : 200));
+    nlohmann::ordered_json whole = to_json(r);
+    const nlohmann::ordered_json reduced = to_json(r, [](std::size_t p) { return p == 1; });
+    for (std::size_t p : {0u, 2u}) keep_pose_summary(whole["poses"][p]);
+    EXPECT_EQ(reduced.dump(), whole.dump()) << name(method);
+    EXPECT_TRUE(reduced["poses"][1].contains("contributions"));
+    EXPECT_FALSE(reduced["poses"][2].contains("contributions"));
+    EXPECT_TRUE(reduced["poses"][2]["joints"]["I"].contains("ellipse9973"));
+    EXPECT_FALSE(reduced["poses"][2]["joints"]["I"].contains("se"));
+    EXPECT_LT(reduced["poses"][2].dump().size() * 3, reduced["poses"][1].dump().size());
+  }
+}
+
 // Plot samples are kept only for the pose a report details (the first that assembles),
 // unless every pose is asked for.
 TEST(Study, PlotSamplesOnlyForTheFirstAssemblingPoseUnlessAll) {

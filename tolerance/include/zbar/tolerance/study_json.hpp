@@ -31,7 +31,9 @@
 // plot samples were kept). Inputs are bores ("boom:F") in the bore model, joints ("F") in the
 // joint model.
 
+#include <functional>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -42,6 +44,24 @@ namespace zbar::tolerance {
 inline constexpr char kStudyFormat[] = "zbar.study/1";
 
 nlohmann::ordered_json to_json(const StudyResult& result);
+// The same document as text without building it: the bytes of to_json(result).dump(indent)
+// and a newline (what reports::to_json_text writes), handed to `sink` in pieces (the
+// study-level members, then one pose at a time), so that neither a tree nor the whole text
+// is ever held. Throws std::logic_error on a non-finite number, as to_json_text does.
+
+// A pose's summary: the members a study-wide overview reads (the report's table of every pose,
+// its stroke maps and its machine check) and no more: pose, boom_cyl_mm, bucket_cyl_mm,
+// assembled_fraction, nominal_status, joints {J: {nominal, mean, cov, ellipse95, max_dev,
+// ellipse9973}}, lift_capacity_kg, dlm {joints, lift_capacity_kg}. A 100x100 grid of whole
+// poses is over a gigabyte in memory; of summaries, about a tenth of that.
+// keep_pose_summary reduces a pose of the document to its summary in place (members of a
+// wrong type are left for the reader to refuse); to_json(result, detailed) is the document
+// with the summary of every pose k for which detailed(k) is false, the same tree as
+// keep_pose_summary would leave of to_json(result) (Study.SummaryPosesAreTheReducedWholeOnes).
+void keep_pose_summary(nlohmann::ordered_json& pose);
+nlohmann::ordered_json to_json(const StudyResult& result, const std::function<bool(std::size_t)>& detailed);
+
+void write_json_text(const StudyResult& result, int indent, const std::function<void(std::string_view)>& sink);
 std::string summary_csv(const StudyResult& result);
 
 }  // namespace zbar::tolerance
