@@ -81,6 +81,29 @@ void BM_DrawBoreSample(benchmark::State& state) {
 }
 BENCHMARK(BM_DrawBoreSample);
 
+// The same as the vectorised engine draws it: 16 samples' unit numbers, their normal
+// quantiles in SIMD lanes, the deviations; items are samples.
+void BM_DrawBoreSampleBatch(benchmark::State& state) {
+  constexpr int kLanes = 16, kStride = 32;
+  const PhiloxSampler s(1);
+  const Perturbation p = Perturbation::create(default_model().machine().tolerance, false);
+  alignas(64) double u[kLanes][kStride], z[kLanes][kStride];
+  for (auto& row : u)
+    for (double& v : row) v = 0.5;
+  Vec2 dev[kMaxInputCount];
+  std::uint64_t i = 0;
+  for (auto _ : state) {
+    for (int l = 0; l < kLanes; ++l) s.fill(i++, p.dimension_count(), u[l]);
+    standard_normal_quantiles(u[0], kLanes * kStride, z[0]);
+    for (int l = 0; l < kLanes; ++l) {
+      p.deviations(u[l], z[l], dev);
+      benchmark::DoNotOptimize(dev);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * kLanes);
+}
+BENCHMARK(BM_DrawBoreSampleBatch);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -1,10 +1,15 @@
 // Zones and samplers: each distribution fills its zone as it should, the normal's sigma
 // follows from the containment, and Philox samples do not depend on the order drawn.
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <vector>
 
+#include <boost/math/special_functions/erf.hpp>
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include "zbar/tolerance/perturbation.hpp"
 #include "zbar/tolerance/sampler.hpp"
@@ -211,6 +216,65 @@ TEST(Sampler, LatinHypercubeUsesEveryStratumOncePerDimension) {
   design.fill(0, j, u);
   other.fill(0, j, v);
   EXPECT_NE(u[0], v[0]);
+}
+
+// The study's normal quantile (AS 241 with its own logarithm) against Boost.Math's inverse
+// complementary error function in long double: within 1e-15 relative over the whole range
+// the samplers give, from 2^-60 to 1 - 2^-53, central region, tails and the far tail.
+TEST(NormalQuantile, AgreesWithBoostToOnePartIn10To15) {
+  std::vector<double> ps;
+  for (double e = -60.0; e <= -1.0; e += 0.01) ps.push_back(std::exp2(e));
+  for (int k = 1; k < 20000; ++k) ps.push_back(double(k) / 20000.0);
+  const std::size_t n = ps.size();
+  for (std::size_t k = 0; k < n; ++k) ps.push_back(1.0 - ps[k]);  // exact: the upper tail
+  double worst = 0.0, worst_p = 0.0;
+  for (double p : ps) {
+    if (!(p > 0.0 && p < 1.0)) continue;
+    const double exact = static_cast<double>(-std::numbers::sqrt2_v<long double> * boost::math::erfc_inv(2.0L * p));
+    const double z = standard_normal_quantile(p);
+    const double rel = exact == 0.0 ? std::abs(z) : std::abs(z - exact) / std::abs(exact);
+    if (rel > worst) {
+      worst = rel;
+      worst_p = p;
+    }
+  }
+  std::printf("largest relative difference %.3g at p = %.17g\n", worst, worst_p);
+  EXPECT_LT(worst, 1e-15) << "at p = " << worst_p;
+  EXPECT_EQ(standard_normal_quantile(0.5), 0.0);
+  EXPECT_EQ(standard_normal_quantile(0.25), -standard_normal_quantile(0.75));
+}
+
+// The SIMD lanes give the scalar function's bits on every Highway target compiled in and
+// supported here, on random numbers of every region and the far tails.
+TEST(NormalQuantile, SimdLanesGiveTheScalarBitsOnEveryTarget) {
+  std::vector<double> ps;
+  const PhiloxSampler s(11);
+  std::vector<double> u(28);
+  for (int i = 0; i < 2000; ++i) {
+    s.fill(static_cast<std::uint64_t>(i), 28, u.data());
+    for (double v : u) ps.push_back(v);
+  }
+  for (double e = -60.0; e <= -1.0; e += 0.37) {
+    ps.push_back(std::exp2(e));
+    ps.push_back(1.0 - std::exp2(e));
+  }
+  ps.push_back(0.5);
+  ps.push_back(0.075);  // 0.5 - 0.425: the central region's edge
+  ps.push_back(0.925);
+  ps.push_back(std::exp(-25.0));  // sqrt(-ln p) = 5: the far tail's edge
+  std::vector<double> expected(ps.size()), z(ps.size());
+  for (std::size_t k = 0; k < ps.size(); ++k) expected[k] = standard_normal_quantile(ps[k]);
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  ASSERT_FALSE(targets.empty());
+  for (std::int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    std::fill(z.begin(), z.end(), -1.0);
+    standard_normal_quantiles(ps.data(), ps.size(), z.data());
+    for (std::size_t k = 0; k < ps.size(); ++k)
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(z[k]), std::bit_cast<std::uint64_t>(expected[k]))
+          << hwy::TargetName(target) << " p = " << ps[k];
+  }
+  hwy::SetSupportedTargetsForTest(0);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <algorithm>
 
 #include "batch.hpp"
+#include "normal_quantile.hpp"
 #include "zbar/kinematics/statics.hpp"
 
 HWY_BEFORE_NAMESPACE();
@@ -165,6 +166,60 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
   }
 }
 
+// standard_normal_quantile (normal_quantile.hpp) lane by lane, the same operations in the same
+// order; n is a multiple of 8.
+void NormalQuantiles(const double* p, std::size_t n, double* z) {
+  const hn::CappedTag<double, 8> d;
+  const hn::RebindToSigned<decltype(d)> di;
+  const hn::RebindToUnsigned<decltype(d)> du;
+  using V = hn::Vec<decltype(d)>;
+  using C = NormalQuantileCoefficients;
+  using L = LogCoefficients;
+  const std::size_t N = hn::Lanes(d);
+  auto horner = [&](const double (&c)[8], V r) {
+    V v = hn::Set(d, c[7]);
+    for (int k = 6; k >= 0; --k) v = hn::Add(hn::Mul(v, r), hn::Set(d, c[k]));
+    return v;
+  };
+  auto log_positive = [&](V x) {
+    const auto bits = hn::BitCast(du, x);
+    V k = hn::Sub(hn::ConvertTo(d, hn::BitCast(di, hn::ShiftRight<52>(bits))), hn::Set(d, 1023.0));
+    V m = hn::BitCast(d, hn::Or(hn::And(bits, hn::Set(du, L::mantissa_mask)), hn::Set(du, L::exponent_one)));
+    const auto high = hn::Gt(m, hn::Set(d, L::sqrt2));
+    m = hn::IfThenElse(high, hn::Mul(m, hn::Set(d, 0.5)), m);
+    k = hn::IfThenElse(high, hn::Add(k, hn::Set(d, 1.0)), k);
+    const V f = hn::Sub(m, hn::Set(d, 1.0));
+    const V s = hn::Div(f, hn::Add(hn::Set(d, 2.0), f));
+    const V zz = hn::Mul(s, s);
+    const V w = hn::Mul(zz, zz);
+    auto lg = [&](int i) { return hn::Set(d, L::lg[i]); };
+    const V t1 = hn::Mul(w, hn::Add(lg(2), hn::Mul(w, hn::Add(lg(4), hn::Mul(w, lg(6))))));
+    const V t2 = hn::Mul(zz, hn::Add(lg(1), hn::Mul(w, hn::Add(lg(3), hn::Mul(w, hn::Add(lg(5), hn::Mul(w, lg(7))))))));
+    const V big_r = hn::Add(t2, t1);
+    const V hfsq = hn::Mul(hn::Mul(hn::Set(d, 0.5), f), f);
+    const V inner = hn::Add(hn::Mul(s, hn::Add(hfsq, big_r)), hn::Mul(k, hn::Set(d, L::ln2_lo)));
+    return hn::Sub(hn::Mul(k, hn::Set(d, L::ln2_hi)), hn::Sub(hn::Sub(hfsq, inner), f));
+  };
+  for (std::size_t i = 0; i < n; i += N) {
+    const V pv = hn::LoadU(d, p + i);
+    const V q = hn::Sub(pv, hn::Set(d, 0.5));
+    const auto central = hn::Le(hn::Abs(q), hn::Set(d, C::split1));
+    const V rc = hn::Sub(hn::Set(d, C::const1), hn::Mul(q, q));
+    V result = hn::Div(hn::Mul(q, horner(C::a, rc)), horner(C::b, rc));
+    if (!hn::AllTrue(d, central)) {
+      const auto lower = hn::Lt(q, hn::Zero(d));
+      const V tail = hn::IfThenElse(lower, pv, hn::Sub(hn::Set(d, 1.0), pv));
+      const V r = hn::Sqrt(hn::Neg(log_positive(tail)));
+      const V r1 = hn::Sub(r, hn::Set(d, C::const2));
+      const V r2 = hn::Sub(r, hn::Set(d, C::split2));
+      const V near = hn::Div(horner(C::c, r1), horner(C::d, r1));
+      const V far = hn::Div(horner(C::e, r2), horner(C::f, r2));
+      const V v = hn::IfThenElse(hn::Le(r, hn::Set(d, C::split2)), near, far);
+      result = hn::IfThenElse(central, result, hn::IfThenElse(lower, hn::Neg(v), v));
+    }
+    hn::StoreU(result, d, z + i);
+  }
+}
 
 void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
@@ -240,6 +295,21 @@ namespace zbar::tolerance::detail {
 
 HWY_EXPORT(EvaluateBatch);
 HWY_EXPORT(AccumulateBatch);
+HWY_EXPORT(NormalQuantiles);
+
+}  // namespace zbar::tolerance::detail
+
+namespace zbar::tolerance {
+
+void standard_normal_quantiles(const double* p, std::size_t n, double* z) {
+  const std::size_t whole = n / 8 * 8;
+  if (whole > 0) HWY_DYNAMIC_DISPATCH(detail::NormalQuantiles)(p, whole, z);
+  for (std::size_t i = whole; i < n; ++i) z[i] = detail::standard_normal_quantile(p[i]);
+}
+
+}  // namespace zbar::tolerance
+
+namespace zbar::tolerance::detail {
 
 void accumulate_batch_simd(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
   HWY_DYNAMIC_DISPATCH(AccumulateBatch)(in, dims, a);

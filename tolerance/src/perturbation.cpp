@@ -1,5 +1,7 @@
 #include "zbar/tolerance/perturbation.hpp"
 
+#include "normal_quantile.hpp"
+
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -30,8 +32,27 @@ Perturbation Perturbation::create(const ToleranceSpec& spec, bool truncated) {
 
 std::string Perturbation::input_name(int input) const { return layout_.input_name(input); }
 
+double standard_normal_quantile(double p) { return detail::standard_normal_quantile(p); }
+
 void Perturbation::deviations(const double* unit, Vec2* per_input) const {
-  for (int k = 0; k < layout_.input_count; ++k) per_input[k] = zones_[k].deviation(unit[2 * k], unit[2 * k + 1]);
+  for (int k = 0; k < layout_.input_count; ++k) {
+    const ZoneMap& z = zones_[k];
+    if (z.distribution == ToleranceDistribution::Normal && !z.truncated)
+      per_input[k] = Vec2(z.sigma_mm * detail::standard_normal_quantile(unit[2 * k]),
+                          z.sigma_mm * detail::standard_normal_quantile(unit[2 * k + 1]));
+    else
+      per_input[k] = z.deviation(unit[2 * k], unit[2 * k + 1]);
+  }
+}
+
+void Perturbation::deviations(const double* unit, const double* standard_normal, Vec2* per_input) const {
+  for (int k = 0; k < layout_.input_count; ++k) {
+    const ZoneMap& z = zones_[k];
+    if (z.distribution == ToleranceDistribution::Normal && !z.truncated)
+      per_input[k] = Vec2(z.sigma_mm * standard_normal[2 * k], z.sigma_mm * standard_normal[2 * k + 1]);
+    else
+      per_input[k] = z.deviation(unit[2 * k], unit[2 * k + 1]);
+  }
 }
 
 void Perturbation::apply(const double* unit, const std::array<Vec2, kBoreCount>& nominal,

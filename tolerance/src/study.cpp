@@ -515,14 +515,24 @@ struct SampledRun {
 
 void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const {
   const PreparedGeometry<double>& nominal_g = model.geometry();
-  std::array<double, kMaxDimensionCount> unit{};
+  // Every lane's unit numbers first (padded with 1/2), so that the vectorised path maps them
+  // all through the normal quantile in SIMD lanes: the scalar function's bits.
+  alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> unit;
+  alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> normal;
+  for (auto& row : unit) row.fill(0.5);
+  for (int l = 0; l < lanes; ++l) source.draw(first + l, unit[l].data());
+  if (options.vectorised)
+    standard_normal_quantiles(unit[0].data(), static_cast<std::size_t>(lanes) * detail::kRegressionStride,
+                                           normal[0].data());
   std::array<Vec2, kMaxInputCount> dev_in{};
   BoreArray<double> bores;
   b.first = first;
   b.lanes = lanes;
   for (int l = 0; l < lanes; ++l) {
-    source.draw(first + l, unit.data());
-    pert.deviations(unit.data(), dev_in.data());
+    if (options.vectorised)
+      pert.deviations(unit[l].data(), normal[l].data(), dev_in.data());
+    else
+      pert.deviations(unit[l].data(), dev_in.data());
     std::array<double, detail::kRegressionStride>& x = b.x[l];
     for (int k = 0; k < pert.input_count(); ++k) {
       x[2 * k] = dev_in[k].x();

@@ -9,6 +9,7 @@
 // Units: mm. Frame: each bore's body reference-pose frame (the machine file's frame).
 
 #include <array>
+#include <cstddef>
 #include <string>
 
 #include <Eigen/Core>
@@ -25,6 +26,16 @@ inline constexpr int kMaxDimensionCount = 2 * kMaxInputCount;
 // beside ToleranceSpec in kinematics (tolerance_zone.hpp), shared with calibration.
 using ::zbar::normal_sigma_mm;
 using ::zbar::ZoneMap;
+
+// Phi^-1(p) for p in (0, 1): Wichura's AS 241 with a logarithm of its own, so that the
+// study's SIMD lanes (every target) and this scalar function give the same bits; within a few
+// ulp of the exact quantile (Boost.Math's erfc_inv in long double agrees to 1e-15 relative).
+// The tolerance study's normal zones draw through it; ZoneMap::deviation (shared with the
+// calibration's synthetic machines) keeps Boost's.
+double standard_normal_quantile(double p);
+// z[i] = standard_normal_quantile(p[i]) for i < n, bit for bit, in SIMD lanes (Google
+// Highway, the best target the processor has).
+void standard_normal_quantiles(const double* p, std::size_t n, double* z);
 
 class Perturbation {
  public:
@@ -45,8 +56,14 @@ class Perturbation {
   // bores_out[b] = nominal[b] + deviation of b's input, from dimension_count() unit numbers.
   void apply(const double* unit, const std::array<Vec2, kBoreCount>& nominal,
              std::array<Vec2, kBoreCount>& bores_out) const;
-  // The deviations themselves, one per input (mm).
+  // The deviations themselves, one per input (mm). An untruncated normal zone maps each unit
+  // number through standard_normal_quantile (below) and scales it by sigma; the other zones
+  // through ZoneMap::deviation.
   void deviations(const double* unit, Vec2* per_input) const;
+  // The same with the standard normal quantiles of the unit numbers given
+  // (standard_normal[i] = standard_normal_quantile(unit[i]), computed in SIMD lanes by the
+  // study): the same bits.
+  void deviations(const double* unit, const double* standard_normal, Vec2* per_input) const;
 
  private:
   BoreParameterLayout layout_ = BoreParameterLayout::of(ToleranceModel::Bore);
