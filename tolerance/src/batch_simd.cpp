@@ -205,17 +205,38 @@ void NormalQuantiles(const double* p, std::size_t n, double* z) {
     const V q = hn::Sub(pv, hn::Set(d, 0.5));
     const auto central = hn::Le(hn::Abs(q), hn::Set(d, C::split1));
     const V rc = hn::Sub(hn::Set(d, C::const1), hn::Mul(q, q));
-    V result = hn::Div(hn::Mul(q, horner(C::a, rc)), horner(C::b, rc));
-    if (!hn::AllTrue(d, central)) {
+    V result;
+    if (hn::AllTrue(d, central)) {
+      result = hn::Div(hn::Mul(q, horner(C::a, rc)), horner(C::b, rc));
+    } else {
       const auto lower = hn::Lt(q, hn::Zero(d));
       const V tail = hn::IfThenElse(lower, pv, hn::Sub(hn::Set(d, 1.0), pv));
       const V r = hn::Sqrt(hn::Neg(log_positive(tail)));
-      const V r1 = hn::Sub(r, hn::Set(d, C::const2));
-      const V r2 = hn::Sub(r, hn::Set(d, C::split2));
-      const V near = hn::Div(horner(C::c, r1), horner(C::d, r1));
-      const V far = hn::Div(horner(C::e, r2), horner(C::f, r2));
-      const V v = hn::IfThenElse(hn::Le(r, hn::Set(d, C::split2)), near, far);
-      result = hn::IfThenElse(central, result, hn::IfThenElse(lower, hn::Neg(v), v));
+      const auto near_tail = hn::Le(r, hn::Set(d, C::split2));
+      V v;
+      if (hn::AllTrue(d, hn::Or(central, near_tail))) {
+        // No lane beyond r = 5 (p < 1.4e-11): the central and near-tail lanes share one
+        // rational function, each lane with its own argument and coefficients, and one
+        // division. A lane's operations are still its region's, so its bits are too.
+        const V arg = hn::IfThenElse(central, rc, hn::Sub(r, hn::Set(d, C::const2)));
+        auto select = [&](const double (&a)[8], const double (&b)[8]) {
+          V v8 = hn::IfThenElse(central, hn::Set(d, a[7]), hn::Set(d, b[7]));
+          for (int k = 6; k >= 0; --k)
+            v8 = hn::Add(hn::Mul(v8, arg), hn::IfThenElse(central, hn::Set(d, a[k]), hn::Set(d, b[k])));
+          return v8;
+        };
+        const V num = select(C::a, C::c);
+        const V den = select(C::b, C::d);
+        v = hn::Div(hn::IfThenElse(central, hn::Mul(q, num), num), den);
+      } else {
+        result = hn::Div(hn::Mul(q, horner(C::a, rc)), horner(C::b, rc));
+        const V r1 = hn::Sub(r, hn::Set(d, C::const2));
+        const V r2 = hn::Sub(r, hn::Set(d, C::split2));
+        const V near = hn::Div(horner(C::c, r1), horner(C::d, r1));
+        const V far = hn::Div(horner(C::e, r2), horner(C::f, r2));
+        v = hn::IfThenElse(central, result, hn::IfThenElse(near_tail, near, far));
+      }
+      result = hn::IfThenElse(central, v, hn::IfThenElse(lower, hn::Neg(v), v));
     }
     hn::StoreU(result, d, z + i);
   }
