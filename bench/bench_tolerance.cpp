@@ -53,6 +53,11 @@ void BM_StudyMcJoint(benchmark::State& s) { run(s, Method::MonteCarlo, Tolerance
 void BM_StudyQmcBore(benchmark::State& s) { run(s, Method::Qmc, ToleranceModel::Bore, 20000); }
 // Without the regression cross moments: the cost of everything else.
 void BM_StudyMcBoreNoRegression(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 0); }
+// The regression cross moments on every sample rather than the first 20,000.
+void BM_StudyMcBoreRegressionAll(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, s.range(0)); }
+void BM_StudyMcBoreOnePoseRegressionAll(benchmark::State& s) {
+  run(s, Method::MonteCarlo, ToleranceModel::Bore, s.range(0), true, true);
+}
 void BM_StudyMcBoreScalar(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 20000, false); }
 void BM_StudyMcBoreNoRegressionScalar(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 0, false); }
 // One pose (the reference pose): drawing the 28 deviations and preparing the geometry dominate.
@@ -64,6 +69,8 @@ BENCHMARK(BM_StudyMcBore)->Args({40000, 1})->Args({200000, 1})->Args({200000, 2}
 BENCHMARK(BM_StudyMcJoint)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyQmcBore)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyMcBoreNoRegression)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcBoreRegressionAll)->Args({200000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcBoreOnePoseRegressionAll)->Args({400000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One sample's 28 unit numbers and their normal deviations: the per-sample draw.
 void BM_DrawBoreSample(benchmark::State& state) {

@@ -139,16 +139,22 @@ def main():
         return
     with tempfile.TemporaryDirectory() as tmp:
         def run(cmd):
-            t0 = time.perf_counter()
+            # Wall time, and the CPU time (user + system) of the process: on a shared machine
+            # the CPU times are the steadier comparison.
+            t0, c0 = time.perf_counter(), os.times()
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            c1 = os.times()
+            run.cpu = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
             return time.perf_counter() - t0
         t_zbar = run([a.compare, "study", "--samples", str(a.samples), "--grid", a.grid, "--seed", str(a.seed),
                       "--json", os.path.join(tmp, "s.json")])
+        c_zbar = run.cpu
         t_numpy = run([sys.executable, os.path.abspath(__file__), "--samples", str(a.samples), "--grid", a.grid,
                        "--seed", str(a.seed)])
-    print(f"zbar study  {t_zbar:.3f} s (whole process: every statistic, DLM, JSON)")
-    print(f"numpy study {t_numpy:.3f} s (whole process: poses, lift capacity, mean and std)")
-    print(f"ratio numpy / zbar = {t_numpy / t_zbar:.1f}")
+        c_numpy = run.cpu
+    print(f"zbar study  {t_zbar:.3f} s wall, {c_zbar:.3f} s CPU (whole process: every statistic, DLM, JSON)")
+    print(f"numpy study {t_numpy:.3f} s wall, {c_numpy:.3f} s CPU (whole process: poses, lift capacity, mean and std)")
+    print(f"ratio numpy / zbar = {t_numpy / t_zbar:.1f} (wall), {c_numpy / c_zbar:.1f} (CPU)")
 
 
 if __name__ == "__main__":
