@@ -293,18 +293,31 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
     hn::StoreU(sx, d, &a.reg_x[c]);
     hn::StoreU(sxx, d, &a.reg_xx[c]);
   }
-  for (int r = 0; r < kRegressionOutputCount; ++r) {
+  for (int r = 0; r < kRegressionOutputCount; ++r)
     for (int e = 0; e < in.regression_lanes; ++e) a.reg_y[r] += in.y[in.regression_lane[e]][r];
-    double* row = a.reg_xy[r].data();
-    for (int c = 0; c < dims; c += N) {
-      auto sum = hn::LoadU(d, row + c);
+  // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
+  // once, so that the additions of different elements overlap instead of each element's chain
+  // of 16 dependent additions waiting on the one before.
+  using V = hn::Vec<decltype(d)>;
+  constexpr int kOutputs = 3, kChunks = 4;
+  static_assert(kRegressionOutputCount % kOutputs == 0);
+  const int chunks = (dims + N - 1) / N;
+  for (int r0 = 0; r0 < kRegressionOutputCount; r0 += kOutputs)
+    for (int c0 = 0; c0 < chunks; c0 += kChunks) {
+      const int cn = std::min(kChunks, chunks - c0);
+      V sum[kOutputs][kChunks];
+      for (int g = 0; g < kOutputs; ++g)
+        for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &a.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
       for (int e = 0; e < in.regression_lanes; ++e) {
         const int l = in.regression_lane[e];
-        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, in.y[l][r])));
+        for (int g = 0; g < kOutputs; ++g) {
+          const V y = hn::Set(d, in.y[l][r0 + g]);
+          for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
+        }
       }
-      hn::StoreU(sum, d, row + c);
+      for (int g = 0; g < kOutputs; ++g)
+        for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &a.reg_xy[r0 + g][(c0 + h) * N]);
     }
-  }
 }
 
 }  // namespace HWY_NAMESPACE
