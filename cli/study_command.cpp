@@ -339,6 +339,9 @@ void add_study_command(CLI::App& app, Runner& run) {
       ->type_name("RxC");
   bind.bind("--replicates", "replicates", o.replicates, "qmc, lhs: independent designs, for standard errors");
   bind.bind("--plot-samples", "plot_samples", o.plot_samples, "Samples per pose kept in the JSON for plots (0: none)");
+  bind.bind("--regression-samples", "regression_samples", o.regression_samples,
+            "The first N samples give the regression contributions (0: none; every sample costs up to "
+            "twice the study's time at many poses)");
   sub->add_option("--plot-poses", a->plot_poses,
                   "Poses that keep plot samples: first (the first that assembles, the one a report details) or "
                   "all (for zbar report --all-poses)")

@@ -68,6 +68,18 @@ TEST(StudyCli, ZeroSamplesIsABadOption) {
   EXPECT_NE(r.err.find("--samples"), std::string::npos) << r.err;
 }
 
+// --regression-samples: every sample is allowed (the default regresses the first 20,000); a
+// negative count is refused naming the option, and 0 leaves the regression block empty.
+TEST(StudyCli, RegressionSamplesIsBoundAndChecked) {
+  const CommandResult bad = zbar("study --samples 100 --regression-samples -1 --json " + out_json());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--regression-samples"), std::string::npos) << bad.err;
+  ASSERT_EQ(zbar("study --samples 100 --pose boom=1700,bucket=1500 --regression-samples 0 --json " + out_json()).exit_code, 0);
+  EXPECT_NE(read_file(out_json()).find("\"contributions_regression\":{}"), std::string::npos);
+  ASSERT_EQ(zbar("study --samples 100 --pose boom=1700,bucket=1500 --regression-samples 100 --json " + out_json()).exit_code, 0);
+  EXPECT_NE(read_file(out_json()).find("\"contributions_regression\":{\""), std::string::npos);
+}
+
 TEST(StudyCli, UnknownJointIsABadOption) {
   const CommandResult r = zbar("study --joint-radius Q=0.3 --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
