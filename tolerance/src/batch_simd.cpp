@@ -298,6 +298,18 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
+#if HWY_HAVE_SCALABLE
+  // Sizeless vectors (SVE, RVV) cannot be held in arrays: one element at a time, the same sums.
+  for (int r = 0; r < kRegressionOutputCount; ++r)
+    for (int c = 0; c < dims; c += N) {
+      auto sum = hn::LoadU(d, &a.reg_xy[r][c]);
+      for (int e = 0; e < in.regression_lanes; ++e) {
+        const int l = in.regression_lane[e];
+        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, in.y[l][r])));
+      }
+      hn::StoreU(sum, d, &a.reg_xy[r][c]);
+    }
+#else
   using V = hn::Vec<decltype(d)>;
   constexpr int kOutputs = 3, kChunks = 4;
   static_assert(kRegressionOutputCount % kOutputs == 0);
@@ -318,6 +330,7 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
       for (int g = 0; g < kOutputs; ++g)
         for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &a.reg_xy[r0 + g][(c0 + h) * N]);
     }
+#endif
 }
 
 }  // namespace HWY_NAMESPACE
