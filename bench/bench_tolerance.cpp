@@ -53,6 +53,11 @@ void BM_StudyMcJoint(benchmark::State& s) { run(s, Method::MonteCarlo, Tolerance
 void BM_StudyQmcBore(benchmark::State& s) { run(s, Method::Qmc, ToleranceModel::Bore, 20000); }
 // Without the regression cross moments: the cost of everything else.
 void BM_StudyMcBoreNoRegression(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 0); }
+// The regression cross moments on every sample rather than the first 20,000.
+void BM_StudyMcBoreRegressionAll(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, s.range(0)); }
+void BM_StudyMcBoreOnePoseRegressionAll(benchmark::State& s) {
+  run(s, Method::MonteCarlo, ToleranceModel::Bore, s.range(0), true, true);
+}
 void BM_StudyMcBoreScalar(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 20000, false); }
 void BM_StudyMcBoreNoRegressionScalar(benchmark::State& s) { run(s, Method::MonteCarlo, ToleranceModel::Bore, 0, false); }
 // One pose (the reference pose): drawing the 28 deviations and preparing the geometry dominate.
@@ -64,6 +69,8 @@ BENCHMARK(BM_StudyMcBore)->Args({40000, 1})->Args({200000, 1})->Args({200000, 2}
 BENCHMARK(BM_StudyMcJoint)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyQmcBore)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyMcBoreNoRegression)->Args({40000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcBoreRegressionAll)->Args({200000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyMcBoreOnePoseRegressionAll)->Args({400000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One sample's 28 unit numbers and their normal deviations: the per-sample draw.
 void BM_DrawBoreSample(benchmark::State& state) {
@@ -80,6 +87,29 @@ void BM_DrawBoreSample(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_DrawBoreSample);
+
+// The same as the vectorised engine draws it: 16 samples' unit numbers, their normal
+// quantiles in SIMD lanes, the deviations; items are samples.
+void BM_DrawBoreSampleBatch(benchmark::State& state) {
+  constexpr int kLanes = 16, kStride = 32;
+  const PhiloxSampler s(1);
+  const Perturbation p = Perturbation::create(default_model().machine().tolerance, false);
+  alignas(64) double u[kLanes][kStride], z[kLanes][kStride];
+  for (auto& row : u)
+    for (double& v : row) v = 0.5;
+  Vec2 dev[kMaxInputCount];
+  std::uint64_t i = 0;
+  for (auto _ : state) {
+    for (int l = 0; l < kLanes; ++l) s.fill(i++, p.dimension_count(), u[l]);
+    standard_normal_quantiles(u[0], kLanes * kStride, z[0]);
+    for (int l = 0; l < kLanes; ++l) {
+      p.deviations(u[l], z[l], dev);
+      benchmark::DoNotOptimize(dev);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * kLanes);
+}
+BENCHMARK(BM_DrawBoreSampleBatch);
 
 }  // namespace
 
