@@ -106,6 +106,15 @@ Json summary_json(const SimulationSummary& s, const SimulateArgs& a) {
   j["machine_mass_kg"] = s.total_mass_kg;
   j["peak_head_pressure_MPa"] = {{"boom", s.max_boom_head_MPa}, {"bucket", s.max_bucket_head_MPa}};
   j["end_stop_contact_s"] = s.end_stop_contact_s;
+  j["status"] = s.status == SimulationStatus::TippedOver ? "tipped_over" : "completed";
+  j["stopped_at_s"] = s.status == SimulationStatus::TippedOver ? Json(s.stopped_at_s) : Json(nullptr);
+  j["stability"] = {{"chassis_cg_x_mm", s.chassis_cg_x_mm},
+                    {"static_tipping_load_kg", s.static_tipping_load_kg},
+                    {"max_abs_pitch_deg", s.max_abs_pitch_deg},
+                    {"pitch_limit_deg", s.pitch_limit_deg},
+                    {"first_lift_off_s", s.first_lift_off_s ? Json(*s.first_lift_off_s) : Json(nullptr)},
+                    {"lift_off_axle", s.first_lift_off_s ? Json(s.lift_off_axle) : Json(nullptr)},
+                    {"lift_off_s", s.lift_off_s}};
   if (a.lossless) j["energy"] = {{"initial_J", s.energy_initial_J}, {"max_drift_J", s.energy_max_drift_J},
                                  {"max_drift_fraction", s.energy_max_drift_J / std::abs(s.energy_initial_J)}};
   j["warnings"] = s.warnings;
@@ -156,10 +165,18 @@ int run_simulate(SimulateArgs& a) {
     s = simulate(plant, scenario, o, [&](const LogRow& r) { csv += format_row(r); });
   } catch (const PoseFailure& e) {
     throw AssemblyError(e.what());
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(scenario_path + ": " + e.what());
   }
   reports::write_file_atomically(a.out, csv);
   if (!a.json.empty()) reports::write_file_atomically(a.json, reports::to_json_text(summary_json(s, a)));
   std::cout << s.FullReport();
+  if (s.status == SimulationStatus::TippedOver) {
+    // The log and summary up to the stop are written; the run itself failed physically.
+    std::cerr << "zbar: error: " << s.warnings.back() << " (payload " << *a.payload_kg
+              << " kg; static tipping load " << std::lround(s.static_tipping_load_kg) << " kg)\n";
+    return kExitDoesNotAssemble;
+  }
   return kExitOk;
 }
 

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
+#include <stdexcept>
 
 #include <Eigen/Cholesky>
 
@@ -83,13 +85,42 @@ Plant::Plant(const Model& model, const Scenario& scenario, const SimulationOptio
   const Vec A = m.joints[index(Joint::A)] * 1e-3;
   chassis_mass_ = opt_or(vp_.chassis_mass_kg, vp_.operating_weight_per_payload * m.full_scale_payload_kg - linkage_mass);
   const double wheelbase = opt_or(vp_.wheelbase_m, 1.15 * af);
-  front_axle_ = Vec(opt_or(vp_.front_axle_x_m, A.x() - 0.10 * af), opt_or(vp_.front_axle_y_m, A.y() - 0.55 * af));
+  tyre_radius_ = opt_or(vp_.tyre_radius_m, 0.28 * af);
+  front_axle_ = Vec(opt_or(vp_.front_axle_x_m, A.x() + tyre_radius_), opt_or(vp_.front_axle_y_m, A.y() - 0.55 * af));
   rear_axle_ = front_axle_ - Vec(wheelbase, 0.0);
-  chassis_cg_ = Vec(opt_or(vp_.chassis_cg_x_m, front_axle_.x() - 0.80 * wheelbase),
-                    opt_or(vp_.chassis_cg_y_m, front_axle_.y() + 0.15 * af));
+  // The linkage at the machine's reference pose (its file's coordinates), for the rating rule.
+  PoseData<double> ref;
+  {
+    const Vec2 B0 = m.joints[index(Joint::B)], D0 = m.joints[index(Joint::D)];
+    const Vec2 C0 = m.joints[index(Joint::C)], H0 = m.joints[index(Joint::H)];
+    if (solve_pose(model.geometry(), (D0 - B0).norm(), (H0 - C0).norm(), ref) != PoseStatus::Ok)
+      throw std::invalid_argument("the machine's reference pose does not assemble");
+  }
+  double chassis_x;
+  if (vp_.chassis_cg_x_m) {
+    chassis_x = *vp_.chassis_cg_x_m;
+  } else {
+    // Moments about the front tyres' contact (frame level: the contact is under the axle).
+    const double xf = front_axle_.x();
+    double linkage_moment = 0.0;  // kg m, forward positive
+    for (zbar::Body b : {zbar::Body::Boom, zbar::Body::BellCrank, zbar::Body::BucketLink, zbar::Body::Bucket})
+      linkage_moment += bodies_[index(b)].mass * (ref.cg[index(b)].x() * 1e-3 - xf);
+    const double payload_lever = ref.payload_cg.x() * 1e-3 - xf;
+    const double need = linkage_moment + vp_.static_tipping_load_per_payload * m.full_scale_payload_kg * payload_lever;
+    chassis_x = xf - need / chassis_mass_;
+    if (!(payload_lever > 0.0) || !(chassis_x > rear_axle_.x()) || !(chassis_x < xf)) {
+      std::ostringstream os;
+      os << "vehicle.static_tipping_load_per_payload: value " << vp_.static_tipping_load_per_payload
+         << ": the chassis (" << chassis_mass_ << " kg) would need its CG " << (xf - chassis_x) * 1e3
+         << " mm behind the front axle, outside the wheelbase of " << wheelbase * 1e3
+         << " mm; give vehicle.chassis_cg_x_mm, chassis_mass_kg or wheelbase_mm";
+      throw std::invalid_argument(os.str());
+    }
+  }
+  chassis_cg_ = Vec(chassis_x, opt_or(vp_.chassis_cg_y_m, front_axle_.y() + 0.15 * af));
+  static_tipping_reference_kg_ = static_tipping_load_kg(ref);
   chassis_inertia_ = opt_or(vp_.chassis_pitch_inertia_kgm2,
                             chassis_mass_ * (wheelbase * wheelbase + 0.5625 * wheelbase * wheelbase) / 12.0);
-  tyre_radius_ = opt_or(vp_.tyre_radius_m, 0.28 * af);
   const Vec B = m.joints[index(Joint::B)] * 1e-3;
   accel_pos_ = Vec(opt_or(vp_.accelerometer_x_m, 0.5 * (A.x() + B.x())), opt_or(vp_.accelerometer_y_m, 0.5 * (A.y() + B.y())));
 
@@ -149,6 +180,16 @@ Plant::Plant(const Model& model, const Scenario& scenario, const SimulationOptio
   // The profile starts 5 m behind the rear axle and ends 10 m past the front one.
   road_ = Road(scenario_.road, x_min + rear_axle_.x() - 10.0, x_max + front_axle_.x() + 10.0, vp_.contact_length_m,
                options.seed);
+}
+
+double Plant::static_tipping_load_kg(const PoseData<double>& d) const {
+  const double xf = front_axle_.x();
+  double restoring = chassis_mass_ * (xf - chassis_cg_.x());
+  for (zbar::Body b : {zbar::Body::Boom, zbar::Body::BellCrank, zbar::Body::BucketLink, zbar::Body::Bucket})
+    restoring -= bodies_[index(b)].mass * (d.cg[index(b)].x() * 1e-3 - xf);
+  const double lever = d.payload_cg.x() * 1e-3 - xf;
+  if (!(lever > 1e-6)) return std::numeric_limits<double>::infinity();  // the load is behind the tyres
+  return std::max(0.0, restoring / lever);
 }
 
 double Plant::total_mass() const {
@@ -559,6 +600,8 @@ void Plant::rhs(const State& x, State& dxdt, double t, Outputs* out) const {
     out->pitch_rad = th;
     out->in_cushion = cushion;
     out->boom_force_N = hyd_force[0];
+    out->front_axle_load_N = Fz[0];
+    out->rear_axle_load_N = Fz[1];
   }
 }
 

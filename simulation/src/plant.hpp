@@ -39,6 +39,7 @@ struct Outputs {
   double pitch_rad = 0.0;
   bool in_cushion = false;
   double boom_force_N = 0.0;  // net hydraulic push of the boom cylinders
+  double front_axle_load_N = 0.0, rear_axle_load_N = 0.0;  // the tyres' vertical forces (never a pull)
 };
 
 struct CylinderSide {
@@ -68,7 +69,14 @@ class Plant {
   double full_scale_kg() const { return model_.machine().full_scale_payload_kg; }
   const Scenario& scenario() const { return scenario_; }
   double chassis_mass() const { return chassis_mass_; }
+  double chassis_cg_x() const { return chassis_cg_.x(); }
   double total_mass() const;
+  // Straight-ahead static tipping load (kg of payload) with the linkage at pose `d`, frame
+  // level: the payload whose moment about the front tyres' contact equals the chassis's
+  // restoring moment less the linkage's own; +inf when the load is not ahead of the tyres.
+  double static_tipping_load_kg(const PoseData<double>& d) const;
+  double static_tipping_load_reference_kg() const { return static_tipping_reference_kg_; }
+  double pitch_limit_rad() const { return vp_.pitch_limit_rad; }
   double viscosity_ratio() const { return viscosity_ratio_; }
   double viscosity() const { return viscosity_; }
   const CylinderSide& side(int k) const { return cyl_[k]; }
@@ -100,6 +108,7 @@ class Plant {
   double payload_kg_ = 0.0;
   double payload_inertia_per_kg_ = 0.0;
   double chassis_mass_ = 0.0, chassis_inertia_ = 0.0;
+  double static_tipping_reference_kg_ = 0.0;
   Eigen::Vector2d chassis_cg_, front_axle_, rear_axle_, accel_pos_;
   double tyre_radius_ = 0.0, free_radius_front_ = 0.0, free_radius_rear_ = 0.0;
   std::array<CylinderSide, 2> cyl_{};

@@ -156,6 +156,8 @@ void parse_plant(Reader& r, const toml::table& root, PlantParameters& p) {
                   {"wheelbase_mm", 100.0, kInf, 1e-3, opt(v.wheelbase_m)},
                   {"chassis_cg_x_mm", -kInf, kInf, 1e-3, opt(v.chassis_cg_x_m)},
                   {"chassis_cg_y_mm", -kInf, kInf, 1e-3, opt(v.chassis_cg_y_m)},
+                  {"static_tipping_load_per_payload", 1.0, 10.0, 1.0, val(v.static_tipping_load_per_payload)},
+                  {"pitch_limit_deg", 0.5, 80.0, 3.14159265358979323846 / 180.0, val(v.pitch_limit_rad)},
                   {"chassis_pitch_inertia_kgm2", 1.0, kInf, 1.0, opt(v.chassis_pitch_inertia_kgm2)},
                   {"tyre_stiffness_N_per_m", 1e3, 1e9, 1.0, val(v.tyre_vertical_stiffness_N_per_m)},
                   {"tyre_damping_Ns_per_m", 0.0, 1e8, 1.0, val(v.tyre_vertical_damping_Ns_per_m)},

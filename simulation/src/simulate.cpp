@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <iomanip>
 #include <sstream>
 #include <cstdlib>
 
@@ -166,6 +167,11 @@ SimulationSummary simulate(const Model& model, const Scenario& scenario, const S
   State x = plant.initial_state();
   sum.chassis_mass_kg = plant.chassis_mass();
   sum.total_mass_kg = plant.total_mass();
+  sum.chassis_cg_x_mm = plant.chassis_cg_x() * 1e3;
+  sum.static_tipping_load_kg = plant.static_tipping_load_reference_kg();
+  sum.pitch_limit_deg = plant.pitch_limit_rad() * 180.0 / std::numbers::pi;
+  bool was_lifted = false;
+  double last_lift_t = 0.0;
 
   IntegratorStatistics& is = sum.integrator;
   is.method = "Boost.Odeint rosenbrock4 (controlled, dense output), forward-difference Jacobian";
@@ -245,6 +251,23 @@ SimulationSummary simulate(const Model& model, const Scenario& scenario, const S
         if (was_cushion) sum.end_stop_contact_s += t - last_t;
       }
       was_cushion = out.in_cushion;
+      // Tyres are unilateral: an axle with no load has left the ground.
+      const bool lifted = out.rear_axle_load_N <= 0.0 || out.front_axle_load_N <= 0.0;
+      if (lifted) {
+        if (!sum.first_lift_off_s) {
+          sum.first_lift_off_s = t;
+          sum.lift_off_axle = out.rear_axle_load_N <= 0.0 ? "rear" : "front";
+        }
+        if (was_lifted) sum.lift_off_s += t - last_lift_t;
+      }
+      was_lifted = lifted;
+      last_lift_t = t;
+      sum.max_abs_pitch_deg = std::max(sum.max_abs_pitch_deg, std::abs(out.pitch_rad) * 180.0 / std::numbers::pi);
+      if (std::abs(out.pitch_rad) > plant.pitch_limit_rad()) {
+        sum.status = SimulationStatus::TippedOver;
+        sum.stopped_at_s = t;
+        break;
+      }
       last_t = t;
       const double p_atm = plant.atmosphere();
       const double true_kPa[4] = {(xs[detail::kPboomRod] * 1e6 - p_atm) * 1e-3, (xs[detail::kPboomHead] * 1e6 - p_atm) * 1e-3,
@@ -312,6 +335,7 @@ SimulationSummary simulate(const Model& model, const Scenario& scenario, const S
         sum.energy_max_drift_J = std::max(sum.energy_max_drift_J, std::abs(E - energy0));
       }
     }
+    if (sum.status == SimulationStatus::TippedOver) break;
     if (!last_piece) {
       advance_to(tb);
       stepper.calc_state(tb, xo.data());
@@ -323,6 +347,24 @@ SimulationSummary simulate(const Model& model, const Scenario& scenario, const S
   is.rejected_steps = jac_calls - is.accepted_steps;
   is.rhs_evaluations = plant.rhs_count();
   if (!std::isfinite(is.min_step_s)) is.min_step_s = 0.0;
+  if (sum.first_lift_off_s) {
+    std::ostringstream os;
+    os.setf(std::ios::fixed);
+    os.precision(3);
+    os << "the " << sum.lift_off_axle << " axle left the ground at t = " << *sum.first_lift_off_s << " s ("
+       << sum.lift_off_s << " s off the ground in all; the tyres carry no pull, so the frame rocked on its "
+       << (sum.lift_off_axle == "rear" ? "front" : "rear") << " tyres: wheel hop over the ground or a load beyond the static tipping load of "
+       << std::setprecision(0) << sum.static_tipping_load_kg << " kg straight ahead at the reference pose)";
+    sum.warnings.push_back(os.str());
+  }
+  if (sum.status == SimulationStatus::TippedOver) {
+    std::ostringstream os;
+    os.setf(std::ios::fixed);
+    os.precision(3);
+    os << "at t = " << sum.stopped_at_s << " s the front frame pitched beyond " << std::setprecision(1)
+       << sum.pitch_limit_deg << " deg: the machine is tipping over; the run stopped there";
+    sum.warnings.push_back(os.str());
+  }
   if (sum.end_stop_contact_s > 0.0) {
     std::ostringstream os;
     os.setf(std::ios::fixed);
@@ -343,12 +385,17 @@ std::string SimulationSummary::BriefReport() const {
 std::string SimulationSummary::FullReport() const {
   std::ostringstream os;
   os << BriefReport() << "\n";
+  if (status == SimulationStatus::TippedOver) os << "  status: TIPPED OVER at t = " << stopped_at_s << " s\n";
   os << "  integrator: " << integrator.method << ", atol " << integrator.absolute_tolerance << ", rtol "
      << integrator.relative_tolerance << "\n";
   os << "  steps: " << integrator.accepted_steps << " accepted, " << integrator.rejected_steps << " rejected, "
      << integrator.rhs_evaluations << " right-hand sides, " << integrator.jacobian_evaluations << " Jacobians, step "
      << integrator.min_step_s << " .. " << integrator.max_step_s << " s\n";
-  os << "  masses: chassis " << chassis_mass_kg << " kg, machine with payload " << total_mass_kg << " kg\n";
+  os << "  masses: chassis " << chassis_mass_kg << " kg (CG x " << chassis_cg_x_mm << " mm), machine with payload "
+     << total_mass_kg << " kg\n";
+  os << "  stability: static tipping load " << static_tipping_load_kg
+     << " kg (straight ahead, reference pose); largest pitch " << max_abs_pitch_deg << " deg (limit " << pitch_limit_deg
+     << ")\n";
   os << "  oil viscosity " << oil_viscosity_mm2_per_s << " mm^2/s; peak head pressures boom " << max_boom_head_MPa
      << " MPa, bucket " << max_bucket_head_MPa << " MPa\n";
   for (const auto& w : warnings) os << "  warning: " << w << "\n";

@@ -23,11 +23,31 @@ struct VehicleParameters {
   // 6.75 t); the chassis is what remains after the linkage. vehicle.chassis_mass_kg
   std::optional<double> chassis_mass_kg;
   double operating_weight_per_payload = 2.6;  // vehicle.operating_weight_per_payload
-  // Chassis CG and axles in machine axes (m). Defaults: front axle 0.10 |AF| behind and
-  // 0.55 |AF| below A; wheelbase 1.15 |AF|; chassis CG 0.80 of the wheelbase behind the
-  // front axle, 0.15 |AF| above it (engine and counterweight at the rear: an empty loader
-  // carries a little over half its weight on the front axle with the boom down).
-  std::optional<double> front_axle_x_m, front_axle_y_m, wheelbase_m, chassis_cg_x_m, chassis_cg_y_m;
+  // Axles in machine axes (m). Defaults: the front axle one tyre radius (0.28 |AF|) ahead
+  // of A and 0.55 |AF| below it: on a Z-bar loader the boom pivot sits on the loader tower
+  // above the rear of the front tyre, so that the boom reaches forward over the tyre and the
+  // bucket clears it (side views of 644/950-class loaders). Wheelbase 1.15 |AF|.
+  // (Until 2026-12 the default put the axle 0.10 |AF| *behind* A, which lengthened the
+  // payload's lever about the front tyres by 1.1 m and left the machine tipping at about its
+  // rated payload.)
+  std::optional<double> front_axle_x_m, front_axle_y_m, wheelbase_m;
+  // Chassis (front and rear frame, engine, counterweight) CG in machine axes (m). x default:
+  // where the counterweight must put it for the machine to meet its rating: ISO 14397-1
+  // (SAE J818) rates a wheel loader's operating load at no more than 50 % of its full-turn
+  // static tipping load, and straight ahead it tips at a higher load than in full turn, so
+  // a machine rated at the limit tips straight ahead at about twice its rated payload. The
+  // default solves the moment balance about the front tyres' contact, frame level, linkage
+  // at the machine file's reference pose (boom level, hinge F at maximum reach, where the
+  // load's lever is longest): chassis moment = linkage moment + ratio x full-scale payload
+  // x payload lever. y default: 0.15 |AF| above the front axle.
+  std::optional<double> chassis_cg_x_m, chassis_cg_y_m;
+  double static_tipping_load_per_payload = 2.0;  // vehicle.static_tipping_load_per_payload
+  // Tyres carry no pull: past the tipping load the rear axle lifts off and the frame rotates
+  // about the front tyres. A frame pitched this far off level (on flat ground the tyres'
+  // compliance pitches it by under a degree at the rated load) is a tip-over in progress:
+  // the run stops there with status "tipped over" instead of integrating a somersault
+  // (the model has no bucket-ground contact to stop it). vehicle.pitch_limit_deg
+  double pitch_limit_rad = 10.0 * 3.14159265358979323846 / 180.0;
   // Chassis pitch inertia about its CG: a uniform box of wheelbase x 0.75 wheelbase.
   std::optional<double> chassis_pitch_inertia_kgm2;  // vehicle.chassis_pitch_inertia_kgm2
   // 23.5R25 L3 tyres: radial stiffness about 1.2 MN/m each (earthmover tyre data sheets

@@ -59,7 +59,14 @@ struct SensorDraw {  // the run's fixed sensor errors
   double accel_x_offset_mps2, accel_y_offset_mps2, accel_x_gain, accel_y_gain;
 };
 
+enum class SimulationStatus {
+  Completed,   // the whole scenario ran
+  TippedOver,  // stopped when the frame's pitch passed vehicle.pitch_limit_deg (stopped_at_s)
+};
+
 struct SimulationSummary {
+  SimulationStatus status = SimulationStatus::Completed;
+  double stopped_at_s = 0.0;
   std::string scenario;
   std::string machine;
   std::uint64_t seed = 0;
@@ -71,6 +78,15 @@ struct SimulationSummary {
   double chassis_mass_kg = 0.0, total_mass_kg = 0.0;
   double max_boom_head_MPa = 0.0, max_bucket_head_MPa = 0.0;
   double end_stop_contact_s = 0.0;  // time any cylinder spent inside an end-of-stroke cushion
+  // Stability: the chassis CG used, the straight-ahead static tipping load (kg of payload,
+  // frame level, linkage at the machine file's reference pose), the largest |pitch| (deg),
+  // the limit, and when an axle first carried no load (tyres do not pull) and for how long.
+  double chassis_cg_x_mm = 0.0;
+  double static_tipping_load_kg = 0.0;
+  double max_abs_pitch_deg = 0.0, pitch_limit_deg = 0.0;
+  std::optional<double> first_lift_off_s;
+  std::string lift_off_axle;  // "rear" or "front"
+  double lift_off_s = 0.0;
   // Only with record_energy: total energy at the start and its largest departure (J).
   double energy_initial_J = 0.0, energy_max_drift_J = 0.0;
   std::vector<std::string> warnings;
