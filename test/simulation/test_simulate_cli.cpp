@@ -131,6 +131,40 @@ boom_lever = 1.0
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "x.csv"));
 }
 
+// A payload far beyond the tipping load: the rear axle lifts off, the frame pitches past
+// vehicle.pitch_limit_deg, the run stops there: exit 3, a message naming the time, the log
+// up to the stop and a summary with status tipped_over.
+TEST(CliSimulate, TippingOverStopsTheRunWithExit3AndAStatus) {
+  TempDir dir;
+  const auto scen = dir.write("tip.toml", R"(
+[scenario]
+name = "tip"
+[start]
+boom_pct = 49.0
+bucket_pct = 32.0
+[road]
+class = "level"
+[hydraulics]
+port_relief_factor = 2.0
+[[segment]]
+duration_s = 10.0
+)");
+  const auto out = dir.path() / "t.csv", j = dir.path() / "t.json";
+  const CommandResult r =
+      run_zbar("simulate-run " + scen.string() + " --payload 20000 --out " + out.string() + " --json " + j.string());
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("tipping over"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("at t = "), std::string::npos) << r.err;
+  const auto s = nlohmann::json::parse(read_text(j));
+  EXPECT_EQ(s["status"], "tipped_over");
+  EXPECT_LT(s["stopped_at_s"].get<double>(), 10.0);
+  EXPECT_EQ(s["stability"]["lift_off_axle"], "rear");
+  EXPECT_GT(s["stability"]["max_abs_pitch_deg"].get<double>(), 10.0);
+  EXPECT_NEAR(s["stability"]["static_tipping_load_kg"].get<double>(), 13500.0, 1.0);
+  EXPECT_LT(s["rows"].get<long>(), 667);
+  EXPECT_EQ(read_text(out).find("nan"), std::string::npos);
+}
+
 // --as-built simulates the individual machine: its stroke-sensor offset moves the true
 // cylinder length for the same reading.
 TEST(CliSimulate, AsBuiltCarriesItsSensorOffsets) {
