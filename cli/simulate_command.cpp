@@ -114,7 +114,11 @@ Json summary_json(const SimulationSummary& s, const SimulateArgs& a) {
                     {"pitch_limit_deg", s.pitch_limit_deg},
                     {"first_lift_off_s", s.first_lift_off_s ? Json(*s.first_lift_off_s) : Json(nullptr)},
                     {"lift_off_axle", s.first_lift_off_s ? Json(s.lift_off_axle) : Json(nullptr)},
-                    {"lift_off_s", s.lift_off_s}};
+                    {"lift_off_s", s.lift_off_s},
+                    {"lift_off_boom_pct", s.first_lift_off_s ? Json(s.lift_off_boom_pct) : Json(nullptr)},
+                    {"lift_off_pose_static_tipping_load_kg",
+                     s.first_lift_off_s && std::isfinite(s.lift_off_pose_tipping_load_kg)
+                         ? Json(s.lift_off_pose_tipping_load_kg) : Json(nullptr)}};
   if (a.lossless) j["energy"] = {{"initial_J", s.energy_initial_J}, {"max_drift_J", s.energy_max_drift_J},
                                  {"max_drift_fraction", s.energy_max_drift_J / std::abs(s.energy_initial_J)}};
   j["warnings"] = s.warnings;

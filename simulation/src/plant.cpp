@@ -192,6 +192,13 @@ double Plant::static_tipping_load_kg(const PoseData<double>& d) const {
   return std::max(0.0, restoring / lever);
 }
 
+double Plant::static_tipping_load_at_kg(double boom_m, double bucket_m) const {
+  PoseData<double> d;
+  if (solve_pose(model_.geometry(), boom_m * 1e3, bucket_m * 1e3, d) != PoseStatus::Ok)
+    return std::numeric_limits<double>::infinity();
+  return static_tipping_load_kg(d);
+}
+
 double Plant::total_mass() const {
   double s = chassis_mass_ + payload_kg_;
   for (const auto& b : bodies_) s += b.mass;

@@ -75,6 +75,8 @@ class Plant {
   // level: the payload whose moment about the front tyres' contact equals the chassis's
   // restoring moment less the linkage's own; +inf when the load is not ahead of the tyres.
   double static_tipping_load_kg(const PoseData<double>& d) const;
+  // The same at cylinder lengths (m); +inf when the pose does not assemble.
+  double static_tipping_load_at_kg(double boom_m, double bucket_m) const;
   double static_tipping_load_reference_kg() const { return static_tipping_reference_kg_; }
   double pitch_limit_rad() const { return vp_.pitch_limit_rad; }
   double viscosity_ratio() const { return viscosity_ratio_; }

@@ -257,6 +257,8 @@ SimulationSummary simulate(const Model& model, const Scenario& scenario, const S
         if (!sum.first_lift_off_s) {
           sum.first_lift_off_s = t;
           sum.lift_off_axle = out.rear_axle_load_N <= 0.0 ? "rear" : "front";
+          sum.lift_off_pose_tipping_load_kg = plant.static_tipping_load_at_kg(xs[detail::kLboom], xs[detail::kLbucket]);
+          sum.lift_off_boom_pct = plant.position_pct(0, xs[detail::kLboom]);
         }
         if (was_lifted) sum.lift_off_s += t - last_lift_t;
       }

@@ -137,6 +137,44 @@ TEST(Stability, RearLiftsOffAtTheStaticTippingLoad) {
               tipping, max_abs_pitch(under_rows), *over.first_lift_off_s, over.stopped_at_s);
 }
 
+// Parked, the boom raised slowly at idle (the machine's own relief and pump cut-off): at the
+// reference pose's static tipping load the rear lifts off where the pose's static tipping
+// load has fallen to the payload; 4 % under it the raise goes to the top with the frame level.
+TEST(Stability, SlowRaiseLiftsTheRearWhereThePosesTippingLoadMeetsThePayload) {
+  const Model model = default_model();
+  const std::string toml = R"(
+[scenario]
+name = "slow-raise"
+[start]
+boom_pct = 5.0
+bucket_pct = 45.0
+[road]
+class = "level"
+[[segment]]
+duration_s = 1.0
+engine_rpm = 850
+[[segment]]
+duration_s = 40.0
+engine_rpm = 850
+boom_lever = 0.3
+boom_target_pct = 90.0
+)";
+  const double tipping = 2.0 * model.machine().full_scale_payload_kg;  // the rule's figure (test above)
+  std::vector<LogRow> under_rows;
+  const SimulationSummary under = run(model, toml, 0.96 * tipping, &under_rows);
+  EXPECT_EQ(under.status, SimulationStatus::Completed);
+  EXPECT_FALSE(under.first_lift_off_s.has_value());
+  EXPECT_GT(under_rows.back()[column("boom_pos_pct")], 80.0);
+  EXPECT_LT(max_abs_pitch(under_rows), 1.0);
+  const SimulationSummary at = run(model, toml, tipping);
+  ASSERT_TRUE(at.first_lift_off_s.has_value());
+  EXPECT_EQ(at.lift_off_axle, "rear");
+  EXPECT_NEAR(at.lift_off_pose_tipping_load_kg / tipping, 1.0, 0.02);
+  EXPECT_EQ(at.status, SimulationStatus::TippedOver);
+  std::printf("slow raise at %.0f kg: rear lift-off at %.3f s, boom %.2f %%, that pose's static tipping load %.0f kg\n",
+              tipping, *at.first_lift_off_s, at.lift_off_boom_pct, at.lift_off_pose_tipping_load_kg);
+}
+
 TEST(Stability, ChassisThatCannotMeetTheRuleIsABadArgument) {
   const Model model = default_model();
   const std::string toml = "[scenario]\nname = \"x\"\n[road]\nclass = \"level\"\n"

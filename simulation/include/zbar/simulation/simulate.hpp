@@ -87,6 +87,10 @@ struct SimulationSummary {
   std::optional<double> first_lift_off_s;
   std::string lift_off_axle;  // "rear" or "front"
   double lift_off_s = 0.0;
+  // At the first lift-off: the boom's true position (% of stroke, sensor offset removed) and
+  // the static tipping load of the linkage's pose there (kg; a static payload beyond it
+  // lifts the rear, a lighter one only by dynamics or ground).
+  double lift_off_boom_pct = 0.0, lift_off_pose_tipping_load_kg = 0.0;
   // Only with record_energy: total energy at the start and its largest departure (J).
   double energy_initial_J = 0.0, energy_max_drift_J = 0.0;
   std::vector<std::string> warnings;
