@@ -11,7 +11,5 @@ gtest_discover_tests(test_estimator DISCOVERY_TIMEOUT 60)
 # The commands through the built binary.
 add_executable(test_estimate_cli test_estimate_cli.cpp)
 target_link_libraries(test_estimate_cli PRIVATE zbar::estimator GTest::gtest_main zbar::warnings)
-target_compile_definitions(test_estimate_cli PRIVATE ZBAR_BINARY="$<TARGET_FILE:zbar>")
-target_include_directories(test_estimate_cli PRIVATE ${PROJECT_SOURCE_DIR}/test)
-add_dependencies(test_estimate_cli zbar)
+zbar_test_runs_binary(test_estimate_cli)
 gtest_discover_tests(test_estimate_cli DISCOVERY_TIMEOUT 60)

@@ -17,7 +17,7 @@ using zbar::test::run_command;
 using zbar::test::TempDir;
 
 zbar::test::CommandResult zbar_cli(const std::string& args) {
-  return run_command(std::string(ZBAR_BINARY) + " " + args);
+  return zbar::test::run_zbar(args);
 }
 
 // A held machine swept over the boom stroke; the load changes from `kg` to `kg2` at 20 s.

@@ -6,12 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include "firmware_test_support.hpp"
-#include "run_command.hpp"
+#include "support/run_command.hpp"
 
 namespace zbar::test {
 namespace {
-
-const std::string kZbar = ZBAR_BINARY;
 
 TEST(FirmwareCli, ExportThenRunWritesEstimatesAndTiming) {
   TempDir dir;
@@ -22,12 +20,12 @@ TEST(FirmwareCli, ExportThenRunWritesEstimatesAndTiming) {
   o.payload_kg = 3945.0;
   o.duration_s = 1.5;
   std::ofstream(log) << synthetic_log(default_model(), o);
-  auto r = run_command(kZbar + " export-estimator --out " + params.string() + " --header " + header.string());
+  auto r = run_zbar("export-estimator --out " + params.string() + " --header " + header.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(read_text(header).find("zbar_estimator_params"), std::string::npos);
   const auto est = dir.path() / "est.csv";
   const auto timing = dir.path() / "timing.json";
-  r = run_command(kZbar + " firmware-run " + params.string() + " " + log.string() + " --out " + est.string() +
+  r = run_zbar("firmware-run " + params.string() + " " + log.string() + " --out " + est.string() +
                   " --json " + timing.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string csv = read_text(est);
@@ -45,7 +43,7 @@ TEST(FirmwareCli, ExportThenRunWritesEstimatesAndTiming) {
 
   // The host build of the same core writes the same estimates.
   const auto host = dir.path() / "host.csv";
-  r = run_command(kZbar + " firmware-run --host " + params.string() + " " + log.string() + " --out " + host.string());
+  r = run_zbar("firmware-run --host " + params.string() + " " + log.string() + " --out " + host.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_text(host), csv);
 }
@@ -61,16 +59,16 @@ TEST(FirmwareCli, ThesisEq1ExportsAndTheRunIsScoredLikeZbarEstimate) {
   o.payload_kg = 3000.0;
   o.duration_s = 6.0;
   std::ofstream(log) << synthetic_log(default_model(), o);
-  auto r = run_command(kZbar + " export-estimator --method thesis-eq1 --out " + params.string());
+  auto r = run_zbar("export-estimator --method thesis-eq1 --out " + params.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("method thesis-eq1"), std::string::npos) << r.out;
   const auto scores = dir.path() / "scores.json";
-  r = run_command(kZbar + " firmware-run --host " + params.string() + " " + log.string() + " --out " +
+  r = run_zbar("firmware-run --host " + params.string() + " " + log.string() + " --out " +
                   (dir.path() / "e.csv").string() + " --scores " + scores.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto fw = nlohmann::json::parse(read_text(scores));
   EXPECT_EQ(fw["core"], "host");
-  r = run_command(kZbar + " estimate " + log.string() + " --method thesis-eq1 --out " + (dir.path() / "d.csv").string() +
+  r = run_zbar("estimate " + log.string() + " --method thesis-eq1 --out " + (dir.path() / "d.csv").string() +
                   " --json " + (dir.path() / "d.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto dbl = nlohmann::json::parse(read_text(dir.path() / "d.json"));
@@ -83,7 +81,7 @@ TEST(FirmwareCli, ThesisEq1ExportsAndTheRunIsScoredLikeZbarEstimate) {
   const auto bare = dir.path() / "bare.csv";
   std::ofstream(bare) << "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,"
                          "accel_x_mps2,accel_y_mps2\n0,1,2,3,4,5,6,7,8\n";
-  r = run_command(kZbar + " firmware-run --host " + params.string() + " " + bare.string() + " --out " +
+  r = run_zbar("firmware-run --host " + params.string() + " " + bare.string() + " --out " +
                   (dir.path() / "b.csv").string() + " --scores " + scores.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("true_payload_kg"), std::string::npos) << r.err;
@@ -92,20 +90,20 @@ TEST(FirmwareCli, ThesisEq1ExportsAndTheRunIsScoredLikeZbarEstimate) {
 TEST(FirmwareCli, BadInputIsExitTwoWithTheReason) {
   TempDir dir;
   const auto params = dir.path() / "params.bin";
-  auto r = run_command(kZbar + " export-estimator --method default --out " + params.string());
+  auto r = run_zbar("export-estimator --method default --out " + params.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--model"), std::string::npos) << r.err;
-  r = run_command(kZbar + " export-estimator --nodes 1 --out " + params.string());
+  r = run_zbar("export-estimator --nodes 1 --out " + params.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("boom_nodes = 1"), std::string::npos) << r.err;
-  r = run_command(kZbar + " export-estimator --out " + (dir.path() / "missing" / "p.bin").string());
+  r = run_zbar("export-estimator --out " + (dir.path() / "missing" / "p.bin").string());
   EXPECT_EQ(r.exit_code, 2);
-  ASSERT_EQ(run_command(kZbar + " export-estimator --out " + params.string()).exit_code, 0);
+  ASSERT_EQ(run_zbar("export-estimator --out " + params.string()).exit_code, 0);
 
   const auto log = dir.path() / "log.csv";
   std::ofstream(log) << "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct,"
                         "accel_x_mps2,accel_y_mps2\n0,1,2,3,4,5,6,7,8\n0.015,1,2,x,4,5,6,7,8\n";
-  r = run_command(kZbar + " firmware-run " + params.string() + " " + log.string() + " --out " +
+  r = run_zbar("firmware-run " + params.string() + " " + log.string() + " --out " +
                   (dir.path() / "e.csv").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(":3: column 'boom_pos_pct'"), std::string::npos) << r.err;
@@ -114,7 +112,7 @@ TEST(FirmwareCli, BadInputIsExitTwoWithTheReason) {
   std::string bytes = read_text(params);
   bytes[bytes.size() / 2] = char(bytes[bytes.size() / 2] ^ 1);
   std::ofstream(damaged, std::ios::binary) << bytes;
-  r = run_command(kZbar + " firmware-run " + damaged.string() + " " + log.string() + " --out " +
+  r = run_zbar("firmware-run " + damaged.string() + " " + log.string() + " --out " +
                   (dir.path() / "e.csv").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("checksum"), std::string::npos) << r.err;
