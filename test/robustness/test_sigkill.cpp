@@ -84,9 +84,13 @@ class SigKill : public ::testing::Test {
   }
 
   // After a kill: F is `previous` (empty: absent) or the whole new file, and the folder holds
-  // nothing else but, at most, the named temporary of the killed process (the instant
-  // between naming and renaming), which the next write removes.
+  // nothing else but, at most, the named temporaries of killed processes (each killed in the
+  // instant between naming and renaming). The next completed write removes them; until then a
+  // temporary of an earlier kill may still be there when a later process is killed before it
+  // writes, so every killed process's name is allowed here and the tests end with a whole run
+  // that must leave the folder clean.
   void check_after_kill(pid_t killed, const std::string& previous, bool* kept_previous) {
+    killed_.insert(".study.json.tmp." + std::to_string(killed));
     if (fs::exists(json_)) {
       const std::string now = test::read_text(json_);
       EXPECT_TRUE(now == new_ || (!previous.empty() && now == previous))
@@ -100,7 +104,7 @@ class SigKill : public ::testing::Test {
     for (const auto& e : fs::directory_iterator(out_)) {
       const std::string name = e.path().filename().string();
       if (name == "study.json") continue;
-      EXPECT_EQ(name, ".study.json.tmp." + std::to_string(killed)) << "left behind: " << name;
+      EXPECT_EQ(killed_.count(name), 1u) << "left behind: " << name;
       leftover_ = true;
     }
   }
@@ -115,6 +119,16 @@ class SigKill : public ::testing::Test {
   Clock::duration run_time_{};
   std::string new_;
   bool leftover_ = false;
+  std::set<std::string> killed_;  // the named temporaries killed processes may have left
+
+  // A later run is not tripped up by anything a killed one left, and leaves nothing itself.
+  void expect_a_whole_run_leaves_the_folder_clean() {
+    ASSERT_EQ(wait_for(spawn(study_args(json_, 2))), 0);
+    EXPECT_EQ(test::read_text(json_), new_);
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(out_)) names.insert(e.path().filename().string());
+    EXPECT_EQ(names, std::set<std::string>{"study.json"});
+  }
 };
 
 TEST_F(SigKill, AtFixedMomentsTheStudyJsonIsNeverHalfWritten) {
@@ -131,6 +145,7 @@ TEST_F(SigKill, AtFixedMomentsTheStudyJsonIsNeverHalfWritten) {
     check_after_kill(pid, previous, &kept);
     restore(previous);
   }
+  expect_a_whole_run_leaves_the_folder_clean();
 }
 
 TEST_F(SigKill, DuringTheWriteItselfTheStudyJsonIsThePreviousOneOrAbsent) {
@@ -163,12 +178,7 @@ TEST_F(SigKill, DuringTheWriteItselfTheStudyJsonIsThePreviousOneOrAbsent) {
     }
     EXPECT_GT(caught, 0) << "no kill landed inside the write in 8 attempts";
   }
-  // A later run is not tripped up by anything a killed one left, and leaves nothing itself.
-  ASSERT_EQ(wait_for(spawn(study_args(json_, 2))), 0);
-  EXPECT_EQ(test::read_text(json_), new_);
-  std::set<std::string> names;
-  for (const auto& e : fs::directory_iterator(out_)) names.insert(e.path().filename().string());
-  EXPECT_EQ(names, std::set<std::string>{"study.json"});
+  expect_a_whole_run_leaves_the_folder_clean();
 }
 
 }  // namespace
