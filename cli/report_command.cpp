@@ -33,24 +33,28 @@ struct ReportArgs {
 // The document, parsed from the file as it is read. Of a study's poses it keeps whole those the
 // page details (the first that assembles, or all) and only the summary of the others
 // (tolerance::keep_pose_summary): a 100x100 grid's whole tree is over a gigabyte, and the page
-// reads nothing else of them. Documents of other formats are read again whole.
+// reads nothing else of them. A document of another format that had something reduced is
+// read again whole.
 nlohmann::ordered_json read_document(const std::string& path, bool all_poses) {
   using json = nlohmann::ordered_json;
   std::string root_key;
-  bool detailed_seen = false;
+  bool detailed_seen = false, reduced = false;
   const json::parser_callback_t reduce = [&](int depth, json::parse_event_t event, json& parsed) {
     if (event == json::parse_event_t::key && depth == 1 && parsed.is_string()) root_key = parsed.get<std::string>();
     // A pose: an object ending two levels down, in the root's "poses".
     if (event == json::parse_event_t::object_end && depth == 2 && root_key == "poses" && !all_poses) {
       if (!detailed_seen && !parsed.contains("nominal_status"))
         detailed_seen = true;  // the page details this one
-      else
+      else {
         tolerance::keep_pose_summary(parsed);
+        reduced = true;
+      }
     }
     return true;
   };
   json doc = read_json_document(path, "the document", all_poses ? json::parser_callback_t() : reduce);
-  if (!all_poses && !(doc.is_object() && doc.contains("format") && doc["format"] == tolerance::kStudyFormat))
+  // Read again only when something was reduced in a document that is not a study.
+  if (reduced && !(doc.is_object() && doc.contains("format") && doc["format"] == tolerance::kStudyFormat))
     return read_json_document(path, "the document");
   return doc;
 }

@@ -10,17 +10,12 @@
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/kinematics/statics.hpp"
 #include "zbar/simulation/simulate.hpp"
+#include "log_column.hpp"
 
 namespace zbar::simulation {
 namespace {
 
-int column(const std::string& name) {
-  const auto& c = log_columns();
-  for (size_t i = 0; i < c.size(); ++i)
-    if (c[i] == name) return static_cast<int>(i);
-  ADD_FAILURE() << "no column " << name;
-  return 0;
-}
+using test::column;
 
 std::vector<LogRow> run(const Model& model, const std::string& toml, const SimulationOptions& o,
                         SimulationSummary* summary = nullptr) {
