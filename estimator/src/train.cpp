@@ -293,8 +293,17 @@ std::vector<Feature> method_features(Method m) {
     case Method::HybridVelocity: return {F::BoomDiffKPa, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::Eq1Kg};
     case Method::HybridAccel:
       return {F::BoomDiffKPa, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::Eq1Kg, F::AccelX};
-    case Method::Default:
-      return {F::StaticKg, F::BoomCylMm, F::BucketCylMm, F::BoomVelMmps, F::BoomRodKPa, F::AccelX};
+    // What the static inverse leaves out that carries from one machine and run to the next:
+    // friction (its sign and size follow the boom's velocity, it grows with the load,
+    // static_kg, and its effect in kg with the lever, the boom's length) and the linkage's
+    // own accelerations, which follow the same boom motion. Inputs nearly constant within a
+    // training run and different between runs (the bucket stroke of a run that holds the
+    // bucket, a chamber pressure's transducer offset at rest, the frame's pitch) let the
+    // network tell the runs apart and learn each run's transducer errors, which a new machine
+    // does not share: with bucket_cyl_mm, boom_rod_kPa and accel_x_mps2 among the inputs
+    // the held-out runs' parked rows were 2.4 to 5.4 times worse (README, "Why default got
+    // worse").
+    case Method::Default: return {F::StaticKg, F::BoomVelMmps, F::BoomCylMm};
     case Method::Dynamic: return {F::DynamicKg};
     // What the dynamic inverse leaves out is mostly the boom cylinder's seal and pin friction:
     // its sign and size follow the boom's velocity, it grows with the load (dynamic_kg), and
@@ -305,7 +314,7 @@ std::vector<Feature> method_features(Method m) {
   return {};
 }
 std::vector<int> method_hidden(Method m) {
-  if (m == Method::Default) return {8};
+  if (m == Method::Default) return {4};
   if (m == Method::DynamicNet) return {4};
   return {5, 10, 10};  // the study's 5x10x10x1
 }
