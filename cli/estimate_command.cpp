@@ -136,15 +136,18 @@ int run_estimate(const EstimateArgs& a) {
   else if (std::abs(log.median_period_s() - model.sample_period_s) > 1e-6 * model.sample_period_s)
     throw UsageError(log.source + ": rows every " + std::to_string(log.median_period_s()) + " s, but the model " +
                      a.model + " was trained on rows every " + std::to_string(model.sample_period_s) + " s");
-  double tare_N = 0.0;
-  if (!a.tare.empty())
-    tare_N = with_file_errors([&] {
-      const Tare t = read_tare_json(a.tare);
-      require_same_design(t, machine.machine(), a.tare);
-      return t.boom_force_offset_N;
+  double tare_N = 0.0, span_gain = 1.0;
+  if (!a.tare.empty()) {
+    const Tare t = with_file_errors([&] {
+      Tare read = read_tare_json(a.tare);
+      require_same_design(read, machine.machine(), a.tare);
+      return read;
     });
+    tare_N = t.boom_force_offset_N;
+    span_gain = t.boom_force_gain;
+  }
   const Pipeline pipeline =
-      with_file_errors([&] { return Pipeline(machine, model, log.has_accelerometer, tare_N); });
+      with_file_errors([&] { return Pipeline(machine, model, log.has_accelerometer, tare_N, span_gain); });
   const std::vector<Estimate> est = run_pipeline(pipeline, log);
   std::size_t served = 0;
   for (const Estimate& e : est) served += e.status == EstimateStatus::Ok;
@@ -167,6 +170,7 @@ int run_estimate(const EstimateArgs& a) {
   info.model_path = a.model;
   info.tare_path = a.tare;
   info.tare_boom_force_offset_N = tare_N;
+  info.tare_boom_force_gain = span_gain;
   const Json summary = estimate_summary(log, est, info, scores ? &*scores : nullptr, so);
   // One line: the series put one number on a line when indented.
   if (!a.json.empty()) write_text(a.json, reports::to_json_text(summary, -1), "--json");
@@ -185,8 +189,10 @@ int run_estimate(const EstimateArgs& a) {
 
 struct TareArgs {
   std::vector<std::string> files;
-  std::string out, method = "dynamic";
+  std::string out, method = "dynamic", span;
   double from_s = 5.0, to_s = -1.0;
+  std::optional<double> known_payload_kg;
+  double span_from_s = 5.0, span_to_s = -1.0;
 };
 
 int run_tare(const TareArgs& a) {
@@ -199,12 +205,35 @@ int run_tare(const TareArgs& a) {
   o.from_s = a.from_s;
   o.to_s = a.to_s;
   if (std::string why; !o.IsValid(&why)) throw UsageError("zbar tare: " + why);
+  if (a.span.empty() != !a.known_payload_kg)
+    throw UsageError(a.span.empty() ? "option --known-payload-kg needs --span LOADED.csv (the hold with that weight)"
+                                    : "option --span needs --known-payload-kg (the test weight in the bucket, kg)");
+  TareOptions so = o;
+  so.from_s = a.span_from_s;
+  so.to_s = a.span_to_s;
+  if (!a.span.empty()) {
+    if (!(*a.known_payload_kg > 0.0) || !std::isfinite(*a.known_payload_kg))
+      throw UsageError("option --known-payload-kg: " + std::to_string(*a.known_payload_kg) +
+                       ": the test weight must be a positive number of kg");
+    if (std::string why; !so.IsValid(&why)) throw UsageError("zbar tare: --span-from/--span-to: " + why);
+  }
   const SensorLog log = with_file_errors([&] { return read_log(a.files.back(), LogReadOptions{}); });
-  const Tare t = with_file_errors([&] { return measure_tare(machine, log, o); });
+  Tare t;
+  if (a.span.empty()) {
+    t = with_file_errors([&] { return measure_tare(machine, log, o); });
+  } else {
+    const SensorLog loaded = with_file_errors([&] { return read_log(a.span, LogReadOptions{}); });
+    t = with_file_errors([&] { return measure_span(machine, log, o, loaded, so, *a.known_payload_kg); });
+  }
   std::printf("tare of %s from %zu rows (%.3f to %.3f s): boom force offset %+.0f N (spread %.0f N), worth %+.1f kg "
               "of payload at that pose\n",
               log.source.c_str(), t.rows, t.from_s, t.to_s, t.boom_force_offset_N, t.std_N, t.payload_kg_equivalent);
-  write_text(a.out, reports::to_json_text(to_json(t)), "--out");
+  if (t.has_span)
+    std::printf("span of %s from %zu rows (%.3f to %.3f s): %.1f kg read %.1f kg with the tare alone; boom force gain "
+                "%.5f, offset %+.0f N\n",
+                t.span_source.c_str(), t.span_rows, t.span_from_s, t.span_to_s, t.known_payload_kg,
+                t.span_payload_kg_before, t.boom_force_gain, t.boom_force_offset_N);
+  write_text(a.out, reports::to_json_text(to_json_document(t)), "--out");
   return kExitOk;
 }
 
@@ -263,12 +292,15 @@ int run_train(const TrainArgs& a) {
   if (!a.tares.empty() && a.tares.size() != logs.size())
     throw UsageError("option --tares: " + std::to_string(a.tares.size()) + " tares for " + std::to_string(logs.size()) +
                      " logs; give one per log, in the logs' order");
-  for (const std::string& path : a.tares)
-    o.boom_force_offsets_N.push_back(with_file_errors([&] {
-      const Tare t = read_tare_json(path);
-      require_same_design(t, machine.machine(), path);
-      return t.boom_force_offset_N;
-    }));
+  for (const std::string& path : a.tares) {
+    const Tare t = with_file_errors([&] {
+      Tare read = read_tare_json(path);
+      require_same_design(read, machine.machine(), path);
+      return read;
+    });
+    o.boom_force_offsets_N.push_back(t.boom_force_offset_N);
+    o.boom_force_gains.push_back(t.boom_force_gain);
+  }
   if (std::string why; !o.IsValid(&why)) throw UsageError("zbar train: " + why);
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -376,6 +408,12 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--from", a->from_s, "Start of the hold, s")->capture_default_str();
     sub->add_option("--to", a->to_s, "End of the hold, s (default: the end of the log)");
     sub->add_option("--method", a->method, "Pipeline that averages: dynamic or static")->capture_default_str();
+    sub->add_option("--span", a->span,
+                    "LOADED.csv: the same hold with a known test weight in the bucket; measures the boom force gain "
+                    "(writes zbar.estimator-tare/2)");
+    sub->add_option("--known-payload-kg", a->known_payload_kg, "With --span: the test weight, kg");
+    sub->add_option("--span-from", a->span_from_s, "With --span: start of the loaded hold, s")->capture_default_str();
+    sub->add_option("--span-to", a->span_to_s, "With --span: end of the loaded hold, s (default: the end of the log)");
     sub->callback([&run, a] { run = [a] { return run_tare(*a); }; });
   }
   {

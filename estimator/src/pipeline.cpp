@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include "zbar/kinematics/pose.hpp"
 #include "zbar/kinematics/statics.hpp"
@@ -38,9 +39,17 @@ double low_pass_gain(double cutoff_hz, double sample_period_s) {
   return 1.0 - std::exp(-2.0 * std::numbers::pi * cutoff_hz * sample_period_s);
 }
 
-Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N)
-    : machine_(machine), model_(std::move(model)), accelerometer_(accelerometer), boom_force_offset_N_(boom_force_offset_N) {
+Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N,
+                   double boom_force_gain)
+    : machine_(machine),
+      model_(std::move(model)),
+      accelerometer_(accelerometer),
+      boom_force_offset_N_(boom_force_offset_N),
+      boom_force_gain_(boom_force_gain) {
   if (!std::isfinite(boom_force_offset_N_)) throw std::invalid_argument("estimator: the tare's boom force offset is not finite");
+  if (!(boom_force_gain_ >= 0.8 && boom_force_gain_ <= 1.25))
+    throw std::invalid_argument("estimator: the span's boom force gain " + std::to_string(boom_force_gain_) +
+                                " is outside [0.8, 1.25]");
   std::string why;
   if (!model_.IsValid(&why)) throw std::invalid_argument("estimator model: " + why);
   if (!accelerometer_)
@@ -136,10 +145,12 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
   f[index(Feature::AccelY)] = y[7];
 
   // 4. Boom force (kPa / 1000 = MPa; MPa * mm^2 = N).
-  // Less the tare: the force an empty, held linkage read above its weight (tare.hpp).
+  // Less the tare: the force an empty, held linkage read above its weight (tare.hpp); over
+  // the span's gain when there is one (the boom force read as gain * true + offset).
   const double force_N =
-      boom.count * (y[1] / 1000.0 * boom.head_area_mm2() - y[0] / 1000.0 * boom.rod_side_area_mm2()) -
-      boom_force_offset_N_;
+      (boom.count * (y[1] / 1000.0 * boom.head_area_mm2() - y[0] / 1000.0 * boom.rod_side_area_mm2()) -
+       boom_force_offset_N_) /
+      boom_force_gain_;
 
   PoseData<double> d;
   switch (solve_pose(machine_.geometry(), y[4], y[5], d)) {

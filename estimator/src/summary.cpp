@@ -64,7 +64,8 @@ Json estimate_summary(const SensorLog& log, const std::vector<Estimate>& est, co
   j["model"] = run.model_path.empty() ? Json(nullptr) : Json(run.model_path);
   j["tare"] = run.tare_path.empty()
                   ? Json(nullptr)
-                  : Json({{"file", run.tare_path}, {"boom_force_offset_N", run.tare_boom_force_offset_N}});
+                  : Json({{"file", run.tare_path}, {"boom_force_offset_N", run.tare_boom_force_offset_N},
+                                {"boom_force_gain", run.tare_boom_force_gain}});
   j["accelerometer"] = log.has_accelerometer;
   j["sample_period_s"] = run.model->sample_period_s;
   j["input_cutoff_hz"] = run.model->input_cutoff_hz;

@@ -380,6 +380,9 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
   if (!options.boom_force_offsets_N.empty() && options.boom_force_offsets_N.size() != logs.size())
     throw std::invalid_argument("training: " + std::to_string(options.boom_force_offsets_N.size()) + " tares for " +
                                 std::to_string(logs.size()) + " logs; give one per log or none");
+  if (!options.boom_force_gains.empty() && options.boom_force_gains.size() != logs.size())
+    throw std::invalid_argument("training: " + std::to_string(options.boom_force_gains.size()) + " span gains for " +
+                                std::to_string(logs.size()) + " logs; give one per log or none");
   for (Feature f : model.features)
     if (needs_accelerometer(f) && !accel)
       throw std::invalid_argument("training: method " + std::string(name(options.method)) + " uses '" +
@@ -399,7 +402,8 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     if (!truth) throw std::invalid_argument(log.source + ": column 'true_payload_kg' is needed for training");
     const std::size_t log_index = static_cast<std::size_t>(&log - logs.data());
     const Pipeline pipeline(machine, probe, accel,
-                            options.boom_force_offsets_N.empty() ? 0.0 : options.boom_force_offsets_N[log_index]);
+                            options.boom_force_offsets_N.empty() ? 0.0 : options.boom_force_offsets_N[log_index],
+                            options.boom_force_gains.empty() ? 1.0 : options.boom_force_gains[log_index]);
     const std::vector<Estimate> est = run_pipeline(pipeline, log);
     const double t0 = log.time_s.front(), t1 = log.time_s.back();
     const double t_end = options.split == Split::Half ? t0 + 0.5 * (t1 - t0) : t1;

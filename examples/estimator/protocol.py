@@ -20,6 +20,12 @@ examples/runs/tare.toml (parked, bucket empty, boom held), measured by `zbar tar
 given to `zbar train --tares` and `zbar estimate --tare`. Everything else is the study's
 protocol, unchanged.
 
+With --span KG (implies --tare), the operator also lifts a known test weight of KG kg and
+holds it the way the tare holds the empty bucket (examples/runs/tare.toml with --payload
+KG, the same seed: the same transducers); `zbar tare EMPTY.csv --span LOADED.csv
+--known-payload-kg KG` measures the boom force's gain beside its offset, and the estimator
+divides by it. The test weight is an operator's known mass, not a truth column.
+
 With --rich, a second, richer training protocol beside the study's (use another --work):
 eight more training runs, also trained on their first halves: `static-raise-lower` (parked,
 boom raised and lowered at three speeds) at 0, 1500, 3000, 4500 and 5000 kg and
@@ -62,8 +68,14 @@ def main():
     ap.add_argument("--seed", type=int, default=1, help="training seed")
     ap.add_argument("--json", default="", help="also write every score as JSON here")
     ap.add_argument("--tare", action="store_true", help="tare every run first (an empty parked hold, same machine)")
+    ap.add_argument("--span", type=float, default=0.0,
+                    help="with a span: a known test weight (kg) held like the tare, for the gain (implies --tare)")
     ap.add_argument("--rich", action="store_true", help="eight more training runs (a second protocol; not the study's)")
     a = ap.parse_args()
+    if a.span < 0:
+        sys.exit("--span: the test weight must be positive kg")
+    if a.span > 0:
+        a.tare = True
     os.makedirs(a.work, exist_ok=True)
     machine = [a.machine] if a.machine else []
 
@@ -76,8 +88,17 @@ def main():
             if not os.path.exists(tare_log):
                 run([a.zbar, "simulate-run", *machine, os.path.join(a.runs, "tare.toml"), "--payload", "0",
                      "--seed", str(seed), "--out", tare_log])
-            tares[out] = os.path.join(a.work, f"tare-{seed}.json")
-            run([a.zbar, "tare", *machine, tare_log, "--out", tares[out]])
+            if a.span > 0:
+                span_log = os.path.join(a.work, f"span-{a.span:g}-{seed}.csv")
+                if not os.path.exists(span_log):
+                    run([a.zbar, "simulate-run", *machine, os.path.join(a.runs, "tare.toml"), "--payload",
+                         f"{a.span:g}", "--seed", str(seed), "--out", span_log])
+                tares[out] = os.path.join(a.work, f"tare-span-{a.span:g}-{seed}.json")
+                run([a.zbar, "tare", *machine, tare_log, "--span", span_log, "--known-payload-kg", f"{a.span:g}",
+                     "--out", tares[out]])
+            else:
+                tares[out] = os.path.join(a.work, f"tare-{seed}.json")
+                run([a.zbar, "tare", *machine, tare_log, "--out", tares[out]])
         if not os.path.exists(out):
             cmd = [a.zbar, "simulate-run", *machine, os.path.join(a.runs, scenario + ".toml"),
                    "--payload", str(payload), "--seed", str(seed), "--out", out]
@@ -111,7 +132,7 @@ def main():
     results = {}
     for method in a.methods.split(","):
         model = []
-        tag = "-tared" if a.tare else ""
+        tag = f"-span{a.span:g}" if a.span > 0 else "-tared" if a.tare else ""
         if method not in ("static", "thesis-eq1", "dynamic"):
             path = os.path.join(a.work, f"model-{method}{tag}.json")
             run([a.zbar, "train", *machine, *train_logs, "--method", method, "--split", "half", "--seed",

@@ -231,6 +231,38 @@ TEST(EstimateCli, TareMeasuresTheOffsetAndEstimateUsesIt) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("moving.csv:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("boom moves"), std::string::npos) << r.err;
+  // The span: a known 4000 kg held like the tare; the document is /2 and carries the gain,
+  // which estimate --tare uses and reports; --span without the weight is a usage error.
+  const auto spanned = dir.path() / "span.json";
+  r = zbar_cli("tare " + empty.string() + " --span " + loaded.string() + " --known-payload-kg 4000 --out " +
+               spanned.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("boom force gain"), std::string::npos) << r.out;
+  const auto sp = nlohmann::json::parse(zbar::test::read_text(spanned));
+  EXPECT_EQ(sp["format"], "zbar.estimator-tare/2");
+  EXPECT_NEAR(sp["boom_force_gain"].get<double>(), 1.0, 1e-3);
+  EXPECT_EQ(sp["span"]["known_payload_kg"], 4000.0);
+  r = zbar_cli("estimate " + loaded.string() + " --method dynamic --out " + (dir.path() / "e.csv").string() +
+               " --json " + (dir.path() / "s.json").string() + " --tare " + spanned.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ss = nlohmann::json::parse(zbar::test::read_text(dir.path() / "s.json"));
+  EXPECT_NEAR(ss["scores"]["parked"]["mean_error_kg"].get<double>(), 0.0, 0.5);
+  EXPECT_EQ(ss["tare"]["boom_force_gain"], sp["boom_force_gain"]);
+  r = zbar_cli("tare " + empty.string() + " --span " + loaded.string() + " --out " + (dir.path() / "t3.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--known-payload-kg"), std::string::npos) << r.err;
+  r = zbar_cli("tare " + empty.string() + " --span " + empty.string() + " --known-payload-kg 4000 --out " +
+               (dir.path() / "t3.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("empty.csv"), std::string::npos) << r.err;
+  const auto bad_gain = dir.write("bad-gain.json",
+                                  "{\"format\": \"zbar.estimator-tare/2\", \"machine\": {\"geometry_hash\": \"" +
+                                      sp["machine"]["geometry_hash"].get<std::string>() +
+                                      "\"}, \"boom_force_offset_N\": 0, \"boom_force_gain\": 3}");
+  r = zbar_cli("estimate " + loaded.string() + " --method dynamic --out " + (dir.path() / "e.csv").string() +
+               " --tare " + bad_gain.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/boom_force_gain"), std::string::npos) << r.err;
   const auto bad = dir.write("bad.json", "{\"format\": \"zbar.estimator-tare/1\", \"machine\": {\"geometry_hash\": \"x\"}}");
   r = zbar_cli("estimate " + loaded.string() + " --method dynamic --out " + (dir.path() / "e.csv").string() +
                " --tare " + bad.string());

@@ -72,8 +72,10 @@ class Pipeline {
   // accelerometer and `accelerometer` is false. Does not check the design hash (see
   // require_same_design): tests pose synthetic machines.
   //
-  // boom_force_offset_N: a tare (tare.hpp), subtracted from the boom force of step 4.
-  Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N = 0.0);
+  // boom_force_offset_N: a tare (tare.hpp), subtracted from the boom force of step 4;
+  // boom_force_gain: a span's (1 without one), dividing the boom force after that.
+  Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N = 0.0,
+           double boom_force_gain = 1.0);
 
   const EstimatorModel& model() const { return model_; }
   const Model& machine() const { return machine_; }
@@ -92,6 +94,7 @@ class Pipeline {
   EstimatorModel model_;
   bool accelerometer_;
   double boom_force_offset_N_ = 0.0;  // the tare, N
+  double boom_force_gain_ = 1.0;      // the span
   double input_gain_ = 1.0;     // a of step 2
   double velocity_gain_ = 1.0;  // a of step 3
   bool dynamic_ = false;        // the dynamic inverse is needed (feature dynamic_kg)

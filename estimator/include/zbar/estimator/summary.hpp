@@ -9,7 +9,8 @@
 //   log             the log's file name
 //   machine         the machine's name; full_scale_kg its full-scale payload
 //   method          the method's name; model: the model file, or null (parameter-free method)
-//   tare            null, or {file, boom_force_offset_N}: the tare subtracted from the boom force
+//   tare            null, or {file, boom_force_offset_N, boom_force_gain}: the tare subtracted from the boom
+//                   force, and the span's gain dividing it (1 without a span)
 //   accelerometer   whether the log has the accelerometer columns (used when it has)
 //   sample_period_s, input_cutoff_hz, input_filter_order   the pipeline's settings
 //   rows, rows_served, skipped_rows    rows of the log, rows with a payload, and every damaged
@@ -65,6 +66,7 @@ struct EstimateRunInfo {
   std::string model_path;                 // empty: a parameter-free method
   std::string tare_path;                  // empty: no tare (zbar estimate --tare)
   double tare_boom_force_offset_N = 0.0;  // the tare's offset, subtracted from the boom force
+  double tare_boom_force_gain = 1.0;      // the span's gain (1: a tare without a span)
 };
 
 // The summary document. `scores` is null for a log without true_payload_kg; otherwise the

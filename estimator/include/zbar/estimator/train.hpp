@@ -63,6 +63,8 @@ struct TrainingOptions {
   int input_filter_order = 0;        // input low-pass stages; 0: the method's own
   // One tare per log (tare.hpp: each log's boom force offset, N), or empty for none.
   std::vector<double> boom_force_offsets_N;
+  // One span gain per log (tare.hpp; 1 for a tare without a span), or empty for none.
+  std::vector<double> boom_force_gains;
   Split split = Split::Half;           // half: train on the first half of each log
   double validation_fraction = 0.2;    // of the training rows, in contiguous blocks, for stopping
   double settle_after_change_s = 3.0;  // rows after the start and each change of true load are left out
