@@ -29,10 +29,11 @@ inline std::vector<std::uint8_t> eq1_params(const Model& model) {
   return firmware::export_parameter_set(model, firmware::eq1_model(model), firmware::ExportOptions{});
 }
 
-// A network in the agreed model format with the `default` method's inputs (zbar train's
-// method_features: static_kg, both lengths, boom velocity, boom rod pressure, fore-aft
-// acceleration) as a 6x10x10x1 residual on static_kg, with seeded random weights: the
-// fixed-point evaluator is judged against the same weights in double.
+// A network in the agreed model format with the six inputs the `default` method had until
+// branch accuracy3 (static_kg, both lengths, boom velocity, boom rod pressure, fore-aft
+// acceleration; it has three now, and six exercise more of the evaluator) as a 6x10x10x1
+// residual on static_kg, with seeded random weights: the fixed-point evaluator is judged
+// against the same weights in double.
 // The layers: inputs x 10 x 10 x 1, tanh hidden, seeded normal weights.
 inline nlohmann::json random_layers(int inputs, unsigned seed);
 
