@@ -23,6 +23,13 @@ statics is exact). Each cell: the 95th percentile of |error| in % of full scale,
 
     python3 examples/estimator/calibration_gain.py --zbar build/cli/zbar --work gain-work
 
+With --span KG, every run is preceded by the operator's tare and span on the same machine
+(examples/runs/tare.toml empty and with a KG kg test weight, --as-built TRUE.toml, the run's
+seed: the same transducers), measured by `zbar tare MACHINE tare.csv --span span.csv
+--known-payload-kg KG` with the machine file the estimator is given, and passed to
+`zbar estimate --tare`: what the transducers' offsets and gains leave once an operator has
+measured them. The `default` model stays the one trained without tares.
+
 Prints Markdown tables (per machine with --per-machine) and writes everything under --work.
 """
 import argparse
@@ -110,7 +117,11 @@ def main():
                     help="settled rows: the machine still for at least this long (s)")
     ap.add_argument("--per-machine", action="store_true", help="also print every machine's row")
     ap.add_argument("--json", default="", help="also write every figure as JSON here")
+    ap.add_argument("--span", type=float, default=0.0,
+                    help="tare and span every run first with a known test weight of this many kg")
     a = ap.parse_args()
+    if a.span < 0:
+        sys.exit("--span: the test weight must be positive kg")
     os.makedirs(a.work, exist_ok=True)
     started = time.time()
     scales = [float(s) for s in a.scales.split(",")]
@@ -162,13 +173,29 @@ def main():
                         cmd = [a.zbar, "simulate-run", os.path.join(a.runs, a.scenario + ".toml"), "--as-built", truth,
                                "--payload", f"{payload:g}", "--seed", str(100 * seed + j + 1), "--out", log]
                         run(cmd + (["--ideal"] if plant == "ideal" else []))
+                    tare_args = {g: [] for g in givens}
+                    if a.span > 0:
+                        holds = []
+                        for kg in (0.0, a.span):
+                            hold = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-hold-{kg:g}.csv")
+                            if not os.path.exists(hold):
+                                cmd = [a.zbar, "simulate-run", os.path.join(a.runs, "tare.toml"), "--as-built", truth,
+                                       "--payload", f"{kg:g}", "--seed", str(100 * seed + j + 1), "--out", hold]
+                                run(cmd + (["--ideal"] if plant == "ideal" else []))
+                            holds.append(hold)
+                        for g in givens:
+                            tare = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-tare-{g}.json")
+                            run([a.zbar, "tare", *machine_files[g], holds[0], "--span", holds[1],
+                                 "--known-payload-kg", f"{a.span:g}", "--out", tare])
+                            tare_args[g] = ["--tare", tare]
                     for m in methods:
                         ests = []
                         for g in ["true", "drawing", "calibrated"]:
-                            est = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-{m}-{g}.csv")
+                            suffix = f"-span{a.span:g}" if a.span > 0 else ""
+                            est = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-{m}-{g}{suffix}.csv")
                             summary = est[:-4] + ".json"
-                            run([a.zbar, "estimate", *machine_files[g], log, *method_args[m], "--out", est,
-                                 "--json", summary])
+                            run([a.zbar, "estimate", *machine_files[g], log, *method_args[m], *tare_args[g], "--out",
+                                 est, "--json", summary])
                             if fs_kg is None:
                                 with open(summary) as f:
                                     fs_kg = json.load(f)["full_scale_kg"]
@@ -189,7 +216,8 @@ def main():
                   results.append(row)
     elapsed = time.time() - started
 
-    print(f"`{a.scenario}` at {', '.join(f'{p:g}' for p in payloads)} kg; "
+    print(f"`{a.scenario}` at {', '.join(f'{p:g}' for p in payloads)} kg"
+          + (f", each run after a tare and a {a.span:g} kg span" if a.span > 0 else "") + "; "
           f"{a.machines} machines per scale; p95 |error| in % of the {fs_kg:g} kg full scale, "
           f"per machine, then median / largest over the machines\n")
     print("| method | tolerance | plant | rows | estimator given the drawing | the calibrated machine | the true machine |")
