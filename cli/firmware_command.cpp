@@ -86,11 +86,13 @@ int run_export(const ExportArgs& a) {
     const std::string trained(estimator::name(est.method));
     if (!a.method.empty() && a.method != trained)
       throw UsageError("option --method: '" + a.method + "' but " + a.model + " was trained for '" + trained + "'");
-  } else if (!a.method.empty() && a.method != "static" && a.method != "thesis-eq1") {
-    const auto m = estimator::method_from_name(a.method);
-    if (m && !estimator::has_network(*m))  // dynamic: parameter-free, not in the core
-      throw UsageError("option --method: '" + a.method + "' is not ported to the fixed-point core");
+  } else if (!a.method.empty() && a.method != "static" && a.method != "thesis-eq1" && a.method != "dynamic") {
     throw UsageError("option --method: '" + a.method + "' needs a trained network (--model MODEL.json)");
+  } else if (a.method == "dynamic") {
+    // Parameter-free: the dynamic inverse behind its default filter (3 stages at 0.45 Hz).
+    est = estimator::make_parameter_free_model(
+        estimator::Method::Dynamic, model.machine(),
+        a.input_cutoff_hz.value_or(estimator::default_input_cutoff_hz(estimator::Method::Dynamic)));
   } else if (a.method == "thesis-eq1") {
     est = firmware::eq1_model(model, a.input_cutoff_hz.value_or(estimator::default_input_cutoff_hz(estimator::Method::ThesisEq1)));
   } else {
@@ -228,7 +230,7 @@ void add_firmware_commands(CLI::App& app, Runner& run) {
                                        "Write one machine's parameter set for the fixed-point estimator firmware");
     sub->add_option("machine", a->machine, "Machine file, as drawn or as built (default: the embedded zbar-15t)");
     sub->add_option("--model", a->model, "Trained network (zbar train) for a network method");
-    sub->add_option("--method", a->method, "static (default without --model), thesis-eq1, or the model's method");
+    sub->add_option("--method", a->method, "static (default without --model), thesis-eq1, dynamic, or the model's method");
     sub->add_option("--out", a->out, "Parameter set to write (binary)")->required();
     sub->add_option("--header", a->header, "Also write the set as a C header");
     sub->add_option("--nodes", a->nodes, "Table nodes over each cylinder's stroke")->capture_default_str();

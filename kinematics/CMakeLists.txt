@@ -6,6 +6,7 @@ add_library(zbar_kinematics
   src/toml_reader.cpp
   src/inverse.cpp
   src/derivatives.cpp
+  src/dynamics.cpp
   src/tolerance_zone.cpp
   src/linearised.cpp)
 add_library(zbar::kinematics ALIAS zbar_kinematics)

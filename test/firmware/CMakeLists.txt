@@ -3,6 +3,12 @@ target_link_libraries(test_firmware_core PRIVATE zbar::firmware_host zbar::kinem
   GTest::gtest_main)
 gtest_discover_tests(test_firmware_core DISCOVERY_TIMEOUT 60)
 
+add_executable(test_firmware_dynamic test_firmware_dynamic.cpp)
+target_link_libraries(test_firmware_dynamic PRIVATE zbar::firmware_host zbar::kinematics zbar::simulation
+  nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(test_firmware_dynamic PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+gtest_discover_tests(test_firmware_dynamic DISCOVERY_TIMEOUT 60)
+
 if(ZBAR_HAVE_AVR)
   add_executable(test_firmware_avr test_firmware_avr.cpp)
   target_link_libraries(test_firmware_avr PRIVATE zbar::firmware_host zbar::kinematics nlohmann_json::nlohmann_json

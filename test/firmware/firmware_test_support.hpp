@@ -96,6 +96,45 @@ inline estimator::EstimatorModel residual_network(const Model& model, unsigned s
   return estimator::parse_model_json(residual_network_json(model, seed).dump(1), "<network>");
 }
 
+// The parameter-free dynamic inverse (zbar estimate --method dynamic's model: 3 stages at 0.45 Hz).
+inline estimator::EstimatorModel dynamic_model(const Model& model) {
+  return estimator::make_parameter_free_model(estimator::Method::Dynamic, model.machine(),
+                                              estimator::default_input_cutoff_hz(estimator::Method::Dynamic));
+}
+
+// A dynamic-net model shaped like zbar train's: a 4-unit tanh residual on dynamic_kg,
+// boom_vel_mmps, boom_cyl_mm behind the three-stage 0.45 Hz input low-pass, seeded weights.
+inline nlohmann::json dynamic_net_json(const Model& model, unsigned seed = 5) {
+  nlohmann::json j = residual_network_json(model, seed);
+  j["method"] = "dynamic-net";
+  j["input_cutoff_hz"] = 0.45;
+  j["velocity_cutoff_hz"] = 0.0;
+  j["input_filter_order"] = 3;
+  j["features"] = {"dynamic_kg", "boom_vel_mmps", "boom_cyl_mm"};
+  j["input_scaling"] = {{{"min", -500.0}, {"max", 8000.0}}, {{"min", -400.0}, {"max", 400.0}},
+                        {{"min", 1175.0}, {"max", 2185.0}}};
+  j["output_scaling"] = {{"min", -200.0}, {"max", 200.0}};
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> w(0.0, 0.6);
+  const int widths[] = {3, 4, 1};
+  nlohmann::json layers = nlohmann::json::array();
+  for (int l = 0; l < 2; ++l) {
+    nlohmann::json weights = nlohmann::json::array(), biases = nlohmann::json::array();
+    for (int o = 0; o < widths[l + 1]; ++o) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int i = 0; i < widths[l]; ++i) row.push_back(w(rng));
+      weights.push_back(row);
+      biases.push_back(0.3 * w(rng));
+    }
+    layers.push_back({{"weights", weights}, {"biases", biases}, {"activation", l < 1 ? "tanh" : "linear"}});
+  }
+  j["layers"] = layers;
+  return j;
+}
+inline estimator::EstimatorModel dynamic_net(const Model& model, unsigned seed = 5) {
+  return estimator::parse_model_json(dynamic_net_json(model, seed).dump(1), "<dynamic-net>");
+}
+
 inline estimator::SensorLog log_of(const Model& model, const SyntheticLogOptions& o) {
   return estimator::parse_log(synthetic_log(model, o), "<synthetic>");
 }

@@ -113,8 +113,8 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   const Model model = default_model();
   std::vector<std::uint8_t> bytes = static_params(model);
   const Params p = firmware::read_parameter_header(bytes, "<set>");
-  EXPECT_EQ(p.version, 2);
-  EXPECT_EQ(p.header_bytes, 386);  // as estimator/firmware/README.md says
+  EXPECT_EQ(p.version, 3);
+  EXPECT_EQ(p.header_bytes, 417);  // as estimator/firmware/README.md says
   EXPECT_EQ(p.total_bytes, bytes.size());
   EXPECT_EQ(p.boom_axis.nodes, 49);
   EXPECT_EQ(p.method, fxcore::kMethodStatic);
@@ -130,14 +130,14 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   flipped[p.table_offset + 100] ^= 0x10;
   EXPECT_EQ(load(flipped), fxcore::kLoadBadChecksum);
   auto version = bytes;
-  version[4] = 1;  // a version 1 set (before the eq1 table) is refused, not misread
+  version[4] = 2;  // a version 2 set (before the filter order and the dynamic table) is refused, not misread
   EXPECT_EQ(load(version), fxcore::kLoadBadVersion);
   EXPECT_THROW(
       {
         try {
           firmware::read_parameter_header(version, "old.bin");
         } catch (const std::invalid_argument& e) {
-          EXPECT_NE(std::string(e.what()).find("old.bin: unsupported parameter-set version 1"), std::string::npos)
+          EXPECT_NE(std::string(e.what()).find("old.bin: unsupported parameter-set version 2"), std::string::npos)
               << e.what();
           throw;
         }

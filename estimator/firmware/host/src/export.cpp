@@ -9,6 +9,8 @@
 
 
 #include "firmware_interface.hpp"
+#include "zbar/estimator_core/dynamic.hpp"
+#include "zbar/kinematics/dynamics.hpp"
 #include "zbar/kinematics/pose.hpp"
 #include "zbar/kinematics/statics.hpp"
 
@@ -78,7 +80,7 @@ int feature_frac(std::uint8_t id) {
     case kFeatBoomCyl: case kFeatBucketCyl: return kLengthFrac;
     case kFeatBoomVel: case kFeatBucketVel: return kVelocityFrac;
     case kFeatAccelX: case kFeatAccelY: return kAccelFrac;
-    case kFeatStatic: case kFeatEq1: return kMassFrac;
+    case kFeatStatic: case kFeatEq1: case kFeatDynamic: return kMassFrac;
   }
   return 0;
 }
@@ -86,7 +88,7 @@ int feature_frac(std::uint8_t id) {
 constexpr std::array<const char*, fxcore::kFeatureCount> kFeatureNames = {
     "boom_head_kPa", "boom_rod_kPa",  "boom_diff_kPa",  "bucket_head_kPa", "bucket_rod_kPa", "boom_cyl_mm",
     "bucket_cyl_mm", "boom_vel_mmps", "bucket_vel_mmps", "accel_x_mps2",   "accel_y_mps2",   "static_kg",
-    "eq1_kg"};
+    "eq1_kg",        "dynamic_kg"};
 
 std::uint8_t feature_id(const std::string& name) {
   for (std::size_t i = 0; i < kFeatureNames.size(); ++i)
@@ -131,6 +133,10 @@ bool ExportOptions::IsValid(std::string* why) const {
   if (boom_nodes < 2 || boom_nodes > 129) return fail("boom_nodes = " + std::to_string(boom_nodes) + ": needs 2..129");
   if (bucket_nodes < 2 || bucket_nodes > 129)
     return fail("bucket_nodes = " + std::to_string(bucket_nodes) + ": needs 2..129");
+  if (dynamic_boom_nodes < 2 || dynamic_boom_nodes > 129)
+    return fail("dynamic_boom_nodes = " + std::to_string(dynamic_boom_nodes) + ": needs 2..129");
+  if (dynamic_bucket_nodes < 2 || dynamic_bucket_nodes > 129)
+    return fail("dynamic_bucket_nodes = " + std::to_string(dynamic_bucket_nodes) + ": needs 2..129");
   return transducers.IsValid(why);
 }
 
@@ -181,11 +187,10 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   if (!options.IsValid(&why)) throw std::invalid_argument(why);
   if (!est.IsValid(&why)) throw std::invalid_argument("model: " + why);
   const std::string method_name(estimator::name(est.method));
-  if (estimator::is_dynamic(est.method))
-    throw std::invalid_argument("model: method '" + method_name + "' (the dynamic inverse) is not ported to the fixed-point core");
-  if (est.input_filter_order != 1)
+  if (est.input_filter_order < 1 || est.input_filter_order > kMaxInputFilterOrder)
     throw std::invalid_argument("model: input_filter_order " + std::to_string(est.input_filter_order) +
-                                ": the fixed-point core's input low-pass has one stage");
+                                ": the fixed-point core's input low-pass has 1 to " +
+                                std::to_string(int(kMaxInputFilterOrder)) + " stages");
   const bool network = !est.layers.empty();
   if (network) {
     if (est.features.size() > std::size_t(kMaxFeatures))
@@ -201,10 +206,14 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     if (est.layers.back().activation != estimator::Activation::Linear || est.layers.back().weights.rows() != 1)
       throw std::invalid_argument("model: the last layer must be linear with one output");
   } else if (est.features.size() != 1 ||
-             (est.features[0] != estimator::Feature::StaticKg && est.features[0] != estimator::Feature::Eq1Kg)) {
+             (est.features[0] != estimator::Feature::StaticKg && est.features[0] != estimator::Feature::Eq1Kg &&
+              est.features[0] != estimator::Feature::DynamicKg)) {
     throw std::invalid_argument("model: method '" + method_name + "' without a network is not one the core runs");
   }
   const bool eq1 = std::find(est.features.begin(), est.features.end(), estimator::Feature::Eq1Kg) != est.features.end();
+  const bool dynamic_base = network && est.residual && estimator::residual_base(est.method) == estimator::Feature::DynamicKg;
+  const bool dynamic = dynamic_base || std::find(est.features.begin(), est.features.end(), estimator::Feature::DynamicKg) !=
+                                           est.features.end();
   const double sample_period_s = est.sample_period_s;
   const Machine& m = model.machine();
   const CylinderSpec& boom = m.boom_cylinder;
@@ -216,7 +225,11 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   SizeCounter sc;
   visit_header(sc, p);
   p.header_bytes = std::uint16_t(sc.bytes);
-  p.method = network ? (est.residual ? kMethodResidual : kMethodNetwork) : eq1 ? kMethodEq1 : kMethodStatic;
+  p.method = network ? (est.residual ? (dynamic_base ? kMethodDynamicResidual : kMethodResidual) : kMethodNetwork)
+            : eq1   ? kMethodEq1
+            : dynamic ? kMethodDynamic
+                      : kMethodStatic;
+  p.input_filter_order = std::uint8_t(est.input_filter_order);
   p.flags = options.use_accelerometer ? kFlagAccelerometer : 0;
   p.input_a_q15 = filter_q15(est.input_cutoff_hz, sample_period_s);
   p.velocity_a_q15 = filter_q15(est.velocity_cutoff_hz, sample_period_s);
@@ -310,6 +323,48 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     p.eq1_bias_exp = std::int8_t(eb);
   }
 
+  // The dynamic inverse's table (dynamic.hpp) on its own axes over the same strokes: each
+  // coefficient of zbar/kinematics/dynamics.hpp times (mm per code)^n / dt^2, n the number of
+  // cylinder motions it multiplies (the core works on filtered code differences per sample).
+  std::vector<std::array<double, kDynEntries>> dyn;
+  std::array<double, 4> dyn_max{};
+  if (dynamic) {
+    Axis* daxes[2] = {&p.dyn_boom_axis, &p.dyn_bucket_axis};
+    const int dnodes[2] = {options.dynamic_boom_nodes, options.dynamic_bucket_nodes};
+    double mm_per_code[2];
+    for (int a = 0; a < 2; ++a) {
+      const double step = cyl[a]->stroke_mm / (dnodes[a] - 1);
+      daxes[a]->origin = to_i32(std::ldexp(cyl[a]->retracted_mm, kLengthFrac), "dynamic table origin");
+      daxes[a]->inv_step = make_scale(std::ldexp(1.0 / step, kCellFrac - kLengthFrac));
+      daxes[a]->nodes = std::uint16_t(dnodes[a]);
+      const int j = a == 0 ? kBoomPos : kBucketPos;
+      mm_per_code[a] = cyl[a]->stroke_mm * (p.range_max_milli[j] - p.range_min_milli[j]) / 1000.0 / 100.0 / kAdcMax;
+    }
+    const double inv_dt2 = 1.0 / (sample_period_s * sample_period_s);
+    const double gb = mm_per_code[0], gk = mm_per_code[1];
+    for (int i = 0; i < dnodes[0]; ++i)
+      for (int k = 0; k < dnodes[1]; ++k) {
+        const double lb = boom.retracted_mm + boom.stroke_mm * i / (dnodes[0] - 1);
+        const double lk = bucket.retracted_mm + bucket.stroke_mm * k / (dnodes[1] - 1);
+        BoomDynamicCoefficients c;
+        if (!boom_dynamic_coefficients(model, lb, lk, c))
+          throw std::domain_error("dynamic table node (boom " + num(lb) + " mm, bucket " + num(lk) +
+                                  " mm): the linkage does not assemble there");
+        std::array<double, kDynEntries> e = {c.link_m[0] * gb, c.link_m[1] * gk, c.link_c[0] * gb * gb,
+                                             c.link_c[1] * gb * gk, c.link_c[2] * gk * gk, c.pay_m[0] * gb,
+                                             c.pay_m[1] * gk, c.pay_c[0] * gb * gb, c.pay_c[1] * gb * gk,
+                                             c.pay_c[2] * gk * gk};
+        for (double& v : e) v *= inv_dt2;
+        for (int q = 0; q < kDynEntries; ++q) {
+          const int g = q < 2 ? 0 : q < 5 ? 1 : q < 7 ? 2 : 3;
+          dyn_max[g] = std::max(dyn_max[g], std::abs(e[q]));
+        }
+        dyn.push_back(e);
+      }
+    for (int g = 0; g < 4; ++g)
+      p.dyn_exp[g] = std::int8_t(std::clamp(int16_exponent(dyn_max[g]), -int(kDynShiftBase[g]), 62 - int(kDynShiftBase[g])));
+  }
+
   std::vector<std::uint8_t> out;
   ByteWriter w{out, 0};
   visit_header(w, p);  // placeholders for the offsets, rewritten below
@@ -325,6 +380,16 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
       std::uint16_t q[2] = {std::uint16_t(to_i16(e[0], p.eq1_rate_exp)), std::uint16_t(to_i16(e[1], p.eq1_bias_exp))};
       for (auto& v : q) w.u16(v);
     }
+  }
+
+  if (dynamic) {
+    p.dyn_offset = std::uint32_t(out.size());
+    for (const auto& e : dyn)
+      for (int q = 0; q < kDynEntries; ++q) {
+        const int g = q < 2 ? 0 : q < 5 ? 1 : q < 7 ? 2 : 3;
+        std::uint16_t v = std::uint16_t(to_i16(e[q], p.dyn_exp[g]));
+        w.u16(v);
+      }
   }
 
   if (network) {
@@ -420,6 +485,12 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     summary->eq1_bias_exp = p.eq1_bias_exp;
     summary->max_eq1_rate = max_eq1_rate;
     summary->max_eq1_bias_kg = max_eq1_bias;
+    summary->filter_order = est.input_filter_order;
+    summary->dynamic = dynamic;
+    for (int g = 0; g < 4; ++g) {
+      summary->dynamic_exp[g] = p.dyn_exp[g];
+      summary->dynamic_max[g] = dyn_max[g];
+    }
   }
   return out;
 }
@@ -432,6 +503,10 @@ std::string ExportSummary::BriefReport() const {
   if (eq1)
     s << "; eq1 rate Q" << eq1_rate_exp << " (max " << num(max_eq1_rate) << " kg/N), bias Q" << eq1_bias_exp << " (max "
       << num(max_eq1_bias_kg) << " kg)";
+  if (filter_order != 1) s << "; input low-pass " << filter_order << " stages";
+  if (dynamic)
+    s << "; dynamic table M Q" << dynamic_exp[0] << " C Q" << dynamic_exp[1] << " P Q" << dynamic_exp[2] << " Q Q"
+      << dynamic_exp[3] << " (per code difference, dt folded in)";
   s << "\n";
   return s.str();
 }

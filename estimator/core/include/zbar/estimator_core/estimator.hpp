@@ -8,6 +8,7 @@
 
 #include <stdint.h>
 
+#include "zbar/estimator_core/dynamic.hpp"
 #include "zbar/estimator_core/fixed.hpp"
 #include "zbar/estimator_core/params.hpp"
 
@@ -46,6 +47,7 @@ struct Trace {
   int32_t eq1_q4;                        // 0 unless the method or a feature reads eq1_kg
   int32_t network_q4;
   int32_t payload_q4;
+  int32_t dynamic_q4;                    // 0 unless the method or a feature reads dynamic_kg
 };
 
 template <class Mem>
@@ -71,9 +73,10 @@ class Estimator {
     if (!layout_ok(body_end)) return kLoadBadLayout;
     used_channels_ = used_channels();
     uses_eq1_ = p_.method == kMethodEq1;
-    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual || p_.method == kMethodDynamicResidual)
       for (uint8_t i = 0; i < p_.feature_count; ++i)
         if (p_.feature_id[i] == kFeatEq1) uses_eq1_ = true;
+    uses_dynamic_ = uses_dynamic();
     eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
     valid_ = true;
     return kLoadOk;
@@ -82,6 +85,7 @@ class Estimator {
   void reset() { first_ = true; }
   const Params& params() const { return p_; }
   const Trace& trace() const { return t_; }
+  const DynamicTrace& dynamic_trace() const { return dyn_.trace(); }
 
   // codes: the eight 12-bit conversions in Channel order.
   Estimate update(const uint16_t* codes) {
@@ -101,12 +105,15 @@ class Estimator {
         status |= uint16_t(1u << j);
       }
       const int32_t x = int32_t(c) << kCodeFrac;
-      y_[j] = first_ ? x : lowpass(y_[j], x, p_.input_a_q15, sat);
+      // The earlier stages of a multi-stage low-pass (dynamic.hpp), on the channels read.
+      const int32_t in = (used_channels_ >> j) & 1u ? stages_.feed(j, x, first_, p_.input_filter_order, p_.input_a_q15, sat) : x;
+      y_[j] = first_ ? x : lowpass(y_[j], in, p_.input_a_q15, sat);
       t_.filtered_code[j] = y_[j];
       // Only the channels this method reads are converted (the others stay 0 in the trace).
       t_.engineering[j] = (used_channels_ >> j) & 1u ? apply(y_[j], p_.channel[j], sat) : 0;
     }
     const int32_t* eng = t_.engineering;
+    if (uses_dynamic_) dyn_.advance(y_[kBoomPos], y_[kBucketPos], first_, sat);
 
     // Cylinder velocities from the filtered lengths, then their own low-pass.
     for (uint8_t k = 0; k < 2; ++k) {
@@ -124,12 +131,20 @@ class Estimator {
 
     t_.force_q4 = sub_sat(scale(eng[kBoomHead], p_.head_force, sat), scale(eng[kBoomRod], p_.rod_force, sat), sat);
     static_estimate(eng, status, sat);
+    const bool dynamic_method = p_.method == kMethodDynamic || p_.method == kMethodDynamicResidual;
+    t_.dynamic_q4 = 0;
+    if (uses_dynamic_) {
+      // A dynamic method's status says whether its own denominator can lift.
+      if (dynamic_method) status = uint16_t(status & ~uint16_t(kStatusCannotLift));
+      t_.dynamic_q4 = dyn_.compute(p_, *mem_, eng[kBoomPos], eng[kBucketPos], t_.numerator_q4, t_.denominator_q16,
+                                   status, sat);
+    }
 
-    int32_t kg_q4 = p_.method == kMethodEq1 ? t_.eq1_q4 : t_.static_q4;
+    int32_t kg_q4 = p_.method == kMethodEq1 ? t_.eq1_q4 : dynamic_method ? t_.dynamic_q4 : t_.static_q4;
     t_.network_q4 = 0;
-    if (p_.method == kMethodNetwork || p_.method == kMethodResidual) {
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual || p_.method == kMethodDynamicResidual) {
       t_.network_q4 = network(eng, status, sat);
-      kg_q4 = p_.method == kMethodResidual ? add_sat(t_.static_q4, t_.network_q4, sat) : t_.network_q4;
+      kg_q4 = p_.method == kMethodNetwork ? t_.network_q4 : add_sat(kg_q4, t_.network_q4, sat);
     }
     t_.payload_q4 = kg_q4;
     if (sat.hit) status |= kStatusSaturated;
@@ -140,8 +155,9 @@ class Estimator {
 
  private:
   bool layout_ok(uint32_t body_end) const {
-    if (p_.method > kMethodEq1) return false;
+    if (p_.method > kMethodDynamicResidual) return false;
     if (p_.input_a_q15 > 32768u || p_.velocity_a_q15 > 32768u) return false;
+    if (p_.input_filter_order < 1 || p_.input_filter_order > kMaxInputFilterOrder) return false;
     for (int i = 0; i < kChannelCount; ++i)
       if (p_.channel[i].k.s > 62) return false;
     const Scale* scales[3] = {&p_.inv_dt, &p_.head_force, &p_.rod_force};
@@ -156,7 +172,7 @@ class Estimator {
     if (p_.table_offset < p_.header_bytes || p_.table_offset > body_end || body_end - p_.table_offset < table_bytes)
       return false;
     bool eq1 = p_.method == kMethodEq1;
-    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual || p_.method == kMethodDynamicResidual)
       for (uint8_t i = 0; i < p_.feature_count && i < kMaxFeatures; ++i)
         if (p_.feature_id[i] == kFeatEq1) eq1 = true;
     if (eq1) {
@@ -166,7 +182,8 @@ class Estimator {
       if (p_.eq1_offset < p_.header_bytes || p_.eq1_offset > body_end || body_end - p_.eq1_offset < eq1_bytes)
         return false;
     }
-    if (p_.method == kMethodStatic || p_.method == kMethodEq1) return true;
+    if (uses_dynamic() && !dynamic_layout_ok<Mem>(p_, body_end)) return false;
+    if (p_.method == kMethodStatic || p_.method == kMethodEq1 || p_.method == kMethodDynamic) return true;
     if (p_.feature_count < 1 || p_.feature_count > kMaxFeatures) return false;
     for (uint8_t i = 0; i < p_.feature_count; ++i)
       if (p_.feature_id[i] >= kFeatureCount || p_.feature_scale[i].k.s > 62) return false;
@@ -306,6 +323,7 @@ class Estimator {
       case kFeatAccelY: return eng[kAccelY];
       case kFeatStatic: return t_.static_q4;
       case kFeatEq1: return t_.eq1_q4;
+      case kFeatDynamic: return t_.dynamic_q4;
     }
     return 0;
   }
@@ -379,7 +397,7 @@ class Estimator {
   uint8_t used_channels() const {
     uint8_t used = uint8_t((1u << kBoomHead) | (1u << kBoomRod) | (1u << kBoomPos) | (1u << kBucketPos));
     if (p_.flags & kFlagAccelerometer) used |= uint8_t((1u << kAccelX) | (1u << kAccelY));
-    if (p_.method != kMethodStatic)
+    if (p_.method != kMethodStatic && p_.method != kMethodDynamic)
       for (uint8_t i = 0; i < p_.feature_count; ++i) {
         const uint8_t id = p_.feature_id[i];
         if (id == kFeatBucketHead) used |= uint8_t(1u << kBucketHead);
@@ -390,9 +408,21 @@ class Estimator {
     return used;
   }
 
+  // The method or a network feature reads dynamic_kg.
+  bool uses_dynamic() const {
+    if (p_.method == kMethodDynamic || p_.method == kMethodDynamicResidual) return true;
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+      for (uint8_t i = 0; i < p_.feature_count && i < kMaxFeatures; ++i)
+        if (p_.feature_id[i] == kFeatDynamic) return true;
+    return false;
+  }
+
   const Mem* mem_ = nullptr;
   uint8_t used_channels_ = 0xFF;
   bool uses_eq1_ = false;
+  bool uses_dynamic_ = false;
+  InputStages stages_{};
+  DynamicInverse<Mem> dyn_{};
   int32_t eq1_bias_factor_ = 1;  // 2^eq1_shift
   Params p_{};
   Trace t_{};

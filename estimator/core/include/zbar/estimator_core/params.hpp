@@ -1,7 +1,7 @@
 #pragma once
 // The parameter set: everything one machine's estimator needs, as one little-endian byte
 // block that the firmware reads from a fixed flash region (format "zbar.estimator-params",
-// version 2, described field by field in estimator/firmware/README.md). `zbar export-estimator`
+// version 3, described field by field in estimator/firmware/README.md). `zbar export-estimator`
 // writes it; the firmware is the same for every machine.
 //
 // Layout: the header (visit_header, in that order, fixed size kHeaderBytes), then the
@@ -20,7 +20,7 @@ namespace zbar {
 namespace fxcore {
 
 constexpr uint32_t kParamsMagic = 0x5045425Au;  // bytes "ZBEP"
-constexpr uint16_t kParamsVersion = 2;  // 2: the eq1 table (version 1 sets are refused)
+constexpr uint16_t kParamsVersion = 3;  // 2: the eq1 table; 3: the filter order and the dynamic table (older sets are refused)
 constexpr int kChannelCount = 8;
 constexpr int kMaxFeatures = 16;
 constexpr int kMaxLayers = 4;
@@ -28,8 +28,9 @@ constexpr int kMaxWidth = 32;
 constexpr int kTanhEntries = 257;  // tanh(k / 32), k = 0..256, Q12
 constexpr int32_t kAdcMax = 4095;  // 12-bit converters
 // The longest set the core takes (total_bytes, CRC included): room for a 512-byte header,
-// a 256 x 256 static table and its eq1 table, kMaxLayers layers kMaxWidth wide and the tanh table.
-constexpr uint32_t kMaxParamsBytes = 512u + uint32_t(256) * 256u * (8u + 4u) +
+// a 256 x 256 static table and its eq1 table, a 256 x 256 dynamic table (dynamic.hpp),
+// kMaxLayers layers kMaxWidth wide and the tanh table.
+constexpr uint32_t kMaxParamsBytes = 512u + uint32_t(256) * 256u * (8u + 4u + 20u) +
                                      uint32_t(kMaxLayers) * (4u + 4u * kMaxWidth + 2u * kMaxWidth * kMaxWidth) +
                                      2u * uint32_t(kTanhEntries) + 4u;
 
@@ -56,7 +57,16 @@ constexpr uint8_t kMassFrac = 4;       // kg
 constexpr uint8_t kFeatureFrac = 12;   // network activations, [-1, 1] = [-4096, 4096]
 constexpr uint8_t kCellFrac = 15;      // table coordinates, in cells
 
-enum Method : uint8_t { kMethodStatic = 0, kMethodNetwork = 1, kMethodResidual = 2, kMethodEq1 = 3 };
+// kMethodDynamic: the dynamic inverse (dynamic.hpp); kMethodDynamicResidual: a network added to it.
+enum Method : uint8_t {
+  kMethodStatic = 0,
+  kMethodNetwork = 1,
+  kMethodResidual = 2,
+  kMethodEq1 = 3,
+  kMethodDynamic = 4,
+  kMethodDynamicResidual = 5,
+};
+constexpr uint8_t kMaxInputFilterOrder = 4;
 enum Flags : uint8_t { kFlagAccelerometer = 1 };
 enum Activation : uint8_t { kLinear = 0, kTanh = 1 };
 
@@ -75,7 +85,8 @@ enum Feature : uint8_t {
   kFeatAccelY = 10,     // m/s^2 Q16
   kFeatStatic = 11,     // kg Q4
   kFeatEq1 = 12,        // kg Q4
-  kFeatureCount = 13,
+  kFeatDynamic = 13,    // kg Q4 (dynamic.hpp)
+  kFeatureCount = 14,
 };
 
 // One table axis over a cylinder's pin-to-pin length: cell coordinate (Q15) =
@@ -123,6 +134,16 @@ struct Params {
   uint32_t eq1_offset;
   int8_t eq1_rate_exp;
   int8_t eq1_bias_exp;
+  // Version 3. Stages of the input low-pass (1..kMaxInputFilterOrder), each input_a_q15.
+  uint8_t input_filter_order;
+  // The dynamic inverse's table (dynamic.hpp): dyn nodes(boom) x nodes(bucket) x 10 int16,
+  // bucket fastest, over its own (coarser) axes; 0 / absent unless the method or a feature
+  // needs dynamic_kg. Entry groups: link_m[2] q 2^-dyn_exp[0], link_c[3] q 2^-dyn_exp[1],
+  // pay_m[2] q 2^-dyn_exp[2], pay_c[3] q 2^-dyn_exp[3].
+  uint32_t dyn_offset;
+  Axis dyn_boom_axis;
+  Axis dyn_bucket_axis;
+  int8_t dyn_exp[4];
 };
 
 // Field order of the header, shared by reader and writer. V has u8/i8/u16/i32/u32 taking
@@ -177,6 +198,15 @@ void visit_header(V& v, Params& p) {
   v.u32(p.eq1_offset);
   v.i8(p.eq1_rate_exp);
   v.i8(p.eq1_bias_exp);
+  v.u8(p.input_filter_order);
+  v.u32(p.dyn_offset);
+  Axis* dyn_axes[2] = {&p.dyn_boom_axis, &p.dyn_bucket_axis};
+  for (int i = 0; i < 2; ++i) {
+    v.i32(dyn_axes[i]->origin);
+    visit_scale(v, dyn_axes[i]->inv_step);
+    v.u16(dyn_axes[i]->nodes);
+  }
+  for (int i = 0; i < 4; ++i) v.i8(p.dyn_exp[i]);
 }
 
 // Counts the header's bytes (a visitor that only adds up sizes).

@@ -48,6 +48,9 @@ struct ExportOptions {
   bool use_accelerometer = true;    // false: f = (0, g)
   int boom_nodes = 49;              // table nodes over each cylinder's stroke
   int bucket_nodes = 49;
+  // The dynamic inverse's table (dynamic methods only): coarser, its terms are small.
+  int dynamic_boom_nodes = 17;
+  int dynamic_bucket_nodes = 17;
   Transducers transducers;
 
   bool IsValid(std::string* why) const;
@@ -66,11 +69,15 @@ struct ExportSummary {
   int eq1_bias_exp = 0;
   double max_eq1_rate = 0.0;
   double max_eq1_bias_kg = 0.0;
+  int filter_order = 1;
+  bool dynamic = false;  // the set carries the dynamic table
+  std::array<int, 4> dynamic_exp{};
+  std::array<double, 4> dynamic_max{};
   std::string BriefReport() const;
 };
 
-// Builds the parameter set for `estimator` (static, thesis-eq1, or a network method: the core
-// computes every feature of the vocabulary) on `machine` (as drawn or as built). Throws
+// Builds the parameter set for `estimator` (static, thesis-eq1, dynamic, or a network method,
+// dynamic-net among them: the core computes every feature of the vocabulary) on `machine` (as drawn or as built). Throws
 // std::invalid_argument (bad options, a model the core cannot run) and std::domain_error
 // (a table node where the linkage does not assemble).
 std::vector<std::uint8_t> export_parameter_set(const Model& machine, const estimator::EstimatorModel& estimator,
