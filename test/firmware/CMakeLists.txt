@@ -16,6 +16,12 @@ if(ZBAR_HAVE_AVR)
   target_compile_definitions(test_firmware_avr PRIVATE ZBAR_FIRMWARE_ELF="${ZBAR_FIRMWARE_ELF}")
   gtest_discover_tests(test_firmware_avr DISCOVERY_TIMEOUT 60)
 
+  add_executable(test_firmware_avr_dynamic test_firmware_avr_dynamic.cpp)
+  target_link_libraries(test_firmware_avr_dynamic PRIVATE zbar::firmware_host zbar::kinematics
+    nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_compile_definitions(test_firmware_avr_dynamic PRIVATE ZBAR_FIRMWARE_ELF="${ZBAR_FIRMWARE_ELF}")
+  gtest_discover_tests(test_firmware_avr_dynamic DISCOVERY_TIMEOUT 60)
+
   add_executable(test_firmware_cli test_firmware_cli.cpp)
   target_link_libraries(test_firmware_cli PRIVATE zbar::firmware_host zbar::kinematics nlohmann_json::nlohmann_json
     GTest::gtest_main)
