@@ -57,6 +57,7 @@ firmware::TransducerRange range_option(const std::vector<double>& v, const firmw
 struct ExportArgs {
   std::string machine, model, method, out, header;
   int nodes = 49;
+  int dynamic_nodes = 17;
   std::optional<double> input_cutoff_hz;
   bool no_accelerometer = false;
   std::vector<double> pressure_range, position_range, accel_range;
@@ -68,6 +69,7 @@ int run_export(const ExportArgs& a) {
   const Model model = load_model_or_default(a.machine);
   firmware::ExportOptions o;
   o.boom_nodes = o.bucket_nodes = a.nodes;
+  o.dynamic_boom_nodes = o.dynamic_bucket_nodes = a.dynamic_nodes;
   o.use_accelerometer = !a.no_accelerometer;
   o.transducers.pressure_kPa = range_option(a.pressure_range, o.transducers.pressure_kPa, "--pressure-range");
   o.transducers.position_pct = range_option(a.position_range, o.transducers.position_pct, "--position-range");
@@ -234,6 +236,9 @@ void add_firmware_commands(CLI::App& app, Runner& run) {
     sub->add_option("--out", a->out, "Parameter set to write (binary)")->required();
     sub->add_option("--header", a->header, "Also write the set as a C header");
     sub->add_option("--nodes", a->nodes, "Table nodes over each cylinder's stroke")->capture_default_str();
+    sub->add_option("--dynamic-nodes", a->dynamic_nodes,
+                    "Dynamic methods: the dynamic inverse's table nodes over each stroke")
+        ->capture_default_str();
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz,
                     "static without a model: input low-pass cutoff (default 0.25, as zbar estimate; 0 = none)");
     sub->add_flag("--no-accelerometer", a->no_accelerometer, "Use f = (0, g) instead of the accelerometer");
