@@ -27,4 +27,11 @@ if(ZBAR_HAVE_AVR)
     GTest::gtest_main)
   zbar_test_runs_binary(test_firmware_cli)
   gtest_discover_tests(test_firmware_cli DISCOVERY_TIMEOUT 60)
+
+  add_executable(test_firmware_cli_dynamic test_firmware_cli_dynamic.cpp)
+  target_link_libraries(test_firmware_cli_dynamic PRIVATE zbar::firmware_host zbar::kinematics
+    nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_compile_definitions(test_firmware_cli_dynamic PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+  zbar_test_runs_binary(test_firmware_cli_dynamic)
+  gtest_discover_tests(test_firmware_cli_dynamic DISCOVERY_TIMEOUT 60)
 endif()

@@ -1,0 +1,80 @@
+// zbar export-estimator --method dynamic and --model of a dynamic-net model, then
+// zbar firmware-run, scored against zbar estimate with the same method on a virtual-loader run.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "firmware_test_support.hpp"
+#include "support/run_command.hpp"
+
+namespace zbar::test {
+namespace {
+
+// The firmware's scores and zbar estimate's for the same method: the same rows, p95 within
+// the core's 0.1 % of full scale.
+void expect_scores_match(const TempDir& dir, const std::string& params, const std::string& log,
+                         const std::string& estimate_method_args, const char* what) {
+  const auto scores = dir.path() / (std::string(what) + "-scores.json");
+  auto r = run_zbar("firmware-run " + params + " " + log + " --out " + (dir.path() / "fw.csv").string() + " --scores " +
+                    scores.string() + " --json " + (dir.path() / (std::string(what) + "-timing.json")).string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto fw = nlohmann::json::parse(read_text(scores));
+  const auto timing = nlohmann::json::parse(read_text(dir.path() / (std::string(what) + "-timing.json")));
+  EXPECT_LE(timing["cycles"]["max"].get<double>(), 2400000.0);
+  const auto dj = dir.path() / (std::string(what) + "-d.json");
+  r = run_zbar("estimate " + log + " " + estimate_method_args + " --out " + (dir.path() / "d.csv").string() +
+               " --json " + dj.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto dbl = nlohmann::json::parse(read_text(dj));
+  EXPECT_EQ(fw["scores"]["all"]["rows"], dbl["scores"]["all"]["rows"]) << what;
+  EXPECT_NEAR(fw["scores"]["all"]["p95_abs_error_kg"].get<double>(), dbl["scores"]["all"]["p95_abs_error_kg"].get<double>(),
+              6.75)
+      << what;
+  std::printf("%s: firmware p95 %.1f kg, zbar estimate p95 %.1f kg, cycles max %.0f\n", what,
+              fw["scores"]["all"]["p95_abs_error_kg"].get<double>(), dbl["scores"]["all"]["p95_abs_error_kg"].get<double>(),
+              timing["cycles"]["max"].get<double>());
+}
+
+TEST(FirmwareCliDynamic, DynamicAndDynamicNetExportRunAndScoreLikeZbarEstimate) {
+  TempDir dir;
+  const auto full = dir.path() / "run.csv";
+  auto r = run_zbar("simulate-run " + std::string(ZBAR_EXAMPLES_DIR) +
+                    "/runs/truck-loading.toml --payload 5000 --seed 260 --out " + full.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Its first 30 s (the AVR runs at about 1 ms of simavr per update).
+  const auto log = dir.path() / "run-30s.csv";
+  {
+    std::ifstream in(full);
+    std::ofstream out(log);
+    std::string line;
+    for (int i = 0; i <= 2000 && std::getline(in, line); ++i) out << line << "\n";
+  }
+
+  const auto dyn = dir.path() / "dynamic.bin";
+  r = run_zbar("export-estimator --method dynamic --out " + dyn.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("method dynamic"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("input low-pass 3 stages"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("dynamic table"), std::string::npos) << r.out;
+  expect_scores_match(dir, dyn.string(), log.string(), "--method dynamic", "dynamic");
+
+  const auto model = dir.path() / "dynamic-net.json";
+  std::ofstream(model) << dynamic_net_json(default_model()).dump(1);
+  const auto net = dir.path() / "dynamic-net.bin";
+  r = run_zbar("export-estimator --model " + model.string() + " --out " + net.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("method dynamic-net"), std::string::npos) << r.out;
+  expect_scores_match(dir, net.string(), log.string(), "--model " + model.string(), "dynamic-net");
+
+  r = run_zbar("export-estimator --method dynamic-net --out " + net.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--model"), std::string::npos) << r.err;
+  r = run_zbar("export-estimator --method dynamic --dynamic-nodes 1 --out " + net.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("dynamic_boom_nodes = 1"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace zbar::test
