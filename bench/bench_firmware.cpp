@@ -19,6 +19,8 @@ std::vector<std::uint8_t> params_for(int method) {
   if (method == 1) return test::static_params(model, false);
   if (method == 3) return test::eq1_params(model);
   if (method == 4) return firmware::export_parameter_set(model, test::hybrid_network(model), firmware::ExportOptions{});
+  if (method == 5) return firmware::export_parameter_set(model, test::dynamic_model(model), firmware::ExportOptions{});
+  if (method == 6) return firmware::export_parameter_set(model, test::dynamic_net(model), firmware::ExportOptions{});
   return firmware::export_parameter_set(model, test::residual_network(model), firmware::ExportOptions{});
 }
 
@@ -42,10 +44,12 @@ void BM_FirmwareUpdate(benchmark::State& state) {
   state.counters["stack_B"] = double(run.resources.stack_bytes);
   state.counters["params_B"] = double(bytes.size());
   static const char* const kLabels[] = {"static", "static (f = g)", "default: 6x10x10x1 residual network", "thesis-eq1",
-                                        "hybrid-accel: 6x10x10x1 network on eq1_kg"};
+                                        "hybrid-accel: 6x10x10x1 network on eq1_kg",
+                                        "dynamic: 3-stage filter, 17x17 dynamic table",
+                                        "dynamic-net: dynamic + 3x4x1 residual network"};
   state.SetLabel(kLabels[state.range(0)]);
 }
-BENCHMARK(BM_FirmwareUpdate)->DenseRange(0, 4)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FirmwareUpdate)->DenseRange(0, 6)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -106,7 +106,9 @@ class Estimator {
       }
       const int32_t x = int32_t(c) << kCodeFrac;
       // The earlier stages of a multi-stage low-pass (dynamic.hpp), on the channels read.
-      const int32_t in = (used_channels_ >> j) & 1u ? stages_.feed(j, x, first_, p_.input_filter_order, p_.input_a_q15, sat) : x;
+      const int32_t in = p_.input_filter_order > 1 && ((used_channels_ >> j) & 1u)
+                             ? stages_.feed(j, x, first_, p_.input_filter_order, p_.input_a_q15, sat)
+                             : x;
       y_[j] = first_ ? x : lowpass(y_[j], in, p_.input_a_q15, sat);
       t_.filtered_code[j] = y_[j];
       // Only the channels this method reads are converted (the others stay 0 in the trace).
