@@ -57,7 +57,7 @@ TEST(FirmwareCliDynamic, DynamicAndDynamicNetExportRunAndScoreLikeZbarEstimate) 
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("method dynamic"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("input low-pass 3 stages"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("dynamic table"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("dynamic table link_m Q"), std::string::npos) << r.out;
   expect_scores_match(dir, dyn.string(), log.string(), "--method dynamic", "dynamic");
 
   const auto model = dir.path() / "dynamic-net.json";

@@ -19,7 +19,7 @@ import os
 import subprocess
 import sys
 
-METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default"]
+METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default", "dynamic", "dynamic-net"]
 TRAIN = [f"train-{s}-{kg}" for kg in (0, 3945, 5563) for s in ("transport", "transport-raise-lower")]
 HELD_OUT = {
     "transport-raise-lower 3436 kg": "test-trl-3436",

@@ -505,8 +505,10 @@ std::string ExportSummary::BriefReport() const {
       << num(max_eq1_bias_kg) << " kg)";
   if (filter_order != 1) s << "; input low-pass " << filter_order << " stages";
   if (dynamic)
-    s << "; dynamic table M Q" << dynamic_exp[0] << " C Q" << dynamic_exp[1] << " P Q" << dynamic_exp[2] << " Q Q"
-      << dynamic_exp[3] << " (per code difference, dt folded in)";
+    s << "; dynamic table link_m Q" << dynamic_exp[0] << " (max " << num(dynamic_max[0]) << "), link_c Q"
+      << dynamic_exp[1] << " (max " << num(dynamic_max[1]) << "), pay_m Q" << dynamic_exp[2] << " (max "
+      << num(dynamic_max[2]) << "), pay_c Q" << dynamic_exp[3] << " (max " << num(dynamic_max[3])
+      << ") per filtered code difference, dt folded in";
   s << "\n";
   return s.str();
 }
