@@ -169,13 +169,19 @@ class DynamicInverse {
     bool clamped = false;
     return clamp32(u, 0, int32_t(uint32_t(axis.nodes - 1u) * 32768u), clamped);
   }
-  // As Estimator::bilinear: the value at the cell times 2^15.
+  // As Estimator::bilinear, the value at the cell times 2^15 (the same bits): each lerp
+  // q0 (2^15 - t) + q1 t as q0 2^15 + (q1 - q0) t, one unsigned 16 x 16 -> 32 product
+  // (|q1 - q0| <= 65535, the product below 2^31).
+  static ZBAR_FX_INLINE int32_t lerp_q15(int16_t q0, int16_t q1, uint16_t t) {
+    const int32_t d = int32_t(q1) - int32_t(q0);
+    const uint32_t p = mul16(uint16_t(d < 0 ? -d : d), t);
+    const int32_t base = int32_t(uint32_t(uint16_t(q0)) << 16) >> 1;  // q0 2^15
+    return d < 0 ? base - int32_t(p) : base + int32_t(p);
+  }
   static int32_t bilinear(const Mem& mem, uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb,
                           Saturation& sat) {
-    const uint16_t wk1 = tk, wk0 = uint16_t(32768u - tk);
-    const int32_t a0 = int32_t(read_i16(mem, at)) * int32_t(wk0) + int32_t(read_i16(mem, at + next)) * int32_t(wk1);
-    const int32_t a1 =
-        int32_t(read_i16(mem, at + row)) * int32_t(wk0) + int32_t(read_i16(mem, at + row + next)) * int32_t(wk1);
+    const int32_t a0 = lerp_q15(read_i16(mem, at), read_i16(mem, at + next), tk);
+    const int32_t a1 = lerp_q15(read_i16(mem, at + row), read_i16(mem, at + row + next), tk);
     return a0 + mul_q15(a1 - a0, tb, sat);
   }
 
