@@ -401,5 +401,46 @@ TEST(FirmwareDynamic, TermsStartOnTheThirdUpdateAfterAReset) {
   }
 }
 
+// A set of a method without a network reads no feature: a thesis-eq1 or dynamic set whose
+// feature_count says 200 (its CRC made good) runs exactly as the set as written (the channel
+// selection once read feature_id[] that far for thesis-eq1).
+TEST(FirmwareDynamic, AFeatureCountOfAMethodWithoutANetworkIsNotRead) {
+  const Model model = default_model();
+  for (int set = 0; set < 2; ++set) {
+    const auto bytes = set == 0 ? firmware::export_parameter_set(model, firmware::eq1_model(model), firmware::ExportOptions{})
+                                : firmware::export_parameter_set(model, dynamic_model(model), firmware::ExportOptions{});
+    Params p = firmware::read_parameter_header(bytes, "<set>");
+    auto damaged = bytes;
+    struct Writer {
+      std::vector<std::uint8_t>& out;
+      std::size_t at = 0;
+      void put(std::uint32_t v, int n) {
+        for (int i = 0; i < n; ++i) out[at++] = std::uint8_t(v >> (8 * i));
+      }
+      void u8(std::uint8_t& x) { put(x, 1); }
+      void i8(std::int8_t& x) { put(std::uint8_t(x), 1); }
+      void u16(std::uint16_t& x) { put(x, 2); }
+      void i32(std::int32_t& x) { put(std::uint32_t(x), 4); }
+      void u32(std::uint32_t& x) { put(x, 4); }
+    } w{damaged};
+    p.feature_count = 200;
+    fxcore::visit_header(w, p);
+    std::uint32_t crc = fxcore::crc32(ByteSpan{damaged.data(), damaged.size() - 4}, std::uint32_t(damaged.size() - 4));
+    w.at = damaged.size() - 4;
+    w.u32(crc);
+    const ByteSpan a{bytes.data(), bytes.size()}, b{damaged.data(), damaged.size()};
+    fxcore::Estimator<ByteSpan> ea, eb;
+    ASSERT_EQ(ea.load(a), fxcore::kLoadOk);
+    ASSERT_EQ(eb.load(b), fxcore::kLoadOk);
+    std::uint16_t codes[8] = {2400, 400, 1000, 300, 1000, 2048, 2048, 2560};
+    for (int i = 0; i < 5; ++i) {
+      codes[4] = std::uint16_t(1000 + 150 * i);
+      const fxcore::Estimate x = ea.update(codes), y = eb.update(codes);
+      EXPECT_EQ(x.payload_kg, y.payload_kg) << "set " << set << " update " << i;
+      EXPECT_EQ(x.status, y.status) << "set " << set << " update " << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace zbar::test

@@ -399,7 +399,9 @@ class Estimator {
   uint8_t used_channels() const {
     uint8_t used = uint8_t((1u << kBoomHead) | (1u << kBoomRod) | (1u << kBoomPos) | (1u << kBucketPos));
     if (p_.flags & kFlagAccelerometer) used |= uint8_t((1u << kAccelX) | (1u << kAccelY));
-    if (p_.method != kMethodStatic && p_.method != kMethodDynamic)
+    // Only a network method's features (layout_ok holds their count within kMaxFeatures; a
+    // thesis-eq1 or dynamic set's feature_count is not checked and not read).
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual || p_.method == kMethodDynamicResidual)
       for (uint8_t i = 0; i < p_.feature_count; ++i) {
         const uint8_t id = p_.feature_id[i];
         if (id == kFeatBucketHead) used |= uint8_t(1u << kBucketHead);
