@@ -91,7 +91,7 @@ std::string method_list() {
   return s;
 }
 bool has_network(Method m) { return m != Method::Static && m != Method::ThesisEq1 && m != Method::Dynamic; }
-bool is_dynamic(Method m) { return m == Method::Dynamic || m == Method::DynamicNet; }
+bool is_dynamic(Method m) { return m == Method::Dynamic || m == Method::DynamicNet || m == Method::Default; }
 
 std::string_view name(Feature f) { return kFeatureNames[static_cast<std::size_t>(f)]; }
 std::optional<Feature> feature_from_name(std::string_view s) {
@@ -151,6 +151,10 @@ bool EstimatorModel::IsValid(std::string* why) const {
     return true;
   }
   if (layers.empty()) return fail(why, "layers: method " + std::string(name(method)) + " needs a network");
+  // A residual network is added to its first feature, the inverse it corrects.
+  if (residual && features[0] != Feature::StaticKg && features[0] != Feature::DynamicKg)
+    return fail(why, "features: a residual model's first feature is its base, static_kg or dynamic_kg, not '" +
+                         std::string(name(features[0])) + "'");
   Eigen::Index width = static_cast<Eigen::Index>(features.size());
   for (std::size_t i = 0; i < layers.size(); ++i) {
     const Layer& l = layers[i];
@@ -176,7 +180,9 @@ double default_input_cutoff_hz(Method m) {
   if (is_dynamic(m)) return 0.45;
   return m == Method::Default || m == Method::Static ? 0.25 : 0.0;
 }
-Feature residual_base(Method m) { return m == Method::DynamicNet ? Feature::DynamicKg : Feature::StaticKg; }
+Feature residual_base(const EstimatorModel& model) {
+  return !model.features.empty() && model.features[0] == Feature::DynamicKg ? Feature::DynamicKg : Feature::StaticKg;
+}
 int default_input_filter_order(Method m) { return is_dynamic(m) ? 3 : 1; }
 
 EstimatorModel make_parameter_free_model(Method m, const Machine& machine, double input_cutoff_hz,

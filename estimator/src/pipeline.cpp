@@ -248,7 +248,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     e.payload_kg = f[static_cast<std::size_t>(index(model_.features[0]))];
   } else {
     const double net = network_output(f, st);
-    e.payload_kg = model_.residual ? f[index(residual_base(model_.method))] + net : net;
+    e.payload_kg = model_.residual ? f[index(residual_base(model_))] + net : net;
   }
   return e;
 }

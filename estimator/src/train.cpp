@@ -303,12 +303,16 @@ std::vector<Feature> method_features(Method m) {
     // does not share: with bucket_cyl_mm, boom_rod_kPa and accel_x_mps2 among the inputs
     // the held-out runs' parked rows were 2.4 to 5.4 times worse (README, "Why default got
     // worse").
-    case Method::Default: return {F::StaticKg, F::BoomVelMmps, F::BoomCylMm};
+    // That was default's design on static_kg (--features static_kg,boom_vel_mmps,boom_cyl_mm
+    // --input-filter-order 1 --input-cutoff-hz 0.25 still trains it); default now takes
+    // dynamic-net's design below, which the fixed-point core runs too and which is better
+    // on every held-out run (README, "The protocol").
     case Method::Dynamic: return {F::DynamicKg};
     // What the dynamic inverse leaves out is mostly the boom cylinder's seal and pin friction:
     // its sign and size follow the boom's velocity, it grows with the load (dynamic_kg), and
     // its effect in kg with the lever (the boom's length). Nothing else: with six training
     // runs, more inputs (pressures, the bucket, the accelerometer) made the held-out rows worse.
+    case Method::Default:
     case Method::DynamicNet: return {F::DynamicKg, F::BoomVelMmps, F::BoomCylMm};
   }
   return {};
@@ -433,7 +437,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
 
   const std::size_t k = model.features.size();
   auto feature = [&](const Row& r, std::size_t j) { return r.f[static_cast<std::size_t>(index(model.features[j]))]; };
-  const auto base = static_cast<std::size_t>(index(residual_base(model.method)));
+  const auto base = static_cast<std::size_t>(index(residual_base(model)));
   auto target = [&](const Row& r) { return model.residual ? r.target - r.f[base] : r.target; };
   // Scaling from the training rows.
   model.input_scaling.assign(k, Range{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()});

@@ -102,6 +102,7 @@ def main():
             model = os.path.join(a.work, f"dd-model-{tag}.json")
             report = os.path.join(a.work, f"dd-train-{tag}.json")
             run([a.zbar, "train", *logs, "--method", "default", "--features", features, "--hidden", hidden,
+                 "--input-filter-order", "1", "--input-cutoff-hz", "0.25",
                  "--split", "half", "--seed", seed, "--out", model, "--json", report])
             with open(report) as f:
                 tr = json.load(f)

@@ -63,6 +63,24 @@ TEST(ModelFile, InputFilterOrderRoundTripsAndDefaultsToOne) {
   EXPECT_TRUE(dynamic.IsValid(&why)) << why;
 }
 
+// A residual network corrects its first feature: default (dynamic-net's design) and an older
+// default on static_kg are both served by what their files say, and a residual model whose
+// first feature is no inverse is refused rather than added to the wrong base.
+TEST(ModelFile, AResidualModelsBaseIsItsFirstFeature) {
+  const Machine m = default_model().machine();
+  EstimatorModel em = small_network(m);
+  EXPECT_EQ(residual_base(em), Feature::StaticKg);
+  em.features = {Feature::DynamicKg, Feature::BoomVelMmps};
+  EXPECT_EQ(residual_base(em), Feature::DynamicKg);
+  em.features = {Feature::BoomVelMmps, Feature::StaticKg};
+  std::string why;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_NE(why.find("first feature is its base"), std::string::npos) << why;
+  EXPECT_NE(why.find("boom_vel_mmps"), std::string::npos) << why;
+  EXPECT_EQ(default_input_filter_order(Method::Default), 3);
+  EXPECT_EQ(default_input_cutoff_hz(Method::Default), 0.45);
+}
+
 void expect_error(const std::string& text, const std::string& pointer, const std::string& fragment) {
   try {
     parse_model_json(text, "m.json");

@@ -211,7 +211,7 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     throw std::invalid_argument("model: method '" + method_name + "' without a network is not one the core runs");
   }
   const bool eq1 = std::find(est.features.begin(), est.features.end(), estimator::Feature::Eq1Kg) != est.features.end();
-  const bool dynamic_base = network && est.residual && estimator::residual_base(est.method) == estimator::Feature::DynamicKg;
+  const bool dynamic_base = network && est.residual && estimator::residual_base(est) == estimator::Feature::DynamicKg;
   const bool dynamic = dynamic_base || std::find(est.features.begin(), est.features.end(), estimator::Feature::DynamicKg) !=
                                            est.features.end();
   const double sample_period_s = est.sample_period_s;

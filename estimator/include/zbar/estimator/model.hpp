@@ -120,15 +120,18 @@ struct EstimatorModel {
 // the step 3 s later (exp(-2 pi 0.25 3)). One definition for zbar estimate, zbar train and
 // zbar export-estimator, so the double and the fixed-point estimators filter alike.
 double default_input_cutoff_hz(Method m);
-// Each method's number of input low-pass stages: 1, except dynamic and dynamic-net: 3 stages
+// Each method's number of input low-pass stages: 1, except dynamic, dynamic-net and default
+// (dynamic-net's design): 3 stages
 // at 0.45 Hz follow a load step to 0.9 % of the step within 3 s like one stage at 0.25 Hz,
 // attenuate the 1-3 Hz bounce three to ten times more, and leave the lengths smooth enough
 // to differentiate twice (the linkage's accelerations of the dynamic inverse).
 int default_input_filter_order(Method m);
 // Does the method's single feature or network use the dynamic inverse?
 bool is_dynamic(Method m);
-// What a residual method's network is added to: dynamic_kg for dynamic-net, else static_kg.
-Feature residual_base(Method m);
+// What a residual model's network is added to: its first feature, dynamic_kg (dynamic-net,
+// and default since it took dynamic-net's design) or static_kg (a default trained with
+// --features static_kg,...: the design before, which the core runs in fewer cycles).
+Feature residual_base(const EstimatorModel& model);
 
 // The parameter-free models: static (features [static_kg]), thesis-eq1 ([eq1_kg]) and
 // dynamic ([dynamic_kg], input_filter_order from default_input_filter_order).
