@@ -15,6 +15,78 @@ extern "C" {
 extern const uint8_t zbar_params[zbar::firmware::kParamsCapacity];
 __attribute__((section(".zbar_params"), used)) const uint8_t zbar_params[zbar::firmware::kParamsCapacity] = {0};
 }
+// sums[o] = bias_o + sum_i w_oi x_i for o < n_out (the parameter set's layer layout: n_out
+// int32 biases from bias_z, then the int16 weights row by row), all in flash page 1 (RAMPZ =
+// 1, the offset is Z). avr-gcc's calling convention: bias_z r25:r24, x r23:r22, n_in r20,
+// n_out r18, sums r17:r16; r2-r17 are the caller's (saved here), r1 is zero on return.
+// Per weight as dot_i16: two ELPM Z+, two LD X+, four 8 x 8 products added at their byte
+// offsets (MULSU's carry is its product's sign, borrowed from the top byte), a loop step.
+extern "C" void zbar_layer_i16(uint16_t bias_z, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums);
+static_assert(_SFR_IO_ADDR(RAMPZ) == 0x3B, "RAMPZ's I/O address in zbar_layer_i16");
+__asm__(
+    ".section .text.zbar_layer_i16,\"ax\",@progbits\n"
+    ".global zbar_layer_i16\n"
+    ".type zbar_layer_i16, @function\n"
+    "zbar_layer_i16:\n\t"
+    "push r8\n\tpush r9\n\tpush r10\n\tpush r11\n\tpush r12\n\tpush r13\n\tpush r14\n\tpush r15\n\t"
+    "push r16\n\tpush r17\n\t"
+    "movw r14, r24\n\t"  // r15:r14 the next bias
+    "movw r12, r22\n\t"  // r13:r12 x
+    "mov  r10, r20\n\t"  // n_in
+    "mov  r11, r18\n\t"  // neurons left
+    "movw r8, r16\n\t"   // r9:r8 the next sum
+    "ldi  r21, 1\n\t"
+    "out  0x3b, r21\n\t"  // RAMPZ = 1
+    "mov  r30, r18\n\t"   // Z = bias_z + 4 n_out: the first weight
+    "clr  r31\n\t"
+    "lsl  r30\n\trol  r31\n\tlsl  r30\n\trol  r31\n\t"
+    "add  r30, r14\n\tadc  r31, r15\n\t"
+    "clr  r20\n"           // zero for the carries
+    "1:\n\t"
+    "movw r26, r30\n\t"   // the sum starts at the bias
+    "movw r30, r14\n\t"
+    "elpm r22, Z+\n\telpm r23, Z+\n\telpm r24, Z+\n\telpm r25, Z+\n\t"
+    "movw r14, r30\n\t"
+    "movw r30, r26\n\t"
+    "movw r26, r12\n\t"   // X = x
+    "mov  r21, r10\n"
+    "2:\n\t"
+    "elpm r16, Z+\n\t"    // w low, high
+    "elpm r17, Z+\n\t"
+    "ld   r18, X+\n\t"    // x low, high
+    "ld   r19, X+\n\t"
+    "muls r17, r19\n\t"
+    "add  r24, r0\n\t"
+    "adc  r25, r1\n\t"
+    "mul  r16, r18\n\t"
+    "add  r22, r0\n\t"
+    "adc  r23, r1\n\t"
+    "adc  r24, r20\n\t"
+    "adc  r25, r20\n\t"
+    "mulsu r17, r18\n\t"
+    "sbc  r25, r20\n\t"
+    "add  r23, r0\n\t"
+    "adc  r24, r1\n\t"
+    "adc  r25, r20\n\t"
+    "mulsu r19, r16\n\t"
+    "sbc  r25, r20\n\t"
+    "add  r23, r0\n\t"
+    "adc  r24, r1\n\t"
+    "adc  r25, r20\n\t"
+    "dec  r21\n\t"
+    "brne 2b\n\t"
+    "movw r26, r8\n\t"    // store the sum
+    "st   X+, r22\n\tst   X+, r23\n\tst   X+, r24\n\tst   X+, r25\n\t"
+    "movw r8, r26\n\t"
+    "dec  r11\n\t"
+    "brne 1b\n\t"
+    "clr  r1\n\t"
+    "pop r17\n\tpop r16\n\tpop r15\n\tpop r14\n\tpop r13\n\tpop r12\n\tpop r11\n\tpop r10\n\t"
+    "pop r9\n\tpop r8\n\t"
+    "ret\n"
+    ".size zbar_layer_i16, .-zbar_layer_i16\n"
+    ".text\n");
+
 namespace {
 
 // The parameter set, read from far flash. The region lies in the second 64 KiB page of
@@ -80,6 +152,12 @@ struct FarFlash {
         : [rampz] "I"(_SFR_IO_ADDR(RAMPZ)), [one] "r"(uint8_t(1))
         : "r0", "memory");
     return acc;
+  }
+  // A whole layer in one call (zbar_layer_i16 below): each neuron's bias read with ELPM Z+
+  // (Z swapped between the biases and the weights, which follow each other row by row),
+  // the same multiply-accumulate as dot_i16, the sum stored.
+  void layer_i16(uint32_t offset, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums) const {
+    zbar_layer_i16(uint16_t(offset), x, n_in, n_out, sums);
   }
 };
 

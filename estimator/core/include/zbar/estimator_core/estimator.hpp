@@ -310,67 +310,65 @@ class Estimator {
     return 0;
   }
 
-  int16_t tanh_q12(int32_t z) const {
-    const bool negative = z < 0;
-    const uint32_t mag = magnitude(z);
-    int32_t y;
-    // Steps of 1/32 in Q12: index mag >> 7, beyond the table's last entry from mag >= 2^15.
-    if (mag >= uint32_t(kTanhEntries - 1) << 7) {
-      y = read_i16(*mem_, p_.tanh_offset + 2u * (kTanhEntries - 1));
-    } else {
-      const uint16_t m16 = uint16_t(mag);
-      const uint8_t index = uint8_t(uint16_t(m16 << 1) >> 8);
-      const uint32_t at = p_.tanh_offset + 2u * index;
-      const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
-      // t1 >= t0 (tanh rises) and t1 - t0 < 2^12: the product fits 16 x 16 -> 32.
-      // round(v / 2^7) for v < 2^19: (v << 1) >> 8 plus bit 6, by whole-byte moves.
-      const uint32_t v = mul16(uint16_t(t1 - t0), uint16_t(m16 & 127u));
-      y = t0 + int32_t((uint32_t(v << 1) >> 8) + uint32_t((uint8_t(v) >> 6) & 1u));
-    }
-    return int16_t(negative ? -y : y);
+  // tanh of a Q12 magnitude, Q12 (>= 0): the table's steps are 1/32, so the index is
+  // mag >> 7; beyond the table's last entry from mag >= 2^15.
+  int32_t tanh_mag_q12(uint32_t mag) const {
+    if (mag >= uint32_t(kTanhEntries - 1) << 7) return read_i16(*mem_, p_.tanh_offset + 2u * (kTanhEntries - 1));
+    const uint16_t m16 = uint16_t(mag);
+    const uint8_t index = uint8_t(uint16_t(m16 << 1) >> 8);
+    const uint32_t at = p_.tanh_offset + 2u * index;
+    const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
+    // t1 >= t0 (tanh rises) and t1 - t0 < 2^12: the product fits 16 x 16 -> 32.
+    // round(v / 2^7) for v < 2^19: (v << 1) >> 8 plus bit 6, by whole-byte moves.
+    const uint32_t v = mul16(uint16_t(t1 - t0), uint16_t(m16 & 127u));
+    return t0 + int32_t((uint32_t(v << 1) >> 8) + uint32_t((uint8_t(v) >> 6) & 1u));
   }
 
   int32_t network(const int32_t* eng, uint16_t& status, Saturation& sat) {
-    int16_t buf[2][kMaxWidth];
-    int16_t* in = buf[0];
-    int16_t* out = buf[1];
+    // One buffer: a layer's sums are all formed (sums) before its outputs overwrite its inputs.
+    // Members, not locals: on the AVR a 192-byte frame puts the compiler's spill slots beyond
+    // the 63-byte reach of LDD/STD Y+q, and every spill then costs an extra SUBI/SBCI pair.
+    int16_t* const act = act_;
+    int32_t* const sums = sums_;
     for (uint8_t i = 0; i < p_.feature_count; ++i) {
       bool clamped = false;
       const int32_t x = apply(feature_value(p_.feature_id[i], eng, sat), p_.feature_scale[i], sat);
-      in[i] = int16_t(clamp32(x, -(1 << kFeatureFrac), 1 << kFeatureFrac, clamped));
+      act[i] = int16_t(clamp32(x, -(1 << kFeatureFrac), 1 << kFeatureFrac, clamped));
       if (clamped) status |= kStatusFeatureClamped;
     }
     uint32_t at = p_.network_offset;
-    int32_t result = 0;
-    for (uint8_t l = 0; l < p_.layer_count; ++l) {
-      const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act = mem_->byte(at + 2),
+    const uint8_t layers = p_.layer_count;
+    for (uint8_t l = 0; l + 1 < layers; ++l) {
+      const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act_kind = mem_->byte(at + 2),
                     shift = mem_->byte(at + 3);
-      const uint32_t bias_at = at + 4u;
-      uint32_t w_at = bias_at + 4u * n_out;
+      // int32 sums: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every neuron
+      // (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), and the load
+      // refuses a set that does not, so no sum can overflow.
+      layer_sums(*mem_, at + 4u, act, n_in, n_out, sums);
+      at += 4u + 4u * n_out + 2u * uint32_t(n_out) * n_in;
       for (uint8_t o = 0; o < n_out; ++o) {
-        // int32 accumulator: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every
-        // neuron (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), so no sum can overflow.
-        int32_t acc = read_i32(*mem_, bias_at + 4u * o);
-        acc = dot_i16(*mem_, w_at, in, n_in, acc);
-        w_at += 2u * n_in;
-        const int32_t z = shift == 0 ? acc : round_shift32(acc, shift);  // Q12
-        if (l + 1 == p_.layer_count) {
-          // As the double pipeline: the output never leaves the range it was trained on.
-          bool held = false;
-          result = clamp32(z, -(1 << kFeatureFrac), 1 << kFeatureFrac, held);
-        } else if (act == kTanh) {
-          out[o] = tanh_q12(z);
+        const int32_t acc = sums[o];
+        const bool negative = acc < 0;
+        const uint32_t mag = negative ? 0u - uint32_t(acc) : uint32_t(acc);
+        const uint32_t z = shift == 0 ? mag : round_shr32(mag, shift);  // Q12 magnitude
+        if (act_kind == kTanh) {
+          const int32_t y = tanh_mag_q12(z);
+          act[o] = int16_t(negative ? -y : y);
+        } else if (z > (negative ? 32768u : 32767u)) {
+          sat.hit = true;
+          act[o] = negative ? int16_t(-32768) : int16_t(32767);
         } else {
-          bool clamped = false;
-          out[o] = int16_t(clamp32(z, -32768, 32767, clamped));
-          if (clamped) sat.hit = true;
+          act[o] = int16_t(negative ? -int32_t(z) : int32_t(z));
         }
       }
-      at = w_at;
-      int16_t* swap = in;
-      in = out;
-      out = swap;
     }
+    // The output layer (one neuron, linear: the load checks both).
+    const uint8_t n_in = mem_->byte(at), shift = mem_->byte(at + 3);
+    layer_sums(*mem_, at + 4u, act, n_in, 1, sums);
+    const int32_t z = shift == 0 ? sums[0] : round_shift32(sums[0], shift);  // Q12
+    // As the double pipeline: the output never leaves the range it was trained on.
+    bool held = false;
+    const int32_t result = clamp32(z, -(1 << kFeatureFrac), 1 << kFeatureFrac, held);
     return apply(result, p_.output, sat);
   }
 
@@ -401,6 +399,8 @@ class Estimator {
   int32_t y_[kChannelCount] = {};
   int32_t v_[2] = {};
   int32_t last_length_[2] = {};
+  int16_t act_[kMaxWidth] = {};  // the network's activations, Q12
+  int32_t sums_[kMaxWidth] = {};  // one layer's sums
 };
 
 }  // namespace fxcore

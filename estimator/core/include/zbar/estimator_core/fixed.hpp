@@ -74,12 +74,16 @@ ZBAR_FX_INLINE uint32_t shl32(uint32_t v, uint8_t s) {
   return v << (s & 7u);
 }
 
+// round(m / 2^s) of a magnitude, half up; s in [1, 31].
+ZBAR_FX_INLINE uint32_t round_shr32(uint32_t m, uint8_t s) {
+  const uint32_t t = shr32(m, uint8_t(s - 1));
+  return (t >> 1) + (t & 1u);
+}
+
 // round(v / 2^s), half away from zero, on 32 bits; s in [1, 31].
 ZBAR_FX_INLINE int32_t round_shift32(int32_t v, uint8_t s) {
   const bool negative = v < 0;
-  const uint32_t m = negative ? 0u - uint32_t(v) : uint32_t(v);
-  const uint32_t t = shr32(m, uint8_t(s - 1));
-  const uint32_t r = (t >> 1) + (t & 1u);
+  const uint32_t r = round_shr32(negative ? 0u - uint32_t(v) : uint32_t(v), s);
   return negative ? int32_t(0u - r) : int32_t(r);
 }
 

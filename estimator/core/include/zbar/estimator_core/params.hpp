@@ -218,7 +218,11 @@ struct FieldReader {
 //   uint16_t word(uint32_t offset) const: the little-endian 16 bits at offset;
 //   int32_t dot_i16(uint32_t offset, const int16_t* x, uint8_t n, int32_t acc) const:
 //     acc + sum_i w_i x_i over the n little-endian int16 w_i from offset, exactly (the
-//     caller guarantees that the sum fits int32), n >= 1.
+//     caller guarantees that the sum fits int32), n >= 1;
+//   void layer_i16(uint32_t offset, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums) const:
+//     a whole layer's sums, sums[o] = bias_o + sum_i w_oi x_i, the n_out int32 biases from
+//     offset and the n_out x n_in int16 weights right after them (row o contiguous), exactly
+//     (each sum fits int32), n_in, n_out >= 1.
 // Both must give exactly what byte() composes, so host and AVR agree bit for bit.
 namespace detail {
 template <class T>
@@ -239,6 +243,14 @@ struct HasDot {
 };
 template <class Mem>
 struct HasDot<Mem, typename Voider<decltype(&Mem::dot_i16)>::type> {
+  static const bool value = true;
+};
+template <class Mem, class = void>
+struct HasLayer {
+  static const bool value = false;
+};
+template <class Mem>
+struct HasLayer<Mem, typename Voider<decltype(&Mem::layer_i16)>::type> {
   static const bool value = true;
 };
 template <bool>
@@ -292,6 +304,31 @@ struct Dot<true> {
 template <class Mem>
 inline int32_t dot_i16(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n, int32_t acc) {
   return detail::Dot<detail::HasDot<Mem>::value>::get(mem, at, x, n, acc);
+}
+
+namespace detail {
+template <bool>
+struct Layer {
+  template <class Mem>
+  static void get(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums) {
+    uint32_t w_at = at + 4u * n_out;
+    for (uint8_t o = 0; o < n_out; ++o, w_at += 2u * n_in) sums[o] = dot_i16(mem, w_at, x, n_in, read_i32(mem, at + 4u * o));
+  }
+};
+template <>
+struct Layer<true> {
+  template <class Mem>
+  static void get(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums) {
+    mem.layer_i16(at, x, n_in, n_out, sums);
+  }
+};
+}  // namespace detail
+
+// One layer's sums: sums[o] = bias_o + sum_i w_oi x_i, the n_out int32 biases stored from
+// `at`, then the n_out x n_in int16 weights (row o contiguous); every sum must fit int32.
+template <class Mem>
+inline void layer_sums(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums) {
+  detail::Layer<detail::HasLayer<Mem>::value>::get(mem, at, x, n_in, n_out, sums);
 }
 
 // CRC-32 (IEEE 802.3) of bytes [0, n), bit by bit: no table to keep in RAM or flash.
