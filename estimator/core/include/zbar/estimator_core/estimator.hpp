@@ -71,9 +71,12 @@ class Estimator {
     if (!layout_ok(body_end)) return kLoadBadLayout;
     used_channels_ = used_channels();
     uses_eq1_ = p_.method == kMethodEq1;
+    uses_static_ = p_.method == kMethodStatic || p_.method == kMethodResidual;
     if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
-      for (uint8_t i = 0; i < p_.feature_count; ++i)
+      for (uint8_t i = 0; i < p_.feature_count; ++i) {
         if (p_.feature_id[i] == kFeatEq1) uses_eq1_ = true;
+        if (p_.feature_id[i] == kFeatStatic) uses_static_ = true;
+      }
     eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
     valid_ = true;
     return kLoadOk;
@@ -92,6 +95,8 @@ class Estimator {
     }
     Saturation sat{false};
     uint16_t status = 0;
+    // A gain of 1 (32768: no input filter) is y = x exactly, without the product.
+    const bool filtered = !first_ && p_.input_a_q15 != 32768u;
     for (uint8_t j = 0; j < kChannelCount; ++j) {
       uint16_t c = codes[j];
       if (c >= uint16_t(kAdcMax)) {
@@ -100,11 +105,16 @@ class Estimator {
       } else if (c == 0) {
         status |= uint16_t(1u << j);
       }
+      // Only the channels this method reads are filtered and converted (the others stay 0
+      // in the trace; their rail bits are reported all the same).
+      if (!((used_channels_ >> j) & 1u)) {
+        t_.filtered_code[j] = t_.engineering[j] = 0;
+        continue;
+      }
       const int32_t x = int32_t(c) << kCodeFrac;
-      y_[j] = first_ ? x : lowpass(y_[j], x, p_.input_a_q15, sat);
+      y_[j] = filtered ? lowpass(y_[j], x, p_.input_a_q15, sat) : x;
       t_.filtered_code[j] = y_[j];
-      // Only the channels this method reads are converted (the others stay 0 in the trace).
-      t_.engineering[j] = (used_channels_ >> j) & 1u ? apply(y_[j], p_.channel[j], sat) : 0;
+      t_.engineering[j] = apply(y_[j], p_.channel[j], sat);
     }
     const int32_t* eng = t_.engineering;
 
@@ -115,7 +125,7 @@ class Estimator {
         v_[k] = 0;
       } else {
         const int32_t d = scale(sub_sat(length, last_length_[k], sat), p_.inv_dt, sat);
-        v_[k] = lowpass(v_[k], d, p_.velocity_a_q15, sat);
+        v_[k] = p_.velocity_a_q15 == 32768u ? d : lowpass(v_[k], d, p_.velocity_a_q15, sat);
       }
       last_length_[k] = length;
       t_.velocity[k] = v_[k];
@@ -249,7 +259,9 @@ class Estimator {
     }
     const uint32_t node = uint32_t(ib) * nk + ik;
     const uint32_t c00 = p_.table_offset + node * 8u;
-    for (uint8_t q = 0; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    // linkage_kg only where static_kg is read (0 in the trace otherwise); payload_rate always.
+    for (uint8_t q = uses_static_ ? 0 : 2; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    if (!uses_static_) t_.coef[0] = t_.coef[1] = 0;
     t_.eq1_q4 = 0;
     t_.eq1_coef[0] = t_.eq1_coef[1] = 0;
     if (uses_eq1_) {
@@ -266,16 +278,20 @@ class Estimator {
       fx = eng[kAccelX];
       fy = eng[kAccelY];
     }
-    // f . linkage_kg: Q16 * q 2^(15+e) -> N Q4. f . payload_rate: -> m/s^2 Q16.
-    const int32_t fl = dot2_shifted(fx, t_.coef[0], fy, t_.coef[1], uint8_t(27 + p_.linkage_exp), sat);
+    // f . payload_rate: Q16 * q 2^(15+e) -> m/s^2 Q16. Every method needs it: a payload that
+    // f cannot weigh is no row for any of them, as in the double pipeline.
     const int32_t fr = dot2_shifted(fx, t_.coef[2], fy, t_.coef[3], uint8_t(15 + p_.rate_exp), sat);
-    t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
     t_.denominator_q16 = fr;
+    t_.numerator_q4 = 0;
+    t_.static_q4 = 0;
     if (fr <= (int32_t(1) << (kAccelFrac - 2))) {
       status |= kStatusCannotLift;
-      t_.static_q4 = 0;
       return;
     }
+    if (!uses_static_) return;  // thesis-eq1 and the networks that do not read static_kg
+    // f . linkage_kg: -> N Q4.
+    const int32_t fl = dot2_shifted(fx, t_.coef[0], fy, t_.coef[1], uint8_t(27 + p_.linkage_exp), sat);
+    t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
   }
 
@@ -391,6 +407,7 @@ class Estimator {
   const Mem* mem_ = nullptr;
   uint8_t used_channels_ = 0xFF;
   bool uses_eq1_ = false;
+  bool uses_static_ = true;  // static_kg is the output, the residual's base or a feature
   int32_t eq1_bias_factor_ = 1;  // 2^eq1_shift
   Params p_{};
   Trace t_{};
