@@ -137,8 +137,108 @@ ZBAR_FX_INLINE void add_shifted16(U64& r, uint32_t m) {
   r.hi += m >> 16;
 }
 
-// The full product a * b; pieces that are zero (a factor below 2^16: filter gains, cell
-// weights) cost no multiply.
+// The full product a * b. On the AVR sixteen 8 x 8 hardware products in one block: the
+// four on the diagonal land on bytes of their own, each other one is added at its byte
+// offset with its carry rippled to the top (about 100 cycles; 16 x 16 pieces composed in C
+// took about a third more). Elsewhere (and as the reference) from 16 x 16 -> 32 pieces;
+// pieces that are zero (a factor below 2^16: filter gains, cell weights) cost no multiply.
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+ZBAR_FX_INLINE U64 mul_u32(uint32_t a, uint32_t b) {
+  uint32_t lo, hi;
+  uint8_t z;
+  __asm__(
+      "mul  %A[a], %A[b]\n\t"
+      "mov  %A[lo], r0\n\t"
+      "mov  %B[lo], r1\n\t"
+      "mul  %B[a], %B[b]\n\t"
+      "mov  %C[lo], r0\n\t"
+      "mov  %D[lo], r1\n\t"
+      "mul  %C[a], %C[b]\n\t"
+      "mov  %A[hi], r0\n\t"
+      "mov  %B[hi], r1\n\t"
+      "mul  %D[a], %D[b]\n\t"
+      "mov  %C[hi], r0\n\t"
+      "mov  %D[hi], r1\n\t"
+      "clr  %[z]\n\t"
+      "mul  %A[a], %B[b]\n\t"
+      "add  %B[lo], r0\n\t"
+      "adc  %C[lo], r1\n\t"
+      "adc  %D[lo], %[z]\n\t"
+      "adc  %A[hi], %[z]\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %B[a], %A[b]\n\t"
+      "add  %B[lo], r0\n\t"
+      "adc  %C[lo], r1\n\t"
+      "adc  %D[lo], %[z]\n\t"
+      "adc  %A[hi], %[z]\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %A[a], %C[b]\n\t"
+      "add  %C[lo], r0\n\t"
+      "adc  %D[lo], r1\n\t"
+      "adc  %A[hi], %[z]\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %C[a], %A[b]\n\t"
+      "add  %C[lo], r0\n\t"
+      "adc  %D[lo], r1\n\t"
+      "adc  %A[hi], %[z]\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %A[a], %D[b]\n\t"
+      "add  %D[lo], r0\n\t"
+      "adc  %A[hi], r1\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %B[a], %C[b]\n\t"
+      "add  %D[lo], r0\n\t"
+      "adc  %A[hi], r1\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %C[a], %B[b]\n\t"
+      "add  %D[lo], r0\n\t"
+      "adc  %A[hi], r1\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %D[a], %A[b]\n\t"
+      "add  %D[lo], r0\n\t"
+      "adc  %A[hi], r1\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %B[a], %D[b]\n\t"
+      "add  %A[hi], r0\n\t"
+      "adc  %B[hi], r1\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %D[a], %B[b]\n\t"
+      "add  %A[hi], r0\n\t"
+      "adc  %B[hi], r1\n\t"
+      "adc  %C[hi], %[z]\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %C[a], %D[b]\n\t"
+      "add  %B[hi], r0\n\t"
+      "adc  %C[hi], r1\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %D[a], %C[b]\n\t"
+      "add  %B[hi], r0\n\t"
+      "adc  %C[hi], r1\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "clr  __zero_reg__"
+      : [lo] "=&r"(lo), [hi] "=&r"(hi), [z] "=&r"(z)
+      : [a] "r"(a), [b] "r"(b)
+      : "r0");
+  return U64{hi, lo};
+}
+#else
 ZBAR_FX_INLINE U64 mul_u32(uint32_t a, uint32_t b) {
   const uint16_t a1 = uint16_t(a >> 16), a0 = uint16_t(a), b1 = uint16_t(b >> 16), b0 = uint16_t(b);
   U64 r{0u, mul16(a0, b0)};
@@ -149,6 +249,60 @@ ZBAR_FX_INLINE U64 mul_u32(uint32_t a, uint32_t b) {
   if (b1 != 0u) add_shifted16(r, mul16(a0, b1));
   return r;
 }
+#endif
+
+// a * b for b < 2^16 (filter gains, cell weights): eight 8 x 8 products on the AVR.
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+ZBAR_FX_INLINE U64 mul_u32_u16(uint32_t a, uint16_t b) {
+  uint32_t lo, hi;
+  uint8_t z;
+  __asm__(
+      "mul  %A[a], %A[b]\n\t"
+      "mov  %A[lo], r0\n\t"
+      "mov  %B[lo], r1\n\t"
+      "mul  %C[a], %A[b]\n\t"
+      "mov  %C[lo], r0\n\t"
+      "mov  %D[lo], r1\n\t"
+      "mul  %D[a], %B[b]\n\t"
+      "mov  %A[hi], r0\n\t"
+      "mov  %B[hi], r1\n\t"
+      "clr  %[z]\n\t"
+      "clr  %C[hi]\n\t"
+      "clr  %D[hi]\n\t"
+      "mul  %B[a], %A[b]\n\t"
+      "add  %B[lo], r0\n\t"
+      "adc  %C[lo], r1\n\t"
+      "adc  %D[lo], %[z]\n\t"
+      "adc  %A[hi], %[z]\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "mul  %A[a], %B[b]\n\t"
+      "add  %B[lo], r0\n\t"
+      "adc  %C[lo], r1\n\t"
+      "adc  %D[lo], %[z]\n\t"
+      "adc  %A[hi], %[z]\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "mul  %B[a], %B[b]\n\t"
+      "add  %C[lo], r0\n\t"
+      "adc  %D[lo], r1\n\t"
+      "adc  %A[hi], %[z]\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "mul  %C[a], %B[b]\n\t"
+      "add  %D[lo], r0\n\t"
+      "adc  %A[hi], r1\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "mul  %D[a], %A[b]\n\t"
+      "add  %D[lo], r0\n\t"
+      "adc  %A[hi], r1\n\t"
+      "adc  %B[hi], %[z]\n\t"
+      "clr  __zero_reg__"
+      : [lo] "=&r"(lo), [hi] "=&r"(hi), [z] "=&r"(z)
+      : [a] "r"(a), [b] "r"(b)
+      : "r0");
+  return U64{hi, lo};
+}
+#else
+ZBAR_FX_INLINE U64 mul_u32_u16(uint32_t a, uint16_t b) { return mul_u32(a, b); }
+#endif
 
 ZBAR_FX_INLINE U64 add_u64(U64 a, U64 b) {
   U64 r{a.hi + b.hi, a.lo + b.lo};
@@ -282,7 +436,7 @@ inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& s
 // shift a constant: p / 2^15 rounded = 2 (p >> 16) + bit 15 + bit 14, taken by whole-byte
 // moves (avr-gcc 5.4 makes a bit loop of any other 32-bit shift, even by a constant).
 ZBAR_FX_INLINE int32_t mul_q15(int32_t x, uint16_t w, Saturation& sat) {
-  const U64 p = mul_u32(magnitude(x), w);  // < 2^48
+  const U64 p = mul_u32_u16(magnitude(x), w);  // < 2^48
   const uint32_t q16 = (p.hi << 16) | (p.lo >> 16);
   const uint8_t b = uint8_t(p.lo >> 8);
   return signed_saturated(U64{q16 >> 31, (q16 << 1) + uint32_t(b >> 7) + uint32_t((b >> 6) & 1u)}, x < 0, sat);
