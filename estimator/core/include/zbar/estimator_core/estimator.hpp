@@ -298,13 +298,20 @@ class Estimator {
   // One table quantity at the cell: entries q (int16) at `at` (node ib, ik), `next` bytes to
   // node (ib, ik + 1), `row` bytes to (ib + 1, ik); weights tk, tb in [0, 2^15]. Returns the
   // bilinear value times 2^15: |q| <= 32767 so each first-direction lerp is below 2^30
-  // (exact in int32; signed 16 x unsigned 16 -> 32 products), then a0 + round((a1 - a0) tb / 2^15).
+  // (exact in int32), then a0 + round((a1 - a0) tb / 2^15).
   int32_t bilinear(uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) const {
-    const uint16_t wk1 = tk, wk0 = uint16_t(32768u - tk);
-    const int32_t a0 = int32_t(read_i16(*mem_, at)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + next)) * int32_t(wk1);
-    const int32_t a1 =
-        int32_t(read_i16(*mem_, at + row)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + row + next)) * int32_t(wk1);
+    const int32_t a0 = lerp_q15(read_i16(*mem_, at), read_i16(*mem_, at + next), tk);
+    const int32_t a1 = lerp_q15(read_i16(*mem_, at + row), read_i16(*mem_, at + row + next), tk);
     return a0 + mul_q15(a1 - a0, tb, sat);
+  }
+
+  // q0 (2^15 - t) + q1 t, t in [0, 2^15], exactly, as q0 2^15 + (q1 - q0) t: one unsigned
+  // 16 x 16 -> 32 product (|q1 - q0| <= 65535, the product below 2^31) instead of two.
+  static int32_t lerp_q15(int16_t q0, int16_t q1, uint16_t t) {
+    const int32_t d = int32_t(q1) - int32_t(q0);
+    const uint32_t p = mul16(uint16_t(d < 0 ? -d : d), t);
+    const int32_t base = int32_t(uint32_t(uint16_t(q0)) << 16) >> 1;  // q0 2^15 by byte moves
+    return d < 0 ? base - int32_t(p) : base + int32_t(p);
   }
 
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {

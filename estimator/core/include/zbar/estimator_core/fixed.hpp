@@ -324,11 +324,28 @@ ZBAR_FX_INLINE U64 shr64(U64 v, uint8_t s) {
   return U64{shr32(v.hi, s), shr32(v.lo, s) | shl32(v.hi, uint8_t(32u - s))};
 }
 
+// v / 2^(8 n) truncated, n in [0, 7]: register moves only (every shift here is by a
+// constant multiple of 8).
+ZBAR_FX_INLINE U64 shr64_bytes(U64 v, uint8_t n) {
+  switch (n) {
+    case 0: return v;
+    case 1: return U64{v.hi >> 8, (v.lo >> 8) | (v.hi << 24)};
+    case 2: return U64{v.hi >> 16, (v.lo >> 16) | (v.hi << 16)};
+    case 3: return U64{v.hi >> 24, (v.lo >> 24) | (v.hi << 8)};
+    case 4: return U64{0u, v.hi};
+    case 5: return U64{0u, v.hi >> 8};
+    case 6: return U64{0u, v.hi >> 16};
+    default: return U64{0u, v.hi >> 24};
+  }
+}
+
 // round(v / 2^s), half up on the magnitude (so half away from zero once the sign is put
-// back); s in [0, 62], v < 2^62.
+// back); s in [0, 62], v < 2^62. The exporter's factors have s = 1 (mod 8): their first
+// shift is by whole bytes.
 ZBAR_FX_INLINE U64 round_shr64(U64 v, uint8_t s) {
   if (s == 0u) return v;
-  const U64 t = shr64(v, uint8_t(s - 1u));  // keeps the rounding bit as its lowest
+  const uint8_t s1 = uint8_t(s - 1u);
+  const U64 t = (s1 & 7u) == 0u ? shr64_bytes(v, uint8_t(s1 >> 3)) : shr64(v, s1);  // the rounding bit lowest
   U64 r{t.hi >> 1, (t.lo >> 1) | (t.hi << 31)};
   if (t.lo & 1u) r = add_u64(r, U64{0u, 1u});
   return r;
