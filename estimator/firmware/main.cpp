@@ -19,7 +19,7 @@ __attribute__((section(".zbar_params"), used)) const uint8_t zbar_params[zbar::f
 // int32 biases from bias_z, then the int16 weights row by row), all in flash page 1 (RAMPZ =
 // 1, the offset is Z). avr-gcc's calling convention: bias_z r25:r24, x r23:r22, n_in r20,
 // n_out r18, sums r17:r16; r2-r17 are the caller's (saved here), r1 is zero on return.
-// Per weight as dot_i16: two ELPM Z+, two LD X+, four 8 x 8 products added at their byte
+// Per weight: two ELPM Z+, two LD X+, four 8 x 8 products added at their byte
 // offsets (MULSU's carry is its product's sign, borrowed from the top byte), a loop step.
 extern "C" void zbar_layer_i16(uint16_t bias_z, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums);
 static_assert(_SFR_IO_ADDR(RAMPZ) == 0x3B, "RAMPZ's I/O address in zbar_layer_i16");
@@ -112,50 +112,9 @@ struct FarFlash {
                          : [rampz] "I"(_SFR_IO_ADDR(RAMPZ)), [one] "r"(uint8_t(1)));
     return r;
   }
-  // acc + sum w_i x_i (mod 2^32, which is the exact sum: the exporter bounds it inside
-  // int32): per term the signed 16 x 16 product from four 8 x 8 hardware products, each
-  // added at its byte offset (MULSU's carry is its product's sign, borrowed from the top byte).
-  int32_t dot_i16(uint32_t offset, const int16_t* x, uint8_t n, int32_t acc) const {
-    uint16_t z = uint16_t(offset);
-    uint8_t wl, wh, xl, xh, zero;
-    __asm__ __volatile__(
-        "out  %[rampz], %[one]\n\t"
-        "clr  %[zero]\n"
-        "1:\n\t"
-        "elpm %[wl], Z+\n\t"
-        "elpm %[wh], Z+\n\t"
-        "ld   %[xl], X+\n\t"
-        "ld   %[xh], X+\n\t"
-        "muls %[wh], %[xh]\n\t"
-        "add  %C[acc], r0\n\t"
-        "adc  %D[acc], r1\n\t"
-        "mul  %[wl], %[xl]\n\t"
-        "add  %A[acc], r0\n\t"
-        "adc  %B[acc], r1\n\t"
-        "adc  %C[acc], %[zero]\n\t"
-        "adc  %D[acc], %[zero]\n\t"
-        "mulsu %[wh], %[xl]\n\t"
-        "sbc  %D[acc], %[zero]\n\t"
-        "add  %B[acc], r0\n\t"
-        "adc  %C[acc], r1\n\t"
-        "adc  %D[acc], %[zero]\n\t"
-        "mulsu %[xh], %[wl]\n\t"
-        "sbc  %D[acc], %[zero]\n\t"
-        "add  %B[acc], r0\n\t"
-        "adc  %C[acc], r1\n\t"
-        "adc  %D[acc], %[zero]\n\t"
-        "dec  %[n]\n\t"
-        "brne 1b\n\t"
-        "clr  __zero_reg__"
-        : [acc] "+r"(acc), "+z"(z), "+x"(x), [n] "+r"(n), [wl] "=&a"(wl), [wh] "=&a"(wh), [xl] "=&a"(xl),
-          [xh] "=&a"(xh), [zero] "=&r"(zero)
-        : [rampz] "I"(_SFR_IO_ADDR(RAMPZ)), [one] "r"(uint8_t(1))
-        : "r0", "memory");
-    return acc;
-  }
-  // A whole layer in one call (zbar_layer_i16 below): each neuron's bias read with ELPM Z+
+  // A whole layer in one call (zbar_layer_i16 above): each neuron's bias read with ELPM Z+
   // (Z swapped between the biases and the weights, which follow each other row by row),
-  // the same multiply-accumulate as dot_i16, the sum stored.
+  // the products accumulated exactly in 32 bits (the exporter bounds every sum inside int32).
   void layer_i16(uint32_t offset, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums) const {
     zbar_layer_i16(uint16_t(offset), x, n_in, n_out, sums);
   }

@@ -78,6 +78,10 @@ class Estimator {
         if (p_.feature_id[i] == kFeatStatic) uses_static_ = true;
       }
     eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
+    // The tanh table in RAM (514 bytes): each neuron reads two entries, and an indexed RAM
+    // load is a fraction of a far-flash read with its 32-bit offset.
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
+      for (uint16_t k = 0; k < uint16_t(kTanhEntries); ++k) tanh_[k] = read_i16(mem, p_.tanh_offset + 2u * k);
     valid_ = true;
     return kLoadOk;
   }
@@ -333,18 +337,30 @@ class Estimator {
     return 0;
   }
 
-  // tanh of a Q12 magnitude, Q12 (>= 0): the table's steps are 1/32, so the index is
-  // mag >> 7; beyond the table's last entry from mag >= 2^15.
-  int32_t tanh_mag_q12(uint32_t mag) const {
-    if (mag >= uint32_t(kTanhEntries - 1) << 7) return read_i16(*mem_, p_.tanh_offset + 2u * (kTanhEntries - 1));
-    const uint16_t m16 = uint16_t(mag);
-    const uint8_t index = uint8_t(uint16_t(m16 << 1) >> 8);
-    const uint32_t at = p_.tanh_offset + 2u * index;
-    const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
-    // t1 >= t0 (tanh rises) and t1 - t0 < 2^12: the product fits 16 x 16 -> 32.
-    // round(v / 2^7) for v < 2^19: (v << 1) >> 8 plus bit 6, by whole-byte moves.
-    const uint32_t v = mul16(uint16_t(t1 - t0), uint16_t(m16 & 127u));
-    return t0 + int32_t((uint32_t(v << 1) >> 8) + uint32_t((uint8_t(v) >> 6) & 1u));
+  // out[o] = tanh(round(sums[o] / 2^shift)) in Q12, by the table (steps of 1/32: index
+  // z >> 7, linear between entries, the last entry from z >= 2^15); past that test z < 2^15
+  // and the rest is 16-bit arithmetic.
+  void tanh_layer(const int32_t* sums, int16_t* out, uint8_t n, uint8_t shift) const {
+    const int16_t last = tanh_[kTanhEntries - 1];
+    for (uint8_t o = 0; o < n; ++o) {
+      const int32_t acc = sums[o];
+      const bool negative = acc < 0;
+      const uint32_t mag = negative ? 0u - uint32_t(acc) : uint32_t(acc);
+      const uint32_t z32 = shift == 0 ? mag : round_shr32(mag, shift);  // Q12 magnitude
+      int16_t y;
+      if (z32 >= uint32_t(kTanhEntries - 1) << 7) {
+        y = last;
+      } else {
+        const uint16_t z = uint16_t(z32);
+        const int16_t* t = tanh_ + uint8_t(uint16_t(z << 1) >> 8);
+        const int16_t t0 = t[0];
+        // t[1] >= t0 (tanh rises) and t[1] - t0 < 2^12: v < 2^19; round(v / 2^7) as
+        // (v << 1) >> 8 plus bit 6, by whole-byte moves.
+        const uint32_t v = mul16(uint16_t(t[1] - t0), uint16_t(z & 127u));
+        y = int16_t(t0 + int16_t(uint16_t(uint32_t(v << 1) >> 8) + uint16_t((uint8_t(v) >> 6) & 1u)));
+      }
+      out[o] = negative ? int16_t(-y) : y;
+    }
   }
 
   int32_t network(const int32_t* eng, uint16_t& status, Saturation& sat) {
@@ -369,15 +385,16 @@ class Estimator {
       // refuses a set that does not, so no sum can overflow.
       layer_sums(*mem_, at + 4u, act, n_in, n_out, sums);
       at += 4u + 4u * n_out + 2u * uint32_t(n_out) * n_in;
+      if (act_kind == kTanh) {
+        tanh_layer(sums, act, n_out, shift);
+        continue;
+      }
       for (uint8_t o = 0; o < n_out; ++o) {
         const int32_t acc = sums[o];
         const bool negative = acc < 0;
         const uint32_t mag = negative ? 0u - uint32_t(acc) : uint32_t(acc);
         const uint32_t z = shift == 0 ? mag : round_shr32(mag, shift);  // Q12 magnitude
-        if (act_kind == kTanh) {
-          const int32_t y = tanh_mag_q12(z);
-          act[o] = int16_t(negative ? -y : y);
-        } else if (z > (negative ? 32768u : 32767u)) {
+        if (z > (negative ? 32768u : 32767u)) {
           sat.hit = true;
           act[o] = negative ? int16_t(-32768) : int16_t(32767);
         } else {
@@ -424,6 +441,7 @@ class Estimator {
   int32_t v_[2] = {};
   int32_t last_length_[2] = {};
   int16_t act_[kMaxWidth] = {};  // the network's activations, Q12
+  int16_t tanh_[kTanhEntries] = {};  // the set's tanh table (network methods), Q12
   int32_t sums_[kMaxWidth] = {};  // one layer's sums
 };
 
