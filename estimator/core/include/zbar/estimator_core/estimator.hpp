@@ -72,10 +72,13 @@ class Estimator {
     used_channels_ = used_channels();
     uses_eq1_ = p_.method == kMethodEq1;
     uses_static_ = p_.method == kMethodStatic || p_.method == kMethodResidual;
+    used_velocities_ = 0;
     if (p_.method == kMethodNetwork || p_.method == kMethodResidual)
       for (uint8_t i = 0; i < p_.feature_count; ++i) {
         if (p_.feature_id[i] == kFeatEq1) uses_eq1_ = true;
         if (p_.feature_id[i] == kFeatStatic) uses_static_ = true;
+        if (p_.feature_id[i] == kFeatBoomVel) used_velocities_ |= 1u;
+        if (p_.feature_id[i] == kFeatBucketVel) used_velocities_ |= 2u;
       }
     eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
     // The tanh table in RAM (514 bytes): each neuron reads two entries, and an indexed RAM
@@ -122,10 +125,13 @@ class Estimator {
     }
     const int32_t* eng = t_.engineering;
 
-    // Cylinder velocities from the filtered lengths, then their own low-pass.
+    // Cylinder velocities from the filtered lengths, then their own low-pass; only those a
+    // network reads (0 in the trace otherwise: no method's output depends on them).
     for (uint8_t k = 0; k < 2; ++k) {
       const int32_t length = eng[kBoomPos + k];
-      if (first_) {
+      if (!((used_velocities_ >> k) & 1u)) {
+        t_.velocity[k] = v_[k] = 0;
+      } else if (first_) {
         v_[k] = 0;
       } else {
         const int32_t d = scale(sub_sat(length, last_length_[k], sat), p_.inv_dt, sat);
@@ -432,6 +438,7 @@ class Estimator {
   uint8_t used_channels_ = 0xFF;
   bool uses_eq1_ = false;
   bool uses_static_ = true;  // static_kg is the output, the residual's base or a feature
+  uint8_t used_velocities_ = 3;  // bit k: a feature reads velocity k (0 boom, 1 bucket)
   int32_t eq1_bias_factor_ = 1;  // 2^eq1_shift
   Params p_{};
   Trace t_{};
