@@ -20,7 +20,8 @@ __attribute__((section(".zbar_params"), used)) const uint8_t zbar_params[zbar::f
 // 1, the offset is Z). avr-gcc's calling convention: bias_z r25:r24, x r23:r22, n_in r20,
 // n_out r18, sums r17:r16; r2-r17 are the caller's (saved here), r1 is zero on return.
 // Per weight: two ELPM Z+, two LD X+, four 8 x 8 products added at their byte
-// offsets (MULSU's carry is its product's sign, borrowed from the top byte), a loop step.
+// offsets (MULSU's carry is its product's sign, borrowed from the top byte); the loop takes
+// two weights per step.
 extern "C" void zbar_layer_i16(uint16_t bias_z, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums);
 static_assert(_SFR_IO_ADDR(RAMPZ) == 0x3B, "RAMPZ's I/O address in zbar_layer_i16");
 __asm__(
@@ -49,7 +50,34 @@ __asm__(
     "movw r14, r30\n\t"
     "movw r30, r26\n\t"
     "movw r26, r12\n\t"   // X = x
-    "mov  r21, r10\n"
+    "mov  r21, r10\n\t"
+    "lsr  r21\n\t"        // pairs of weights; an odd one first
+    "brcc 3f\n\t"
+    "elpm r16, Z+\n\t"    // w low, high
+    "elpm r17, Z+\n\t"
+    "ld   r18, X+\n\t"    // x low, high
+    "ld   r19, X+\n\t"
+    "muls r17, r19\n\t"
+    "add  r24, r0\n\t"
+    "adc  r25, r1\n\t"
+    "mul  r16, r18\n\t"
+    "add  r22, r0\n\t"
+    "adc  r23, r1\n\t"
+    "adc  r24, r20\n\t"
+    "adc  r25, r20\n\t"
+    "mulsu r17, r18\n\t"
+    "sbc  r25, r20\n\t"
+    "add  r23, r0\n\t"
+    "adc  r24, r1\n\t"
+    "adc  r25, r20\n\t"
+    "mulsu r19, r16\n\t"
+    "sbc  r25, r20\n\t"
+    "add  r23, r0\n\t"
+    "adc  r24, r1\n\t"
+    "adc  r25, r20\n\t"
+    "3:\n\t"
+    "tst  r21\n\t"
+    "breq 4f\n"
     "2:\n\t"
     "elpm r16, Z+\n\t"    // w low, high
     "elpm r17, Z+\n\t"
@@ -73,13 +101,38 @@ __asm__(
     "add  r23, r0\n\t"
     "adc  r24, r1\n\t"
     "adc  r25, r20\n\t"
+    "elpm r16, Z+\n\t"
+    "elpm r17, Z+\n\t"
+    "ld   r18, X+\n\t"
+    "ld   r19, X+\n\t"
+    "muls r17, r19\n\t"
+    "add  r24, r0\n\t"
+    "adc  r25, r1\n\t"
+    "mul  r16, r18\n\t"
+    "add  r22, r0\n\t"
+    "adc  r23, r1\n\t"
+    "adc  r24, r20\n\t"
+    "adc  r25, r20\n\t"
+    "mulsu r17, r18\n\t"
+    "sbc  r25, r20\n\t"
+    "add  r23, r0\n\t"
+    "adc  r24, r1\n\t"
+    "adc  r25, r20\n\t"
+    "mulsu r19, r16\n\t"
+    "sbc  r25, r20\n\t"
+    "add  r23, r0\n\t"
+    "adc  r24, r1\n\t"
+    "adc  r25, r20\n\t"
     "dec  r21\n\t"
-    "brne 2b\n\t"
+    "brne 2b\n"
+    "4:\n\t"
     "movw r26, r8\n\t"    // store the sum
     "st   X+, r22\n\tst   X+, r23\n\tst   X+, r24\n\tst   X+, r25\n\t"
     "movw r8, r26\n\t"
     "dec  r11\n\t"
-    "brne 1b\n\t"
+    "breq 5f\n\t"         // (1b is beyond a branch's reach)
+    "rjmp 1b\n"
+    "5:\n\t"
     "clr  r1\n\t"
     "pop r17\n\tpop r16\n\tpop r15\n\tpop r14\n\tpop r13\n\tpop r12\n\tpop r11\n\tpop r10\n\t"
     "pop r9\n\tpop r8\n\t"

@@ -121,7 +121,7 @@ class Estimator {
       const int32_t x = int32_t(c) << kCodeFrac;
       y_[j] = filtered ? lowpass(y_[j], x, p_.input_a_q15, sat) : x;
       t_.filtered_code[j] = y_[j];
-      t_.engineering[j] = apply(y_[j], p_.channel[j], sat);
+      t_.engineering[j] = filtered ? apply(y_[j], p_.channel[j], sat) : apply_code(c, p_.channel[j], sat);
     }
     const int32_t* eng = t_.engineering;
 
@@ -237,6 +237,15 @@ class Estimator {
       if (sum > limit) return false;
     }
     return true;
+  }
+
+  // apply(c << 16, a) for an unfiltered 12-bit code c, the same bits: round(c 2^16 m / 2^s)
+  // is round(c m / 2^(s - 16)) for s >= 16 (the same real number, rounded once), a 32 x 16
+  // product instead of 32 x 32.
+  static int32_t apply_code(uint16_t c, const Affine& a, Saturation& sat) {
+    if (a.k.s < kCodeFrac) return apply(int32_t(c) << kCodeFrac, a, sat);
+    const U64 p = round_shr64(mul_u32_u16(magnitude(a.k.m), c), uint8_t(a.k.s - kCodeFrac));
+    return add_sat(a.offset, signed_saturated(p, a.k.m < 0, sat), sat);
   }
 
   // Table coordinate of one length: Q15 cells, held inside the table.
@@ -390,7 +399,7 @@ class Estimator {
       // (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), and the load
       // refuses a set that does not, so no sum can overflow.
       layer_sums(*mem_, at + 4u, act, n_in, n_out, sums);
-      at += 4u + 4u * n_out + 2u * uint32_t(n_out) * n_in;
+      at += 4u + 4u * n_out + 2u * uint16_t(uint16_t(n_out) * n_in);  // <= 2048: no 32-bit product
       if (act_kind == kTanh) {
         tanh_layer(sums, act, n_out, shift);
         continue;
