@@ -73,11 +73,23 @@ class Estimator {
     if (!layout_ok(body_end)) return kLoadBadLayout;
     used_channels_ = used_channels();
     uses_eq1_ = p_.method == kMethodEq1;
+    uses_static_ = p_.method == kMethodStatic || p_.method == kMethodResidual;
+    used_velocities_ = 0;
     if (p_.method == kMethodNetwork || p_.method == kMethodResidual || p_.method == kMethodDynamicResidual)
-      for (uint8_t i = 0; i < p_.feature_count; ++i)
+      for (uint8_t i = 0; i < p_.feature_count; ++i) {
         if (p_.feature_id[i] == kFeatEq1) uses_eq1_ = true;
+        if (p_.feature_id[i] == kFeatStatic) uses_static_ = true;
+        if (p_.feature_id[i] == kFeatBoomVel) used_velocities_ |= 1u;
+        if (p_.feature_id[i] == kFeatBucketVel) used_velocities_ |= 2u;
+      }
     uses_dynamic_ = uses_dynamic();
+    // The dynamic inverse starts from the static numerator F - f . linkage_kg.
+    if (uses_dynamic_) uses_static_ = true;
     eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
+    // The tanh table in RAM (514 bytes): each neuron reads two entries, and an indexed RAM
+    // load is a fraction of a far-flash read with its 32-bit offset.
+    if (p_.method == kMethodNetwork || p_.method == kMethodResidual || p_.method == kMethodDynamicResidual)
+      for (uint16_t k = 0; k < uint16_t(kTanhEntries); ++k) tanh_[k] = read_i16(mem, p_.tanh_offset + 2u * k);
     valid_ = true;
     return kLoadOk;
   }
@@ -96,6 +108,8 @@ class Estimator {
     }
     Saturation sat{false};
     uint16_t status = 0;
+    // A gain of 1 (32768: no input filter) is y = x exactly, without the product.
+    const bool filtered = !first_ && p_.input_a_q15 != 32768u;
     for (uint8_t j = 0; j < kChannelCount; ++j) {
       uint16_t c = codes[j];
       if (c >= uint16_t(kAdcMax)) {
@@ -104,27 +118,34 @@ class Estimator {
       } else if (c == 0) {
         status |= uint16_t(1u << j);
       }
+      // Only the channels this method reads are filtered and converted (the others stay 0
+      // in the trace; their rail bits are reported all the same).
+      if (!((used_channels_ >> j) & 1u)) {
+        t_.filtered_code[j] = t_.engineering[j] = 0;
+        continue;
+      }
       const int32_t x = int32_t(c) << kCodeFrac;
-      // The earlier stages of a multi-stage low-pass (dynamic.hpp), on the channels read.
-      const int32_t in = p_.input_filter_order > 1 && ((used_channels_ >> j) & 1u)
-                             ? stages_.feed(j, x, first_, p_.input_filter_order, p_.input_a_q15, sat)
-                             : x;
-      y_[j] = first_ ? x : lowpass(y_[j], in, p_.input_a_q15, sat);
+      // The earlier stages of a multi-stage low-pass (dynamic.hpp).
+      const int32_t in =
+          p_.input_filter_order > 1 ? stages_.feed(j, x, first_, p_.input_filter_order, p_.input_a_q15, sat) : x;
+      y_[j] = filtered ? lowpass(y_[j], in, p_.input_a_q15, sat) : x;
       t_.filtered_code[j] = y_[j];
-      // Only the channels this method reads are converted (the others stay 0 in the trace).
-      t_.engineering[j] = (used_channels_ >> j) & 1u ? apply(y_[j], p_.channel[j], sat) : 0;
+      t_.engineering[j] = filtered ? apply(y_[j], p_.channel[j], sat) : apply_code(c, p_.channel[j], sat);
     }
     const int32_t* eng = t_.engineering;
     if (uses_dynamic_) dyn_.advance(y_[kBoomPos], y_[kBucketPos], first_, sat);
 
-    // Cylinder velocities from the filtered lengths, then their own low-pass.
+    // Cylinder velocities from the filtered lengths, then their own low-pass; only those a
+    // network reads (0 in the trace otherwise: no method's output depends on them).
     for (uint8_t k = 0; k < 2; ++k) {
       const int32_t length = eng[kBoomPos + k];
-      if (first_) {
+      if (!((used_velocities_ >> k) & 1u)) {
+        t_.velocity[k] = v_[k] = 0;
+      } else if (first_) {
         v_[k] = 0;
       } else {
         const int32_t d = scale(sub_sat(length, last_length_[k], sat), p_.inv_dt, sat);
-        v_[k] = lowpass(v_[k], d, p_.velocity_a_q15, sat);
+        v_[k] = p_.velocity_a_q15 == 32768u ? d : lowpass(v_[k], d, p_.velocity_a_q15, sat);
       }
       last_length_[k] = length;
       t_.velocity[k] = v_[k];
@@ -238,6 +259,15 @@ class Estimator {
     return true;
   }
 
+  // apply(c << 16, a) for an unfiltered 12-bit code c, the same bits: round(c 2^16 m / 2^s)
+  // is round(c m / 2^(s - 16)) for s >= 16 (the same real number, rounded once), a 32 x 16
+  // product instead of 32 x 32.
+  static int32_t apply_code(uint16_t c, const Affine& a, Saturation& sat) {
+    if (a.k.s < kCodeFrac) return apply(int32_t(c) << kCodeFrac, a, sat);
+    const U64 p = round_shr64(mul_u32_u16(magnitude(a.k.m), c), uint8_t(a.k.s - kCodeFrac));
+    return add_sat(a.offset, signed_saturated(p, a.k.m < 0, sat), sat);
+  }
+
   // Table coordinate of one length: Q15 cells, held inside the table.
   int32_t cell(int32_t length_q16, const Axis& axis, uint16_t outside_bit, uint16_t& status, Saturation& sat) {
     const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
@@ -268,7 +298,9 @@ class Estimator {
     }
     const uint32_t node = uint32_t(ib) * nk + ik;
     const uint32_t c00 = p_.table_offset + node * 8u;
-    for (uint8_t q = 0; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    // linkage_kg only where static_kg is read (0 in the trace otherwise); payload_rate always.
+    for (uint8_t q = uses_static_ ? 0 : 2; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    if (!uses_static_) t_.coef[0] = t_.coef[1] = 0;
     t_.eq1_q4 = 0;
     t_.eq1_coef[0] = t_.eq1_coef[1] = 0;
     if (uses_eq1_) {
@@ -285,29 +317,40 @@ class Estimator {
       fx = eng[kAccelX];
       fy = eng[kAccelY];
     }
-    // f . linkage_kg: Q16 * q 2^(15+e) -> N Q4. f . payload_rate: -> m/s^2 Q16.
-    const int32_t fl = dot2_shifted(fx, t_.coef[0], fy, t_.coef[1], uint8_t(27 + p_.linkage_exp), sat);
+    // f . payload_rate: Q16 * q 2^(15+e) -> m/s^2 Q16. Every method needs it: a payload that
+    // f cannot weigh is no row for any of them, as in the double pipeline.
     const int32_t fr = dot2_shifted(fx, t_.coef[2], fy, t_.coef[3], uint8_t(15 + p_.rate_exp), sat);
-    t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
     t_.denominator_q16 = fr;
-    if (fr <= (int32_t(1) << (kAccelFrac - 2))) {
-      status |= kStatusCannotLift;
-      t_.static_q4 = 0;
-      return;
-    }
+    t_.numerator_q4 = 0;
+    t_.static_q4 = 0;
+    const bool cannot_lift = fr <= (int32_t(1) << (kAccelFrac - 2));
+    if (cannot_lift) status |= kStatusCannotLift;
+    if (!uses_static_) return;  // thesis-eq1 and the networks that do not read static_kg
+    // f . linkage_kg: -> N Q4. The numerator also where f cannot lift the payload: the dynamic
+    // inverse (its own denominator, with the payload's acceleration) starts from it.
+    const int32_t fl = dot2_shifted(fx, t_.coef[0], fy, t_.coef[1], uint8_t(27 + p_.linkage_exp), sat);
+    t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
+    if (cannot_lift) return;
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
   }
 
   // One table quantity at the cell: entries q (int16) at `at` (node ib, ik), `next` bytes to
   // node (ib, ik + 1), `row` bytes to (ib + 1, ik); weights tk, tb in [0, 2^15]. Returns the
   // bilinear value times 2^15: |q| <= 32767 so each first-direction lerp is below 2^30
-  // (exact in int32; signed 16 x unsigned 16 -> 32 products), then a0 + round((a1 - a0) tb / 2^15).
+  // (exact in int32), then a0 + round((a1 - a0) tb / 2^15).
   int32_t bilinear(uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) const {
-    const uint16_t wk1 = tk, wk0 = uint16_t(32768u - tk);
-    const int32_t a0 = int32_t(read_i16(*mem_, at)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + next)) * int32_t(wk1);
-    const int32_t a1 =
-        int32_t(read_i16(*mem_, at + row)) * int32_t(wk0) + int32_t(read_i16(*mem_, at + row + next)) * int32_t(wk1);
+    const int32_t a0 = lerp_q15(read_i16(*mem_, at), read_i16(*mem_, at + next), tk);
+    const int32_t a1 = lerp_q15(read_i16(*mem_, at + row), read_i16(*mem_, at + row + next), tk);
     return a0 + mul_q15(a1 - a0, tb, sat);
+  }
+
+  // q0 (2^15 - t) + q1 t, t in [0, 2^15], exactly, as q0 2^15 + (q1 - q0) t: one unsigned
+  // 16 x 16 -> 32 product (|q1 - q0| <= 65535, the product below 2^31) instead of two.
+  static int32_t lerp_q15(int16_t q0, int16_t q1, uint16_t t) {
+    const int32_t d = int32_t(q1) - int32_t(q0);
+    const uint32_t p = mul16(uint16_t(d < 0 ? -d : d), t);
+    const int32_t base = int32_t(uint32_t(uint16_t(q0)) << 16) >> 1;  // q0 2^15 by byte moves
+    return d < 0 ? base - int32_t(p) : base + int32_t(p);
   }
 
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
@@ -330,67 +373,78 @@ class Estimator {
     return 0;
   }
 
-  int16_t tanh_q12(int32_t z) const {
-    const bool negative = z < 0;
-    const uint32_t mag = magnitude(z);
-    int32_t y;
-    // Steps of 1/32 in Q12: index mag >> 7, beyond the table's last entry from mag >= 2^15.
-    if (mag >= uint32_t(kTanhEntries - 1) << 7) {
-      y = read_i16(*mem_, p_.tanh_offset + 2u * (kTanhEntries - 1));
-    } else {
-      const uint16_t m16 = uint16_t(mag);
-      const uint8_t index = uint8_t(uint16_t(m16 << 1) >> 8);
-      const uint32_t at = p_.tanh_offset + 2u * index;
-      const int32_t t0 = read_i16(*mem_, at), t1 = read_i16(*mem_, at + 2u);
-      // t1 >= t0 (tanh rises) and t1 - t0 < 2^12: the product fits 16 x 16 -> 32.
-      // round(v / 2^7) for v < 2^19: (v << 1) >> 8 plus bit 6, by whole-byte moves.
-      const uint32_t v = mul16(uint16_t(t1 - t0), uint16_t(m16 & 127u));
-      y = t0 + int32_t((uint32_t(v << 1) >> 8) + uint32_t((uint8_t(v) >> 6) & 1u));
+  // out[o] = tanh(round(sums[o] / 2^shift)) in Q12, by the table (steps of 1/32: index
+  // z >> 7, linear between entries, the last entry from z >= 2^15); past that test z < 2^15
+  // and the rest is 16-bit arithmetic.
+  void tanh_layer(const int32_t* sums, int16_t* out, uint8_t n, uint8_t shift) const {
+    const int16_t last = tanh_[kTanhEntries - 1];
+    for (uint8_t o = 0; o < n; ++o) {
+      const int32_t acc = sums[o];
+      const bool negative = acc < 0;
+      const uint32_t mag = negative ? 0u - uint32_t(acc) : uint32_t(acc);
+      const uint32_t z32 = shift == 0 ? mag : round_shr32(mag, shift);  // Q12 magnitude
+      int16_t y;
+      if (z32 >= uint32_t(kTanhEntries - 1) << 7) {
+        y = last;
+      } else {
+        const uint16_t z = uint16_t(z32);
+        const int16_t* t = tanh_ + uint8_t(uint16_t(z << 1) >> 8);
+        const int16_t t0 = t[0];
+        // t[1] >= t0 (tanh rises) and t[1] - t0 < 2^12: v < 2^19; round(v / 2^7) as
+        // (v << 1) >> 8 plus bit 6, by whole-byte moves.
+        const uint32_t v = mul16(uint16_t(t[1] - t0), uint16_t(z & 127u));
+        y = int16_t(t0 + int16_t(uint16_t(uint32_t(v << 1) >> 8) + uint16_t((uint8_t(v) >> 6) & 1u)));
+      }
+      out[o] = negative ? int16_t(-y) : y;
     }
-    return int16_t(negative ? -y : y);
   }
 
   int32_t network(const int32_t* eng, uint16_t& status, Saturation& sat) {
-    int16_t buf[2][kMaxWidth];
-    int16_t* in = buf[0];
-    int16_t* out = buf[1];
+    // One buffer: a layer's sums are all formed (sums) before its outputs overwrite its inputs.
+    // Members, not locals: on the AVR a 192-byte frame puts the compiler's spill slots beyond
+    // the 63-byte reach of LDD/STD Y+q, and every spill then costs an extra SUBI/SBCI pair.
+    int16_t* const act = act_;
+    int32_t* const sums = sums_;
     for (uint8_t i = 0; i < p_.feature_count; ++i) {
       bool clamped = false;
       const int32_t x = apply(feature_value(p_.feature_id[i], eng, sat), p_.feature_scale[i], sat);
-      in[i] = int16_t(clamp32(x, -(1 << kFeatureFrac), 1 << kFeatureFrac, clamped));
+      act[i] = int16_t(clamp32(x, -(1 << kFeatureFrac), 1 << kFeatureFrac, clamped));
       if (clamped) status |= kStatusFeatureClamped;
     }
     uint32_t at = p_.network_offset;
-    int32_t result = 0;
-    for (uint8_t l = 0; l < p_.layer_count; ++l) {
-      const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act = mem_->byte(at + 2),
+    const uint8_t layers = p_.layer_count;
+    for (uint8_t l = 0; l + 1 < layers; ++l) {
+      const uint8_t n_in = mem_->byte(at), n_out = mem_->byte(at + 1), act_kind = mem_->byte(at + 2),
                     shift = mem_->byte(at + 3);
-      const uint32_t bias_at = at + 4u;
-      uint32_t w_at = bias_at + 4u * n_out;
+      // int32 sums: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every neuron
+      // (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), and the load
+      // refuses a set that does not, so no sum can overflow.
+      layer_sums(*mem_, at + 4u, act, n_in, n_out, sums);
+      at += 4u + 4u * n_out + 2u * uint16_t(uint16_t(n_out) * n_in);  // <= 2048: no 32-bit product
+      if (act_kind == kTanh) {
+        tanh_layer(sums, act, n_out, shift);
+        continue;
+      }
       for (uint8_t o = 0; o < n_out; ++o) {
-        // int32 accumulator: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every
-        // neuron (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), so no sum can overflow.
-        int32_t acc = read_i32(*mem_, bias_at + 4u * o);
-        acc = dot_i16(*mem_, w_at, in, n_in, acc);
-        w_at += 2u * n_in;
-        const int32_t z = shift == 0 ? acc : round_shift32(acc, shift);  // Q12
-        if (l + 1 == p_.layer_count) {
-          // As the double pipeline: the output never leaves the range it was trained on.
-          bool held = false;
-          result = clamp32(z, -(1 << kFeatureFrac), 1 << kFeatureFrac, held);
-        } else if (act == kTanh) {
-          out[o] = tanh_q12(z);
+        const int32_t acc = sums[o];
+        const bool negative = acc < 0;
+        const uint32_t mag = negative ? 0u - uint32_t(acc) : uint32_t(acc);
+        const uint32_t z = shift == 0 ? mag : round_shr32(mag, shift);  // Q12 magnitude
+        if (z > (negative ? 32768u : 32767u)) {
+          sat.hit = true;
+          act[o] = negative ? int16_t(-32768) : int16_t(32767);
         } else {
-          bool clamped = false;
-          out[o] = int16_t(clamp32(z, -32768, 32767, clamped));
-          if (clamped) sat.hit = true;
+          act[o] = int16_t(negative ? -int32_t(z) : int32_t(z));
         }
       }
-      at = w_at;
-      int16_t* swap = in;
-      in = out;
-      out = swap;
     }
+    // The output layer (one neuron, linear: the load checks both).
+    const uint8_t n_in = mem_->byte(at), shift = mem_->byte(at + 3);
+    layer_sums(*mem_, at + 4u, act, n_in, 1, sums);
+    const int32_t z = shift == 0 ? sums[0] : round_shift32(sums[0], shift);  // Q12
+    // As the double pipeline: the output never leaves the range it was trained on.
+    bool held = false;
+    const int32_t result = clamp32(z, -(1 << kFeatureFrac), 1 << kFeatureFrac, held);
     return apply(result, p_.output, sat);
   }
 
@@ -427,6 +481,8 @@ class Estimator {
   bool uses_dynamic_ = false;
   InputStages stages_{};
   DynamicInverse<Mem> dyn_{};
+  bool uses_static_ = true;  // static_kg is the output, the residual's base or a feature, or dynamic_kg is read
+  uint8_t used_velocities_ = 3;  // bit k: a feature reads velocity k (0 boom, 1 bucket)
   int32_t eq1_bias_factor_ = 1;  // 2^eq1_shift
   Params p_{};
   Trace t_{};
@@ -435,6 +491,9 @@ class Estimator {
   int32_t y_[kChannelCount] = {};
   int32_t v_[2] = {};
   int32_t last_length_[2] = {};
+  int16_t act_[kMaxWidth] = {};  // the network's activations, Q12
+  int16_t tanh_[kTanhEntries] = {};  // the set's tanh table (network methods), Q12
+  int32_t sums_[kMaxWidth] = {};  // one layer's sums
 };
 
 }  // namespace fxcore
