@@ -180,8 +180,9 @@ struct Histogram {
     counts.assign(static_cast<std::size_t>(bins) + 2, 0);
   }
   int bins() const { return static_cast<int>(counts.size()) - 2; }
-  void add(double v) {
-    const double t = (v - lo) / (hi - lo) * bins();
+  void add(double v) { add_at((v - lo) / (hi - lo) * bins()); }
+  // Counts a value whose position (v - lo) / (hi - lo) * bins() is t.
+  void add_at(double t) {
     std::size_t k;
     if (!(t >= 0.0)) k = 0;
     else if (t >= bins()) k = counts.size() - 1;

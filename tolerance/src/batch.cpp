@@ -1,5 +1,8 @@
 #include "batch.hpp"
 
+#include <algorithm>
+#include <limits>
+
 #include "zbar/kinematics/statics.hpp"
 
 namespace zbar::tolerance::detail {
@@ -100,6 +103,87 @@ void evaluate_batch_scalar(const GeometryBatch& batch, const PoseConstants& pc, 
       for (int b = 0; b < kMovingBodyCount; ++b) sum += d.cg_rate[0][index(kMovingBodies[b])].y() * pc.mass_kg[b];
       out.lift_kg[l] = (pc.boom_max_force_N - sum * kStandardGravity) / per_kg;
       out.lift_ok[l] = 1;
+    }
+  }
+}
+
+}  // namespace zbar::tolerance::detail
+
+namespace zbar::tolerance::detail {
+
+void LaneBank::reset() {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  for (int q = 0; q < kLaneQuantityCount; ++q)
+    for (int l = 0; l < kBatchLanes; ++l) {
+      s1[q][l] = s2[q][l] = s3[q][l] = s4[q][l] = 0.0;
+      lo[q][l] = inf;
+      hi[q][l] = -inf;
+    }
+  for (int j = 0; j < kLaneJointXyCount; ++j)
+    for (int l = 0; l < kBatchLanes; ++l) xy[j][l] = 0.0;
+}
+
+void LaneBank::reduce_into(PoseAccumulator& a) const {
+  auto sum = [](const double (&lanes)[kBatchLanes]) {
+    double s = 0.0;
+    for (int l = 0; l < kBatchLanes; ++l) s += lanes[l];
+    return s;
+  };
+  auto reduce = [&](int q, double& t1, double& t2, double& t3, double& t4, double& tlo, double& thi) {
+    t1 += sum(s1[q]);
+    t2 += sum(s2[q]);
+    t3 += sum(s3[q]);
+    t4 += sum(s4[q]);
+    for (int l = 0; l < kBatchLanes; ++l) {
+      tlo = std::min(tlo, lo[q][l]);
+      thi = std::max(thi, hi[q][l]);
+    }
+  };
+  ScalarBank& sb = a.scalars;
+  for (int q = 0; q < kLaneScalarCount; ++q) {
+    const int k = kPoseInvariantScalarCount + q;
+    reduce(q, sb.s1[k], sb.s2[k], sb.s3[k], sb.s4[k], sb.lo[k], sb.hi[k]);
+  }
+  reduce(kLaneLift, a.lift.s1, a.lift.s2, a.lift.s3, a.lift.s4, a.lift.lo, a.lift.hi);
+  for (int j = 0; j < kLaneJointXyCount; ++j) a.joint_xy[kFrameJointCount + j] += sum(xy[j]);
+}
+
+void accumulate_lanes_scalar(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
+                             int lanes, LaneBank& bank, LaneOutputs& lout) {
+  auto add = [&bank](int q, int l, double d) {
+    const double d2 = d * d;
+    bank.s1[q][l] += d;
+    bank.s2[q][l] += d2;
+    bank.s3[q][l] += d2 * d;
+    bank.s4[q][l] += d2 * d2;
+    bank.lo[q][l] = std::min(bank.lo[q][l], d);
+    bank.hi[q][l] = std::max(bank.hi[q][l], d);
+  };
+  for (int l = 0; l < lanes; ++l) {
+    for (int r = 0; r < 2 * kFrameJointCount; ++r) lout.y[r][l] = frame_dev[r][l];
+    if (!out.assembled[l]) continue;
+    for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) {
+      lout.y[r][l] = out.dev[r][l];
+      add(r - 2 * kFrameJointCount, l, out.dev[r][l]);
+    }
+    for (int j = 0; j < kLaneJointXyCount; ++j) {
+      const int r = 2 * (kFrameJointCount + j);
+      bank.xy[j][l] += out.dev[r][l] * out.dev[r + 1][l];
+    }
+    constexpr int kRotation = 2 * kLaneJointXyCount;
+    for (int k = 0; k < kMovingBodyCount; ++k) add(kRotation + k, l, out.rotation_deg[k][l]);
+    const double boom = out.boom_force_N[l] - pc.nominal_boom_force_N;
+    const double bucket = out.bucket_force_N[l] - pc.nominal_bucket_force_N;
+    add(kRotation + kMovingBodyCount, l, boom);
+    add(kRotation + kMovingBodyCount + 1, l, bucket);
+    lout.y[kLiftOutput][l] = 0.0;
+    lout.y[kBoomForceOutput][l] = boom;
+    lout.y[kBucketForceOutput][l] = bucket;
+    if (out.lift_ok[l]) {
+      const double lift = out.lift_kg[l] - pc.nominal_lift_kg;
+      add(kLaneLift, l, lift);
+      lout.y[kLiftOutput][l] = lift;
+      lout.histogram_t[l] = (out.lift_kg[l] - pc.histogram_lo) / (pc.histogram_hi - pc.histogram_lo) * pc.histogram_bins;
     }
   }
 }

@@ -58,6 +58,10 @@ struct PoseConstants {
   double payload_kg = 0.0;
   double boom_max_force_N = 0.0;
   bool lift_defined = false;
+  // What the accumulation subtracts and bins: the nominal outputs and the lift histogram.
+  double nominal_boom_force_N = 0.0, nominal_bucket_force_N = 0.0, nominal_lift_kg = 0.0;
+  double histogram_lo = 0.0, histogram_hi = 1.0;
+  int histogram_bins = 16;
 };
 
 // Outputs of every lane at one pose. Lanes that did not assemble hold garbage (never NaN
@@ -73,6 +77,9 @@ struct BatchOutputs {
   alignas(64) double lift_kg[kBatchLanes];
   alignas(64) std::uint8_t assembled[kBatchLanes];
   alignas(64) std::uint8_t lift_ok[kBatchLanes];
+  // The same as 1.0 / 0.0, for the SIMD accumulation's masks (filled by evaluate_batch_simd only).
+  alignas(64) double assembled_mask[kBatchLanes];
+  alignas(64) double lift_ok_mask[kBatchLanes];
 };
 
 // The first `lanes` lanes (the rest may be left untouched).
@@ -80,18 +87,59 @@ void evaluate_batch_scalar(const GeometryBatch& g, const PoseConstants& pc, int 
 // All kBatchLanes lanes (unused ones must hold a valid geometry, e.g. a copy of lane 0).
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out);
 
-// What one batch adds to one pose's accumulator beyond the scalar bookkeeping: the
-// pose-dependent power sums of some lanes and the regression cross moments of others.
-struct BatchAccumulation {
-  const std::array<std::array<double, kScalarCount>, kBatchLanes>* v = nullptr;       // scalar rows
-  const std::array<std::array<double, kRegressionStride>, kBatchLanes>* x = nullptr;  // input rows
-  std::array<std::array<double, kRegressionOutputCount>, kBatchLanes> y{};           // output rows
-  std::array<std::uint8_t, kBatchLanes> scalar_lane{}, regression_lane{};  // lane indices, ascending
-  int scalar_lanes = 0, regression_lanes = 0;
+// The pose-dependent statistics of one pose within one chunk, accumulated lane-wise: virtual
+// lane l sums batch lane l of every batch (the chunk's samples first + l, first + l + 16, ...),
+// so that the accumulation reads the structure-of-arrays outputs straight, kBatchLanes at a
+// time. At the end of the chunk reduce_into adds each quantity's lanes in lane order 0..15 into
+// the chunk's PoseAccumulator; chunks then merge in index order as before. The lanes and their
+// order depend only on the chunk (the sample count), never on threads or the SIMD target.
+// Quantities: the pose-dependent scalars (ScalarBank's [kPoseInvariantScalarCount, kScalarCount):
+// joints D..I, rotations, both cylinder forces), then the lift capacity (lift_ok lanes only).
+inline constexpr int kLaneScalarCount = kScalarCount - kPoseInvariantScalarCount;
+inline constexpr int kLaneLift = kLaneScalarCount;
+inline constexpr int kLaneQuantityCount = kLaneScalarCount + 1;
+inline constexpr int kLaneJointXyCount = kJointCount - kFrameJointCount;  // D..I
+
+struct LaneBank {
+  alignas(64) double s1[kLaneQuantityCount][kBatchLanes];
+  alignas(64) double s2[kLaneQuantityCount][kBatchLanes];
+  alignas(64) double s3[kLaneQuantityCount][kBatchLanes];
+  alignas(64) double s4[kLaneQuantityCount][kBatchLanes];
+  alignas(64) double lo[kLaneQuantityCount][kBatchLanes];
+  alignas(64) double hi[kLaneQuantityCount][kBatchLanes];
+  alignas(64) double xy[kLaneJointXyCount][kBatchLanes];  // sum of dx * dy of joints D..I
+
+  LaneBank() { reset(); }
+  void reset();
+  // Adds every quantity's lane sums, lanes 0..15 in order, to a (lo, hi: their min and max).
+  void reduce_into(PoseAccumulator& a) const;
 };
-// Adds them in lane order, each element exactly as ScalarBank::add_range<kPoseInvariantScalarCount,
-// kScalarCount> and the cross-moment loops do (dims input coordinates).
-void accumulate_batch_simd(const BatchAccumulation& in, int dims, PoseAccumulator& a);
+
+// The per-batch work of one pose that follows the posing: the lane-wise power sums, and what
+// the scalar bookkeeping reads (the regression outputs and the lift's histogram position).
+struct LaneOutputs {
+  // Regression outputs, output by output: joints A..I (x at 2j, y at 2j + 1), the lift
+  // capacity's deviation (0 where it has none), both cylinder forces' deviations.
+  alignas(64) double y[kRegressionOutputCount][kBatchLanes];
+  alignas(64) double histogram_t[kBatchLanes];  // Histogram::add's t of each lane's lift capacity
+};
+// frame_dev: the frame joints' deviations A.x, A.y, B.x, ... (6 rows of kBatchLanes).
+// Lanes [0, lanes) that assembled (and for the lift, have a lift capacity) are added to bank.
+void accumulate_lanes_scalar(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
+                             int lanes, LaneBank& bank, LaneOutputs& lout);
+void accumulate_lanes_simd(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
+                           int lanes, LaneBank& bank, LaneOutputs& lout);
+
+// The regression cross moments of some lanes of one batch, in lane (sample) order.
+struct BatchRegression {
+  const std::array<std::array<double, kRegressionStride>, kBatchLanes>* x = nullptr;  // input rows
+  const LaneOutputs* y = nullptr;                                                      // outputs
+  std::array<std::uint8_t, kBatchLanes> lane{};  // lane indices, ascending
+  int lanes = 0;
+};
+// Adds them in lane order, each element exactly as the scalar cross-moment loops do (dims input
+// coordinates).
+void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a);
 
 // Rotation of each moving body minus its nominal rotation, deg, from the complex product of
 // the two rotations: the tangent half-angle series when small, atan2 otherwise.

@@ -61,7 +61,6 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
   auto add = [](const P2& a, const P2& b) { return P2{hn::Add(a.x, b.x), hn::Add(a.y, b.y)}; };
   auto dot = [](const P2& a, const P2& b) { return hn::Add(hn::Mul(a.x, b.x), hn::Mul(a.y, b.y)); };
 
-  alignas(64) double assembled[kBatchLanes], lift_ok[kBatchLanes];
   for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
     auto f = [&](int field) { return hn::Load(d, &g.field[field][i]); };
     auto f2 = [&](int fx, int fy) { return P2{f(fx), f(fy)}; };
@@ -130,8 +129,8 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     const V lift = hn::Div(hn::Sub(hn::Set(d, pc.boom_max_force_N), hn::Mul(empty, gravity)), per_kg);
     hn::Store(lift, d, &out.lift_kg[i]);
     const M lift_mask = hn::And(ok, hn::Gt(per_kg, hn::Set(d, 1e-9)));
-    hn::Store(hn::IfThenElseZero(ok, one), d, &assembled[i]);
-    hn::Store(hn::IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), d, &lift_ok[i]);
+    hn::Store(hn::IfThenElseZero(ok, one), d, &out.assembled_mask[i]);
+    hn::Store(hn::IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), d, &out.lift_ok_mask[i]);
 
     // Joint deviations D..I from the nominal pose.
     const P2* joints[kJointCount] = {&A, &B, &C, &D, &E, &F, &G, &H, &I};
@@ -161,8 +160,8 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     }
   }
   for (int l = 0; l < kBatchLanes; ++l) {
-    out.assembled[l] = assembled[l] != 0.0;
-    out.lift_ok[l] = lift_ok[l] != 0.0;
+    out.assembled[l] = out.assembled_mask[l] != 0.0;
+    out.lift_ok[l] = out.lift_ok_mask[l] != 0.0;
   }
 }
 
@@ -242,51 +241,72 @@ void NormalQuantiles(const double* p, std::size_t n, double* z) {
   }
 }
 
-void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
+// accumulate_lanes_scalar (batch.cpp) kBatchLanes lanes at a time: each lane adds to its own
+// virtual lane with the scalar code's operations, so the bits are the scalar path's. Lanes that
+// are not added add zeros (x + 0 is x: the sums start at +0 and never become -0) and keep their
+// min and max.
+void AccumulateLanes(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
+                     int lanes, LaneBank& bank, LaneOutputs& lout) {
+  const hn::CappedTag<double, 8> d;
+  using V = hn::Vec<decltype(d)>;
+  using M = hn::Mask<decltype(d)>;
+  const std::size_t N = hn::Lanes(d);
+  const V zero = hn::Zero(d);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
+    const M valid = hn::FirstN(d, static_cast<std::size_t>(std::max(0, lanes - static_cast<int>(i))));
+    const M m = hn::And(valid, hn::Gt(hn::Load(d, &out.assembled_mask[i]), zero));
+    const M ml = hn::And(m, hn::Gt(hn::Load(d, &out.lift_ok_mask[i]), zero));
+    auto add = [&](int q, const M& mask, V x) {
+      x = hn::IfThenElseZero(mask, x);
+      const V x2 = hn::Mul(x, x);
+      hn::Store(hn::Add(hn::Load(d, &bank.s1[q][i]), x), d, &bank.s1[q][i]);
+      hn::Store(hn::Add(hn::Load(d, &bank.s2[q][i]), x2), d, &bank.s2[q][i]);
+      hn::Store(hn::Add(hn::Load(d, &bank.s3[q][i]), hn::Mul(x2, x)), d, &bank.s3[q][i]);
+      hn::Store(hn::Add(hn::Load(d, &bank.s4[q][i]), hn::Mul(x2, x2)), d, &bank.s4[q][i]);
+      const V lo = hn::Load(d, &bank.lo[q][i]), hi = hn::Load(d, &bank.hi[q][i]);
+      hn::Store(hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo), d, &bank.lo[q][i]);
+      hn::Store(hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi), d, &bank.hi[q][i]);
+    };
+    for (int r = 0; r < 2 * kFrameJointCount; ++r) hn::Store(hn::Load(d, &frame_dev[r][i]), d, &lout.y[r][i]);
+    for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) {
+      const V x = hn::Load(d, &out.dev[r][i]);
+      hn::Store(x, d, &lout.y[r][i]);
+      add(r - 2 * kFrameJointCount, m, x);
+    }
+    for (int j = 0; j < kLaneJointXyCount; ++j) {
+      const int r = 2 * (kFrameJointCount + j);
+      const V p = hn::IfThenElseZero(m, hn::Mul(hn::Load(d, &out.dev[r][i]), hn::Load(d, &out.dev[r + 1][i])));
+      hn::Store(hn::Add(hn::Load(d, &bank.xy[j][i]), p), d, &bank.xy[j][i]);
+    }
+    constexpr int kRotation = 2 * kLaneJointXyCount;
+    for (int k = 0; k < kMovingBodyCount; ++k) add(kRotation + k, m, hn::Load(d, &out.rotation_deg[k][i]));
+    const V boom = hn::Sub(hn::Load(d, &out.boom_force_N[i]), hn::Set(d, pc.nominal_boom_force_N));
+    const V bucket = hn::Sub(hn::Load(d, &out.bucket_force_N[i]), hn::Set(d, pc.nominal_bucket_force_N));
+    add(kRotation + kMovingBodyCount, m, boom);
+    add(kRotation + kMovingBodyCount + 1, m, bucket);
+    const V lift_kg = hn::Load(d, &out.lift_kg[i]);
+    const V lift = hn::Sub(lift_kg, hn::Set(d, pc.nominal_lift_kg));
+    add(kLaneLift, ml, lift);
+    hn::Store(hn::IfThenElseZero(ml, lift), d, &lout.y[kLiftOutput][i]);
+    hn::Store(boom, d, &lout.y[kBoomForceOutput][i]);
+    hn::Store(bucket, d, &lout.y[kBucketForceOutput][i]);
+    const V lo = hn::Set(d, pc.histogram_lo), hi = hn::Set(d, pc.histogram_hi);
+    const V t = hn::Mul(hn::Div(hn::Sub(lift_kg, lo), hn::Sub(hi, lo)), hn::Set(d, double(pc.histogram_bins)));
+    hn::Store(t, d, &lout.histogram_t[i]);
+  }
+}
+
+void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& a) {
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   const int N = static_cast<int>(hn::Lanes(d));
-  const auto& rows = *in.v;
-  // Power sums of the pose-dependent scalars; min and max as std::min / std::max pick them.
-  ScalarBank& sb = a.scalars;
-  constexpr int kFirst = kPoseInvariantScalarCount, kLast = kScalarCount;
-  int k = kFirst;
-  for (; k + N <= kLast; k += N) {
-    auto s1 = hn::LoadU(d, &sb.s1[k]), s2 = hn::LoadU(d, &sb.s2[k]), s3 = hn::LoadU(d, &sb.s3[k]),
-         s4 = hn::LoadU(d, &sb.s4[k]), lo = hn::LoadU(d, &sb.lo[k]), hi = hn::LoadU(d, &sb.hi[k]);
-    for (int e = 0; e < in.scalar_lanes; ++e) {
-      const auto x = hn::LoadU(d, &rows[in.scalar_lane[e]][k]);
-      const auto x2 = hn::Mul(x, x);
-      s1 = hn::Add(s1, x);
-      s2 = hn::Add(s2, x2);
-      s3 = hn::Add(s3, hn::Mul(x2, x));
-      s4 = hn::Add(s4, hn::Mul(x2, x2));
-      lo = hn::IfThenElse(hn::Lt(x, lo), x, lo);
-      hi = hn::IfThenElse(hn::Lt(hi, x), x, hi);
-    }
-    hn::StoreU(s1, d, &sb.s1[k]);
-    hn::StoreU(s2, d, &sb.s2[k]);
-    hn::StoreU(s3, d, &sb.s3[k]);
-    hn::StoreU(s4, d, &sb.s4[k]);
-    hn::StoreU(lo, d, &sb.lo[k]);
-    hn::StoreU(hi, d, &sb.hi[k]);
-  }
-  for (; k < kLast; ++k)
-    for (int e = 0; e < in.scalar_lanes; ++e) {
-      const double x = rows[in.scalar_lane[e]][k], x2 = x * x;
-      sb.s1[k] += x;
-      sb.s2[k] += x2;
-      sb.s3[k] += x2 * x;
-      sb.s4[k] += x2 * x2;
-      sb.lo[k] = std::min(sb.lo[k], x);
-      sb.hi[k] = std::max(sb.hi[k], x);
-    }
-  if (in.regression_lanes == 0) return;
+  const LaneOutputs& ys = *in.y;
+  if (in.lanes == 0) return;
   // Cross moments: rows are padded to kRegressionStride (a multiple of N) with zeros.
   const auto& xs = *in.x;
   for (int c = 0; c < dims; c += N) {
     auto sx = hn::LoadU(d, &a.reg_x[c]), sxx = hn::LoadU(d, &a.reg_xx[c]);
-    for (int e = 0; e < in.regression_lanes; ++e) {
-      const auto x = hn::LoadU(d, &xs[in.regression_lane[e]][c]);
+    for (int e = 0; e < in.lanes; ++e) {
+      const auto x = hn::LoadU(d, &xs[in.lane[e]][c]);
       sx = hn::Add(sx, x);
       sxx = hn::Add(sxx, hn::Mul(x, x));
     }
@@ -294,7 +314,7 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
     hn::StoreU(sxx, d, &a.reg_xx[c]);
   }
   for (int r = 0; r < kRegressionOutputCount; ++r)
-    for (int e = 0; e < in.regression_lanes; ++e) a.reg_y[r] += in.y[in.regression_lane[e]][r];
+    for (int e = 0; e < in.lanes; ++e) a.reg_y[r] += ys.y[r][in.lane[e]];
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
@@ -303,9 +323,9 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
   for (int r = 0; r < kRegressionOutputCount; ++r)
     for (int c = 0; c < dims; c += N) {
       auto sum = hn::LoadU(d, &a.reg_xy[r][c]);
-      for (int e = 0; e < in.regression_lanes; ++e) {
-        const int l = in.regression_lane[e];
-        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, in.y[l][r])));
+      for (int e = 0; e < in.lanes; ++e) {
+        const int l = in.lane[e];
+        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, ys.y[r][l])));
       }
       hn::StoreU(sum, d, &a.reg_xy[r][c]);
     }
@@ -320,10 +340,10 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
       V sum[kOutputs][kChunks];
       for (int g = 0; g < kOutputs; ++g)
         for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &a.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
-      for (int e = 0; e < in.regression_lanes; ++e) {
-        const int l = in.regression_lane[e];
+      for (int e = 0; e < in.lanes; ++e) {
+        const int l = in.lane[e];
         for (int g = 0; g < kOutputs; ++g) {
-          const V y = hn::Set(d, in.y[l][r0 + g]);
+          const V y = hn::Set(d, ys.y[r0 + g][l]);
           for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
         }
       }
@@ -341,7 +361,8 @@ HWY_AFTER_NAMESPACE();
 namespace zbar::tolerance::detail {
 
 HWY_EXPORT(EvaluateBatch);
-HWY_EXPORT(AccumulateBatch);
+HWY_EXPORT(AccumulateLanes);
+HWY_EXPORT(AccumulateRegression);
 HWY_EXPORT(NormalQuantiles);
 
 }  // namespace zbar::tolerance::detail
@@ -358,8 +379,13 @@ void standard_normal_quantiles(const double* p, std::size_t n, double* z) {
 
 namespace zbar::tolerance::detail {
 
-void accumulate_batch_simd(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
-  HWY_DYNAMIC_DISPATCH(AccumulateBatch)(in, dims, a);
+void accumulate_lanes_simd(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
+                           int lanes, LaneBank& bank, LaneOutputs& lout) {
+  HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, frame_dev, pc, lanes, bank, lout);
+}
+
+void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a) {
+  HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, a);
 }
 
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {

@@ -486,6 +486,8 @@ struct SampleBatch {
   std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> x{};
   std::array<std::array<double, kBorePairCount>, detail::kBatchLanes> links;
   std::array<std::array<Vec2, detail::kFrameJointCount>, detail::kBatchLanes> frame_dev;
+  // The same, coordinate by coordinate (A.x, A.y, B.x, ...), for the regression outputs.
+  alignas(64) double frame_dev_soa[2 * detail::kFrameJointCount][detail::kBatchLanes];
   // The pose-invariant scalars (links, frame joints) of each lane, in a whole scalar row.
   std::array<std::array<double, detail::kScalarCount>, detail::kBatchLanes> v;
 };
@@ -549,13 +551,14 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
     b.frame_dev[l][1] = g.frame_B - nominal_g.frame_B;
     b.frame_dev[l][2] = g.frame_C - nominal_g.frame_C;
     for (int j = 0; j < detail::kFrameJointCount; ++j) {
-      v[detail::kJointScalar + 2 * j] = b.frame_dev[l][j].x();
-      v[detail::kJointScalar + 2 * j + 1] = b.frame_dev[l][j].y();
+      v[detail::kJointScalar + 2 * j] = b.frame_dev_soa[2 * j][l] = b.frame_dev[l][j].x();
+      v[detail::kJointScalar + 2 * j + 1] = b.frame_dev_soa[2 * j + 1][l] = b.frame_dev[l][j].y();
     }
     b.geometry.store(l);
   }
   // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
   for (int l = lanes; l < detail::kBatchLanes; ++l) {
+    for (int r = 0; r < 2 * detail::kFrameJointCount; ++r) b.frame_dev_soa[r][l] = 0.0;
     b.geometry.lane[l] = b.geometry.lane[lanes - 1];
     b.geometry.store(l);
   }
@@ -569,11 +572,12 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   UnitSource units(options, philox, designs, ch, dims);
   SampleBatch b;
   detail::BatchOutputs out;
-  detail::BatchAccumulation acc_in;
-  acc_in.v = &b.v;
-  acc_in.x = &b.x;
-  SampleOutputs o;
-  for (Vec2& dv : o.dev) dv.setZero();
+  detail::LaneOutputs lout;
+  detail::BatchRegression reg;
+  reg.x = &b.x;
+  reg.y = &lout;
+  // The pose-dependent statistics of each pose of the block, lane-wise (detail::LaneBank).
+  std::vector<detail::LaneBank> banks(static_cast<std::size_t>(p1 - p0));
   // The pose-invariant scalars of every earlier batch, and which poses have had a sample
   // that did not assemble (from then on such a pose sums those scalars itself).
   detail::ScalarBank shared;
@@ -581,75 +585,70 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   std::vector<std::uint8_t> diverged(static_cast<std::size_t>(p1 - p0), 0);
   std::array<std::string, detail::kBatchLanes> csv_rows;
   std::int64_t since_progress = 0;
+  // One lane's outputs whole, for the plot rows and the sample dump.
+  auto lane_outputs = [&](int l) {
+    SampleOutputs o;
+    for (int j = 0; j < detail::kFrameJointCount; ++j) o.dev[j] = b.frame_dev[l][j];
+    if (out.assembled[l] == 0) return o;
+    for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = Vec2(out.dev[2 * j][l], out.dev[2 * j + 1][l]);
+    for (int k = 0; k < kMovingBodyCount; ++k) o.rotation_dev_deg[k] = out.rotation_deg[k][l];
+    o.boom_force_N = out.boom_force_N[l];
+    o.bucket_force_N = out.bucket_force_N[l];
+    o.lift_ok = out.lift_ok[l] != 0;
+    if (o.lift_ok) o.lift_kg = out.lift_kg[l];
+    return o;
+  };
   for (std::int64_t first = ch.first; first < ch.last; first += detail::kBatchLanes) {
     const int lanes = static_cast<int>(std::min<std::int64_t>(detail::kBatchLanes, ch.last - first));
     draw_batch(units, first, lanes, b);
+    const bool plotted = first < K;
     for (int p = p0; p < p1; ++p) {
       const Nominal& nom = nominal[p];
       if (nom.status != PoseStatus::Ok) continue;
       const detail::PoseConstants& pc = constants[p];
       PoseAccumulator& a = acc[p - p0];
-      if (options.vectorised)
+      detail::LaneBank& bank = banks[static_cast<std::size_t>(p - p0)];
+      if (options.vectorised) {
         detail::evaluate_batch_simd(b.geometry, pc, out);
-      else
+        detail::accumulate_lanes_simd(out, b.frame_dev_soa, pc, lanes, bank, lout);
+      } else {
         detail::evaluate_batch_scalar(b.geometry, pc, lanes, out);
-      acc_in.scalar_lanes = acc_in.regression_lanes = 0;
+        detail::accumulate_lanes_scalar(out, b.frame_dev_soa, pc, lanes, bank, lout);
+      }
+      // What stays lane by lane: counts, histogram bins, the regression's lanes, poses where a
+      // sample does not assemble.
+      reg.lanes = 0;
+      Histogram& h = hist[p - p0];
       for (int l = 0; l < lanes; ++l) {
         const std::int64_t i = first + l;
         const bool assembled = out.assembled[l] != 0;
-        std::array<double, detail::kScalarCount>& v = b.v[l];
-        for (int j = 0; j < detail::kFrameJointCount; ++j) o.dev[j] = b.frame_dev[l][j];
         if (assembled) {
-          for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = Vec2(out.dev[2 * j][l], out.dev[2 * j + 1][l]);
-          for (int k = 0; k < kMovingBodyCount; ++k) o.rotation_dev_deg[k] = out.rotation_deg[k][l];
-          o.boom_force_N = out.boom_force_N[l];
-          o.bucket_force_N = out.bucket_force_N[l];
-          o.lift_ok = out.lift_ok[l] != 0;
-          if (o.lift_ok) o.lift_kg = out.lift_kg[l];
-
           ++a.assembled;
-          for (int j = detail::kFrameJointCount; j < kJointCount; ++j) {
-            v[detail::kJointScalar + 2 * j] = o.dev[j].x();
-            v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
-            a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
-          }
-          for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
-          v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
-          v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
-          if (options.vectorised)
-            acc_in.scalar_lane[acc_in.scalar_lanes++] = static_cast<std::uint8_t>(l);
-          else
-            a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
+          const bool lift_ok = out.lift_ok[l] != 0;
           if (diverged[p - p0]) {
-            a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(v);
-            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
+            a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
+            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += b.frame_dev[l][j].x() * b.frame_dev[l][j].y();
           }
-          if (o.lift_ok) {
+          if (lift_ok) {
             ++a.lift_count;
-            a.lift.add(o.lift_kg - nom.lift_kg);
-            hist[p - p0].add(o.lift_kg);
+            h.add_at(lout.histogram_t[l]);
           }
-          if (i < options.regression_samples && (o.lift_ok || !nom.lift_defined)) {
+          if (i < options.regression_samples && (lift_ok || !nom.lift_defined)) {
             ++a.regression_count;
-            std::array<double, kRegressionOutputCount>& y = acc_in.y[l];
-            for (int j = 0; j < kJointCount; ++j) {
-              y[2 * j] = o.dev[j].x();
-              y[2 * j + 1] = o.dev[j].y();
+            if (options.vectorised) {
+              reg.lane[reg.lanes++] = static_cast<std::uint8_t>(l);
+            } else {
+              std::array<double, kRegressionOutputCount> y;
+              for (int r = 0; r < kRegressionOutputCount; ++r) y[r] = lout.y[r][l];
+              if (dims == kMaxDimensionCount)
+                add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
+              else if (dims == 2 * kJointCount)
+                add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
+              else
+                add_cross_moments_any(dims, b.x[l].data(), y.data(), a);
             }
-            y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
-            y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
-            y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
-            if (options.vectorised)
-              acc_in.regression_lane[acc_in.regression_lanes++] = static_cast<std::uint8_t>(l);
-            else if (dims == kMaxDimensionCount)
-              add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
-            else if (dims == 2 * kJointCount)
-              add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
-            else
-              add_cross_moments_any(dims, b.x[l].data(), y.data(), a);
           }
-        }
-        if (!assembled && !diverged[p - p0]) {
+        } else if (!diverged[p - p0]) {
           // Every earlier sample of the chunk assembled here: the shared sums and the
           // earlier lanes of this batch are this pose's, added in sample order.
           diverged[p - p0] = 1;
@@ -660,17 +659,22 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
             for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += b.frame_dev[e][j].x() * b.frame_dev[e][j].y();
           }
         }
-        if (i < K && !plot_rows[p].empty()) {
-          PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
-          row.assembled = assembled;
-          row.out = o;
-          row.link = b.links[l];
-        }
-        if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], assembled, o, b.links[l]);
       }
-      // The lanes' pose-dependent power sums and cross moments, element by element in lane
-      // (sample) order, as the scalar path adds them.
-      if (options.vectorised) detail::accumulate_batch_simd(acc_in, dims, a);
+      // The regression cross moments, element by element in lane (sample) order, as the scalar
+      // path adds them.
+      if (options.vectorised) detail::accumulate_regression_simd(reg, dims, a);
+      if ((plotted && !plot_rows[p].empty()) || options.keep_samples)
+        for (int l = 0; l < lanes; ++l) {
+          const std::int64_t i = first + l;
+          const SampleOutputs o = lane_outputs(l);
+          if (i < K && !plot_rows[p].empty()) {
+            PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
+            row.assembled = out.assembled[l] != 0;
+            row.out = o;
+            row.link = b.links[l];
+          }
+          if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], out.assembled[l] != 0, o, b.links[l]);
+        }
     }
     for (int l = 0; l < lanes; ++l) {
       shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
@@ -693,7 +697,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   }
   done.fetch_add(since_progress);
   for (int p = p0; p < p1; ++p) {
-    if (nominal[p].status != PoseStatus::Ok || diverged[p - p0]) continue;
+    if (nominal[p].status != PoseStatus::Ok) continue;
+    banks[static_cast<std::size_t>(p - p0)].reduce_into(acc[p - p0]);
+    if (diverged[p - p0]) continue;
     acc[p - p0].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
     for (int j = 0; j < detail::kFrameJointCount; ++j) acc[p - p0].joint_xy[j] = shared_xy[j];
   }
@@ -723,6 +729,12 @@ void SampledRun::execute(StudyResult& result) {
     pc.payload_kg = machine.full_scale_payload_kg;
     pc.boom_max_force_N = model.boom_max_force_N();
     pc.lift_defined = nominal[p].lift_defined;
+    pc.nominal_boom_force_N = nominal[p].boom_force_N;
+    pc.nominal_bucket_force_N = nominal[p].bucket_force_N;
+    pc.nominal_lift_kg = nominal[p].lift_kg;
+    pc.histogram_lo = ranges[p].first;
+    pc.histogram_hi = ranges[p].second;
+    pc.histogram_bins = options.histogram_bins;
   }
   // Plot samples only where a report draws them: the first pose that assembles (the
   // report's detailed pose), or every pose when asked.
