@@ -82,6 +82,23 @@ struct BatchOutputs {
   alignas(64) double lift_ok_mask[kBatchLanes];
 };
 
+// Every lane's bores (body reference-pose frames), coordinate by coordinate.
+struct BoreBatch {
+  alignas(64) double x[kBoreCount][kBatchLanes];
+  alignas(64) double y[kBoreCount][kBatchLanes];
+};
+// What preparing a geometry reads beside the bores: the moving bodies' CGs (kMovingBodies
+// order: boom, bell crank, bucket link, bucket) and the payload's, in their bodies' frames.
+struct PrepareConstants {
+  std::array<Vec2, kMovingBodyCount> cg{};
+  Vec2 payload_cg = Vec2::Zero();
+};
+// prepare<double> (kinematics/pose.hpp) and link_lengths (linearised.cpp) of all kBatchLanes
+// lanes in SIMD lanes, the same operations in the same order: g.field (not g.lane) and the
+// link lengths, pair by pair (bore_pairs() order).
+void prepare_batch_simd(const BoreBatch& bores, const PrepareConstants& pc, GeometryBatch& g,
+                        double (*links)[kBatchLanes]);
+
 // The first `lanes` lanes (the rest may be left untouched).
 void evaluate_batch_scalar(const GeometryBatch& g, const PoseConstants& pc, int lanes, BatchOutputs& out);
 // All kBatchLanes lanes (unused ones must hold a valid geometry, e.g. a copy of lane 0).

@@ -165,6 +165,68 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
   }
 }
 
+void PrepareBatch(const BoreBatch& bores, const PrepareConstants& pc, GeometryBatch& g, double (*links)[kBatchLanes]) {
+  const hn::CappedTag<double, 8> d;
+  using V = hn::Vec<decltype(d)>;
+  const std::size_t N = hn::Lanes(d);
+  const V one = hn::Set(d, 1.0);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
+    auto bx = [&](Bore b) { return hn::Load(d, &bores.x[index(b)][i]); };
+    auto by = [&](Bore b) { return hn::Load(d, &bores.y[index(b)][i]); };
+    auto put = [&](int field, V v) { hn::Store(v, d, &g.field[field][i]); };
+    put(kAx, bx(Bore::FrameA));
+    put(kAy, by(Bore::FrameA));
+    put(kBx, bx(Bore::FrameB));
+    put(kBy, by(Bore::FrameB));
+    put(kCx, bx(Bore::FrameC));
+    put(kCy, by(Bore::FrameC));
+    // detail::make_local_body: length, inverse length, reference axis, then points in the
+    // local frame (r.dot(u), cross(u, r)).
+    struct Local {
+      V px, py, ux, uy;
+    };
+    auto body = [&](Bore pivot, Bore driven, int length_field, int axis_k) {
+      const V px = bx(pivot), py = by(pivot);
+      const V dx = hn::Sub(bx(driven), px), dy = hn::Sub(by(driven), py);
+      const V length = hn::Sqrt(hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy)));
+      const V inv = hn::Div(one, length);
+      const V ux = hn::Mul(dx, inv), uy = hn::Mul(dy, inv);
+      put(length_field, length);
+      put(length_field + 1, inv);
+      put(kReferenceAxisX0 + axis_k, ux);
+      put(kReferenceAxisY0 + axis_k, uy);
+      return Local{px, py, ux, uy};
+    };
+    auto to_local = [&](const Local& b, V x, V y, int fx, int fy) {
+      const V rx = hn::Sub(x, b.px), ry = hn::Sub(y, b.py);
+      put(fx, hn::Add(hn::Mul(rx, b.ux), hn::Mul(ry, b.uy)));
+      put(fy, hn::Sub(hn::Mul(b.ux, ry), hn::Mul(b.uy, rx)));
+    };
+    auto constant = [&](const Vec2& v, int fx, int fy, const Local& b) {
+      to_local(b, hn::Set(d, v.x()), hn::Set(d, v.y()), fx, fy);
+    };
+    const Local boom = body(Bore::BoomA, Bore::BoomD, kBoomLength, 0);
+    constant(pc.cg[0], kBoomCgX, kBoomCgY, boom);
+    to_local(boom, bx(Bore::BoomE), by(Bore::BoomE), kBoomEX, kBoomEY);
+    to_local(boom, bx(Bore::BoomF), by(Bore::BoomF), kBoomFX, kBoomFY);
+    const Local bc = body(Bore::BellCrankE, Bore::BellCrankH, kBellCrankLength, 1);
+    constant(pc.cg[1], kBellCrankCgX, kBellCrankCgY, bc);
+    to_local(bc, bx(Bore::BellCrankG), by(Bore::BellCrankG), kBellCrankGX, kBellCrankGY);
+    const Local bk = body(Bore::BucketF, Bore::BucketI, kBucketLength, 3);
+    constant(pc.cg[3], kBucketCgX, kBucketCgY, bk);
+    constant(pc.payload_cg, kPayloadCgX, kPayloadCgY, bk);
+    const Local link = body(Bore::BucketLinkG, Bore::BucketLinkI, kLinkLength, 2);
+    constant(pc.cg[2], kLinkCgX, kLinkCgY, link);
+    // link_lengths: |bores[second] - bores[first]| of every pair.
+    const auto& pairs = bore_pairs();
+    for (int k = 0; k < kBorePairCount; ++k) {
+      const V dx = hn::Sub(bx(pairs[k].second), bx(pairs[k].first));
+      const V dy = hn::Sub(by(pairs[k].second), by(pairs[k].first));
+      hn::Store(hn::Sqrt(hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy))), d, &links[k][i]);
+    }
+  }
+}
+
 // standard_normal_quantile (normal_quantile.hpp) lane by lane, the same operations in the same
 // order; n is a multiple of 8.
 void NormalQuantiles(const double* p, std::size_t n, double* z) {
@@ -361,6 +423,7 @@ HWY_AFTER_NAMESPACE();
 namespace zbar::tolerance::detail {
 
 HWY_EXPORT(EvaluateBatch);
+HWY_EXPORT(PrepareBatch);
 HWY_EXPORT(AccumulateLanes);
 HWY_EXPORT(AccumulateRegression);
 HWY_EXPORT(NormalQuantiles);
@@ -386,6 +449,11 @@ void accumulate_lanes_simd(const BatchOutputs& out, const double (*frame_dev)[kB
 
 void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a) {
   HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, a);
+}
+
+void prepare_batch_simd(const BoreBatch& bores, const PrepareConstants& pc, GeometryBatch& g,
+                        double (*links)[kBatchLanes]) {
+  HWY_DYNAMIC_DISPATCH(PrepareBatch)(bores, pc, g, links);
 }
 
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {

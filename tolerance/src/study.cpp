@@ -504,6 +504,7 @@ struct SampledRun {
 
   std::vector<std::pair<double, double>> ranges;      // per pose: the lift histogram's range
   std::vector<detail::PoseConstants> constants;       // per pose
+  detail::PrepareConstants prepare_constants;
   std::vector<std::vector<PlotRow>> plot_rows;        // per pose; empty unless the pose keeps plot samples
   std::vector<LatinHypercube> designs;
 
@@ -530,6 +531,52 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   BoreArray<double> bores;
   b.first = first;
   b.lanes = lanes;
+  if (options.vectorised) {
+    // The bores lane by lane, then prepare<double> and link_lengths in SIMD lanes (their bits).
+    alignas(64) detail::BoreBatch bb;
+    for (int l = 0; l < lanes; ++l) {
+      pert.deviations(unit[l].data(), normal[l].data(), dev_in.data());
+      std::array<double, detail::kRegressionStride>& x = b.x[l];
+      for (int k = 0; k < pert.input_count(); ++k) {
+        x[2 * k] = dev_in[k].x();
+        x[2 * k + 1] = dev_in[k].y();
+      }
+      for (int bo = 0; bo < kBoreCount; ++bo) {
+        const Vec2& nominal_bore = model.bores()[bo];
+        const Vec2& dv = dev_in[pert.input_of_bore(bo)];
+        bb.x[bo][l] = nominal_bore.x() + dv.x();
+        bb.y[bo][l] = nominal_bore.y() + dv.y();
+      }
+    }
+    // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
+    for (int l = lanes; l < detail::kBatchLanes; ++l)
+      for (int bo = 0; bo < kBoreCount; ++bo) {
+        bb.x[bo][l] = bb.x[bo][lanes - 1];
+        bb.y[bo][l] = bb.y[bo][lanes - 1];
+      }
+    alignas(64) double links[kBorePairCount][detail::kBatchLanes];
+    detail::prepare_batch_simd(bb, prepare_constants, b.geometry, links);
+    const Bore frame[detail::kFrameJointCount] = {Bore::FrameA, Bore::FrameB, Bore::FrameC};
+    const Vec2 nominal_frame[detail::kFrameJointCount] = {nominal_g.frame_A, nominal_g.frame_B, nominal_g.frame_C};
+    for (int l = 0; l < detail::kBatchLanes; ++l) {
+      const bool used = l < lanes;
+      for (int j = 0; j < detail::kFrameJointCount; ++j) {
+        const Vec2 dev(bb.x[index(frame[j])][l] - nominal_frame[j].x(), bb.y[index(frame[j])][l] - nominal_frame[j].y());
+        b.frame_dev_soa[2 * j][l] = used ? dev.x() : 0.0;
+        b.frame_dev_soa[2 * j + 1][l] = used ? dev.y() : 0.0;
+        if (!used) continue;
+        b.frame_dev[l][j] = dev;
+        b.v[l][detail::kJointScalar + 2 * j] = dev.x();
+        b.v[l][detail::kJointScalar + 2 * j + 1] = dev.y();
+      }
+      if (!used) continue;
+      for (int k = 0; k < kBorePairCount; ++k) {
+        b.links[l][k] = links[k][l];
+        b.v[l][detail::kLinkScalar + k] = links[k][l] - nominal_links[k];
+      }
+    }
+    return;
+  }
   for (int l = 0; l < lanes; ++l) {
     if (options.vectorised)
       pert.deviations(unit[l].data(), normal[l].data(), dev_in.data());
@@ -713,6 +760,8 @@ void SampledRun::execute(StudyResult& result) {
   // Histogram ranges come from the linearised spread: +/-12 sigma holds every quantile we
   // report; anything beyond is still counted (overflow bins) and bounded by min/max.
   ranges.assign(poses.size(), {0.0, 1.0});
+  for (int k = 0; k < kMovingBodyCount; ++k) prepare_constants.cg[k] = machine.bodies[index(kMovingBodies[k])].cg;
+  prepare_constants.payload_cg = machine.payload_cg;
   constants.resize(poses.size());
   for (int p = 0; p < P; ++p) {
     const double c = nominal[p].lift_kg;
