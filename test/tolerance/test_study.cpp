@@ -196,6 +196,26 @@ TEST(Study, JsonIsByteIdenticalOnEverySimdTargetAndTheScalarPath) {
       }
       hwy::SetSupportedTargetsForTest(0);
     }
+  // Zones whose deviations do not come from the SIMD quantiles (a truncated normal, a uniform
+  // disk): the bores and the prepared geometries of the SIMD path are still the scalar one's.
+  for (int zone = 0; zone < 2; ++zone) {
+    StudyOptions o = options(Method::MonteCarlo, 501, 9);
+    o.keep_samples = true;
+    o.threads = 2;
+    o.truncated = zone == 0;
+    ToleranceSpec t = spec(ToleranceModel::Bore);
+    if (zone == 1) t.distribution = ToleranceDistribution::UniformDisk;
+    o.vectorised = false;
+    const StudyResult scalar = run_study(model(), t, poses, o);
+    const std::string expected = reports::to_json_text(to_json(scalar)) + scalar.samples_csv;
+    o.vectorised = true;
+    for (std::int64_t target : targets) {
+      hwy::SetSupportedTargetsForTest(target);
+      const StudyResult r = run_study(model(), t, poses, o);
+      EXPECT_EQ(reports::to_json_text(to_json(r)) + r.samples_csv, expected) << hwy::TargetName(target) << " zone " << zone;
+    }
+    hwy::SetSupportedTargetsForTest(0);
+  }
 }
 
 // The study written as text pose by pose (write_json_text, what zbar study --json writes) is
