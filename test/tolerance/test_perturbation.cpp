@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 #include <hwy/targets.h>
 
+#include "batch.hpp"  // tolerance/src: philox_words_simd
+#include "zbar/kinematics/counter_random.hpp"
 #include "zbar/tolerance/perturbation.hpp"
 #include "zbar/tolerance/sampler.hpp"
 
@@ -273,6 +275,48 @@ TEST(NormalQuantile, SimdLanesGiveTheScalarBitsOnEveryTarget) {
     for (std::size_t k = 0; k < ps.size(); ++k)
       ASSERT_EQ(std::bit_cast<std::uint64_t>(z[k]), std::bit_cast<std::uint64_t>(expected[k]))
           << hwy::TargetName(target) << " p = " << ps[k];
+  }
+  hwy::SetSupportedTargetsForTest(0);
+}
+
+// The SIMD Philox is a re-statement of Random123's Philox4x64-10, not another generator: on
+// every compiled target each lane's four words are r123::Philox4x64's for its counter and key
+// (keys and counters at the ends of their range, counters wrapping past 2^64), and the study's
+// 16-sample fill gives PhiloxSampler::fill's numbers bit for bit.
+TEST(PhiloxSimd, LanesGiveRandom123sWordsOnEveryTarget) {
+  const std::uint64_t keys[][2] = {{0, 0}, {1, 0x7a6261722d6d63ULL}, {~0ULL, ~0ULL}, {0x0123456789abcdefULL, 42}};
+  const std::uint64_t firsts[] = {0, 1, 16, 1000003, (1ULL << 63) - 3, ~0ULL - 7};
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  ASSERT_FALSE(targets.empty());
+  for (std::int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    for (const auto& key : keys)
+      for (std::uint64_t first : firsts) {
+        alignas(64) std::uint64_t words[32][detail::kBatchLanes];
+        detail::philox_words_simd(key[0], key[1], first, 8, words);
+        for (int l = 0; l < detail::kBatchLanes; ++l)
+          for (int b = 0; b < 8; ++b) {
+            const r123::Philox4x64::ctr_type c{{first + static_cast<std::uint64_t>(l), static_cast<std::uint64_t>(b), 0, 0}};
+            const r123::Philox4x64::ctr_type expected = r123::Philox4x64()(c, r123::Philox4x64::key_type{{key[0], key[1]}});
+            for (int k = 0; k < 4; ++k)
+              ASSERT_EQ(words[4 * b + k][l], expected.v[k])
+                  << hwy::TargetName(target) << " first " << first << " lane " << l << " block " << b << " word " << k;
+          }
+      }
+    for (std::uint64_t seed : {1ULL, 7ULL, ~0ULL})
+      for (int dims : {1, 5, 18, 28})
+        for (std::uint64_t first : {0ULL, 4093ULL, ~0ULL - 3}) {
+          const PhiloxSampler sampler(seed);
+          std::vector<double> batch(16 * 32, -1.0), one(32, -1.0);
+          sampler.fill16(first, dims, batch.data(), 32);
+          for (int l = 0; l < 16; ++l) {
+            sampler.fill(first + static_cast<std::uint64_t>(l), dims, one.data());
+            for (int k = 0; k < dims; ++k)
+              ASSERT_EQ(std::bit_cast<std::uint64_t>(batch[l * 32 + k]), std::bit_cast<std::uint64_t>(one[k]))
+                  << hwy::TargetName(target) << " dims " << dims << " lane " << l << " k " << k;
+            for (int k = dims; k < 32; ++k) ASSERT_EQ(batch[l * 32 + k], -1.0);  // nothing beyond dims
+          }
+        }
   }
   hwy::SetSupportedTargetsForTest(0);
 }

@@ -99,6 +99,17 @@ struct PrepareConstants {
 void prepare_batch_simd(const BoreBatch& bores, const PrepareConstants& pc, GeometryBatch& g,
                         double (*links)[kBatchLanes]);
 
+// Random123's Philox4x64-10 in SIMD lanes: a vectorised re-statement of its rounds
+// (r123::Philox4x64: mulhilo64 by the multipliers PHILOX_M4x64_0/1, the Weyl key bumps
+// PHILOX_W64_0/1), bit for bit its output, not a different generator. Lane l of the batch
+// takes counter (first + l, block, 0, 0) under key (key0, key1); word k of block b goes through
+// r123::u01fixedpt<double> into unit[4 b + k][l], for blocks [0, blocks) (blocks <= 8).
+void philox_units_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                       double (*unit)[kBatchLanes]);
+// The same words, unconverted (for the test against Random123): word k of block b at words[4 b + k][l].
+void philox_words_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                       std::uint64_t (*words)[kBatchLanes]);
+
 // The first `lanes` lanes (the rest may be left untouched).
 void evaluate_batch_scalar(const GeometryBatch& g, const PoseConstants& pc, int lanes, BatchOutputs& out);
 // All kBatchLanes lanes (unused ones must hold a valid geometry, e.g. a copy of lane 0).

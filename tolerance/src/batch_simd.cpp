@@ -14,6 +14,7 @@
 
 #include "batch.hpp"
 #include "normal_quantile.hpp"
+#include "zbar/kinematics/counter_random.hpp"  // Random123's philox.h: the multipliers and key bumps
 #include "zbar/kinematics/statics.hpp"
 
 HWY_BEFORE_NAMESPACE();
@@ -227,6 +228,92 @@ void PrepareBatch(const BoreBatch& bores, const PrepareConstants& pc, GeometryBa
   }
 }
 
+// r123::Philox4x64-10 (Random123/philox.h) over kBatchLanes consecutive counters. mulhilo64 is
+// put together from four 32 x 32 -> 64-bit products (no SIMD target multiplies 64 x 64 -> 128).
+// Each lane's output is Random123's exactly (integer arithmetic: no rounding anywhere).
+template <bool kUnits>
+HWY_INLINE void PhiloxLanes(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks, double (*unit)[kBatchLanes],
+                            std::uint64_t (*words)[kBatchLanes]) {
+  const hn::CappedTag<std::uint64_t, 8> du;
+  const hn::Repartition<std::uint32_t, decltype(du)> du32;
+  const hn::Rebind<double, decltype(du)> d;
+  const hn::RebindToSigned<decltype(du)> di;
+  using VU = hn::Vec<decltype(du)>;
+  const std::size_t N = hn::Lanes(du);
+  constexpr std::uint64_t kM0 = PHILOX_M4x64_0, kM1 = PHILOX_M4x64_1;
+  constexpr std::uint64_t kW0 = PHILOX_W64_0, kW1 = PHILOX_W64_1;
+  constexpr int kRounds = 10;
+  std::uint64_t k0[kRounds], k1[kRounds];
+  k0[0] = key0;
+  k1[0] = key1;
+  for (int r = 1; r < kRounds; ++r) {
+    k0[r] = k0[r - 1] + kW0;
+    k1[r] = k1[r - 1] + kW1;
+  }
+  const VU low32 = hn::Set(du, 0xffffffffULL);
+  // lo = a * b mod 2^64, hi = a * b / 2^64, for the constant a.
+#if HWY_TARGET == HWY_SCALAR
+  // One lane: no 32-bit lanes to multiply in; the same decomposition on plain integers.
+  (void)low32;
+  auto mulhilo = [&](std::uint64_t a, VU bv, VU& hi) {
+    const std::uint64_t b = hn::GetLane(bv);
+    const std::uint64_t ll = (a & 0xffffffffULL) * (b & 0xffffffffULL), lh = (a & 0xffffffffULL) * (b >> 32);
+    const std::uint64_t hl = (a >> 32) * (b & 0xffffffffULL), hh = (a >> 32) * (b >> 32);
+    const std::uint64_t mid = (ll >> 32) + (lh & 0xffffffffULL) + (hl & 0xffffffffULL);
+    hi = hn::Set(du, hh + (lh >> 32) + (hl >> 32) + (mid >> 32));
+    return hn::Set(du, (mid << 32) | (ll & 0xffffffffULL));
+  };
+#else
+  auto mulhilo = [&](std::uint64_t a, VU b, VU& hi) {
+    const auto a_lo = hn::BitCast(du32, hn::Set(du, a & 0xffffffffULL));
+    const auto a_hi = hn::BitCast(du32, hn::Set(du, a >> 32));
+    const auto b_lo = hn::BitCast(du32, b);
+    const auto b_hi = hn::BitCast(du32, hn::ShiftRight<32>(b));
+    const VU ll = hn::MulEven(a_lo, b_lo), lh = hn::MulEven(a_lo, b_hi);
+    const VU hl = hn::MulEven(a_hi, b_lo), hh = hn::MulEven(a_hi, b_hi);
+    const VU mid = hn::Add(hn::Add(hn::ShiftRight<32>(ll), hn::And(lh, low32)), hn::And(hl, low32));
+    hi = hn::Add(hn::Add(hh, hn::ShiftRight<32>(lh)), hn::Add(hn::ShiftRight<32>(hl), hn::ShiftRight<32>(mid)));
+    return hn::Or(hn::ShiftLeft<32>(mid), hn::And(ll, low32));
+  };
+#endif
+  const auto one = hn::Set(du, 1);
+  const auto scale = hn::Set(d, 0x1.0p-53);  // u01fixedpt<double>: (1 | w >> 11) * 2^-53
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
+    const VU counter = hn::Iota(du, first + i);
+    for (int b = 0; b < blocks; ++b) {
+      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
+      for (int r = 0; r < kRounds; ++r) {
+        VU hi0, hi1;
+        const VU lo0 = mulhilo(kM0, c0, hi0);
+        const VU lo1 = mulhilo(kM1, c2, hi1);
+        const VU n0 = hn::Xor(hn::Xor(hi1, c1), hn::Set(du, k0[r]));
+        const VU n2 = hn::Xor(hn::Xor(hi0, c3), hn::Set(du, k1[r]));
+        c0 = n0;
+        c1 = lo1;
+        c2 = n2;
+        c3 = lo0;
+      }
+      const VU out[4] = {c0, c1, c2, c3};
+      for (int k = 0; k < 4; ++k) {
+        if constexpr (kUnits) {
+          const auto w = hn::BitCast(di, hn::Or(hn::ShiftRight<11>(out[k]), one));
+          hn::Store(hn::Mul(hn::ConvertTo(d, w), scale), d, &unit[4 * b + k][i]);
+        } else {
+          hn::Store(out[k], du, &words[4 * b + k][i]);
+        }
+      }
+    }
+  }
+}
+
+void PhiloxUnits(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks, double (*unit)[kBatchLanes]) {
+  PhiloxLanes<true>(key0, key1, first, blocks, unit, nullptr);
+}
+void PhiloxWords(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                 std::uint64_t (*words)[kBatchLanes]) {
+  PhiloxLanes<false>(key0, key1, first, blocks, nullptr, words);
+}
+
 // standard_normal_quantile (normal_quantile.hpp) lane by lane, the same operations in the same
 // order; n is a multiple of 8.
 void NormalQuantiles(const double* p, std::size_t n, double* z) {
@@ -424,6 +511,8 @@ namespace zbar::tolerance::detail {
 
 HWY_EXPORT(EvaluateBatch);
 HWY_EXPORT(PrepareBatch);
+HWY_EXPORT(PhiloxUnits);
+HWY_EXPORT(PhiloxWords);
 HWY_EXPORT(AccumulateLanes);
 HWY_EXPORT(AccumulateRegression);
 HWY_EXPORT(NormalQuantiles);
@@ -449,6 +538,15 @@ void accumulate_lanes_simd(const BatchOutputs& out, const double (*frame_dev)[kB
 
 void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a) {
   HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, a);
+}
+
+void philox_units_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                       double (*unit)[kBatchLanes]) {
+  HWY_DYNAMIC_DISPATCH(PhiloxUnits)(key0, key1, first, blocks, unit);
+}
+void philox_words_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                       std::uint64_t (*words)[kBatchLanes]) {
+  HWY_DYNAMIC_DISPATCH(PhiloxWords)(key0, key1, first, blocks, words);
 }
 
 void prepare_batch_simd(const BoreBatch& bores, const PrepareConstants& pc, GeometryBatch& g,

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "batch.hpp"
 #include "zbar/kinematics/counter_random.hpp"
 
 namespace zbar::tolerance {
@@ -22,6 +23,19 @@ void PhiloxSampler::fill(std::uint64_t sample, int dims, double* unit) const {
     const std::array<std::uint64_t, 4> out = rng.block(sample, static_cast<std::uint64_t>(block));
     for (int k = 0; k < 4 && 4 * block + k < dims; ++k) unit[4 * block + k] = Philox::open_unit(out[k]);
   }
+}
+
+void PhiloxSampler::fill16(std::uint64_t first, int dims, double* unit, int stride) const {
+  static_assert(detail::kBatchLanes == 16);
+  const int blocks = (dims + 3) / 4;
+  if (blocks > 8) {
+    for (int l = 0; l < 16; ++l) fill(first + static_cast<std::uint64_t>(l), dims, unit + l * stride);
+    return;
+  }
+  alignas(64) double lanes[32][detail::kBatchLanes];
+  detail::philox_units_simd(seed_, kSampleStream, first, blocks, lanes);
+  for (int l = 0; l < 16; ++l)
+    for (int k = 0; k < dims; ++k) unit[l * stride + k] = lanes[k][l];
 }
 
 SobolSampler::SobolSampler(int dims, std::uint64_t seed, int replicate)

@@ -456,6 +456,11 @@ class UnitSource {
       sobol_->start(static_cast<std::uint64_t>(ch.design_offset));
     }
   }
+  // Plain Monte Carlo: any sample's numbers straight from Philox, 16 at once.
+  bool random_access() const { return !sobol_ && designs_.empty(); }
+  void draw16(std::int64_t first, double* unit, int stride) const {
+    philox_.fill16(static_cast<std::uint64_t>(first), dims_, unit, stride);
+  }
   // Samples must be drawn in order from ch.first (Sobol is sequential).
   void draw(std::int64_t i, double* unit) {
     if (sobol_) {
@@ -523,7 +528,10 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> unit;
   alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> normal;
   for (auto& row : unit) row.fill(0.5);
-  for (int l = 0; l < lanes; ++l) source.draw(first + l, unit[l].data());
+  if (options.vectorised && source.random_access())
+    source.draw16(first, unit[0].data(), detail::kRegressionStride);  // rows from `lanes` on are not read
+  else
+    for (int l = 0; l < lanes; ++l) source.draw(first + l, unit[l].data());
   if (options.vectorised)
     standard_normal_quantiles(unit[0].data(), static_cast<std::size_t>(lanes) * detail::kRegressionStride,
                                            normal[0].data());

@@ -21,6 +21,9 @@ class PhiloxSampler {
   explicit PhiloxSampler(std::uint64_t seed) : seed_(seed) {}
   // dims unit numbers of sample `sample`, open at both ends.
   void fill(std::uint64_t sample, int dims, double* unit) const;
+  // The same for the 16 samples first, first + 1, ..., first + 15 at once (Philox in SIMD
+  // lanes, the same numbers): sample first + l's at unit + l * stride.
+  void fill16(std::uint64_t first, int dims, double* unit, int stride) const;
 
  private:
   std::uint64_t seed_;
