@@ -180,14 +180,12 @@ struct Histogram {
     counts.assign(static_cast<std::size_t>(bins) + 2, 0);
   }
   int bins() const { return static_cast<int>(counts.size()) - 2; }
-  void add(double v) { add_at((v - lo) / (hi - lo) * bins()); }
-  // Counts a value whose position (v - lo) / (hi - lo) * bins() is t.
-  void add_at(double t) {
-    std::size_t k;
-    if (!(t >= 0.0)) k = 0;
-    else if (t >= bins()) k = counts.size() - 1;
-    else k = static_cast<std::size_t>(t) + 1;
-    ++counts[k];
+  void add(double v) { ++counts[static_cast<std::size_t>(bin_of((v - lo) / (hi - lo) * bins(), bins()))]; }
+  // The bin of a value whose position (v - lo) / (hi - lo) * bins is t, as a double.
+  static double bin_of(double t, int bins) {
+    if (!(t >= 0.0)) return 0.0;
+    if (t >= bins) return double(bins) + 1.0;
+    return std::floor(t) + 1.0;
   }
   void merge(const Histogram& o) {
     for (std::size_t k = 0; k < counts.size(); ++k) counts[k] += o.counts[k];

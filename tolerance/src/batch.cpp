@@ -183,7 +183,8 @@ void accumulate_lanes_scalar(const BatchOutputs& out, const double (*frame_dev)[
       const double lift = out.lift_kg[l] - pc.nominal_lift_kg;
       add(kLaneLift, l, lift);
       lout.y[kLiftOutput][l] = lift;
-      lout.histogram_t[l] = (out.lift_kg[l] - pc.histogram_lo) / (pc.histogram_hi - pc.histogram_lo) * pc.histogram_bins;
+      lout.histogram_bin[l] = Histogram::bin_of(
+          (out.lift_kg[l] - pc.histogram_lo) / (pc.histogram_hi - pc.histogram_lo) * pc.histogram_bins, pc.histogram_bins);
     }
   }
 }

@@ -149,7 +149,9 @@ struct LaneOutputs {
   // Regression outputs, output by output: joints A..I (x at 2j, y at 2j + 1), the lift
   // capacity's deviation (0 where it has none), both cylinder forces' deviations.
   alignas(64) double y[kRegressionOutputCount][kBatchLanes];
-  alignas(64) double histogram_t[kBatchLanes];  // Histogram::add's t of each lane's lift capacity
+  // Histogram::add's bin of each lane's lift capacity (0: underflow, bins + 1: overflow), as a
+  // double; meaningful only where the lane has a lift capacity.
+  alignas(64) double histogram_bin[kBatchLanes];
 };
 // frame_dev: the frame joints' deviations A.x, A.y, B.x, ... (6 rows of kBatchLanes).
 // Lanes [0, lanes) that assembled (and for the lift, have a lift capacity) are added to bank.

@@ -440,8 +440,13 @@ void AccumulateLanes(const BatchOutputs& out, const double (*frame_dev)[kBatchLa
     hn::Store(boom, d, &lout.y[kBoomForceOutput][i]);
     hn::Store(bucket, d, &lout.y[kBucketForceOutput][i]);
     const V lo = hn::Set(d, pc.histogram_lo), hi = hn::Set(d, pc.histogram_hi);
-    const V t = hn::Mul(hn::Div(hn::Sub(lift_kg, lo), hn::Sub(hi, lo)), hn::Set(d, double(pc.histogram_bins)));
-    hn::Store(t, d, &lout.histogram_t[i]);
+    const V bins = hn::Set(d, double(pc.histogram_bins));
+    const V t = hn::Mul(hn::Div(hn::Sub(lift_kg, lo), hn::Sub(hi, lo)), bins);
+    // Histogram::bin_of: NaN or below 0 to the underflow bin, from bins on to the overflow bin.
+    const V one = hn::Set(d, 1.0);
+    const V bin = hn::IfThenElse(hn::Ge(t, zero), hn::IfThenElse(hn::Ge(t, bins), hn::Add(bins, one), hn::Add(hn::Floor(t), one)),
+                                 zero);
+    hn::Store(bin, d, &lout.histogram_bin[i]);
   }
 }
 

@@ -653,8 +653,25 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
     if (o.lift_ok) o.lift_kg = out.lift_kg[l];
     return o;
   };
+  // The scalar reference's cross moments of lane l.
+  auto add_regression_scalar = [&](int l, PoseAccumulator& a) {
+    std::array<double, kRegressionOutputCount> y;
+    for (int r = 0; r < kRegressionOutputCount; ++r) y[r] = lout.y[r][l];
+    if (dims == kMaxDimensionCount)
+      add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
+    else if (dims == 2 * kJointCount)
+      add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
+    else
+      add_cross_moments_any(dims, b.x[l].data(), y.data(), a);
+  };
+  auto out_all = [](const std::uint8_t (&flags)[detail::kBatchLanes]) {
+    std::uint8_t all = 1;
+    for (int l = 0; l < detail::kBatchLanes; ++l) all &= flags[l];
+    return all != 0;
+  };
   for (std::int64_t first = ch.first; first < ch.last; first += detail::kBatchLanes) {
     const int lanes = static_cast<int>(std::min<std::int64_t>(detail::kBatchLanes, ch.last - first));
+    const bool all_lanes = lanes == detail::kBatchLanes;
     draw_batch(units, first, lanes, b);
     const bool plotted = first < K;
     for (int p = p0; p < p1; ++p) {
@@ -674,6 +691,24 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
       // sample does not assemble.
       reg.lanes = 0;
       Histogram& h = hist[p - p0];
+      std::uint64_t* const counts = h.counts.data();
+      if (all_lanes && !diverged[p - p0] && out_all(out.assembled) && (!pc.lift_defined || out_all(out.lift_ok))) {
+        // The usual batch: every lane assembled (and has a lift capacity where the pose has one).
+        a.assembled += lanes;
+        if (pc.lift_defined) {
+          a.lift_count += lanes;
+          for (int l = 0; l < lanes; ++l) ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
+        }
+        const int regressed =
+            static_cast<int>(std::clamp<std::int64_t>(options.regression_samples - first, 0, lanes));
+        a.regression_count += regressed;
+        if (options.vectorised) {
+          for (int l = 0; l < regressed; ++l) reg.lane[l] = static_cast<std::uint8_t>(l);
+          reg.lanes = regressed;
+        } else {
+          for (int l = 0; l < regressed; ++l) add_regression_scalar(l, a);
+        }
+      } else
       for (int l = 0; l < lanes; ++l) {
         const std::int64_t i = first + l;
         const bool assembled = out.assembled[l] != 0;
@@ -686,22 +721,14 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
           }
           if (lift_ok) {
             ++a.lift_count;
-            h.add_at(lout.histogram_t[l]);
+            ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
           }
           if (i < options.regression_samples && (lift_ok || !nom.lift_defined)) {
             ++a.regression_count;
-            if (options.vectorised) {
+            if (options.vectorised)
               reg.lane[reg.lanes++] = static_cast<std::uint8_t>(l);
-            } else {
-              std::array<double, kRegressionOutputCount> y;
-              for (int r = 0; r < kRegressionOutputCount; ++r) y[r] = lout.y[r][l];
-              if (dims == kMaxDimensionCount)
-                add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
-              else if (dims == 2 * kJointCount)
-                add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
-              else
-                add_cross_moments_any(dims, b.x[l].data(), y.data(), a);
-            }
+            else
+              add_regression_scalar(l, a);
           }
         } else if (!diverged[p - p0]) {
           // Every earlier sample of the chunk assembled here: the shared sums and the
