@@ -114,19 +114,19 @@ namespace zbar::tolerance::detail {
 void LaneBank::reset() {
   constexpr double inf = std::numeric_limits<double>::infinity();
   for (int q = 0; q < kLaneQuantityCount; ++q)
-    for (int l = 0; l < kBatchLanes; ++l) {
-      s1[q][l] = s2[q][l] = s3[q][l] = s4[q][l] = 0.0;
-      lo[q][l] = inf;
-      hi[q][l] = -inf;
+    for (int v = 0; v < kVirtualLanes; ++v) {
+      s1[q][v] = s2[q][v] = s3[q][v] = s4[q][v] = 0.0;
+      lo[q][v] = inf;
+      hi[q][v] = -inf;
     }
   for (int j = 0; j < kLaneJointXyCount; ++j)
-    for (int l = 0; l < kBatchLanes; ++l) xy[j][l] = 0.0;
+    for (int v = 0; v < kVirtualLanes; ++v) xy[j][v] = 0.0;
 }
 
 void LaneBank::reduce_into(PoseAccumulator& a) const {
-  auto sum = [](const double (&lanes)[kBatchLanes]) {
+  auto sum = [](const double (&lanes)[kVirtualLanes]) {
     double s = 0.0;
-    for (int l = 0; l < kBatchLanes; ++l) s += lanes[l];
+    for (int v = 0; v < kVirtualLanes; ++v) s += lanes[v];
     return s;
   };
   auto reduce = [&](int q, double& t1, double& t2, double& t3, double& t4, double& tlo, double& thi) {
@@ -134,9 +134,9 @@ void LaneBank::reduce_into(PoseAccumulator& a) const {
     t2 += sum(s2[q]);
     t3 += sum(s3[q]);
     t4 += sum(s4[q]);
-    for (int l = 0; l < kBatchLanes; ++l) {
-      tlo = std::min(tlo, lo[q][l]);
-      thi = std::max(thi, hi[q][l]);
+    for (int v = 0; v < kVirtualLanes; ++v) {
+      tlo = std::min(tlo, lo[q][v]);
+      thi = std::max(thi, hi[q][v]);
     }
   };
   ScalarBank& sb = a.scalars;
@@ -148,41 +148,40 @@ void LaneBank::reduce_into(PoseAccumulator& a) const {
   for (int j = 0; j < kLaneJointXyCount; ++j) a.joint_xy[kFrameJointCount + j] += sum(xy[j]);
 }
 
-void accumulate_lanes_scalar(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
-                             int lanes, LaneBank& bank, LaneOutputs& lout) {
-  auto add = [&bank](int q, int l, double d) {
+void accumulate_lanes_scalar(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
+                             LaneOutputs& lout) {
+  auto add = [&bank](int q, int v, double d) {
     const double d2 = d * d;
-    bank.s1[q][l] += d;
-    bank.s2[q][l] += d2;
-    bank.s3[q][l] += d2 * d;
-    bank.s4[q][l] += d2 * d2;
-    bank.lo[q][l] = std::min(bank.lo[q][l], d);
-    bank.hi[q][l] = std::max(bank.hi[q][l], d);
+    bank.s1[q][v] += d;
+    bank.s2[q][v] += d2;
+    bank.s3[q][v] += d2 * d;
+    bank.s4[q][v] += d2 * d2;
+    bank.lo[q][v] = std::min(bank.lo[q][v], d);
+    bank.hi[q][v] = std::max(bank.hi[q][v], d);
   };
+  // Lane l goes to virtual lane l % kVirtualLanes; lanes in ascending order, so each virtual
+  // lane takes v before v + kVirtualLanes, as the SIMD kernel adds them.
   for (int l = 0; l < lanes; ++l) {
-    for (int r = 0; r < 2 * kFrameJointCount; ++r) lout.y[r][l] = frame_dev[r][l];
     if (!out.assembled[l]) continue;
-    for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) {
-      lout.y[r][l] = out.dev[r][l];
-      add(r - 2 * kFrameJointCount, l, out.dev[r][l]);
-    }
+    const int v = l % kVirtualLanes;
+    for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) add(r - 2 * kFrameJointCount, v, out.dev[r][l]);
     for (int j = 0; j < kLaneJointXyCount; ++j) {
       const int r = 2 * (kFrameJointCount + j);
-      bank.xy[j][l] += out.dev[r][l] * out.dev[r + 1][l];
+      bank.xy[j][v] += out.dev[r][l] * out.dev[r + 1][l];
     }
     constexpr int kRotation = 2 * kLaneJointXyCount;
-    for (int k = 0; k < kMovingBodyCount; ++k) add(kRotation + k, l, out.rotation_deg[k][l]);
+    for (int k = 0; k < kMovingBodyCount; ++k) add(kRotation + k, v, out.rotation_deg[k][l]);
     const double boom = out.boom_force_N[l] - pc.nominal_boom_force_N;
     const double bucket = out.bucket_force_N[l] - pc.nominal_bucket_force_N;
-    add(kRotation + kMovingBodyCount, l, boom);
-    add(kRotation + kMovingBodyCount + 1, l, bucket);
-    lout.y[kLiftOutput][l] = 0.0;
-    lout.y[kBoomForceOutput][l] = boom;
-    lout.y[kBucketForceOutput][l] = bucket;
+    add(kRotation + kMovingBodyCount, v, boom);
+    add(kRotation + kMovingBodyCount + 1, v, bucket);
+    lout.y[0][l] = 0.0;
+    lout.y[1][l] = boom;
+    lout.y[2][l] = bucket;
     if (out.lift_ok[l]) {
       const double lift = out.lift_kg[l] - pc.nominal_lift_kg;
-      add(kLaneLift, l, lift);
-      lout.y[kLiftOutput][l] = lift;
+      add(kLaneLift, v, lift);
+      lout.y[0][l] = lift;
       lout.histogram_bin[l] = Histogram::bin_of(
           (out.lift_kg[l] - pc.histogram_lo) / (pc.histogram_hi - pc.histogram_lo) * pc.histogram_bins, pc.histogram_bins);
     }

@@ -115,57 +115,67 @@ void evaluate_batch_scalar(const GeometryBatch& g, const PoseConstants& pc, int 
 // All kBatchLanes lanes (unused ones must hold a valid geometry, e.g. a copy of lane 0).
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out);
 
-// The pose-dependent statistics of one pose within one chunk, accumulated lane-wise: virtual
-// lane l sums batch lane l of every batch (the chunk's samples first + l, first + l + 16, ...),
-// so that the accumulation reads the structure-of-arrays outputs straight, kBatchLanes at a
-// time. At the end of the chunk reduce_into adds each quantity's lanes in lane order 0..15 into
-// the chunk's PoseAccumulator; chunks then merge in index order as before. The lanes and their
-// order depend only on the chunk (the sample count), never on threads or the SIMD target.
+// The pose-dependent statistics of one pose within one chunk, accumulated lane-wise in
+// kVirtualLanes virtual lanes: virtual lane v sums batch lanes v and v + kVirtualLanes of every
+// batch, in that order (the chunk's samples first + v, first + v + 8, first + v + 16, ...), so
+// that the accumulation reads the structure-of-arrays outputs straight. At the end of the chunk
+// reduce_into adds each quantity's virtual lanes in order 0..7 into the chunk's PoseAccumulator;
+// chunks then merge in index order as before. The lanes and their order depend only on the chunk
+// (the sample count), never on threads or the SIMD target.
 // Quantities: the pose-dependent scalars (ScalarBank's [kPoseInvariantScalarCount, kScalarCount):
 // joints D..I, rotations, both cylinder forces), then the lift capacity (lift_ok lanes only).
+inline constexpr int kVirtualLanes = 8;
+static_assert(kBatchLanes % kVirtualLanes == 0);
 inline constexpr int kLaneScalarCount = kScalarCount - kPoseInvariantScalarCount;
 inline constexpr int kLaneLift = kLaneScalarCount;
 inline constexpr int kLaneQuantityCount = kLaneScalarCount + 1;
 inline constexpr int kLaneJointXyCount = kJointCount - kFrameJointCount;  // D..I
 
 struct LaneBank {
-  alignas(64) double s1[kLaneQuantityCount][kBatchLanes];
-  alignas(64) double s2[kLaneQuantityCount][kBatchLanes];
-  alignas(64) double s3[kLaneQuantityCount][kBatchLanes];
-  alignas(64) double s4[kLaneQuantityCount][kBatchLanes];
-  alignas(64) double lo[kLaneQuantityCount][kBatchLanes];
-  alignas(64) double hi[kLaneQuantityCount][kBatchLanes];
-  alignas(64) double xy[kLaneJointXyCount][kBatchLanes];  // sum of dx * dy of joints D..I
+  alignas(64) double s1[kLaneQuantityCount][kVirtualLanes];
+  alignas(64) double s2[kLaneQuantityCount][kVirtualLanes];
+  alignas(64) double s3[kLaneQuantityCount][kVirtualLanes];
+  alignas(64) double s4[kLaneQuantityCount][kVirtualLanes];
+  alignas(64) double lo[kLaneQuantityCount][kVirtualLanes];
+  alignas(64) double hi[kLaneQuantityCount][kVirtualLanes];
+  alignas(64) double xy[kLaneJointXyCount][kVirtualLanes];  // sum of dx * dy of joints D..I
 
   LaneBank() { reset(); }
   void reset();
-  // Adds every quantity's lane sums, lanes 0..15 in order, to a (lo, hi: their min and max).
+  // Adds every quantity's virtual lanes, in order, to a (lo, hi: their min and max).
   void reduce_into(PoseAccumulator& a) const;
 };
 
-// The per-batch work of one pose that follows the posing: the lane-wise power sums, and what
-// the scalar bookkeeping reads (the regression outputs and the lift's histogram position).
+// What the scalar bookkeeping and the regression read beside the posed outputs: the last three
+// regression outputs (the lift capacity's deviation, 0 where it has none; both cylinder forces'
+// deviations) and the lift's histogram bin.
 struct LaneOutputs {
-  // Regression outputs, output by output: joints A..I (x at 2j, y at 2j + 1), the lift
-  // capacity's deviation (0 where it has none), both cylinder forces' deviations.
-  alignas(64) double y[kRegressionOutputCount][kBatchLanes];
-  // Histogram::add's bin of each lane's lift capacity (0: underflow, bins + 1: overflow), as a
+  alignas(64) double y[3][kBatchLanes];
+  // Histogram::bin_of of each lane's lift capacity (0: underflow, bins + 1: overflow), as a
   // double; meaningful only where the lane has a lift capacity.
   alignas(64) double histogram_bin[kBatchLanes];
 };
-// frame_dev: the frame joints' deviations A.x, A.y, B.x, ... (6 rows of kBatchLanes).
 // Lanes [0, lanes) that assembled (and for the lift, have a lift capacity) are added to bank.
-void accumulate_lanes_scalar(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
-                             int lanes, LaneBank& bank, LaneOutputs& lout);
-void accumulate_lanes_simd(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
-                           int lanes, LaneBank& bank, LaneOutputs& lout);
+void accumulate_lanes_scalar(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
+                             LaneOutputs& lout);
+void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
+                           LaneOutputs& lout);
 
-// The regression cross moments of some lanes of one batch, in lane (sample) order.
+// The regression cross moments of some lanes of one batch, in lane (sample) order. Output r of
+// lane l: frame_dev[r][l] for the frame joints A, B, C (r < 6), out->dev[r][l] for D..I, then
+// y->y[r - kLiftOutput][l].
 struct BatchRegression {
   const std::array<std::array<double, kRegressionStride>, kBatchLanes>* x = nullptr;  // input rows
-  const LaneOutputs* y = nullptr;                                                      // outputs
+  const double (*frame_dev)[kBatchLanes] = nullptr;
+  const BatchOutputs* out = nullptr;
+  const LaneOutputs* y = nullptr;
   std::array<std::uint8_t, kBatchLanes> lane{};  // lane indices, ascending
   int lanes = 0;
+  double output(int r, int l) const {
+    if (r < 2 * kFrameJointCount) return frame_dev[r][l];
+    if (r < kLiftOutput) return out->dev[r][l];
+    return y->y[r - kLiftOutput][l];
+  }
 };
 // Adds them in lane order, each element exactly as the scalar cross-moment loops do (dims input
 // coordinates).

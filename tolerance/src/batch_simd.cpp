@@ -390,71 +390,104 @@ void NormalQuantiles(const double* p, std::size_t n, double* z) {
   }
 }
 
-// accumulate_lanes_scalar (batch.cpp) kBatchLanes lanes at a time: each lane adds to its own
-// virtual lane with the scalar code's operations, so the bits are the scalar path's. Lanes that
-// are not added add zeros (x + 0 is x: the sums start at +0 and never become -0) and keep their
-// min and max.
-void AccumulateLanes(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
-                     int lanes, LaneBank& bank, LaneOutputs& lout) {
-  const hn::CappedTag<double, 8> d;
+// accumulate_lanes_scalar (batch.cpp) in SIMD lanes: virtual lane v takes batch lane v, then
+// batch lane v + kVirtualLanes, with the scalar code's operations, so the bits are the scalar
+// path's. Lanes that are not added add zeros (x + 0 is x: the sums start at +0 and never become
+// -0) and keep their min and max. Folding the batch's two halves into one set of sums halves the
+// loads and stores of the bank (the kernel is bound by them).
+void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank, LaneOutputs& lout) {
+  const hn::CappedTag<double, 8> d;  // kVirtualLanes is a multiple of the lane count
   using V = hn::Vec<decltype(d)>;
   using M = hn::Mask<decltype(d)>;
   const std::size_t N = hn::Lanes(d);
-  const V zero = hn::Zero(d);
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
-    const M valid = hn::FirstN(d, static_cast<std::size_t>(std::max(0, lanes - static_cast<int>(i))));
-    const M m = hn::And(valid, hn::Gt(hn::Load(d, &out.assembled_mask[i]), zero));
-    const M ml = hn::And(m, hn::Gt(hn::Load(d, &out.lift_ok_mask[i]), zero));
-    auto add = [&](int q, const M& mask, V x) {
-      x = hn::IfThenElseZero(mask, x);
-      const V x2 = hn::Mul(x, x);
-      hn::Store(hn::Add(hn::Load(d, &bank.s1[q][i]), x), d, &bank.s1[q][i]);
-      hn::Store(hn::Add(hn::Load(d, &bank.s2[q][i]), x2), d, &bank.s2[q][i]);
-      hn::Store(hn::Add(hn::Load(d, &bank.s3[q][i]), hn::Mul(x2, x)), d, &bank.s3[q][i]);
-      hn::Store(hn::Add(hn::Load(d, &bank.s4[q][i]), hn::Mul(x2, x2)), d, &bank.s4[q][i]);
-      const V lo = hn::Load(d, &bank.lo[q][i]), hi = hn::Load(d, &bank.hi[q][i]);
-      hn::Store(hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo), d, &bank.lo[q][i]);
-      hn::Store(hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi), d, &bank.hi[q][i]);
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  constexpr int kHalves = kBatchLanes / kVirtualLanes;
+  for (std::size_t v = 0; v < static_cast<std::size_t>(kVirtualLanes); v += N) {
+    M m[kHalves], ml[kHalves];
+    for (int h = 0; h < kHalves; ++h) {
+      const std::size_t i = v + static_cast<std::size_t>(h * kVirtualLanes);
+      const M valid = hn::FirstN(d, static_cast<std::size_t>(std::max(0, lanes - static_cast<int>(i))));
+      m[h] = hn::And(valid, hn::Gt(hn::Load(d, &out.assembled_mask[i]), zero));
+      ml[h] = hn::And(m[h], hn::Gt(hn::Load(d, &out.lift_ok_mask[i]), zero));
+    }
+    // Quantity q's sums of virtual lanes [v, v + N): xs[h] from batch lanes v + h * kVirtualLanes.
+    auto add = [&](int q, const M* mask, const V* xs) {
+      V s1 = hn::Load(d, &bank.s1[q][v]), s2 = hn::Load(d, &bank.s2[q][v]), s3 = hn::Load(d, &bank.s3[q][v]),
+        s4 = hn::Load(d, &bank.s4[q][v]), lo = hn::Load(d, &bank.lo[q][v]), hi = hn::Load(d, &bank.hi[q][v]);
+      for (int h = 0; h < kHalves; ++h) {
+        const V x = hn::IfThenElseZero(mask[h], xs[h]);
+        const V x2 = hn::Mul(x, x);
+        s1 = hn::Add(s1, x);
+        s2 = hn::Add(s2, x2);
+        s3 = hn::Add(s3, hn::Mul(x2, x));
+        s4 = hn::Add(s4, hn::Mul(x2, x2));
+        lo = hn::IfThenElse(hn::And(mask[h], hn::Lt(x, lo)), x, lo);
+        hi = hn::IfThenElse(hn::And(mask[h], hn::Lt(hi, x)), x, hi);
+      }
+      hn::Store(s1, d, &bank.s1[q][v]);
+      hn::Store(s2, d, &bank.s2[q][v]);
+      hn::Store(s3, d, &bank.s3[q][v]);
+      hn::Store(s4, d, &bank.s4[q][v]);
+      hn::Store(lo, d, &bank.lo[q][v]);
+      hn::Store(hi, d, &bank.hi[q][v]);
     };
-    for (int r = 0; r < 2 * kFrameJointCount; ++r) hn::Store(hn::Load(d, &frame_dev[r][i]), d, &lout.y[r][i]);
+    auto lane_vectors = [&](const double* row, V* xs) {
+      for (int h = 0; h < kHalves; ++h) xs[h] = hn::Load(d, row + v + static_cast<std::size_t>(h * kVirtualLanes));
+    };
+    V xs[kHalves], ys[kHalves];
     for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) {
-      const V x = hn::Load(d, &out.dev[r][i]);
-      hn::Store(x, d, &lout.y[r][i]);
-      add(r - 2 * kFrameJointCount, m, x);
+      lane_vectors(out.dev[r], xs);
+      add(r - 2 * kFrameJointCount, m, xs);
     }
     for (int j = 0; j < kLaneJointXyCount; ++j) {
       const int r = 2 * (kFrameJointCount + j);
-      const V p = hn::IfThenElseZero(m, hn::Mul(hn::Load(d, &out.dev[r][i]), hn::Load(d, &out.dev[r + 1][i])));
-      hn::Store(hn::Add(hn::Load(d, &bank.xy[j][i]), p), d, &bank.xy[j][i]);
+      lane_vectors(out.dev[r], xs);
+      lane_vectors(out.dev[r + 1], ys);
+      V sum = hn::Load(d, &bank.xy[j][v]);
+      for (int h = 0; h < kHalves; ++h) sum = hn::Add(sum, hn::IfThenElseZero(m[h], hn::Mul(xs[h], ys[h])));
+      hn::Store(sum, d, &bank.xy[j][v]);
     }
     constexpr int kRotation = 2 * kLaneJointXyCount;
-    for (int k = 0; k < kMovingBodyCount; ++k) add(kRotation + k, m, hn::Load(d, &out.rotation_deg[k][i]));
-    const V boom = hn::Sub(hn::Load(d, &out.boom_force_N[i]), hn::Set(d, pc.nominal_boom_force_N));
-    const V bucket = hn::Sub(hn::Load(d, &out.bucket_force_N[i]), hn::Set(d, pc.nominal_bucket_force_N));
-    add(kRotation + kMovingBodyCount, m, boom);
-    add(kRotation + kMovingBodyCount + 1, m, bucket);
-    const V lift_kg = hn::Load(d, &out.lift_kg[i]);
-    const V lift = hn::Sub(lift_kg, hn::Set(d, pc.nominal_lift_kg));
-    add(kLaneLift, ml, lift);
-    hn::Store(hn::IfThenElseZero(ml, lift), d, &lout.y[kLiftOutput][i]);
-    hn::Store(boom, d, &lout.y[kBoomForceOutput][i]);
-    hn::Store(bucket, d, &lout.y[kBucketForceOutput][i]);
+    for (int k = 0; k < kMovingBodyCount; ++k) {
+      lane_vectors(out.rotation_deg[k], xs);
+      add(kRotation + k, m, xs);
+    }
+    const V nominal_boom = hn::Set(d, pc.nominal_boom_force_N), nominal_bucket = hn::Set(d, pc.nominal_bucket_force_N);
+    const V nominal_lift = hn::Set(d, pc.nominal_lift_kg);
     const V lo = hn::Set(d, pc.histogram_lo), hi = hn::Set(d, pc.histogram_hi);
     const V bins = hn::Set(d, double(pc.histogram_bins));
-    const V t = hn::Mul(hn::Div(hn::Sub(lift_kg, lo), hn::Sub(hi, lo)), bins);
-    // Histogram::bin_of: NaN or below 0 to the underflow bin, from bins on to the overflow bin.
-    const V one = hn::Set(d, 1.0);
-    const V bin = hn::IfThenElse(hn::Ge(t, zero), hn::IfThenElse(hn::Ge(t, bins), hn::Add(bins, one), hn::Add(hn::Floor(t), one)),
-                                 zero);
-    hn::Store(bin, d, &lout.histogram_bin[i]);
+    V boom[kHalves], bucket[kHalves], lift[kHalves];
+    for (int h = 0; h < kHalves; ++h) {
+      const std::size_t i = v + static_cast<std::size_t>(h * kVirtualLanes);
+      boom[h] = hn::Sub(hn::Load(d, &out.boom_force_N[i]), nominal_boom);
+      bucket[h] = hn::Sub(hn::Load(d, &out.bucket_force_N[i]), nominal_bucket);
+      const V lift_kg = hn::Load(d, &out.lift_kg[i]);
+      lift[h] = hn::Sub(lift_kg, nominal_lift);
+      hn::Store(hn::IfThenElseZero(ml[h], lift[h]), d, &lout.y[0][i]);
+      hn::Store(boom[h], d, &lout.y[1][i]);
+      hn::Store(bucket[h], d, &lout.y[2][i]);
+      const V t = hn::Mul(hn::Div(hn::Sub(lift_kg, lo), hn::Sub(hi, lo)), bins);
+      // Histogram::bin_of: NaN or below 0 to the underflow bin, from bins on to the overflow bin.
+      const V bin = hn::IfThenElse(
+          hn::Ge(t, zero), hn::IfThenElse(hn::Ge(t, bins), hn::Add(bins, one), hn::Add(hn::Floor(t), one)), zero);
+      hn::Store(bin, d, &lout.histogram_bin[i]);
+    }
+    add(kRotation + kMovingBodyCount, m, boom);
+    add(kRotation + kMovingBodyCount + 1, m, bucket);
+    add(kLaneLift, ml, lift);
   }
 }
 
 void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& a) {
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   const int N = static_cast<int>(hn::Lanes(d));
-  const LaneOutputs& ys = *in.y;
   if (in.lanes == 0) return;
+  // Output r of lane l: the frame joints' deviations, the posed joints', then the lanes' own.
+  auto y_row = [&in](int r) -> const double* {
+    if (r < 2 * kFrameJointCount) return in.frame_dev[r];
+    if (r < kLiftOutput) return in.out->dev[r];
+    return in.y->y[r - kLiftOutput];
+  };
   // Cross moments: rows are padded to kRegressionStride (a multiple of N) with zeros.
   const auto& xs = *in.x;
   for (int c = 0; c < dims; c += N) {
@@ -468,7 +501,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
     hn::StoreU(sxx, d, &a.reg_xx[c]);
   }
   for (int r = 0; r < kRegressionOutputCount; ++r)
-    for (int e = 0; e < in.lanes; ++e) a.reg_y[r] += ys.y[r][in.lane[e]];
+    for (int e = 0; e < in.lanes; ++e) a.reg_y[r] += y_row(r)[in.lane[e]];
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
@@ -479,7 +512,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
       auto sum = hn::LoadU(d, &a.reg_xy[r][c]);
       for (int e = 0; e < in.lanes; ++e) {
         const int l = in.lane[e];
-        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, ys.y[r][l])));
+        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, y_row(r)[l])));
       }
       hn::StoreU(sum, d, &a.reg_xy[r][c]);
     }
@@ -494,10 +527,12 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
       V sum[kOutputs][kChunks];
       for (int g = 0; g < kOutputs; ++g)
         for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &a.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
+      const double* rows[kOutputs];
+      for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
       for (int e = 0; e < in.lanes; ++e) {
         const int l = in.lane[e];
         for (int g = 0; g < kOutputs; ++g) {
-          const V y = hn::Set(d, ys.y[r0 + g][l]);
+          const V y = hn::Set(d, rows[g][l]);
           for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
         }
       }
@@ -536,9 +571,9 @@ void standard_normal_quantiles(const double* p, std::size_t n, double* z) {
 
 namespace zbar::tolerance::detail {
 
-void accumulate_lanes_simd(const BatchOutputs& out, const double (*frame_dev)[kBatchLanes], const PoseConstants& pc,
-                           int lanes, LaneBank& bank, LaneOutputs& lout) {
-  HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, frame_dev, pc, lanes, bank, lout);
+void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
+                           LaneOutputs& lout) {
+  HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, pc, lanes, bank, lout);
 }
 
 void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a) {

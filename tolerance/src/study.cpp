@@ -630,6 +630,8 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   detail::LaneOutputs lout;
   detail::BatchRegression reg;
   reg.x = &b.x;
+  reg.frame_dev = b.frame_dev_soa;
+  reg.out = &out;
   reg.y = &lout;
   // The pose-dependent statistics of each pose of the block, lane-wise (detail::LaneBank).
   std::vector<detail::LaneBank> banks(static_cast<std::size_t>(p1 - p0));
@@ -656,7 +658,7 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   // The scalar reference's cross moments of lane l.
   auto add_regression_scalar = [&](int l, PoseAccumulator& a) {
     std::array<double, kRegressionOutputCount> y;
-    for (int r = 0; r < kRegressionOutputCount; ++r) y[r] = lout.y[r][l];
+    for (int r = 0; r < kRegressionOutputCount; ++r) y[r] = reg.output(r, l);
     if (dims == kMaxDimensionCount)
       add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
     else if (dims == 2 * kJointCount)
@@ -682,10 +684,10 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
       detail::LaneBank& bank = banks[static_cast<std::size_t>(p - p0)];
       if (options.vectorised) {
         detail::evaluate_batch_simd(b.geometry, pc, out);
-        detail::accumulate_lanes_simd(out, b.frame_dev_soa, pc, lanes, bank, lout);
+        detail::accumulate_lanes_simd(out, pc, lanes, bank, lout);
       } else {
         detail::evaluate_batch_scalar(b.geometry, pc, lanes, out);
-        detail::accumulate_lanes_scalar(out, b.frame_dev_soa, pc, lanes, bank, lout);
+        detail::accumulate_lanes_scalar(out, pc, lanes, bank, lout);
       }
       // What stays lane by lane: counts, histogram bins, the regression's lanes, poses where a
       // sample does not assemble.
