@@ -88,8 +88,8 @@ void BM_DrawBoreSample(benchmark::State& state) {
 }
 BENCHMARK(BM_DrawBoreSample);
 
-// The same as the vectorised engine draws it: 16 samples' unit numbers, their normal
-// quantiles in SIMD lanes, the deviations; items are samples.
+// The same as the vectorised engine draws it: 16 samples' unit numbers (Philox in SIMD lanes,
+// PhiloxSampler::fill16), their normal quantiles in SIMD lanes, the deviations; items are samples.
 void BM_DrawBoreSampleBatch(benchmark::State& state) {
   constexpr int kLanes = 16, kStride = 32;
   const PhiloxSampler s(1);
@@ -100,7 +100,8 @@ void BM_DrawBoreSampleBatch(benchmark::State& state) {
   Vec2 dev[kMaxInputCount];
   std::uint64_t i = 0;
   for (auto _ : state) {
-    for (int l = 0; l < kLanes; ++l) s.fill(i++, p.dimension_count(), u[l]);
+    s.fill16(i, p.dimension_count(), u[0], kStride);
+    i += kLanes;
     standard_normal_quantiles(u[0], kLanes * kStride, z[0]);
     for (int l = 0; l < kLanes; ++l) {
       p.deviations(u[l], z[l], dev);
