@@ -112,6 +112,32 @@ void BM_DrawBoreSampleBatch(benchmark::State& state) {
 }
 BENCHMARK(BM_DrawBoreSampleBatch);
 
+// Philox alone, 16 samples of 28 unit numbers: Random123's scalar Philox4x64 sample by sample
+// (PhiloxSampler::fill), and the SIMD re-statement of it (fill16); items are samples.
+void BM_PhiloxSixteenScalar(benchmark::State& state) {
+  const PhiloxSampler s(1);
+  alignas(64) double u[16][32];
+  std::uint64_t i = 0;
+  for (auto _ : state) {
+    for (int l = 0; l < 16; ++l) s.fill(i++, kMaxDimensionCount, u[l]);
+    benchmark::DoNotOptimize(u);
+  }
+  state.SetItemsProcessed(state.iterations() * 16);
+}
+BENCHMARK(BM_PhiloxSixteenScalar);
+void BM_PhiloxSixteenSimd(benchmark::State& state) {
+  const PhiloxSampler s(1);
+  alignas(64) double u[16][32];
+  std::uint64_t i = 0;
+  for (auto _ : state) {
+    s.fill16(i, kMaxDimensionCount, u[0], 32);
+    i += 16;
+    benchmark::DoNotOptimize(u);
+  }
+  state.SetItemsProcessed(state.iterations() * 16);
+}
+BENCHMARK(BM_PhiloxSixteenSimd);
+
 }  // namespace
 
 BENCHMARK_MAIN();
