@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "zbar/kinematics/topology.hpp"
@@ -138,25 +139,15 @@ inline constexpr int kRegressionOutputCount = kLiftOutput + 3;
 inline constexpr int kRegressionStride = 32;
 static_assert(kRegressionStride >= kMaxDimensionCount && kRegressionStride % 8 == 0);
 
-struct PoseAccumulator {
-  std::int64_t assembled = 0;
-  std::int64_t lift_count = 0;
-  std::int64_t regression_count = 0;
-  ScalarBank scalars;
-  std::array<double, kJointCount> joint_xy{};
-  PowerSums lift;  // only samples with a lift capacity
-  // Cross moments of inputs (unit-free deviations, mm) and outputs (deviations).
+// Cross moments of inputs (unit-free deviations, mm) and outputs (deviations): what the
+// regression contributions read. Held apart from the accumulator because most chunks of a large
+// study regress nothing (the first 20,000 samples by default) and need not allocate or clear them.
+struct RegressionMoments {
   std::array<double, kRegressionStride> reg_x{}, reg_xx{};
   std::array<double, kRegressionOutputCount> reg_y{};
   std::array<std::array<double, kRegressionStride>, kRegressionOutputCount> reg_xy{};
 
-  void merge(const PoseAccumulator& o) {
-    assembled += o.assembled;
-    lift_count += o.lift_count;
-    regression_count += o.regression_count;
-    scalars.merge(o.scalars);
-    for (int k = 0; k < kJointCount; ++k) joint_xy[k] += o.joint_xy[k];
-    lift.merge(o.lift);
+  void merge(const RegressionMoments& o) {
     for (int k = 0; k < kMaxDimensionCount; ++k) {
       reg_x[k] += o.reg_x[k];
       reg_xx[k] += o.reg_xx[k];
@@ -165,6 +156,33 @@ struct PoseAccumulator {
       reg_y[r] += o.reg_y[r];
       for (int k = 0; k < kMaxDimensionCount; ++k) reg_xy[r][k] += o.reg_xy[r][k];
     }
+  }
+};
+
+struct PoseAccumulator {
+  std::int64_t assembled = 0;
+  std::int64_t lift_count = 0;
+  std::int64_t regression_count = 0;
+  ScalarBank scalars;
+  std::array<double, kJointCount> joint_xy{};
+  PowerSums lift;  // only samples with a lift capacity
+  // Allocated (zero) on the first regressed sample; absent, it sums nothing. Adding a chunk's
+  // sums to zeros gives that chunk's sums, so merging only the chunks that have them gives the
+  // bits of merging every chunk.
+  std::unique_ptr<RegressionMoments> moments;
+
+  RegressionMoments& regression() {
+    if (!moments) moments = std::make_unique<RegressionMoments>();
+    return *moments;
+  }
+  void merge(const PoseAccumulator& o) {
+    assembled += o.assembled;
+    lift_count += o.lift_count;
+    regression_count += o.regression_count;
+    scalars.merge(o.scalars);
+    for (int k = 0; k < kJointCount; ++k) joint_xy[k] += o.joint_xy[k];
+    lift.merge(o.lift);
+    if (o.moments) regression().merge(*o.moments);
   }
 };
 

@@ -482,6 +482,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   const int N = static_cast<int>(hn::Lanes(d));
   if (in.lanes == 0) return;
+  RegressionMoments& m = a.regression();
   // Output r of lane l: the frame joints' deviations, the posed joints', then the lanes' own.
   auto y_row = [&in](int r) -> const double* {
     if (r < 2 * kFrameJointCount) return in.frame_dev[r];
@@ -491,17 +492,17 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
   // Cross moments: rows are padded to kRegressionStride (a multiple of N) with zeros.
   const auto& xs = *in.x;
   for (int c = 0; c < dims; c += N) {
-    auto sx = hn::LoadU(d, &a.reg_x[c]), sxx = hn::LoadU(d, &a.reg_xx[c]);
+    auto sx = hn::LoadU(d, &m.reg_x[c]), sxx = hn::LoadU(d, &m.reg_xx[c]);
     for (int e = 0; e < in.lanes; ++e) {
       const auto x = hn::LoadU(d, &xs[in.lane[e]][c]);
       sx = hn::Add(sx, x);
       sxx = hn::Add(sxx, hn::Mul(x, x));
     }
-    hn::StoreU(sx, d, &a.reg_x[c]);
-    hn::StoreU(sxx, d, &a.reg_xx[c]);
+    hn::StoreU(sx, d, &m.reg_x[c]);
+    hn::StoreU(sxx, d, &m.reg_xx[c]);
   }
   for (int r = 0; r < kRegressionOutputCount; ++r)
-    for (int e = 0; e < in.lanes; ++e) a.reg_y[r] += y_row(r)[in.lane[e]];
+    for (int e = 0; e < in.lanes; ++e) m.reg_y[r] += y_row(r)[in.lane[e]];
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
@@ -509,12 +510,12 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
   // Sizeless vectors (SVE, RVV) cannot be held in arrays: one element at a time, the same sums.
   for (int r = 0; r < kRegressionOutputCount; ++r)
     for (int c = 0; c < dims; c += N) {
-      auto sum = hn::LoadU(d, &a.reg_xy[r][c]);
+      auto sum = hn::LoadU(d, &m.reg_xy[r][c]);
       for (int e = 0; e < in.lanes; ++e) {
         const int l = in.lane[e];
         sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, y_row(r)[l])));
       }
-      hn::StoreU(sum, d, &a.reg_xy[r][c]);
+      hn::StoreU(sum, d, &m.reg_xy[r][c]);
     }
 #else
   using V = hn::Vec<decltype(d)>;
@@ -526,7 +527,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
       const int cn = std::min(kChunks, chunks - c0);
       V sum[kOutputs][kChunks];
       for (int g = 0; g < kOutputs; ++g)
-        for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &a.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
+        for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &m.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
       const double* rows[kOutputs];
       for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
       for (int e = 0; e < in.lanes; ++e) {
@@ -537,7 +538,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
         }
       }
       for (int g = 0; g < kOutputs; ++g)
-        for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &a.reg_xy[r0 + g][(c0 + h) * N]);
+        for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
     }
 #endif
 }

@@ -127,29 +127,31 @@ struct Chunk {
 // remainder loop; the sums are element-wise, so the result is the same as the plain loop's.
 template <int Dims>
 void add_cross_moments(const double* __restrict x, const double* __restrict y, PoseAccumulator& a) {
-  double* __restrict sx = a.reg_x.data();
-  double* __restrict sxx = a.reg_xx.data();
+  detail::RegressionMoments& m = a.regression();
+  double* __restrict sx = m.reg_x.data();
+  double* __restrict sxx = m.reg_xx.data();
   for (int k = 0; k < Dims; ++k) {
     sx[k] += x[k];
     sxx[k] += x[k] * x[k];
   }
   for (int r = 0; r < kRegressionOutputCount; ++r) {
-    a.reg_y[r] += y[r];
+    m.reg_y[r] += y[r];
     const double yr = y[r];
-    double* __restrict row = a.reg_xy[r].data();
+    double* __restrict row = m.reg_xy[r].data();
     for (int k = 0; k < Dims; ++k) row[k] += x[k] * yr;
   }
 }
 
 void add_cross_moments_any(int dims, const double* x, const double* y, PoseAccumulator& a) {
+  detail::RegressionMoments& m = a.regression();
   for (int k = 0; k < dims; ++k) {
-    a.reg_x[k] += x[k];
-    a.reg_xx[k] += x[k] * x[k];
+    m.reg_x[k] += x[k];
+    m.reg_xx[k] += x[k] * x[k];
   }
   for (int r = 0; r < kRegressionOutputCount; ++r) {
-    a.reg_y[r] += y[r];
+    m.reg_y[r] += y[r];
     const double yr = y[r];
-    double* row = a.reg_xy[r].data();
+    double* row = m.reg_xy[r].data();
     for (int k = 0; k < dims; ++k) row[k] += x[k] * yr;
   }
 }
@@ -342,7 +344,8 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
 
 void regression_contributions(const PoseAccumulator& a, const Perturbation& pert, bool lift_defined, PoseResult& r) {
   const std::int64_t n = a.regression_count;
-  if (n < 3) return;
+  if (n < 3 || !a.moments) return;
+  const detail::RegressionMoments& m = *a.moments;
   const double nn = double(n);
   for (int o = 0; o < kRegressionOutputCount; ++o) {
     if (o == kLiftOutput && !lift_defined) continue;
@@ -350,9 +353,9 @@ void regression_contributions(const PoseAccumulator& a, const Perturbation& pert
     for (int k = 0; k < pert.input_count(); ++k)
       for (int ax = 0; ax < 2; ++ax) {
         const int dim = 2 * k + ax;
-        const double mx = a.reg_x[dim] / nn;
-        const double vx = (a.reg_xx[dim] - nn * mx * mx) / (nn - 1.0);
-        const double cxy = (a.reg_xy[o][dim] - nn * mx * (a.reg_y[o] / nn)) / (nn - 1.0);
+        const double mx = m.reg_x[dim] / nn;
+        const double vx = (m.reg_xx[dim] - nn * mx * mx) / (nn - 1.0);
+        const double cxy = (m.reg_xy[o][dim] - nn * mx * (m.reg_y[o] / nn)) / (nn - 1.0);
         // Independent inputs: the multiple-regression slope is cov/var, and the explained
         // variance of the input is slope^2 var = cov^2 / var.
         if (vx > 0.0) per_input[k] += cxy * cxy / vx;
@@ -858,7 +861,8 @@ void SampledRun::execute(StudyResult& result) {
   for (int p0 = 0; p0 < P; p0 += block) {
     const int p1 = std::min(P, p0 + block);
     const int B = p1 - p0;
-    std::vector<std::vector<PoseAccumulator>> acc(chunks.size(), std::vector<PoseAccumulator>(static_cast<std::size_t>(B)));
+    std::vector<std::vector<PoseAccumulator>> acc(chunks.size());
+    for (std::vector<PoseAccumulator>& a : acc) a.resize(static_cast<std::size_t>(B));
     struct ThreadHistograms {
       std::vector<Histogram> h;
     };
