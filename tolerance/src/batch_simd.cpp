@@ -401,29 +401,32 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
   using M = hn::Mask<decltype(d)>;
   const std::size_t N = hn::Lanes(d);
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
-  constexpr int kHalves = kBatchLanes / kVirtualLanes;
-  for (std::size_t v = 0; v < static_cast<std::size_t>(kVirtualLanes); v += N) {
-    M m[kHalves], ml[kHalves];
-    for (int h = 0; h < kHalves; ++h) {
-      const std::size_t i = v + static_cast<std::size_t>(h * kVirtualLanes);
-      const M valid = hn::FirstN(d, static_cast<std::size_t>(std::max(0, lanes - static_cast<int>(i))));
-      m[h] = hn::And(valid, hn::Gt(hn::Load(d, &out.assembled_mask[i]), zero));
-      ml[h] = hn::And(m[h], hn::Gt(hn::Load(d, &out.lift_ok_mask[i]), zero));
-    }
-    // Quantity q's sums of virtual lanes [v, v + N): xs[h] from batch lanes v + h * kVirtualLanes.
-    auto add = [&](int q, const M* mask, const V* xs) {
+  // Two halves, held in named variables rather than arrays (sizeless SVE / RVV vectors cannot be).
+  static_assert(kBatchLanes == 2 * kVirtualLanes);
+  constexpr std::size_t kHalf = kVirtualLanes;
+  for (std::size_t v = 0; v < kHalf; v += N) {
+    const std::size_t i0 = v, i1 = v + kHalf;
+    auto valid = [&](std::size_t i) { return hn::FirstN(d, static_cast<std::size_t>(std::max(0, lanes - static_cast<int>(i)))); };
+    const M m0 = hn::And(valid(i0), hn::Gt(hn::Load(d, &out.assembled_mask[i0]), zero));
+    const M m1 = hn::And(valid(i1), hn::Gt(hn::Load(d, &out.assembled_mask[i1]), zero));
+    const M ml0 = hn::And(m0, hn::Gt(hn::Load(d, &out.lift_ok_mask[i0]), zero));
+    const M ml1 = hn::And(m1, hn::Gt(hn::Load(d, &out.lift_ok_mask[i1]), zero));
+    // Quantity q's sums of virtual lanes [v, v + N): x0 from batch lanes v.., then x1 from v + 8...
+    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
       V s1 = hn::Load(d, &bank.s1[q][v]), s2 = hn::Load(d, &bank.s2[q][v]), s3 = hn::Load(d, &bank.s3[q][v]),
         s4 = hn::Load(d, &bank.s4[q][v]), lo = hn::Load(d, &bank.lo[q][v]), hi = hn::Load(d, &bank.hi[q][v]);
-      for (int h = 0; h < kHalves; ++h) {
-        const V x = hn::IfThenElseZero(mask[h], xs[h]);
+      auto one_half = [&](const M& mask, V x) {
+        x = hn::IfThenElseZero(mask, x);
         const V x2 = hn::Mul(x, x);
         s1 = hn::Add(s1, x);
         s2 = hn::Add(s2, x2);
         s3 = hn::Add(s3, hn::Mul(x2, x));
         s4 = hn::Add(s4, hn::Mul(x2, x2));
-        lo = hn::IfThenElse(hn::And(mask[h], hn::Lt(x, lo)), x, lo);
-        hi = hn::IfThenElse(hn::And(mask[h], hn::Lt(hi, x)), x, hi);
-      }
+        lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
+        hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
+      };
+      one_half(mask0, x0);
+      one_half(mask1, x1);
       hn::Store(s1, d, &bank.s1[q][v]);
       hn::Store(s2, d, &bank.s2[q][v]);
       hn::Store(s3, d, &bank.s3[q][v]);
@@ -431,50 +434,44 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
       hn::Store(lo, d, &bank.lo[q][v]);
       hn::Store(hi, d, &bank.hi[q][v]);
     };
-    auto lane_vectors = [&](const double* row, V* xs) {
-      for (int h = 0; h < kHalves; ++h) xs[h] = hn::Load(d, row + v + static_cast<std::size_t>(h * kVirtualLanes));
+    auto add_row = [&](int q, const double* row) {
+      add(q, m0, hn::Load(d, row + i0), m1, hn::Load(d, row + i1));
     };
-    V xs[kHalves], ys[kHalves];
-    for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) {
-      lane_vectors(out.dev[r], xs);
-      add(r - 2 * kFrameJointCount, m, xs);
-    }
+    for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) add_row(r - 2 * kFrameJointCount, out.dev[r]);
     for (int j = 0; j < kLaneJointXyCount; ++j) {
       const int r = 2 * (kFrameJointCount + j);
-      lane_vectors(out.dev[r], xs);
-      lane_vectors(out.dev[r + 1], ys);
       V sum = hn::Load(d, &bank.xy[j][v]);
-      for (int h = 0; h < kHalves; ++h) sum = hn::Add(sum, hn::IfThenElseZero(m[h], hn::Mul(xs[h], ys[h])));
+      sum = hn::Add(sum, hn::IfThenElseZero(m0, hn::Mul(hn::Load(d, &out.dev[r][i0]), hn::Load(d, &out.dev[r + 1][i0]))));
+      sum = hn::Add(sum, hn::IfThenElseZero(m1, hn::Mul(hn::Load(d, &out.dev[r][i1]), hn::Load(d, &out.dev[r + 1][i1]))));
       hn::Store(sum, d, &bank.xy[j][v]);
     }
     constexpr int kRotation = 2 * kLaneJointXyCount;
-    for (int k = 0; k < kMovingBodyCount; ++k) {
-      lane_vectors(out.rotation_deg[k], xs);
-      add(kRotation + k, m, xs);
-    }
+    for (int k = 0; k < kMovingBodyCount; ++k) add_row(kRotation + k, out.rotation_deg[k]);
     const V nominal_boom = hn::Set(d, pc.nominal_boom_force_N), nominal_bucket = hn::Set(d, pc.nominal_bucket_force_N);
     const V nominal_lift = hn::Set(d, pc.nominal_lift_kg);
     const V lo = hn::Set(d, pc.histogram_lo), hi = hn::Set(d, pc.histogram_hi);
     const V bins = hn::Set(d, double(pc.histogram_bins));
-    V boom[kHalves], bucket[kHalves], lift[kHalves];
-    for (int h = 0; h < kHalves; ++h) {
-      const std::size_t i = v + static_cast<std::size_t>(h * kVirtualLanes);
-      boom[h] = hn::Sub(hn::Load(d, &out.boom_force_N[i]), nominal_boom);
-      bucket[h] = hn::Sub(hn::Load(d, &out.bucket_force_N[i]), nominal_bucket);
+    // The forces' and the lift's deviations, the last regression outputs and the histogram bins.
+    auto extra = [&](std::size_t i, const M& ml, V& boom, V& bucket, V& lift) {
+      boom = hn::Sub(hn::Load(d, &out.boom_force_N[i]), nominal_boom);
+      bucket = hn::Sub(hn::Load(d, &out.bucket_force_N[i]), nominal_bucket);
       const V lift_kg = hn::Load(d, &out.lift_kg[i]);
-      lift[h] = hn::Sub(lift_kg, nominal_lift);
-      hn::Store(hn::IfThenElseZero(ml[h], lift[h]), d, &lout.y[0][i]);
-      hn::Store(boom[h], d, &lout.y[1][i]);
-      hn::Store(bucket[h], d, &lout.y[2][i]);
+      lift = hn::Sub(lift_kg, nominal_lift);
+      hn::Store(hn::IfThenElseZero(ml, lift), d, &lout.y[0][i]);
+      hn::Store(boom, d, &lout.y[1][i]);
+      hn::Store(bucket, d, &lout.y[2][i]);
       const V t = hn::Mul(hn::Div(hn::Sub(lift_kg, lo), hn::Sub(hi, lo)), bins);
       // Histogram::bin_of: NaN or below 0 to the underflow bin, from bins on to the overflow bin.
       const V bin = hn::IfThenElse(
           hn::Ge(t, zero), hn::IfThenElse(hn::Ge(t, bins), hn::Add(bins, one), hn::Add(hn::Floor(t), one)), zero);
       hn::Store(bin, d, &lout.histogram_bin[i]);
-    }
-    add(kRotation + kMovingBodyCount, m, boom);
-    add(kRotation + kMovingBodyCount + 1, m, bucket);
-    add(kLaneLift, ml, lift);
+    };
+    V boom0 = zero, bucket0 = zero, lift0 = zero, boom1 = zero, bucket1 = zero, lift1 = zero;
+    extra(i0, ml0, boom0, bucket0, lift0);
+    extra(i1, ml1, boom1, bucket1, lift1);
+    add(kRotation + kMovingBodyCount, m0, boom0, m1, boom1);
+    add(kRotation + kMovingBodyCount + 1, m0, bucket0, m1, bucket1);
+    add(kLaneLift, ml0, lift0, ml1, lift1);
   }
 }
 
