@@ -526,18 +526,21 @@ struct SampledRun {
 
 void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const {
   const PreparedGeometry<double>& nominal_g = model.geometry();
-  // Every lane's unit numbers first (padded with 1/2), so that the vectorised path maps them
-  // all through the normal quantile in SIMD lanes: the scalar function's bits.
-  alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> unit;
-  alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> normal;
-  for (auto& row : unit) row.fill(0.5);
+  // Every lane's unit numbers first, lane after lane with no gap (lane l's at l * dims), so that
+  // the vectorised path maps them all through the normal quantile in SIMD lanes (the scalar
+  // function's bits) without evaluating any padding.
+  const int dims = pert.dimension_count();
+  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride];
+  alignas(64) double normal_numbers[detail::kBatchLanes * detail::kRegressionStride];
+  auto unit_of = [&](int l) { return unit_numbers + l * dims; };
+  auto normal_of = [&](int l) { return normal_numbers + l * dims; };
   if (options.vectorised && source.random_access())
-    source.draw16(first, unit[0].data(), detail::kRegressionStride);  // rows from `lanes` on are not read
+    source.draw16(first, unit_numbers, dims);  // lanes from `lanes` on are not read
   else
-    for (int l = 0; l < lanes; ++l) source.draw(first + l, unit[l].data());
+    for (int l = 0; l < lanes; ++l) source.draw(first + l, unit_of(l));
   if (options.vectorised)
-    standard_normal_quantiles(unit[0].data(), static_cast<std::size_t>(lanes) * detail::kRegressionStride,
-                                           normal[0].data());
+    standard_normal_quantiles(unit_numbers, static_cast<std::size_t>(lanes) * static_cast<std::size_t>(dims),
+                              normal_numbers);
   std::array<Vec2, kMaxInputCount> dev_in{};
   BoreArray<double> bores;
   b.first = first;
@@ -546,7 +549,7 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
     // The bores lane by lane, then prepare<double> and link_lengths in SIMD lanes (their bits).
     alignas(64) detail::BoreBatch bb;
     for (int l = 0; l < lanes; ++l) {
-      pert.deviations(unit[l].data(), normal[l].data(), dev_in.data());
+      pert.deviations(unit_of(l), normal_of(l), dev_in.data());
       std::array<double, detail::kRegressionStride>& x = b.x[l];
       for (int k = 0; k < pert.input_count(); ++k) {
         x[2 * k] = dev_in[k].x();
@@ -590,9 +593,9 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   }
   for (int l = 0; l < lanes; ++l) {
     if (options.vectorised)
-      pert.deviations(unit[l].data(), normal[l].data(), dev_in.data());
+      pert.deviations(unit_of(l), normal_of(l), dev_in.data());
     else
-      pert.deviations(unit[l].data(), dev_in.data());
+      pert.deviations(unit_of(l), dev_in.data());
     std::array<double, detail::kRegressionStride>& x = b.x[l];
     for (int k = 0; k < pert.input_count(); ++k) {
       x[2 * k] = dev_in[k].x();
