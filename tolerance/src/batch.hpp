@@ -10,8 +10,9 @@
 //     the same expressions in the same order, each operation IEEE-rounded (add, sub, mul,
 //     div, sqrt; no fused multiply-add: the file is built with -ffp-contract=off), chosen at
 //     run time among the targets the processor has (SSE4, AVX2, AVX-512, ...).
-// Statistics never see which one ran: the lanes come out identical and are accumulated in
-// sample order by the same scalar code.
+// Statistics never see which one ran: the lanes come out identical, and each path accumulates
+// them in the same fixed order (accumulate_lanes_scalar / accumulate_lanes_simd: virtual lanes;
+// the regression and the pose-invariant sums: sample order).
 
 #include <array>
 #include <cmath>
