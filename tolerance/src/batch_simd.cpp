@@ -255,6 +255,7 @@ HWY_INLINE void PhiloxLanes(std::uint64_t key0, std::uint64_t key1, std::uint64_
 #if HWY_TARGET == HWY_SCALAR
   // One lane: no 32-bit lanes to multiply in; the same decomposition on plain integers.
   (void)low32;
+  (void)du32;
   auto mulhilo = [&](std::uint64_t a, VU bv, VU& hi) {
     const std::uint64_t b = hn::GetLane(bv);
     const std::uint64_t ll = (a & 0xffffffffULL) * (b & 0xffffffffULL), lh = (a & 0xffffffffULL) * (b >> 32);

@@ -530,7 +530,7 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   // the vectorised path maps them all through the normal quantile in SIMD lanes (the scalar
   // function's bits) without evaluating any padding.
   const int dims = pert.dimension_count();
-  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride];
+  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride] = {};  // (only for the compiler)
   alignas(64) double normal_numbers[detail::kBatchLanes * detail::kRegressionStride];
   auto unit_of = [&](int l) { return unit_numbers + l * dims; };
   auto normal_of = [&](int l) { return normal_numbers + l * dims; };
@@ -991,7 +991,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
   result.summary.threads = threads;
 
   if (sampled && P > 0) {
-    SampledRun run{model, pert, poses, nominal, nominal_links, options, progress, threads, {}, {}, {}, {}};
+    SampledRun run{model, pert, poses, nominal, nominal_links, options, progress, threads, {}, {}, {}, {}, {}};
     run.execute(result);
   }
   result.summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
