@@ -88,8 +88,8 @@ void BM_DrawBoreSample(benchmark::State& state) {
 }
 BENCHMARK(BM_DrawBoreSample);
 
-// The same as the vectorised engine draws it: 16 samples' unit numbers, their normal
-// quantiles in SIMD lanes, the deviations; items are samples.
+// The same as the vectorised engine draws it: 16 samples' unit numbers (Philox in SIMD lanes,
+// PhiloxSampler::fill16), their normal quantiles in SIMD lanes, the deviations; items are samples.
 void BM_DrawBoreSampleBatch(benchmark::State& state) {
   constexpr int kLanes = 16, kStride = 32;
   const PhiloxSampler s(1);
@@ -100,7 +100,8 @@ void BM_DrawBoreSampleBatch(benchmark::State& state) {
   Vec2 dev[kMaxInputCount];
   std::uint64_t i = 0;
   for (auto _ : state) {
-    for (int l = 0; l < kLanes; ++l) s.fill(i++, p.dimension_count(), u[l]);
+    s.fill16(i, p.dimension_count(), u[0], kStride);
+    i += kLanes;
     standard_normal_quantiles(u[0], kLanes * kStride, z[0]);
     for (int l = 0; l < kLanes; ++l) {
       p.deviations(u[l], z[l], dev);
@@ -110,6 +111,32 @@ void BM_DrawBoreSampleBatch(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kLanes);
 }
 BENCHMARK(BM_DrawBoreSampleBatch);
+
+// Philox alone, 16 samples of 28 unit numbers: Random123's scalar Philox4x64 sample by sample
+// (PhiloxSampler::fill), and the SIMD re-statement of it (fill16); items are samples.
+void BM_PhiloxSixteenScalar(benchmark::State& state) {
+  const PhiloxSampler s(1);
+  alignas(64) double u[16][32];
+  std::uint64_t i = 0;
+  for (auto _ : state) {
+    for (int l = 0; l < 16; ++l) s.fill(i++, kMaxDimensionCount, u[l]);
+    benchmark::DoNotOptimize(u);
+  }
+  state.SetItemsProcessed(state.iterations() * 16);
+}
+BENCHMARK(BM_PhiloxSixteenScalar);
+void BM_PhiloxSixteenSimd(benchmark::State& state) {
+  const PhiloxSampler s(1);
+  alignas(64) double u[16][32];
+  std::uint64_t i = 0;
+  for (auto _ : state) {
+    s.fill16(i, kMaxDimensionCount, u[0], 32);
+    i += 16;
+    benchmark::DoNotOptimize(u);
+  }
+  state.SetItemsProcessed(state.iterations() * 16);
+}
+BENCHMARK(BM_PhiloxSixteenSimd);
 
 }  // namespace
 

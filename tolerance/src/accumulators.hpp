@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "zbar/kinematics/topology.hpp"
@@ -138,25 +139,15 @@ inline constexpr int kRegressionOutputCount = kLiftOutput + 3;
 inline constexpr int kRegressionStride = 32;
 static_assert(kRegressionStride >= kMaxDimensionCount && kRegressionStride % 8 == 0);
 
-struct PoseAccumulator {
-  std::int64_t assembled = 0;
-  std::int64_t lift_count = 0;
-  std::int64_t regression_count = 0;
-  ScalarBank scalars;
-  std::array<double, kJointCount> joint_xy{};
-  PowerSums lift;  // only samples with a lift capacity
-  // Cross moments of inputs (unit-free deviations, mm) and outputs (deviations).
+// Cross moments of inputs (unit-free deviations, mm) and outputs (deviations): what the
+// regression contributions read. Held apart from the accumulator because most chunks of a large
+// study regress nothing (the first 20,000 samples by default) and need not allocate or clear them.
+struct RegressionMoments {
   std::array<double, kRegressionStride> reg_x{}, reg_xx{};
   std::array<double, kRegressionOutputCount> reg_y{};
   std::array<std::array<double, kRegressionStride>, kRegressionOutputCount> reg_xy{};
 
-  void merge(const PoseAccumulator& o) {
-    assembled += o.assembled;
-    lift_count += o.lift_count;
-    regression_count += o.regression_count;
-    scalars.merge(o.scalars);
-    for (int k = 0; k < kJointCount; ++k) joint_xy[k] += o.joint_xy[k];
-    lift.merge(o.lift);
+  void merge(const RegressionMoments& o) {
     for (int k = 0; k < kMaxDimensionCount; ++k) {
       reg_x[k] += o.reg_x[k];
       reg_xx[k] += o.reg_xx[k];
@@ -165,6 +156,33 @@ struct PoseAccumulator {
       reg_y[r] += o.reg_y[r];
       for (int k = 0; k < kMaxDimensionCount; ++k) reg_xy[r][k] += o.reg_xy[r][k];
     }
+  }
+};
+
+struct PoseAccumulator {
+  std::int64_t assembled = 0;
+  std::int64_t lift_count = 0;
+  std::int64_t regression_count = 0;
+  ScalarBank scalars;
+  std::array<double, kJointCount> joint_xy{};
+  PowerSums lift;  // only samples with a lift capacity
+  // Allocated (zero) on the first regressed sample; absent, it sums nothing. Adding a chunk's
+  // sums to zeros gives that chunk's sums, so merging only the chunks that have them gives the
+  // bits of merging every chunk.
+  std::unique_ptr<RegressionMoments> moments;
+
+  RegressionMoments& regression() {
+    if (!moments) moments = std::make_unique<RegressionMoments>();
+    return *moments;
+  }
+  void merge(const PoseAccumulator& o) {
+    assembled += o.assembled;
+    lift_count += o.lift_count;
+    regression_count += o.regression_count;
+    scalars.merge(o.scalars);
+    for (int k = 0; k < kJointCount; ++k) joint_xy[k] += o.joint_xy[k];
+    lift.merge(o.lift);
+    if (o.moments) regression().merge(*o.moments);
   }
 };
 
@@ -180,13 +198,12 @@ struct Histogram {
     counts.assign(static_cast<std::size_t>(bins) + 2, 0);
   }
   int bins() const { return static_cast<int>(counts.size()) - 2; }
-  void add(double v) {
-    const double t = (v - lo) / (hi - lo) * bins();
-    std::size_t k;
-    if (!(t >= 0.0)) k = 0;
-    else if (t >= bins()) k = counts.size() - 1;
-    else k = static_cast<std::size_t>(t) + 1;
-    ++counts[k];
+  void add(double v) { ++counts[static_cast<std::size_t>(bin_of((v - lo) / (hi - lo) * bins(), bins()))]; }
+  // The bin of a value whose position (v - lo) / (hi - lo) * bins is t, as a double.
+  static double bin_of(double t, int bins) {
+    if (!(t >= 0.0)) return 0.0;
+    if (t >= bins) return double(bins) + 1.0;
+    return std::floor(t) + 1.0;
   }
   void merge(const Histogram& o) {
     for (std::size_t k = 0; k < counts.size(); ++k) counts[k] += o.counts[k];

@@ -14,6 +14,7 @@
 
 #include "batch.hpp"
 #include "normal_quantile.hpp"
+#include "zbar/kinematics/counter_random.hpp"  // Random123's philox.h: the multipliers and key bumps
 #include "zbar/kinematics/statics.hpp"
 
 HWY_BEFORE_NAMESPACE();
@@ -61,7 +62,6 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
   auto add = [](const P2& a, const P2& b) { return P2{hn::Add(a.x, b.x), hn::Add(a.y, b.y)}; };
   auto dot = [](const P2& a, const P2& b) { return hn::Add(hn::Mul(a.x, b.x), hn::Mul(a.y, b.y)); };
 
-  alignas(64) double assembled[kBatchLanes], lift_ok[kBatchLanes];
   for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
     auto f = [&](int field) { return hn::Load(d, &g.field[field][i]); };
     auto f2 = [&](int fx, int fy) { return P2{f(fx), f(fy)}; };
@@ -130,8 +130,8 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     const V lift = hn::Div(hn::Sub(hn::Set(d, pc.boom_max_force_N), hn::Mul(empty, gravity)), per_kg);
     hn::Store(lift, d, &out.lift_kg[i]);
     const M lift_mask = hn::And(ok, hn::Gt(per_kg, hn::Set(d, 1e-9)));
-    hn::Store(hn::IfThenElseZero(ok, one), d, &assembled[i]);
-    hn::Store(hn::IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), d, &lift_ok[i]);
+    hn::Store(hn::IfThenElseZero(ok, one), d, &out.assembled_mask[i]);
+    hn::Store(hn::IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), d, &out.lift_ok_mask[i]);
 
     // Joint deviations D..I from the nominal pose.
     const P2* joints[kJointCount] = {&A, &B, &C, &D, &E, &F, &G, &H, &I};
@@ -161,9 +161,158 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     }
   }
   for (int l = 0; l < kBatchLanes; ++l) {
-    out.assembled[l] = assembled[l] != 0.0;
-    out.lift_ok[l] = lift_ok[l] != 0.0;
+    out.assembled[l] = out.assembled_mask[l] != 0.0;
+    out.lift_ok[l] = out.lift_ok_mask[l] != 0.0;
   }
+}
+
+void PrepareBatch(const BoreBatch& bores, const PrepareConstants& pc, GeometryBatch& g, double (*links)[kBatchLanes]) {
+  const hn::CappedTag<double, 8> d;
+  using V = hn::Vec<decltype(d)>;
+  const std::size_t N = hn::Lanes(d);
+  const V one = hn::Set(d, 1.0);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
+    auto bx = [&](Bore b) { return hn::Load(d, &bores.x[index(b)][i]); };
+    auto by = [&](Bore b) { return hn::Load(d, &bores.y[index(b)][i]); };
+    auto put = [&](int field, V v) { hn::Store(v, d, &g.field[field][i]); };
+    put(kAx, bx(Bore::FrameA));
+    put(kAy, by(Bore::FrameA));
+    put(kBx, bx(Bore::FrameB));
+    put(kBy, by(Bore::FrameB));
+    put(kCx, bx(Bore::FrameC));
+    put(kCy, by(Bore::FrameC));
+    // detail::make_local_body: length, inverse length, reference axis, then points in the
+    // local frame (r.dot(u), cross(u, r)).
+    struct Local {
+      V px, py, ux, uy;
+    };
+    auto body = [&](Bore pivot, Bore driven, int length_field, int axis_k) {
+      const V px = bx(pivot), py = by(pivot);
+      const V dx = hn::Sub(bx(driven), px), dy = hn::Sub(by(driven), py);
+      const V length = hn::Sqrt(hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy)));
+      const V inv = hn::Div(one, length);
+      const V ux = hn::Mul(dx, inv), uy = hn::Mul(dy, inv);
+      put(length_field, length);
+      put(length_field + 1, inv);
+      put(kReferenceAxisX0 + axis_k, ux);
+      put(kReferenceAxisY0 + axis_k, uy);
+      return Local{px, py, ux, uy};
+    };
+    auto to_local = [&](const Local& b, V x, V y, int fx, int fy) {
+      const V rx = hn::Sub(x, b.px), ry = hn::Sub(y, b.py);
+      put(fx, hn::Add(hn::Mul(rx, b.ux), hn::Mul(ry, b.uy)));
+      put(fy, hn::Sub(hn::Mul(b.ux, ry), hn::Mul(b.uy, rx)));
+    };
+    auto constant = [&](const Vec2& v, int fx, int fy, const Local& b) {
+      to_local(b, hn::Set(d, v.x()), hn::Set(d, v.y()), fx, fy);
+    };
+    const Local boom = body(Bore::BoomA, Bore::BoomD, kBoomLength, 0);
+    constant(pc.cg[0], kBoomCgX, kBoomCgY, boom);
+    to_local(boom, bx(Bore::BoomE), by(Bore::BoomE), kBoomEX, kBoomEY);
+    to_local(boom, bx(Bore::BoomF), by(Bore::BoomF), kBoomFX, kBoomFY);
+    const Local bc = body(Bore::BellCrankE, Bore::BellCrankH, kBellCrankLength, 1);
+    constant(pc.cg[1], kBellCrankCgX, kBellCrankCgY, bc);
+    to_local(bc, bx(Bore::BellCrankG), by(Bore::BellCrankG), kBellCrankGX, kBellCrankGY);
+    const Local bk = body(Bore::BucketF, Bore::BucketI, kBucketLength, 3);
+    constant(pc.cg[3], kBucketCgX, kBucketCgY, bk);
+    constant(pc.payload_cg, kPayloadCgX, kPayloadCgY, bk);
+    const Local link = body(Bore::BucketLinkG, Bore::BucketLinkI, kLinkLength, 2);
+    constant(pc.cg[2], kLinkCgX, kLinkCgY, link);
+    // link_lengths: |bores[second] - bores[first]| of every pair.
+    const auto& pairs = bore_pairs();
+    for (int k = 0; k < kBorePairCount; ++k) {
+      const V dx = hn::Sub(bx(pairs[k].second), bx(pairs[k].first));
+      const V dy = hn::Sub(by(pairs[k].second), by(pairs[k].first));
+      hn::Store(hn::Sqrt(hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy))), d, &links[k][i]);
+    }
+  }
+}
+
+// r123::Philox4x64-10 (Random123/philox.h) over kBatchLanes consecutive counters. mulhilo64 is
+// put together from four 32 x 32 -> 64-bit products (no SIMD target multiplies 64 x 64 -> 128).
+// Each lane's output is Random123's exactly (integer arithmetic: no rounding anywhere).
+template <bool kUnits>
+HWY_INLINE void PhiloxLanes(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks, double (*unit)[kBatchLanes],
+                            std::uint64_t (*words)[kBatchLanes]) {
+  const hn::CappedTag<std::uint64_t, 8> du;
+  const hn::Repartition<std::uint32_t, decltype(du)> du32;
+  const hn::Rebind<double, decltype(du)> d;
+  const hn::RebindToSigned<decltype(du)> di;
+  using VU = hn::Vec<decltype(du)>;
+  const std::size_t N = hn::Lanes(du);
+  constexpr std::uint64_t kM0 = PHILOX_M4x64_0, kM1 = PHILOX_M4x64_1;
+  constexpr std::uint64_t kW0 = PHILOX_W64_0, kW1 = PHILOX_W64_1;
+  constexpr int kRounds = 10;
+  std::uint64_t k0[kRounds], k1[kRounds];
+  k0[0] = key0;
+  k1[0] = key1;
+  for (int r = 1; r < kRounds; ++r) {
+    k0[r] = k0[r - 1] + kW0;
+    k1[r] = k1[r - 1] + kW1;
+  }
+  const VU low32 = hn::Set(du, 0xffffffffULL);
+  // lo = a * b mod 2^64, hi = a * b / 2^64, for the constant a.
+#if HWY_TARGET == HWY_SCALAR
+  // One lane: no 32-bit lanes to multiply in; the same decomposition on plain integers.
+  (void)low32;
+  (void)du32;
+  auto mulhilo = [&](std::uint64_t a, VU bv, VU& hi) {
+    const std::uint64_t b = hn::GetLane(bv);
+    const std::uint64_t ll = (a & 0xffffffffULL) * (b & 0xffffffffULL), lh = (a & 0xffffffffULL) * (b >> 32);
+    const std::uint64_t hl = (a >> 32) * (b & 0xffffffffULL), hh = (a >> 32) * (b >> 32);
+    const std::uint64_t mid = (ll >> 32) + (lh & 0xffffffffULL) + (hl & 0xffffffffULL);
+    hi = hn::Set(du, hh + (lh >> 32) + (hl >> 32) + (mid >> 32));
+    return hn::Set(du, (mid << 32) | (ll & 0xffffffffULL));
+  };
+#else
+  auto mulhilo = [&](std::uint64_t a, VU b, VU& hi) {
+    const auto a_lo = hn::BitCast(du32, hn::Set(du, a & 0xffffffffULL));
+    const auto a_hi = hn::BitCast(du32, hn::Set(du, a >> 32));
+    const auto b_lo = hn::BitCast(du32, b);
+    const auto b_hi = hn::BitCast(du32, hn::ShiftRight<32>(b));
+    const VU ll = hn::MulEven(a_lo, b_lo), lh = hn::MulEven(a_lo, b_hi);
+    const VU hl = hn::MulEven(a_hi, b_lo), hh = hn::MulEven(a_hi, b_hi);
+    const VU mid = hn::Add(hn::Add(hn::ShiftRight<32>(ll), hn::And(lh, low32)), hn::And(hl, low32));
+    hi = hn::Add(hn::Add(hh, hn::ShiftRight<32>(lh)), hn::Add(hn::ShiftRight<32>(hl), hn::ShiftRight<32>(mid)));
+    return hn::Or(hn::ShiftLeft<32>(mid), hn::And(ll, low32));
+  };
+#endif
+  const auto one = hn::Set(du, 1);
+  const auto scale = hn::Set(d, 0x1.0p-53);  // u01fixedpt<double>: (1 | w >> 11) * 2^-53
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
+    const VU counter = hn::Iota(du, first + i);
+    for (int b = 0; b < blocks; ++b) {
+      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
+      for (int r = 0; r < kRounds; ++r) {
+        VU hi0, hi1;
+        const VU lo0 = mulhilo(kM0, c0, hi0);
+        const VU lo1 = mulhilo(kM1, c2, hi1);
+        const VU n0 = hn::Xor(hn::Xor(hi1, c1), hn::Set(du, k0[r]));
+        const VU n2 = hn::Xor(hn::Xor(hi0, c3), hn::Set(du, k1[r]));
+        c0 = n0;
+        c1 = lo1;
+        c2 = n2;
+        c3 = lo0;
+      }
+      const VU out[4] = {c0, c1, c2, c3};
+      for (int k = 0; k < 4; ++k) {
+        if constexpr (kUnits) {
+          const auto w = hn::BitCast(di, hn::Or(hn::ShiftRight<11>(out[k]), one));
+          hn::Store(hn::Mul(hn::ConvertTo(d, w), scale), d, &unit[4 * b + k][i]);
+        } else {
+          hn::Store(out[k], du, &words[4 * b + k][i]);
+        }
+      }
+    }
+  }
+}
+
+void PhiloxUnits(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks, double (*unit)[kBatchLanes]) {
+  PhiloxLanes<true>(key0, key1, first, blocks, unit, nullptr);
+}
+void PhiloxWords(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                 std::uint64_t (*words)[kBatchLanes]) {
+  PhiloxLanes<false>(key0, key1, first, blocks, nullptr, words);
 }
 
 // standard_normal_quantile (normal_quantile.hpp) lane by lane, the same operations in the same
@@ -242,59 +391,116 @@ void NormalQuantiles(const double* p, std::size_t n, double* z) {
   }
 }
 
-void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
+// accumulate_lanes_scalar (batch.cpp) in SIMD lanes: virtual lane v takes batch lane v, then
+// batch lane v + kVirtualLanes, with the scalar code's operations, so the bits are the scalar
+// path's. Lanes that are not added add zeros (x + 0 is x: the sums start at +0 and never become
+// -0) and keep their min and max. Folding the batch's two halves into one set of sums halves the
+// loads and stores of the bank (the kernel is bound by them).
+void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank, LaneOutputs& lout) {
+  const hn::CappedTag<double, 8> d;  // kVirtualLanes is a multiple of the lane count
+  using V = hn::Vec<decltype(d)>;
+  using M = hn::Mask<decltype(d)>;
+  const std::size_t N = hn::Lanes(d);
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  // Two halves, held in named variables rather than arrays (sizeless SVE / RVV vectors cannot be).
+  static_assert(kBatchLanes == 2 * kVirtualLanes);
+  constexpr std::size_t kHalf = kVirtualLanes;
+  for (std::size_t v = 0; v < kHalf; v += N) {
+    const std::size_t i0 = v, i1 = v + kHalf;
+    auto valid = [&](std::size_t i) { return hn::FirstN(d, static_cast<std::size_t>(std::max(0, lanes - static_cast<int>(i)))); };
+    const M m0 = hn::And(valid(i0), hn::Gt(hn::Load(d, &out.assembled_mask[i0]), zero));
+    const M m1 = hn::And(valid(i1), hn::Gt(hn::Load(d, &out.assembled_mask[i1]), zero));
+    const M ml0 = hn::And(m0, hn::Gt(hn::Load(d, &out.lift_ok_mask[i0]), zero));
+    const M ml1 = hn::And(m1, hn::Gt(hn::Load(d, &out.lift_ok_mask[i1]), zero));
+    // Quantity q's sums of virtual lanes [v, v + N): x0 from batch lanes v.., then x1 from v + 8...
+    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
+      V s1 = hn::Load(d, &bank.s1[q][v]), s2 = hn::Load(d, &bank.s2[q][v]), s3 = hn::Load(d, &bank.s3[q][v]),
+        s4 = hn::Load(d, &bank.s4[q][v]), lo = hn::Load(d, &bank.lo[q][v]), hi = hn::Load(d, &bank.hi[q][v]);
+      auto one_half = [&](const M& mask, V x) {
+        x = hn::IfThenElseZero(mask, x);
+        const V x2 = hn::Mul(x, x);
+        s1 = hn::Add(s1, x);
+        s2 = hn::Add(s2, x2);
+        s3 = hn::Add(s3, hn::Mul(x2, x));
+        s4 = hn::Add(s4, hn::Mul(x2, x2));
+        lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
+        hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
+      };
+      one_half(mask0, x0);
+      one_half(mask1, x1);
+      hn::Store(s1, d, &bank.s1[q][v]);
+      hn::Store(s2, d, &bank.s2[q][v]);
+      hn::Store(s3, d, &bank.s3[q][v]);
+      hn::Store(s4, d, &bank.s4[q][v]);
+      hn::Store(lo, d, &bank.lo[q][v]);
+      hn::Store(hi, d, &bank.hi[q][v]);
+    };
+    auto add_row = [&](int q, const double* row) {
+      add(q, m0, hn::Load(d, row + i0), m1, hn::Load(d, row + i1));
+    };
+    for (int r = 2 * kFrameJointCount; r < 2 * kJointCount; ++r) add_row(r - 2 * kFrameJointCount, out.dev[r]);
+    for (int j = 0; j < kLaneJointXyCount; ++j) {
+      const int r = 2 * (kFrameJointCount + j);
+      V sum = hn::Load(d, &bank.xy[j][v]);
+      sum = hn::Add(sum, hn::IfThenElseZero(m0, hn::Mul(hn::Load(d, &out.dev[r][i0]), hn::Load(d, &out.dev[r + 1][i0]))));
+      sum = hn::Add(sum, hn::IfThenElseZero(m1, hn::Mul(hn::Load(d, &out.dev[r][i1]), hn::Load(d, &out.dev[r + 1][i1]))));
+      hn::Store(sum, d, &bank.xy[j][v]);
+    }
+    constexpr int kRotation = 2 * kLaneJointXyCount;
+    for (int k = 0; k < kMovingBodyCount; ++k) add_row(kRotation + k, out.rotation_deg[k]);
+    const V nominal_boom = hn::Set(d, pc.nominal_boom_force_N), nominal_bucket = hn::Set(d, pc.nominal_bucket_force_N);
+    const V nominal_lift = hn::Set(d, pc.nominal_lift_kg);
+    const V lo = hn::Set(d, pc.histogram_lo), hi = hn::Set(d, pc.histogram_hi);
+    const V bins = hn::Set(d, double(pc.histogram_bins));
+    // The forces' and the lift's deviations, the last regression outputs and the histogram bins.
+    auto extra = [&](std::size_t i, const M& ml, V& boom, V& bucket, V& lift) {
+      boom = hn::Sub(hn::Load(d, &out.boom_force_N[i]), nominal_boom);
+      bucket = hn::Sub(hn::Load(d, &out.bucket_force_N[i]), nominal_bucket);
+      const V lift_kg = hn::Load(d, &out.lift_kg[i]);
+      lift = hn::Sub(lift_kg, nominal_lift);
+      hn::Store(hn::IfThenElseZero(ml, lift), d, &lout.y[0][i]);
+      hn::Store(boom, d, &lout.y[1][i]);
+      hn::Store(bucket, d, &lout.y[2][i]);
+      const V t = hn::Mul(hn::Div(hn::Sub(lift_kg, lo), hn::Sub(hi, lo)), bins);
+      // Histogram::bin_of: NaN or below 0 to the underflow bin, from bins on to the overflow bin.
+      const V bin = hn::IfThenElse(
+          hn::Ge(t, zero), hn::IfThenElse(hn::Ge(t, bins), hn::Add(bins, one), hn::Add(hn::Floor(t), one)), zero);
+      hn::Store(bin, d, &lout.histogram_bin[i]);
+    };
+    V boom0 = zero, bucket0 = zero, lift0 = zero, boom1 = zero, bucket1 = zero, lift1 = zero;
+    extra(i0, ml0, boom0, bucket0, lift0);
+    extra(i1, ml1, boom1, bucket1, lift1);
+    add(kRotation + kMovingBodyCount, m0, boom0, m1, boom1);
+    add(kRotation + kMovingBodyCount + 1, m0, bucket0, m1, bucket1);
+    add(kLaneLift, ml0, lift0, ml1, lift1);
+  }
+}
+
+void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& a) {
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   const int N = static_cast<int>(hn::Lanes(d));
-  const auto& rows = *in.v;
-  // Power sums of the pose-dependent scalars; min and max as std::min / std::max pick them.
-  ScalarBank& sb = a.scalars;
-  constexpr int kFirst = kPoseInvariantScalarCount, kLast = kScalarCount;
-  int k = kFirst;
-  for (; k + N <= kLast; k += N) {
-    auto s1 = hn::LoadU(d, &sb.s1[k]), s2 = hn::LoadU(d, &sb.s2[k]), s3 = hn::LoadU(d, &sb.s3[k]),
-         s4 = hn::LoadU(d, &sb.s4[k]), lo = hn::LoadU(d, &sb.lo[k]), hi = hn::LoadU(d, &sb.hi[k]);
-    for (int e = 0; e < in.scalar_lanes; ++e) {
-      const auto x = hn::LoadU(d, &rows[in.scalar_lane[e]][k]);
-      const auto x2 = hn::Mul(x, x);
-      s1 = hn::Add(s1, x);
-      s2 = hn::Add(s2, x2);
-      s3 = hn::Add(s3, hn::Mul(x2, x));
-      s4 = hn::Add(s4, hn::Mul(x2, x2));
-      lo = hn::IfThenElse(hn::Lt(x, lo), x, lo);
-      hi = hn::IfThenElse(hn::Lt(hi, x), x, hi);
-    }
-    hn::StoreU(s1, d, &sb.s1[k]);
-    hn::StoreU(s2, d, &sb.s2[k]);
-    hn::StoreU(s3, d, &sb.s3[k]);
-    hn::StoreU(s4, d, &sb.s4[k]);
-    hn::StoreU(lo, d, &sb.lo[k]);
-    hn::StoreU(hi, d, &sb.hi[k]);
-  }
-  for (; k < kLast; ++k)
-    for (int e = 0; e < in.scalar_lanes; ++e) {
-      const double x = rows[in.scalar_lane[e]][k], x2 = x * x;
-      sb.s1[k] += x;
-      sb.s2[k] += x2;
-      sb.s3[k] += x2 * x;
-      sb.s4[k] += x2 * x2;
-      sb.lo[k] = std::min(sb.lo[k], x);
-      sb.hi[k] = std::max(sb.hi[k], x);
-    }
-  if (in.regression_lanes == 0) return;
+  if (in.lanes == 0) return;
+  RegressionMoments& m = a.regression();
+  // Output r of lane l: the frame joints' deviations, the posed joints', then the lanes' own.
+  auto y_row = [&in](int r) -> const double* {
+    if (r < 2 * kFrameJointCount) return in.frame_dev[r];
+    if (r < kLiftOutput) return in.out->dev[r];
+    return in.y->y[r - kLiftOutput];
+  };
   // Cross moments: rows are padded to kRegressionStride (a multiple of N) with zeros.
   const auto& xs = *in.x;
   for (int c = 0; c < dims; c += N) {
-    auto sx = hn::LoadU(d, &a.reg_x[c]), sxx = hn::LoadU(d, &a.reg_xx[c]);
-    for (int e = 0; e < in.regression_lanes; ++e) {
-      const auto x = hn::LoadU(d, &xs[in.regression_lane[e]][c]);
+    auto sx = hn::LoadU(d, &m.reg_x[c]), sxx = hn::LoadU(d, &m.reg_xx[c]);
+    for (int e = 0; e < in.lanes; ++e) {
+      const auto x = hn::LoadU(d, &xs[in.lane[e]][c]);
       sx = hn::Add(sx, x);
       sxx = hn::Add(sxx, hn::Mul(x, x));
     }
-    hn::StoreU(sx, d, &a.reg_x[c]);
-    hn::StoreU(sxx, d, &a.reg_xx[c]);
+    hn::StoreU(sx, d, &m.reg_x[c]);
+    hn::StoreU(sxx, d, &m.reg_xx[c]);
   }
   for (int r = 0; r < kRegressionOutputCount; ++r)
-    for (int e = 0; e < in.regression_lanes; ++e) a.reg_y[r] += in.y[in.regression_lane[e]][r];
+    for (int e = 0; e < in.lanes; ++e) m.reg_y[r] += y_row(r)[in.lane[e]];
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
@@ -302,12 +508,12 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
   // Sizeless vectors (SVE, RVV) cannot be held in arrays: one element at a time, the same sums.
   for (int r = 0; r < kRegressionOutputCount; ++r)
     for (int c = 0; c < dims; c += N) {
-      auto sum = hn::LoadU(d, &a.reg_xy[r][c]);
-      for (int e = 0; e < in.regression_lanes; ++e) {
-        const int l = in.regression_lane[e];
-        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, in.y[l][r])));
+      auto sum = hn::LoadU(d, &m.reg_xy[r][c]);
+      for (int e = 0; e < in.lanes; ++e) {
+        const int l = in.lane[e];
+        sum = hn::Add(sum, hn::Mul(hn::LoadU(d, &xs[l][c]), hn::Set(d, y_row(r)[l])));
       }
-      hn::StoreU(sum, d, &a.reg_xy[r][c]);
+      hn::StoreU(sum, d, &m.reg_xy[r][c]);
     }
 #else
   using V = hn::Vec<decltype(d)>;
@@ -319,16 +525,18 @@ void AccumulateBatch(const BatchAccumulation& in, int dims, PoseAccumulator& a) 
       const int cn = std::min(kChunks, chunks - c0);
       V sum[kOutputs][kChunks];
       for (int g = 0; g < kOutputs; ++g)
-        for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &a.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
-      for (int e = 0; e < in.regression_lanes; ++e) {
-        const int l = in.regression_lane[e];
+        for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &m.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
+      const double* rows[kOutputs];
+      for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
+      for (int e = 0; e < in.lanes; ++e) {
+        const int l = in.lane[e];
         for (int g = 0; g < kOutputs; ++g) {
-          const V y = hn::Set(d, in.y[l][r0 + g]);
+          const V y = hn::Set(d, rows[g][l]);
           for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
         }
       }
       for (int g = 0; g < kOutputs; ++g)
-        for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &a.reg_xy[r0 + g][(c0 + h) * N]);
+        for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
     }
 #endif
 }
@@ -341,7 +549,11 @@ HWY_AFTER_NAMESPACE();
 namespace zbar::tolerance::detail {
 
 HWY_EXPORT(EvaluateBatch);
-HWY_EXPORT(AccumulateBatch);
+HWY_EXPORT(PrepareBatch);
+HWY_EXPORT(PhiloxUnits);
+HWY_EXPORT(PhiloxWords);
+HWY_EXPORT(AccumulateLanes);
+HWY_EXPORT(AccumulateRegression);
 HWY_EXPORT(NormalQuantiles);
 
 }  // namespace zbar::tolerance::detail
@@ -358,8 +570,27 @@ void standard_normal_quantiles(const double* p, std::size_t n, double* z) {
 
 namespace zbar::tolerance::detail {
 
-void accumulate_batch_simd(const BatchAccumulation& in, int dims, PoseAccumulator& a) {
-  HWY_DYNAMIC_DISPATCH(AccumulateBatch)(in, dims, a);
+void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
+                           LaneOutputs& lout) {
+  HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, pc, lanes, bank, lout);
+}
+
+void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a) {
+  HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, a);
+}
+
+void philox_units_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                       double (*unit)[kBatchLanes]) {
+  HWY_DYNAMIC_DISPATCH(PhiloxUnits)(key0, key1, first, blocks, unit);
+}
+void philox_words_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
+                       std::uint64_t (*words)[kBatchLanes]) {
+  HWY_DYNAMIC_DISPATCH(PhiloxWords)(key0, key1, first, blocks, words);
+}
+
+void prepare_batch_simd(const BoreBatch& bores, const PrepareConstants& pc, GeometryBatch& g,
+                        double (*links)[kBatchLanes]) {
+  HWY_DYNAMIC_DISPATCH(PrepareBatch)(bores, pc, g, links);
 }
 
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {

@@ -127,29 +127,31 @@ struct Chunk {
 // remainder loop; the sums are element-wise, so the result is the same as the plain loop's.
 template <int Dims>
 void add_cross_moments(const double* __restrict x, const double* __restrict y, PoseAccumulator& a) {
-  double* __restrict sx = a.reg_x.data();
-  double* __restrict sxx = a.reg_xx.data();
+  detail::RegressionMoments& m = a.regression();
+  double* __restrict sx = m.reg_x.data();
+  double* __restrict sxx = m.reg_xx.data();
   for (int k = 0; k < Dims; ++k) {
     sx[k] += x[k];
     sxx[k] += x[k] * x[k];
   }
   for (int r = 0; r < kRegressionOutputCount; ++r) {
-    a.reg_y[r] += y[r];
+    m.reg_y[r] += y[r];
     const double yr = y[r];
-    double* __restrict row = a.reg_xy[r].data();
+    double* __restrict row = m.reg_xy[r].data();
     for (int k = 0; k < Dims; ++k) row[k] += x[k] * yr;
   }
 }
 
 void add_cross_moments_any(int dims, const double* x, const double* y, PoseAccumulator& a) {
+  detail::RegressionMoments& m = a.regression();
   for (int k = 0; k < dims; ++k) {
-    a.reg_x[k] += x[k];
-    a.reg_xx[k] += x[k] * x[k];
+    m.reg_x[k] += x[k];
+    m.reg_xx[k] += x[k] * x[k];
   }
   for (int r = 0; r < kRegressionOutputCount; ++r) {
-    a.reg_y[r] += y[r];
+    m.reg_y[r] += y[r];
     const double yr = y[r];
-    double* row = a.reg_xy[r].data();
+    double* row = m.reg_xy[r].data();
     for (int k = 0; k < dims; ++k) row[k] += x[k] * yr;
   }
 }
@@ -342,7 +344,8 @@ void finish_pose(const PoseAccumulator& a, const Nominal& nom, const std::array<
 
 void regression_contributions(const PoseAccumulator& a, const Perturbation& pert, bool lift_defined, PoseResult& r) {
   const std::int64_t n = a.regression_count;
-  if (n < 3) return;
+  if (n < 3 || !a.moments) return;
+  const detail::RegressionMoments& m = *a.moments;
   const double nn = double(n);
   for (int o = 0; o < kRegressionOutputCount; ++o) {
     if (o == kLiftOutput && !lift_defined) continue;
@@ -350,9 +353,9 @@ void regression_contributions(const PoseAccumulator& a, const Perturbation& pert
     for (int k = 0; k < pert.input_count(); ++k)
       for (int ax = 0; ax < 2; ++ax) {
         const int dim = 2 * k + ax;
-        const double mx = a.reg_x[dim] / nn;
-        const double vx = (a.reg_xx[dim] - nn * mx * mx) / (nn - 1.0);
-        const double cxy = (a.reg_xy[o][dim] - nn * mx * (a.reg_y[o] / nn)) / (nn - 1.0);
+        const double mx = m.reg_x[dim] / nn;
+        const double vx = (m.reg_xx[dim] - nn * mx * mx) / (nn - 1.0);
+        const double cxy = (m.reg_xy[o][dim] - nn * mx * (m.reg_y[o] / nn)) / (nn - 1.0);
         // Independent inputs: the multiple-regression slope is cov/var, and the explained
         // variance of the input is slope^2 var = cov^2 / var.
         if (vx > 0.0) per_input[k] += cxy * cxy / vx;
@@ -456,6 +459,11 @@ class UnitSource {
       sobol_->start(static_cast<std::uint64_t>(ch.design_offset));
     }
   }
+  // Plain Monte Carlo: any sample's numbers straight from Philox, 16 at once.
+  bool random_access() const { return !sobol_ && designs_.empty(); }
+  void draw16(std::int64_t first, double* unit, int stride) const {
+    philox_.fill16(static_cast<std::uint64_t>(first), dims_, unit, stride);
+  }
   // Samples must be drawn in order from ch.first (Sobol is sequential).
   void draw(std::int64_t i, double* unit) {
     if (sobol_) {
@@ -486,6 +494,8 @@ struct SampleBatch {
   std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> x{};
   std::array<std::array<double, kBorePairCount>, detail::kBatchLanes> links;
   std::array<std::array<Vec2, detail::kFrameJointCount>, detail::kBatchLanes> frame_dev;
+  // The same, coordinate by coordinate (A.x, A.y, B.x, ...), for the regression outputs.
+  alignas(64) double frame_dev_soa[2 * detail::kFrameJointCount][detail::kBatchLanes];
   // The pose-invariant scalars (links, frame joints) of each lane, in a whole scalar row.
   std::array<std::array<double, detail::kScalarCount>, detail::kBatchLanes> v;
 };
@@ -502,6 +512,7 @@ struct SampledRun {
 
   std::vector<std::pair<double, double>> ranges;      // per pose: the lift histogram's range
   std::vector<detail::PoseConstants> constants;       // per pose
+  detail::PrepareConstants prepare_constants;
   std::vector<std::vector<PlotRow>> plot_rows;        // per pose; empty unless the pose keeps plot samples
   std::vector<LatinHypercube> designs;
 
@@ -515,24 +526,76 @@ struct SampledRun {
 
 void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const {
   const PreparedGeometry<double>& nominal_g = model.geometry();
-  // Every lane's unit numbers first (padded with 1/2), so that the vectorised path maps them
-  // all through the normal quantile in SIMD lanes: the scalar function's bits.
-  alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> unit;
-  alignas(64) std::array<std::array<double, detail::kRegressionStride>, detail::kBatchLanes> normal;
-  for (auto& row : unit) row.fill(0.5);
-  for (int l = 0; l < lanes; ++l) source.draw(first + l, unit[l].data());
+  // Every lane's unit numbers first, lane after lane with no gap (lane l's at l * dims), so that
+  // the vectorised path maps them all through the normal quantile in SIMD lanes (the scalar
+  // function's bits) without evaluating any padding.
+  const int dims = pert.dimension_count();
+  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride] = {};  // (only for the compiler)
+  alignas(64) double normal_numbers[detail::kBatchLanes * detail::kRegressionStride];
+  auto unit_of = [&](int l) { return unit_numbers + l * dims; };
+  auto normal_of = [&](int l) { return normal_numbers + l * dims; };
+  if (options.vectorised && source.random_access())
+    source.draw16(first, unit_numbers, dims);  // lanes from `lanes` on are not read
+  else
+    for (int l = 0; l < lanes; ++l) source.draw(first + l, unit_of(l));
   if (options.vectorised)
-    standard_normal_quantiles(unit[0].data(), static_cast<std::size_t>(lanes) * detail::kRegressionStride,
-                                           normal[0].data());
+    standard_normal_quantiles(unit_numbers, static_cast<std::size_t>(lanes) * static_cast<std::size_t>(dims),
+                              normal_numbers);
   std::array<Vec2, kMaxInputCount> dev_in{};
   BoreArray<double> bores;
   b.first = first;
   b.lanes = lanes;
+  if (options.vectorised) {
+    // The bores lane by lane, then prepare<double> and link_lengths in SIMD lanes (their bits).
+    alignas(64) detail::BoreBatch bb;
+    for (int l = 0; l < lanes; ++l) {
+      pert.deviations(unit_of(l), normal_of(l), dev_in.data());
+      std::array<double, detail::kRegressionStride>& x = b.x[l];
+      for (int k = 0; k < pert.input_count(); ++k) {
+        x[2 * k] = dev_in[k].x();
+        x[2 * k + 1] = dev_in[k].y();
+      }
+      for (int bo = 0; bo < kBoreCount; ++bo) {
+        const Vec2& nominal_bore = model.bores()[bo];
+        const Vec2& dv = dev_in[pert.input_of_bore(bo)];
+        bb.x[bo][l] = nominal_bore.x() + dv.x();
+        bb.y[bo][l] = nominal_bore.y() + dv.y();
+      }
+    }
+    // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
+    for (int l = lanes; l < detail::kBatchLanes; ++l)
+      for (int bo = 0; bo < kBoreCount; ++bo) {
+        bb.x[bo][l] = bb.x[bo][lanes - 1];
+        bb.y[bo][l] = bb.y[bo][lanes - 1];
+      }
+    alignas(64) double links[kBorePairCount][detail::kBatchLanes];
+    detail::prepare_batch_simd(bb, prepare_constants, b.geometry, links);
+    const Bore frame[detail::kFrameJointCount] = {Bore::FrameA, Bore::FrameB, Bore::FrameC};
+    const Vec2 nominal_frame[detail::kFrameJointCount] = {nominal_g.frame_A, nominal_g.frame_B, nominal_g.frame_C};
+    for (int l = 0; l < detail::kBatchLanes; ++l) {
+      const bool used = l < lanes;
+      for (int j = 0; j < detail::kFrameJointCount; ++j) {
+        const Vec2 dev(bb.x[index(frame[j])][l] - nominal_frame[j].x(), bb.y[index(frame[j])][l] - nominal_frame[j].y());
+        b.frame_dev_soa[2 * j][l] = used ? dev.x() : 0.0;
+        b.frame_dev_soa[2 * j + 1][l] = used ? dev.y() : 0.0;
+        if (!used) continue;
+        b.frame_dev[l][j] = dev;
+        b.v[l][detail::kJointScalar + 2 * j] = dev.x();
+        b.v[l][detail::kJointScalar + 2 * j + 1] = dev.y();
+      }
+      if (!used) continue;
+      for (int k = 0; k < kBorePairCount; ++k) {
+        b.links[l][k] = links[k][l];
+        b.v[l][detail::kLinkScalar + k] = links[k][l] - nominal_links[k];
+      }
+    }
+    return;
+  }
   for (int l = 0; l < lanes; ++l) {
     if (options.vectorised)
-      pert.deviations(unit[l].data(), normal[l].data(), dev_in.data());
+      pert.deviations(unit_of(l), normal_of(l), dev_in.data());
     else
-      pert.deviations(unit[l].data(), dev_in.data());
+      pert.deviations(unit_of(l), dev_in.data());
     std::array<double, detail::kRegressionStride>& x = b.x[l];
     for (int k = 0; k < pert.input_count(); ++k) {
       x[2 * k] = dev_in[k].x();
@@ -549,13 +612,14 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
     b.frame_dev[l][1] = g.frame_B - nominal_g.frame_B;
     b.frame_dev[l][2] = g.frame_C - nominal_g.frame_C;
     for (int j = 0; j < detail::kFrameJointCount; ++j) {
-      v[detail::kJointScalar + 2 * j] = b.frame_dev[l][j].x();
-      v[detail::kJointScalar + 2 * j + 1] = b.frame_dev[l][j].y();
+      v[detail::kJointScalar + 2 * j] = b.frame_dev_soa[2 * j][l] = b.frame_dev[l][j].x();
+      v[detail::kJointScalar + 2 * j + 1] = b.frame_dev_soa[2 * j + 1][l] = b.frame_dev[l][j].y();
     }
     b.geometry.store(l);
   }
   // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
   for (int l = lanes; l < detail::kBatchLanes; ++l) {
+    for (int r = 0; r < 2 * detail::kFrameJointCount; ++r) b.frame_dev_soa[r][l] = 0.0;
     b.geometry.lane[l] = b.geometry.lane[lanes - 1];
     b.geometry.store(l);
   }
@@ -569,11 +633,14 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   UnitSource units(options, philox, designs, ch, dims);
   SampleBatch b;
   detail::BatchOutputs out;
-  detail::BatchAccumulation acc_in;
-  acc_in.v = &b.v;
-  acc_in.x = &b.x;
-  SampleOutputs o;
-  for (Vec2& dv : o.dev) dv.setZero();
+  detail::LaneOutputs lout;
+  detail::BatchRegression reg;
+  reg.x = &b.x;
+  reg.frame_dev = b.frame_dev_soa;
+  reg.out = &out;
+  reg.y = &lout;
+  // The pose-dependent statistics of each pose of the block, lane-wise (detail::LaneBank).
+  std::vector<detail::LaneBank> banks(static_cast<std::size_t>(p1 - p0));
   // The pose-invariant scalars of every earlier batch, and which poses have had a sample
   // that did not assemble (from then on such a pose sums those scalars itself).
   detail::ScalarBank shared;
@@ -581,75 +648,97 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   std::vector<std::uint8_t> diverged(static_cast<std::size_t>(p1 - p0), 0);
   std::array<std::string, detail::kBatchLanes> csv_rows;
   std::int64_t since_progress = 0;
+  // One lane's outputs whole, for the plot rows and the sample dump.
+  auto lane_outputs = [&](int l) {
+    SampleOutputs o;
+    for (int j = 0; j < detail::kFrameJointCount; ++j) o.dev[j] = b.frame_dev[l][j];
+    if (out.assembled[l] == 0) return o;
+    for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = Vec2(out.dev[2 * j][l], out.dev[2 * j + 1][l]);
+    for (int k = 0; k < kMovingBodyCount; ++k) o.rotation_dev_deg[k] = out.rotation_deg[k][l];
+    o.boom_force_N = out.boom_force_N[l];
+    o.bucket_force_N = out.bucket_force_N[l];
+    o.lift_ok = out.lift_ok[l] != 0;
+    if (o.lift_ok) o.lift_kg = out.lift_kg[l];
+    return o;
+  };
+  // The scalar reference's cross moments of lane l.
+  auto add_regression_scalar = [&](int l, PoseAccumulator& a) {
+    std::array<double, kRegressionOutputCount> y;
+    for (int r = 0; r < kRegressionOutputCount; ++r) y[r] = reg.output(r, l);
+    if (dims == kMaxDimensionCount)
+      add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
+    else if (dims == 2 * kJointCount)
+      add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
+    else
+      add_cross_moments_any(dims, b.x[l].data(), y.data(), a);
+  };
+  auto out_all = [](const std::uint8_t (&flags)[detail::kBatchLanes]) {
+    std::uint8_t all = 1;
+    for (int l = 0; l < detail::kBatchLanes; ++l) all &= flags[l];
+    return all != 0;
+  };
   for (std::int64_t first = ch.first; first < ch.last; first += detail::kBatchLanes) {
     const int lanes = static_cast<int>(std::min<std::int64_t>(detail::kBatchLanes, ch.last - first));
+    const bool all_lanes = lanes == detail::kBatchLanes;
     draw_batch(units, first, lanes, b);
+    const bool plotted = first < K;
     for (int p = p0; p < p1; ++p) {
       const Nominal& nom = nominal[p];
       if (nom.status != PoseStatus::Ok) continue;
       const detail::PoseConstants& pc = constants[p];
       PoseAccumulator& a = acc[p - p0];
-      if (options.vectorised)
+      detail::LaneBank& bank = banks[static_cast<std::size_t>(p - p0)];
+      if (options.vectorised) {
         detail::evaluate_batch_simd(b.geometry, pc, out);
-      else
+        detail::accumulate_lanes_simd(out, pc, lanes, bank, lout);
+      } else {
         detail::evaluate_batch_scalar(b.geometry, pc, lanes, out);
-      acc_in.scalar_lanes = acc_in.regression_lanes = 0;
+        detail::accumulate_lanes_scalar(out, pc, lanes, bank, lout);
+      }
+      // What stays lane by lane: counts, histogram bins, the regression's lanes, poses where a
+      // sample does not assemble.
+      reg.lanes = 0;
+      Histogram& h = hist[p - p0];
+      std::uint64_t* const counts = h.counts.data();
+      if (all_lanes && !diverged[p - p0] && out_all(out.assembled) && (!pc.lift_defined || out_all(out.lift_ok))) {
+        // The usual batch: every lane assembled (and has a lift capacity where the pose has one).
+        a.assembled += lanes;
+        if (pc.lift_defined) {
+          a.lift_count += lanes;
+          for (int l = 0; l < lanes; ++l) ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
+        }
+        const int regressed =
+            static_cast<int>(std::clamp<std::int64_t>(options.regression_samples - first, 0, lanes));
+        a.regression_count += regressed;
+        if (options.vectorised) {
+          for (int l = 0; l < regressed; ++l) reg.lane[l] = static_cast<std::uint8_t>(l);
+          reg.lanes = regressed;
+        } else {
+          for (int l = 0; l < regressed; ++l) add_regression_scalar(l, a);
+        }
+      } else
       for (int l = 0; l < lanes; ++l) {
         const std::int64_t i = first + l;
         const bool assembled = out.assembled[l] != 0;
-        std::array<double, detail::kScalarCount>& v = b.v[l];
-        for (int j = 0; j < detail::kFrameJointCount; ++j) o.dev[j] = b.frame_dev[l][j];
         if (assembled) {
-          for (int j = detail::kFrameJointCount; j < kJointCount; ++j) o.dev[j] = Vec2(out.dev[2 * j][l], out.dev[2 * j + 1][l]);
-          for (int k = 0; k < kMovingBodyCount; ++k) o.rotation_dev_deg[k] = out.rotation_deg[k][l];
-          o.boom_force_N = out.boom_force_N[l];
-          o.bucket_force_N = out.bucket_force_N[l];
-          o.lift_ok = out.lift_ok[l] != 0;
-          if (o.lift_ok) o.lift_kg = out.lift_kg[l];
-
           ++a.assembled;
-          for (int j = detail::kFrameJointCount; j < kJointCount; ++j) {
-            v[detail::kJointScalar + 2 * j] = o.dev[j].x();
-            v[detail::kJointScalar + 2 * j + 1] = o.dev[j].y();
-            a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
-          }
-          for (int k = 0; k < kMovingBodyCount; ++k) v[detail::kRotationScalar + k] = o.rotation_dev_deg[k];
-          v[detail::kBoomForceScalar] = o.boom_force_N - nom.boom_force_N;
-          v[detail::kBucketForceScalar] = o.bucket_force_N - nom.bucket_force_N;
-          if (options.vectorised)
-            acc_in.scalar_lane[acc_in.scalar_lanes++] = static_cast<std::uint8_t>(l);
-          else
-            a.scalars.add_range<detail::kPoseInvariantScalarCount, detail::kScalarCount>(v);
+          const bool lift_ok = out.lift_ok[l] != 0;
           if (diverged[p - p0]) {
-            a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(v);
-            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += o.dev[j].x() * o.dev[j].y();
+            a.scalars.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
+            for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += b.frame_dev[l][j].x() * b.frame_dev[l][j].y();
           }
-          if (o.lift_ok) {
+          if (lift_ok) {
             ++a.lift_count;
-            a.lift.add(o.lift_kg - nom.lift_kg);
-            hist[p - p0].add(o.lift_kg);
+            ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
           }
-          if (i < options.regression_samples && (o.lift_ok || !nom.lift_defined)) {
+          if (i < options.regression_samples && (lift_ok || !nom.lift_defined)) {
             ++a.regression_count;
-            std::array<double, kRegressionOutputCount>& y = acc_in.y[l];
-            for (int j = 0; j < kJointCount; ++j) {
-              y[2 * j] = o.dev[j].x();
-              y[2 * j + 1] = o.dev[j].y();
-            }
-            y[kLiftOutput] = o.lift_ok ? o.lift_kg - nom.lift_kg : 0.0;
-            y[kBoomForceOutput] = o.boom_force_N - nom.boom_force_N;
-            y[kBucketForceOutput] = o.bucket_force_N - nom.bucket_force_N;
             if (options.vectorised)
-              acc_in.regression_lane[acc_in.regression_lanes++] = static_cast<std::uint8_t>(l);
-            else if (dims == kMaxDimensionCount)
-              add_cross_moments<kMaxDimensionCount>(b.x[l].data(), y.data(), a);
-            else if (dims == 2 * kJointCount)
-              add_cross_moments<2 * kJointCount>(b.x[l].data(), y.data(), a);
+              reg.lane[reg.lanes++] = static_cast<std::uint8_t>(l);
             else
-              add_cross_moments_any(dims, b.x[l].data(), y.data(), a);
+              add_regression_scalar(l, a);
           }
-        }
-        if (!assembled && !diverged[p - p0]) {
+        } else if (!diverged[p - p0]) {
           // Every earlier sample of the chunk assembled here: the shared sums and the
           // earlier lanes of this batch are this pose's, added in sample order.
           diverged[p - p0] = 1;
@@ -660,17 +749,22 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
             for (int j = 0; j < detail::kFrameJointCount; ++j) a.joint_xy[j] += b.frame_dev[e][j].x() * b.frame_dev[e][j].y();
           }
         }
-        if (i < K && !plot_rows[p].empty()) {
-          PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
-          row.assembled = assembled;
-          row.out = o;
-          row.link = b.links[l];
-        }
-        if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], assembled, o, b.links[l]);
       }
-      // The lanes' pose-dependent power sums and cross moments, element by element in lane
-      // (sample) order, as the scalar path adds them.
-      if (options.vectorised) detail::accumulate_batch_simd(acc_in, dims, a);
+      // The regression cross moments, element by element in lane (sample) order, as the scalar
+      // path adds them.
+      if (options.vectorised) detail::accumulate_regression_simd(reg, dims, a);
+      if ((plotted && !plot_rows[p].empty()) || options.keep_samples)
+        for (int l = 0; l < lanes; ++l) {
+          const std::int64_t i = first + l;
+          const SampleOutputs o = lane_outputs(l);
+          if (i < K && !plot_rows[p].empty()) {
+            PlotRow& row = plot_rows[p][static_cast<std::size_t>(i)];
+            row.assembled = out.assembled[l] != 0;
+            row.out = o;
+            row.link = b.links[l];
+          }
+          if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], out.assembled[l] != 0, o, b.links[l]);
+        }
     }
     for (int l = 0; l < lanes; ++l) {
       shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
@@ -693,7 +787,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   }
   done.fetch_add(since_progress);
   for (int p = p0; p < p1; ++p) {
-    if (nominal[p].status != PoseStatus::Ok || diverged[p - p0]) continue;
+    if (nominal[p].status != PoseStatus::Ok) continue;
+    banks[static_cast<std::size_t>(p - p0)].reduce_into(acc[p - p0]);
+    if (diverged[p - p0]) continue;
     acc[p - p0].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
     for (int j = 0; j < detail::kFrameJointCount; ++j) acc[p - p0].joint_xy[j] = shared_xy[j];
   }
@@ -707,6 +803,8 @@ void SampledRun::execute(StudyResult& result) {
   // Histogram ranges come from the linearised spread: +/-12 sigma holds every quantile we
   // report; anything beyond is still counted (overflow bins) and bounded by min/max.
   ranges.assign(poses.size(), {0.0, 1.0});
+  for (int k = 0; k < kMovingBodyCount; ++k) prepare_constants.cg[k] = machine.bodies[index(kMovingBodies[k])].cg;
+  prepare_constants.payload_cg = machine.payload_cg;
   constants.resize(poses.size());
   for (int p = 0; p < P; ++p) {
     const double c = nominal[p].lift_kg;
@@ -723,6 +821,12 @@ void SampledRun::execute(StudyResult& result) {
     pc.payload_kg = machine.full_scale_payload_kg;
     pc.boom_max_force_N = model.boom_max_force_N();
     pc.lift_defined = nominal[p].lift_defined;
+    pc.nominal_boom_force_N = nominal[p].boom_force_N;
+    pc.nominal_bucket_force_N = nominal[p].bucket_force_N;
+    pc.nominal_lift_kg = nominal[p].lift_kg;
+    pc.histogram_lo = ranges[p].first;
+    pc.histogram_hi = ranges[p].second;
+    pc.histogram_bins = options.histogram_bins;
   }
   // Plot samples only where a report draws them: the first pose that assembles (the
   // report's detailed pose), or every pose when asked.
@@ -760,7 +864,8 @@ void SampledRun::execute(StudyResult& result) {
   for (int p0 = 0; p0 < P; p0 += block) {
     const int p1 = std::min(P, p0 + block);
     const int B = p1 - p0;
-    std::vector<std::vector<PoseAccumulator>> acc(chunks.size(), std::vector<PoseAccumulator>(static_cast<std::size_t>(B)));
+    std::vector<std::vector<PoseAccumulator>> acc(chunks.size());
+    for (std::vector<PoseAccumulator>& a : acc) a.resize(static_cast<std::size_t>(B));
     struct ThreadHistograms {
       std::vector<Histogram> h;
     };
@@ -886,7 +991,7 @@ StudyResult run_study(const Model& model, const ToleranceSpec& tolerance, const 
   result.summary.threads = threads;
 
   if (sampled && P > 0) {
-    SampledRun run{model, pert, poses, nominal, nominal_links, options, progress, threads, {}, {}, {}, {}};
+    SampledRun run{model, pert, poses, nominal, nominal_links, options, progress, threads, {}, {}, {}, {}, {}};
     run.execute(result);
   }
   result.summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
