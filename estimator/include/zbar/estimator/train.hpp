@@ -55,7 +55,7 @@ enum class Split { Half, None };
 struct TrainingOptions {
   Method method = Method::Default;
   // Empty: the method's own (ann3: boom_diff, boom_cyl, bucket_cyl; hybrid-velocity: + boom_vel,
-  // eq1_kg; hybrid-accel: + accel_x; default: static_kg, boom_vel, boom_cyl; see method_features()).
+  // eq1_kg; hybrid-accel: + accel_x; default and dynamic-net: dynamic_kg, boom_vel, boom_cyl; see method_features()).
   std::vector<Feature> features;
   std::vector<int> hidden;       // empty: the method's own (the study's 5x10x10; default 4)
   double input_cutoff_hz = -1.0;     // < 0: the method's own
