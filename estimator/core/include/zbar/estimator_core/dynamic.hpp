@@ -53,8 +53,13 @@ struct SignedSum {
   U64 pos;
   U64 neg;
 };
+// a: an interpolated entry (up to 2^30); b: a code difference or pair, most often below 2^16
+// (about one code per sample), then eight 8 x 8 products instead of sixteen (the same bits).
+ZBAR_FX_INLINE U64 mul_small(uint32_t a, uint32_t b) {
+  return (b >> 16) == 0u ? mul_u32_u16(a, uint16_t(b)) : mul_u32(a, b);
+}
 ZBAR_FX_INLINE void mac(SignedSum& acc, int32_t a, int32_t b) {
-  const U64 p = mul_u32(magnitude(a), magnitude(b));
+  const U64 p = mul_small(magnitude(a), magnitude(b));
   if ((a < 0) != (b < 0))
     acc.neg = add_u64(acc.neg, p);
   else
@@ -161,7 +166,7 @@ class DynamicInverse {
  private:
   // round(d1_j d1_k / 2^26), saturated.
   static ZBAR_FX_INLINE int32_t product(int32_t a, int32_t b, Saturation& sat) {
-    return signed_saturated(round_shr64(mul_u32(magnitude(a), magnitude(b)), kPairShift), (a < 0) != (b < 0), sat);
+    return signed_saturated(round_shr64(mul_small(magnitude(a), magnitude(b)), kPairShift), (a < 0) != (b < 0), sat);
   }
   // Table coordinate (Q15 cells), held inside the table (the static table's edge bits report it).
   static int32_t cell(int32_t length_q16, const Axis& axis, Saturation& sat) {
