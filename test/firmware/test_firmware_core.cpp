@@ -57,6 +57,43 @@ TEST(FirmwareCoreArithmetic, ScaleIsExactlyRoundedAndSaturates) {
 }
 
 // The AVR-friendly primitives (32-bit halves, byte-wise shifts) against plain int64 arithmetic.
+// The saturation test that stands in for a quotient nobody reads says exactly what the
+// division's flag says: on the int32 edges of the rounded quotient and on random values.
+TEST(FirmwareCoreArithmetic, DivisionSaturationPredicateMatchesTheDivision) {
+  std::mt19937_64 rng(11);
+  std::vector<std::pair<std::int32_t, std::int32_t>> cases;
+  const std::int32_t dens[] = {1 << 14, (1 << 14) + 1, 3, 65535, 65536, 65537, 123457, 1 << 20, 0x7FFFFFFF, 0x40000001};
+  for (const std::int32_t d : dens)
+    for (const std::int64_t k : {std::int64_t(1) << 31, (std::int64_t(1) << 31) + 1, (std::int64_t(1) << 31) - 1}) {
+      // num near (k -+ 1/2) d / 2^16, both signs.
+      const std::int64_t base = ((2 * k - 1) * std::int64_t(d)) >> 17;
+      for (std::int64_t delta = -2; delta <= 2; ++delta) {
+        const std::int64_t n = base + delta;
+        if (n >= 0 && n <= std::int64_t(fxcore::kInt32Max)) {
+          cases.push_back({std::int32_t(n), d});
+          cases.push_back({std::int32_t(-n), d});
+        }
+      }
+    }
+  cases.push_back({fxcore::kInt32Min, 1 << 14});
+  cases.push_back({fxcore::kInt32Min, 0x7FFFFFFF});
+  cases.push_back({fxcore::kInt32Max, 0x7FFFFFFF});
+  for (int i = 0; i < 200000; ++i) {
+    const int bits = int(rng() % 32);
+    const std::int32_t n = std::int32_t(std::uint32_t(rng()) >> (31 - bits) >> 1) * ((rng() & 1) ? -1 : 1);
+    const std::int32_t d = std::int32_t(std::max<std::uint32_t>(1u, std::uint32_t(rng()) >> (1 + rng() % 31)));
+    cases.push_back({n, d});
+  }
+  int saturating = 0;
+  for (const auto& [n, d] : cases) {
+    fxcore::Saturation sat{false};
+    fxcore::divide_shifted(n, d, 16, sat);
+    ASSERT_EQ(fxcore::divide_shifted16_saturates(n, d), sat.hit) << n << " / " << d;
+    saturating += sat.hit;
+  }
+  EXPECT_GT(saturating, 100);
+}
+
 TEST(FirmwareCoreArithmetic, HalvesAndByteShiftsEqualTheInt64Forms) {
   std::mt19937_64 rng(17);
   std::uniform_int_distribution<std::uint32_t> u32;

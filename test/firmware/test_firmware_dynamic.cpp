@@ -397,7 +397,14 @@ TEST(FirmwareDynamic, TermsStartOnTheThirdUpdateAfterAReset) {
       EXPECT_EQ(e.dynamic_trace().link_q4, 0) << "update " << i;
     else
       EXPECT_NE(e.dynamic_trace().link_q4, 0) << "update " << i;
-    if (i < 2) EXPECT_EQ(e.trace().dynamic_q4, e.trace().static_q4) << "update " << i;
+    // Before the terms, dynamic_kg is the static quotient (which a dynamic set does not form
+    // itself: formed here from the trace's numerator and denominator).
+    fxcore::Saturation sat{false};
+    if (i < 2)
+      EXPECT_EQ(e.trace().dynamic_q4,
+                fxcore::divide_shifted(e.trace().numerator_q4, e.trace().denominator_q16, fxcore::kAccelFrac, sat))
+          << "update " << i;
+    EXPECT_EQ(e.trace().static_q4, 0);
   }
 }
 

@@ -83,6 +83,8 @@ class Estimator {
         if (p_.feature_id[i] == kFeatBucketVel) used_velocities_ |= 2u;
       }
     uses_dynamic_ = uses_dynamic();
+    // static_kg itself (its division) only where the method or a feature reads it.
+    reads_static_kg_ = uses_static_;
     // The dynamic inverse starts from the static numerator F - f . linkage_kg.
     if (uses_dynamic_) uses_static_ = true;
     eq1_bias_factor_ = int32_t(uint32_t(1) << (uint8_t(4 + p_.eq1_rate_exp - p_.eq1_bias_exp) & 31u));
@@ -331,6 +333,13 @@ class Estimator {
     const int32_t fl = dot2_shifted(fx, t_.coef[0], fy, t_.coef[1], uint8_t(27 + p_.linkage_exp), sat);
     t_.numerator_q4 = sub_sat(t_.force_q4, fl, sat);
     if (cannot_lift) return;
+    // A dynamic method without a static_kg feature reads only the numerator: its quotient is
+    // not formed (0 in the trace), but its saturation is reported all the same.
+    static_assert(kAccelFrac == 16, "divide_shifted16_saturates is the division's shift");
+    if (!reads_static_kg_) {
+      if (divide_shifted16_saturates(t_.numerator_q4, fr)) sat.hit = true;
+      return;
+    }
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
   }
 
@@ -481,6 +490,7 @@ class Estimator {
   bool uses_dynamic_ = false;
   InputStages stages_{};
   DynamicInverse<Mem> dyn_{};
+  bool reads_static_kg_ = true;  // static_kg is the output, the residual's base or a feature
   bool uses_static_ = true;  // static_kg is the output, the residual's base or a feature, or dynamic_kg is read
   uint8_t used_velocities_ = 3;  // bit k: a feature reads velocity k (0 boom, 1 bucket)
   int32_t eq1_bias_factor_ = 1;  // 2^eq1_shift

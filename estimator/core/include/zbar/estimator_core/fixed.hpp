@@ -449,6 +449,20 @@ inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& s
   return negative ? -int32_t(q) : int32_t(q);
 }
 
+// Whether divide_shifted(num, den, 16, sat) saturates (sets sat.hit), without dividing: it
+// does iff its rounded magnitude R = floor(n 2^16 / d + 1/2) reaches K = 2^31 (2^31 + 1 for
+// a negative num, whose -2^31 fits), i.e. iff n 2^17 >= (2K - 1) d (exact on 64 bits; its
+// loop's early exit implies R >= 2^32). For a quotient nobody reads: ~40 cycles on the AVR
+// instead of the division's ~1,000.
+ZBAR_FX_INLINE bool divide_shifted16_saturates(int32_t num, int32_t den) {
+  const uint32_t n = magnitude(num), d = uint32_t(den);
+  // n 2^17 by whole-byte moves and one bit.
+  const U64 lhs{(uint32_t(uint16_t(n >> 16)) << 1) | uint32_t(uint16_t(n) >> 15), uint32_t(uint16_t(n << 1)) << 16};
+  // (2^32 - 1) d = d 2^32 - d, or (2^32 + 1) d; d in (0, 2^31).
+  const U64 rhs = num < 0 ? U64{d, d} : U64{d - 1u, 0u - d};
+  return !less_u64(lhs, rhs);
+}
+
 // round(x * w / 2^15), half away from zero, saturated; w in [0, 2^16). scale() with the
 // shift a constant: p / 2^15 rounded = 2 (p >> 16) + bit 15 + bit 14, taken by whole-byte
 // moves (avr-gcc 5.4 makes a bit loop of any other 32-bit shift, even by a constant).
