@@ -48,10 +48,12 @@ struct InputStages {
   }
 };
 
-// sum of signed 32 x 32 products, exact (magnitudes below 2^62 each), then rounded.
+// sum of signed 32 x 32 products, exact, in two's complement on 64 bits: each product's
+// magnitude is at most 2^30 2^31 (an entry times 2^15, a difference or pair), so a group of at
+// most three stays below 2^63 in magnitude and its sign is the top bit. (The same value as a
+// sum of positive and one of negative products, the same rounding of its magnitude.)
 struct SignedSum {
-  U64 pos;
-  U64 neg;
+  U64 v;
 };
 // a: an interpolated entry (up to 2^30); b: a code difference or pair, most often below 2^16
 // (about one code per sample), then eight 8 x 8 products instead of sixteen (the same bits).
@@ -61,14 +63,14 @@ ZBAR_FX_INLINE U64 mul_small(uint32_t a, uint32_t b) {
 ZBAR_FX_INLINE void mac(SignedSum& acc, int32_t a, int32_t b) {
   const U64 p = mul_small(magnitude(a), magnitude(b));
   if ((a < 0) != (b < 0))
-    acc.neg = add_u64(acc.neg, p);
+    acc.v = sub_u64(acc.v, p);  // modulo 2^64
   else
-    acc.pos = add_u64(acc.pos, p);
+    acc.v = add_u64(acc.v, p);
 }
 // round(sum / 2^s), half away from zero, saturated to int32.
 inline int32_t rounded(const SignedSum& acc, uint8_t s, Saturation& sat) {
-  if (less_u64(acc.pos, acc.neg)) return signed_saturated(round_shr64(sub_u64(acc.neg, acc.pos), s), true, sat);
-  return signed_saturated(round_shr64(sub_u64(acc.pos, acc.neg), s), false, sat);
+  if (acc.v.hi >> 31) return signed_saturated(round_shr64(sub_u64(U64{0u, 0u}, acc.v), s), true, sat);
+  return signed_saturated(round_shr64(acc.v, s), false, sat);
 }
 
 struct DynamicTrace {
@@ -134,7 +136,7 @@ class DynamicInverse {
       // Groups: 0 link_m (coef 0, 1), 1 link_c (2..4), 2 pay_m (5, 6), 3 pay_c (7..9).
       int32_t part[4];
       for (uint8_t g = 0; g < 4; ++g) {
-        SignedSum acc{{0u, 0u}, {0u, 0u}};
+        SignedSum acc{{0u, 0u}};
         const bool masses = (g & 1u) == 0;
         const uint8_t first_entry = g == 0 ? 0 : g == 1 ? 2 : g == 2 ? 5 : 7;
         if (masses) {

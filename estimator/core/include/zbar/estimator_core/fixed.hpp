@@ -310,7 +310,7 @@ ZBAR_FX_INLINE U64 add_u64(U64 a, U64 b) {
   return r;
 }
 ZBAR_FX_INLINE bool less_u64(U64 a, U64 b) { return a.hi < b.hi || (a.hi == b.hi && a.lo < b.lo); }
-// a - b for a >= b.
+// a - b for a >= b (modulo 2^64 otherwise).
 ZBAR_FX_INLINE U64 sub_u64(U64 a, U64 b) {
   U64 r{a.hi - b.hi, a.lo - b.lo};
   if (a.lo < b.lo) --r.hi;
