@@ -114,8 +114,12 @@ class DynamicInverse {
       t_.cell[0] = ub;
       t_.cell[1] = uk;
       const uint16_t nb = p.dyn_boom_axis.nodes, nk = p.dyn_bucket_axis.nodes;
-      uint16_t ib = uint16_t(uint32_t(ub) >> kCellFrac), ik = uint16_t(uint32_t(uk) >> kCellFrac);
-      uint16_t tb = uint16_t(uint32_t(ub) & 0x7FFFu), tk = uint16_t(uint32_t(uk) & 0x7FFFu);
+      // ib = ub >> kCellFrac by whole-byte moves and one bit, as the static table's (ub < 2^23;
+      // a 15-bit shift of 32 bits is a loop of 15 single-bit steps on the AVR).
+      static_assert(kCellFrac == 15, "the cell index below is ub >> 15");
+      uint16_t ib = uint16_t((uint16_t(uint32_t(ub) >> 16) << 1) | (uint8_t(uint32_t(ub) >> 8) >> 7));
+      uint16_t ik = uint16_t((uint16_t(uint32_t(uk) >> 16) << 1) | (uint8_t(uint32_t(uk) >> 8) >> 7));
+      uint16_t tb = uint16_t(uint16_t(ub) & 0x7FFFu), tk = uint16_t(uint16_t(uk) & 0x7FFFu);
       if (ib > nb - 2) {
         ib = uint16_t(nb - 2);
         tb = 32768u;
