@@ -170,9 +170,13 @@ class DynamicInverse {
   static const uint16_t kDynCannotLiftBit = 0x0400;
 
  private:
-  // round(d1_j d1_k / 2^26), saturated.
+  // round(d1_j d1_k / 2^26), saturated: round_shr64's value, floor(p / 2^26) + bit 25, with
+  // the shift as three whole bytes and two single bits (its 7-bit part is a loop on the AVR).
   static ZBAR_FX_INLINE int32_t product(int32_t a, int32_t b, Saturation& sat) {
-    return signed_saturated(round_shr64(mul_small(magnitude(a), magnitude(b)), kPairShift), (a < 0) != (b < 0), sat);
+    static_assert(kPairShift == 26, "the pair's shift below is 24 + 2");
+    const U64 t = shr64_bytes(mul_small(magnitude(a), magnitude(b)), 3);  // p >> 24, below 2^38
+    const U64 q{t.hi >> 2, (t.lo >> 2) | (uint32_t(uint8_t(uint8_t(t.hi) << 6)) << 24)};
+    return signed_saturated(add_u64(q, U64{0u, (t.lo >> 1) & 1u}), (a < 0) != (b < 0), sat);
   }
   // Table coordinate (Q15 cells), held inside the table (the static table's edge bits report it).
   static int32_t cell(int32_t length_q16, const Axis& axis, Saturation& sat) {
