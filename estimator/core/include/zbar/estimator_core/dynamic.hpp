@@ -48,22 +48,29 @@ struct InputStages {
   }
 };
 
-// sum of signed 32 x 32 products, exact (magnitudes below 2^62 each), then rounded.
+// sum of signed 32 x 32 products, exact, in two's complement on 64 bits: each product's
+// magnitude is at most 2^30 2^31 (an entry times 2^15, a difference or pair), so a group of at
+// most three stays below 2^63 in magnitude and its sign is the top bit. (The same value as a
+// sum of positive and one of negative products, the same rounding of its magnitude.)
 struct SignedSum {
-  U64 pos;
-  U64 neg;
+  U64 v;
 };
+// a: an interpolated entry (up to 2^30); b: a code difference or pair, most often below 2^16
+// (about one code per sample), then eight 8 x 8 products instead of sixteen (the same bits).
+ZBAR_FX_INLINE U64 mul_small(uint32_t a, uint32_t b) {
+  return (b >> 16) == 0u ? mul_u32_u16(a, uint16_t(b)) : mul_u32(a, b);
+}
 ZBAR_FX_INLINE void mac(SignedSum& acc, int32_t a, int32_t b) {
-  const U64 p = mul_u32(magnitude(a), magnitude(b));
+  const U64 p = mul_small(magnitude(a), magnitude(b));
   if ((a < 0) != (b < 0))
-    acc.neg = add_u64(acc.neg, p);
+    acc.v = sub_u64(acc.v, p);  // modulo 2^64
   else
-    acc.pos = add_u64(acc.pos, p);
+    acc.v = add_u64(acc.v, p);
 }
 // round(sum / 2^s), half away from zero, saturated to int32.
 inline int32_t rounded(const SignedSum& acc, uint8_t s, Saturation& sat) {
-  if (less_u64(acc.pos, acc.neg)) return signed_saturated(round_shr64(sub_u64(acc.neg, acc.pos), s), true, sat);
-  return signed_saturated(round_shr64(sub_u64(acc.pos, acc.neg), s), false, sat);
+  if (acc.v.hi >> 31) return signed_saturated(round_shr64(sub_u64(U64{0u, 0u}, acc.v), s), true, sat);
+  return signed_saturated(round_shr64(acc.v, s), false, sat);
 }
 
 struct DynamicTrace {
@@ -107,8 +114,12 @@ class DynamicInverse {
       t_.cell[0] = ub;
       t_.cell[1] = uk;
       const uint16_t nb = p.dyn_boom_axis.nodes, nk = p.dyn_bucket_axis.nodes;
-      uint16_t ib = uint16_t(uint32_t(ub) >> kCellFrac), ik = uint16_t(uint32_t(uk) >> kCellFrac);
-      uint16_t tb = uint16_t(uint32_t(ub) & 0x7FFFu), tk = uint16_t(uint32_t(uk) & 0x7FFFu);
+      // ib = ub >> kCellFrac by whole-byte moves and one bit, as the static table's (ub < 2^23;
+      // a 15-bit shift of 32 bits is a loop of 15 single-bit steps on the AVR).
+      static_assert(kCellFrac == 15, "the cell index below is ub >> 15");
+      uint16_t ib = uint16_t((uint16_t(uint32_t(ub) >> 16) << 1) | (uint8_t(uint32_t(ub) >> 8) >> 7));
+      uint16_t ik = uint16_t((uint16_t(uint32_t(uk) >> 16) << 1) | (uint8_t(uint32_t(uk) >> 8) >> 7));
+      uint16_t tb = uint16_t(uint16_t(ub) & 0x7FFFu), tk = uint16_t(uint16_t(uk) & 0x7FFFu);
       if (ib > nb - 2) {
         ib = uint16_t(nb - 2);
         tb = 32768u;
@@ -129,7 +140,7 @@ class DynamicInverse {
       // Groups: 0 link_m (coef 0, 1), 1 link_c (2..4), 2 pay_m (5, 6), 3 pay_c (7..9).
       int32_t part[4];
       for (uint8_t g = 0; g < 4; ++g) {
-        SignedSum acc{{0u, 0u}, {0u, 0u}};
+        SignedSum acc{{0u, 0u}};
         const bool masses = (g & 1u) == 0;
         const uint8_t first_entry = g == 0 ? 0 : g == 1 ? 2 : g == 2 ? 5 : 7;
         if (masses) {
@@ -159,9 +170,13 @@ class DynamicInverse {
   static const uint16_t kDynCannotLiftBit = 0x0400;
 
  private:
-  // round(d1_j d1_k / 2^26), saturated.
+  // round(d1_j d1_k / 2^26), saturated: round_shr64's value, floor(p / 2^26) + bit 25, with
+  // the shift as three whole bytes and two single bits (its 7-bit part is a loop on the AVR).
   static ZBAR_FX_INLINE int32_t product(int32_t a, int32_t b, Saturation& sat) {
-    return signed_saturated(round_shr64(mul_u32(magnitude(a), magnitude(b)), kPairShift), (a < 0) != (b < 0), sat);
+    static_assert(kPairShift == 26, "the pair's shift below is 24 + 2");
+    const U64 t = shr64_bytes(mul_small(magnitude(a), magnitude(b)), 3);  // p >> 24, below 2^38
+    const U64 q{t.hi >> 2, (t.lo >> 2) | (uint32_t(uint8_t(uint8_t(t.hi) << 6)) << 24)};
+    return signed_saturated(add_u64(q, U64{0u, (t.lo >> 1) & 1u}), (a < 0) != (b < 0), sat);
   }
   // Table coordinate (Q15 cells), held inside the table (the static table's edge bits report it).
   static int32_t cell(int32_t length_q16, const Axis& axis, Saturation& sat) {
