@@ -43,7 +43,7 @@ void BM_FirmwareUpdate(benchmark::State& state) {
   state.counters["sram_B"] = double(run.resources.sram_bytes);
   state.counters["stack_B"] = double(run.resources.stack_bytes);
   state.counters["params_B"] = double(bytes.size());
-  static const char* const kLabels[] = {"static", "static (f = g)", "default: 6x10x10x1 residual network", "thesis-eq1",
+  static const char* const kLabels[] = {"static", "static (f = g)", "static-based 6x10x10x1 residual network", "thesis-eq1",
                                         "hybrid-accel: 6x10x10x1 network on eq1_kg",
                                         "dynamic: 3-stage filter, 17x17 dynamic table",
                                         "dynamic-net: dynamic + 3x4x1 residual network"};
