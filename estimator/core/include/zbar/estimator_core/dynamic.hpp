@@ -24,6 +24,7 @@
 
 #include "zbar/estimator_core/fixed.hpp"
 #include "zbar/estimator_core/params.hpp"
+#include "zbar/estimator_core/table.hpp"
 
 namespace zbar {
 namespace fxcore {
@@ -113,21 +114,9 @@ class DynamicInverse {
       const int32_t uk = cell(bucket_mm_q16, p.dyn_bucket_axis, sat);
       t_.cell[0] = ub;
       t_.cell[1] = uk;
-      const uint16_t nb = p.dyn_boom_axis.nodes, nk = p.dyn_bucket_axis.nodes;
-      // ib = ub >> kCellFrac by whole-byte moves and one bit, as the static table's (ub < 2^23;
-      // a 15-bit shift of 32 bits is a loop of 15 single-bit steps on the AVR).
-      static_assert(kCellFrac == 15, "the cell index below is ub >> 15");
-      uint16_t ib = uint16_t((uint16_t(uint32_t(ub) >> 16) << 1) | (uint8_t(uint32_t(ub) >> 8) >> 7));
-      uint16_t ik = uint16_t((uint16_t(uint32_t(uk) >> 16) << 1) | (uint8_t(uint32_t(uk) >> 8) >> 7));
-      uint16_t tb = uint16_t(uint16_t(ub) & 0x7FFFu), tk = uint16_t(uint16_t(uk) & 0x7FFFu);
-      if (ib > nb - 2) {
-        ib = uint16_t(nb - 2);
-        tb = 32768u;
-      }
-      if (ik > nk - 2) {
-        ik = uint16_t(nk - 2);
-        tk = 32768u;
-      }
+      const uint16_t nk = p.dyn_bucket_axis.nodes;
+      const TableCell b = table_cell(ub, p.dyn_boom_axis.nodes), k = table_cell(uk, nk);
+      const uint16_t ib = b.index, tb = b.weight, ik = k.index, tk = k.weight;
       const uint32_t stride = 2u * kDynEntries;
       const uint32_t c00 = p.dyn_offset + (uint32_t(ib) * nk + ik) * stride;
       for (uint8_t q = 0; q < kDynEntries; ++q)
@@ -180,26 +169,9 @@ class DynamicInverse {
   }
   // Table coordinate (Q15 cells), held inside the table (the static table's edge bits report it).
   static int32_t cell(int32_t length_q16, const Axis& axis, Saturation& sat) {
-    const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
-    bool clamped = false;
-    return clamp32(u, 0, int32_t(uint32_t(axis.nodes - 1u) * 32768u), clamped);
+    bool clamped;
+    return table_coordinate(length_q16, axis, clamped, sat);
   }
-  // As Estimator::bilinear, the value at the cell times 2^15 (the same bits): each lerp
-  // q0 (2^15 - t) + q1 t as q0 2^15 + (q1 - q0) t, one unsigned 16 x 16 -> 32 product
-  // (|q1 - q0| <= 65535, the product below 2^31).
-  static ZBAR_FX_INLINE int32_t lerp_q15(int16_t q0, int16_t q1, uint16_t t) {
-    const int32_t d = int32_t(q1) - int32_t(q0);
-    const uint32_t p = mul16(uint16_t(d < 0 ? -d : d), t);
-    const int32_t base = int32_t(uint32_t(uint16_t(q0)) << 16) >> 1;  // q0 2^15
-    return d < 0 ? base - int32_t(p) : base + int32_t(p);
-  }
-  static int32_t bilinear(const Mem& mem, uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb,
-                          Saturation& sat) {
-    const int32_t a0 = lerp_q15(read_i16(mem, at), read_i16(mem, at + next), tk);
-    const int32_t a1 = lerp_q15(read_i16(mem, at + row), read_i16(mem, at + row + next), tk);
-    return a0 + mul_q15(a1 - a0, tb, sat);
-  }
-
   DynamicTrace t_{};
   int32_t last_[2] = {};
   uint8_t rows_ = 0;

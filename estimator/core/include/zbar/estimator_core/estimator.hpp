@@ -272,9 +272,8 @@ class Estimator {
 
   // Table coordinate of one length: Q15 cells, held inside the table.
   int32_t cell(int32_t length_q16, const Axis& axis, uint16_t outside_bit, uint16_t& status, Saturation& sat) {
-    const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
-    bool clamped = false;
-    const int32_t v = clamp32(u, 0, int32_t(uint32_t(axis.nodes - 1u) * 32768u), clamped);  // (nodes - 1) << kCellFrac
+    bool clamped;
+    const int32_t v = table_coordinate(length_q16, axis, clamped, sat);
     if (clamped) status |= outside_bit;
     return v;
   }
@@ -284,20 +283,9 @@ class Estimator {
     const int32_t uk = cell(eng[kBucketPos], p_.bucket_axis, kStatusBucketOutsideTable, status, sat);
     t_.cell[0] = ub;
     t_.cell[1] = uk;
-    const uint16_t nb = p_.boom_axis.nodes, nk = p_.bucket_axis.nodes;
-    // ib = ub >> kCellFrac and tb = ub - (ib << kCellFrac) in [0, 32768], by whole-byte
-    // moves (ub < 2^23); the last node is the previous cell at t = 1.
-    uint16_t ib = uint16_t((uint16_t(uint32_t(ub) >> 16) << 1) | (uint8_t(uint32_t(ub) >> 8) >> 7));
-    uint16_t ik = uint16_t((uint16_t(uint32_t(uk) >> 16) << 1) | (uint8_t(uint32_t(uk) >> 8) >> 7));
-    uint16_t tb = uint16_t(uint16_t(ub) & 0x7FFFu), tk = uint16_t(uint16_t(uk) & 0x7FFFu);
-    if (ib > nb - 2) {
-      ib = uint16_t(nb - 2);
-      tb = 32768u;
-    }
-    if (ik > nk - 2) {
-      ik = uint16_t(nk - 2);
-      tk = 32768u;
-    }
+    const uint16_t nk = p_.bucket_axis.nodes;
+    const TableCell b = table_cell(ub, p_.boom_axis.nodes), k = table_cell(uk, nk);
+    const uint16_t ib = b.index, tb = b.weight, ik = k.index, tk = k.weight;
     const uint32_t node = uint32_t(ib) * nk + ik;
     const uint32_t c00 = p_.table_offset + node * 8u;
     // linkage_kg only where static_kg is read (0 in the trace otherwise); payload_rate always.
@@ -343,23 +331,8 @@ class Estimator {
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
   }
 
-  // One table quantity at the cell: entries q (int16) at `at` (node ib, ik), `next` bytes to
-  // node (ib, ik + 1), `row` bytes to (ib + 1, ik); weights tk, tb in [0, 2^15]. Returns the
-  // bilinear value times 2^15: |q| <= 32767 so each first-direction lerp is below 2^30
-  // (exact in int32), then a0 + round((a1 - a0) tb / 2^15).
   int32_t bilinear(uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) const {
-    const int32_t a0 = lerp_q15(read_i16(*mem_, at), read_i16(*mem_, at + next), tk);
-    const int32_t a1 = lerp_q15(read_i16(*mem_, at + row), read_i16(*mem_, at + row + next), tk);
-    return a0 + mul_q15(a1 - a0, tb, sat);
-  }
-
-  // q0 (2^15 - t) + q1 t, t in [0, 2^15], exactly, as q0 2^15 + (q1 - q0) t: one unsigned
-  // 16 x 16 -> 32 product (|q1 - q0| <= 65535, the product below 2^31) instead of two.
-  static int32_t lerp_q15(int16_t q0, int16_t q1, uint16_t t) {
-    const int32_t d = int32_t(q1) - int32_t(q0);
-    const uint32_t p = mul16(uint16_t(d < 0 ? -d : d), t);
-    const int32_t base = int32_t(uint32_t(uint16_t(q0)) << 16) >> 1;  // q0 2^15 by byte moves
-    return d < 0 ? base - int32_t(p) : base + int32_t(p);
+    return fxcore::bilinear(*mem_, at, next, row, tk, tb, sat);
   }
 
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {

@@ -1,0 +1,62 @@
+// The bilinear tables of the parameter set (the static inverse's, eq1's and the dynamic
+// inverse's), read the same way by every method: a length to a Q15 table coordinate held
+// inside the table, the coordinate split into a cell and its weight, one entry bilinearly.
+// Freestanding like the rest of the core.
+#pragma once
+
+#include <stdint.h>
+
+#include "zbar/estimator_core/fixed.hpp"
+#include "zbar/estimator_core/params.hpp"
+
+namespace zbar {
+namespace fxcore {
+
+// Table coordinate of one length (mm Q16) in Q15 cells, held within [0, nodes - 1];
+// `clamped` says whether it had to be held (the static table reports it in the status).
+ZBAR_FX_INLINE int32_t table_coordinate(int32_t length_q16, const Axis& axis, bool& clamped, Saturation& sat) {
+  const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
+  clamped = false;
+  return clamp32(u, 0, int32_t(uint32_t(axis.nodes - 1u) * 32768u), clamped);  // (nodes - 1) << kCellFrac
+}
+
+// A coordinate's cell and weight: index = u >> 15 and weight = u - (index << 15) in
+// [0, 32768], by whole-byte moves and one bit (u < 2^23; a 15-bit shift of 32 bits is a loop
+// of 15 single-bit steps on the AVR); the last node is the previous cell at weight 1.
+struct TableCell {
+  uint16_t index;
+  uint16_t weight;
+};
+ZBAR_FX_INLINE TableCell table_cell(int32_t u, uint16_t nodes) {
+  static_assert(kCellFrac == 15, "the cell index below is u >> 15");
+  TableCell c{uint16_t((uint16_t(uint32_t(u) >> 16) << 1) | (uint8_t(uint32_t(u) >> 8) >> 7)),
+              uint16_t(uint16_t(u) & 0x7FFFu)};
+  if (c.index > nodes - 2) {
+    c.index = uint16_t(nodes - 2);
+    c.weight = 32768u;
+  }
+  return c;
+}
+
+// q0 (2^15 - t) + q1 t, t in [0, 2^15], exactly, as q0 2^15 + (q1 - q0) t: one unsigned
+// 16 x 16 -> 32 product (|q1 - q0| <= 65535, the product below 2^31) instead of two.
+ZBAR_FX_INLINE int32_t lerp_q15(int16_t q0, int16_t q1, uint16_t t) {
+  const int32_t d = int32_t(q1) - int32_t(q0);
+  const uint32_t p = mul16(uint16_t(d < 0 ? -d : d), t);
+  const int32_t base = int32_t(uint32_t(uint16_t(q0)) << 16) >> 1;  // q0 2^15 by byte moves
+  return d < 0 ? base - int32_t(p) : base + int32_t(p);
+}
+
+// One table quantity at the cell: entries q (int16) at `at` (node ib, ik), `next` bytes to
+// node (ib, ik + 1), `row` bytes to (ib + 1, ik); weights tk, tb in [0, 2^15]. Returns the
+// bilinear value times 2^15: |q| <= 32767 so each first-direction lerp is below 2^30
+// (exact in int32), then a0 + round((a1 - a0) tb / 2^15).
+template <class Mem>
+ZBAR_FX_INLINE int32_t bilinear(const Mem& mem, uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) {
+  const int32_t a0 = lerp_q15(read_i16(mem, at), read_i16(mem, at + next), tk);
+  const int32_t a1 = lerp_q15(read_i16(mem, at + row), read_i16(mem, at + row + next), tk);
+  return a0 + mul_q15(a1 - a0, tb, sat);
+}
+
+}  // namespace fxcore
+}  // namespace zbar
