@@ -103,7 +103,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--zbar", default="build/cli/zbar")
     ap.add_argument("--work", default="gain-work")
-    ap.add_argument("--runs", default="examples/runs", help="folder of the scenario files")
+    ap.add_argument("--runs", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "runs")),
+                    help="folder of the scenario files (default: examples/runs of this checkout, from any folder)")
     ap.add_argument("--scenario", default="static-raise-lower")
     ap.add_argument("--machines", type=int, default=20)
     ap.add_argument("--scales", default="3,1")

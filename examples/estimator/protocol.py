@@ -62,7 +62,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--zbar", default="build/cli/zbar")
     ap.add_argument("--work", default="protocol-work")
-    ap.add_argument("--runs", default="examples/runs", help="folder of the scenario files")
+    ap.add_argument("--runs", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "runs")),
+                    help="folder of the scenario files (default: examples/runs of this checkout, from any folder)")
     ap.add_argument("--machine", default="", help="machine file (default: the embedded zbar-15t)")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--seed", type=int, default=1, help="training seed")
