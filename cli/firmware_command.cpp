@@ -254,7 +254,7 @@ void add_firmware_commands(CLI::App& app, Runner& run) {
     auto a = std::make_shared<RunArgs>();
     CLI::App* sub = app.add_subcommand(
         "firmware-run", "Run a log through the estimator firmware on a simulated ATmega2560 (simavr, 16 MHz)");
-    sub->add_option("files", a->files, "PARAMS.bin LOG.csv")->required();
+    sub->add_option("files", a->files, "PARAMS.bin LOG.csv");  // counted by the command, whose message says what is expected
     sub->add_option("--out", a->out, "Estimates to write (time_s,payload_kg,status)")->required();
     sub->add_option("--json", a->json, "Write the timing and memory figures (TIMING.json)");
     sub->add_option("--elf", a->elf, "Firmware ELF (default: the one this build made)");

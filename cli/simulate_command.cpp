@@ -189,7 +189,7 @@ int run_simulate(SimulateArgs& a) {
 void add_simulate_run_command(CLI::App& app, Runner& run) {
   auto a = std::make_shared<SimulateArgs>();
   CLI::App* sub = app.add_subcommand("simulate-run", "Run the virtual loader through a scenario and write its sensor log");
-  sub->add_option("files", a->files, "[MACHINE] SCENARIO.toml (the machine defaults to the embedded zbar-15t)")->required();
+  sub->add_option("files", a->files, "[MACHINE] SCENARIO.toml (the machine defaults to the embedded zbar-15t)");  // counted by the command, whose message says what is expected
   sub->add_option("--payload", a->payload_kg, "Payload in the bucket, kg");
   sub->add_option("--payload-after", a->payload_after_kg, "Payload from --change-at on, kg");
   sub->add_option("--change-at", a->change_at_s, "Time of the payload change, s");

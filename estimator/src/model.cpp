@@ -206,7 +206,8 @@ EstimatorModel make_parameter_free_model(Method m, const Machine& machine, doubl
 }
 
 ModelFileError::ModelFileError(std::string source, std::string pointer, const std::string& message)
-    : std::runtime_error(source + ": JSON pointer '" + pointer + "': " + message),
+    : std::runtime_error(pointer.empty() ? source + ": " + message  // the file as a whole (missing, not JSON)
+                                         : source + ": JSON pointer '" + pointer + "': " + message),
       source_(std::move(source)),
       pointer_(std::move(pointer)) {}
 

@@ -87,7 +87,9 @@ void expect_error(const std::string& text, const std::string& pointer, const std
     FAIL() << "accepted: " << text;
   } catch (const ModelFileError& e) {
     EXPECT_EQ(e.pointer(), pointer) << e.what();
-    EXPECT_NE(std::string(e.what()).find("m.json: JSON pointer '" + pointer + "'"), std::string::npos) << e.what();
+    const std::string where = pointer.empty() ? "m.json: " : "m.json: JSON pointer '" + pointer + "'";
+    EXPECT_EQ(std::string(e.what()).rfind(where, 0), 0u) << e.what();
+    if (pointer.empty()) EXPECT_EQ(std::string(e.what()).find("JSON pointer"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
   }
 }

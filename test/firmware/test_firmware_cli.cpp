@@ -98,6 +98,12 @@ TEST(FirmwareCli, BadInputIsExitTwoWithTheReason) {
   EXPECT_NE(r.err.find("boom_nodes = 1"), std::string::npos) << r.err;
   r = run_zbar("export-estimator --out " + (dir.path() / "missing" / "p.bin").string());
   EXPECT_EQ(r.exit_code, 2);
+  r = run_zbar("export-estimator --model " + (dir.path() / "none.json").string() + " --out " + params.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("none.json: cannot open the model file"), std::string::npos) << r.err;
+  r = run_zbar("firmware-run --out " + (dir.path() / "e.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("expected PARAMS.bin LOG.csv"), std::string::npos) << r.err;
   ASSERT_EQ(run_zbar("export-estimator --out " + params.string()).exit_code, 0);
 
   const auto log = dir.path() / "log.csv";

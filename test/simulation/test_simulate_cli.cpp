@@ -81,6 +81,14 @@ TEST(CliSimulate, UnwritableOutIsExit2BeforeAnyWork) {
   EXPECT_NE(r.err.find("/nonexistent-dir/log.csv"), std::string::npos) << r.err;
 }
 
+// A forgotten scenario says what the command expects, not CLI11's name of the positional.
+TEST(CliSimulate, MissingScenarioSaysWhatIsExpected) {
+  TempDir dir;
+  const CommandResult r = run_zbar("simulate-run --payload 0 --out " + (dir.path() / "x.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("expected [MACHINE] SCENARIO.toml"), std::string::npos) << r.err;
+}
+
 TEST(CliSimulate, BadScenarioNamesFileLineFieldAndValue) {
   TempDir dir;
   const auto scen = dir.write("bad.toml", "[scenario]\nname = \"bad\"\n[[segment]]\nduration_s = 2.0\nboom_lever = 1.5\n");

@@ -138,7 +138,8 @@ Feature residual_base(const EstimatorModel& model);
 EstimatorModel make_parameter_free_model(Method m, const Machine& machine, double input_cutoff_hz,
                                          double sample_period_s = kDefaultSamplePeriod_s);
 
-// A model file that cannot be used. what() reads "FILE: JSON pointer '/p': message".
+// A model file that cannot be used. what() reads "FILE: JSON pointer '/p': message", or
+// "FILE: message" when the file as a whole is at fault (cannot be opened, is not JSON).
 class ModelFileError : public std::runtime_error {
  public:
   ModelFileError(std::string source, std::string pointer, const std::string& message);
