@@ -1,5 +1,6 @@
 #include "zbar/estimator/tare.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -29,6 +30,7 @@ bool TareOptions::IsValid(std::string* why) const {
   if (method != Method::Static && method != Method::Dynamic)
     return bad("method " + std::string(name(method)) + ": a tare averages with static or dynamic");
   if (!(max_boom_speed_mmps > 0.0)) return bad("max_boom_speed_mmps must be positive");
+  if (!(max_accel_std_mps2 > 0.0)) return bad("max_accel_std_mps2 must be positive");
   return true;
 }
 
@@ -54,6 +56,9 @@ Hold measure_hold(const Model& machine, const SensorLog& log, const TareOptions&
   const CylinderSpec& boom = machine.boom_cylinder();
   Hold h;
   double sum2 = 0.0;
+  // The accelerometer's two axes over the hold (sums of x and x^2): a machine that drives or
+  // rocks is not parked, and what its boom force carries is not the transducers' offsets.
+  double ax = 0.0, ax2 = 0.0, ay = 0.0, ay2 = 0.0;
   bool first = true;
   for (std::size_t i = 0; i < log.size(); ++i) {
     const double time = log.time_s[i];
@@ -70,6 +75,10 @@ Hold measure_hold(const Model& machine, const SensorLog& log, const TareOptions&
     if (first) h.from_s = time;
     first = false;
     h.to_s = time;
+    ax += log.rows[i].accel_x_mps2;
+    ax2 += log.rows[i].accel_x_mps2 * log.rows[i].accel_x_mps2;
+    ay += log.rows[i].accel_y_mps2;
+    ay2 += log.rows[i].accel_y_mps2 * log.rows[i].accel_y_mps2;
     // Step 4's boom force without a tare (the pipeline ran with none).
     const double raw = boom.count * (e.features[index(Feature::BoomHeadKPa)] / 1000.0 * boom.head_area_mm2() -
                                      e.features[index(Feature::BoomRodKPa)] / 1000.0 * boom.rod_side_area_mm2());
@@ -90,6 +99,15 @@ Hold measure_hold(const Model& machine, const SensorLog& log, const TareOptions&
                                 " s and " + (o.to_s < 0 ? std::string("the end") : num(o.to_s) + " s") +
                                 "; a tare needs at least 10");
   const double n = static_cast<double>(h.rows);
+  if (log.has_accelerometer) {
+    const double sx = std::sqrt(std::max(0.0, ax2 / n - (ax / n) * (ax / n)));
+    const double sy = std::sqrt(std::max(0.0, ay2 / n - (ay / n) * (ay / n)));
+    if (sx > o.max_accel_std_mps2 || sy > o.max_accel_std_mps2)
+      throw std::invalid_argument(log.source + ": the accelerometer varies by " + num(sx) + " m/s^2 (accel_x_mps2) and " +
+                                  num(sy) + " m/s^2 (accel_y_mps2) between " + num(h.from_s) + " s and " +
+                                  num(h.to_s) + " s (standard deviation, at most " + num(o.max_accel_std_mps2) +
+                                  "); a tare needs the machine parked");
+  }
   h.raw_force_N /= n;
   h.linkage_N /= n;
   h.payload_force_N /= n;

@@ -117,5 +117,27 @@ TEST(Tare, RefusesAHoldWhereTheBoomMoves) {
   EXPECT_THROW(measure_tare(model, offset_log(model, 0.0, 1500.0), late), std::invalid_argument);
 }
 
+// A log of a machine that drives with its boom held (the accelerometer swinging by about
+// 1 m/s^2, as driving over rough ground does) is no parked hold: refused, naming the log.
+TEST(Tare, RefusesAHoldWhereTheMachineDrives) {
+  const Model model = default_model();
+  SensorLog log = offset_log(model, 0.0, 1500.0);
+  EXPECT_NO_THROW(measure_tare(model, log, TareOptions{}));
+  for (std::size_t i = 0; i < log.size(); ++i) log.rows[i].accel_x_mps2 += 1.4 * std::sin(2.0 * log.time_s[i]);
+  try {
+    measure_tare(model, log, TareOptions{});
+    FAIL() << "a driving machine was accepted as a parked hold";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("offsets.csv:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("accel_x_mps2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("parked"), std::string::npos) << e.what();
+  }
+  TareOptions bad;
+  bad.max_accel_std_mps2 = 0.0;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("max_accel_std_mps2"), std::string::npos) << why;
+}
+
 }  // namespace
 }  // namespace zbar::estimator

@@ -37,6 +37,11 @@ struct TareOptions {
   Method method = Method::Dynamic;
   // A hold is refused when the boom moves faster than this (filtered, mm/s) on any row of it.
   double max_boom_speed_mmps = 2.0;
+  // A hold is refused when the machine is not parked: the accelerometer's fore-aft or vertical
+  // reading varies over it by more than this (standard deviation, m/s^2; logs without the
+  // accelerometer are not checked). Parked with the boom held, the virtual loader's readings
+  // vary by about 0.005 m/s^2; driving at 15 km/h over ISO 8608 class D ground, by about 1.
+  double max_accel_std_mps2 = 0.2;
   bool IsValid(std::string* why) const;
 };
 
@@ -59,7 +64,8 @@ struct Tare {
 };
 
 // Throws std::invalid_argument naming the log and what is wrong with the hold (no rows in
-// the window, a row not served, the boom moving, a log with true_payload_kg that is not 0
+// the window, a row not served, the boom moving, the machine not parked; a log with
+// true_payload_kg that is not 0
 // there is NOT checked: the tare uses what the controller reads and the operator's word).
 Tare measure_tare(const Model& machine, const SensorLog& log, const TareOptions& options);
 
