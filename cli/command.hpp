@@ -47,6 +47,10 @@ void add_estimate_commands(CLI::App& app, Runner& run);  // estimate, train, amb
 void add_firmware_commands(CLI::App& app, Runner& run);  // export-estimator, firmware-run
 void add_compare_command(CLI::App& app, Runner& run);
 
+// zbar (lean_main.cpp) only: replaces this process by zbar-full beside it with the same arguments
+// (for what zbar does not link, e.g. `zbar study --report`); returns only if that fails (exit 1).
+int run_full_binary();
+
 // After a parse error naming an unknown option of `sub`: " (did you mean --boom-cyl?)" for the
 // option of `sub` nearest to it, or empty.
 std::string suggest_option(const CLI::App& sub, const std::string& unknown);

@@ -1,52 +1,7 @@
-// zbar: Monte Carlo tolerance analysis of wheel-loader Z-bar linkages.
-#include <algorithm>
-#include <iostream>
-#include <string>
-#include <vector>
-
+// zbar-full: every zbar command (the `zbar` executable runs `zbar study` and `zbar pose` itself and
+// hands everything else to this one: see lean_main.cpp).
+#include "app.hpp"
 #include "command.hpp"
-#include "zbar/kinematics/machine_file.hpp"
-#include "zbar/kinematics/validation.hpp"
-#include "zbar/reports/io.hpp"
-
-namespace zbar::cli {
-
-namespace {
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-}  // namespace
-
-std::string suggest_option(const CLI::App& sub, const std::string& unknown) {
-  // An option the unknown one begins (--boom for --boom-cyl) or is a slip of (two edits).
-  // Options come in the order they were declared.
-  std::string best;
-  std::size_t best_score = 3;
-  for (const CLI::Option* o : sub.get_options()) {
-    for (const std::string& name : o->get_lnames()) {
-      const std::string full = "--" + name;
-      const std::size_t score = full.rfind(unknown, 0) == 0 ? 1 : edit_distance(unknown, full);
-      if (score < best_score) {  // ties: the option declared first, the command's main one
-        best_score = score;
-        best = full;
-      }
-    }
-  }
-  return best.empty() ? std::string() : " (did you mean " + best + "?)";
-}
-
-}  // namespace zbar::cli
 
 int main(int argc, char** argv) {
   using namespace zbar::cli;
@@ -63,46 +18,6 @@ int main(int argc, char** argv) {
   add_estimate_commands(app, run);
   add_firmware_commands(app, run);
   add_compare_command(app, run);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    // A misspelt option of the chosen command: name the nearest one.
-    std::string hint;
-    for (const CLI::App* sub : app.get_subcommands())
-      for (int i = 1; i < argc && hint.empty(); ++i) {
-        std::string arg = argv[i];
-        if (arg.rfind("--", 0) != 0) continue;
-        arg = arg.substr(0, arg.find('='));
-        if (sub->get_option_no_throw(arg) == nullptr && arg != "--help") hint = suggest_option(*sub, arg);
-      }
-    std::cerr << "zbar: error: " << e.what() << hint << "\n(run 'zbar --help' or 'zbar COMMAND --help')\n";
-    return kExitBadInput;
-  }
-  try {
-    return run ? run() : kExitOk;
-  } catch (const zbar::MachineFileError& e) {
-    std::cerr << "zbar: error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const zbar::MachineInvalid& e) {
-    std::cerr << "zbar: error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const zbar::reports::OutputPathError& e) {
-    std::cerr << "zbar: error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const UsageError& e) {
-    std::cerr << "zbar: error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const AssemblyError& e) {
-    std::cerr << "zbar: error: " << e.what() << "\n";
-    return kExitDoesNotAssemble;
-  } catch (const std::exception& e) {
-    std::cerr << "zbar: internal error: " << e.what() << "\n";
-    return kExitFailure;
-  }
+  if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
+  return execute(run);
 }

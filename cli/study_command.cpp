@@ -160,6 +160,10 @@ void write_study_json_streamed(const std::string& path, const tolerance::StudyRe
 }
 
 int run_study(const StudyArgs& a) {
+#if ZBAR_CLI_LEAN
+  // The report needs PLplot and CGAL, which only zbar-full loads: it runs the whole command.
+  if (!a.report_dir.empty()) return run_full_binary();
+#endif
   using Out = reports::OutputPath;
   reports::check_outputs({{"--json", a.json_path},
                           {"--csv", a.csv_path},
@@ -297,7 +301,9 @@ int run_study(const StudyArgs& a) {
     reports::StudyReportOptions options;
     options.source_name = a.json_path.empty() ? std::string("this study (not saved)") : a.json_path;
     options.figures.pdf = a.report_pdf;
+#if !ZBAR_CLI_LEAN
     reports::write_study_report(study, model, a.report_dir, options);
+#endif
     std::printf("report written: %s (open it in a browser), its figures in %s\n",
                 (std::filesystem::path(a.report_dir) / "index.html").string().c_str(),
                 (std::filesystem::path(a.report_dir) / "figures").string().c_str());
