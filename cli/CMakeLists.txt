@@ -17,14 +17,7 @@ add_executable(zbar_full
 set_target_properties(zbar_full PROPERTIES OUTPUT_NAME zbar-full)
 target_link_libraries(zbar_full PRIVATE zbar_cli_common zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::simulation zbar::estimator zbar::firmware_host CLI11::CLI11 zbar::warnings)
 
-add_executable(zbar lean_main.cpp study_command.cpp)
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  target_sources(zbar PRIVATE hwy_runtime.cpp simd_targets.cpp)
-else()
-  # simd_targets.cpp knows x86 only: elsewhere zbar keeps libhwy's detection (and its start-up).
-  find_package(hwy REQUIRED)
-  target_link_libraries(zbar PRIVATE hwy::hwy)
-endif()
+add_executable(zbar lean_main.cpp study_command.cpp hwy_runtime.cpp simd_targets.cpp)
 target_compile_definitions(zbar PRIVATE ZBAR_CLI_LEAN=1)
 target_link_libraries(zbar PRIVATE zbar_cli_common zbar::kinematics zbar::tolerance zbar::reports CLI11::CLI11 zbar::warnings)
 # The static libraries bring their private link dependencies (Ceres's solvers, PLplot, CGAL's
