@@ -17,12 +17,11 @@ add_executable(zbar_full
 set_target_properties(zbar_full PROPERTIES OUTPUT_NAME zbar-full)
 target_link_libraries(zbar_full PRIVATE zbar_cli_common zbar::kinematics zbar::tolerance zbar::calibration zbar::reports zbar::simulation zbar::estimator zbar::firmware_host CLI11::CLI11 zbar::warnings)
 
-add_executable(zbar lean_main.cpp study_command.cpp hwy_runtime.cpp simd_targets.cpp)
+add_executable(zbar lean_main.cpp study_command.cpp)
 target_compile_definitions(zbar PRIVATE ZBAR_CLI_LEAN=1)
 target_link_libraries(zbar PRIVATE zbar_cli_common zbar::kinematics zbar::tolerance zbar::reports CLI11::CLI11 zbar::warnings)
 # The static libraries bring their private link dependencies (Ceres's solvers, PLplot, CGAL's
-# GMP) onto the link line; only those whose symbols zbar uses become DT_NEEDED. libhwy.so is not
-# one of them: hwy_runtime.cpp defines the two functions the dispatch calls.
+# GMP) onto the link line; only those whose symbols zbar uses become DT_NEEDED.
 target_link_options(zbar PRIVATE -Wl,--as-needed)
 # zbar hands most command lines to zbar-full: building zbar builds both.
 add_dependencies(zbar zbar_full)
