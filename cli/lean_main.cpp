@@ -1,6 +1,6 @@
 // zbar: the executable users run. `zbar study` (without --report) and `zbar pose` run here, in a
-// process that loads only what they need (toml++, TBB and the C++ runtime: 8 lines of `ldd`,
-// Highway's dispatch without libhwy.so: hwy_runtime.cpp); every other command line, and every help, version or parse-error message, is
+// process that loads only what they need (toml++, TBB and the C++ runtime: 9 lines of `ldd`
+// and libhwy); every other command line, and every help, version or parse-error message, is
 // handed to zbar-full beside this file (execv: the same process, arguments and exit code),
 // which holds every command and the libraries only they need (Ceres and its solvers, PLplot,
 // CGAL, simavr, ...: 46 libraries in all, about 20 ms of CPU to load and relocate).

@@ -5,3 +5,8 @@ foreach(name test_cli_pose test_cli_study_report)
   zbar_test_runs_binary(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+# zbar (the lean study-and-pose process) against zbar-full.
+add_executable(test_cli_lean test_cli_lean.cpp)
+target_link_libraries(test_cli_lean PRIVATE GTest::gtest_main)
+zbar_test_runs_binary(test_cli_lean)
+gtest_discover_tests(test_cli_lean DISCOVERY_TIMEOUT 60)
