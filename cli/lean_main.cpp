@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   saved_argv = argv;
   const std::string_view command = argc > 1 ? argv[1] : "";
   if (command != "study" && command != "pose") return run_full_binary();
-  CLI::App app{"zbar: tolerance analysis, statics and calibration of wheel-loader Z-bar linkages"};
+  CLI::App app{"zbar: tolerance analysis, statics, calibration and payload estimation of wheel-loader Z-bar linkages"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "zbar 0.1.0");
   Runner run;
