@@ -18,7 +18,7 @@ constexpr std::array<std::string_view, kMethodCount> kMethodNames{
 constexpr std::array<std::string_view, kFeatureCount> kFeatureNames{
     "boom_head_kPa", "boom_rod_kPa",    "boom_diff_kPa",   "bucket_head_kPa", "bucket_rod_kPa",
     "boom_cyl_mm",   "bucket_cyl_mm",   "boom_vel_mmps",   "bucket_vel_mmps", "accel_x_mps2",
-    "accel_y_mps2",  "static_kg",       "eq1_kg",          "dynamic_kg"};
+    "accel_y_mps2",  "static_kg",       "eq1_kg",          "dynamic_kg",      "boom_last_dir"};
 
 using Json = nlohmann::ordered_json;
 
@@ -124,6 +124,9 @@ bool EstimatorModel::IsValid(std::string* why) const {
                            number_text(nyquist) + " Hz (half the sample rate)");
   if (!(input_filter_order >= 1 && input_filter_order <= 4))
     return fail(why, "input_filter_order: " + std::to_string(input_filter_order) + " must be 1 to 4 stages");
+  if (!(rest_gate_mmps >= 0.0 && std::isfinite(rest_gate_mmps)))
+    return fail(why, "rest_gate_mmps: " + number_text(rest_gate_mmps) + " must be 0 (no gate) or positive");
+  if (rest_gate_mmps > 0.0 && !residual) return fail(why, "rest_gate_mmps: a gate needs a residual model");
   if (geometry_hash.size() != 16 || geometry_hash.find_first_not_of("0123456789abcdef") != std::string::npos)
     return fail(why, "machine.geometry_hash: '" + geometry_hash + "' must be 16 lower-case hex digits");
   if (features.empty()) return fail(why, "features: empty; a model needs at least one feature");
@@ -242,6 +245,7 @@ EstimatorModel parse_model_json(std::string_view text, const std::string& source
     m.input_filter_order = static_cast<int>(order);
   }
   m.residual = r.boolean(r.at(doc, "", "residual"), "/residual");
+  if (const auto it = doc.find("rest_gate_mmps"); it != doc.end()) m.rest_gate_mmps = r.number(*it, "/rest_gate_mmps");
   const Json& features = r.array(r.at(doc, "", "features"), "/features");
   for (std::size_t i = 0; i < features.size(); ++i) {
     const std::string p = "/features/" + std::to_string(i);
@@ -317,6 +321,7 @@ nlohmann::ordered_json to_json(const EstimatorModel& m) {
   j["velocity_cutoff_hz"] = m.velocity_cutoff_hz;
   if (m.input_filter_order != 1) j["input_filter_order"] = m.input_filter_order;  // optional, default 1
   j["residual"] = m.residual;
+  if (m.rest_gate_mmps != 0.0) j["rest_gate_mmps"] = m.rest_gate_mmps;  // optional, default 0
   j["features"] = Json::array();
   for (Feature f : m.features) j["features"].push_back(name(f));
   j["input_scaling"] = Json::array();

@@ -39,6 +39,17 @@ double low_pass_gain(double cutoff_hz, double sample_period_s) {
   return 1.0 - std::exp(-2.0 * std::numbers::pi * cutoff_hz * sample_period_s);
 }
 
+double boom_last_direction(double previous, double boom_velocity_mmps) {
+  if (boom_velocity_mmps > kLastMotionMmps) return 1.0;
+  if (boom_velocity_mmps < -kLastMotionMmps) return -1.0;
+  return previous;
+}
+
+double rest_gate(double boom_velocity_mmps, double gate_mmps) {
+  const double v2 = boom_velocity_mmps * boom_velocity_mmps;
+  return v2 / (v2 + gate_mmps * gate_mmps);
+}
+
 Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N,
                    double boom_force_gain)
     : machine_(machine),
@@ -109,6 +120,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     y = x;
     for (auto& s : st.stage) s = x;
     st.velocity = {0.0, 0.0};
+    st.boom_last_dir = 0.0;
     st.dynamic_rows = 0;
     st.started = true;
   } else {
@@ -126,6 +138,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
       const double d = (y[4 + k] - previous[k]) / model_.sample_period_s;
       st.velocity[k] += velocity_gain_ * (d - st.velocity[k]);
     }
+    st.boom_last_dir = boom_last_direction(st.boom_last_dir, st.velocity[0]);
   }
   // Rows of dynamic-inverse history; a row that is not served (below) breaks the history.
   const int dynamic_rows = st.dynamic_rows;
@@ -143,6 +156,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
   f[index(Feature::BucketVelMmps)] = st.velocity[1];
   f[index(Feature::AccelX)] = y[6];
   f[index(Feature::AccelY)] = y[7];
+  f[index(Feature::BoomLastDir)] = st.boom_last_dir;
 
   // 4. Boom force (kPa / 1000 = MPa; MPa * mm^2 = N).
   // Less the tare: the force an empty, held linkage read above its weight (tare.hpp); over
@@ -248,7 +262,8 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     e.payload_kg = f[static_cast<std::size_t>(index(model_.features[0]))];
   } else {
     const double net = network_output(f, st);
-    e.payload_kg = model_.residual ? f[index(residual_base(model_))] + net : net;
+    const double gate = model_.rest_gate_mmps > 0.0 ? rest_gate(st.velocity[0], model_.rest_gate_mmps) : 1.0;
+    e.payload_kg = model_.residual ? f[index(residual_base(model_))] + gate * net : net;
   }
   return e;
 }

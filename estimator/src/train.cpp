@@ -92,11 +92,12 @@ class Network {
   std::vector<std::vector<double>> act_, delta_;
 };
 
-// Residuals y(x_i) - t_i of a block of rows.
+// Residuals y(x_i) - t_i of a block of rows; with row gains g, g_i y(x_i) - t_i.
 class BlockCost : public ceres::CostFunction {
  public:
-  BlockCost(const Shape& s, const Eigen::MatrixXd& x, const Eigen::VectorXd& t, Eigen::Index first, int count)
-      : shape_(s), x_(x), t_(t), first_(first), net_(s) {
+  BlockCost(const Shape& s, const Eigen::MatrixXd& x, const Eigen::VectorXd& t, Eigen::Index first, int count,
+            const Eigen::VectorXd* g)
+      : shape_(s), x_(x), t_(t), g_(g), first_(first), net_(s) {
     set_num_residuals(count);
     mutable_parameter_block_sizes()->push_back(s.parameters());
     row_.resize(static_cast<std::size_t>(x.cols()));
@@ -107,7 +108,10 @@ class BlockCost : public ceres::CostFunction {
       const Eigen::Index i = first_ + r;
       for (Eigen::Index c = 0; c < x_.cols(); ++c) row_[static_cast<std::size_t>(c)] = x_(i, c);
       double* g = jacobians && jacobians[0] ? jacobians[0] + static_cast<std::ptrdiff_t>(r) * P : nullptr;
-      residuals[r] = net_.run(params[0], row_.data(), g) - t_(i);
+      const double gain = g_ ? (*g_)(i) : 1.0;
+      residuals[r] = gain * net_.run(params[0], row_.data(), g) - t_(i);
+      if (g && g_)
+        for (int k = 0; k < P; ++k) g[k] *= gain;
     }
     return true;
   }
@@ -116,19 +120,21 @@ class BlockCost : public ceres::CostFunction {
   Shape shape_;
   const Eigen::MatrixXd& x_;
   const Eigen::VectorXd& t_;
+  const Eigen::VectorXd* g_;
   Eigen::Index first_;
   mutable Network net_;
   mutable std::vector<double> row_;
 };
 
-double mse(const Shape& s, const double* p, const Eigen::MatrixXd& x, const Eigen::VectorXd& t) {
+double mse(const Shape& s, const double* p, const Eigen::MatrixXd& x, const Eigen::VectorXd& t,
+           const Eigen::VectorXd* g) {
   if (x.rows() == 0) return 0.0;
   Network net(s);
   std::vector<double> row(static_cast<std::size_t>(x.cols()));
   double sum = 0.0;
   for (Eigen::Index i = 0; i < x.rows(); ++i) {
     for (Eigen::Index c = 0; c < x.cols(); ++c) row[static_cast<std::size_t>(c)] = x(i, c);
-    const double e = net.run(p, row.data(), nullptr) - t(i);
+    const double e = (g ? (*g)(i) : 1.0) * net.run(p, row.data(), nullptr) - t(i);
     sum += e * e;
   }
   return sum / static_cast<double>(x.rows());
@@ -136,10 +142,11 @@ double mse(const Shape& s, const double* p, const Eigen::MatrixXd& x, const Eige
 
 class ValidationStop : public ceres::IterationCallback {
  public:
-  ValidationStop(const Shape& s, const double* p, const Eigen::MatrixXd& vx, const Eigen::VectorXd& vt, int patience)
-      : shape_(s), p_(p), vx_(vx), vt_(vt), patience_(patience), best_(static_cast<std::size_t>(s.parameters())) {
+  ValidationStop(const Shape& s, const double* p, const Eigen::MatrixXd& vx, const Eigen::VectorXd& vt, int patience,
+                 const Eigen::VectorXd* vg)
+      : shape_(s), p_(p), vx_(vx), vt_(vt), vg_(vg), patience_(patience), best_(static_cast<std::size_t>(s.parameters())) {
     std::copy(p, p + s.parameters(), best_.begin());
-    best_mse_ = vx.rows() > 0 ? mse(s, p, vx, vt) : std::numeric_limits<double>::infinity();
+    best_mse_ = vx.rows() > 0 ? mse(s, p, vx, vt, vg) : std::numeric_limits<double>::infinity();
   }
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
     iterations_ = it.iteration;
@@ -149,7 +156,7 @@ class ValidationStop : public ceres::IterationCallback {
       return ceres::SOLVER_CONTINUE;
     }
     if (!it.step_is_successful && it.iteration > 0) return ceres::SOLVER_CONTINUE;
-    const double v = mse(shape_, p_, vx_, vt_);
+    const double v = mse(shape_, p_, vx_, vt_, vg_);
     if (v < best_mse_) {
       best_mse_ = v;
       best_iteration_ = it.iteration;
@@ -172,6 +179,7 @@ class ValidationStop : public ceres::IterationCallback {
   const double* p_;
   const Eigen::MatrixXd& vx_;
   const Eigen::VectorXd& vt_;
+  const Eigen::VectorXd* vg_;
   int patience_;
   std::vector<double> best_;
   double best_mse_;
@@ -205,12 +213,15 @@ double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd&
 }
 
 std::vector<Layer> fit_network(const Eigen::MatrixXd& x, const Eigen::VectorXd& t, const Eigen::MatrixXd& vx,
-                               const Eigen::VectorXd& vt, const NetworkFitOptions& o, NetworkFitSummary* summary) {
+                               const Eigen::VectorXd& vt, const NetworkFitOptions& o, NetworkFitSummary* summary,
+                               const Eigen::VectorXd* gains, const Eigen::VectorXd* validation_gains) {
   std::string why;
   if (!o.IsValid(&why)) throw std::invalid_argument("network fit: " + why);
   if (x.rows() < 1 || x.rows() != t.size()) throw std::invalid_argument("network fit: no training rows");
   if (vx.rows() != vt.size() || (vx.rows() > 0 && vx.cols() != x.cols()))
     throw std::invalid_argument("network fit: validation rows do not match");
+  if ((gains && gains->size() != t.size()) || (validation_gains && validation_gains->size() != vt.size()))
+    throw std::invalid_argument("network fit: row gains do not match the rows");
   const auto t0 = std::chrono::steady_clock::now();
   Shape shape;
   shape.widths.push_back(static_cast<int>(x.cols()));
@@ -238,9 +249,9 @@ std::vector<Layer> fit_network(const Eigen::MatrixXd& x, const Eigen::VectorXd& 
   ceres::Problem problem(po);
   for (Eigen::Index first = 0; first < x.rows(); first += o.rows_per_block) {
     const int count = static_cast<int>(std::min<Eigen::Index>(o.rows_per_block, x.rows() - first));
-    problem.AddResidualBlock(new BlockCost(shape, x, t, first, count), nullptr, p.data());
+    problem.AddResidualBlock(new BlockCost(shape, x, t, first, count, gains), nullptr, p.data());
   }
-  ValidationStop stop(shape, p.data(), vx, vt, o.patience);
+  ValidationStop stop(shape, p.data(), vx, vt, o.patience, validation_gains);
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -272,7 +283,7 @@ std::vector<Layer> fit_network(const Eigen::MatrixXd& x, const Eigen::VectorXd& 
   if (summary) {
     summary->iterations = static_cast<int>(cs.iterations.size()) - 1;
     summary->best_iteration = vx.rows() > 0 ? stop.best_iteration() : summary->iterations;
-    summary->train_mse = mse(shape, p.data(), x, t);
+    summary->train_mse = mse(shape, p.data(), x, t, gains);
     summary->validation_mse = vx.rows() > 0 ? stop.best_mse() : 0.0;
     summary->termination = stop.stopped() ? "validation error did not improve for " + std::to_string(o.patience) +
                                                 " iterations"
@@ -334,6 +345,10 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("validation_fraction must be in [0, 0.9)");
   if (!(settle_after_change_s >= 0.0)) return bad("settle_after_change_s must be zero or positive");
   if (max_rows < 10) return bad("max_rows must be at least 10");
+  if (!(rest_gate_mmps >= 0.0 && std::isfinite(rest_gate_mmps)))
+    return bad("rest_gate_mmps must be 0 (no gate) or positive");
+  if (rest_gate_mmps > 0.0 && method != Method::Default && method != Method::DynamicNet)
+    return bad("rest_gate_mmps: only a residual method (default, dynamic-net) has a gate");
   if (input_filter_order < 0 || input_filter_order > 4)
     return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
   return fit.IsValid(why);
@@ -370,6 +385,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
   model.input_filter_order = options.input_filter_order > 0 ? options.input_filter_order
                                                             : default_input_filter_order(options.method);
   model.features = options.features.empty() ? method_features(options.method) : options.features;
+  model.rest_gate_mmps = options.rest_gate_mmps;
   const bool accel = std::all_of(logs.begin(), logs.end(), [](const SensorLog& l) { return l.has_accelerometer; });
 
   // Features through the same pipeline that will serve them (a static model carries the
@@ -455,12 +471,21 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     out.min -= 1.0;
     out.max += 1.0;
   }
+  const bool gated = model.rest_gate_mmps > 0.0;
+  if (gated) {  // symmetric, so that unscaling is a pure gain and the gate multiplies it
+    const double m = std::max(std::abs(out.min), std::abs(out.max));
+    out = Range{-m, m};
+  }
+  auto gate = [&](const Row& r) {
+    return gated ? rest_gate(r.f[static_cast<std::size_t>(index(Feature::BoomVelMmps))], model.rest_gate_mmps) : 1.0;
+  };
   model.output_scaling = out;
 
   Eigen::MatrixXd x((n_train + stride - 1) / stride, static_cast<Eigen::Index>(k));
   Eigen::VectorXd t(x.rows());
   Eigen::MatrixXd vx((n_val + stride - 1) / stride, static_cast<Eigen::Index>(k));
   Eigen::VectorXd vt(vx.rows());
+  Eigen::VectorXd g(x.rows()), vg(vx.rows());
   Eigen::Index ti = 0, vi = 0;
   std::size_t seen_t = 0, seen_v = 0;
   for (const Row& r : rows) {
@@ -472,17 +497,20 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     for (std::size_t j = 0; j < k; ++j)
       m(at, static_cast<Eigen::Index>(j)) = model.input_scaling[j].to_unit(feature(r, j));
     y(at) = out.to_unit(target(r));
+    (r.validation ? vg : g)(at) = gate(r);
     ++at;
   }
   x.conservativeResize(ti, Eigen::NoChange);
   t.conservativeResize(ti);
   vx.conservativeResize(vi, Eigen::NoChange);
   vt.conservativeResize(vi);
+  g.conservativeResize(ti);
+  vg.conservativeResize(vi);
 
   NetworkFitOptions fo = options.fit;
   fo.hidden = options.hidden.empty() ? method_hidden(options.method) : options.hidden;
   NetworkFitSummary fs;
-  model.layers = fit_network(x, t, vx, vt, fo, &fs);
+  model.layers = gated ? fit_network(x, t, vx, vt, fo, &fs, &g, &vg) : fit_network(x, t, vx, vt, fo, &fs);
   const double half_range = 0.5 * (out.max - out.min);
   nlohmann::ordered_json sources = nlohmann::ordered_json::array();
   for (const SensorLog& l : logs) sources.push_back(l.source);

@@ -154,3 +154,29 @@ TEST(Network, TanhHiddenLinearOutputScaled) {
 
 }  // namespace
 }  // namespace zbar::estimator
+
+namespace zbar::estimator {
+namespace {
+
+// The gate at rest is written only when set, read back, and refused on a model that is not
+// a residual (it would gate nothing) or with a negative speed.
+TEST(ModelFile, RestGateRoundTripsAndIsOptional) {
+  const Machine m = default_model().machine();
+  EstimatorModel em = small_network(m);
+  EXPECT_EQ(to_json(em).count("rest_gate_mmps"), 0u);
+  em.rest_gate_mmps = 10.0;
+  const EstimatorModel back = parse_model_json(to_json_text(em), "mem.json");
+  EXPECT_EQ(back.rest_gate_mmps, 10.0);
+  EXPECT_EQ(to_json_text(back), to_json_text(em));
+  std::string why;
+  em.rest_gate_mmps = -1.0;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_NE(why.find("rest_gate_mmps"), std::string::npos) << why;
+  em.rest_gate_mmps = 5.0;
+  em.residual = false;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_EQ(feature_from_name("boom_last_dir"), Feature::BoomLastDir);
+}
+
+}  // namespace
+}  // namespace zbar::estimator

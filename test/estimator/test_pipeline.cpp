@@ -250,3 +250,65 @@ TEST(Pipeline, MultiStageInputLowPassFollowsAStepLikeTheCascade) {
 
 }  // namespace
 }  // namespace zbar::estimator
+
+namespace zbar::estimator {
+namespace {
+
+// boom_last_dir latches the sign of the last boom motion beyond 5 mm/s and holds it while
+// the boom is still: 0 before any motion, +1 after a raise, -1 after a lowering.
+TEST(Pipeline, BoomLastDirLatchesTheLastMotion) {
+  const Model model = default_model();
+  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
+  em.velocity_cutoff_hz = 2.0;
+  const Pipeline p(model, em, false);
+  PipelineState s = p.make_state();
+  SensorRow r = held_row(model, 1500.0, 1500.0, 0.0);
+  const double pct_per_row = 100.0 * 50.0 * 0.015 / model.boom_cylinder().stroke_mm;
+  auto dir = [&] { return p.update(r, s).features[index(Feature::BoomLastDir)]; };
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(dir(), 0.0);
+  for (int i = 0; i < 100; ++i) r.boom_pos_pct += pct_per_row, dir();
+  EXPECT_EQ(dir(), 1.0);
+  for (int i = 0; i < 500; ++i) dir();
+  EXPECT_EQ(dir(), 1.0);  // still, the latch holds
+  for (int i = 0; i < 100; ++i) r.boom_pos_pct -= pct_per_row, dir();
+  EXPECT_EQ(dir(), -1.0);
+  for (int i = 0; i < 500; ++i) dir();
+  EXPECT_EQ(dir(), -1.0);
+  EXPECT_EQ(boom_last_direction(0.0, 4.9), 0.0);
+  EXPECT_EQ(boom_last_direction(-1.0, 5.1), 1.0);
+}
+
+// With a gate at rest the residual's correction vanishes on a still boom (the output is the
+// base alone) and is whole on a fast-moving one.
+TEST(Pipeline, RestGateLeavesTheBaseAtRest) {
+  const Model model = default_model();
+  EstimatorModel em;
+  em.method = Method::Default;
+  em.geometry_hash = geometry_hash(model.machine());
+  em.velocity_cutoff_hz = 2.0;
+  em.residual = true;
+  em.features = {Feature::StaticKg, Feature::BoomVelMmps};
+  em.input_scaling = {Range{-500, 7000}, Range{-200, 200}};
+  em.output_scaling = Range{-300, 300};
+  Layer out;
+  out.weights = Eigen::MatrixXd::Zero(1, 2);
+  out.biases = Eigen::VectorXd::Constant(1, 0.5);  // the network: +150 kg everywhere
+  out.activation = Activation::Linear;
+  em.layers = {out};
+  em.rest_gate_mmps = 10.0;
+  const Pipeline p(model, em, false);
+  PipelineState s = p.make_state();
+  SensorRow r = held_row(model, 1500.0, 1500.0, 1000.0);
+  Estimate e = p.update(r, s);
+  EXPECT_NEAR(e.payload_kg, e.features[index(Feature::StaticKg)], 1e-9);
+  const double pct_per_row = 100.0 * 100.0 * 0.015 / model.boom_cylinder().stroke_mm;
+  for (int i = 0; i < 150; ++i) r.boom_pos_pct += pct_per_row, e = p.update(r, s);
+  ASSERT_EQ(e.status, EstimateStatus::Ok);
+  const double v = e.features[index(Feature::BoomVelMmps)];
+  EXPECT_NEAR(v, 100.0, 1e-3);
+  EXPECT_NEAR(e.payload_kg - e.features[index(Feature::StaticKg)], 150.0 * v * v / (v * v + 100.0), 1e-6);
+  EXPECT_NEAR(rest_gate(10.0, 10.0), 0.5, 1e-15);
+}
+
+}  // namespace
+}  // namespace zbar::estimator

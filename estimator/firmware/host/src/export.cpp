@@ -210,6 +210,9 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
               est.features[0] != estimator::Feature::DynamicKg)) {
     throw std::invalid_argument("model: method '" + method_name + "' without a network is not one the core runs");
   }
+  if (est.rest_gate_mmps != 0.0)
+    throw std::invalid_argument("model: rest_gate_mmps " + std::to_string(est.rest_gate_mmps) +
+                                ": the fixed-point core has no gate at rest");
   const bool eq1 = std::find(est.features.begin(), est.features.end(), estimator::Feature::Eq1Kg) != est.features.end();
   const bool dynamic_base = network && est.residual && estimator::residual_base(est) == estimator::Feature::DynamicKg;
   const bool dynamic = dynamic_base || std::find(est.features.begin(), est.features.end(), estimator::Feature::DynamicKg) !=

@@ -54,8 +54,15 @@ enum class Feature : std::uint8_t {
   StaticKg,
   Eq1Kg,
   DynamicKg,  // the dynamic inverse (estimator/README.md step 5b); not in the fixed-point core
+  // The direction of the last significant boom motion: +1 after the filtered boom velocity
+  // last rose above +kLastMotionMmps, -1 after it last fell below -kLastMotionMmps, 0 before
+  // either (a latch: it holds while the boom is still). Seal friction at rest keeps the sign
+  // of the last motion; no other input says which. Not in the fixed-point core.
+  BoomLastDir,
 };
-inline constexpr int kFeatureCount = 14;
+inline constexpr int kFeatureCount = 15;
+// The latch threshold of Feature::BoomLastDir on the filtered boom velocity, mm/s.
+inline constexpr double kLastMotionMmps = 5.0;
 constexpr int index(Feature f) { return static_cast<int>(f); }
 std::string_view name(Feature f);
 std::optional<Feature> feature_from_name(std::string_view s);
@@ -100,6 +107,11 @@ struct EstimatorModel {
   // input_cutoff_hz. 1 is the fixed-point core's; the file's field is optional, default 1.
   int input_filter_order = 1;
   bool residual = false;            // output = static_kg + network when true
+  // A residual model's gate at rest (0: none): output = base + g * network, g = v^2 / (v^2 +
+  // v0^2) on the filtered boom velocity v (mm/s), v0 = rest_gate_mmps; the network is trained
+  // with the gate. At rest the output is the base (the dynamic inverse) alone. Optional in
+  // the file ("rest_gate_mmps"), written only when not 0. Not in the fixed-point core.
+  double rest_gate_mmps = 0.0;
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
   Range output_scaling;              // the network's output (the residual for a residual model)

@@ -56,6 +56,7 @@ struct PipelineState {
   std::array<double, 8> filtered{};  // boom rod, boom head, bucket rod, bucket head kPa; boom, bucket mm; ax, ay
   std::array<std::array<double, 8>, 3> stage{};  // outputs of the earlier stages of a multi-stage input low-pass
   std::array<double, 2> velocity{};  // boom, bucket mm/s (filtered)
+  double boom_last_dir = 0.0;        // Feature::BoomLastDir's latch: -1, 0 or +1
   // The dynamic inverse (step 5b): the previous row's CG velocities (boom, bell crank,
   // bucket link, bucket, payload; mm/s) and angular velocities (rad/s), and how many rows
   // of them there are (accelerations need two).
@@ -99,6 +100,13 @@ class Pipeline {
   double velocity_gain_ = 1.0;  // a of step 3
   bool dynamic_ = false;        // the dynamic inverse is needed (feature dynamic_kg)
 };
+
+// Feature::BoomLastDir's latch, one row: +1 above +kLastMotionMmps, -1 below its negative,
+// else the previous value.
+double boom_last_direction(double previous, double boom_velocity_mmps);
+
+// EstimatorModel::rest_gate_mmps's gate: v^2 / (v^2 + v0^2).
+double rest_gate(double boom_velocity_mmps, double gate_mmps);
 
 // The first-order low-pass gain of estimator/README.md step 2: 1 - exp(-2 pi fc dt), 1 when fc = 0.
 double low_pass_gain(double cutoff_hz, double sample_period_s);

@@ -41,9 +41,11 @@ struct NetworkFitSummary {
 
 // Inputs and targets already scaled (rows = samples). Validation may be empty (then the fit
 // runs until Ceres converges or max_iterations). Returns the layers, output layer last.
+// gains (one per row, or null): the fit is of gain_i * network(x_i) to t_i (a gated residual).
 std::vector<Layer> fit_network(const Eigen::MatrixXd& inputs, const Eigen::VectorXd& targets,
                                const Eigen::MatrixXd& validation_inputs, const Eigen::VectorXd& validation_targets,
-                               const NetworkFitOptions& options, NetworkFitSummary* summary = nullptr);
+                               const NetworkFitOptions& options, NetworkFitSummary* summary = nullptr,
+                               const Eigen::VectorXd* gains = nullptr, const Eigen::VectorXd* validation_gains = nullptr);
 
 // Forward pass of layers on one scaled input row (the arithmetic of Pipeline::network_output).
 double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd& scaled_input);
@@ -61,6 +63,8 @@ struct TrainingOptions {
   double input_cutoff_hz = -1.0;     // < 0: the method's own
   double velocity_cutoff_hz = -1.0;  // < 0: the method's own
   int input_filter_order = 0;        // input low-pass stages; 0: the method's own
+  // A residual method's gate at rest (EstimatorModel::rest_gate_mmps), mm/s; 0: none.
+  double rest_gate_mmps = 0.0;
   // One tare per log (tare.hpp: each log's boom force offset, N), or empty for none.
   std::vector<double> boom_force_offsets_N;
   // One span gain per log (tare.hpp; 1 for a tare without a span), or empty for none.

@@ -1,0 +1,146 @@
+#!/usr/bin/env python3
+"""The at-rest bias of `default` (README, "The at-rest bias"): candidate mends, scored on the
+protocol's held-out runs and on parked raise/lower logs.
+
+`default`'s residual network takes about 120 kg too much off a parked boom held after a
+raise or a lowering: seal friction at rest keeps the sign of the last motion, which none of
+its inputs sees. The candidates use only what a controller reads:
+  - `boom_last_dir`: a latch of the direction of the last significant boom motion (+1 after
+    the filtered boom velocity rose above 5 mm/s, -1 after it fell below -5 mm/s) as a
+    fourth input (`zbar train --features dynamic_kg,boom_vel_mmps,boom_cyl_mm,boom_last_dir`);
+  - a gate at rest (`zbar train --rest-gate-mmps V`): output = dynamic_kg + g * network with
+    g = v^2 / (v^2 + V^2) on the filtered boom velocity, trained with the gate, so that a
+    still boom is weighed by the dynamic inverse alone.
+Each candidate is trained on the protocol's six training runs (first halves; run
+protocol.py first) for each seed, and scored on (a) the five held-out runs (p95 |error| % FS
+parked / moving, the worst of the five, and the per-lift p95), (b) parked `static-raise-lower`
+logs of the drawing machine (calibration_gain.py's scenario) at 1500 and 4500 kg, seeds 101,
+102, 201, 202, on the `real` and the `ideal` plant: the mean error in kg and the p95 % FS on
+the settled rows (parked, the machine still for 4 s), and the p95 on every parked row.
+
+    python3 examples/estimator/rest_bias.py --zbar build/cli/zbar --work protocol-work --parked-work rest-work
+"""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+
+TRAIN = ["train-transport-0", "train-transport-raise-lower-0", "train-transport-3945",
+         "train-transport-raise-lower-3945", "train-transport-5563", "train-transport-raise-lower-5563"]
+HELD_OUT = ["test-trl-3436", "test-trl-change", "test-truck-1500", "test-truck-3436", "test-truck-5000"]
+BASE = "dynamic_kg,boom_vel_mmps,boom_cyl_mm"
+CANDIDATES = [  # label, extra train arguments
+    ("default (dynamic_kg, boom_vel, boom_cyl; 4)", []),
+    ("+ boom_last_dir (4 inputs; 4)", ["--features", BASE + ",boom_last_dir"]),
+    ("gate 5 mm/s", ["--rest-gate-mmps", "5"]),
+    ("gate 10 mm/s", ["--rest-gate-mmps", "10"]),
+    ("gate 20 mm/s", ["--rest-gate-mmps", "20"]),
+    ("+ boom_last_dir, gate 10 mm/s", ["--features", BASE + ",boom_last_dir", "--rest-gate-mmps", "10"]),
+]
+PARKED = [(plant, kg, seed) for plant in ("real", "ideal") for kg in (1500, 4500) for seed in (101, 102, 201, 202)]
+FULL_SCALE = 6750.0
+
+
+def run(cmd):
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
+    return r.stdout
+
+
+def p95(values):
+    a = sorted(abs(v) for v in values)
+    if not a:
+        return float("nan")
+    k = max(1, -(-95 * len(a) // 100))
+    return a[k - 1]
+
+
+def parked_scores(log_path, est_path, still_s=4.0, settle_s=3.0):
+    with open(log_path) as f:
+        log = list(csv.DictReader(f))
+    with open(est_path) as f:
+        est = list(csv.DictReader(f))
+    t0 = float(log[0]["time_s"])
+    parked, settled = [], []
+    still_since = None
+    for lr, er in zip(log, est):
+        t = float(lr["time_s"])
+        still = float(lr["true_still"]) > 0.5
+        still_since = (still_since if still_since is not None else t) if still else None
+        if t - t0 < settle_s or er["payload_kg"] == "":
+            continue
+        e = float(er["payload_kg"]) - float(lr["true_payload_kg"])
+        parked.append(e)
+        if still_since is not None and t - still_since >= still_s:
+            settled.append(e)
+    return (sum(settled) / len(settled) if settled else float("nan"), 100 * p95(settled) / FULL_SCALE,
+            100 * p95(parked) / FULL_SCALE)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--zbar", default="build/cli/zbar")
+    ap.add_argument("--work", default="protocol-work")
+    ap.add_argument("--parked-work", default="rest-work")
+    ap.add_argument("--runs", default="examples/runs")
+    ap.add_argument("--seeds", default="1,2,3")
+    ap.add_argument("--only", default="")
+    ap.add_argument("--json", default="")
+    a = ap.parse_args()
+    os.makedirs(a.parked_work, exist_ok=True)
+    train = [os.path.join(a.work, n + ".csv") for n in TRAIN]
+    for p in train + [os.path.join(a.work, h + ".csv") for h in HELD_OUT]:
+        if not os.path.exists(p):
+            sys.exit(f"{p}: missing; run examples/estimator/protocol.py --work {a.work} first")
+    parked_logs = []
+    for plant, kg, seed in PARKED:
+        log = os.path.join(a.parked_work, f"srl-{plant}-{kg}-{seed}.csv")
+        if not os.path.exists(log):
+            run([a.zbar, "simulate-run", os.path.join(a.runs, "static-raise-lower.toml"), "--payload", str(kg),
+                 "--seed", str(seed), "--out", log] + (["--ideal"] if plant == "ideal" else []))
+        parked_logs.append((plant, log))
+    picks = [int(i) for i in a.only.split(",")] if a.only else range(len(CANDIDATES))
+    print("| candidate | seed | held-out p95 % FS parked / moving (5 runs) | worst | per lift, worst | "
+          "parked raise/lower real: settled mean kg (range), settled p95, parked p95 (worst) | same, ideal |")
+    print("|---|---|---|---|---|---|---|")
+    results = []
+    for i in picks:
+        label, extra = CANDIDATES[i]
+        for seed in a.seeds.split(","):
+            tag = f"rb{i}-s{seed}"
+            model = os.path.join(a.parked_work, f"model-{tag}.json")
+            run([a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", seed, "--out", model,
+                 *extra])
+            cells, lifts = [], []
+            for h in HELD_OUT:
+                out = os.path.join(a.parked_work, f"est-{tag}-{h}.csv")
+                run([a.zbar, "estimate", os.path.join(a.work, h + ".csv"), "--model", model, "--out", out,
+                     "--json", out + ".json"])
+                with open(out + ".json") as f:
+                    s = json.load(f)["scores"]
+                cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]))
+                lifts.append(s["lifts"]["summary"]["p95_abs_error_pct_fs"])
+            pk = {"real": [], "ideal": []}
+            for plant, log in parked_logs:
+                out = os.path.join(a.parked_work, f"est-{tag}-{os.path.basename(log)}")
+                run([a.zbar, "estimate", log, "--model", model, "--out", out])
+                pk[plant].append(parked_scores(log, out))
+            def pcell(v):
+                means = [m for m, _, _ in v]
+                return (f"{sum(means) / len(means):+.0f} ({min(means):+.0f}..{max(means):+.0f}), "
+                        f"{max(s for _, s, _ in v):.2f}, {max(p for _, _, p in v):.2f}")
+            worst = (max(c[0] for c in cells), max(c[1] for c in cells))
+            print(f"| {label} | {seed} | " + ", ".join(f"{c[0]:.2f} / {c[1]:.2f}" for c in cells) +
+                  f" | {worst[0]:.2f} / {worst[1]:.2f} | {max(lifts):.2f} | {pcell(pk['real'])} | {pcell(pk['ideal'])} |",
+                  flush=True)
+            results.append({"candidate": label, "seed": seed, "held_out": cells, "lifts": lifts, "parked": pk})
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(results, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
