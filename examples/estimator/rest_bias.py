@@ -19,6 +19,11 @@ logs of the drawing machine (calibration_gain.py's scenario) at 1500 and 4500 kg
 the settled rows (parked, the machine still for 4 s), and the p95 on every parked row.
 
     python3 examples/estimator/rest_bias.py --zbar build/cli/zbar --work protocol-work --parked-work rest-work
+
+With --tare (after `protocol.py --tare`) or --span KG (after `protocol.py --span KG`) every
+log is given its seed's tare (protocol-work/tare-SEED.json, resp. tare-span-KG-SEED.json) in
+training and in estimation, as the protocol does; the parked logs' seeds are among the
+protocol's, so their tares are the protocol's too (the same seed: the same transducers).
 """
 import argparse
 import csv
@@ -27,6 +32,10 @@ import os
 import subprocess
 import sys
 
+SEEDS = {"train-transport-0": 101, "train-transport-raise-lower-0": 102, "train-transport-3945": 103,
+         "train-transport-raise-lower-3945": 104, "train-transport-5563": 105, "train-transport-raise-lower-5563": 106,
+         "test-trl-3436": 201, "test-trl-change": 202, "test-truck-1500": 225, "test-truck-3436": 244,
+         "test-truck-5000": 260}
 TRAIN = ["train-transport-0", "train-transport-raise-lower-0", "train-transport-3945",
          "train-transport-raise-lower-3945", "train-transport-5563", "train-transport-raise-lower-5563"]
 HELD_OUT = ["test-trl-3436", "test-trl-change", "test-truck-1500", "test-truck-3436", "test-truck-5000"]
@@ -38,6 +47,8 @@ CANDIDATES = [  # label, extra train arguments
     ("gate 10 mm/s", ["--rest-gate-mmps", "10"]),
     ("gate 20 mm/s", ["--rest-gate-mmps", "20"]),
     ("+ boom_last_dir, gate 10 mm/s", ["--features", BASE + ",boom_last_dir", "--rest-gate-mmps", "10"]),
+    ("gate 2 mm/s", ["--rest-gate-mmps", "2"]),
+    ("gate 1 mm/s", ["--rest-gate-mmps", "1"]),
 ]
 PARKED = [(plant, kg, seed) for plant in ("real", "ideal") for kg in (1500, 4500) for seed in (101, 102, 201, 202)]
 FULL_SCALE = 6750.0
@@ -89,7 +100,20 @@ def main():
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--only", default="")
     ap.add_argument("--json", default="")
+    ap.add_argument("--tare", action="store_true")
+    ap.add_argument("--span", type=float, default=0.0)
     a = ap.parse_args()
+    if a.span > 0:
+        a.tare = True
+
+    def tare_of(seed):
+        if not a.tare:
+            return None
+        p = os.path.join(a.work, f"tare-span-{a.span:g}-{seed}.json" if a.span > 0 else f"tare-{seed}.json")
+        if not os.path.exists(p):
+            sys.exit(f"{p}: missing; run protocol.py " + (f"--span {a.span:g}" if a.span > 0 else "--tare") + " first")
+        return p
+    suffix = f"-span{a.span:g}" if a.span > 0 else "-tared" if a.tare else ""
     os.makedirs(a.parked_work, exist_ok=True)
     train = [os.path.join(a.work, n + ".csv") for n in TRAIN]
     for p in train + [os.path.join(a.work, h + ".csv") for h in HELD_OUT]:
@@ -110,23 +134,26 @@ def main():
     for i in picks:
         label, extra = CANDIDATES[i]
         for seed in a.seeds.split(","):
-            tag = f"rb{i}-s{seed}"
+            tag = f"rb{i}-s{seed}{suffix}"
             model = os.path.join(a.parked_work, f"model-{tag}.json")
+            tares = ["--tares", ",".join(tare_of(SEEDS[n]) for n in TRAIN)] if a.tare else []
             run([a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", seed, "--out", model,
-                 *extra])
+                 *extra, *tares])
             cells, lifts = [], []
             for h in HELD_OUT:
                 out = os.path.join(a.parked_work, f"est-{tag}-{h}.csv")
                 run([a.zbar, "estimate", os.path.join(a.work, h + ".csv"), "--model", model, "--out", out,
-                     "--json", out + ".json"])
+                     "--json", out + ".json"] + (["--tare", tare_of(SEEDS[h])] if a.tare else []))
                 with open(out + ".json") as f:
                     s = json.load(f)["scores"]
                 cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]))
                 lifts.append(s["lifts"]["summary"]["p95_abs_error_pct_fs"])
             pk = {"real": [], "ideal": []}
-            for plant, log in parked_logs:
+            for (plant, kg, pseed), (_, log) in zip(PARKED, parked_logs):
                 out = os.path.join(a.parked_work, f"est-{tag}-{os.path.basename(log)}")
-                run([a.zbar, "estimate", log, "--model", model, "--out", out])
+                # The ideal plant has no transducer errors: no tare is needed (nor given).
+                run([a.zbar, "estimate", log, "--model", model, "--out", out] +
+                    (["--tare", tare_of(pseed)] if a.tare and plant == "real" else []))
                 pk[plant].append(parked_scores(log, out))
             def pcell(v):
                 means = [m for m, _, _ in v]
