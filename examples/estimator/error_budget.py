@@ -15,8 +15,15 @@ physics is not changed: a variant sets parameters of the scenario file's [fricti
         --real protocol-work
 
 --real reuses the protocol's logs (and trains on them again) for the `real` row.
+
+--ends (after a run of the variants) prints instead, per variant and method, on the held-out
+`truck-loading` 5000 kg run: the p95 of |error| in kg over the rows with the machine standing
+(|true_ground_speed_mps| < 0.1, after the first 3 s) and the boom within 25 mm of the
+shortest or the longest length it reaches in that run (true_boom_cyl_mm), and over the other
+standing rows.
 """
 import argparse
+import csv
 import json
 import os
 import subprocess
@@ -70,7 +77,30 @@ def main():
     ap.add_argument("--variants", default=",".join(VARIANTS))
     ap.add_argument("--seed", default="1", help="training seed of `default`")
     ap.add_argument("--json", default="")
+    ap.add_argument("--ends", action="store_true")
     a = ap.parse_args()
+    if a.ends:
+        for v in a.variants.split(","):
+            work = a.real if v == "real" and a.real else os.path.join(a.work, v)
+            with open(os.path.join(work, "test-truck-5000.csv")) as f:
+                log = list(csv.DictReader(f))
+            lengths = [float(r["true_boom_cyl_mm"]) for r in log]
+            lo, hi = min(lengths), max(lengths)
+            for method in ("default", "dynamic"):
+                with open(os.path.join(a.work, f"est-{v}-{method}-test-truck-5000.csv")) as f:
+                    est = list(csv.DictReader(f))
+                near, far = [], []
+                for r, e in zip(log, est):
+                    if float(r["time_s"]) - float(log[0]["time_s"]) < 3 or e["payload_kg"] == "" or \
+                            abs(float(r["true_ground_speed_mps"])) >= 0.1:
+                        continue
+                    err = abs(float(e["payload_kg"]) - float(r["true_payload_kg"]))
+                    length = float(r["true_boom_cyl_mm"])
+                    (near if min(length - lo, hi - length) < 25 else far).append(err)
+                p95 = lambda x: sorted(x)[max(1, -(-95 * len(x) // 100)) - 1] if x else float("nan")
+                print(f"| {v} | {method} | {lo:.0f} to {hi:.0f} mm | {len(near)} rows, p95 {p95(near):.0f} kg | "
+                      f"{len(far)} rows, p95 {p95(far):.0f} kg |")
+        return
     results = {}
     for v in a.variants.split(","):
         text, flags, subs = VARIANTS[v]
