@@ -245,7 +245,7 @@ struct TrainArgs {
   std::uint64_t seed = 1;
   std::vector<int> hidden;
   std::vector<std::string> features, tares;
-  std::optional<double> input_cutoff_hz, velocity_cutoff_hz, rest_gate_mmps;
+  std::optional<double> input_cutoff_hz, velocity_cutoff_hz, rest_gate_mmps, rest_gate_accel_mps2;
   std::optional<int> input_filter_order;
   int max_iterations = 200;
   std::size_t max_rows = 60000;
@@ -283,6 +283,7 @@ int run_train(const TrainArgs& a) {
   }
   o.max_rows = a.max_rows;
   if (a.rest_gate_mmps) o.rest_gate_mmps = *a.rest_gate_mmps;
+  if (a.rest_gate_accel_mps2) o.rest_gate_accel_mps2 = *a.rest_gate_accel_mps2;
   if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
   if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
   if (a.input_filter_order) {
@@ -392,6 +393,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Input low-pass cutoff (default: the method's)");
     sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "Velocity low-pass cutoff (default: the method's)");
     sub->add_option("--input-filter-order", a->input_filter_order, "First-order stages of the input low-pass, 1 to 4 (default: the method's)");
+    sub->add_option("--rest-gate-accel", a->rest_gate_accel_mps2, "With --rest-gate-mmps: also open the gate by the accelerometer's activity A, m/s^2 (s^2 = (v/V)^2 + (activity/A)^2, gate s^2/(1+s^2))");
     sub->add_option("--rest-gate-mmps", a->rest_gate_mmps, "default, dynamic-net: gate the residual by v^2 / (v^2 + V^2) on the boom velocity, mm/s (default: no gate)");
     sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();

@@ -18,7 +18,8 @@ constexpr std::array<std::string_view, kMethodCount> kMethodNames{
 constexpr std::array<std::string_view, kFeatureCount> kFeatureNames{
     "boom_head_kPa", "boom_rod_kPa",    "boom_diff_kPa",   "bucket_head_kPa", "bucket_rod_kPa",
     "boom_cyl_mm",   "bucket_cyl_mm",   "boom_vel_mmps",   "bucket_vel_mmps", "accel_x_mps2",
-    "accel_y_mps2",  "static_kg",       "eq1_kg",          "dynamic_kg",      "boom_last_dir"};
+    "accel_y_mps2",  "static_kg",       "eq1_kg",          "dynamic_kg",      "boom_last_dir",
+    "accel_activity_mps2"};
 
 using Json = nlohmann::ordered_json;
 
@@ -99,7 +100,9 @@ std::optional<Feature> feature_from_name(std::string_view s) {
     if (kFeatureNames[static_cast<std::size_t>(i)] == s) return static_cast<Feature>(i);
   return std::nullopt;
 }
-bool needs_accelerometer(Feature f) { return f == Feature::AccelX || f == Feature::AccelY; }
+bool needs_accelerometer(Feature f) {
+  return f == Feature::AccelX || f == Feature::AccelY || f == Feature::AccelActivity;
+}
 
 std::string_view name(Activation a) { return a == Activation::Tanh ? "tanh" : "linear"; }
 
@@ -127,6 +130,10 @@ bool EstimatorModel::IsValid(std::string* why) const {
   if (!(rest_gate_mmps >= 0.0 && std::isfinite(rest_gate_mmps)))
     return fail(why, "rest_gate_mmps: " + number_text(rest_gate_mmps) + " must be 0 (no gate) or positive");
   if (rest_gate_mmps > 0.0 && !residual) return fail(why, "rest_gate_mmps: a gate needs a residual model");
+  if (!(rest_gate_accel_mps2 >= 0.0 && std::isfinite(rest_gate_accel_mps2)))
+    return fail(why, "rest_gate_accel_mps2: " + number_text(rest_gate_accel_mps2) + " must be 0 (none) or positive");
+  if (rest_gate_accel_mps2 > 0.0 && !(rest_gate_mmps > 0.0))
+    return fail(why, "rest_gate_accel_mps2: needs rest_gate_mmps (the gate it opens)");
   if (geometry_hash.size() != 16 || geometry_hash.find_first_not_of("0123456789abcdef") != std::string::npos)
     return fail(why, "machine.geometry_hash: '" + geometry_hash + "' must be 16 lower-case hex digits");
   if (features.empty()) return fail(why, "features: empty; a model needs at least one feature");
@@ -246,6 +253,8 @@ EstimatorModel parse_model_json(std::string_view text, const std::string& source
   }
   m.residual = r.boolean(r.at(doc, "", "residual"), "/residual");
   if (const auto it = doc.find("rest_gate_mmps"); it != doc.end()) m.rest_gate_mmps = r.number(*it, "/rest_gate_mmps");
+  if (const auto it = doc.find("rest_gate_accel_mps2"); it != doc.end())
+    m.rest_gate_accel_mps2 = r.number(*it, "/rest_gate_accel_mps2");
   const Json& features = r.array(r.at(doc, "", "features"), "/features");
   for (std::size_t i = 0; i < features.size(); ++i) {
     const std::string p = "/features/" + std::to_string(i);
@@ -322,6 +331,7 @@ nlohmann::ordered_json to_json(const EstimatorModel& m) {
   if (m.input_filter_order != 1) j["input_filter_order"] = m.input_filter_order;  // optional, default 1
   j["residual"] = m.residual;
   if (m.rest_gate_mmps != 0.0) j["rest_gate_mmps"] = m.rest_gate_mmps;  // optional, default 0
+  if (m.rest_gate_accel_mps2 != 0.0) j["rest_gate_accel_mps2"] = m.rest_gate_accel_mps2;
   j["features"] = Json::array();
   for (Feature f : m.features) j["features"].push_back(name(f));
   j["input_scaling"] = Json::array();

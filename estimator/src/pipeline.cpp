@@ -45,9 +45,11 @@ double boom_last_direction(double previous, double boom_velocity_mmps) {
   return previous;
 }
 
-double rest_gate(double boom_velocity_mmps, double gate_mmps) {
-  const double v2 = boom_velocity_mmps * boom_velocity_mmps;
-  return v2 / (v2 + gate_mmps * gate_mmps);
+double rest_gate(double boom_velocity_mmps, double gate_mmps, double accel_activity, double gate_accel) {
+  const double u = boom_velocity_mmps / gate_mmps;
+  double s2 = u * u;
+  if (gate_accel > 0.0) s2 += (accel_activity / gate_accel) * (accel_activity / gate_accel);
+  return s2 / (1.0 + s2);
 }
 
 Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N,
@@ -70,6 +72,10 @@ Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool acceleromete
                                     std::string(name(f)) + "', but the log has no accelerometer columns");
   input_gain_ = low_pass_gain(model_.input_cutoff_hz, model_.sample_period_s);
   velocity_gain_ = low_pass_gain(model_.velocity_cutoff_hz, model_.sample_period_s);
+  activity_gain_ = low_pass_gain(kActivityCutoffHz, model_.sample_period_s);
+  if (model_.rest_gate_accel_mps2 > 0.0 && !accelerometer_)
+    throw std::invalid_argument("the model's gate reads the accelerometer (rest_gate_accel_mps2), but the log has no "
+                                "accelerometer columns");
   dynamic_ = std::find(model_.features.begin(), model_.features.end(), Feature::DynamicKg) != model_.features.end();
 }
 
@@ -121,6 +127,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     for (auto& s : st.stage) s = x;
     st.velocity = {0.0, 0.0};
     st.boom_last_dir = 0.0;
+    st.accel_activity = 0.0;
     st.dynamic_rows = 0;
     st.started = true;
   } else {
@@ -139,6 +146,8 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
       st.velocity[k] += velocity_gain_ * (d - st.velocity[k]);
     }
     st.boom_last_dir = boom_last_direction(st.boom_last_dir, st.velocity[0]);
+    if (accelerometer_)
+      st.accel_activity += activity_gain_ * (std::abs(x[6] - y[6]) + std::abs(x[7] - y[7]) - st.accel_activity);
   }
   // Rows of dynamic-inverse history; a row that is not served (below) breaks the history.
   const int dynamic_rows = st.dynamic_rows;
@@ -157,6 +166,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
   f[index(Feature::AccelX)] = y[6];
   f[index(Feature::AccelY)] = y[7];
   f[index(Feature::BoomLastDir)] = st.boom_last_dir;
+  f[index(Feature::AccelActivity)] = st.accel_activity;
 
   // 4. Boom force (kPa / 1000 = MPa; MPa * mm^2 = N).
   // Less the tare: the force an empty, held linkage read above its weight (tare.hpp); over
@@ -262,7 +272,9 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     e.payload_kg = f[static_cast<std::size_t>(index(model_.features[0]))];
   } else {
     const double net = network_output(f, st);
-    const double gate = model_.rest_gate_mmps > 0.0 ? rest_gate(st.velocity[0], model_.rest_gate_mmps) : 1.0;
+    const double gate = model_.rest_gate_mmps > 0.0 ? rest_gate(st.velocity[0], model_.rest_gate_mmps, st.accel_activity,
+                                                                model_.rest_gate_accel_mps2)
+                                                    : 1.0;
     e.payload_kg = model_.residual ? f[index(residual_base(model_))] + gate * net : net;
   }
   return e;

@@ -349,6 +349,10 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("rest_gate_mmps must be 0 (no gate) or positive");
   if (rest_gate_mmps > 0.0 && method != Method::Default && method != Method::DynamicNet)
     return bad("rest_gate_mmps: only a residual method (default, dynamic-net) has a gate");
+  if (!(rest_gate_accel_mps2 >= 0.0 && std::isfinite(rest_gate_accel_mps2)))
+    return bad("rest_gate_accel_mps2 must be 0 (none) or positive");
+  if (rest_gate_accel_mps2 > 0.0 && !(rest_gate_mmps > 0.0))
+    return bad("rest_gate_accel_mps2 needs rest_gate_mmps (the gate it opens)");
   if (input_filter_order < 0 || input_filter_order > 4)
     return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
   return fit.IsValid(why);
@@ -386,6 +390,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
                                                             : default_input_filter_order(options.method);
   model.features = options.features.empty() ? method_features(options.method) : options.features;
   model.rest_gate_mmps = options.rest_gate_mmps;
+  model.rest_gate_accel_mps2 = options.rest_gate_accel_mps2;
   const bool accel = std::all_of(logs.begin(), logs.end(), [](const SensorLog& l) { return l.has_accelerometer; });
 
   // Features through the same pipeline that will serve them (a static model carries the
@@ -477,7 +482,9 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     out = Range{-m, m};
   }
   auto gate = [&](const Row& r) {
-    return gated ? rest_gate(r.f[static_cast<std::size_t>(index(Feature::BoomVelMmps))], model.rest_gate_mmps) : 1.0;
+    return gated ? rest_gate(r.f[static_cast<std::size_t>(index(Feature::BoomVelMmps))], model.rest_gate_mmps,
+                             r.f[static_cast<std::size_t>(index(Feature::AccelActivity))], model.rest_gate_accel_mps2)
+                 : 1.0;
   };
   model.output_scaling = out;
 

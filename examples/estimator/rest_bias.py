@@ -10,7 +10,10 @@ its inputs sees. The candidates use only what a controller reads:
     fourth input (`zbar train --features dynamic_kg,boom_vel_mmps,boom_cyl_mm,boom_last_dir`);
   - a gate at rest (`zbar train --rest-gate-mmps V`): output = dynamic_kg + g * network with
     g = v^2 / (v^2 + V^2) on the filtered boom velocity, trained with the gate, so that a
-    still boom is weighed by the dynamic inverse alone.
+    still boom is weighed by the dynamic inverse alone;
+  - the same gate also opened by a shaking machine (`--rest-gate-accel A`): g = s^2 / (1 + s^2),
+    s^2 = (v / V)^2 + (accel_activity / A)^2, so that travel with the boom held keeps the
+    network's correction.
 Each candidate is trained on the protocol's six training runs (first halves; run
 protocol.py first) for each seed, and scored on (a) the five held-out runs (p95 |error| % FS
 parked / moving, the worst of the five, and the per-lift p95), (b) parked `static-raise-lower`
@@ -19,6 +22,12 @@ logs of the drawing machine (calibration_gain.py's scenario) at 1500 and 4500 kg
 the settled rows (parked, the machine still for 4 s), and the p95 on every parked row.
 
     python3 examples/estimator/rest_bias.py --zbar build/cli/zbar --work protocol-work --parked-work rest-work
+
+--summarize A.json,B.json (files written by --json) prints one row per candidate over its
+seeds instead: the worst held-out run's p95 (range over the seeds), how many of the 15
+held-out cells (5 runs x 3 seeds) beat `default`'s of the same seed, parked / moving, the
+worst per-lift p95, and the parked raise/lower logs' settled mean error (the mean over the
+logs; range over the seeds) and worst settled p95.
 
 With --tare (after `protocol.py --tare`) or --span KG (after `protocol.py --span KG`) every
 log is given its seed's tare (protocol-work/tare-SEED.json, resp. tare-span-KG-SEED.json) in
@@ -49,6 +58,9 @@ CANDIDATES = [  # label, extra train arguments
     ("+ boom_last_dir, gate 10 mm/s", ["--features", BASE + ",boom_last_dir", "--rest-gate-mmps", "10"]),
     ("gate 2 mm/s", ["--rest-gate-mmps", "2"]),
     ("gate 1 mm/s", ["--rest-gate-mmps", "1"]),
+    ("gate 5 mm/s or 0.25 m/s^2", ["--rest-gate-mmps", "5", "--rest-gate-accel", "0.25"]),
+    ("gate 5 mm/s or 0.5 m/s^2", ["--rest-gate-mmps", "5", "--rest-gate-accel", "0.5"]),
+    ("gate 5 mm/s or 1 m/s^2", ["--rest-gate-mmps", "5", "--rest-gate-accel", "1"]),
 ]
 PARKED = [(plant, kg, seed) for plant in ("real", "ideal") for kg in (1500, 4500) for seed in (101, 102, 201, 202)]
 FULL_SCALE = 6750.0
@@ -91,6 +103,34 @@ def parked_scores(log_path, est_path, still_s=4.0, settle_s=3.0):
             100 * p95(parked) / FULL_SCALE)
 
 
+def summarize(label, rows):
+    base = {r["seed"]: r for r in rows if r["candidate"].startswith("default")}
+    cands = []
+    for r in rows:
+        if r["candidate"] not in cands:
+            cands.append(r["candidate"])
+
+    def rng(v, f="%.2f"):
+        return (f % min(v)) + " to " + (f % max(v)) if len(v) > 1 else f % v[0]
+    for c in cands:
+        rs = [r for r in rows if r["candidate"] == c]
+        wp = [max(x[0] for x in r["held_out"]) for r in rs]
+        wm = [max(x[1] for x in r["held_out"]) for r in rs]
+        lf = [max(r["lifts"]) for r in rs]
+        n = sum(len(r["held_out"]) for r in rs)
+        cmp = "-"
+        if not c.startswith("default") and all(r["seed"] in base for r in rs):
+            bp = sum(1 for r in rs for i, x in enumerate(r["held_out"]) if x[0] < base[r["seed"]]["held_out"][i][0])
+            bm = sum(1 for r in rs for i, x in enumerate(r["held_out"]) if x[1] < base[r["seed"]]["held_out"][i][1])
+            cmp = f"{bp} / {bm} of {n}"
+        out = []
+        for plant in ("real", "ideal"):
+            means = [sum(m for m, _, _ in r["parked"][plant]) / len(r["parked"][plant]) for r in rs]
+            worst = [max(sp for _, sp, _ in r["parked"][plant]) for r in rs]
+            out.append(f"{rng(means, '%+.0f')} kg, {rng(worst)}")
+        print(f"| {label} | {c} | {rng(wp)} / {rng(wm)} | {cmp} | {rng(lf)} | {out[0]} | {out[1]} |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--zbar", default="build/cli/zbar")
@@ -102,7 +142,20 @@ def main():
     ap.add_argument("--json", default="")
     ap.add_argument("--tare", action="store_true")
     ap.add_argument("--span", type=float, default=0.0)
+    ap.add_argument("--summarize", default="", help="LABEL=A.json+B.json,...: print the summary of saved runs")
     a = ap.parse_args()
+    if a.summarize:
+        print("| tare | candidate | worst held-out p95 % FS, parked / moving | cells better than default, parked / moving "
+              "| worst per lift | raise/lower real: settled mean, worst settled p95 % FS | same, ideal |")
+        print("|---|---|---|---|---|---|---|")
+        for part in a.summarize.split(","):
+            label, files = part.split("=")
+            rows = []
+            for fn in files.split("+"):
+                with open(fn) as f:
+                    rows += json.load(f)
+            summarize(label, rows)
+        return
     if a.span > 0:
         a.tare = True
 

@@ -176,6 +176,18 @@ TEST(ModelFile, RestGateRoundTripsAndIsOptional) {
   em.residual = false;
   EXPECT_FALSE(em.IsValid(&why));
   EXPECT_EQ(feature_from_name("boom_last_dir"), Feature::BoomLastDir);
+  EXPECT_EQ(feature_from_name("accel_activity_mps2"), Feature::AccelActivity);
+  EXPECT_TRUE(needs_accelerometer(Feature::AccelActivity));
+  // The accelerometer's opening of the gate: written only when set, needs the gate itself.
+  EstimatorModel shaken = small_network(m);
+  shaken.rest_gate_mmps = 5.0;
+  shaken.rest_gate_accel_mps2 = 0.5;
+  const EstimatorModel back2 = parse_model_json(to_json_text(shaken), "mem.json");
+  EXPECT_EQ(back2.rest_gate_accel_mps2, 0.5);
+  EXPECT_EQ(to_json_text(back2), to_json_text(shaken));
+  shaken.rest_gate_mmps = 0.0;
+  EXPECT_FALSE(shaken.IsValid(&why));
+  EXPECT_NE(why.find("rest_gate_accel_mps2"), std::string::npos) << why;
 }
 
 }  // namespace

@@ -308,6 +308,50 @@ TEST(Pipeline, RestGateLeavesTheBaseAtRest) {
   EXPECT_NEAR(v, 100.0, 1e-3);
   EXPECT_NEAR(e.payload_kg - e.features[index(Feature::StaticKg)], 150.0 * v * v / (v * v + 100.0), 1e-6);
   EXPECT_NEAR(rest_gate(10.0, 10.0), 0.5, 1e-15);
+  EXPECT_NEAR(rest_gate(0.0, 5.0, 0.5, 0.5), 0.5, 1e-15);   // the accelerometer's term alone
+  EXPECT_NEAR(rest_gate(5.0, 5.0, 0.5, 0.5), 2.0 / 3.0, 1e-15);
+  EXPECT_NEAR(rest_gate(0.0, 5.0, 0.5, 0.0), 0.0, 1e-15);   // a0 = 0: not read
+}
+
+}  // namespace
+}  // namespace zbar::estimator
+
+namespace zbar::estimator {
+namespace {
+
+// accel_activity_mps2 is 0 on a steady accelerometer and follows |raw - filtered| when it
+// shakes; a gate that reads it refuses a log without the accelerometer.
+TEST(Pipeline, AccelActivityFollowsTheShaking) {
+  const Model model = default_model();
+  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.45);
+  const Pipeline p(model, em, true);
+  PipelineState s = p.make_state();
+  SensorRow r = held_row(model, 1500.0, 1500.0, 0.0);
+  r.accel_x_mps2 = 0.0;
+  r.accel_y_mps2 = 9.80665;
+  Estimate e;
+  for (int i = 0; i < 200; ++i) e = p.update(r, s);
+  EXPECT_NEAR(e.features[index(Feature::AccelActivity)], 0.0, 1e-12);
+  for (int i = 0; i < 2000; ++i) {
+    r.accel_y_mps2 = 9.80665 + (i % 2 ? 1.0 : -1.0);  // +-1 m/s^2 at the row rate, far above the filter
+    e = p.update(r, s);
+  }
+  EXPECT_NEAR(e.features[index(Feature::AccelActivity)], 1.0, 0.05);
+  EstimatorModel gated = em;
+  gated.method = Method::Default;
+  gated.residual = true;
+  gated.features = {Feature::StaticKg};
+  gated.input_scaling = {Range{0, 1000}};
+  gated.output_scaling = Range{-1, 1};
+  Layer out;
+  out.weights = Eigen::MatrixXd::Zero(1, 1);
+  out.biases = Eigen::VectorXd::Zero(1);
+  out.activation = Activation::Linear;
+  gated.layers = {out};
+  gated.rest_gate_mmps = 5.0;
+  gated.rest_gate_accel_mps2 = 0.5;
+  EXPECT_THROW(Pipeline(model, gated, false), std::invalid_argument);
+  EXPECT_NO_THROW(Pipeline(model, gated, true));
 }
 
 }  // namespace

@@ -59,8 +59,13 @@ enum class Feature : std::uint8_t {
   // either (a latch: it holds while the boom is still). Seal friction at rest keeps the sign
   // of the last motion; no other input says which. Not in the fixed-point core.
   BoomLastDir,
+  // The accelerometer's activity, m/s^2: a first-order low-pass at kActivityCutoffHz of
+  // |ax - ax_f| + |ay - ay_f|, the raw readings less the pipeline's filtered ones (the road's
+  // shaking while travelling; near 0 parked). 0 without an accelerometer. Not in the core.
+  AccelActivity,
 };
-inline constexpr int kFeatureCount = 15;
+inline constexpr int kFeatureCount = 16;
+inline constexpr double kActivityCutoffHz = 0.25;
 // The latch threshold of Feature::BoomLastDir on the filtered boom velocity, mm/s.
 inline constexpr double kLastMotionMmps = 5.0;
 constexpr int index(Feature f) { return static_cast<int>(f); }
@@ -112,6 +117,10 @@ struct EstimatorModel {
   // with the gate. At rest the output is the base (the dynamic inverse) alone. Optional in
   // the file ("rest_gate_mmps"), written only when not 0. Not in the fixed-point core.
   double rest_gate_mmps = 0.0;
+  // With a gate, also open it on a shaking machine (0: not): g = s^2 / (1 + s^2) with
+  // s^2 = (v / v0)^2 + (accel_activity / a0)^2, a0 = rest_gate_accel_mps2. Optional in the
+  // file, written only when not 0; needs the accelerometer.
+  double rest_gate_accel_mps2 = 0.0;
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
   Range output_scaling;              // the network's output (the residual for a residual model)

@@ -57,6 +57,7 @@ struct PipelineState {
   std::array<std::array<double, 8>, 3> stage{};  // outputs of the earlier stages of a multi-stage input low-pass
   std::array<double, 2> velocity{};  // boom, bucket mm/s (filtered)
   double boom_last_dir = 0.0;        // Feature::BoomLastDir's latch: -1, 0 or +1
+  double accel_activity = 0.0;       // Feature::AccelActivity, m/s^2
   // The dynamic inverse (step 5b): the previous row's CG velocities (boom, bell crank,
   // bucket link, bucket, payload; mm/s) and angular velocities (rad/s), and how many rows
   // of them there are (accelerations need two).
@@ -98,6 +99,7 @@ class Pipeline {
   double boom_force_gain_ = 1.0;      // the span
   double input_gain_ = 1.0;     // a of step 2
   double velocity_gain_ = 1.0;  // a of step 3
+  double activity_gain_ = 1.0;  // Feature::AccelActivity's low-pass
   bool dynamic_ = false;        // the dynamic inverse is needed (feature dynamic_kg)
 };
 
@@ -105,8 +107,9 @@ class Pipeline {
 // else the previous value.
 double boom_last_direction(double previous, double boom_velocity_mmps);
 
-// EstimatorModel::rest_gate_mmps's gate: v^2 / (v^2 + v0^2).
-double rest_gate(double boom_velocity_mmps, double gate_mmps);
+// EstimatorModel::rest_gate_mmps's gate: s^2 / (1 + s^2), s^2 = (v / v0)^2 + (activity / a0)^2
+// (the second term only when a0 > 0): v^2 / (v^2 + v0^2) without it.
+double rest_gate(double boom_velocity_mmps, double gate_mmps, double accel_activity = 0.0, double gate_accel = 0.0);
 
 // The first-order low-pass gain of estimator/README.md step 2: 1 - exp(-2 pi fc dt), 1 when fc = 0.
 double low_pass_gain(double cutoff_hz, double sample_period_s);

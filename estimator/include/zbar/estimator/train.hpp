@@ -65,6 +65,8 @@ struct TrainingOptions {
   int input_filter_order = 0;        // input low-pass stages; 0: the method's own
   // A residual method's gate at rest (EstimatorModel::rest_gate_mmps), mm/s; 0: none.
   double rest_gate_mmps = 0.0;
+  // ... also opened by the accelerometer's activity (EstimatorModel::rest_gate_accel_mps2); 0: not.
+  double rest_gate_accel_mps2 = 0.0;
   // One tare per log (tare.hpp: each log's boom force offset, N), or empty for none.
   std::vector<double> boom_force_offsets_N;
   // One span gain per log (tare.hpp; 1 for a tare without a span), or empty for none.
