@@ -39,6 +39,19 @@ double low_pass_gain(double cutoff_hz, double sample_period_s) {
   return 1.0 - std::exp(-2.0 * std::numbers::pi * cutoff_hz * sample_period_s);
 }
 
+double boom_last_direction(double previous, double boom_velocity_mmps) {
+  if (boom_velocity_mmps > kLastMotionMmps) return 1.0;
+  if (boom_velocity_mmps < -kLastMotionMmps) return -1.0;
+  return previous;
+}
+
+double rest_gate(double boom_velocity_mmps, double gate_mmps, double accel_activity, double gate_accel) {
+  const double u = boom_velocity_mmps / gate_mmps;
+  double s2 = u * u;
+  if (gate_accel > 0.0) s2 += (accel_activity / gate_accel) * (accel_activity / gate_accel);
+  return s2 / (1.0 + s2);
+}
+
 Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool accelerometer, double boom_force_offset_N,
                    double boom_force_gain)
     : machine_(machine),
@@ -59,6 +72,10 @@ Pipeline::Pipeline(const Model& machine, EstimatorModel model, bool acceleromete
                                     std::string(name(f)) + "', but the log has no accelerometer columns");
   input_gain_ = low_pass_gain(model_.input_cutoff_hz, model_.sample_period_s);
   velocity_gain_ = low_pass_gain(model_.velocity_cutoff_hz, model_.sample_period_s);
+  activity_gain_ = low_pass_gain(kActivityCutoffHz, model_.sample_period_s);
+  if (model_.rest_gate_accel_mps2 > 0.0 && !accelerometer_)
+    throw std::invalid_argument("the model's gate reads the accelerometer (rest_gate_accel_mps2), but the log has no "
+                                "accelerometer columns");
   dynamic_ = std::find(model_.features.begin(), model_.features.end(), Feature::DynamicKg) != model_.features.end();
 }
 
@@ -109,6 +126,8 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     y = x;
     for (auto& s : st.stage) s = x;
     st.velocity = {0.0, 0.0};
+    st.boom_last_dir = 0.0;
+    st.accel_activity = 0.0;
     st.dynamic_rows = 0;
     st.started = true;
   } else {
@@ -126,6 +145,9 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
       const double d = (y[4 + k] - previous[k]) / model_.sample_period_s;
       st.velocity[k] += velocity_gain_ * (d - st.velocity[k]);
     }
+    st.boom_last_dir = boom_last_direction(st.boom_last_dir, st.velocity[0]);
+    if (accelerometer_)
+      st.accel_activity += activity_gain_ * (std::abs(x[6] - y[6]) + std::abs(x[7] - y[7]) - st.accel_activity);
   }
   // Rows of dynamic-inverse history; a row that is not served (below) breaks the history.
   const int dynamic_rows = st.dynamic_rows;
@@ -143,6 +165,8 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
   f[index(Feature::BucketVelMmps)] = st.velocity[1];
   f[index(Feature::AccelX)] = y[6];
   f[index(Feature::AccelY)] = y[7];
+  f[index(Feature::BoomLastDir)] = st.boom_last_dir;
+  f[index(Feature::AccelActivity)] = st.accel_activity;
 
   // 4. Boom force (kPa / 1000 = MPa; MPa * mm^2 = N).
   // Less the tare: the force an empty, held linkage read above its weight (tare.hpp); over
@@ -248,7 +272,10 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     e.payload_kg = f[static_cast<std::size_t>(index(model_.features[0]))];
   } else {
     const double net = network_output(f, st);
-    e.payload_kg = model_.residual ? f[index(residual_base(model_))] + net : net;
+    const double gate = model_.rest_gate_mmps > 0.0 ? rest_gate(st.velocity[0], model_.rest_gate_mmps, st.accel_activity,
+                                                                model_.rest_gate_accel_mps2)
+                                                    : 1.0;
+    e.payload_kg = model_.residual ? f[index(residual_base(model_))] + gate * net : net;
   }
   return e;
 }

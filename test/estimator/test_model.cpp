@@ -156,3 +156,41 @@ TEST(Network, TanhHiddenLinearOutputScaled) {
 
 }  // namespace
 }  // namespace zbar::estimator
+
+namespace zbar::estimator {
+namespace {
+
+// The gate at rest is written only when set, read back, and refused on a model that is not
+// a residual (it would gate nothing) or with a negative speed.
+TEST(ModelFile, RestGateRoundTripsAndIsOptional) {
+  const Machine m = default_model().machine();
+  EstimatorModel em = small_network(m);
+  EXPECT_EQ(to_json(em).count("rest_gate_mmps"), 0u);
+  em.rest_gate_mmps = 10.0;
+  const EstimatorModel back = parse_model_json(to_json_text(em), "mem.json");
+  EXPECT_EQ(back.rest_gate_mmps, 10.0);
+  EXPECT_EQ(to_json_text(back), to_json_text(em));
+  std::string why;
+  em.rest_gate_mmps = -1.0;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_NE(why.find("rest_gate_mmps"), std::string::npos) << why;
+  em.rest_gate_mmps = 5.0;
+  em.residual = false;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_EQ(feature_from_name("boom_last_dir"), Feature::BoomLastDir);
+  EXPECT_EQ(feature_from_name("accel_activity_mps2"), Feature::AccelActivity);
+  EXPECT_TRUE(needs_accelerometer(Feature::AccelActivity));
+  // The accelerometer's opening of the gate: written only when set, needs the gate itself.
+  EstimatorModel shaken = small_network(m);
+  shaken.rest_gate_mmps = 5.0;
+  shaken.rest_gate_accel_mps2 = 0.5;
+  const EstimatorModel back2 = parse_model_json(to_json_text(shaken), "mem.json");
+  EXPECT_EQ(back2.rest_gate_accel_mps2, 0.5);
+  EXPECT_EQ(to_json_text(back2), to_json_text(shaken));
+  shaken.rest_gate_mmps = 0.0;
+  EXPECT_FALSE(shaken.IsValid(&why));
+  EXPECT_NE(why.find("rest_gate_accel_mps2"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace zbar::estimator

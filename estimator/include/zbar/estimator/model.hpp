@@ -54,8 +54,20 @@ enum class Feature : std::uint8_t {
   StaticKg,
   Eq1Kg,
   DynamicKg,  // the dynamic inverse (estimator/README.md step 5b); not in the fixed-point core
+  // The direction of the last significant boom motion: +1 after the filtered boom velocity
+  // last rose above +kLastMotionMmps, -1 after it last fell below -kLastMotionMmps, 0 before
+  // either (a latch: it holds while the boom is still). Seal friction at rest keeps the sign
+  // of the last motion; no other input says which. Not in the fixed-point core.
+  BoomLastDir,
+  // The accelerometer's activity, m/s^2: a first-order low-pass at kActivityCutoffHz of
+  // |ax - ax_f| + |ay - ay_f|, the raw readings less the pipeline's filtered ones (the road's
+  // shaking while travelling; near 0 parked). 0 without an accelerometer. Not in the core.
+  AccelActivity,
 };
-inline constexpr int kFeatureCount = 14;
+inline constexpr int kFeatureCount = 16;
+inline constexpr double kActivityCutoffHz = 0.25;
+// The latch threshold of Feature::BoomLastDir on the filtered boom velocity, mm/s.
+inline constexpr double kLastMotionMmps = 5.0;
 constexpr int index(Feature f) { return static_cast<int>(f); }
 std::string_view name(Feature f);
 std::optional<Feature> feature_from_name(std::string_view s);
@@ -100,6 +112,15 @@ struct EstimatorModel {
   // input_cutoff_hz. 1 is the fixed-point core's; the file's field is optional, default 1.
   int input_filter_order = 1;
   bool residual = false;            // output = static_kg + network when true
+  // A residual model's gate at rest (0: none): output = base + g * network, g = v^2 / (v^2 +
+  // v0^2) on the filtered boom velocity v (mm/s), v0 = rest_gate_mmps; the network is trained
+  // with the gate. At rest the output is the base (the dynamic inverse) alone. Optional in
+  // the file ("rest_gate_mmps"), written only when not 0. Not in the fixed-point core.
+  double rest_gate_mmps = 0.0;
+  // With a gate, also open it on a shaking machine (0: not): g = s^2 / (1 + s^2) with
+  // s^2 = (v / v0)^2 + (accel_activity / a0)^2, a0 = rest_gate_accel_mps2. Optional in the
+  // file, written only when not 0; needs the accelerometer.
+  double rest_gate_accel_mps2 = 0.0;
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
   Range output_scaling;              // the network's output (the residual for a residual model)
