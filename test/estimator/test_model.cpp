@@ -89,7 +89,9 @@ void expect_error(const std::string& text, const std::string& pointer, const std
     EXPECT_EQ(e.pointer(), pointer) << e.what();
     const std::string where = pointer.empty() ? "m.json: " : "m.json: JSON pointer '" + pointer + "'";
     EXPECT_EQ(std::string(e.what()).rfind(where, 0), 0u) << e.what();
-    if (pointer.empty()) EXPECT_EQ(std::string(e.what()).find("JSON pointer"), std::string::npos) << e.what();
+    if (pointer.empty()) {
+      EXPECT_EQ(std::string(e.what()).find("JSON pointer"), std::string::npos) << e.what();
+    }
     EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
   }
 }
