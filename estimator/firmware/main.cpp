@@ -165,6 +165,22 @@ struct FarFlash {
                          : [rampz] "I"(_SFR_IO_ADDR(RAMPZ)), [one] "r"(uint8_t(1)));
     return r;
   }
+  // n >= 1 words from offset into dst by ELPM Z+ (a table cell's neighbouring nodes).
+  void words(uint32_t offset, int16_t* dst, uint8_t n) const {
+    uint16_t z = uint16_t(offset);
+    __asm__ __volatile__(
+        "out  %[rampz], %[one]\n"
+        "1:\n\t"
+        "elpm __tmp_reg__, Z+\n\t"
+        "st   X+, __tmp_reg__\n\t"
+        "elpm __tmp_reg__, Z+\n\t"
+        "st   X+, __tmp_reg__\n\t"
+        "dec  %[n]\n\t"
+        "brne 1b"
+        : "+z"(z), "+x"(dst), [n] "+r"(n)
+        : [rampz] "I"(_SFR_IO_ADDR(RAMPZ)), [one] "r"(uint8_t(1))
+        : "memory");
+  }
   // A whole layer in one call (zbar_layer_i16 above): each neuron's bias read with ELPM Z+
   // (Z swapped between the biases and the weights, which follow each other row by row),
   // the products accumulated exactly in 32 bits (the exporter bounds every sum inside int32).

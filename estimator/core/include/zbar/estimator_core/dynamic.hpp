@@ -37,13 +37,21 @@ constexpr uint8_t kDynShiftBase[4] = {27, 17, 15, 5};
 // The stages before the last of a multi-stage input low-pass: input_filter_order - 1
 // sections y += a (x - y) in series, each fed by the one before.
 struct InputStages {
-  int32_t s[kMaxInputFilterOrder - 1][kChannelCount];
+  // Channel by channel, its stages next to each other: one pointer per channel, no 2-D index
+  // per stage (on the AVR that indexing and its spills cost as much as the stage itself).
+  int32_t s[kChannelCount][kMaxInputFilterOrder - 1];
   // x through the first order - 1 stages: the last stage's input. The first row sets every
   // stage to x (as the double pipeline).
   ZBAR_FX_INLINE int32_t feed(uint8_t j, int32_t x, bool first, uint8_t order, uint16_t a_q15, Saturation& sat) {
-    for (uint8_t k = 0; k + 1u < order; ++k) {
-      s[k][j] = first ? x : lowpass(s[k][j], x, a_q15, sat);
-      x = s[k][j];
+    int32_t* st = s[j];
+    const uint8_t n = uint8_t(order - 1u);
+    if (first) {
+      for (uint8_t k = 0; k < n; ++k) st[k] = x;
+      return x;
+    }
+    for (uint8_t k = 0; k < n; ++k) {
+      x = lowpass(st[k], x, a_q15, sat);
+      st[k] = x;
     }
     return x;
   }
@@ -119,8 +127,7 @@ class DynamicInverse {
       const uint16_t ib = b.index, tb = b.weight, ik = k.index, tk = k.weight;
       const uint32_t stride = 2u * kDynEntries;
       const uint32_t c00 = p.dyn_offset + (uint32_t(ib) * nk + ik) * stride;
-      for (uint8_t q = 0; q < kDynEntries; ++q)
-        t_.coef[q] = bilinear(mem, c00 + 2u * q, stride, stride * nk, tk, tb, sat);
+      bilinear_all(mem, c00, kDynEntries, 0, stride * nk, tk, tb, scratch_, t_.coef);
       const int32_t* d1 = t_.d1;
       const int32_t* d2 = t_.d2;
       t_.pair[0] = product(d1[0], d1[0], sat);
@@ -173,6 +180,7 @@ class DynamicInverse {
     return table_coordinate(length_q16, axis, clamped, sat);
   }
   DynamicTrace t_{};
+  int16_t scratch_[4 * kDynEntries] = {};  // the cell's four nodes' entries (bilinear_all)
   int32_t last_[2] = {};
   uint8_t rows_ = 0;
   bool ready_ = false;

@@ -289,14 +289,13 @@ class Estimator {
     const uint32_t node = uint32_t(ib) * nk + ik;
     const uint32_t c00 = p_.table_offset + node * 8u;
     // linkage_kg only where static_kg is read (0 in the trace otherwise); payload_rate always.
-    for (uint8_t q = uses_static_ ? 0 : 2; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    bilinear_all(*mem_, c00, 4, uses_static_ ? 0 : 2, 8u * nk, tk, tb, scratch_, t_.coef);
     if (!uses_static_) t_.coef[0] = t_.coef[1] = 0;
     t_.eq1_q4 = 0;
     t_.eq1_coef[0] = t_.eq1_coef[1] = 0;
     if (uses_eq1_) {
       const uint32_t e00 = p_.eq1_offset + node * 4u;
-      t_.eq1_coef[0] = bilinear(e00, 4u, 4u * nk, tk, tb, sat);
-      t_.eq1_coef[1] = bilinear(e00 + 2u, 4u, 4u * nk, tk, tb, sat);
+      bilinear_all(*mem_, e00, 2, 0, 4u * nk, tk, tb, scratch_, t_.eq1_coef);
       // eq1_kg Q4 = round((F_q4 * rate - bias * 2^shift) / 2^(15 + rate_exp)): |F rate| < 2^61,
       // |bias 2^shift| < 2^60.
       t_.eq1_q4 = dot2_shifted(t_.force_q4, t_.eq1_coef[0], t_.eq1_coef[1], -eq1_bias_factor_,
@@ -329,10 +328,6 @@ class Estimator {
       return;
     }
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
-  }
-
-  int32_t bilinear(uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) const {
-    return fxcore::bilinear(*mem_, at, next, row, tk, tb, sat);
   }
 
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
@@ -477,6 +472,7 @@ class Estimator {
   int16_t act_[kMaxWidth] = {};  // the network's activations, Q12
   int16_t tanh_[kTanhEntries] = {};  // the set's tanh table (network methods), Q12
   int32_t sums_[kMaxWidth] = {};  // one layer's sums
+  int16_t scratch_[16] = {};  // a static or eq1 cell's four nodes' entries (bilinear_all)
 };
 
 }  // namespace fxcore

@@ -144,6 +144,9 @@ ZBAR_FX_INLINE void add_shifted16(U64& r, uint32_t m) {
 // pieces that are zero (a factor below 2^16: filter gains, cell weights) cost no multiply.
 #if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
 ZBAR_FX_INLINE U64 mul_u32(uint32_t a, uint32_t b) {
+  // As (a1 2^16 + a0)(b1 2^16 + b0): a0 b0 and a1 b1 in bytes 0..3 and 4..7, each of their
+  // cross products carried only within its own half (each half's product is below 2^32),
+  // then the eight products of a0 b1 + a1 b0 at their byte offsets, carried to the top.
   uint32_t lo, hi;
   uint8_t z;
   __asm__(
@@ -160,21 +163,21 @@ ZBAR_FX_INLINE U64 mul_u32(uint32_t a, uint32_t b) {
       "mov  %C[hi], r0\n\t"
       "mov  %D[hi], r1\n\t"
       "clr  %[z]\n\t"
-      "mul  %A[a], %B[b]\n\t"
-      "add  %B[lo], r0\n\t"
-      "adc  %C[lo], r1\n\t"
-      "adc  %D[lo], %[z]\n\t"
-      "adc  %A[hi], %[z]\n\t"
-      "adc  %B[hi], %[z]\n\t"
-      "adc  %C[hi], %[z]\n\t"
-      "adc  %D[hi], %[z]\n\t"
       "mul  %B[a], %A[b]\n\t"
       "add  %B[lo], r0\n\t"
       "adc  %C[lo], r1\n\t"
       "adc  %D[lo], %[z]\n\t"
-      "adc  %A[hi], %[z]\n\t"
-      "adc  %B[hi], %[z]\n\t"
-      "adc  %C[hi], %[z]\n\t"
+      "mul  %A[a], %B[b]\n\t"
+      "add  %B[lo], r0\n\t"
+      "adc  %C[lo], r1\n\t"
+      "adc  %D[lo], %[z]\n\t"
+      "mul  %D[a], %C[b]\n\t"
+      "add  %B[hi], r0\n\t"
+      "adc  %C[hi], r1\n\t"
+      "adc  %D[hi], %[z]\n\t"
+      "mul  %C[a], %D[b]\n\t"
+      "add  %B[hi], r0\n\t"
+      "adc  %C[hi], r1\n\t"
       "adc  %D[hi], %[z]\n\t"
       "mul  %A[a], %C[b]\n\t"
       "add  %C[lo], r0\n\t"
@@ -223,14 +226,6 @@ ZBAR_FX_INLINE U64 mul_u32(uint32_t a, uint32_t b) {
       "add  %A[hi], r0\n\t"
       "adc  %B[hi], r1\n\t"
       "adc  %C[hi], %[z]\n\t"
-      "adc  %D[hi], %[z]\n\t"
-      "mul  %C[a], %D[b]\n\t"
-      "add  %B[hi], r0\n\t"
-      "adc  %C[hi], r1\n\t"
-      "adc  %D[hi], %[z]\n\t"
-      "mul  %D[a], %C[b]\n\t"
-      "add  %B[hi], r0\n\t"
-      "adc  %C[hi], r1\n\t"
       "adc  %D[hi], %[z]\n\t"
       "clr  __zero_reg__"
       : [lo] "=&r"(lo), [hi] "=&r"(hi), [z] "=&r"(z)
@@ -317,12 +312,24 @@ ZBAR_FX_INLINE U64 sub_u64(U64 a, U64 b) {
   return r;
 }
 
-// v / 2^s truncated; s in [0, 63].
-ZBAR_FX_INLINE U64 shr64(U64 v, uint8_t s) {
-  if (s >= 32u) return U64{0u, shr32(v.hi, uint8_t(s - 32u))};
-  if (s == 0u) return v;
-  return U64{shr32(v.hi, s), shr32(v.lo, s) | shl32(v.hi, uint8_t(32u - s))};
+// v / 2 truncated: on the AVR one LSR and seven ROR.
+#if defined(__AVR__)
+ZBAR_FX_INLINE U64 shr64_1(U64 v) {
+  __asm__(
+      "lsr  %D[hi]\n\t"
+      "ror  %C[hi]\n\t"
+      "ror  %B[hi]\n\t"
+      "ror  %A[hi]\n\t"
+      "ror  %D[lo]\n\t"
+      "ror  %C[lo]\n\t"
+      "ror  %B[lo]\n\t"
+      "ror  %A[lo]"
+      : [hi] "+r"(v.hi), [lo] "+r"(v.lo));
+  return v;
 }
+#else
+ZBAR_FX_INLINE U64 shr64_1(U64 v) { return U64{v.hi >> 1, (v.lo >> 1) | (v.hi << 31)}; }
+#endif
 
 // v / 2^(8 n) truncated, n in [0, 7]: register moves only (every shift here is by a
 // constant multiple of 8).
@@ -339,6 +346,14 @@ ZBAR_FX_INLINE U64 shr64_bytes(U64 v, uint8_t n) {
   }
 }
 
+// v / 2^s truncated; s in [0, 63]: whole bytes by register moves, then at most seven
+// one-bit steps of all 64 bits (three 32-bit shifts with a bit loop each before).
+ZBAR_FX_INLINE U64 shr64(U64 v, uint8_t s) {
+  U64 t = shr64_bytes(v, uint8_t(s >> 3));
+  for (uint8_t r = uint8_t(s & 7u); r != 0u; --r) t = shr64_1(t);
+  return t;
+}
+
 // round(v / 2^s), half up on the magnitude (so half away from zero once the sign is put
 // back); s in [0, 62], v < 2^62. The exporter's factors have s = 1 (mod 8): their first
 // shift is by whole bytes.
@@ -346,7 +361,7 @@ ZBAR_FX_INLINE U64 round_shr64(U64 v, uint8_t s) {
   if (s == 0u) return v;
   const uint8_t s1 = uint8_t(s - 1u);
   const U64 t = (s1 & 7u) == 0u ? shr64_bytes(v, uint8_t(s1 >> 3)) : shr64(v, s1);  // the rounding bit lowest
-  U64 r{t.hi >> 1, (t.lo >> 1) | (t.hi << 31)};
+  U64 r = shr64_1(t);
   if (t.lo & 1u) r = add_u64(r, U64{0u, 1u});
   return r;
 }
@@ -427,7 +442,20 @@ inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& s
   const bool negative = num < 0;
   const uint32_t n = negative ? 0u - uint32_t(num) : uint32_t(num);
   const uint32_t d = uint32_t(den);
-  uint32_t q = n / d, r = n % d;
+  // The integer part is 0 or 1 for every payload below 2 x 4096 kg (kg Q4 over m/s^2 Q16):
+  // those by one comparison each, the 32-bit division (its 32 steps, ~600 cycles on the AVR)
+  // only beyond. d < 2^31, so 2 d fits. The same q and r.
+  uint32_t q, r;
+  if (n < d) {
+    q = 0u;
+    r = n;
+  } else if (n - d < d) {
+    q = 1u;
+    r = n - d;
+  } else {
+    q = n / d;
+    r = n % d;
+  }
   for (uint8_t i = 0; i < s; ++i) {
     if (q >= (uint32_t(1) << 31)) {  // the next bit would not fit
       sat.hit = true;
@@ -474,9 +502,115 @@ ZBAR_FX_INLINE int32_t mul_q15(int32_t x, uint16_t w, Saturation& sat) {
 }
 
 // First-order low-pass y += round(a * (x - y) / 2^15) with a in Q15 (0..32768 = 0..1).
-ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
+ZBAR_FX_INLINE int32_t lowpass_reference(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
   return add_sat(y, mul_q15(sub_sat(x, y, sat), a_q15, sat), sat);
 }
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+// y + round(w (x - y) / 2^15), half away from zero, w in [0, 2^15], for x - y inside int32 and
+// below 2^31 in magnitude: the value of add_sat(y, mul_q15(sub_sat(x, y), w)) whenever those
+// cannot saturate (the result lies between y and x), in one block of about 85 cycles instead
+// of about 250. |d| = |x - y| < 2^31 and w <= 2^15, so |d| w < 2^46 in six bytes (the lowest,
+// which nothing else is added to, is never formed); round(|d| w / 2^15) half up is bytes 2..5
+// of (|d| w + 2^14) << 1; y then moves by it towards x.
+ZBAR_FX_INLINE int32_t towards_q15(int32_t y, int32_t x, uint16_t w) {
+  int32_t d = x;
+  uint8_t p1, p2, p3, p4, p5, z;
+  __asm__(
+      "sub  %A[d], %A[y]\n\t"
+      "sbc  %B[d], %B[y]\n\t"
+      "sbc  %C[d], %C[y]\n\t"
+      "sbc  %D[d], %D[y]\n\t"
+      "clt\n\t"
+      "brpl 1f\n\t"  // x >= y
+      "set\n\t"
+      "com  %D[d]\n\t"
+      "com  %C[d]\n\t"
+      "com  %B[d]\n\t"
+      "neg  %A[d]\n\t"
+      "sbci %B[d], 0xFF\n\t"
+      "sbci %C[d], 0xFF\n\t"
+      "sbci %D[d], 0xFF\n"
+      "1:\n\t"
+      "mul  %A[d], %A[a]\n\t"  // offset 0: only its high byte is kept
+      "mov  %[p1], r1\n\t"
+      "mul  %B[d], %B[a]\n\t"  // offset 2
+      "mov  %[p2], r0\n\t"
+      "mov  %[p3], r1\n\t"
+      "mul  %D[d], %B[a]\n\t"  // offset 4
+      "mov  %[p4], r0\n\t"
+      "mov  %[p5], r1\n\t"
+      "clr  %[z]\n\t"
+      "mul  %C[d], %A[a]\n\t"  // offset 2
+      "add  %[p2], r0\n\t"
+      "adc  %[p3], r1\n\t"
+      "adc  %[p4], %[z]\n\t"
+      "adc  %[p5], %[z]\n\t"
+      "mul  %A[d], %B[a]\n\t"  // offset 1
+      "add  %[p1], r0\n\t"
+      "adc  %[p2], r1\n\t"
+      "adc  %[p3], %[z]\n\t"
+      "adc  %[p4], %[z]\n\t"
+      "adc  %[p5], %[z]\n\t"
+      "mul  %B[d], %A[a]\n\t"  // offset 1
+      "add  %[p1], r0\n\t"
+      "adc  %[p2], r1\n\t"
+      "adc  %[p3], %[z]\n\t"
+      "adc  %[p4], %[z]\n\t"
+      "adc  %[p5], %[z]\n\t"
+      "mul  %C[d], %B[a]\n\t"  // offset 3
+      "add  %[p3], r0\n\t"
+      "adc  %[p4], r1\n\t"
+      "adc  %[p5], %[z]\n\t"
+      "mul  %D[d], %A[a]\n\t"  // offset 3
+      "add  %[p3], r0\n\t"
+      "adc  %[p4], r1\n\t"
+      "adc  %[p5], %[z]\n\t"
+      "clr  __zero_reg__\n\t"
+      "ldi  %A[d], 0x40\n\t"  // + 2^14
+      "add  %[p1], %A[d]\n\t"
+      "adc  %[p2], %[z]\n\t"
+      "adc  %[p3], %[z]\n\t"
+      "adc  %[p4], %[z]\n\t"
+      "adc  %[p5], %[z]\n\t"
+      "lsl  %[p1]\n\t"  // << 1: the result in p5..p2
+      "rol  %[p2]\n\t"
+      "rol  %[p3]\n\t"
+      "rol  %[p4]\n\t"
+      "rol  %[p5]\n\t"
+      "brts 2f\n\t"
+      "add  %A[y], %[p2]\n\t"
+      "adc  %B[y], %[p3]\n\t"
+      "adc  %C[y], %[p4]\n\t"
+      "adc  %D[y], %[p5]\n\t"
+      "rjmp 3f\n"
+      "2:\n\t"
+      "sub  %A[y], %[p2]\n\t"
+      "sbc  %B[y], %[p3]\n\t"
+      "sbc  %C[y], %[p4]\n\t"
+      "sbc  %D[y], %[p5]\n"
+      "3:"
+      : [y] "+r"(y), [d] "+d"(d), [p1] "=&r"(p1), [p2] "=&r"(p2), [p3] "=&r"(p3), [p4] "=&r"(p4), [p5] "=&r"(p5),
+        [z] "=&r"(z)
+      : [a] "r"(w)
+      : "r0");
+  return y;
+}
+// The core's filter states lie in [0, 2^28) (codes Q16 are below 4096 x 2^16 and a stage's
+// output stays between its input and its last value): there towards_q15; elsewhere (never
+// reached by the core's filters) the saturating reference.
+ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
+  if (uint8_t(uint8_t(uint32_t(x) >> 24) | uint8_t(uint32_t(y) >> 24)) >= 0x10u) return lowpass_reference(y, x, a_q15, sat);
+  return towards_q15(y, x, a_q15);
+}
+#else
+ZBAR_FX_INLINE int32_t towards_q15(int32_t y, int32_t x, uint16_t w) {
+  Saturation unused{false};
+  return y + mul_q15(x - y, w, unused);
+}
+ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
+  return lowpass_reference(y, x, a_q15, sat);
+}
+#endif
 
 }  // namespace fxcore
 }  // namespace zbar

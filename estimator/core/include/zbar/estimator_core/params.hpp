@@ -252,8 +252,10 @@ struct FieldReader {
 //   void layer_i16(uint32_t offset, const int16_t* x, uint8_t n_in, uint8_t n_out, int32_t* sums) const:
 //     a whole layer's sums, sums[o] = bias_o + sum_i w_oi x_i, the n_out int32 biases from
 //     offset and the n_out x n_in int16 weights right after them (row o contiguous), exactly
-//     (each sum fits int32), n_in, n_out >= 1.
-// Both must give exactly what byte() composes, so host and AVR agree bit for bit.
+//     (each sum fits int32), n_in, n_out >= 1;
+//   void words(uint32_t offset, int16_t* dst, uint8_t n) const: the n little-endian int16
+//     from offset into dst, n >= 1 (read_words).
+// All must give exactly what byte() composes, so host and AVR agree bit for bit.
 namespace detail {
 template <class T>
 struct Voider {
@@ -307,6 +309,39 @@ template <class Mem>
 inline int16_t read_i16(const Mem& mem, uint32_t at) {
   return int16_t(read_u16(mem, at));
 }
+namespace detail {
+template <class Mem, class = void>
+struct HasWords {
+  static const bool value = false;
+};
+template <class Mem>
+struct HasWords<Mem, typename Voider<decltype(&Mem::words)>::type> {
+  static const bool value = true;
+};
+template <bool>
+struct Block {
+  template <class Mem>
+  static void get(const Mem& mem, uint32_t at, int16_t* dst, uint8_t n) {
+    for (uint8_t i = 0; i < n; ++i, at += 2u) dst[i] = int16_t(read_u16(mem, at));
+  }
+};
+template <>
+struct Block<true> {
+  template <class Mem>
+  static void get(const Mem& mem, uint32_t at, int16_t* dst, uint8_t n) {
+    mem.words(at, dst, n);
+  }
+};
+}  // namespace detail
+
+// dst[i] = the int16 at at + 2 i, i < n (n >= 1): a reader's optional
+// `void words(uint32_t offset, int16_t* dst, uint8_t n) const` (one pass of ELPM Z+ on the
+// AVR), else word by word.
+template <class Mem>
+inline void read_words(const Mem& mem, uint32_t at, int16_t* dst, uint8_t n) {
+  detail::Block<detail::HasWords<Mem>::value>::get(mem, at, dst, n);
+}
+
 template <class Mem>
 inline int32_t read_i32(const Mem& mem, uint32_t at) {
   return int32_t(uint32_t(read_u16(mem, at)) | (uint32_t(read_u16(mem, at + 2u)) << 16));
