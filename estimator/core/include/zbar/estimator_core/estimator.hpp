@@ -364,17 +364,59 @@ class Estimator {
       if (z32 >= uint32_t(kTanhEntries - 1) << 7) {
         y = last;
       } else {
-        const uint16_t z = uint16_t(z32);
-        const int16_t* t = tanh_ + uint8_t(uint16_t(z << 1) >> 8);
-        const int16_t t0 = t[0];
-        // t[1] >= t0 (tanh rises) and t[1] - t0 < 2^12: v < 2^19; round(v / 2^7) as
-        // (v << 1) >> 8 plus bit 6, by whole-byte moves.
-        const uint32_t v = mul16(uint16_t(t[1] - t0), uint16_t(z & 127u));
-        y = int16_t(t0 + int16_t(uint16_t(uint32_t(v << 1) >> 8) + uint16_t((uint8_t(v) >> 6) & 1u)));
+        y = tanh_lookup(tanh_, uint16_t(z32));
       }
       out[o] = negative ? int16_t(-y) : y;
     }
   }
+
+  // t0 + round((t1 - t0) f / 2^7), t = table + (z >> 7), f = z & 127, for z < 255 x 2^7:
+  // t1 >= t0 (tanh rises) and t1 - t0 < 2^12, so v = (t1 - t0) f < 2^19, and round(v / 2^7)
+  // is (v << 1) >> 8 plus bit 6. On the AVR in one block: two 8 x 8 products, the rounding
+  // by + 2^6 and one shift.
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+  static ZBAR_FX_INLINE int16_t tanh_lookup(const int16_t* table, uint16_t z) {
+    const int16_t* t = table + uint8_t(uint16_t(z << 1) >> 8);
+    int16_t y;
+    uint8_t d0, d1, v2, f;
+    __asm__(
+        "ld   %A[y], Z+\n\t"
+        "ld   %B[y], Z+\n\t"
+        "ld   %[d0], Z+\n\t"
+        "ld   %[d1], Z\n\t"
+        "sub  %[d0], %A[y]\n\t"
+        "sbc  %[d1], %B[y]\n\t"
+        "mov  %[f], %A[z]\n\t"
+        "andi %[f], 0x7F\n\t"
+        "mul  %[d1], %[f]\n\t"  // (t1 - t0) f: bytes v2 v1 v0 -> d1 (as v1) and v2, r0 of the low product as v0
+        "mov  %[v2], r1\n\t"
+        "mov  %[d1], r0\n\t"
+        "mul  %[d0], %[f]\n\t"
+        "add  %[d1], r1\n\t"
+        "clr  __zero_reg__\n\t"
+        "adc  %[v2], __zero_reg__\n\t"
+        "mov  %[d0], r0\n\t"
+        "subi %[d0], 0xC0\n\t"  // + 2^6
+        "sbci %[d1], 0xFF\n\t"
+        "sbci %[v2], 0xFF\n\t"
+        "lsl  %[d0]\n\t"  // << 1: round(v / 2^7) in v2:v1
+        "rol  %[d1]\n\t"
+        "rol  %[v2]\n\t"
+        "add  %A[y], %[d1]\n\t"
+        "adc  %B[y], %[v2]"
+        : [y] "=&r"(y), [d0] "=&d"(d0), [d1] "=&d"(d1), [v2] "=&d"(v2), [f] "=&d"(f), "+z"(t)
+        : [z] "r"(z)
+        : "r0");
+    return y;
+  }
+#else
+  static int16_t tanh_lookup(const int16_t* table, uint16_t z) {
+    const int16_t* t = table + uint8_t(uint16_t(z << 1) >> 8);
+    const int16_t t0 = t[0];
+    const uint32_t v = mul16(uint16_t(t[1] - t0), uint16_t(z & 127u));
+    return int16_t(t0 + int16_t(uint16_t(uint32_t(v << 1) >> 8) + uint16_t((uint8_t(v) >> 6) & 1u)));
+  }
+#endif
 
   int32_t network(const int32_t* eng, uint16_t& status, Saturation& sat) {
     // One buffer: a layer's sums are all formed (sums) before its outputs overwrite its inputs.
