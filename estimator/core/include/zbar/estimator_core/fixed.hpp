@@ -299,18 +299,51 @@ ZBAR_FX_INLINE U64 mul_u32_u16(uint32_t a, uint16_t b) {
 ZBAR_FX_INLINE U64 mul_u32_u16(uint32_t a, uint16_t b) { return mul_u32(a, b); }
 #endif
 
+#if defined(__AVR__)
+// a + b and a - b modulo 2^64: on the AVR eight ADD/ADC (SUB/SBC), not a 32-bit comparison
+// for the carry.
+ZBAR_FX_INLINE U64 add_u64(U64 a, U64 b) {
+  __asm__(
+      "add  %A[lo], %A[blo]\n\t"
+      "adc  %B[lo], %B[blo]\n\t"
+      "adc  %C[lo], %C[blo]\n\t"
+      "adc  %D[lo], %D[blo]\n\t"
+      "adc  %A[hi], %A[bhi]\n\t"
+      "adc  %B[hi], %B[bhi]\n\t"
+      "adc  %C[hi], %C[bhi]\n\t"
+      "adc  %D[hi], %D[bhi]"
+      : [lo] "+r"(a.lo), [hi] "+r"(a.hi)
+      : [blo] "r"(b.lo), [bhi] "r"(b.hi));
+  return a;
+}
+ZBAR_FX_INLINE U64 sub_u64(U64 a, U64 b) {
+  __asm__(
+      "sub  %A[lo], %A[blo]\n\t"
+      "sbc  %B[lo], %B[blo]\n\t"
+      "sbc  %C[lo], %C[blo]\n\t"
+      "sbc  %D[lo], %D[blo]\n\t"
+      "sbc  %A[hi], %A[bhi]\n\t"
+      "sbc  %B[hi], %B[bhi]\n\t"
+      "sbc  %C[hi], %C[bhi]\n\t"
+      "sbc  %D[hi], %D[bhi]"
+      : [lo] "+r"(a.lo), [hi] "+r"(a.hi)
+      : [blo] "r"(b.lo), [bhi] "r"(b.hi));
+  return a;
+}
+#else
 ZBAR_FX_INLINE U64 add_u64(U64 a, U64 b) {
   U64 r{a.hi + b.hi, a.lo + b.lo};
   if (r.lo < a.lo) ++r.hi;
   return r;
 }
-ZBAR_FX_INLINE bool less_u64(U64 a, U64 b) { return a.hi < b.hi || (a.hi == b.hi && a.lo < b.lo); }
 // a - b for a >= b (modulo 2^64 otherwise).
 ZBAR_FX_INLINE U64 sub_u64(U64 a, U64 b) {
   U64 r{a.hi - b.hi, a.lo - b.lo};
   if (a.lo < b.lo) --r.hi;
   return r;
 }
+#endif
+ZBAR_FX_INLINE bool less_u64(U64 a, U64 b) { return a.hi < b.hi || (a.hi == b.hi && a.lo < b.lo); }
 
 // v / 2 truncated: on the AVR one LSR and seven ROR.
 #if defined(__AVR__)
@@ -334,16 +367,12 @@ ZBAR_FX_INLINE U64 shr64_1(U64 v) { return U64{v.hi >> 1, (v.lo >> 1) | (v.hi <<
 // v / 2^(8 n) truncated, n in [0, 7]: register moves only (every shift here is by a
 // constant multiple of 8).
 ZBAR_FX_INLINE U64 shr64_bytes(U64 v, uint8_t n) {
-  switch (n) {
-    case 0: return v;
-    case 1: return U64{v.hi >> 8, (v.lo >> 8) | (v.hi << 24)};
-    case 2: return U64{v.hi >> 16, (v.lo >> 16) | (v.hi << 16)};
-    case 3: return U64{v.hi >> 24, (v.lo >> 24) | (v.hi << 8)};
-    case 4: return U64{0u, v.hi};
-    case 5: return U64{0u, v.hi >> 8};
-    case 6: return U64{0u, v.hi >> 16};
-    default: return U64{0u, v.hi >> 24};
-  }
+  // By its bits (4, 2, 1 bytes), not a switch: avr-gcc makes a jump table of that, whose
+  // indirect jump (__tablejump2__) costs about as much as the moves.
+  if (n & 4u) v = U64{0u, v.hi};
+  if (n & 2u) v = U64{v.hi >> 16, (v.lo >> 16) | (v.hi << 16)};
+  if (n & 1u) v = U64{v.hi >> 8, (v.lo >> 8) | (v.hi << 24)};
+  return v;
 }
 
 // v / 2^s truncated; s in [0, 63]: whole bytes by register moves, then at most seven

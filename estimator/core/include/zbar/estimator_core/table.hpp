@@ -17,7 +17,10 @@ namespace fxcore {
 ZBAR_FX_INLINE int32_t table_coordinate(int32_t length_q16, const Axis& axis, bool& clamped, Saturation& sat) {
   const int32_t u = scale(sub_sat(length_q16, axis.origin, sat), axis.inv_step, sat);
   clamped = false;
-  return clamp32(u, 0, int32_t(uint32_t(axis.nodes - 1u) * 32768u), clamped);  // (nodes - 1) << kCellFrac
+  // (nodes - 1) << kCellFrac as a 16-bit move and one shift (a product by 2^15 or a shift by 15
+  // is a loop of 15 one-bit steps on the AVR); nodes <= 256.
+  const int32_t top = int32_t((uint32_t(uint16_t(axis.nodes - 1u)) << 16) >> 1);
+  return clamp32(u, 0, top, clamped);
 }
 
 // A coordinate's cell and weight: index = u >> 15 and weight = u - (index << 15) in
