@@ -412,7 +412,24 @@ ZBAR_FX_INLINE int32_t signed_saturated(U64 mag, bool negative, Saturation& sat)
 // AVR, of which the 64-bit library calls were about two thirds.)
 ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
   const bool negative = (x < 0) != (k.m < 0);
-  return signed_saturated(round_shr64(mul_u32(magnitude(x), magnitude(k.m)), k.s), negative, sat);
+  const U64 p = mul_u32(magnitude(x), magnitude(k.m));
+  if ((k.s & 7u) == 1u) {
+    // The exporter's s = 8 n + 1: t = p >> 8 n by whole bytes, round(p / 2^s) = (t >> 1) +
+    // (t & 1) -- the value of round_shr64 and signed_saturated below, on 32 bits: t >= 2^32
+    // rounds to at least 2^31, which saturates but for t = 2^32 exactly with a negative sign
+    // (-2^31 fits).
+    const U64 t = shr64_bytes(p, uint8_t(k.s >> 3));
+    if (t.hi == 0u) {
+      const uint32_t r = (t.lo >> 1) + (t.lo & 1u);  // <= 2^31
+      if (negative) return int32_t(0u - r);
+      if (r <= uint32_t(kInt32Max)) return int32_t(r);
+    } else if (negative && t.hi == 1u && t.lo == 0u) {
+      return kInt32Min;
+    }
+    sat.hit = true;
+    return negative ? kInt32Min : kInt32Max;
+  }
+  return signed_saturated(round_shr64(p, k.s), negative, sat);
 }
 
 // round((a * b + c * d) / 2^s), half away from zero, saturated to int32; |a b + c d| < 2^62.
