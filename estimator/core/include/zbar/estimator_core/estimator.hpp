@@ -112,7 +112,10 @@ class Estimator {
     uint16_t status = 0;
     // A gain of 1 (32768: no input filter) is y = x exactly, without the product.
     const bool filtered = !first_ && p_.input_a_q15 != 32768u;
-    for (uint8_t j = 0; j < kChannelCount; ++j) {
+    // Bit 0 of `used` is channel j's bit of used_channels_ (one shift per channel: a shift by j
+    // is a loop of j steps on the AVR).
+    uint8_t used = used_channels_;
+    for (uint8_t j = 0; j < kChannelCount; ++j, used = uint8_t(used >> 1)) {
       uint16_t c = codes[j];
       if (c >= uint16_t(kAdcMax)) {
         c = uint16_t(kAdcMax);
@@ -122,7 +125,7 @@ class Estimator {
       }
       // Only the channels this method reads are filtered and converted (the others stay 0
       // in the trace; their rail bits are reported all the same).
-      if (!((used_channels_ >> j) & 1u)) {
+      if (!(used & 1u)) {
         t_.filtered_code[j] = t_.engineering[j] = 0;
         continue;
       }
