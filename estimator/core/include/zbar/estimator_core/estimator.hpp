@@ -112,7 +112,10 @@ class Estimator {
     uint16_t status = 0;
     // A gain of 1 (32768: no input filter) is y = x exactly, without the product.
     const bool filtered = !first_ && p_.input_a_q15 != 32768u;
-    for (uint8_t j = 0; j < kChannelCount; ++j) {
+    // Bit 0 of `used` is channel j's bit of used_channels_ (one shift per channel: a shift by j
+    // is a loop of j steps on the AVR).
+    uint8_t used = used_channels_;
+    for (uint8_t j = 0; j < kChannelCount; ++j, used = uint8_t(used >> 1)) {
       uint16_t c = codes[j];
       if (c >= uint16_t(kAdcMax)) {
         c = uint16_t(kAdcMax);
@@ -122,7 +125,7 @@ class Estimator {
       }
       // Only the channels this method reads are filtered and converted (the others stay 0
       // in the trace; their rail bits are reported all the same).
-      if (!((used_channels_ >> j) & 1u)) {
+      if (!(used & 1u)) {
         t_.filtered_code[j] = t_.engineering[j] = 0;
         continue;
       }
@@ -289,14 +292,13 @@ class Estimator {
     const uint32_t node = uint32_t(ib) * nk + ik;
     const uint32_t c00 = p_.table_offset + node * 8u;
     // linkage_kg only where static_kg is read (0 in the trace otherwise); payload_rate always.
-    for (uint8_t q = uses_static_ ? 0 : 2; q < 4; ++q) t_.coef[q] = bilinear(c00 + 2u * q, 8u, 8u * nk, tk, tb, sat);
+    bilinear_all(*mem_, c00, 4, uses_static_ ? 0 : 2, 8u * nk, tk, tb, scratch_, t_.coef);
     if (!uses_static_) t_.coef[0] = t_.coef[1] = 0;
     t_.eq1_q4 = 0;
     t_.eq1_coef[0] = t_.eq1_coef[1] = 0;
     if (uses_eq1_) {
       const uint32_t e00 = p_.eq1_offset + node * 4u;
-      t_.eq1_coef[0] = bilinear(e00, 4u, 4u * nk, tk, tb, sat);
-      t_.eq1_coef[1] = bilinear(e00 + 2u, 4u, 4u * nk, tk, tb, sat);
+      bilinear_all(*mem_, e00, 2, 0, 4u * nk, tk, tb, scratch_, t_.eq1_coef);
       // eq1_kg Q4 = round((F_q4 * rate - bias * 2^shift) / 2^(15 + rate_exp)): |F rate| < 2^61,
       // |bias 2^shift| < 2^60.
       t_.eq1_q4 = dot2_shifted(t_.force_q4, t_.eq1_coef[0], t_.eq1_coef[1], -eq1_bias_factor_,
@@ -329,10 +331,6 @@ class Estimator {
       return;
     }
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
-  }
-
-  int32_t bilinear(uint32_t at, uint32_t next, uint32_t row, uint16_t tk, uint16_t tb, Saturation& sat) const {
-    return fxcore::bilinear(*mem_, at, next, row, tk, tb, sat);
   }
 
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
@@ -369,17 +367,59 @@ class Estimator {
       if (z32 >= uint32_t(kTanhEntries - 1) << 7) {
         y = last;
       } else {
-        const uint16_t z = uint16_t(z32);
-        const int16_t* t = tanh_ + uint8_t(uint16_t(z << 1) >> 8);
-        const int16_t t0 = t[0];
-        // t[1] >= t0 (tanh rises) and t[1] - t0 < 2^12: v < 2^19; round(v / 2^7) as
-        // (v << 1) >> 8 plus bit 6, by whole-byte moves.
-        const uint32_t v = mul16(uint16_t(t[1] - t0), uint16_t(z & 127u));
-        y = int16_t(t0 + int16_t(uint16_t(uint32_t(v << 1) >> 8) + uint16_t((uint8_t(v) >> 6) & 1u)));
+        y = tanh_lookup(tanh_, uint16_t(z32));
       }
       out[o] = negative ? int16_t(-y) : y;
     }
   }
+
+  // t0 + round((t1 - t0) f / 2^7), t = table + (z >> 7), f = z & 127, for z < 255 x 2^7:
+  // t1 >= t0 (tanh rises) and t1 - t0 < 2^12, so v = (t1 - t0) f < 2^19, and round(v / 2^7)
+  // is (v << 1) >> 8 plus bit 6. On the AVR in one block: two 8 x 8 products, the rounding
+  // by + 2^6 and one shift.
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+  static ZBAR_FX_INLINE int16_t tanh_lookup(const int16_t* table, uint16_t z) {
+    const int16_t* t = table + uint8_t(uint16_t(z << 1) >> 8);
+    int16_t y;
+    uint8_t d0, d1, v2, f;
+    __asm__(
+        "ld   %A[y], Z+\n\t"
+        "ld   %B[y], Z+\n\t"
+        "ld   %[d0], Z+\n\t"
+        "ld   %[d1], Z\n\t"
+        "sub  %[d0], %A[y]\n\t"
+        "sbc  %[d1], %B[y]\n\t"
+        "mov  %[f], %A[z]\n\t"
+        "andi %[f], 0x7F\n\t"
+        "mul  %[d1], %[f]\n\t"  // (t1 - t0) f: bytes v2 v1 v0 -> d1 (as v1) and v2, r0 of the low product as v0
+        "mov  %[v2], r1\n\t"
+        "mov  %[d1], r0\n\t"
+        "mul  %[d0], %[f]\n\t"
+        "add  %[d1], r1\n\t"
+        "clr  __zero_reg__\n\t"
+        "adc  %[v2], __zero_reg__\n\t"
+        "mov  %[d0], r0\n\t"
+        "subi %[d0], 0xC0\n\t"  // + 2^6
+        "sbci %[d1], 0xFF\n\t"
+        "sbci %[v2], 0xFF\n\t"
+        "lsl  %[d0]\n\t"  // << 1: round(v / 2^7) in v2:v1
+        "rol  %[d1]\n\t"
+        "rol  %[v2]\n\t"
+        "add  %A[y], %[d1]\n\t"
+        "adc  %B[y], %[v2]"
+        : [y] "=&r"(y), [d0] "=&d"(d0), [d1] "=&d"(d1), [v2] "=&d"(v2), [f] "=&d"(f), "+z"(t)
+        : [z] "r"(z)
+        : "r0");
+    return y;
+  }
+#else
+  static int16_t tanh_lookup(const int16_t* table, uint16_t z) {
+    const int16_t* t = table + uint8_t(uint16_t(z << 1) >> 8);
+    const int16_t t0 = t[0];
+    const uint32_t v = mul16(uint16_t(t[1] - t0), uint16_t(z & 127u));
+    return int16_t(t0 + int16_t(uint16_t(uint32_t(v << 1) >> 8) + uint16_t((uint8_t(v) >> 6) & 1u)));
+  }
+#endif
 
   int32_t network(const int32_t* eng, uint16_t& status, Saturation& sat) {
     // One buffer: a layer's sums are all formed (sums) before its outputs overwrite its inputs.
@@ -477,6 +517,7 @@ class Estimator {
   int16_t act_[kMaxWidth] = {};  // the network's activations, Q12
   int16_t tanh_[kTanhEntries] = {};  // the set's tanh table (network methods), Q12
   int32_t sums_[kMaxWidth] = {};  // one layer's sums
+  int16_t scratch_[16] = {};  // a static or eq1 cell's four nodes' entries (bilinear_all)
 };
 
 }  // namespace fxcore
