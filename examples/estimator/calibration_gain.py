@@ -33,29 +33,18 @@ measured them. The `default` model stays the one trained without tares.
 Prints Markdown tables (per machine with --per-machine) and writes everything under --work.
 """
 import argparse
-import csv
 import json
 import os
 import random
-import subprocess
 import sys
 import time
 
-
-def run(cmd, ok=(0,)):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode not in ok:
-        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
-    return r
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
 
-def p95(values):
-    """Nearest-rank 95th percentile of |v|, as zbar estimate computes it."""
-    a = sorted(abs(v) for v in values)
-    if not a:
-        return float("nan")
-    k = max(1, -(-95 * len(a) // 100))
-    return a[k - 1]
+run = zs.run_process
+p95 = zs.p95
 
 
 def median(v):
@@ -72,19 +61,12 @@ def read_rows(log_path, est_paths, settle_s, still_s):
     filter has settled too; the differences are this estimate minus the first file's (the
     estimator given the true machine) on the same row: the part the machine file makes.
     """
-    with open(log_path) as f:
-        log = list(csv.DictReader(f))
-    ests = []
-    for p in est_paths:
-        with open(p) as f:
-            ests.append(list(csv.DictReader(f)))
+    log = zs.read_csv(log_path)
+    ests = [zs.read_csv(p) for p in est_paths]
     out = [([], [], []) for _ in est_paths]
-    still_since = None
+    still_s_of = zs.still_seconds(log)
     for i, lr in enumerate(log):
-        t = float(lr["time_s"])
-        still = float(lr["true_still"]) > 0.5
-        still_since = (still_since if still_since is not None else t) if still else None
-        if t < settle_s or abs(float(lr["true_ground_speed_mps"])) >= 0.1:
+        if not zs.standing(lr, 0.0, settle_s):
             continue
         if any(e[i]["status"] != "ok" for e in ests):
             continue
@@ -93,7 +75,7 @@ def read_rows(log_path, est_paths, settle_s, still_s):
         for k, e in enumerate(ests):
             v = float(e[i]["payload_kg"])
             out[k][0].append(v - truth)
-            if still_since is not None and t - still_since >= still_s:
+            if still_s_of[i] is not None and still_s_of[i] >= still_s:
                 out[k][1].append(v - truth)
             out[k][2].append(v - ref)
     return out
@@ -103,8 +85,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--zbar", default="build/cli/zbar")
     ap.add_argument("--work", default="gain-work")
-    ap.add_argument("--runs", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "runs")),
-                    help="folder of the scenario files (default: examples/runs of this checkout, from any folder)")
+    ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     ap.add_argument("--scenario", default="static-raise-lower")
     ap.add_argument("--machines", type=int, default=20)
     ap.add_argument("--scales", default="3,1")
@@ -198,8 +179,7 @@ def main():
                             run([a.zbar, "estimate", *machine_files[g], log, *method_args[m], *tare_args[g], "--out",
                                  est, "--json", summary])
                             if fs_kg is None:
-                                with open(summary) as f:
-                                    fs_kg = json.load(f)["full_scale_kg"]
+                                fs_kg = zs.read_json(summary)["full_scale_kg"]
                             ests.append(est)
                         parts = read_rows(log, ests, 3.0, a.still_s)
                         for g, part in zip(["true", "drawing", "calibrated"], parts):

@@ -16,16 +16,14 @@ static inverse's own mean error there: a network that learned the training runs'
 transducer errors adds a run-specific offset that does not carry to a new machine.
 """
 import argparse
-import csv
-import json
 import os
-import subprocess
 import sys
 
-TRAIN = ["train-transport-0", "train-transport-raise-lower-0", "train-transport-3945",
-         "train-transport-raise-lower-3945", "train-transport-5563", "train-transport-raise-lower-5563"]
-HELD_OUT = [("t-r-l 3436", "test-trl-3436"), ("t-r-l 5563->2500", "test-trl-change"),
-            ("truck 1500", "test-truck-1500"), ("truck 3436", "test-truck-3436"), ("truck 5000", "test-truck-5000")]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
+
+TRAIN = zs.TRAIN
+HELD_OUT = list(zip(["t-r-l 3436", "t-r-l 5563->2500", "truck 1500", "truck 3436", "truck 5000"], zs.HELD_OUT))
 DEFAULT6 = "static_kg,boom_cyl_mm,bucket_cyl_mm,boom_vel_mmps,boom_rod_kPa,accel_x_mps2"
 CANDIDATES = [  # (label, features, hidden)
     ("default as on main (6 inputs, 8)", DEFAULT6, "8"),
@@ -39,34 +37,24 @@ CANDIDATES = [  # (label, features, hidden)
 ]
 
 
-def run(cmd):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
-    return r.stdout
+run = zs.run
 
 
 def estimate(zbar, work, log, model_args, tag, extra=()):
     out = os.path.join(work, f"dd-{tag}-{log}.csv")
     summary = out + ".json"
     run([zbar, "estimate", os.path.join(work, log + ".csv"), *model_args, "--out", out, "--json", summary, *extra])
-    with open(summary) as f:
-        return json.load(f)["scores"], out
+    return zs.read_scores(summary), out
 
 
 def parked_mean_difference(est_a, est_b, log_path):
     """Mean of est_a - est_b over rows a parked scorer would use (still, not settling): here
     simply the rows where both are served and |true_ground_speed_mps| < 0.1 after 3 s."""
-    with open(log_path) as f:
-        rows = list(csv.DictReader(f))
-    with open(est_a) as f:
-        a = list(csv.DictReader(f))
-    with open(est_b) as f:
-        b = list(csv.DictReader(f))
+    rows, a, b = zs.read_csv(log_path), zs.read_csv(est_a), zs.read_csv(est_b)
     t0 = float(rows[0]["time_s"])
     s, n = 0.0, 0
     for r, ra, rb in zip(rows, a, b):
-        if float(r["time_s"]) - t0 < 3 or abs(float(r["true_ground_speed_mps"])) >= 0.1:
+        if not zs.standing(r, t0):
             continue
         if ra["payload_kg"] == "" or rb["payload_kg"] == "":
             continue
@@ -83,10 +71,8 @@ def main():
     ap.add_argument("--only", default="", help="comma-separated candidate indices (default: all)")
     ap.add_argument("--residual-probe", action="store_true")
     a = ap.parse_args()
-    logs = [os.path.join(a.work, n + ".csv") for n in TRAIN]
-    for p in logs + [os.path.join(a.work, h + ".csv") for _, h in HELD_OUT]:
-        if not os.path.exists(p):
-            sys.exit(f"{p}: missing; run examples/estimator/protocol.py --work {a.work} first")
+    logs = zs.require_protocol_logs(a.work, TRAIN)
+    zs.require_protocol_logs(a.work, [h for _, h in HELD_OUT])
     picks = [int(i) for i in a.only.split(",")] if a.only else range(len(CANDIDATES))
     print("| candidate | seed | train / validation rmse kg | " + " | ".join(n for n, _ in HELD_OUT) +
           " | per lift (p95 % FS, same order) |")
@@ -104,8 +90,7 @@ def main():
             run([a.zbar, "train", *logs, "--method", "default", "--features", features, "--hidden", hidden,
                  "--input-filter-order", "1", "--input-cutoff-hz", "0.25",
                  "--split", "half", "--seed", seed, "--out", model, "--json", report])
-            with open(report) as f:
-                tr = json.load(f)
+            tr = zs.read_json(report)
             cells, lifts, probe = [], [], []
             for _, h in HELD_OUT:
                 s, out = estimate(a.zbar, a.work, h, ["--model", model], tag)

@@ -12,14 +12,18 @@ there is to gain, not how a method scores.
     python3 examples/estimator/end_hold_check.py --work protocol-work
 """
 import argparse
-import csv
 import os
 import sys
 
-HELD_OUT = ["test-trl-3436", "test-trl-change", "test-truck-1500", "test-truck-3436", "test-truck-5000"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
+
+HELD_OUT = zs.HELD_OUT
 
 
 def p95(values):
+    # Not zbar estimate's nearest rank (zs.p95): the value at index floor(0.95 (n - 1)) of the sorted values,
+    # as this script's published figures were computed; kept so that they stay as they are.
     if not values:
         return None
     values = sorted(values)
@@ -37,14 +41,12 @@ def main():
     print(f"| run | method | rows in the {a.band_mm:g} mm bands / served rows | p95 \\|error\\| kg there, as is | held |")
     print("|---|---|---|---|---|")
     for name in HELD_OUT:
-        with open(os.path.join(a.work, name + ".csv")) as f:
-            rows = list(csv.DictReader(f))
+        rows = zs.read_csv(os.path.join(a.work, name + ".csv"))
         for method in a.methods.split(","):
             path = os.path.join(a.work, f"est-{method}-{name}.csv")
             if not os.path.exists(path):
                 sys.exit(f"{path}: missing; run examples/estimator/protocol.py --work {a.work} first")
-            with open(path) as f:
-                est = list(csv.DictReader(f))
+            est = zs.read_csv(path)
             as_is, held, served = [], [], 0
             last = None
             for r, e in zip(rows, est):

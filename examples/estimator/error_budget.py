@@ -23,11 +23,12 @@ shortest or the longest length it reaches in that run (true_boom_cyl_mm), and ov
 standing rows.
 """
 import argparse
-import csv
 import json
 import os
-import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
 TRAIN = [("train-transport-0", "transport", 0, 101), ("train-transport-raise-lower-0", "transport-raise-lower", 0, 102),
          ("train-transport-3945", "transport", 3945, 103),
@@ -61,18 +62,14 @@ VARIANTS = {  # name -> (text appended to every scenario file, extra simulate-ru
 }
 
 
-def run(cmd):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
-    return r.stdout
+run = zs.run
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--zbar", default="build/cli/zbar")
     ap.add_argument("--work", default="budget-work")
-    ap.add_argument("--runs", default="examples/runs")
+    ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     ap.add_argument("--real", default="", help="the protocol's --work, reused for the `real` variant")
     ap.add_argument("--variants", default=",".join(VARIANTS))
     ap.add_argument("--seed", default="1", help="training seed of `default`")
@@ -82,22 +79,19 @@ def main():
     if a.ends:
         for v in a.variants.split(","):
             work = a.real if v == "real" and a.real else os.path.join(a.work, v)
-            with open(os.path.join(work, "test-truck-5000.csv")) as f:
-                log = list(csv.DictReader(f))
+            log = zs.read_csv(os.path.join(work, "test-truck-5000.csv"))
             lengths = [float(r["true_boom_cyl_mm"]) for r in log]
             lo, hi = min(lengths), max(lengths)
             for method in ("default", "dynamic"):
-                with open(os.path.join(a.work, f"est-{v}-{method}-test-truck-5000.csv")) as f:
-                    est = list(csv.DictReader(f))
+                est = zs.read_csv(os.path.join(a.work, f"est-{v}-{method}-test-truck-5000.csv"))
                 near, far = [], []
                 for r, e in zip(log, est):
-                    if float(r["time_s"]) - float(log[0]["time_s"]) < 3 or e["payload_kg"] == "" or \
-                            abs(float(r["true_ground_speed_mps"])) >= 0.1:
+                    if not zs.standing(r, float(log[0]["time_s"])) or e["payload_kg"] == "":
                         continue
                     err = abs(float(e["payload_kg"]) - float(r["true_payload_kg"]))
                     length = float(r["true_boom_cyl_mm"])
                     (near if min(length - lo, hi - length) < 25 else far).append(err)
-                p95 = lambda x: sorted(x)[max(1, -(-95 * len(x) // 100)) - 1] if x else float("nan")
+                p95 = zs.p95
                 print(f"| {v} | {method} | {lo:.0f} to {hi:.0f} mm | {len(near)} rows, p95 {p95(near):.0f} kg | "
                       f"{len(far)} rows, p95 {p95(far):.0f} kg |")
         return
@@ -137,8 +131,7 @@ def main():
             for label, log in held:
                 summary = os.path.join(a.work, f"est-{v}-{method}-{os.path.basename(log)[:-4]}.json")
                 run([a.zbar, "estimate", log, *margs, "--out", summary[:-5] + ".csv", "--json", summary])
-                with open(summary) as f:
-                    s = json.load(f)["scores"]
+                s = zs.read_scores(summary)
                 cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"],
                               s["parked"]["mean_error_kg"]))
             results[v][method] = cells

@@ -35,8 +35,10 @@ the study's, unchanged; `truck-loading` stays out of training, a manoeuvre never
 import argparse
 import json
 import os
-import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
 STUDY = {  # the reference study's figures (95 % of |error|, % of full scale), for beside ours
     "thesis-eq1": "8 (kinematic model)",
@@ -51,19 +53,14 @@ STUDY = {  # the reference study's figures (95 % of |error|, % of full scale), f
 METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default", "dynamic", "dynamic-net"]
 
 
-def run(cmd, quiet=True):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
-    return r.stdout
+run = zs.run
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--zbar", default="build/cli/zbar")
     ap.add_argument("--work", default="protocol-work")
-    ap.add_argument("--runs", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "runs")),
-                    help="folder of the scenario files (default: examples/runs of this checkout, from any folder)")
+    ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     ap.add_argument("--machine", default="", help="machine file (default: the embedded zbar-15t)")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--seed", type=int, default=1, help="training seed")
@@ -147,7 +144,6 @@ def main():
             sets[name] = [(log, False)]
         results[method] = {}
         for set_name, logs in sets.items():
-            errs = {"parked": [], "moving": []}
             merged = {}
             for log, second_half in logs:
                 summary = os.path.join(a.work, f"est-{method}{tag}-{os.path.basename(log)}.json")
@@ -158,13 +154,11 @@ def main():
                 if second_half:
                     cmd.append("--score-second-half")
                 run(cmd)
-                with open(summary) as f:
-                    s = json.load(f)["scores"]
+                s = zs.read_scores(summary)
                 for seg in ("parked", "moving"):
                     merged.setdefault(seg, []).append(s[seg])
                 merged.setdefault("lifts", []).append(s["lifts"]["summary"])
             results[method][set_name] = merged
-    fs = None
     print("| method | test | segment (lifts: the raise-averaged weight, one per raise) | rows | mean kg | std kg "
           "| p95 kg (worst run) | p95 % FS | study p95 % FS |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -188,13 +182,7 @@ def main():
     print("| method (p95 % FS, parked / moving) | " + " | ".join(names) + " | study |")
     print("|---" * (len(names) + 2) + "|")
     for method, sets in results.items():
-        cells = []
-        for n in names:
-            c = []
-            for seg in ("parked", "moving"):
-                parts = [p for p in sets[n][seg] if p["rows"] > 0]
-                c.append(f"{max(p['p95_abs_error_pct_fs'] for p in parts):.1f}" if parts else "-")
-            cells.append(" / ".join(c))
+        cells = [zs.parked_moving_cell(sets[n]["parked"], sets[n]["moving"]) for n in names]
         print(f"| {method} | " + " | ".join(cells) + f" | {STUDY.get(method, '-')} |")
     # The study's chapter 6 on the training set (the six training runs' first halves together):
     # the fraction of ambiguous rows without and with the fore-aft acceleration among the inputs.
@@ -214,8 +202,7 @@ def main():
     for label, inputs in (("pressures + strokes", base), ("+ accel_x_mps2", base + ",accel_x_mps2")):
         out = os.path.join(a.work, f"ambiguity-{len(inputs)}.json")
         run([a.zbar, "ambiguity", combined, "--inputs", inputs, "--output", "true_payload_kg", "--json", out])
-        with open(out) as f:
-            r = json.load(f)
+        r = zs.read_json(out)
         print(f"| {label} | {100 * r['ambiguous_fraction']:.2f}% ({r['ambiguous_rows']} of {r['rows']}, "
               f"{r['pair_count']} pairs) |")
     if a.json:

@@ -35,19 +35,14 @@ training and in estimation, as the protocol does; the parked logs' seeds are amo
 protocol's, so their tares are the protocol's too (the same seed: the same transducers).
 """
 import argparse
-import csv
 import json
 import os
-import subprocess
 import sys
 
-SEEDS = {"train-transport-0": 101, "train-transport-raise-lower-0": 102, "train-transport-3945": 103,
-         "train-transport-raise-lower-3945": 104, "train-transport-5563": 105, "train-transport-raise-lower-5563": 106,
-         "test-trl-3436": 201, "test-trl-change": 202, "test-truck-1500": 225, "test-truck-3436": 244,
-         "test-truck-5000": 260}
-TRAIN = ["train-transport-0", "train-transport-raise-lower-0", "train-transport-3945",
-         "train-transport-raise-lower-3945", "train-transport-5563", "train-transport-raise-lower-5563"]
-HELD_OUT = ["test-trl-3436", "test-trl-change", "test-truck-1500", "test-truck-3436", "test-truck-5000"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
+
+SEEDS, TRAIN, HELD_OUT = zs.SEEDS, zs.TRAIN, zs.HELD_OUT
 BASE = "dynamic_kg,boom_vel_mmps,boom_cyl_mm"
 CANDIDATES = [  # label, extra train arguments
     ("default (dynamic_kg, boom_vel, boom_cyl; 4)", []),
@@ -66,38 +61,20 @@ PARKED = [(plant, kg, seed) for plant in ("real", "ideal") for kg in (1500, 4500
 FULL_SCALE = 6750.0
 
 
-def run(cmd):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
-    return r.stdout
-
-
-def p95(values):
-    a = sorted(abs(v) for v in values)
-    if not a:
-        return float("nan")
-    k = max(1, -(-95 * len(a) // 100))
-    return a[k - 1]
+run = zs.run
+p95 = zs.p95
 
 
 def parked_scores(log_path, est_path, still_s=4.0, settle_s=3.0):
-    with open(log_path) as f:
-        log = list(csv.DictReader(f))
-    with open(est_path) as f:
-        est = list(csv.DictReader(f))
+    log, est = zs.read_csv(log_path), zs.read_csv(est_path)
     t0 = float(log[0]["time_s"])
     parked, settled = [], []
-    still_since = None
-    for lr, er in zip(log, est):
-        t = float(lr["time_s"])
-        still = float(lr["true_still"]) > 0.5
-        still_since = (still_since if still_since is not None else t) if still else None
-        if t - t0 < settle_s or er["payload_kg"] == "":
+    for lr, er, still_for in zip(log, est, zs.still_seconds(log)):
+        if float(lr["time_s"]) - t0 < settle_s or er["payload_kg"] == "":
             continue
         e = float(er["payload_kg"]) - float(lr["true_payload_kg"])
         parked.append(e)
-        if still_since is not None and t - still_since >= still_s:
+        if still_for is not None and still_for >= still_s:
             settled.append(e)
     return (sum(settled) / len(settled) if settled else float("nan"), 100 * p95(settled) / FULL_SCALE,
             100 * p95(parked) / FULL_SCALE)
@@ -136,7 +113,7 @@ def main():
     ap.add_argument("--zbar", default="build/cli/zbar")
     ap.add_argument("--work", default="protocol-work")
     ap.add_argument("--parked-work", default="rest-work")
-    ap.add_argument("--runs", default="examples/runs")
+    ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--only", default="")
     ap.add_argument("--json", default="")
@@ -152,8 +129,7 @@ def main():
             label, files = part.split("=")
             rows = []
             for fn in files.split("+"):
-                with open(fn) as f:
-                    rows += json.load(f)
+                rows += zs.read_json(fn)
             summarize(label, rows)
         return
     if a.span > 0:
@@ -168,10 +144,8 @@ def main():
         return p
     suffix = f"-span{a.span:g}" if a.span > 0 else "-tared" if a.tare else ""
     os.makedirs(a.parked_work, exist_ok=True)
-    train = [os.path.join(a.work, n + ".csv") for n in TRAIN]
-    for p in train + [os.path.join(a.work, h + ".csv") for h in HELD_OUT]:
-        if not os.path.exists(p):
-            sys.exit(f"{p}: missing; run examples/estimator/protocol.py --work {a.work} first")
+    train = zs.require_protocol_logs(a.work, TRAIN)
+    zs.require_protocol_logs(a.work, HELD_OUT)
     parked_logs = []
     for plant, kg, seed in PARKED:
         log = os.path.join(a.parked_work, f"srl-{plant}-{kg}-{seed}.csv")
@@ -197,8 +171,7 @@ def main():
                 out = os.path.join(a.parked_work, f"est-{tag}-{h}.csv")
                 run([a.zbar, "estimate", os.path.join(a.work, h + ".csv"), "--model", model, "--out", out,
                      "--json", out + ".json"] + (["--tare", tare_of(SEEDS[h])] if a.tare else []))
-                with open(out + ".json") as f:
-                    s = json.load(f)["scores"]
+                s = zs.read_scores(out + ".json")
                 cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]))
                 lifts.append(s["lifts"]["summary"]["p95_abs_error_pct_fs"])
             pk = {"real": [], "ideal": []}

@@ -16,34 +16,24 @@ worst cycles per update of each method over all its logs.
 import argparse
 import json
 import os
-import subprocess
 import sys
 
+# The shared helpers of the estimator's example scripts, found from this script's folder.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir, os.pardir,
+                                "examples", "estimator"))
+import zbar_scripts as zs  # noqa: E402
+
 METHODS = ["thesis-eq1", "static", "ann3", "hybrid-velocity", "hybrid-accel", "default", "dynamic", "dynamic-net"]
-TRAIN = [f"train-{s}-{kg}" for kg in (0, 3945, 5563) for s in ("transport", "transport-raise-lower")]
-HELD_OUT = {
-    "transport-raise-lower 3436 kg": "test-trl-3436",
-    "transport-raise-lower 5563->2500 kg": "test-trl-change",
-    "truck-loading 1500 kg": "test-truck-1500",
-    "truck-loading 3436 kg": "test-truck-3436",
-    "truck-loading 5000 kg": "test-truck-5000",
-}
+TRAIN = zs.TRAIN
+HELD_OUT = dict(zip(["transport-raise-lower 3436 kg", "transport-raise-lower 5563->2500 kg", "truck-loading 1500 kg",
+                     "truck-loading 3436 kg", "truck-loading 5000 kg"], zs.HELD_OUT))
 
 
-def run(cmd):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
-    return r.stdout
-
-
-def worst(scores, seg):
-    parts = [s[seg] for s in scores if s[seg]["rows"] > 0]
-    return max(p["p95_abs_error_pct_fs"] for p in parts) if parts else None
+run = zs.run
 
 
 def cell(scores):
-    return " / ".join("-" if v is None else f"{v:.1f}" for v in (worst(scores, "parked"), worst(scores, "moving")))
+    return zs.parked_moving_cell([s["parked"] for s in scores], [s["moving"] for s in scores])
 
 
 def main():
@@ -70,18 +60,15 @@ def main():
             double, firmware = [], []
             for log, second_half in logs:
                 csv = os.path.join(a.work, log + ".csv")
-                with open(os.path.join(a.work, f"est-{method}-{log}.csv.json")) as f:
-                    double.append(json.load(f)["scores"])
+                double.append(zs.read_scores(os.path.join(a.work, f"est-{method}-{log}.csv.json")))
                 base = os.path.join(fw, f"est-{method}-{log}")
                 cmd = [a.zbar, "firmware-run", params, csv, "--out", base + ".csv", "--json", base + "-timing.json",
                        "--scores", base + "-scores.json"]
                 if second_half:
                     cmd.append("--score-second-half")
                 run(cmd)
-                with open(base + "-scores.json") as f:
-                    firmware.append(json.load(f)["scores"])
-                with open(base + "-timing.json") as f:
-                    cycles[method] = max(cycles[method], json.load(f)["cycles"]["max"])
+                firmware.append(zs.read_scores(base + "-scores.json"))
+                cycles[method] = max(cycles[method], zs.read_json(base + "-timing.json")["cycles"]["max"])
             results[method][set_name] = {"double": double, "firmware": firmware}
 
     names = list(sets.keys())

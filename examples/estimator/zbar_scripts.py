@@ -1,0 +1,100 @@
+"""Helpers shared by the estimator's example scripts (examples/estimator/*.py and
+estimator/firmware/scripts/protocol_firmware.py), one copy instead of one per script.
+
+A script imports it from its own folder, so that it runs from any folder:
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import zbar_scripts as zs
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+
+# examples/runs of this checkout, found from this file's folder: the scripts' --runs default.
+RUNS = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "runs"))
+RUNS_HELP = "folder of the scenario files (default: examples/runs of this checkout, from any folder)"
+
+# protocol.py's logs: the six training runs and the five held-out runs, with the seeds it simulates them with.
+TRAIN = ["train-transport-0", "train-transport-raise-lower-0", "train-transport-3945",
+         "train-transport-raise-lower-3945", "train-transport-5563", "train-transport-raise-lower-5563"]
+HELD_OUT = ["test-trl-3436", "test-trl-change", "test-truck-1500", "test-truck-3436", "test-truck-5000"]
+SEEDS = {**{n: 101 + i for i, n in enumerate(TRAIN)},
+         "test-trl-3436": 201, "test-trl-change": 202, "test-truck-1500": 225, "test-truck-3436": 244,
+         "test-truck-5000": 260}
+
+
+def run_process(cmd, ok=(0,)):
+    """Runs cmd; exits with the command and its stderr unless its exit code is in ok; returns the CompletedProcess."""
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode not in ok:
+        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
+    return r
+
+
+def run(cmd):
+    """Runs cmd; exits with the command and its stderr unless it exits 0; returns its stdout."""
+    return run_process(cmd).stdout
+
+
+def p95(values):
+    """Nearest-rank 95th percentile of |v|, as zbar estimate computes it; nan for no values."""
+    a = sorted(abs(v) for v in values)
+    if not a:
+        return float("nan")
+    k = max(1, -(-95 * len(a) // 100))
+    return a[k - 1]
+
+
+def read_csv(path):
+    """The rows of a CSV file (a log or an estimate) as dicts by column name."""
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def read_json(path):
+    """A JSON document."""
+    with open(path) as f:
+        return json.load(f)
+
+
+def read_scores(summary):
+    """The "scores" of a `zbar estimate --json` (or `firmware-run --scores`) summary."""
+    return read_json(summary)["scores"]
+
+
+def require_protocol_logs(work, names):
+    """Exits unless protocol.py's logs NAME.csv are all in work; returns their paths in order."""
+    paths = [os.path.join(work, n + ".csv") for n in names]
+    for p in paths:
+        if not os.path.exists(p):
+            sys.exit(f"{p}: missing; run examples/estimator/protocol.py --work {work} first")
+    return paths
+
+
+def worst_p95_pct_fs(segments):
+    """The largest p95 |error| % FS over segment scores (a summary's scores["parked"], ...) with rows; None if none."""
+    parts = [p for p in segments if p["rows"] > 0]
+    return max(p["p95_abs_error_pct_fs"] for p in parts) if parts else None
+
+
+def parked_moving_cell(parked, moving, digits=1):
+    """"P / M": the worst p95 |error| % FS of the parked and of the moving segment scores, "-" where none has rows."""
+    return " / ".join("-" if v is None else f"{v:.{digits}f}" for v in (worst_p95_pct_fs(parked), worst_p95_pct_fs(moving)))
+
+
+def still_seconds(log):
+    """Per log row: how long the machine has been still (true_still) up to this row, in s; None while it moves."""
+    out, since = [], None
+    for r in log:
+        t = float(r["time_s"])
+        still = float(r["true_still"]) > 0.5
+        since = (since if since is not None else t) if still else None
+        out.append(None if since is None else t - since)
+    return out
+
+
+def standing(row, t0, settle_s=3.0):
+    """A row a parked scorer keeps: settle_s or more after t0 and |true_ground_speed_mps| < 0.1."""
+    return float(row["time_s"]) - t0 >= settle_s and abs(float(row["true_ground_speed_mps"])) < 0.1
