@@ -95,6 +95,7 @@ def main():
                 print(f"| {v} | {method} | {lo:.0f} to {hi:.0f} mm | {len(near)} rows, p95 {p95(near):.0f} kg | "
                       f"{len(far)} rows, p95 {p95(far):.0f} kg |")
         return
+    os.makedirs(a.work, exist_ok=True)  # the models and estimates go here, also when --real holds every log
     results = {}
     for v in a.variants.split(","):
         text, flags, subs = VARIANTS[v]
