@@ -116,15 +116,12 @@ def main():
     if "default" in methods:
         # One model for every machine of the design, trained on the drawing, as a maker would.
         logs = []
-        seed = 100
-        for kg in (0, 3945, 5563):
-            for scenario in ("transport", "transport-raise-lower"):
-                seed += 1
-                log = os.path.join(a.work, f"train-{scenario}-{kg}.csv")
-                if not os.path.exists(log):
-                    run([a.zbar, "simulate-run", os.path.join(a.runs, scenario + ".toml"), "--payload", str(kg),
-                         "--seed", str(seed), "--out", log])
-                logs.append(log)
+        for name, scenario, kg, seed in zs.TRAIN_RUNS:
+            log = os.path.join(a.work, name + ".csv")
+            if not os.path.exists(log):
+                run([a.zbar, "simulate-run", os.path.join(a.runs, scenario + ".toml"), "--payload", str(kg),
+                     "--seed", str(seed), "--out", log])
+            logs.append(log)
         model = os.path.join(a.work, "model-default.json")
         if not os.path.exists(model):
             run([a.zbar, "train", *logs, "--method", "default", "--split", "half", "--seed", "1", "--out", model])

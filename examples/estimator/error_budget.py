@@ -30,11 +30,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
-TRAIN = [("train-transport-0", "transport", 0, 101), ("train-transport-raise-lower-0", "transport-raise-lower", 0, 102),
-         ("train-transport-3945", "transport", 3945, 103),
-         ("train-transport-raise-lower-3945", "transport-raise-lower", 3945, 104),
-         ("train-transport-5563", "transport", 5563, 105),
-         ("train-transport-raise-lower-5563", "transport-raise-lower", 5563, 106)]
+TRAIN = zs.TRAIN_RUNS
 HELD_OUT = [("t-r-l 3436", "test-trl-3436", "transport-raise-lower", 3436, 201, None),
             ("t-r-l 5563->2500", "test-trl-change", "transport-raise-lower", 5563, 202, (2500, 40)),
             ("truck 1500", "test-truck-1500", "truck-loading", 1500, 225, None),

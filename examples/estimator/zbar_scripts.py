@@ -16,11 +16,13 @@ import sys
 RUNS = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "runs"))
 RUNS_HELP = "folder of the scenario files (default: examples/runs of this checkout, from any folder)"
 
-# protocol.py's logs: the six training runs and the five held-out runs, with the seeds it simulates them with.
-TRAIN = ["train-transport-0", "train-transport-raise-lower-0", "train-transport-3945",
-         "train-transport-raise-lower-3945", "train-transport-5563", "train-transport-raise-lower-5563"]
+# protocol.py's logs: the six training runs (log name, scenario, payload kg, seed) and the five held-out runs,
+# with the seeds it simulates them with.
+TRAIN_RUNS = [(f"train-{scenario}-{kg}", scenario, kg, 101 + 2 * i + j)
+              for i, kg in enumerate((0, 3945, 5563)) for j, scenario in enumerate(("transport", "transport-raise-lower"))]
+TRAIN = [name for name, _, _, _ in TRAIN_RUNS]
 HELD_OUT = ["test-trl-3436", "test-trl-change", "test-truck-1500", "test-truck-3436", "test-truck-5000"]
-SEEDS = {**{n: 101 + i for i, n in enumerate(TRAIN)},
+SEEDS = {**{name: seed for name, _, _, seed in TRAIN_RUNS},
          "test-trl-3436": 201, "test-trl-change": 202, "test-truck-1500": 225, "test-truck-3436": 244,
          "test-truck-5000": 260}
 
