@@ -105,12 +105,7 @@ def main():
             run(cmd)
         return out
 
-    train_logs = []
-    seed = 100
-    for kg in (0, 3945, 5563):
-        for scenario in ("transport", "transport-raise-lower"):
-            seed += 1
-            train_logs.append(simulate(f"train-{scenario}-{kg}", scenario, kg, seed))
+    train_logs = [simulate(name, scenario, kg, seed) for name, scenario, kg, seed in zs.TRAIN_RUNS]
     if a.rich:
         seed = 300
         for scenario, kg in [("static-raise-lower", 0), ("static-raise-lower", 1500), ("static-raise-lower", 3000),
