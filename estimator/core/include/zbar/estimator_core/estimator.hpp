@@ -83,6 +83,8 @@ class Estimator {
         if (p_.feature_id[i] == kFeatBucketVel) used_velocities_ |= 2u;
       }
     uses_dynamic_ = uses_dynamic();
+    // Where each network feature is read from (feature_value's switch once, not per update).
+    for (uint8_t i = 0; i < uint8_t(kMaxFeatures); ++i) feature_at_[i] = feature_source(p_.feature_id[i]);
     // static_kg itself (its division) only where the method or a feature reads it.
     reads_static_kg_ = uses_static_;
     // The dynamic inverse starts from the static numerator F - f . linkage_kg.
@@ -333,6 +335,32 @@ class Estimator {
     t_.static_q4 = divide_shifted(t_.numerator_q4, fr, kAccelFrac, sat);
   }
 
+  // The byte offset within this object of the int32 a feature reads as it is, or
+  // kFeatureComputed (the pressure difference, an unknown id: feature_value). An offset, not a
+  // pointer: it stays right when the estimator is copied.
+  static constexpr uint16_t kFeatureComputed = 0xFFFFu;
+  uint16_t offset_of(const int32_t* field) const {
+    return uint16_t(reinterpret_cast<const char*>(field) - reinterpret_cast<const char*>(this));
+  }
+  uint16_t feature_source(uint8_t id) const {
+    switch (id) {
+      case kFeatBoomHead: return offset_of(&t_.engineering[kBoomHead]);
+      case kFeatBoomRod: return offset_of(&t_.engineering[kBoomRod]);
+      case kFeatBucketHead: return offset_of(&t_.engineering[kBucketHead]);
+      case kFeatBucketRod: return offset_of(&t_.engineering[kBucketRod]);
+      case kFeatBoomCyl: return offset_of(&t_.engineering[kBoomPos]);
+      case kFeatBucketCyl: return offset_of(&t_.engineering[kBucketPos]);
+      case kFeatBoomVel: return offset_of(&v_[0]);
+      case kFeatBucketVel: return offset_of(&v_[1]);
+      case kFeatAccelX: return offset_of(&t_.engineering[kAccelX]);
+      case kFeatAccelY: return offset_of(&t_.engineering[kAccelY]);
+      case kFeatStatic: return offset_of(&t_.static_q4);
+      case kFeatEq1: return offset_of(&t_.eq1_q4);
+      case kFeatDynamic: return offset_of(&t_.dynamic_q4);
+    }
+    return kFeatureComputed;
+  }
+
   int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
     switch (id) {
       case kFeatBoomHead: return eng[kBoomHead];
@@ -429,7 +457,11 @@ class Estimator {
     int32_t* const sums = sums_;
     for (uint8_t i = 0; i < p_.feature_count; ++i) {
       bool clamped = false;
-      const int32_t x = apply(feature_value(p_.feature_id[i], eng, sat), p_.feature_scale[i], sat);
+      const uint16_t src = feature_at_[i];
+      const int32_t v = src == kFeatureComputed
+                            ? feature_value(p_.feature_id[i], eng, sat)
+                            : *reinterpret_cast<const int32_t*>(reinterpret_cast<const char*>(this) + src);
+      const int32_t x = apply(v, p_.feature_scale[i], sat);
       act[i] = int16_t(clamp32(x, -(1 << kFeatureFrac), 1 << kFeatureFrac, clamped));
       if (clamped) status |= kStatusFeatureClamped;
     }
@@ -467,7 +499,8 @@ class Estimator {
     // As the double pipeline: the output never leaves the range it was trained on.
     bool held = false;
     const int32_t result = clamp32(z, -(1 << kFeatureFrac), 1 << kFeatureFrac, held);
-    return apply(result, p_.output, sat);
+    // |result| <= 2^12: apply by a 32 x 16 product.
+    return add_sat(p_.output.offset, scale_small(result, p_.output.k, sat), sat);
   }
 
   // Bit j: channel j is read by the static inverse (boom pressures, both lengths, the
@@ -514,6 +547,7 @@ class Estimator {
   int32_t y_[kChannelCount] = {};
   int32_t v_[2] = {};
   int32_t last_length_[2] = {};
+  uint16_t feature_at_[kMaxFeatures] = {};  // feature_source of each network feature
   int16_t act_[kMaxWidth] = {};  // the network's activations, Q12
   int16_t tanh_[kTanhEntries] = {};  // the set's tanh table (network methods), Q12
   int32_t sums_[kMaxWidth] = {};  // one layer's sums

@@ -407,12 +407,8 @@ ZBAR_FX_INLINE int32_t signed_saturated(U64 mag, bool negative, Saturation& sat)
   return negative ? int32_t(0u - mag.lo) : int32_t(mag.lo);
 }
 
-// round(x * k.m / 2^k.s), half away from zero, saturated: |x * m| < 2^62 is exact in U64.
-// (Before U64 this was an int64_t product and shift: 31.8k cycles per static update on the
-// AVR, of which the 64-bit library calls were about two thirds.)
-ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
-  const bool negative = (x < 0) != (k.m < 0);
-  const U64 p = mul_u32(magnitude(x), magnitude(k.m));
+// round(p / 2^s) with the sign put back, saturated: scale's second half, p = |x m|.
+ZBAR_FX_INLINE int32_t scale_product(U64 p, bool negative, const Scale& k, Saturation& sat) {
   if ((k.s & 7u) == 1u) {
     // The exporter's s = 8 n + 1: t = p >> 8 n by whole bytes, round(p / 2^s) = (t >> 1) +
     // (t & 1) -- the value of round_shr64 and signed_saturated below, on 32 bits: t >= 2^32
@@ -430,6 +426,16 @@ ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
     return negative ? kInt32Min : kInt32Max;
   }
   return signed_saturated(round_shr64(p, k.s), negative, sat);
+}
+// round(x * k.m / 2^k.s), half away from zero, saturated: |x * m| < 2^62 is exact in U64.
+// (Before U64 this was an int64_t product and shift: 31.8k cycles per static update on the
+// AVR, of which the 64-bit library calls were about two thirds.)
+ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
+  return scale_product(mul_u32(magnitude(x), magnitude(k.m)), (x < 0) != (k.m < 0), k, sat);
+}
+// scale(x, k) for |x| < 2^16 (a Q12 network output): a 32 x 16 product, the same bits.
+ZBAR_FX_INLINE int32_t scale_small(int32_t x, const Scale& k, Saturation& sat) {
+  return scale_product(mul_u32_u16(magnitude(k.m), uint16_t(magnitude(x))), (x < 0) != (k.m < 0), k, sat);
 }
 
 // round((a * b + c * d) / 2^s), half away from zero, saturated to int32; |a b + c d| < 2^62.
@@ -641,11 +647,14 @@ ZBAR_FX_INLINE int32_t towards_q15(int32_t y, int32_t x, uint16_t w) {
       : "r0");
   return y;
 }
-// The core's filter states lie in [0, 2^28) (codes Q16 are below 4096 x 2^16 and a stage's
-// output stays between its input and its last value): there towards_q15; elsewhere (never
-// reached by the core's filters) the saturating reference.
+// The core's filter states lie in (-2^28, 2^28): codes Q16 are below 4096 x 2^16, a velocity
+// (Q12 mm/s, of either sign) far inside, and a stage's output stays between its input and its
+// last value. There |x - y| < 2^29 and nothing saturates: towards_q15. Elsewhere (never
+// reached by the core's filters) the saturating reference. The test: both top bytes in
+// 0xF0..0x0F, i.e. top byte + 0x10 (mod 256) below 0x20 for both.
 ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
-  if (uint8_t(uint8_t(uint32_t(x) >> 24) | uint8_t(uint32_t(y) >> 24)) >= 0x10u) return lowpass_reference(y, x, a_q15, sat);
+  const uint8_t tx = uint8_t(uint8_t(uint32_t(x) >> 24) + 0x10u), ty = uint8_t(uint8_t(uint32_t(y) >> 24) + 0x10u);
+  if (uint8_t(tx | ty) >= 0x20u) return lowpass_reference(y, x, a_q15, sat);
   return towards_q15(y, x, a_q15);
 }
 #else
