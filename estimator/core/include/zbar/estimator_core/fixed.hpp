@@ -407,13 +407,30 @@ ZBAR_FX_INLINE int32_t signed_saturated(U64 mag, bool negative, Saturation& sat)
   return negative ? int32_t(0u - mag.lo) : int32_t(mag.lo);
 }
 
+// The exporter's s = 8 n + 1 from t = p >> 8 n: round(p / 2^s) = (t >> 1) + (t & 1) -- the
+// value of round_shr64 and signed_saturated, on 32 bits: t >= 2^32 rounds to at least 2^31,
+// which saturates but for t = 2^32 exactly with a negative sign (-2^31 fits).
+ZBAR_FX_INLINE int32_t scale_bytes_shifted(U64 t, bool negative, Saturation& sat) {
+  if (t.hi == 0u) {
+    const uint32_t r = (t.lo >> 1) + (t.lo & 1u);  // <= 2^31
+    if (negative) return int32_t(0u - r);
+    if (r <= uint32_t(kInt32Max)) return int32_t(r);
+  } else if (negative && t.hi == 1u && t.lo == 0u) {
+    return kInt32Min;
+  }
+  sat.hit = true;
+  return negative ? kInt32Min : kInt32Max;
+}
+
 // round(p / 2^s) with the sign put back, saturated: scale's second half, p = |x m|.
 ZBAR_FX_INLINE int32_t scale_product(U64 p, bool negative, const Scale& k, Saturation& sat) {
+  // The exporter's factors have s = 25, 33 or 41 (n = 3, 4, 5): their byte shifts as fixed
+  // register moves, not three bit tests of n.
+  if (k.s == 33u) return scale_bytes_shifted(U64{0u, p.hi}, negative, sat);
+  if (k.s == 25u) return scale_bytes_shifted(U64{p.hi >> 24, (p.lo >> 24) | (p.hi << 8)}, negative, sat);
+  if (k.s == 41u) return scale_bytes_shifted(U64{0u, p.hi >> 8}, negative, sat);
   if ((k.s & 7u) == 1u) {
-    // The exporter's s = 8 n + 1: t = p >> 8 n by whole bytes, round(p / 2^s) = (t >> 1) +
-    // (t & 1) -- the value of round_shr64 and signed_saturated below, on 32 bits: t >= 2^32
-    // rounds to at least 2^31, which saturates but for t = 2^32 exactly with a negative sign
-    // (-2^31 fits).
+    // The other s = 8 n + 1 the same way: t = p >> 8 n by whole bytes.
     const U64 t = shr64_bytes(p, uint8_t(k.s >> 3));
     if (t.hi == 0u) {
       const uint32_t r = (t.lo >> 1) + (t.lo & 1u);  // <= 2^31
