@@ -395,7 +395,30 @@ ZBAR_FX_INLINE U64 round_shr64(U64 v, uint8_t s) {
   return r;
 }
 
+#if defined(__AVR__)
+// |v| as uint32 in one block: the sign bit tested, then ~v + 1 (COM, SEC, ADC of the zero
+// register: any register pair, no upper registers needed for SBCI).
+ZBAR_FX_INLINE uint32_t magnitude(int32_t v) {
+  uint32_t m = uint32_t(v);
+  __asm__(
+      "sbrs %D[m], 7\n\t"
+      "rjmp 1f\n\t"
+      "com  %A[m]\n\t"
+      "com  %B[m]\n\t"
+      "com  %C[m]\n\t"
+      "com  %D[m]\n\t"
+      "sec\n\t"
+      "adc  %A[m], __zero_reg__\n\t"
+      "adc  %B[m], __zero_reg__\n\t"
+      "adc  %C[m], __zero_reg__\n\t"
+      "adc  %D[m], __zero_reg__\n"
+      "1:"
+      : [m] "+r"(m));
+  return m;
+}
+#else
 ZBAR_FX_INLINE uint32_t magnitude(int32_t v) { return v < 0 ? 0u - uint32_t(v) : uint32_t(v); }
+#endif
 
 // The signed value -mag (negative) or mag, saturated to int32.
 ZBAR_FX_INLINE int32_t signed_saturated(U64 mag, bool negative, Saturation& sat) {
@@ -474,6 +497,50 @@ inline int32_t dot2_shifted(int32_t a, int32_t b, int32_t c, int32_t d, uint8_t 
   return signed_saturated(round_shr64(sum, s), negative, sat);
 }
 
+#if defined(__AVR__)
+// a + b and a - b with the overflow read from the V flag of the last ADC / SBC (one block;
+// the builtins compared the operands' and the result's signs).
+ZBAR_FX_INLINE int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
+  uint32_t r = uint32_t(a);
+  uint8_t o;
+  __asm__(
+      "clr  %[o]\n\t"
+      "add  %A[r], %A[b]\n\t"
+      "adc  %B[r], %B[b]\n\t"
+      "adc  %C[r], %C[b]\n\t"
+      "adc  %D[r], %D[b]\n\t"
+      "brvc 1f\n\t"
+      "inc  %[o]\n"
+      "1:"
+      : [r] "+r"(r), [o] "=&r"(o)
+      : [b] "r"(b));
+  if (o != 0u) {
+    sat.hit = true;
+    return b > 0 ? kInt32Max : kInt32Min;
+  }
+  return int32_t(r);
+}
+ZBAR_FX_INLINE int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
+  uint32_t r = uint32_t(a);
+  uint8_t o;
+  __asm__(
+      "clr  %[o]\n\t"
+      "sub  %A[r], %A[b]\n\t"
+      "sbc  %B[r], %B[b]\n\t"
+      "sbc  %C[r], %C[b]\n\t"
+      "sbc  %D[r], %D[b]\n\t"
+      "brvc 1f\n\t"
+      "inc  %[o]\n"
+      "1:"
+      : [r] "+r"(r), [o] "=&r"(o)
+      : [b] "r"(b));
+  if (o != 0u) {
+    sat.hit = true;
+    return b < 0 ? kInt32Max : kInt32Min;
+  }
+  return int32_t(r);
+}
+#else
 ZBAR_FX_INLINE int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
   int32_t r;
   if (__builtin_add_overflow(a, b, &r)) {
@@ -490,6 +557,7 @@ ZBAR_FX_INLINE int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
   }
   return r;
 }
+#endif
 
 ZBAR_FX_INLINE int32_t apply(int32_t x, const Affine& a, Saturation& sat) { return add_sat(a.offset, scale(x, a.k, sat), sat); }
 
