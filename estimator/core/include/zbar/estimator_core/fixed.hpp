@@ -395,7 +395,30 @@ ZBAR_FX_INLINE U64 round_shr64(U64 v, uint8_t s) {
   return r;
 }
 
+#if defined(__AVR__)
+// |v| as uint32 in one block: the sign bit tested, then ~v + 1 (COM, SEC, ADC of the zero
+// register: any register pair, no upper registers needed for SBCI).
+ZBAR_FX_INLINE uint32_t magnitude(int32_t v) {
+  uint32_t m = uint32_t(v);
+  __asm__(
+      "sbrs %D[m], 7\n\t"
+      "rjmp 1f\n\t"
+      "com  %A[m]\n\t"
+      "com  %B[m]\n\t"
+      "com  %C[m]\n\t"
+      "com  %D[m]\n\t"
+      "sec\n\t"
+      "adc  %A[m], __zero_reg__\n\t"
+      "adc  %B[m], __zero_reg__\n\t"
+      "adc  %C[m], __zero_reg__\n\t"
+      "adc  %D[m], __zero_reg__\n"
+      "1:"
+      : [m] "+r"(m));
+  return m;
+}
+#else
 ZBAR_FX_INLINE uint32_t magnitude(int32_t v) { return v < 0 ? 0u - uint32_t(v) : uint32_t(v); }
+#endif
 
 // The signed value -mag (negative) or mag, saturated to int32.
 ZBAR_FX_INLINE int32_t signed_saturated(U64 mag, bool negative, Saturation& sat) {
@@ -407,17 +430,30 @@ ZBAR_FX_INLINE int32_t signed_saturated(U64 mag, bool negative, Saturation& sat)
   return negative ? int32_t(0u - mag.lo) : int32_t(mag.lo);
 }
 
-// round(x * k.m / 2^k.s), half away from zero, saturated: |x * m| < 2^62 is exact in U64.
-// (Before U64 this was an int64_t product and shift: 31.8k cycles per static update on the
-// AVR, of which the 64-bit library calls were about two thirds.)
-ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
-  const bool negative = (x < 0) != (k.m < 0);
-  const U64 p = mul_u32(magnitude(x), magnitude(k.m));
+// The exporter's s = 8 n + 1 from t = p >> 8 n: round(p / 2^s) = (t >> 1) + (t & 1) -- the
+// value of round_shr64 and signed_saturated, on 32 bits: t >= 2^32 rounds to at least 2^31,
+// which saturates but for t = 2^32 exactly with a negative sign (-2^31 fits).
+ZBAR_FX_INLINE int32_t scale_bytes_shifted(U64 t, bool negative, Saturation& sat) {
+  if (t.hi == 0u) {
+    const uint32_t r = (t.lo >> 1) + (t.lo & 1u);  // <= 2^31
+    if (negative) return int32_t(0u - r);
+    if (r <= uint32_t(kInt32Max)) return int32_t(r);
+  } else if (negative && t.hi == 1u && t.lo == 0u) {
+    return kInt32Min;
+  }
+  sat.hit = true;
+  return negative ? kInt32Min : kInt32Max;
+}
+
+// round(p / 2^s) with the sign put back, saturated: scale's second half, p = |x m|.
+ZBAR_FX_INLINE int32_t scale_product(U64 p, bool negative, const Scale& k, Saturation& sat) {
+  // The exporter's factors have s = 25, 33 or 41 (n = 3, 4, 5): their byte shifts as fixed
+  // register moves, not three bit tests of n.
+  if (k.s == 33u) return scale_bytes_shifted(U64{0u, p.hi}, negative, sat);
+  if (k.s == 25u) return scale_bytes_shifted(U64{p.hi >> 24, (p.lo >> 24) | (p.hi << 8)}, negative, sat);
+  if (k.s == 41u) return scale_bytes_shifted(U64{0u, p.hi >> 8}, negative, sat);
   if ((k.s & 7u) == 1u) {
-    // The exporter's s = 8 n + 1: t = p >> 8 n by whole bytes, round(p / 2^s) = (t >> 1) +
-    // (t & 1) -- the value of round_shr64 and signed_saturated below, on 32 bits: t >= 2^32
-    // rounds to at least 2^31, which saturates but for t = 2^32 exactly with a negative sign
-    // (-2^31 fits).
+    // The other s = 8 n + 1 the same way: t = p >> 8 n by whole bytes.
     const U64 t = shr64_bytes(p, uint8_t(k.s >> 3));
     if (t.hi == 0u) {
       const uint32_t r = (t.lo >> 1) + (t.lo & 1u);  // <= 2^31
@@ -430,6 +466,16 @@ ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
     return negative ? kInt32Min : kInt32Max;
   }
   return signed_saturated(round_shr64(p, k.s), negative, sat);
+}
+// round(x * k.m / 2^k.s), half away from zero, saturated: |x * m| < 2^62 is exact in U64.
+// (Before U64 this was an int64_t product and shift: 31.8k cycles per static update on the
+// AVR, of which the 64-bit library calls were about two thirds.)
+ZBAR_FX_INLINE int32_t scale(int32_t x, const Scale& k, Saturation& sat) {
+  return scale_product(mul_u32(magnitude(x), magnitude(k.m)), (x < 0) != (k.m < 0), k, sat);
+}
+// scale(x, k) for |x| < 2^16 (a Q12 network output): a 32 x 16 product, the same bits.
+ZBAR_FX_INLINE int32_t scale_small(int32_t x, const Scale& k, Saturation& sat) {
+  return scale_product(mul_u32_u16(magnitude(k.m), uint16_t(magnitude(x))), (x < 0) != (k.m < 0), k, sat);
 }
 
 // round((a * b + c * d) / 2^s), half away from zero, saturated to int32; |a b + c d| < 2^62.
@@ -451,6 +497,50 @@ inline int32_t dot2_shifted(int32_t a, int32_t b, int32_t c, int32_t d, uint8_t 
   return signed_saturated(round_shr64(sum, s), negative, sat);
 }
 
+#if defined(__AVR__)
+// a + b and a - b with the overflow read from the V flag of the last ADC / SBC (one block;
+// the builtins compared the operands' and the result's signs).
+ZBAR_FX_INLINE int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
+  uint32_t r = uint32_t(a);
+  uint8_t o;
+  __asm__(
+      "clr  %[o]\n\t"
+      "add  %A[r], %A[b]\n\t"
+      "adc  %B[r], %B[b]\n\t"
+      "adc  %C[r], %C[b]\n\t"
+      "adc  %D[r], %D[b]\n\t"
+      "brvc 1f\n\t"
+      "inc  %[o]\n"
+      "1:"
+      : [r] "+r"(r), [o] "=&r"(o)
+      : [b] "r"(b));
+  if (o != 0u) {
+    sat.hit = true;
+    return b > 0 ? kInt32Max : kInt32Min;
+  }
+  return int32_t(r);
+}
+ZBAR_FX_INLINE int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
+  uint32_t r = uint32_t(a);
+  uint8_t o;
+  __asm__(
+      "clr  %[o]\n\t"
+      "sub  %A[r], %A[b]\n\t"
+      "sbc  %B[r], %B[b]\n\t"
+      "sbc  %C[r], %C[b]\n\t"
+      "sbc  %D[r], %D[b]\n\t"
+      "brvc 1f\n\t"
+      "inc  %[o]\n"
+      "1:"
+      : [r] "+r"(r), [o] "=&r"(o)
+      : [b] "r"(b));
+  if (o != 0u) {
+    sat.hit = true;
+    return b < 0 ? kInt32Max : kInt32Min;
+  }
+  return int32_t(r);
+}
+#else
 ZBAR_FX_INLINE int32_t add_sat(int32_t a, int32_t b, Saturation& sat) {
   int32_t r;
   if (__builtin_add_overflow(a, b, &r)) {
@@ -467,6 +557,7 @@ ZBAR_FX_INLINE int32_t sub_sat(int32_t a, int32_t b, Saturation& sat) {
   }
   return r;
 }
+#endif
 
 ZBAR_FX_INLINE int32_t apply(int32_t x, const Affine& a, Saturation& sat) { return add_sat(a.offset, scale(x, a.k, sat), sat); }
 
@@ -641,11 +732,14 @@ ZBAR_FX_INLINE int32_t towards_q15(int32_t y, int32_t x, uint16_t w) {
       : "r0");
   return y;
 }
-// The core's filter states lie in [0, 2^28) (codes Q16 are below 4096 x 2^16 and a stage's
-// output stays between its input and its last value): there towards_q15; elsewhere (never
-// reached by the core's filters) the saturating reference.
+// The core's filter states lie in (-2^28, 2^28): codes Q16 are below 4096 x 2^16, a velocity
+// (Q12 mm/s, of either sign) far inside, and a stage's output stays between its input and its
+// last value. There |x - y| < 2^29 and nothing saturates: towards_q15. Elsewhere (never
+// reached by the core's filters) the saturating reference. The test: both top bytes in
+// 0xF0..0x0F, i.e. top byte + 0x10 (mod 256) below 0x20 for both.
 ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
-  if (uint8_t(uint8_t(uint32_t(x) >> 24) | uint8_t(uint32_t(y) >> 24)) >= 0x10u) return lowpass_reference(y, x, a_q15, sat);
+  const uint8_t tx = uint8_t(uint8_t(uint32_t(x) >> 24) + 0x10u), ty = uint8_t(uint8_t(uint32_t(y) >> 24) + 0x10u);
+  if (uint8_t(tx | ty) >= 0x20u) return lowpass_reference(y, x, a_q15, sat);
   return towards_q15(y, x, a_q15);
 }
 #else
