@@ -452,19 +452,8 @@ ZBAR_FX_INLINE int32_t scale_product(U64 p, bool negative, const Scale& k, Satur
   if (k.s == 33u) return scale_bytes_shifted(U64{0u, p.hi}, negative, sat);
   if (k.s == 25u) return scale_bytes_shifted(U64{p.hi >> 24, (p.lo >> 24) | (p.hi << 8)}, negative, sat);
   if (k.s == 41u) return scale_bytes_shifted(U64{0u, p.hi >> 8}, negative, sat);
-  if ((k.s & 7u) == 1u) {
-    // The other s = 8 n + 1 the same way: t = p >> 8 n by whole bytes.
-    const U64 t = shr64_bytes(p, uint8_t(k.s >> 3));
-    if (t.hi == 0u) {
-      const uint32_t r = (t.lo >> 1) + (t.lo & 1u);  // <= 2^31
-      if (negative) return int32_t(0u - r);
-      if (r <= uint32_t(kInt32Max)) return int32_t(r);
-    } else if (negative && t.hi == 1u && t.lo == 0u) {
-      return kInt32Min;
-    }
-    sat.hit = true;
-    return negative ? kInt32Min : kInt32Max;
-  }
+  // The other s = 8 n + 1 the same way: t = p >> 8 n by whole bytes.
+  if ((k.s & 7u) == 1u) return scale_bytes_shifted(shr64_bytes(p, uint8_t(k.s >> 3)), negative, sat);
   return signed_saturated(round_shr64(p, k.s), negative, sat);
 }
 // round(x * k.m / 2^k.s), half away from zero, saturated: |x * m| < 2^62 is exact in U64.
