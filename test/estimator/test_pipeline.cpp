@@ -248,12 +248,6 @@ TEST(Pipeline, MultiStageInputLowPassFollowsAStepLikeTheCascade) {
   EXPECT_GT(y, 0.99);
 }
 
-}  // namespace
-}  // namespace zbar::estimator
-
-namespace zbar::estimator {
-namespace {
-
 // boom_last_dir latches the sign of the last boom motion beyond 5 mm/s and holds it while
 // the boom is still: 0 before any motion, +1 after a raise, -1 after a lowering.
 TEST(Pipeline, BoomLastDirLatchesTheLastMotion) {
@@ -312,12 +306,6 @@ TEST(Pipeline, RestGateLeavesTheBaseAtRest) {
   EXPECT_NEAR(rest_gate(5.0, 5.0, 0.5, 0.5), 2.0 / 3.0, 1e-15);
   EXPECT_NEAR(rest_gate(0.0, 5.0, 0.5, 0.0), 0.0, 1e-15);   // a0 = 0: not read
 }
-
-}  // namespace
-}  // namespace zbar::estimator
-
-namespace zbar::estimator {
-namespace {
 
 // accel_activity_mps2 is 0 on a steady accelerometer and follows |raw - filtered| when it
 // shakes; a gate that reads it refuses a log without the accelerometer.
