@@ -4,8 +4,11 @@
 // The engine draws kBatchLanes samples, prepares their geometries, then poses the whole
 // batch at each pose and accumulates the lanes in sample order. Posing a batch has two
 // implementations that give the same bits:
-//   - evaluate_batch_scalar: the reference, lane by lane through the kinematics library's
-//     own solve_pose / solve_load_rates / cylinder_forces / lift_capacity_kg;
+//   - evaluate_batch_scalar: the reference, lane by lane: the kinematics library's solve_pose /
+//     solve_load_rates / cylinder_forces / lift_capacity_kg restated on the batch's fields,
+//     with what depends on the sample only computed once per sample and one reciprocal per
+//     denominator that the library divides by twice (so its last bits may differ from the
+//     library's own, the same in every path);
 //   - evaluate_batch_simd (batch_simd.cpp): Google Highway over structure-of-arrays lanes,
 //     the same expressions in the same order, each operation IEEE-rounded (add, sub, mul,
 //     div, sqrt; no fused multiply-add: the file is built with -ffp-contract=off), chosen at
@@ -36,6 +39,12 @@ enum GeometryField : int {
   kBellCrankLength, kBellCrankInverseLength, kBellCrankCgX, kBellCrankCgY, kBellCrankGX, kBellCrankGY,
   kBucketLength, kBucketInverseLength, kBucketCgX, kBucketCgY, kPayloadCgX, kPayloadCgY,
   kLinkLength, kLinkInverseLength, kLinkCgX, kLinkCgY,
+  // What the pose reads that depends on the sample only, computed once per sample rather than at
+  // every pose: the boom dyad's B - A, |B - A|^2, its reciprocal and boom length^2 * |B - A|^2
+  // (the same operations as the dyad's own, so the same bits); the bodies' squared lengths
+  // (the dyads' r * r); and 1 / (link length * link length), which the link's rate multiplies by.
+  kAbDx, kAbDy, kAbDd, kAbInverseDd, kBoomLength2Dd,
+  kBoomLength2, kBellCrankLength2, kBucketLength2, kLinkLength2, kLinkInverseLength2,
   // Reference axes of the moving bodies, in kMovingBodies order (boom, bell crank, bucket link, bucket).
   kReferenceAxisX0, kReferenceAxisY0 = kReferenceAxisX0 + kMovingBodyCount,
   kGeometryFieldCount = kReferenceAxisY0 + kMovingBodyCount
@@ -52,6 +61,7 @@ struct GeometryBatch {
 // What one pose shares between all samples.
 struct PoseConstants {
   double boom_cyl_mm = 0.0, bucket_cyl_mm = 0.0;
+  double boom_cyl_mm2 = 0.0, bucket_cyl_mm2 = 0.0;  // their squares (the dyads' r2 * r2)
   Branches branches;
   std::array<Vec2, kJointCount> nominal_joints{};
   std::array<Vec2, kMovingBodyCount> nominal_cos_sin{};
@@ -81,6 +91,8 @@ struct BatchOutputs {
   // The same as 1.0 / 0.0, for the SIMD accumulation's masks (filled by evaluate_batch_simd only).
   alignas(64) double assembled_mask[kBatchLanes];
   alignas(64) double lift_ok_mask[kBatchLanes];
+  // Whether some lane's rotation is outside the series' range (evaluate_batch_simd only).
+  bool rotation_fallback = false;
 };
 
 // Every lane's bores (body reference-pose frames), coordinate by coordinate.
@@ -179,17 +191,31 @@ struct BatchRegression {
   }
 };
 // Adds them in lane order, each element exactly as the scalar cross-moment loops do (dims input
-// coordinates).
-void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a);
+// coordinates): the sums of x and x^2 if with_x, then outputs [row_begin, row_end) (multiples of 3).
+void accumulate_regression_simd(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin,
+                                int row_end, bool with_x);
+// The regression sums that do not depend on the pose: those of x and x^2 and the frame joints'
+// rows (outputs [0, kSharedRegressionRows)). While a pose regresses every sample that the chunk
+// may regress, the engine sums these once for all poses (in sample order, so the same bits).
+inline constexpr int kSharedRegressionRows = 2 * kFrameJointCount;
+inline void copy_shared_regression(const RegressionMoments& from, RegressionMoments& to) {
+  to.reg_x = from.reg_x;
+  to.reg_xx = from.reg_xx;
+  for (int r = 0; r < kSharedRegressionRows; ++r) {
+    to.reg_y[r] = from.reg_y[r];
+    to.reg_xy[r] = from.reg_xy[r];
+  }
+}
 
 // Rotation of each moving body minus its nominal rotation, deg, from the complex product of
-// the two rotations: the tangent half-angle series when small, atan2 otherwise.
+// the two rotations: the tangent half-angle series when small (t2 times 1/7 rather than t2 / 7:
+// one division fewer), atan2 otherwise.
 inline constexpr double kToDeg = 180.0 / std::numbers::pi;
 inline bool rotation_series_applies(double dc, double ds) { return dc > 0.0 && std::abs(ds) < 0.01; }
 inline double rotation_series_deg(double dc, double ds) {
   const double t = ds / (1.0 + dc);
   const double t2 = t * t;
-  return 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0))) * kToDeg;
+  return 2.0 * t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0)))) * kToDeg;
 }
 
 }  // namespace zbar::tolerance::detail

@@ -23,12 +23,14 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
+  // evaluate_batch_scalar (batch.cpp) in SIMD lanes: its operations in its order.
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   using V = hn::Vec<decltype(d)>;
   using M = hn::Mask<decltype(d)>;
   const std::size_t N = hn::Lanes(d);
   const V zero = hn::Zero(d), half = hn::Set(d, 0.5), one = hn::Set(d, 1.0);
   const V boom_cyl = hn::Set(d, pc.boom_cyl_mm), bucket_cyl = hn::Set(d, pc.bucket_cyl_mm);
+  const V boom_cyl2 = hn::Set(d, pc.boom_cyl_mm2), bucket_cyl2 = hn::Set(d, pc.bucket_cyl_mm2);
   const V gravity = hn::Set(d, kStandardGravity);
 
   struct P2 {
@@ -40,15 +42,12 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     return P2{hn::Sub(hn::Add(o.x, hn::Mul(u.x, l.x)), hn::Mul(u.y, l.y)),
               hn::Add(hn::Add(o.y, hn::Mul(u.y, l.x)), hn::Mul(u.x, l.y))};
   };
-  // detail::solve_dyad without the transmission angle; the mask says where it assembles.
-  auto dyad = [&](const P2& p1, V r1, const P2& p2, V r2, double branch, P2& x) -> M {
-    const V dx = hn::Sub(p2.x, p1.x);
-    const V dy = hn::Sub(p2.y, p1.y);
-    const V dd = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
-    const V a_times_dd = hn::Mul(half, hn::Add(hn::Sub(hn::Mul(r1, r1), hn::Mul(r2, r2)), dd));
-    const V h2_times_dd = hn::Sub(hn::Mul(hn::Mul(r1, r1), dd), hn::Mul(a_times_dd, a_times_dd));
+  // detail::solve_dyad without the transmission angle, from |P2 - P1|^2 (dd), its reciprocal
+  // and r1^2 * dd; the mask says where it assembles.
+  auto dyad_from = [&](const P2& p1, V dx, V dy, V dd, V inv_dd, V r1r1_dd, V r1r1, V r2r2, double branch, P2& x) -> M {
+    const V a_times_dd = hn::Mul(half, hn::Add(hn::Sub(r1r1, r2r2), dd));
+    const V h2_times_dd = hn::Sub(r1r1_dd, hn::Mul(a_times_dd, a_times_dd));
     const M ok = hn::And(hn::Gt(dd, zero), hn::Gt(h2_times_dd, zero));
-    const V inv_dd = hn::Div(one, dd);
     const V h_times_d = hn::Sqrt(hn::IfThenElse(ok, h2_times_dd, one));  // no square root of a negative
     const V along = hn::Mul(a_times_dd, inv_dd);
     const V across = hn::Mul(hn::Mul(hn::Set(d, branch), h_times_d), inv_dd);
@@ -56,12 +55,21 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     x.y = hn::Add(hn::Add(p1.y, hn::Mul(dy, along)), hn::Mul(dx, across));
     return ok;
   };
+  auto dyad = [&](const P2& p1, V r1r1, const P2& p2, V r2r2, double branch, P2& x) -> M {
+    const V dx = hn::Sub(p2.x, p1.x);
+    const V dy = hn::Sub(p2.y, p1.y);
+    const V dd = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
+    return dyad_from(p1, dx, dy, dd, hn::Div(one, dd), hn::Mul(r1r1, dd), r1r1, r2r2, branch, x);
+  };
   auto scale = [](const P2& a, V s) { return P2{hn::Mul(a.x, s), hn::Mul(a.y, s)}; };
   // perp(r) * w
   auto perp_times = [](const P2& r, V w) { return P2{hn::Mul(hn::Neg(r.y), w), hn::Mul(r.x, w)}; };
   auto add = [](const P2& a, const P2& b) { return P2{hn::Add(a.x, b.x), hn::Add(a.y, b.y)}; };
   auto dot = [](const P2& a, const P2& b) { return hn::Add(hn::Mul(a.x, b.x), hn::Mul(a.y, b.y)); };
 
+  // rotation_series_applies in lanes: dc > 0 and |ds| < 0.01 (false for NaN, as there).
+  M series_everywhere = hn::FirstN(d, N);
+  const V series_limit = hn::Set(d, 0.01);
   for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
     auto f = [&](int field) { return hn::Load(d, &g.field[field][i]); };
     auto f2 = [&](int fx, int fy) { return P2{f(fx), f(fy)}; };
@@ -69,19 +77,19 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
 
     // solve_pose
     P2 D;
-    const M ok_boom = dyad(A, f(kBoomLength), B, boom_cyl, pc.branches.boom, D);
+    const M ok_boom = dyad_from(A, f(kAbDx), f(kAbDy), f(kAbDd), f(kAbInverseDd), f(kBoomLength2Dd), f(kBoomLength2),
+                                boom_cyl2, pc.branches.boom, D);
     const P2 u_boom = scale(sub(D, A), f(kBoomInverseLength));
     const P2 E = place(A, u_boom, f2(kBoomEX, kBoomEY));
     const P2 F = place(A, u_boom, f2(kBoomFX, kBoomFY));
     const P2 cg_boom = place(A, u_boom, f2(kBoomCgX, kBoomCgY));
     P2 H;
-    const M ok_bc = dyad(E, f(kBellCrankLength), C, bucket_cyl, pc.branches.bell_crank, H);
+    const M ok_bc = dyad(E, f(kBellCrankLength2), C, bucket_cyl2, pc.branches.bell_crank, H);
     const P2 u_bc = scale(sub(H, E), f(kBellCrankInverseLength));
     const P2 G = place(E, u_bc, f2(kBellCrankGX, kBellCrankGY));
     const P2 cg_bc = place(E, u_bc, f2(kBellCrankCgX, kBellCrankCgY));
     P2 I;
-    const V link_length = f(kLinkLength);
-    const M ok_bk = dyad(F, f(kBucketLength), G, link_length, pc.branches.bucket, I);
+    const M ok_bk = dyad(F, f(kBucketLength2), G, f(kLinkLength2), pc.branches.bucket, I);
     const P2 u_bk = scale(sub(I, F), f(kBucketInverseLength));
     const P2 cg_bk = place(F, u_bk, f2(kBucketCgX, kBucketCgY));
     const P2 payload = place(F, u_bk, f2(kPayloadCgX, kPayloadCgY));
@@ -89,44 +97,55 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     const P2 cg_link = place(G, u_link, f2(kLinkCgX, kLinkCgY));
     const M ok = hn::And(hn::And(ok_boom, ok_bc), ok_bk);
 
-    // solve_load_rates
+    // solve_load_rates, the boom cylinder's (k = 0) then the bucket cylinder's (k = 1).
     const P2 DA = sub(D, A), DB = sub(D, B), HC = sub(H, C), HE = sub(H, E), IG = sub(I, G), IF = sub(I, F);
     const P2 EA = sub(E, A), FA = sub(F, A), GE = sub(G, E);
     const V boom_den = hn::Sub(hn::Mul(DA.x, DB.y), hn::Mul(DA.y, DB.x));
     const V bc_den = hn::Add(hn::Mul(HC.x, hn::Neg(HE.y)), hn::Mul(HC.y, HE.x));
     const V bk_den = hn::Add(hn::Mul(IG.x, hn::Neg(IF.y)), hn::Mul(IG.y, IF.x));
-    const V link_len2 = hn::Mul(link_length, link_length);
+    const V inv_bc = hn::Div(one, bc_den), inv_bk = hn::Div(one, bk_den), inv_link2 = f(kLinkInverseLength2);
+    const P2 perp_IG{hn::Neg(IG.y), IG.x};
     V cg_rate_y[2][kMovingBodyCount], payload_rate_y[2];
-    for (int k = 0; k < 2; ++k) {
-      const V dl_boom = k == 0 ? boom_cyl : zero;
-      const V dl_bucket = k == 1 ? bucket_cyl : zero;
-      const V w_boom = hn::Div(dl_boom, boom_den);
+    {
+      const V w_boom = hn::Div(boom_cyl, boom_den);
       const P2 v_E = perp_times(EA, w_boom);
       const P2 v_F = perp_times(FA, w_boom);
-      const V w_bc = hn::Div(hn::Sub(dl_bucket, dot(HC, v_E)), bc_den);
+      const V w_bc = hn::Mul(hn::Sub(zero, dot(HC, v_E)), inv_bc);
       const P2 v_G = add(v_E, perp_times(GE, w_bc));
-      const V w_bk = hn::Div(hn::Neg(dot(IG, sub(v_F, v_G))), bk_den);
+      const V w_bk = hn::Mul(hn::Neg(dot(IG, sub(v_F, v_G))), inv_bk);
       const P2 v_I = add(v_F, perp_times(IF, w_bk));
-      const V w_link = hn::Div(dot(P2{hn::Neg(IG.y), IG.x}, sub(v_I, v_G)), link_len2);
-      cg_rate_y[k][0] = hn::Mul(hn::Sub(cg_boom.x, A.x), w_boom);
-      cg_rate_y[k][1] = hn::Add(v_E.y, hn::Mul(hn::Sub(cg_bc.x, E.x), w_bc));
-      cg_rate_y[k][2] = hn::Add(v_G.y, hn::Mul(hn::Sub(cg_link.x, G.x), w_link));
-      cg_rate_y[k][3] = hn::Add(v_F.y, hn::Mul(hn::Sub(cg_bk.x, F.x), w_bk));
-      payload_rate_y[k] = hn::Add(v_F.y, hn::Mul(hn::Sub(payload.x, F.x), w_bk));
+      const V w_link = hn::Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
+      cg_rate_y[0][0] = hn::Mul(hn::Sub(cg_boom.x, A.x), w_boom);
+      cg_rate_y[0][1] = hn::Add(v_E.y, hn::Mul(hn::Sub(cg_bc.x, E.x), w_bc));
+      cg_rate_y[0][2] = hn::Add(v_G.y, hn::Mul(hn::Sub(cg_link.x, G.x), w_link));
+      cg_rate_y[0][3] = hn::Add(v_F.y, hn::Mul(hn::Sub(cg_bk.x, F.x), w_bk));
+      payload_rate_y[0] = hn::Add(v_F.y, hn::Mul(hn::Sub(payload.x, F.x), w_bk));
+    }
+    {
+      const V w_bc = hn::Mul(bucket_cyl, inv_bc);
+      const P2 v_G = perp_times(GE, w_bc);
+      const V w_bk = hn::Mul(dot(IG, v_G), inv_bk);
+      const P2 v_I = perp_times(IF, w_bk);
+      const V w_link = hn::Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
+      cg_rate_y[1][0] = zero;
+      cg_rate_y[1][1] = hn::Mul(hn::Sub(cg_bc.x, E.x), w_bc);
+      cg_rate_y[1][2] = hn::Add(v_G.y, hn::Mul(hn::Sub(cg_link.x, G.x), w_link));
+      cg_rate_y[1][3] = hn::Mul(hn::Sub(cg_bk.x, F.x), w_bk);
+      payload_rate_y[1] = hn::Mul(hn::Sub(payload.x, F.x), w_bk);
     }
 
     // cylinder_forces at full-scale payload, and lift_capacity_kg
     V force[2];
     for (int k = 0; k < 2; ++k) {
       V sum = hn::Mul(payload_rate_y[k], hn::Set(d, pc.payload_kg));
-      for (int b = 0; b < kMovingBodyCount; ++b) sum = hn::Add(sum, hn::Mul(cg_rate_y[k][b], hn::Set(d, pc.mass_kg[b])));
+      for (int b = k; b < kMovingBodyCount; ++b) sum = hn::Add(sum, hn::Mul(cg_rate_y[k][b], hn::Set(d, pc.mass_kg[b])));
       force[k] = hn::Mul(sum, gravity);
     }
     hn::Store(force[0], d, &out.boom_force_N[i]);
     hn::Store(force[1], d, &out.bucket_force_N[i]);
     const V per_kg = hn::Mul(payload_rate_y[0], gravity);
-    V empty = hn::Mul(payload_rate_y[0], zero);
-    for (int b = 0; b < kMovingBodyCount; ++b) empty = hn::Add(empty, hn::Mul(cg_rate_y[0][b], hn::Set(d, pc.mass_kg[b])));
+    V empty = hn::Mul(cg_rate_y[0][0], hn::Set(d, pc.mass_kg[0]));
+    for (int b = 1; b < kMovingBodyCount; ++b) empty = hn::Add(empty, hn::Mul(cg_rate_y[0][b], hn::Set(d, pc.mass_kg[b])));
     const V lift = hn::Div(hn::Sub(hn::Set(d, pc.boom_max_force_N), hn::Mul(empty, gravity)), per_kg);
     hn::Store(lift, d, &out.lift_kg[i]);
     const M lift_mask = hn::And(ok, hn::Gt(per_kg, hn::Set(d, 1e-9)));
@@ -151,15 +170,17 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
       const V ds = hn::Sub(hn::Mul(s, nx), hn::Mul(c, ny));
       const V t = hn::Div(ds, hn::Add(one, dc));
       const V t2 = hn::Mul(t, t);
-      const V inner = hn::Sub(hn::Set(d, 1.0 / 5.0), hn::Div(t2, hn::Set(d, 7.0)));
+      const V inner = hn::Sub(hn::Set(d, 1.0 / 5.0), hn::Mul(t2, hn::Set(d, 1.0 / 7.0)));
       const V middle = hn::Sub(hn::Set(d, 1.0 / 3.0), hn::Mul(t2, inner));
       const V poly = hn::Sub(one, hn::Mul(t2, middle));
       const V deg = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 2.0), t), poly), hn::Set(d, kToDeg));
       hn::Store(dc, d, &out.rotation_dc[k][i]);
       hn::Store(ds, d, &out.rotation_ds[k][i]);
       hn::Store(deg, d, &out.rotation_deg[k][i]);
+      series_everywhere = hn::And(series_everywhere, hn::And(hn::Gt(dc, zero), hn::Lt(hn::Abs(ds), series_limit)));
     }
   }
+  out.rotation_fallback = !hn::AllTrue(d, series_everywhere);
   for (int l = 0; l < kBatchLanes; ++l) {
     out.assembled[l] = out.assembled_mask[l] != 0.0;
     out.lift_ok[l] = out.lift_ok_mask[l] != 0.0;
@@ -218,6 +239,28 @@ void PrepareBatch(const BoreBatch& bores, const PrepareConstants& pc, GeometryBa
     constant(pc.payload_cg, kPayloadCgX, kPayloadCgY, bk);
     const Local link = body(Bore::BucketLinkG, Bore::BucketLinkI, kLinkLength, 2);
     constant(pc.cg[2], kLinkCgX, kLinkCgY, link);
+    // GeometryBatch::store's sample-only parts of the pose.
+    {
+      const V ab_dx = hn::Sub(bx(Bore::FrameB), bx(Bore::FrameA));
+      const V ab_dy = hn::Sub(by(Bore::FrameB), by(Bore::FrameA));
+      const V ab_dd = hn::Add(hn::Mul(ab_dx, ab_dx), hn::Mul(ab_dy, ab_dy));
+      auto length2 = [&](int field) {
+        const V l = hn::Load(d, &g.field[field][i]);
+        return hn::Mul(l, l);
+      };
+      const V boom_length2 = length2(kBoomLength);
+      const V link_length2 = length2(kLinkLength);
+      put(kAbDx, ab_dx);
+      put(kAbDy, ab_dy);
+      put(kAbDd, ab_dd);
+      put(kAbInverseDd, hn::Div(one, ab_dd));
+      put(kBoomLength2Dd, hn::Mul(boom_length2, ab_dd));
+      put(kBoomLength2, boom_length2);
+      put(kBellCrankLength2, length2(kBellCrankLength));
+      put(kBucketLength2, length2(kBucketLength));
+      put(kLinkLength2, link_length2);
+      put(kLinkInverseLength2, hn::Div(one, link_length2));
+    }
     // link_lengths: |bores[second] - bores[first]| of every pair.
     const auto& pairs = bore_pairs();
     for (int k = 0; k < kBorePairCount; ++k) {
@@ -476,11 +519,11 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
   }
 }
 
-void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& a) {
+void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin, int row_end,
+                          bool with_x) {
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   const int N = static_cast<int>(hn::Lanes(d));
   if (in.lanes == 0) return;
-  RegressionMoments& m = a.regression();
   // Output r of lane l: the frame joints' deviations, the posed joints', then the lanes' own.
   auto y_row = [&in](int r) -> const double* {
     if (r < 2 * kFrameJointCount) return in.frame_dev[r];
@@ -489,7 +532,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
   };
   // Cross moments: rows are padded to kRegressionStride (a multiple of N) with zeros.
   const auto& xs = *in.x;
-  for (int c = 0; c < dims; c += N) {
+  for (int c = 0; with_x && c < dims; c += N) {
     auto sx = hn::LoadU(d, &m.reg_x[c]), sxx = hn::LoadU(d, &m.reg_xx[c]);
     for (int e = 0; e < in.lanes; ++e) {
       const auto x = hn::LoadU(d, &xs[in.lane[e]][c]);
@@ -499,14 +542,14 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
     hn::StoreU(sx, d, &m.reg_x[c]);
     hn::StoreU(sxx, d, &m.reg_xx[c]);
   }
-  for (int r = 0; r < kRegressionOutputCount; ++r)
+  for (int r = row_begin; r < row_end; ++r)
     for (int e = 0; e < in.lanes; ++e) m.reg_y[r] += y_row(r)[in.lane[e]];
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
 #if HWY_HAVE_SCALABLE
   // Sizeless vectors (SVE, RVV) cannot be held in arrays: one element at a time, the same sums.
-  for (int r = 0; r < kRegressionOutputCount; ++r)
+  for (int r = row_begin; r < row_end; ++r)
     for (int c = 0; c < dims; c += N) {
       auto sum = hn::LoadU(d, &m.reg_xy[r][c]);
       for (int e = 0; e < in.lanes; ++e) {
@@ -518,9 +561,9 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
 #else
   using V = hn::Vec<decltype(d)>;
   constexpr int kOutputs = 3, kChunks = 4;
-  static_assert(kRegressionOutputCount % kOutputs == 0);
+  static_assert(kRegressionOutputCount % kOutputs == 0 && kSharedRegressionRows % kOutputs == 0);
   const int chunks = (dims + N - 1) / N;
-  for (int r0 = 0; r0 < kRegressionOutputCount; r0 += kOutputs)
+  for (int r0 = row_begin; r0 < row_end; r0 += kOutputs)
     for (int c0 = 0; c0 < chunks; c0 += kChunks) {
       const int cn = std::min(kChunks, chunks - c0);
       V sum[kOutputs][kChunks];
@@ -575,8 +618,9 @@ void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int
   HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, pc, lanes, bank, lout);
 }
 
-void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a) {
-  HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, a);
+void accumulate_regression_simd(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin,
+                                int row_end, bool with_x) {
+  HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, m, row_begin, row_end, with_x);
 }
 
 void philox_units_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
@@ -595,6 +639,7 @@ void prepare_batch_simd(const BoreBatch& bores, const PrepareConstants& pc, Geom
 
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
   HWY_DYNAMIC_DISPATCH(EvaluateBatch)(g, pc, out);
+  if (!out.rotation_fallback) return;
   for (int k = 0; k < kMovingBodyCount; ++k)
     for (int l = 0; l < kBatchLanes; ++l)
       if (!rotation_series_applies(out.rotation_dc[k][l], out.rotation_ds[k][l]))

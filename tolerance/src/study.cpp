@@ -646,6 +646,14 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   detail::ScalarBank shared;
   std::array<double, detail::kFrameJointCount> shared_xy{};
   std::vector<std::uint8_t> diverged(static_cast<std::size_t>(p1 - p0), 0);
+  // The regression's pose-invariant sums (detail::copy_shared_regression) of the chunk's regressed
+  // samples, summed once for every pose that has regressed all of them so far; a pose that skips
+  // one (a sample that does not assemble or has no lift capacity there) takes a copy of these
+  // sums at that batch and from then on sums every row itself (vectorised path only).
+  std::unique_ptr<detail::RegressionMoments> shared_reg;
+  std::vector<std::uint8_t> reg_diverged(static_cast<std::size_t>(p1 - p0), 0);
+  detail::BatchRegression shared_in = reg;
+  for (int l = 0; l < detail::kBatchLanes; ++l) shared_in.lane[l] = static_cast<std::uint8_t>(l);
   std::array<std::string, detail::kBatchLanes> csv_rows;
   std::int64_t since_progress = 0;
   // One lane's outputs whole, for the plot rows and the sample dump.
@@ -682,6 +690,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
     const bool all_lanes = lanes == detail::kBatchLanes;
     draw_batch(units, first, lanes, b);
     const bool plotted = first < K;
+    // The lanes the regression may take (i < --regression-samples): lanes [0, eligible).
+    const int eligible = static_cast<int>(std::clamp<std::int64_t>(options.regression_samples - first, 0, lanes));
+    bool any_shared = false;
     for (int p = p0; p < p1; ++p) {
       const Nominal& nom = nominal[p];
       if (nom.status != PoseStatus::Ok) continue;
@@ -752,7 +763,20 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
       }
       // The regression cross moments, element by element in lane (sample) order, as the scalar
       // path adds them.
-      if (options.vectorised) detail::accumulate_regression_simd(reg, dims, a);
+      if (options.vectorised && eligible > 0) {
+        std::uint8_t& own = reg_diverged[static_cast<std::size_t>(p - p0)];
+        if (!own && reg.lanes != eligible) {
+          own = 1;
+          if (shared_reg) detail::copy_shared_regression(*shared_reg, a.regression());
+        }
+        if (own) {
+          if (reg.lanes > 0) detail::accumulate_regression_simd(reg, dims, a.regression(), 0, kRegressionOutputCount, true);
+        } else {
+          any_shared = true;
+          detail::accumulate_regression_simd(reg, dims, a.regression(), detail::kSharedRegressionRows,
+                                             kRegressionOutputCount, false);
+        }
+      }
       if ((plotted && !plot_rows[p].empty()) || options.keep_samples)
         for (int l = 0; l < lanes; ++l) {
           const std::int64_t i = first + l;
@@ -765,6 +789,11 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
           }
           if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], out.assembled[l] != 0, o, b.links[l]);
         }
+    }
+    if (any_shared) {
+      if (!shared_reg) shared_reg = std::make_unique<detail::RegressionMoments>();
+      shared_in.lanes = eligible;
+      detail::accumulate_regression_simd(shared_in, dims, *shared_reg, 0, detail::kSharedRegressionRows, true);
     }
     for (int l = 0; l < lanes; ++l) {
       shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
@@ -789,6 +818,8 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   for (int p = p0; p < p1; ++p) {
     if (nominal[p].status != PoseStatus::Ok) continue;
     banks[static_cast<std::size_t>(p - p0)].reduce_into(acc[p - p0]);
+    if (options.vectorised && !reg_diverged[static_cast<std::size_t>(p - p0)] && acc[p - p0].moments)
+      detail::copy_shared_regression(*shared_reg, *acc[p - p0].moments);
     if (diverged[p - p0]) continue;
     acc[p - p0].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
     for (int j = 0; j < detail::kFrameJointCount; ++j) acc[p - p0].joint_xy[j] = shared_xy[j];
@@ -814,6 +845,8 @@ void SampledRun::execute(StudyResult& result) {
     detail::PoseConstants& pc = constants[p];
     pc.boom_cyl_mm = poses[p].boom_cyl_mm;
     pc.bucket_cyl_mm = poses[p].bucket_cyl_mm;
+    pc.boom_cyl_mm2 = pc.boom_cyl_mm * pc.boom_cyl_mm;
+    pc.bucket_cyl_mm2 = pc.bucket_cyl_mm * pc.bucket_cyl_mm;
     pc.branches = model.branches();
     pc.nominal_joints = nominal[p].joints;
     pc.nominal_cos_sin = nominal[p].rotation_cos_sin;
