@@ -11,6 +11,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <type_traits>
 
 #include "batch.hpp"
 #include "normal_quantile.hpp"
@@ -26,52 +27,116 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
   // evaluate_batch_scalar (batch.cpp) in SIMD lanes: its operations in its order.
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   using V = hn::Vec<decltype(d)>;
-  using M = hn::Mask<decltype(d)>;
+  using MV = hn::Mask<decltype(d)>;
   const std::size_t N = hn::Lanes(d);
-  const V zero = hn::Zero(d), half = hn::Set(d, 0.5), one = hn::Set(d, 1.0);
-  const V boom_cyl = hn::Set(d, pc.boom_cyl_mm), bucket_cyl = hn::Set(d, pc.bucket_cyl_mm);
-  const V boom_cyl2 = hn::Set(d, pc.boom_cyl_mm2), bucket_cyl2 = hn::Set(d, pc.bucket_cyl_mm2);
-  const V gravity = hn::Set(d, kStandardGravity);
+  // The pose is one long chain of dependent square roots and divisions; two vectors of lanes
+  // side by side (W) give the processor two independent chains to overlap. Each lane's
+  // operations are the same, so the same bits. Sizeless vectors (SVE, RVV) cannot be held in a
+  // struct: one vector at a time there.
+#if HWY_HAVE_SCALABLE
+  constexpr std::size_t kGroup = 1;
+  using W = V;
+  using M = MV;
+#define ZBAR_W1(op) [](const W& x) { return hn::op(x); }
+#define ZBAR_W2(op) [](const W& x, const W& y) { return hn::op(x, y); }
+  auto S = [&](double v) { return hn::Set(d, v); };
+  auto ld = [&](const double* p) { return hn::Load(d, p); };
+  auto st = [&](const W& v, double* p) { hn::Store(v, d, p); };
+  auto IfThenElse = [](const M& m, const W& x, const W& y) { return hn::IfThenElse(m, x, y); };
+  auto IfThenElseZero = [](const M& m, const W& x) { return hn::IfThenElseZero(m, x); };
+  auto AllTrue = [&](const M& m) { return hn::AllTrue(d, m); };
+  const M all_lanes = hn::FirstN(d, N);
+#else
+  constexpr std::size_t kGroup = 2;
+  struct W {
+    V a, b;
+  };
+  struct M {
+    MV a, b;
+  };
+#define ZBAR_W1(op) [](const W& x) { return W{hn::op(x.a), hn::op(x.b)}; }
+#define ZBAR_W2(op) [](const auto& x, const auto& y) { return std::decay_t<decltype(x)>{hn::op(x.a, y.a), hn::op(x.b, y.b)}; }
+  auto S = [&](double v) { return W{hn::Set(d, v), hn::Set(d, v)}; };
+  auto ld = [&](const double* p) { return W{hn::Load(d, p), hn::Load(d, p + N)}; };
+  auto st = [&](const W& v, double* p) {
+    hn::Store(v.a, d, p);
+    hn::Store(v.b, d, p + N);
+  };
+  auto IfThenElse = [](const M& m, const W& x, const W& y) {
+    return W{hn::IfThenElse(m.a, x.a, y.a), hn::IfThenElse(m.b, x.b, y.b)};
+  };
+  auto IfThenElseZero = [](const M& m, const W& x) { return W{hn::IfThenElseZero(m.a, x.a), hn::IfThenElseZero(m.b, x.b)}; };
+  auto AllTrue = [&](const M& m) { return hn::AllTrue(d, m.a) && hn::AllTrue(d, m.b); };
+  const M all_lanes{hn::FirstN(d, N), hn::FirstN(d, N)};
+#endif
+  const auto Add = ZBAR_W2(Add);
+  const auto Sub = ZBAR_W2(Sub);
+  const auto Mul = ZBAR_W2(Mul);
+  const auto Div = ZBAR_W2(Div);
+  const auto Gt = [](const W& x, const W& y) {
+#if HWY_HAVE_SCALABLE
+    return hn::Gt(x, y);
+#else
+    return M{hn::Gt(x.a, y.a), hn::Gt(x.b, y.b)};
+#endif
+  };
+  const auto Lt = [&Gt](const W& x, const W& y) { return Gt(y, x); };
+  const auto And = [](const M& x, const M& y) {
+#if HWY_HAVE_SCALABLE
+    return hn::And(x, y);
+#else
+    return M{hn::And(x.a, y.a), hn::And(x.b, y.b)};
+#endif
+  };
+  const auto Sqrt = ZBAR_W1(Sqrt);
+  const auto Neg = ZBAR_W1(Neg);
+  const auto Abs = ZBAR_W1(Abs);
+#undef ZBAR_W1
+#undef ZBAR_W2
+  const W zero = S(0.0), half = S(0.5), one = S(1.0);
+  const W boom_cyl = S(pc.boom_cyl_mm), bucket_cyl = S(pc.bucket_cyl_mm);
+  const W boom_cyl2 = S(pc.boom_cyl_mm2), bucket_cyl2 = S(pc.bucket_cyl_mm2);
+  const W gravity = S(kStandardGravity);
 
   struct P2 {
-    V x, y;
+    W x, y;
   };
-  auto sub = [](const P2& a, const P2& b) { return P2{hn::Sub(a.x, b.x), hn::Sub(a.y, b.y)}; };
+  auto sub = [&](const P2& a, const P2& b) { return P2{Sub(a.x, b.x), Sub(a.y, b.y)}; };
   // detail::place: origin + u * local.x + perp(u) * local.y.
-  auto place = [](const P2& o, const P2& u, const P2& l) {
-    return P2{hn::Sub(hn::Add(o.x, hn::Mul(u.x, l.x)), hn::Mul(u.y, l.y)),
-              hn::Add(hn::Add(o.y, hn::Mul(u.y, l.x)), hn::Mul(u.x, l.y))};
+  auto place = [&](const P2& o, const P2& u, const P2& l) {
+    return P2{Sub(Add(o.x, Mul(u.x, l.x)), Mul(u.y, l.y)),
+              Add(Add(o.y, Mul(u.y, l.x)), Mul(u.x, l.y))};
   };
   // detail::solve_dyad without the transmission angle, from |P2 - P1|^2 (dd), its reciprocal
   // and r1^2 * dd; the mask says where it assembles.
-  auto dyad_from = [&](const P2& p1, V dx, V dy, V dd, V inv_dd, V r1r1_dd, V r1r1, V r2r2, double branch, P2& x) -> M {
-    const V a_times_dd = hn::Mul(half, hn::Add(hn::Sub(r1r1, r2r2), dd));
-    const V h2_times_dd = hn::Sub(r1r1_dd, hn::Mul(a_times_dd, a_times_dd));
-    const M ok = hn::And(hn::Gt(dd, zero), hn::Gt(h2_times_dd, zero));
-    const V h_times_d = hn::Sqrt(hn::IfThenElse(ok, h2_times_dd, one));  // no square root of a negative
-    const V along = hn::Mul(a_times_dd, inv_dd);
-    const V across = hn::Mul(hn::Mul(hn::Set(d, branch), h_times_d), inv_dd);
-    x.x = hn::Sub(hn::Add(p1.x, hn::Mul(dx, along)), hn::Mul(dy, across));
-    x.y = hn::Add(hn::Add(p1.y, hn::Mul(dy, along)), hn::Mul(dx, across));
+  auto dyad_from = [&](const P2& p1, W dx, W dy, W dd, W inv_dd, W r1r1_dd, W r1r1, W r2r2, double branch, P2& x) -> M {
+    const W a_times_dd = Mul(half, Add(Sub(r1r1, r2r2), dd));
+    const W h2_times_dd = Sub(r1r1_dd, Mul(a_times_dd, a_times_dd));
+    const M ok = And(Gt(dd, zero), Gt(h2_times_dd, zero));
+    const W h_times_d = Sqrt(IfThenElse(ok, h2_times_dd, one));  // no square root of a negative
+    const W along = Mul(a_times_dd, inv_dd);
+    const W across = Mul(Mul(S(branch), h_times_d), inv_dd);
+    x.x = Sub(Add(p1.x, Mul(dx, along)), Mul(dy, across));
+    x.y = Add(Add(p1.y, Mul(dy, along)), Mul(dx, across));
     return ok;
   };
-  auto dyad = [&](const P2& p1, V r1r1, const P2& p2, V r2r2, double branch, P2& x) -> M {
-    const V dx = hn::Sub(p2.x, p1.x);
-    const V dy = hn::Sub(p2.y, p1.y);
-    const V dd = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
-    return dyad_from(p1, dx, dy, dd, hn::Div(one, dd), hn::Mul(r1r1, dd), r1r1, r2r2, branch, x);
+  auto dyad = [&](const P2& p1, W r1r1, const P2& p2, W r2r2, double branch, P2& x) -> M {
+    const W dx = Sub(p2.x, p1.x);
+    const W dy = Sub(p2.y, p1.y);
+    const W dd = Add(Mul(dx, dx), Mul(dy, dy));
+    return dyad_from(p1, dx, dy, dd, Div(one, dd), Mul(r1r1, dd), r1r1, r2r2, branch, x);
   };
-  auto scale = [](const P2& a, V s) { return P2{hn::Mul(a.x, s), hn::Mul(a.y, s)}; };
+  auto scale = [&](const P2& a, W s) { return P2{Mul(a.x, s), Mul(a.y, s)}; };
   // perp(r) * w
-  auto perp_times = [](const P2& r, V w) { return P2{hn::Mul(hn::Neg(r.y), w), hn::Mul(r.x, w)}; };
-  auto add = [](const P2& a, const P2& b) { return P2{hn::Add(a.x, b.x), hn::Add(a.y, b.y)}; };
-  auto dot = [](const P2& a, const P2& b) { return hn::Add(hn::Mul(a.x, b.x), hn::Mul(a.y, b.y)); };
+  auto perp_times = [&](const P2& r, W w) { return P2{Mul(Neg(r.y), w), Mul(r.x, w)}; };
+  auto add = [&](const P2& a, const P2& b) { return P2{Add(a.x, b.x), Add(a.y, b.y)}; };
+  auto dot = [&](const P2& a, const P2& b) { return Add(Mul(a.x, b.x), Mul(a.y, b.y)); };
 
   // rotation_series_applies in lanes: dc > 0 and |ds| < 0.01 (false for NaN, as there).
-  M series_everywhere = hn::FirstN(d, N);
-  const V series_limit = hn::Set(d, 0.01);
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
-    auto f = [&](int field) { return hn::Load(d, &g.field[field][i]); };
+  M series_everywhere = all_lanes;
+  const W series_limit = S(0.01);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += kGroup * N) {
+    auto f = [&](int field) { return ld(&g.field[field][i]); };
     auto f2 = [&](int fx, int fy) { return P2{f(fx), f(fy)}; };
     const P2 A = f2(kAx, kAy), B = f2(kBx, kBy), C = f2(kCx, kCy);
 
@@ -95,92 +160,92 @@ void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs
     const P2 payload = place(F, u_bk, f2(kPayloadCgX, kPayloadCgY));
     const P2 u_link = scale(sub(I, G), f(kLinkInverseLength));
     const P2 cg_link = place(G, u_link, f2(kLinkCgX, kLinkCgY));
-    const M ok = hn::And(hn::And(ok_boom, ok_bc), ok_bk);
+    const M ok = And(And(ok_boom, ok_bc), ok_bk);
 
     // solve_load_rates, the boom cylinder's (k = 0) then the bucket cylinder's (k = 1).
     const P2 DA = sub(D, A), DB = sub(D, B), HC = sub(H, C), HE = sub(H, E), IG = sub(I, G), IF = sub(I, F);
     const P2 EA = sub(E, A), FA = sub(F, A), GE = sub(G, E);
-    const V boom_den = hn::Sub(hn::Mul(DA.x, DB.y), hn::Mul(DA.y, DB.x));
-    const V bc_den = hn::Add(hn::Mul(HC.x, hn::Neg(HE.y)), hn::Mul(HC.y, HE.x));
-    const V bk_den = hn::Add(hn::Mul(IG.x, hn::Neg(IF.y)), hn::Mul(IG.y, IF.x));
-    const V inv_bc = hn::Div(one, bc_den), inv_bk = hn::Div(one, bk_den), inv_link2 = f(kLinkInverseLength2);
-    const P2 perp_IG{hn::Neg(IG.y), IG.x};
-    V cg_rate_y[2][kMovingBodyCount], payload_rate_y[2];
+    const W boom_den = Sub(Mul(DA.x, DB.y), Mul(DA.y, DB.x));
+    const W bc_den = Add(Mul(HC.x, Neg(HE.y)), Mul(HC.y, HE.x));
+    const W bk_den = Add(Mul(IG.x, Neg(IF.y)), Mul(IG.y, IF.x));
+    const W inv_bc = Div(one, bc_den), inv_bk = Div(one, bk_den), inv_link2 = f(kLinkInverseLength2);
+    const P2 perp_IG{Neg(IG.y), IG.x};
+    W cg_rate_y[2][kMovingBodyCount], payload_rate_y[2];
     {
-      const V w_boom = hn::Div(boom_cyl, boom_den);
+      const W w_boom = Div(boom_cyl, boom_den);
       const P2 v_E = perp_times(EA, w_boom);
       const P2 v_F = perp_times(FA, w_boom);
-      const V w_bc = hn::Mul(hn::Sub(zero, dot(HC, v_E)), inv_bc);
+      const W w_bc = Mul(Sub(zero, dot(HC, v_E)), inv_bc);
       const P2 v_G = add(v_E, perp_times(GE, w_bc));
-      const V w_bk = hn::Mul(hn::Neg(dot(IG, sub(v_F, v_G))), inv_bk);
+      const W w_bk = Mul(Neg(dot(IG, sub(v_F, v_G))), inv_bk);
       const P2 v_I = add(v_F, perp_times(IF, w_bk));
-      const V w_link = hn::Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
-      cg_rate_y[0][0] = hn::Mul(hn::Sub(cg_boom.x, A.x), w_boom);
-      cg_rate_y[0][1] = hn::Add(v_E.y, hn::Mul(hn::Sub(cg_bc.x, E.x), w_bc));
-      cg_rate_y[0][2] = hn::Add(v_G.y, hn::Mul(hn::Sub(cg_link.x, G.x), w_link));
-      cg_rate_y[0][3] = hn::Add(v_F.y, hn::Mul(hn::Sub(cg_bk.x, F.x), w_bk));
-      payload_rate_y[0] = hn::Add(v_F.y, hn::Mul(hn::Sub(payload.x, F.x), w_bk));
+      const W w_link = Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
+      cg_rate_y[0][0] = Mul(Sub(cg_boom.x, A.x), w_boom);
+      cg_rate_y[0][1] = Add(v_E.y, Mul(Sub(cg_bc.x, E.x), w_bc));
+      cg_rate_y[0][2] = Add(v_G.y, Mul(Sub(cg_link.x, G.x), w_link));
+      cg_rate_y[0][3] = Add(v_F.y, Mul(Sub(cg_bk.x, F.x), w_bk));
+      payload_rate_y[0] = Add(v_F.y, Mul(Sub(payload.x, F.x), w_bk));
     }
     {
-      const V w_bc = hn::Mul(bucket_cyl, inv_bc);
+      const W w_bc = Mul(bucket_cyl, inv_bc);
       const P2 v_G = perp_times(GE, w_bc);
-      const V w_bk = hn::Mul(dot(IG, v_G), inv_bk);
+      const W w_bk = Mul(dot(IG, v_G), inv_bk);
       const P2 v_I = perp_times(IF, w_bk);
-      const V w_link = hn::Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
+      const W w_link = Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
       cg_rate_y[1][0] = zero;
-      cg_rate_y[1][1] = hn::Mul(hn::Sub(cg_bc.x, E.x), w_bc);
-      cg_rate_y[1][2] = hn::Add(v_G.y, hn::Mul(hn::Sub(cg_link.x, G.x), w_link));
-      cg_rate_y[1][3] = hn::Mul(hn::Sub(cg_bk.x, F.x), w_bk);
-      payload_rate_y[1] = hn::Mul(hn::Sub(payload.x, F.x), w_bk);
+      cg_rate_y[1][1] = Mul(Sub(cg_bc.x, E.x), w_bc);
+      cg_rate_y[1][2] = Add(v_G.y, Mul(Sub(cg_link.x, G.x), w_link));
+      cg_rate_y[1][3] = Mul(Sub(cg_bk.x, F.x), w_bk);
+      payload_rate_y[1] = Mul(Sub(payload.x, F.x), w_bk);
     }
 
     // cylinder_forces at full-scale payload, and lift_capacity_kg
-    V force[2];
+    W force[2];
     for (int k = 0; k < 2; ++k) {
-      V sum = hn::Mul(payload_rate_y[k], hn::Set(d, pc.payload_kg));
-      for (int b = k; b < kMovingBodyCount; ++b) sum = hn::Add(sum, hn::Mul(cg_rate_y[k][b], hn::Set(d, pc.mass_kg[b])));
-      force[k] = hn::Mul(sum, gravity);
+      W sum = Mul(payload_rate_y[k], S(pc.payload_kg));
+      for (int b = k; b < kMovingBodyCount; ++b) sum = Add(sum, Mul(cg_rate_y[k][b], S(pc.mass_kg[b])));
+      force[k] = Mul(sum, gravity);
     }
-    hn::Store(force[0], d, &out.boom_force_N[i]);
-    hn::Store(force[1], d, &out.bucket_force_N[i]);
-    const V per_kg = hn::Mul(payload_rate_y[0], gravity);
-    V empty = hn::Mul(cg_rate_y[0][0], hn::Set(d, pc.mass_kg[0]));
-    for (int b = 1; b < kMovingBodyCount; ++b) empty = hn::Add(empty, hn::Mul(cg_rate_y[0][b], hn::Set(d, pc.mass_kg[b])));
-    const V lift = hn::Div(hn::Sub(hn::Set(d, pc.boom_max_force_N), hn::Mul(empty, gravity)), per_kg);
-    hn::Store(lift, d, &out.lift_kg[i]);
-    const M lift_mask = hn::And(ok, hn::Gt(per_kg, hn::Set(d, 1e-9)));
-    hn::Store(hn::IfThenElseZero(ok, one), d, &out.assembled_mask[i]);
-    hn::Store(hn::IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), d, &out.lift_ok_mask[i]);
+    st(force[0], &out.boom_force_N[i]);
+    st(force[1], &out.bucket_force_N[i]);
+    const W per_kg = Mul(payload_rate_y[0], gravity);
+    W empty = Mul(cg_rate_y[0][0], S(pc.mass_kg[0]));
+    for (int b = 1; b < kMovingBodyCount; ++b) empty = Add(empty, Mul(cg_rate_y[0][b], S(pc.mass_kg[b])));
+    const W lift = Div(Sub(S(pc.boom_max_force_N), Mul(empty, gravity)), per_kg);
+    st(lift, &out.lift_kg[i]);
+    const M lift_mask = And(ok, Gt(per_kg, S(1e-9)));
+    st(IfThenElseZero(ok, one), &out.assembled_mask[i]);
+    st(IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), &out.lift_ok_mask[i]);
 
     // Joint deviations D..I from the nominal pose.
     const P2* joints[kJointCount] = {&A, &B, &C, &D, &E, &F, &G, &H, &I};
     for (int j = 3; j < kJointCount; ++j) {
-      hn::Store(hn::Sub(joints[j]->x, hn::Set(d, pc.nominal_joints[j].x())), d, &out.dev[2 * j][i]);
-      hn::Store(hn::Sub(joints[j]->y, hn::Set(d, pc.nominal_joints[j].y())), d, &out.dev[2 * j + 1][i]);
+      st(Sub(joints[j]->x, S(pc.nominal_joints[j].x())), &out.dev[2 * j][i]);
+      st(Sub(joints[j]->y, S(pc.nominal_joints[j].y())), &out.dev[2 * j + 1][i]);
     }
     // Rotations minus the nominal ones: the series here, atan2 after (scalar) where it does not apply.
     const P2* axes[kMovingBodyCount] = {&u_boom, &u_bc, &u_link, &u_bk};
     for (int k = 0; k < kMovingBodyCount; ++k) {
       const P2 u0{f(kReferenceAxisX0 + k), f(kReferenceAxisY0 + k)};
       const P2& axis = *axes[k];
-      const V c = hn::Add(hn::Mul(u0.x, axis.x), hn::Mul(u0.y, axis.y));
-      const V s = hn::Sub(hn::Mul(u0.x, axis.y), hn::Mul(u0.y, axis.x));
-      const V nx = hn::Set(d, pc.nominal_cos_sin[k].x()), ny = hn::Set(d, pc.nominal_cos_sin[k].y());
-      const V dc = hn::Add(hn::Mul(c, nx), hn::Mul(s, ny));
-      const V ds = hn::Sub(hn::Mul(s, nx), hn::Mul(c, ny));
-      const V t = hn::Div(ds, hn::Add(one, dc));
-      const V t2 = hn::Mul(t, t);
-      const V inner = hn::Sub(hn::Set(d, 1.0 / 5.0), hn::Mul(t2, hn::Set(d, 1.0 / 7.0)));
-      const V middle = hn::Sub(hn::Set(d, 1.0 / 3.0), hn::Mul(t2, inner));
-      const V poly = hn::Sub(one, hn::Mul(t2, middle));
-      const V deg = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 2.0), t), poly), hn::Set(d, kToDeg));
-      hn::Store(dc, d, &out.rotation_dc[k][i]);
-      hn::Store(ds, d, &out.rotation_ds[k][i]);
-      hn::Store(deg, d, &out.rotation_deg[k][i]);
-      series_everywhere = hn::And(series_everywhere, hn::And(hn::Gt(dc, zero), hn::Lt(hn::Abs(ds), series_limit)));
+      const W c = Add(Mul(u0.x, axis.x), Mul(u0.y, axis.y));
+      const W s = Sub(Mul(u0.x, axis.y), Mul(u0.y, axis.x));
+      const W nx = S(pc.nominal_cos_sin[k].x()), ny = S(pc.nominal_cos_sin[k].y());
+      const W dc = Add(Mul(c, nx), Mul(s, ny));
+      const W ds = Sub(Mul(s, nx), Mul(c, ny));
+      const W t = Div(ds, Add(one, dc));
+      const W t2 = Mul(t, t);
+      const W inner = Sub(S(1.0 / 5.0), Mul(t2, S(1.0 / 7.0)));
+      const W middle = Sub(S(1.0 / 3.0), Mul(t2, inner));
+      const W poly = Sub(one, Mul(t2, middle));
+      const W deg = Mul(Mul(Mul(S(2.0), t), poly), S(kToDeg));
+      st(dc, &out.rotation_dc[k][i]);
+      st(ds, &out.rotation_ds[k][i]);
+      st(deg, &out.rotation_deg[k][i]);
+      series_everywhere = And(series_everywhere, And(Gt(dc, zero), Lt(Abs(ds), series_limit)));
     }
   }
-  out.rotation_fallback = !hn::AllTrue(d, series_everywhere);
+  out.rotation_fallback = !AllTrue(series_everywhere);
   for (int l = 0; l < kBatchLanes; ++l) {
     out.assembled[l] = out.assembled_mask[l] != 0.0;
     out.lift_ok[l] = out.lift_ok_mask[l] != 0.0;
