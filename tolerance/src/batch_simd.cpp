@@ -520,19 +520,28 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
     const M m1 = hn::And(valid(i1), hn::Gt(hn::Load(d, &out.assembled_mask[i1]), zero));
     const M ml0 = hn::And(m0, hn::Gt(hn::Load(d, &out.lift_ok_mask[i0]), zero));
     const M ml1 = hn::And(m1, hn::Gt(hn::Load(d, &out.lift_ok_mask[i1]), zero));
+    // Where every lane of both halves is added (the usual batch), the masks are all true and are
+    // left out: x stays x, and the min and max compare x alone (the same bits).
+    const bool all0 = hn::AllTrue(d, m0) && hn::AllTrue(d, m1);
+    const bool all_lift = all0 && hn::AllTrue(d, ml0) && hn::AllTrue(d, ml1);
     // Quantity q's sums of virtual lanes [v, v + N): x0 from batch lanes v.., then x1 from v + 8...
-    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
+    auto add_masked = [&](bool masked, int q, const M& mask0, V x0, const M& mask1, V x1) {
       V s1 = hn::Load(d, &bank.s1[q][v]), s2 = hn::Load(d, &bank.s2[q][v]), s3 = hn::Load(d, &bank.s3[q][v]),
         s4 = hn::Load(d, &bank.s4[q][v]), lo = hn::Load(d, &bank.lo[q][v]), hi = hn::Load(d, &bank.hi[q][v]);
       auto one_half = [&](const M& mask, V x) {
-        x = hn::IfThenElseZero(mask, x);
+        if (masked) x = hn::IfThenElseZero(mask, x);
         const V x2 = hn::Mul(x, x);
         s1 = hn::Add(s1, x);
         s2 = hn::Add(s2, x2);
         s3 = hn::Add(s3, hn::Mul(x2, x));
         s4 = hn::Add(s4, hn::Mul(x2, x2));
-        lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
-        hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
+        if (masked) {
+          lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
+          hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
+        } else {
+          lo = hn::IfThenElse(hn::Lt(x, lo), x, lo);
+          hi = hn::IfThenElse(hn::Lt(hi, x), x, hi);
+        }
       };
       one_half(mask0, x0);
       one_half(mask1, x1);
@@ -542,6 +551,12 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
       hn::Store(s4, d, &bank.s4[q][v]);
       hn::Store(lo, d, &bank.lo[q][v]);
       hn::Store(hi, d, &bank.hi[q][v]);
+    };
+    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
+      if (all0)
+        add_masked(false, q, mask0, x0, mask1, x1);
+      else
+        add_masked(true, q, mask0, x0, mask1, x1);
     };
     auto add_row = [&](int q, const double* row) {
       add(q, m0, hn::Load(d, row + i0), m1, hn::Load(d, row + i1));
@@ -580,7 +595,10 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
     extra(i1, ml1, boom1, bucket1, lift1);
     add(kRotation + kMovingBodyCount, m0, boom0, m1, boom1);
     add(kRotation + kMovingBodyCount + 1, m0, bucket0, m1, bucket1);
-    add(kLaneLift, ml0, lift0, ml1, lift1);
+    if (all_lift)
+      add_masked(false, kLaneLift, ml0, lift0, ml1, lift1);
+    else
+      add_masked(true, kLaneLift, ml0, lift0, ml1, lift1);
   }
 }
 

@@ -498,6 +498,9 @@ struct SampleBatch {
   alignas(64) double frame_dev_soa[2 * detail::kFrameJointCount][detail::kBatchLanes];
   // The pose-invariant scalars (links, frame joints) of each lane, in a whole scalar row.
   std::array<std::array<double, detail::kScalarCount>, detail::kBatchLanes> v;
+  // draw_batch's unit and normal numbers (kept here, cleared once per chunk, not once per batch).
+  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride] = {};
+  alignas(64) double normal_numbers[detail::kBatchLanes * detail::kRegressionStride];
 };
 
 struct SampledRun {
@@ -530,8 +533,8 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   // the vectorised path maps them all through the normal quantile in SIMD lanes (the scalar
   // function's bits) without evaluating any padding.
   const int dims = pert.dimension_count();
-  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride] = {};  // (only for the compiler)
-  alignas(64) double normal_numbers[detail::kBatchLanes * detail::kRegressionStride];
+  double* const unit_numbers = b.unit_numbers;
+  double* const normal_numbers = b.normal_numbers;
   auto unit_of = [&](int l) { return unit_numbers + l * dims; };
   auto normal_of = [&](int l) { return normal_numbers + l * dims; };
   if (options.vectorised && source.random_access())
