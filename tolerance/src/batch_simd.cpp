@@ -625,8 +625,13 @@ void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments
     hn::StoreU(sx, d, &m.reg_x[c]);
     hn::StoreU(sxx, d, &m.reg_xx[c]);
   }
-  for (int r = row_begin; r < row_end; ++r)
-    for (int e = 0; e < in.lanes; ++e) m.reg_y[r] += y_row(r)[in.lane[e]];
+  for (int r = row_begin; r < row_end; ++r) {
+    // In a local: the row pointers could alias m as far as the compiler knows.
+    const double* row = y_row(r);
+    double sum = m.reg_y[r];
+    for (int e = 0; e < in.lanes; ++e) sum += row[in.lane[e]];
+    m.reg_y[r] = sum;
+  }
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
@@ -645,24 +650,43 @@ void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments
   using V = hn::Vec<decltype(d)>;
   constexpr int kOutputs = 3, kChunks = 4;
   static_assert(kRegressionOutputCount % kOutputs == 0 && kSharedRegressionRows % kOutputs == 0);
-  const int chunks = (dims + N - 1) / N;
+  // Whole vectors of coordinates; a remainder of at most half a vector (28 coordinates of the
+  // bore model on AVX-512: 3 vectors and 4) goes through half-width vectors below, not a whole
+  // vector of which half is padding.
+  const hn::Half<decltype(d)> dh;
+  const int half_lanes = static_cast<int>(hn::Lanes(dh));
+  int chunks = dims / N;
+  const int rem = dims - chunks * N;
+  const bool half_tail = rem > 0 && N > 1 && rem <= half_lanes;
+  if (rem > 0 && !half_tail) ++chunks;
+  using VH = hn::Vec<decltype(dh)>;
+  const int c_tail = chunks * N;
   for (int r0 = row_begin; r0 < row_end; r0 += kOutputs)
-    for (int c0 = 0; c0 < chunks; c0 += kChunks) {
-      const int cn = std::min(kChunks, chunks - c0);
+    for (int c0 = 0; c0 < chunks || (c0 == 0 && half_tail); c0 += kChunks) {
+      const int cn = std::max(0, std::min(kChunks, chunks - c0));
+      // The half-width remainder rides with the last whole vectors.
+      const bool tail = half_tail && c0 + kChunks >= chunks;
       V sum[kOutputs][kChunks];
-      for (int g = 0; g < kOutputs; ++g)
+      VH tail_sum[kOutputs];
+      for (int g = 0; g < kOutputs; ++g) {
         for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &m.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
+        tail_sum[g] = tail ? hn::LoadU(dh, &m.reg_xy[r0 + g][c_tail]) : hn::Zero(dh);
+      }
       const double* rows[kOutputs];
       for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
       for (int e = 0; e < in.lanes; ++e) {
         const int l = in.lane[e];
         for (int g = 0; g < kOutputs; ++g) {
-          const V y = hn::Set(d, rows[g][l]);
+          const double yv = rows[g][l];
+          const V y = hn::Set(d, yv);
           for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
+          if (tail) tail_sum[g] = hn::Add(tail_sum[g], hn::Mul(hn::LoadU(dh, &xs[l][c_tail]), hn::Set(dh, yv)));
         }
       }
-      for (int g = 0; g < kOutputs; ++g)
+      for (int g = 0; g < kOutputs; ++g) {
         for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
+        if (tail) hn::StoreU(tail_sum[g], dh, &m.reg_xy[r0 + g][c_tail]);
+      }
     }
 #endif
 }
