@@ -625,6 +625,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments
     hn::StoreU(sx, d, &m.reg_x[c]);
     hn::StoreU(sxx, d, &m.reg_xx[c]);
   }
+#if HWY_HAVE_SCALABLE
   for (int r = row_begin; r < row_end; ++r) {
     // In a local: the row pointers could alias m as far as the compiler knows.
     const double* row = y_row(r);
@@ -632,6 +633,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments
     for (int e = 0; e < in.lanes; ++e) sum += row[in.lane[e]];
     m.reg_y[r] = sum;
   }
+#endif
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
@@ -674,16 +676,23 @@ void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments
       }
       const double* rows[kOutputs];
       for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
+      // The outputs' own sums (reg_y) ride along on the first pass over the rows' elements:
+      // kOutputs independent chains instead of one dependent chain per output.
+      const bool first_pass = c0 == 0;
+      double y_sum[kOutputs];
+      for (int g = 0; g < kOutputs; ++g) y_sum[g] = m.reg_y[r0 + g];
       for (int e = 0; e < in.lanes; ++e) {
         const int l = in.lane[e];
         for (int g = 0; g < kOutputs; ++g) {
           const double yv = rows[g][l];
+          y_sum[g] += yv;
           const V y = hn::Set(d, yv);
           for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
           if (tail) tail_sum[g] = hn::Add(tail_sum[g], hn::Mul(hn::LoadU(dh, &xs[l][c_tail]), hn::Set(dh, yv)));
         }
       }
       for (int g = 0; g < kOutputs; ++g) {
+        if (first_pass) m.reg_y[r0 + g] = y_sum[g];
         for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
         if (tail) hn::StoreU(tail_sum[g], dh, &m.reg_xy[r0 + g][c_tail]);
       }
