@@ -663,38 +663,55 @@ void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments
   if (rem > 0 && !half_tail) ++chunks;
   using VH = hn::Vec<decltype(dh)>;
   const int c_tail = chunks * N;
+  // One group of kOutputs rows over vectors [c0, c0 + CN) (and the half-width remainder if
+  // TAIL), with the counts fixed at compile time so that the sums stay in registers.
+  auto group = [&]<int CN, bool TAIL>(int r0, int c0) {
+    V sum[kOutputs][CN > 0 ? CN : 1];
+    VH tail_sum[kOutputs];
+    for (int g = 0; g < kOutputs; ++g) {
+      for (int h = 0; h < CN; ++h) sum[g][h] = hn::LoadU(d, &m.reg_xy[r0 + g][(c0 + h) * N]);
+      if constexpr (TAIL) tail_sum[g] = hn::LoadU(dh, &m.reg_xy[r0 + g][c_tail]);
+    }
+    const double* rows[kOutputs];
+    for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
+    // The outputs' own sums (reg_y) ride along on the first pass over the rows' elements:
+    // kOutputs independent chains instead of one dependent chain per output.
+    const bool first_pass = c0 == 0;
+    double y_sum[kOutputs];
+    for (int g = 0; g < kOutputs; ++g) y_sum[g] = m.reg_y[r0 + g];
+    for (int e = 0; e < in.lanes; ++e) {
+      const int l = in.lane[e];
+      for (int g = 0; g < kOutputs; ++g) {
+        const double yv = rows[g][l];
+        y_sum[g] += yv;
+        const V y = hn::Set(d, yv);
+        for (int h = 0; h < CN; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
+        if constexpr (TAIL) tail_sum[g] = hn::Add(tail_sum[g], hn::Mul(hn::LoadU(dh, &xs[l][c_tail]), hn::Set(dh, yv)));
+      }
+    }
+    for (int g = 0; g < kOutputs; ++g) {
+      if (first_pass) m.reg_y[r0 + g] = y_sum[g];
+      for (int h = 0; h < CN; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
+      if constexpr (TAIL) hn::StoreU(tail_sum[g], dh, &m.reg_xy[r0 + g][c_tail]);
+    }
+  };
   for (int r0 = row_begin; r0 < row_end; r0 += kOutputs)
     for (int c0 = 0; c0 < chunks || (c0 == 0 && half_tail); c0 += kChunks) {
       const int cn = std::max(0, std::min(kChunks, chunks - c0));
       // The half-width remainder rides with the last whole vectors.
       const bool tail = half_tail && c0 + kChunks >= chunks;
-      V sum[kOutputs][kChunks];
-      VH tail_sum[kOutputs];
-      for (int g = 0; g < kOutputs; ++g) {
-        for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &m.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
-        tail_sum[g] = tail ? hn::LoadU(dh, &m.reg_xy[r0 + g][c_tail]) : hn::Zero(dh);
-      }
-      const double* rows[kOutputs];
-      for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
-      // The outputs' own sums (reg_y) ride along on the first pass over the rows' elements:
-      // kOutputs independent chains instead of one dependent chain per output.
-      const bool first_pass = c0 == 0;
-      double y_sum[kOutputs];
-      for (int g = 0; g < kOutputs; ++g) y_sum[g] = m.reg_y[r0 + g];
-      for (int e = 0; e < in.lanes; ++e) {
-        const int l = in.lane[e];
-        for (int g = 0; g < kOutputs; ++g) {
-          const double yv = rows[g][l];
-          y_sum[g] += yv;
-          const V y = hn::Set(d, yv);
-          for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
-          if (tail) tail_sum[g] = hn::Add(tail_sum[g], hn::Mul(hn::LoadU(dh, &xs[l][c_tail]), hn::Set(dh, yv)));
-        }
-      }
-      for (int g = 0; g < kOutputs; ++g) {
-        if (first_pass) m.reg_y[r0 + g] = y_sum[g];
-        for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
-        if (tail) hn::StoreU(tail_sum[g], dh, &m.reg_xy[r0 + g][c_tail]);
+      static_assert(kChunks == 4);
+      switch (cn * 2 + (tail ? 1 : 0)) {
+        case 0: break;
+        case 1: group.template operator()<0, true>(r0, c0); break;
+        case 2: group.template operator()<1, false>(r0, c0); break;
+        case 3: group.template operator()<1, true>(r0, c0); break;
+        case 4: group.template operator()<2, false>(r0, c0); break;
+        case 5: group.template operator()<2, true>(r0, c0); break;
+        case 6: group.template operator()<3, false>(r0, c0); break;
+        case 7: group.template operator()<3, true>(r0, c0); break;
+        case 8: group.template operator()<4, false>(r0, c0); break;
+        default: group.template operator()<4, true>(r0, c0); break;
       }
     }
 #endif
