@@ -719,7 +719,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
         a.assembled += lanes;
         if (pc.lift_defined) {
           a.lift_count += lanes;
-          for (int l = 0; l < lanes; ++l) ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
+          // Through int: a bin in [0, bins + 1] converts exactly, in one instruction (double to an
+          // unsigned 64-bit integer takes a comparison and a branch on x86).
+          for (int l = 0; l < lanes; ++l) ++counts[static_cast<std::size_t>(static_cast<int>(lout.histogram_bin[l]))];
         }
         const int regressed =
             static_cast<int>(std::clamp<std::int64_t>(options.regression_samples - first, 0, lanes));
@@ -743,7 +745,7 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
           }
           if (lift_ok) {
             ++a.lift_count;
-            ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
+            ++counts[static_cast<std::size_t>(static_cast<int>(lout.histogram_bin[l]))];
           }
           if (i < options.regression_samples && (lift_ok || !nom.lift_defined)) {
             ++a.regression_count;
