@@ -1,4 +1,5 @@
 add_executable(test_tolerance
+  test_batch.cpp
   test_perturbation.cpp
   test_study.cpp
   test_study_cli.cpp)
