@@ -389,19 +389,19 @@ HWY_INLINE void PhiloxLanes(std::uint64_t key0, std::uint64_t key1, std::uint64_
   const auto scale = hn::Set(d, 0x1.0p-53);  // u01fixedpt<double>: (1 | w >> 11) * 2^-53
   for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
     const VU counter = hn::Iota(du, first + i);
-    for (int b = 0; b < blocks; ++b) {
-      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
-      for (int r = 0; r < kRounds; ++r) {
-        VU hi0, hi1;
-        const VU lo0 = mulhilo(kM0, c0, hi0);
-        const VU lo1 = mulhilo(kM1, c2, hi1);
-        const VU n0 = hn::Xor(hn::Xor(hi1, c1), hn::Set(du, k0[r]));
-        const VU n2 = hn::Xor(hn::Xor(hi0, c3), hn::Set(du, k1[r]));
-        c0 = n0;
-        c1 = lo1;
-        c2 = n2;
-        c3 = lo0;
-      }
+    // One Philox round of a block's four words.
+    auto round = [&](int r, VU& c0, VU& c1, VU& c2, VU& c3) {
+      VU hi0, hi1;
+      const VU lo0 = mulhilo(kM0, c0, hi0);
+      const VU lo1 = mulhilo(kM1, c2, hi1);
+      const VU n0 = hn::Xor(hn::Xor(hi1, c1), hn::Set(du, k0[r]));
+      const VU n2 = hn::Xor(hn::Xor(hi0, c3), hn::Set(du, k1[r]));
+      c0 = n0;
+      c1 = lo1;
+      c2 = n2;
+      c3 = lo0;
+    };
+    auto put = [&](int b, VU c0, VU c1, VU c2, VU c3) {
       const VU out[4] = {c0, c1, c2, c3};
       for (int k = 0; k < 4; ++k) {
         if constexpr (kUnits) {
@@ -411,6 +411,25 @@ HWY_INLINE void PhiloxLanes(std::uint64_t key0, std::uint64_t key1, std::uint64_
           hn::Store(out[k], du, &words[4 * b + k][i]);
         }
       }
+    };
+    // Two blocks' rounds side by side: each block's 10 rounds are one dependent chain of
+    // multiplications, and the second block's chain overlaps the first's (integer operations:
+    // the same words).
+    int b = 0;
+    for (; b + 1 < blocks; b += 2) {
+      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
+      VU e0 = counter, e1 = hn::Set(du, static_cast<std::uint64_t>(b + 1)), e2 = hn::Zero(du), e3 = hn::Zero(du);
+      for (int r = 0; r < kRounds; ++r) {
+        round(r, c0, c1, c2, c3);
+        round(r, e0, e1, e2, e3);
+      }
+      put(b, c0, c1, c2, c3);
+      put(b + 1, e0, e1, e2, e3);
+    }
+    for (; b < blocks; ++b) {
+      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
+      for (int r = 0; r < kRounds; ++r) round(r, c0, c1, c2, c3);
+      put(b, c0, c1, c2, c3);
     }
   }
 }
