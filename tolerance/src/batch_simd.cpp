@@ -11,6 +11,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <type_traits>
 
 #include "batch.hpp"
 #include "normal_quantile.hpp"
@@ -23,143 +24,228 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 void EvaluateBatch(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
+  // evaluate_batch_scalar (batch.cpp) in SIMD lanes: its operations in its order.
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   using V = hn::Vec<decltype(d)>;
-  using M = hn::Mask<decltype(d)>;
+  using MV = hn::Mask<decltype(d)>;
   const std::size_t N = hn::Lanes(d);
-  const V zero = hn::Zero(d), half = hn::Set(d, 0.5), one = hn::Set(d, 1.0);
-  const V boom_cyl = hn::Set(d, pc.boom_cyl_mm), bucket_cyl = hn::Set(d, pc.bucket_cyl_mm);
-  const V gravity = hn::Set(d, kStandardGravity);
+  // The pose is one long chain of dependent square roots and divisions; two vectors of lanes
+  // side by side (W) give the processor two independent chains to overlap. Each lane's
+  // operations are the same, so the same bits. Sizeless vectors (SVE, RVV) cannot be held in a
+  // struct: one vector at a time there.
+#if HWY_HAVE_SCALABLE
+  constexpr std::size_t kGroup = 1;
+  using W = V;
+  using M = MV;
+#define ZBAR_W1(op) [](const W& x) { return hn::op(x); }
+#define ZBAR_W2(op) [](const W& x, const W& y) { return hn::op(x, y); }
+  auto S = [&](double v) { return hn::Set(d, v); };
+  auto ld = [&](const double* p) { return hn::Load(d, p); };
+  auto st = [&](const W& v, double* p) { hn::Store(v, d, p); };
+  auto IfThenElse = [](const M& m, const W& x, const W& y) { return hn::IfThenElse(m, x, y); };
+  auto IfThenElseZero = [](const M& m, const W& x) { return hn::IfThenElseZero(m, x); };
+  auto AllTrue = [&](const M& m) { return hn::AllTrue(d, m); };
+  const M all_lanes = hn::FirstN(d, N);
+#else
+  constexpr std::size_t kGroup = 2;
+  struct W {
+    V a, b;
+  };
+  struct M {
+    MV a, b;
+  };
+#define ZBAR_W1(op) [](const W& x) { return W{hn::op(x.a), hn::op(x.b)}; }
+#define ZBAR_W2(op) [](const auto& x, const auto& y) { return std::decay_t<decltype(x)>{hn::op(x.a, y.a), hn::op(x.b, y.b)}; }
+  auto S = [&](double v) { return W{hn::Set(d, v), hn::Set(d, v)}; };
+  auto ld = [&](const double* p) { return W{hn::Load(d, p), hn::Load(d, p + N)}; };
+  auto st = [&](const W& v, double* p) {
+    hn::Store(v.a, d, p);
+    hn::Store(v.b, d, p + N);
+  };
+  auto IfThenElse = [](const M& m, const W& x, const W& y) {
+    return W{hn::IfThenElse(m.a, x.a, y.a), hn::IfThenElse(m.b, x.b, y.b)};
+  };
+  auto IfThenElseZero = [](const M& m, const W& x) { return W{hn::IfThenElseZero(m.a, x.a), hn::IfThenElseZero(m.b, x.b)}; };
+  auto AllTrue = [&](const M& m) { return hn::AllTrue(d, m.a) && hn::AllTrue(d, m.b); };
+  const M all_lanes{hn::FirstN(d, N), hn::FirstN(d, N)};
+#endif
+  const auto Add = ZBAR_W2(Add);
+  const auto Sub = ZBAR_W2(Sub);
+  const auto Mul = ZBAR_W2(Mul);
+  const auto Div = ZBAR_W2(Div);
+  const auto Gt = [](const W& x, const W& y) {
+#if HWY_HAVE_SCALABLE
+    return hn::Gt(x, y);
+#else
+    return M{hn::Gt(x.a, y.a), hn::Gt(x.b, y.b)};
+#endif
+  };
+  const auto Lt = [&Gt](const W& x, const W& y) { return Gt(y, x); };
+  const auto And = [](const M& x, const M& y) {
+#if HWY_HAVE_SCALABLE
+    return hn::And(x, y);
+#else
+    return M{hn::And(x.a, y.a), hn::And(x.b, y.b)};
+#endif
+  };
+  const auto Sqrt = ZBAR_W1(Sqrt);
+  const auto Neg = ZBAR_W1(Neg);
+  const auto Abs = ZBAR_W1(Abs);
+#undef ZBAR_W1
+#undef ZBAR_W2
+  const W zero = S(0.0), half = S(0.5), one = S(1.0);
+  const W boom_cyl = S(pc.boom_cyl_mm), bucket_cyl = S(pc.bucket_cyl_mm);
+  const W boom_cyl2 = S(pc.boom_cyl_mm2), bucket_cyl2 = S(pc.bucket_cyl_mm2);
+  const W gravity = S(kStandardGravity);
 
   struct P2 {
-    V x, y;
+    W x, y;
   };
-  auto sub = [](const P2& a, const P2& b) { return P2{hn::Sub(a.x, b.x), hn::Sub(a.y, b.y)}; };
+  auto sub = [&](const P2& a, const P2& b) { return P2{Sub(a.x, b.x), Sub(a.y, b.y)}; };
   // detail::place: origin + u * local.x + perp(u) * local.y.
-  auto place = [](const P2& o, const P2& u, const P2& l) {
-    return P2{hn::Sub(hn::Add(o.x, hn::Mul(u.x, l.x)), hn::Mul(u.y, l.y)),
-              hn::Add(hn::Add(o.y, hn::Mul(u.y, l.x)), hn::Mul(u.x, l.y))};
+  auto place = [&](const P2& o, const P2& u, const P2& l) {
+    return P2{Sub(Add(o.x, Mul(u.x, l.x)), Mul(u.y, l.y)),
+              Add(Add(o.y, Mul(u.y, l.x)), Mul(u.x, l.y))};
   };
-  // detail::solve_dyad without the transmission angle; the mask says where it assembles.
-  auto dyad = [&](const P2& p1, V r1, const P2& p2, V r2, double branch, P2& x) -> M {
-    const V dx = hn::Sub(p2.x, p1.x);
-    const V dy = hn::Sub(p2.y, p1.y);
-    const V dd = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
-    const V a_times_dd = hn::Mul(half, hn::Add(hn::Sub(hn::Mul(r1, r1), hn::Mul(r2, r2)), dd));
-    const V h2_times_dd = hn::Sub(hn::Mul(hn::Mul(r1, r1), dd), hn::Mul(a_times_dd, a_times_dd));
-    const M ok = hn::And(hn::Gt(dd, zero), hn::Gt(h2_times_dd, zero));
-    const V inv_dd = hn::Div(one, dd);
-    const V h_times_d = hn::Sqrt(hn::IfThenElse(ok, h2_times_dd, one));  // no square root of a negative
-    const V along = hn::Mul(a_times_dd, inv_dd);
-    const V across = hn::Mul(hn::Mul(hn::Set(d, branch), h_times_d), inv_dd);
-    x.x = hn::Sub(hn::Add(p1.x, hn::Mul(dx, along)), hn::Mul(dy, across));
-    x.y = hn::Add(hn::Add(p1.y, hn::Mul(dy, along)), hn::Mul(dx, across));
+  // detail::solve_dyad without the transmission angle, from |P2 - P1|^2 (dd), its reciprocal
+  // and r1^2 * dd; the mask says where it assembles.
+  auto dyad_from = [&](const P2& p1, W dx, W dy, W dd, W inv_dd, W r1r1_dd, W r1r1, W r2r2, double branch, P2& x) -> M {
+    const W a_times_dd = Mul(half, Add(Sub(r1r1, r2r2), dd));
+    const W h2_times_dd = Sub(r1r1_dd, Mul(a_times_dd, a_times_dd));
+    const M ok = And(Gt(dd, zero), Gt(h2_times_dd, zero));
+    const W h_times_d = Sqrt(IfThenElse(ok, h2_times_dd, one));  // no square root of a negative
+    const W along = Mul(a_times_dd, inv_dd);
+    const W across = Mul(Mul(S(branch), h_times_d), inv_dd);
+    x.x = Sub(Add(p1.x, Mul(dx, along)), Mul(dy, across));
+    x.y = Add(Add(p1.y, Mul(dy, along)), Mul(dx, across));
     return ok;
   };
-  auto scale = [](const P2& a, V s) { return P2{hn::Mul(a.x, s), hn::Mul(a.y, s)}; };
+  auto dyad = [&](const P2& p1, W r1r1, const P2& p2, W r2r2, double branch, P2& x) -> M {
+    const W dx = Sub(p2.x, p1.x);
+    const W dy = Sub(p2.y, p1.y);
+    const W dd = Add(Mul(dx, dx), Mul(dy, dy));
+    return dyad_from(p1, dx, dy, dd, Div(one, dd), Mul(r1r1, dd), r1r1, r2r2, branch, x);
+  };
+  auto scale = [&](const P2& a, W s) { return P2{Mul(a.x, s), Mul(a.y, s)}; };
   // perp(r) * w
-  auto perp_times = [](const P2& r, V w) { return P2{hn::Mul(hn::Neg(r.y), w), hn::Mul(r.x, w)}; };
-  auto add = [](const P2& a, const P2& b) { return P2{hn::Add(a.x, b.x), hn::Add(a.y, b.y)}; };
-  auto dot = [](const P2& a, const P2& b) { return hn::Add(hn::Mul(a.x, b.x), hn::Mul(a.y, b.y)); };
+  auto perp_times = [&](const P2& r, W w) { return P2{Mul(Neg(r.y), w), Mul(r.x, w)}; };
+  auto add = [&](const P2& a, const P2& b) { return P2{Add(a.x, b.x), Add(a.y, b.y)}; };
+  auto dot = [&](const P2& a, const P2& b) { return Add(Mul(a.x, b.x), Mul(a.y, b.y)); };
 
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
-    auto f = [&](int field) { return hn::Load(d, &g.field[field][i]); };
+  // rotation_series_applies in lanes: dc > 0 and |ds| < 0.01 (false for NaN, as there).
+  M series_everywhere = all_lanes;
+  const W series_limit = S(0.01);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += kGroup * N) {
+    auto f = [&](int field) { return ld(&g.field[field][i]); };
     auto f2 = [&](int fx, int fy) { return P2{f(fx), f(fy)}; };
     const P2 A = f2(kAx, kAy), B = f2(kBx, kBy), C = f2(kCx, kCy);
 
     // solve_pose
     P2 D;
-    const M ok_boom = dyad(A, f(kBoomLength), B, boom_cyl, pc.branches.boom, D);
+    const M ok_boom = dyad_from(A, f(kAbDx), f(kAbDy), f(kAbDd), f(kAbInverseDd), f(kBoomLength2Dd), f(kBoomLength2),
+                                boom_cyl2, pc.branches.boom, D);
     const P2 u_boom = scale(sub(D, A), f(kBoomInverseLength));
     const P2 E = place(A, u_boom, f2(kBoomEX, kBoomEY));
     const P2 F = place(A, u_boom, f2(kBoomFX, kBoomFY));
     const P2 cg_boom = place(A, u_boom, f2(kBoomCgX, kBoomCgY));
     P2 H;
-    const M ok_bc = dyad(E, f(kBellCrankLength), C, bucket_cyl, pc.branches.bell_crank, H);
+    const M ok_bc = dyad(E, f(kBellCrankLength2), C, bucket_cyl2, pc.branches.bell_crank, H);
     const P2 u_bc = scale(sub(H, E), f(kBellCrankInverseLength));
     const P2 G = place(E, u_bc, f2(kBellCrankGX, kBellCrankGY));
     const P2 cg_bc = place(E, u_bc, f2(kBellCrankCgX, kBellCrankCgY));
     P2 I;
-    const V link_length = f(kLinkLength);
-    const M ok_bk = dyad(F, f(kBucketLength), G, link_length, pc.branches.bucket, I);
+    const M ok_bk = dyad(F, f(kBucketLength2), G, f(kLinkLength2), pc.branches.bucket, I);
     const P2 u_bk = scale(sub(I, F), f(kBucketInverseLength));
     const P2 cg_bk = place(F, u_bk, f2(kBucketCgX, kBucketCgY));
     const P2 payload = place(F, u_bk, f2(kPayloadCgX, kPayloadCgY));
     const P2 u_link = scale(sub(I, G), f(kLinkInverseLength));
     const P2 cg_link = place(G, u_link, f2(kLinkCgX, kLinkCgY));
-    const M ok = hn::And(hn::And(ok_boom, ok_bc), ok_bk);
+    const M ok = And(And(ok_boom, ok_bc), ok_bk);
 
-    // solve_load_rates
+    // solve_load_rates, the boom cylinder's (k = 0) then the bucket cylinder's (k = 1).
     const P2 DA = sub(D, A), DB = sub(D, B), HC = sub(H, C), HE = sub(H, E), IG = sub(I, G), IF = sub(I, F);
     const P2 EA = sub(E, A), FA = sub(F, A), GE = sub(G, E);
-    const V boom_den = hn::Sub(hn::Mul(DA.x, DB.y), hn::Mul(DA.y, DB.x));
-    const V bc_den = hn::Add(hn::Mul(HC.x, hn::Neg(HE.y)), hn::Mul(HC.y, HE.x));
-    const V bk_den = hn::Add(hn::Mul(IG.x, hn::Neg(IF.y)), hn::Mul(IG.y, IF.x));
-    const V link_len2 = hn::Mul(link_length, link_length);
-    V cg_rate_y[2][kMovingBodyCount], payload_rate_y[2];
-    for (int k = 0; k < 2; ++k) {
-      const V dl_boom = k == 0 ? boom_cyl : zero;
-      const V dl_bucket = k == 1 ? bucket_cyl : zero;
-      const V w_boom = hn::Div(dl_boom, boom_den);
+    const W boom_den = Sub(Mul(DA.x, DB.y), Mul(DA.y, DB.x));
+    const W bc_den = Add(Mul(HC.x, Neg(HE.y)), Mul(HC.y, HE.x));
+    const W bk_den = Add(Mul(IG.x, Neg(IF.y)), Mul(IG.y, IF.x));
+    const W inv_bc = Div(one, bc_den), inv_bk = Div(one, bk_den), inv_link2 = f(kLinkInverseLength2);
+    const P2 perp_IG{Neg(IG.y), IG.x};
+    W cg_rate_y[2][kMovingBodyCount], payload_rate_y[2];
+    {
+      const W w_boom = Div(boom_cyl, boom_den);
       const P2 v_E = perp_times(EA, w_boom);
       const P2 v_F = perp_times(FA, w_boom);
-      const V w_bc = hn::Div(hn::Sub(dl_bucket, dot(HC, v_E)), bc_den);
+      const W w_bc = Mul(Sub(zero, dot(HC, v_E)), inv_bc);
       const P2 v_G = add(v_E, perp_times(GE, w_bc));
-      const V w_bk = hn::Div(hn::Neg(dot(IG, sub(v_F, v_G))), bk_den);
+      const W w_bk = Mul(Neg(dot(IG, sub(v_F, v_G))), inv_bk);
       const P2 v_I = add(v_F, perp_times(IF, w_bk));
-      const V w_link = hn::Div(dot(P2{hn::Neg(IG.y), IG.x}, sub(v_I, v_G)), link_len2);
-      cg_rate_y[k][0] = hn::Mul(hn::Sub(cg_boom.x, A.x), w_boom);
-      cg_rate_y[k][1] = hn::Add(v_E.y, hn::Mul(hn::Sub(cg_bc.x, E.x), w_bc));
-      cg_rate_y[k][2] = hn::Add(v_G.y, hn::Mul(hn::Sub(cg_link.x, G.x), w_link));
-      cg_rate_y[k][3] = hn::Add(v_F.y, hn::Mul(hn::Sub(cg_bk.x, F.x), w_bk));
-      payload_rate_y[k] = hn::Add(v_F.y, hn::Mul(hn::Sub(payload.x, F.x), w_bk));
+      const W w_link = Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
+      cg_rate_y[0][0] = Mul(Sub(cg_boom.x, A.x), w_boom);
+      cg_rate_y[0][1] = Add(v_E.y, Mul(Sub(cg_bc.x, E.x), w_bc));
+      cg_rate_y[0][2] = Add(v_G.y, Mul(Sub(cg_link.x, G.x), w_link));
+      cg_rate_y[0][3] = Add(v_F.y, Mul(Sub(cg_bk.x, F.x), w_bk));
+      payload_rate_y[0] = Add(v_F.y, Mul(Sub(payload.x, F.x), w_bk));
+    }
+    {
+      const W w_bc = Mul(bucket_cyl, inv_bc);
+      const P2 v_G = perp_times(GE, w_bc);
+      const W w_bk = Mul(dot(IG, v_G), inv_bk);
+      const P2 v_I = perp_times(IF, w_bk);
+      const W w_link = Mul(dot(perp_IG, sub(v_I, v_G)), inv_link2);
+      cg_rate_y[1][0] = zero;
+      cg_rate_y[1][1] = Mul(Sub(cg_bc.x, E.x), w_bc);
+      cg_rate_y[1][2] = Add(v_G.y, Mul(Sub(cg_link.x, G.x), w_link));
+      cg_rate_y[1][3] = Mul(Sub(cg_bk.x, F.x), w_bk);
+      payload_rate_y[1] = Mul(Sub(payload.x, F.x), w_bk);
     }
 
     // cylinder_forces at full-scale payload, and lift_capacity_kg
-    V force[2];
+    W force[2];
     for (int k = 0; k < 2; ++k) {
-      V sum = hn::Mul(payload_rate_y[k], hn::Set(d, pc.payload_kg));
-      for (int b = 0; b < kMovingBodyCount; ++b) sum = hn::Add(sum, hn::Mul(cg_rate_y[k][b], hn::Set(d, pc.mass_kg[b])));
-      force[k] = hn::Mul(sum, gravity);
+      W sum = Mul(payload_rate_y[k], S(pc.payload_kg));
+      for (int b = k; b < kMovingBodyCount; ++b) sum = Add(sum, Mul(cg_rate_y[k][b], S(pc.mass_kg[b])));
+      force[k] = Mul(sum, gravity);
     }
-    hn::Store(force[0], d, &out.boom_force_N[i]);
-    hn::Store(force[1], d, &out.bucket_force_N[i]);
-    const V per_kg = hn::Mul(payload_rate_y[0], gravity);
-    V empty = hn::Mul(payload_rate_y[0], zero);
-    for (int b = 0; b < kMovingBodyCount; ++b) empty = hn::Add(empty, hn::Mul(cg_rate_y[0][b], hn::Set(d, pc.mass_kg[b])));
-    const V lift = hn::Div(hn::Sub(hn::Set(d, pc.boom_max_force_N), hn::Mul(empty, gravity)), per_kg);
-    hn::Store(lift, d, &out.lift_kg[i]);
-    const M lift_mask = hn::And(ok, hn::Gt(per_kg, hn::Set(d, 1e-9)));
-    hn::Store(hn::IfThenElseZero(ok, one), d, &out.assembled_mask[i]);
-    hn::Store(hn::IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), d, &out.lift_ok_mask[i]);
+    st(force[0], &out.boom_force_N[i]);
+    st(force[1], &out.bucket_force_N[i]);
+    const W per_kg = Mul(payload_rate_y[0], gravity);
+    W empty = Mul(cg_rate_y[0][0], S(pc.mass_kg[0]));
+    for (int b = 1; b < kMovingBodyCount; ++b) empty = Add(empty, Mul(cg_rate_y[0][b], S(pc.mass_kg[b])));
+    const W lift = Div(Sub(S(pc.boom_max_force_N), Mul(empty, gravity)), per_kg);
+    st(lift, &out.lift_kg[i]);
+    const M lift_mask = And(ok, Gt(per_kg, S(1e-9)));
+    st(IfThenElseZero(ok, one), &out.assembled_mask[i]);
+    st(IfThenElseZero(lift_mask, pc.lift_defined ? one : zero), &out.lift_ok_mask[i]);
 
     // Joint deviations D..I from the nominal pose.
     const P2* joints[kJointCount] = {&A, &B, &C, &D, &E, &F, &G, &H, &I};
     for (int j = 3; j < kJointCount; ++j) {
-      hn::Store(hn::Sub(joints[j]->x, hn::Set(d, pc.nominal_joints[j].x())), d, &out.dev[2 * j][i]);
-      hn::Store(hn::Sub(joints[j]->y, hn::Set(d, pc.nominal_joints[j].y())), d, &out.dev[2 * j + 1][i]);
+      st(Sub(joints[j]->x, S(pc.nominal_joints[j].x())), &out.dev[2 * j][i]);
+      st(Sub(joints[j]->y, S(pc.nominal_joints[j].y())), &out.dev[2 * j + 1][i]);
     }
     // Rotations minus the nominal ones: the series here, atan2 after (scalar) where it does not apply.
     const P2* axes[kMovingBodyCount] = {&u_boom, &u_bc, &u_link, &u_bk};
     for (int k = 0; k < kMovingBodyCount; ++k) {
       const P2 u0{f(kReferenceAxisX0 + k), f(kReferenceAxisY0 + k)};
       const P2& axis = *axes[k];
-      const V c = hn::Add(hn::Mul(u0.x, axis.x), hn::Mul(u0.y, axis.y));
-      const V s = hn::Sub(hn::Mul(u0.x, axis.y), hn::Mul(u0.y, axis.x));
-      const V nx = hn::Set(d, pc.nominal_cos_sin[k].x()), ny = hn::Set(d, pc.nominal_cos_sin[k].y());
-      const V dc = hn::Add(hn::Mul(c, nx), hn::Mul(s, ny));
-      const V ds = hn::Sub(hn::Mul(s, nx), hn::Mul(c, ny));
-      const V t = hn::Div(ds, hn::Add(one, dc));
-      const V t2 = hn::Mul(t, t);
-      const V inner = hn::Sub(hn::Set(d, 1.0 / 5.0), hn::Div(t2, hn::Set(d, 7.0)));
-      const V middle = hn::Sub(hn::Set(d, 1.0 / 3.0), hn::Mul(t2, inner));
-      const V poly = hn::Sub(one, hn::Mul(t2, middle));
-      const V deg = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 2.0), t), poly), hn::Set(d, kToDeg));
-      hn::Store(dc, d, &out.rotation_dc[k][i]);
-      hn::Store(ds, d, &out.rotation_ds[k][i]);
-      hn::Store(deg, d, &out.rotation_deg[k][i]);
+      const W c = Add(Mul(u0.x, axis.x), Mul(u0.y, axis.y));
+      const W s = Sub(Mul(u0.x, axis.y), Mul(u0.y, axis.x));
+      const W nx = S(pc.nominal_cos_sin[k].x()), ny = S(pc.nominal_cos_sin[k].y());
+      const W dc = Add(Mul(c, nx), Mul(s, ny));
+      const W ds = Sub(Mul(s, nx), Mul(c, ny));
+      const W t = Div(ds, Add(one, dc));
+      const W t2 = Mul(t, t);
+      const W inner = Sub(S(1.0 / 5.0), Mul(t2, S(1.0 / 7.0)));
+      const W middle = Sub(S(1.0 / 3.0), Mul(t2, inner));
+      const W poly = Sub(one, Mul(t2, middle));
+      const W deg = Mul(Mul(Mul(S(2.0), t), poly), S(kToDeg));
+      st(dc, &out.rotation_dc[k][i]);
+      st(ds, &out.rotation_ds[k][i]);
+      st(deg, &out.rotation_deg[k][i]);
+      series_everywhere = And(series_everywhere, And(Gt(dc, zero), Lt(Abs(ds), series_limit)));
     }
   }
+  out.rotation_fallback = !AllTrue(series_everywhere);
   for (int l = 0; l < kBatchLanes; ++l) {
     out.assembled[l] = out.assembled_mask[l] != 0.0;
     out.lift_ok[l] = out.lift_ok_mask[l] != 0.0;
@@ -218,6 +304,28 @@ void PrepareBatch(const BoreBatch& bores, const PrepareConstants& pc, GeometryBa
     constant(pc.payload_cg, kPayloadCgX, kPayloadCgY, bk);
     const Local link = body(Bore::BucketLinkG, Bore::BucketLinkI, kLinkLength, 2);
     constant(pc.cg[2], kLinkCgX, kLinkCgY, link);
+    // GeometryBatch::store's sample-only parts of the pose.
+    {
+      const V ab_dx = hn::Sub(bx(Bore::FrameB), bx(Bore::FrameA));
+      const V ab_dy = hn::Sub(by(Bore::FrameB), by(Bore::FrameA));
+      const V ab_dd = hn::Add(hn::Mul(ab_dx, ab_dx), hn::Mul(ab_dy, ab_dy));
+      auto length2 = [&](int field) {
+        const V l = hn::Load(d, &g.field[field][i]);
+        return hn::Mul(l, l);
+      };
+      const V boom_length2 = length2(kBoomLength);
+      const V link_length2 = length2(kLinkLength);
+      put(kAbDx, ab_dx);
+      put(kAbDy, ab_dy);
+      put(kAbDd, ab_dd);
+      put(kAbInverseDd, hn::Div(one, ab_dd));
+      put(kBoomLength2Dd, hn::Mul(boom_length2, ab_dd));
+      put(kBoomLength2, boom_length2);
+      put(kBellCrankLength2, length2(kBellCrankLength));
+      put(kBucketLength2, length2(kBucketLength));
+      put(kLinkLength2, link_length2);
+      put(kLinkInverseLength2, hn::Div(one, link_length2));
+    }
     // link_lengths: |bores[second] - bores[first]| of every pair.
     const auto& pairs = bore_pairs();
     for (int k = 0; k < kBorePairCount; ++k) {
@@ -281,19 +389,19 @@ HWY_INLINE void PhiloxLanes(std::uint64_t key0, std::uint64_t key1, std::uint64_
   const auto scale = hn::Set(d, 0x1.0p-53);  // u01fixedpt<double>: (1 | w >> 11) * 2^-53
   for (std::size_t i = 0; i < static_cast<std::size_t>(kBatchLanes); i += N) {
     const VU counter = hn::Iota(du, first + i);
-    for (int b = 0; b < blocks; ++b) {
-      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
-      for (int r = 0; r < kRounds; ++r) {
-        VU hi0, hi1;
-        const VU lo0 = mulhilo(kM0, c0, hi0);
-        const VU lo1 = mulhilo(kM1, c2, hi1);
-        const VU n0 = hn::Xor(hn::Xor(hi1, c1), hn::Set(du, k0[r]));
-        const VU n2 = hn::Xor(hn::Xor(hi0, c3), hn::Set(du, k1[r]));
-        c0 = n0;
-        c1 = lo1;
-        c2 = n2;
-        c3 = lo0;
-      }
+    // One Philox round of a block's four words.
+    auto round = [&](int r, VU& c0, VU& c1, VU& c2, VU& c3) {
+      VU hi0, hi1;
+      const VU lo0 = mulhilo(kM0, c0, hi0);
+      const VU lo1 = mulhilo(kM1, c2, hi1);
+      const VU n0 = hn::Xor(hn::Xor(hi1, c1), hn::Set(du, k0[r]));
+      const VU n2 = hn::Xor(hn::Xor(hi0, c3), hn::Set(du, k1[r]));
+      c0 = n0;
+      c1 = lo1;
+      c2 = n2;
+      c3 = lo0;
+    };
+    auto put = [&](int b, VU c0, VU c1, VU c2, VU c3) {
       const VU out[4] = {c0, c1, c2, c3};
       for (int k = 0; k < 4; ++k) {
         if constexpr (kUnits) {
@@ -303,6 +411,25 @@ HWY_INLINE void PhiloxLanes(std::uint64_t key0, std::uint64_t key1, std::uint64_
           hn::Store(out[k], du, &words[4 * b + k][i]);
         }
       }
+    };
+    // Two blocks' rounds side by side: each block's 10 rounds are one dependent chain of
+    // multiplications, and the second block's chain overlaps the first's (integer operations:
+    // the same words).
+    int b = 0;
+    for (; b + 1 < blocks; b += 2) {
+      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
+      VU e0 = counter, e1 = hn::Set(du, static_cast<std::uint64_t>(b + 1)), e2 = hn::Zero(du), e3 = hn::Zero(du);
+      for (int r = 0; r < kRounds; ++r) {
+        round(r, c0, c1, c2, c3);
+        round(r, e0, e1, e2, e3);
+      }
+      put(b, c0, c1, c2, c3);
+      put(b + 1, e0, e1, e2, e3);
+    }
+    for (; b < blocks; ++b) {
+      VU c0 = counter, c1 = hn::Set(du, static_cast<std::uint64_t>(b)), c2 = hn::Zero(du), c3 = hn::Zero(du);
+      for (int r = 0; r < kRounds; ++r) round(r, c0, c1, c2, c3);
+      put(b, c0, c1, c2, c3);
     }
   }
 }
@@ -412,19 +539,28 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
     const M m1 = hn::And(valid(i1), hn::Gt(hn::Load(d, &out.assembled_mask[i1]), zero));
     const M ml0 = hn::And(m0, hn::Gt(hn::Load(d, &out.lift_ok_mask[i0]), zero));
     const M ml1 = hn::And(m1, hn::Gt(hn::Load(d, &out.lift_ok_mask[i1]), zero));
+    // Where every lane of both halves is added (the usual batch), the masks are all true and are
+    // left out: x stays x, and the min and max compare x alone (the same bits).
+    const bool all0 = hn::AllTrue(d, m0) && hn::AllTrue(d, m1);
+    const bool all_lift = all0 && hn::AllTrue(d, ml0) && hn::AllTrue(d, ml1);
     // Quantity q's sums of virtual lanes [v, v + N): x0 from batch lanes v.., then x1 from v + 8...
-    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
+    auto add_masked = [&](bool masked, int q, const M& mask0, V x0, const M& mask1, V x1) {
       V s1 = hn::Load(d, &bank.s1[q][v]), s2 = hn::Load(d, &bank.s2[q][v]), s3 = hn::Load(d, &bank.s3[q][v]),
         s4 = hn::Load(d, &bank.s4[q][v]), lo = hn::Load(d, &bank.lo[q][v]), hi = hn::Load(d, &bank.hi[q][v]);
       auto one_half = [&](const M& mask, V x) {
-        x = hn::IfThenElseZero(mask, x);
+        if (masked) x = hn::IfThenElseZero(mask, x);
         const V x2 = hn::Mul(x, x);
         s1 = hn::Add(s1, x);
         s2 = hn::Add(s2, x2);
         s3 = hn::Add(s3, hn::Mul(x2, x));
         s4 = hn::Add(s4, hn::Mul(x2, x2));
-        lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
-        hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
+        if (masked) {
+          lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
+          hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
+        } else {
+          lo = hn::IfThenElse(hn::Lt(x, lo), x, lo);
+          hi = hn::IfThenElse(hn::Lt(hi, x), x, hi);
+        }
       };
       one_half(mask0, x0);
       one_half(mask1, x1);
@@ -434,6 +570,12 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
       hn::Store(s4, d, &bank.s4[q][v]);
       hn::Store(lo, d, &bank.lo[q][v]);
       hn::Store(hi, d, &bank.hi[q][v]);
+    };
+    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
+      if (all0)
+        add_masked(false, q, mask0, x0, mask1, x1);
+      else
+        add_masked(true, q, mask0, x0, mask1, x1);
     };
     auto add_row = [&](int q, const double* row) {
       add(q, m0, hn::Load(d, row + i0), m1, hn::Load(d, row + i1));
@@ -472,15 +614,18 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
     extra(i1, ml1, boom1, bucket1, lift1);
     add(kRotation + kMovingBodyCount, m0, boom0, m1, boom1);
     add(kRotation + kMovingBodyCount + 1, m0, bucket0, m1, bucket1);
-    add(kLaneLift, ml0, lift0, ml1, lift1);
+    if (all_lift)
+      add_masked(false, kLaneLift, ml0, lift0, ml1, lift1);
+    else
+      add_masked(true, kLaneLift, ml0, lift0, ml1, lift1);
   }
 }
 
-void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& a) {
+void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin, int row_end,
+                          bool with_x) {
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
   const int N = static_cast<int>(hn::Lanes(d));
   if (in.lanes == 0) return;
-  RegressionMoments& m = a.regression();
   // Output r of lane l: the frame joints' deviations, the posed joints', then the lanes' own.
   auto y_row = [&in](int r) -> const double* {
     if (r < 2 * kFrameJointCount) return in.frame_dev[r];
@@ -489,7 +634,7 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
   };
   // Cross moments: rows are padded to kRegressionStride (a multiple of N) with zeros.
   const auto& xs = *in.x;
-  for (int c = 0; c < dims; c += N) {
+  for (int c = 0; with_x && c < dims; c += N) {
     auto sx = hn::LoadU(d, &m.reg_x[c]), sxx = hn::LoadU(d, &m.reg_xx[c]);
     for (int e = 0; e < in.lanes; ++e) {
       const auto x = hn::LoadU(d, &xs[in.lane[e]][c]);
@@ -499,14 +644,21 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
     hn::StoreU(sx, d, &m.reg_x[c]);
     hn::StoreU(sxx, d, &m.reg_xx[c]);
   }
-  for (int r = 0; r < kRegressionOutputCount; ++r)
-    for (int e = 0; e < in.lanes; ++e) m.reg_y[r] += y_row(r)[in.lane[e]];
+#if HWY_HAVE_SCALABLE
+  for (int r = row_begin; r < row_end; ++r) {
+    // In a local: the row pointers could alias m as far as the compiler knows.
+    const double* row = y_row(r);
+    double sum = m.reg_y[r];
+    for (int e = 0; e < in.lanes; ++e) sum += row[in.lane[e]];
+    m.reg_y[r] = sum;
+  }
+#endif
   // Each element still adds its lanes' products in lane order; kOutputs x kChunks of them at
   // once, so that the additions of different elements overlap instead of each element's chain
   // of 16 dependent additions waiting on the one before.
 #if HWY_HAVE_SCALABLE
   // Sizeless vectors (SVE, RVV) cannot be held in arrays: one element at a time, the same sums.
-  for (int r = 0; r < kRegressionOutputCount; ++r)
+  for (int r = row_begin; r < row_end; ++r)
     for (int c = 0; c < dims; c += N) {
       auto sum = hn::LoadU(d, &m.reg_xy[r][c]);
       for (int e = 0; e < in.lanes; ++e) {
@@ -518,25 +670,68 @@ void AccumulateRegression(const BatchRegression& in, int dims, PoseAccumulator& 
 #else
   using V = hn::Vec<decltype(d)>;
   constexpr int kOutputs = 3, kChunks = 4;
-  static_assert(kRegressionOutputCount % kOutputs == 0);
-  const int chunks = (dims + N - 1) / N;
-  for (int r0 = 0; r0 < kRegressionOutputCount; r0 += kOutputs)
-    for (int c0 = 0; c0 < chunks; c0 += kChunks) {
-      const int cn = std::min(kChunks, chunks - c0);
-      V sum[kOutputs][kChunks];
-      for (int g = 0; g < kOutputs; ++g)
-        for (int h = 0; h < kChunks; ++h) sum[g][h] = h < cn ? hn::LoadU(d, &m.reg_xy[r0 + g][(c0 + h) * N]) : hn::Zero(d);
-      const double* rows[kOutputs];
-      for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
-      for (int e = 0; e < in.lanes; ++e) {
-        const int l = in.lane[e];
-        for (int g = 0; g < kOutputs; ++g) {
-          const V y = hn::Set(d, rows[g][l]);
-          for (int h = 0; h < cn; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
-        }
+  static_assert(kRegressionOutputCount % kOutputs == 0 && kSharedRegressionRows % kOutputs == 0);
+  // Whole vectors of coordinates; a remainder of at most half a vector (28 coordinates of the
+  // bore model on AVX-512: 3 vectors and 4) goes through half-width vectors below, not a whole
+  // vector of which half is padding.
+  const hn::Half<decltype(d)> dh;
+  const int half_lanes = static_cast<int>(hn::Lanes(dh));
+  int chunks = dims / N;
+  const int rem = dims - chunks * N;
+  const bool half_tail = rem > 0 && N > 1 && rem <= half_lanes;
+  if (rem > 0 && !half_tail) ++chunks;
+  using VH = hn::Vec<decltype(dh)>;
+  const int c_tail = chunks * N;
+  // One group of kOutputs rows over vectors [c0, c0 + CN) (and the half-width remainder if
+  // TAIL), with the counts fixed at compile time so that the sums stay in registers.
+  auto group = [&]<int CN, bool TAIL>(int r0, int c0) {
+    V sum[kOutputs][CN > 0 ? CN : 1];
+    VH tail_sum[kOutputs];
+    for (int g = 0; g < kOutputs; ++g) {
+      for (int h = 0; h < CN; ++h) sum[g][h] = hn::LoadU(d, &m.reg_xy[r0 + g][(c0 + h) * N]);
+      if constexpr (TAIL) tail_sum[g] = hn::LoadU(dh, &m.reg_xy[r0 + g][c_tail]);
+    }
+    const double* rows[kOutputs];
+    for (int g = 0; g < kOutputs; ++g) rows[g] = y_row(r0 + g);
+    // The outputs' own sums (reg_y) ride along on the first pass over the rows' elements:
+    // kOutputs independent chains instead of one dependent chain per output.
+    const bool first_pass = c0 == 0;
+    double y_sum[kOutputs];
+    for (int g = 0; g < kOutputs; ++g) y_sum[g] = m.reg_y[r0 + g];
+    for (int e = 0; e < in.lanes; ++e) {
+      const int l = in.lane[e];
+      for (int g = 0; g < kOutputs; ++g) {
+        const double yv = rows[g][l];
+        y_sum[g] += yv;
+        const V y = hn::Set(d, yv);
+        for (int h = 0; h < CN; ++h) sum[g][h] = hn::Add(sum[g][h], hn::Mul(hn::LoadU(d, &xs[l][(c0 + h) * N]), y));
+        if constexpr (TAIL) tail_sum[g] = hn::Add(tail_sum[g], hn::Mul(hn::LoadU(dh, &xs[l][c_tail]), hn::Set(dh, yv)));
       }
-      for (int g = 0; g < kOutputs; ++g)
-        for (int h = 0; h < cn; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
+    }
+    for (int g = 0; g < kOutputs; ++g) {
+      if (first_pass) m.reg_y[r0 + g] = y_sum[g];
+      for (int h = 0; h < CN; ++h) hn::StoreU(sum[g][h], d, &m.reg_xy[r0 + g][(c0 + h) * N]);
+      if constexpr (TAIL) hn::StoreU(tail_sum[g], dh, &m.reg_xy[r0 + g][c_tail]);
+    }
+  };
+  for (int r0 = row_begin; r0 < row_end; r0 += kOutputs)
+    for (int c0 = 0; c0 < chunks || (c0 == 0 && half_tail); c0 += kChunks) {
+      const int cn = std::max(0, std::min(kChunks, chunks - c0));
+      // The half-width remainder rides with the last whole vectors.
+      const bool tail = half_tail && c0 + kChunks >= chunks;
+      static_assert(kChunks == 4);
+      switch (cn * 2 + (tail ? 1 : 0)) {
+        case 0: break;
+        case 1: group.template operator()<0, true>(r0, c0); break;
+        case 2: group.template operator()<1, false>(r0, c0); break;
+        case 3: group.template operator()<1, true>(r0, c0); break;
+        case 4: group.template operator()<2, false>(r0, c0); break;
+        case 5: group.template operator()<2, true>(r0, c0); break;
+        case 6: group.template operator()<3, false>(r0, c0); break;
+        case 7: group.template operator()<3, true>(r0, c0); break;
+        case 8: group.template operator()<4, false>(r0, c0); break;
+        default: group.template operator()<4, true>(r0, c0); break;
+      }
     }
 #endif
 }
@@ -575,8 +770,9 @@ void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int
   HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, pc, lanes, bank, lout);
 }
 
-void accumulate_regression_simd(const BatchRegression& in, int dims, PoseAccumulator& a) {
-  HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, a);
+void accumulate_regression_simd(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin,
+                                int row_end, bool with_x) {
+  HWY_DYNAMIC_DISPATCH(AccumulateRegression)(in, dims, m, row_begin, row_end, with_x);
 }
 
 void philox_units_simd(std::uint64_t key0, std::uint64_t key1, std::uint64_t first, int blocks,
@@ -595,6 +791,7 @@ void prepare_batch_simd(const BoreBatch& bores, const PrepareConstants& pc, Geom
 
 void evaluate_batch_simd(const GeometryBatch& g, const PoseConstants& pc, BatchOutputs& out) {
   HWY_DYNAMIC_DISPATCH(EvaluateBatch)(g, pc, out);
+  if (!out.rotation_fallback) return;
   for (int k = 0; k < kMovingBodyCount; ++k)
     for (int l = 0; l < kBatchLanes; ++l)
       if (!rotation_series_applies(out.rotation_dc[k][l], out.rotation_ds[k][l]))

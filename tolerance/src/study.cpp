@@ -498,6 +498,9 @@ struct SampleBatch {
   alignas(64) double frame_dev_soa[2 * detail::kFrameJointCount][detail::kBatchLanes];
   // The pose-invariant scalars (links, frame joints) of each lane, in a whole scalar row.
   std::array<std::array<double, detail::kScalarCount>, detail::kBatchLanes> v;
+  // draw_batch's unit and normal numbers (kept here, cleared once per chunk, not once per batch).
+  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride] = {};
+  alignas(64) double normal_numbers[detail::kBatchLanes * detail::kRegressionStride];
 };
 
 struct SampledRun {
@@ -530,8 +533,8 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   // the vectorised path maps them all through the normal quantile in SIMD lanes (the scalar
   // function's bits) without evaluating any padding.
   const int dims = pert.dimension_count();
-  alignas(64) double unit_numbers[detail::kBatchLanes * detail::kRegressionStride] = {};  // (only for the compiler)
-  alignas(64) double normal_numbers[detail::kBatchLanes * detail::kRegressionStride];
+  double* const unit_numbers = b.unit_numbers;
+  double* const normal_numbers = b.normal_numbers;
   auto unit_of = [&](int l) { return unit_numbers + l * dims; };
   auto normal_of = [&](int l) { return normal_numbers + l * dims; };
   if (options.vectorised && source.random_access())
@@ -646,6 +649,14 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   detail::ScalarBank shared;
   std::array<double, detail::kFrameJointCount> shared_xy{};
   std::vector<std::uint8_t> diverged(static_cast<std::size_t>(p1 - p0), 0);
+  // The regression's pose-invariant sums (detail::copy_shared_regression) of the chunk's regressed
+  // samples, summed once for every pose that has regressed all of them so far; a pose that skips
+  // one (a sample that does not assemble or has no lift capacity there) takes a copy of these
+  // sums at that batch and from then on sums every row itself (vectorised path only).
+  std::unique_ptr<detail::RegressionMoments> shared_reg;
+  std::vector<std::uint8_t> reg_diverged(static_cast<std::size_t>(p1 - p0), 0);
+  detail::BatchRegression shared_in = reg;
+  for (int l = 0; l < detail::kBatchLanes; ++l) shared_in.lane[l] = static_cast<std::uint8_t>(l);
   std::array<std::string, detail::kBatchLanes> csv_rows;
   std::int64_t since_progress = 0;
   // One lane's outputs whole, for the plot rows and the sample dump.
@@ -682,6 +693,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
     const bool all_lanes = lanes == detail::kBatchLanes;
     draw_batch(units, first, lanes, b);
     const bool plotted = first < K;
+    // The lanes the regression may take (i < --regression-samples): lanes [0, eligible).
+    const int eligible = static_cast<int>(std::clamp<std::int64_t>(options.regression_samples - first, 0, lanes));
+    bool any_shared = false;
     for (int p = p0; p < p1; ++p) {
       const Nominal& nom = nominal[p];
       if (nom.status != PoseStatus::Ok) continue;
@@ -705,7 +719,9 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
         a.assembled += lanes;
         if (pc.lift_defined) {
           a.lift_count += lanes;
-          for (int l = 0; l < lanes; ++l) ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
+          // Through int: a bin in [0, bins + 1] converts exactly, in one instruction (double to an
+          // unsigned 64-bit integer takes a comparison and a branch on x86).
+          for (int l = 0; l < lanes; ++l) ++counts[static_cast<std::size_t>(static_cast<int>(lout.histogram_bin[l]))];
         }
         const int regressed =
             static_cast<int>(std::clamp<std::int64_t>(options.regression_samples - first, 0, lanes));
@@ -729,7 +745,7 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
           }
           if (lift_ok) {
             ++a.lift_count;
-            ++counts[static_cast<std::size_t>(lout.histogram_bin[l])];
+            ++counts[static_cast<std::size_t>(static_cast<int>(lout.histogram_bin[l]))];
           }
           if (i < options.regression_samples && (lift_ok || !nom.lift_defined)) {
             ++a.regression_count;
@@ -752,7 +768,20 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
       }
       // The regression cross moments, element by element in lane (sample) order, as the scalar
       // path adds them.
-      if (options.vectorised) detail::accumulate_regression_simd(reg, dims, a);
+      if (options.vectorised && eligible > 0) {
+        std::uint8_t& own = reg_diverged[static_cast<std::size_t>(p - p0)];
+        if (!own && reg.lanes != eligible) {
+          own = 1;
+          if (shared_reg) detail::copy_shared_regression(*shared_reg, a.regression());
+        }
+        if (own) {
+          if (reg.lanes > 0) detail::accumulate_regression_simd(reg, dims, a.regression(), 0, kRegressionOutputCount, true);
+        } else {
+          any_shared = true;
+          detail::accumulate_regression_simd(reg, dims, a.regression(), detail::kSharedRegressionRows,
+                                             kRegressionOutputCount, false);
+        }
+      }
       if ((plotted && !plot_rows[p].empty()) || options.keep_samples)
         for (int l = 0; l < lanes; ++l) {
           const std::int64_t i = first + l;
@@ -765,6 +794,11 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
           }
           if (options.keep_samples) append_csv_row(csv_rows[l], i, p, poses[p], out.assembled[l] != 0, o, b.links[l]);
         }
+    }
+    if (any_shared) {
+      if (!shared_reg) shared_reg = std::make_unique<detail::RegressionMoments>();
+      shared_in.lanes = eligible;
+      detail::accumulate_regression_simd(shared_in, dims, *shared_reg, 0, detail::kSharedRegressionRows, true);
     }
     for (int l = 0; l < lanes; ++l) {
       shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
@@ -789,6 +823,8 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
   for (int p = p0; p < p1; ++p) {
     if (nominal[p].status != PoseStatus::Ok) continue;
     banks[static_cast<std::size_t>(p - p0)].reduce_into(acc[p - p0]);
+    if (options.vectorised && !reg_diverged[static_cast<std::size_t>(p - p0)] && acc[p - p0].moments)
+      detail::copy_shared_regression(*shared_reg, *acc[p - p0].moments);
     if (diverged[p - p0]) continue;
     acc[p - p0].scalars.copy_range<0, detail::kPoseInvariantScalarCount>(shared);
     for (int j = 0; j < detail::kFrameJointCount; ++j) acc[p - p0].joint_xy[j] = shared_xy[j];
@@ -814,6 +850,8 @@ void SampledRun::execute(StudyResult& result) {
     detail::PoseConstants& pc = constants[p];
     pc.boom_cyl_mm = poses[p].boom_cyl_mm;
     pc.bucket_cyl_mm = poses[p].bucket_cyl_mm;
+    pc.boom_cyl_mm2 = pc.boom_cyl_mm * pc.boom_cyl_mm;
+    pc.bucket_cyl_mm2 = pc.bucket_cyl_mm * pc.bucket_cyl_mm;
     pc.branches = model.branches();
     pc.nominal_joints = nominal[p].joints;
     pc.nominal_cos_sin = nominal[p].rotation_cos_sin;
