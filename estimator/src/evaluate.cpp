@@ -33,7 +33,7 @@ std::string estimates_csv(const SensorLog& log, const std::vector<Estimate>& est
     const Estimate& e = estimates[i];
     if (e.status == EstimateStatus::Ok && std::isfinite(e.payload_kg)) {
       append_number(s, std::round(e.payload_kg * 1000.0) / 1000.0);
-      s += ",ok\n";
+      s += e.held ? ",held\n" : ",ok\n";
     } else {
       s += ',';
       s += e.status == EstimateStatus::Ok ? "not-finite" : status_code(e.status);

@@ -106,6 +106,19 @@ double Pipeline::network_output(const std::array<double, kFeatureCount>& feature
   return model_.output_scaling.from_unit(in[0]);
 }
 
+// The weighing window: inside it (the bucket moving, or quiet for less than hold_after_s)
+// the last estimate from outside a window is given instead of this row's.
+void Pipeline::apply_bucket_hold(Estimate& e, PipelineState& st) const {
+  const bool window = st.bucket_quiet_s < model_.hold_after_s || st.bucket_quiet_s == 0.0;
+  if (window && st.has_last_output) {
+    e.payload_kg = st.last_output_kg;
+    e.held = true;
+  } else if (!window && std::isfinite(e.payload_kg)) {
+    st.last_output_kg = e.payload_kg;
+    st.has_last_output = true;
+  }
+}
+
 Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
   const Machine& m = machine_.machine();
   const CylinderSpec& boom = m.boom_cylinder;
@@ -149,6 +162,8 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
     if (accelerometer_)
       st.accel_activity += activity_gain_ * (std::abs(x[6] - y[6]) + std::abs(x[7] - y[7]) - st.accel_activity);
   }
+  if (model_.hold_bucket_mmps > 0.0)
+    st.bucket_quiet_s = std::abs(st.velocity[1]) > model_.hold_bucket_mmps ? 0.0 : st.bucket_quiet_s + model_.sample_period_s;
   // Rows of dynamic-inverse history; a row that is not served (below) breaks the history.
   const int dynamic_rows = st.dynamic_rows;
   st.dynamic_rows = 0;
@@ -277,6 +292,7 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
                                                     : 1.0;
     e.payload_kg = model_.residual ? f[index(residual_base(model_))] + gate * net : net;
   }
+  if (model_.hold_bucket_mmps > 0.0) apply_bucket_hold(e, st);
   return e;
 }
 

@@ -194,5 +194,27 @@ TEST(ModelFile, RestGateRoundTripsAndIsOptional) {
   EXPECT_NE(why.find("rest_gate_accel_mps2"), std::string::npos) << why;
 }
 
+// The weighing window on the bucket is written only when set, read back, and a negative
+// speed or an hour-long hold is refused.
+TEST(ModelFile, BucketHoldRoundTripsAndIsOptional) {
+  const Machine m = default_model().machine();
+  EstimatorModel em = small_network(m);
+  EXPECT_EQ(to_json(em).count("hold_bucket_mmps"), 0u);
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 1.0;
+  const EstimatorModel back = parse_model_json(to_json_text(em), "mem.json");
+  EXPECT_EQ(back.hold_bucket_mmps, 10.0);
+  EXPECT_EQ(back.hold_after_s, 1.0);
+  EXPECT_EQ(to_json_text(back), to_json_text(em));
+  std::string why;
+  em.hold_bucket_mmps = -1.0;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_NE(why.find("hold_bucket_mmps"), std::string::npos) << why;
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 3600.0;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_NE(why.find("hold_after_s"), std::string::npos) << why;
+}
+
 }  // namespace
 }  // namespace zbar::estimator

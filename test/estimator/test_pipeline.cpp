@@ -342,5 +342,53 @@ TEST(Pipeline, AccelActivityFollowsTheShaking) {
   EXPECT_NO_THROW(Pipeline(model, gated, true));
 }
 
+// The weighing window on the bucket: while the bucket cylinder moves faster than the hold's
+// speed, and for hold_after_s after it stops, the output is the last estimate from before
+// (flagged held); outside the window it is the row's own.
+TEST(Pipeline, BucketHoldKeepsTheLastEstimateWhileTheBucketMoves) {
+  const Model model = default_model();
+  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
+  em.velocity_cutoff_hz = 2.0;
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 0.3;  // 20 rows of 0.015 s
+  const Pipeline p(model, em, false);
+  PipelineState s = p.make_state();
+  SensorRow r = held_row(model, 1500.0, 1500.0, 2000.0);
+  Estimate e;
+  for (int i = 0; i < 50; ++i) e = p.update(r, s);
+  ASSERT_FALSE(e.held);
+  EXPECT_NEAR(e.payload_kg, 2000.0, 1e-6);
+  // The bucket curls at 50 mm/s; once the window is open the boom pressures change: held at
+  // the estimate from before the window.
+  const SensorRow other = held_row(model, 1500.0, 1500.0, 3000.0);
+  const double pct_per_row = 100.0 * 50.0 * 0.015 / model.bucket_cylinder().stroke_mm;
+  int held = 0;
+  double last_free = e.payload_kg;
+  for (int i = 0; i < 100; ++i) {
+    r.bucket_pos_pct += pct_per_row;
+    if (i == 10) r.boom_head_kPa = other.boom_head_kPa, r.boom_rod_kPa = other.boom_rod_kPa;
+    e = p.update(r, s);
+    if (i == 9) ASSERT_TRUE(e.held);
+    if (e.held) {
+      ++held;
+      EXPECT_EQ(e.payload_kg, last_free);
+    } else {
+      last_free = e.payload_kg;
+    }
+  }
+  EXPECT_NEAR(last_free, 2000.0, 5.0);  // the bucket's pose moved a little before the window opened
+  EXPECT_GE(held, 95);  // all but the rows the velocity filter takes to pass 10 mm/s
+  // Still again: held for hold_after_s once the filtered velocity is below the speed, then free.
+  int still_held = 0;
+  for (int i = 0; i < 100; ++i) {
+    e = p.update(r, s);
+    still_held += e.held ? 1 : 0;
+  }
+  EXPECT_GT(still_held, 20);
+  EXPECT_LT(still_held, 60);
+  EXPECT_FALSE(e.held);
+  EXPECT_GT(std::abs(e.payload_kg - 2000.0), 100.0);  // the row's own estimate again
+}
+
 }  // namespace
 }  // namespace zbar::estimator

@@ -76,5 +76,19 @@ TEST(FirmwareCliDynamic, DynamicAndDynamicNetExportRunAndScoreLikeZbarEstimate) 
   EXPECT_NE(r.err.find("dynamic_boom_nodes = 1"), std::string::npos) << r.err;
 }
 
+// The weighing window on the bucket (zbar estimate --hold-bucket-mmps) is not in the core:
+// a model that carries one is refused, naming it.
+TEST(FirmwareCliDynamic, ExportRefusesABucketHold) {
+  TempDir dir;
+  nlohmann::json j = dynamic_net_json(default_model());
+  j["hold_bucket_mmps"] = 10.0;
+  j["hold_after_s"] = 1.0;
+  const auto model = dir.path() / "held.json";
+  std::ofstream(model) << j.dump(1);
+  const auto r = run_zbar("export-estimator --model " + model.string() + " --out " + (dir.path() / "p.bin").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("hold_bucket_mmps"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace zbar::test

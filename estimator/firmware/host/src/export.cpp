@@ -213,6 +213,9 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   if (est.rest_gate_mmps != 0.0)
     throw std::invalid_argument("model: rest_gate_mmps " + std::to_string(est.rest_gate_mmps) +
                                 ": the fixed-point core has no gate at rest");
+  if (est.hold_bucket_mmps != 0.0)
+    throw std::invalid_argument("model: hold_bucket_mmps " + std::to_string(est.hold_bucket_mmps) +
+                                ": the fixed-point core has no weighing window");
   const bool eq1 = std::find(est.features.begin(), est.features.end(), estimator::Feature::Eq1Kg) != est.features.end();
   const bool dynamic_base = network && est.residual && estimator::residual_base(est) == estimator::Feature::DynamicKg;
   const bool dynamic = dynamic_base || std::find(est.features.begin(), est.features.end(), estimator::Feature::DynamicKg) !=

@@ -121,6 +121,12 @@ struct EstimatorModel {
   // s^2 = (v / v0)^2 + (accel_activity / a0)^2, a0 = rest_gate_accel_mps2. Optional in the
   // file, written only when not 0; needs the accelerometer.
   double rest_gate_accel_mps2 = 0.0;
+  // A weighing window on the bucket (0: none): while the filtered bucket cylinder velocity
+  // (pipeline step 3) exceeds hold_bucket_mmps in magnitude, and for hold_after_s after it
+  // falls below, the output is the last estimate from before (the row's status says
+  // "held"). Optional in the file, written only when not 0. Not in the fixed-point core.
+  double hold_bucket_mmps = 0.0;
+  double hold_after_s = 0.0;
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
   Range output_scaling;              // the network's output (the residual for a residual model)

@@ -48,6 +48,9 @@ struct Estimate {
   // tare) less the linkage's own share (static, or dynamic for a dynamic model), N. On an
   // empty bucket it is the force offset a tare measures (tare.hpp).
   double payload_force_N = 0.0;
+  // The weighing window (EstimatorModel::hold_bucket_mmps): payload_kg is the last estimate
+  // from before the bucket moved, not this row's (status stays Ok; EST.csv says "held").
+  bool held = false;
 };
 
 // Filter memory and network scratch of one stream of rows.
@@ -64,6 +67,11 @@ struct PipelineState {
   std::array<double, 10> cg_velocity{};
   std::array<double, 4> angular_velocity{};
   int dynamic_rows = 0;
+  // The weighing window: seconds since the bucket last moved (large before any motion), the
+  // last estimate given outside a window and whether there is one.
+  double bucket_quiet_s = 1e30;
+  double last_output_kg = 0.0;
+  bool has_last_output = false;
   std::vector<double> scratch_a, scratch_b;
 };
 
@@ -90,6 +98,7 @@ class Pipeline {
 
   // The network alone on an unscaled feature vector of the vocabulary (training and tests).
   double network_output(const std::array<double, kFeatureCount>& features, PipelineState& state) const;
+  void apply_bucket_hold(Estimate& e, PipelineState& state) const;
 
  private:
   Model machine_;
