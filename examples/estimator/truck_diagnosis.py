@@ -22,11 +22,14 @@ after the start and after each change of true_payload_kg; parked when |true_grou
   over 0.1 s);
 - after a change: 3 to 3 + --recent-s s after a change of true_payload_kg.
 
+--timeline prints the run second by second instead (mean error per method, the plant's motion).
+
 Per method and segment it prints the rows in and out of each class, their p95 |error| (kg) and
 how many of the segment's worst 5 % of rows (|error| at or above the segment's p95) are in the
 class.
 """
 import argparse
+import math
 import os
 import sys
 
@@ -49,8 +52,38 @@ def main():
     ap.add_argument("--bucket-mmps", type=float, default=20.0)
     ap.add_argument("--boom-accel", type=float, default=100.0)
     ap.add_argument("--recent-s", type=float, default=2.0)
+    ap.add_argument("--timeline", action="store_true",
+                    help="print instead, per second of the log: the mean error of each method and the plant's "
+                         "motion (ground speed, boom and bucket cylinder lengths and velocities, truth)")
+    ap.add_argument("--ranges", default="", metavar="MODEL.json",
+                    help="print instead how many rows of the log lie beyond the model's training range of "
+                         "boom_cyl_mm and boom_vel_mmps (the pipeline's filters replayed on the boom stroke column)")
     a = ap.parse_args()
     log = zs.read_csv(os.path.join(a.work, a.log + ".csv"))
+    if a.ranges:
+        model = zs.read_json(a.ranges)
+        dt, stages = model["sample_period_s"], model.get("input_filter_order", 1)
+        ga = 1 - math.exp(-2 * math.pi * model["input_cutoff_hz"] * dt)
+        gv = 1 - math.exp(-2 * math.pi * model["velocity_cutoff_hz"] * dt)
+        lengths, velocities, st, v, prev = [], [], None, 0.0, 0.0
+        for r in log:  # estimator/README.md steps 1 to 3 on the boom stroke (the drawing: no sensor offset)
+            x = BOOM[0] + BOOM[1] * float(r["boom_pos_pct"]) / 100
+            if st is None:
+                st, prev = [x] * stages, x
+            else:
+                for k in range(stages):
+                    st[k] += ga * (x - st[k])
+                    x = st[k]
+                v += gv * ((st[-1] - prev) / dt - v)
+                prev = st[-1]
+            lengths.append(st[-1])
+            velocities.append(v)
+        for name, values in (("boom_cyl_mm", lengths), ("boom_vel_mmps", velocities)):
+            rng = model["input_scaling"][model["features"].index(name)]
+            beyond = sum(1 for x in values if x < rng["min"] or x > rng["max"])
+            print(f"{a.log}: {name} {min(values):.0f} to {max(values):.0f} (training range {rng['min']:.0f} to "
+                  f"{rng['max']:.0f}): {beyond} of {len(values)} rows beyond it")
+        return
     t = [float(r["time_s"]) for r in log]
     truth = [float(r["true_payload_kg"]) for r in log]
     boom = [float(r["true_boom_cyl_mm"]) for r in log]
@@ -85,6 +118,24 @@ def main():
         classes["after a change"].append(len(changes) > 1 and since >= 3.0 and since < 3.0 + a.recent_s and
                                          t[i] - changes[0] >= 3.0 + a.recent_s)
     scored = [t[i] - max(c for c in changes if c <= t[i]) >= 3.0 for i in range(n)]
+    if a.timeline:
+        methods = a.methods.split(",")
+        ests = {m: zs.read_csv(a.est.format(work=a.work, method=m, log=a.log)) for m in methods}
+        print("| s | speed m/s | boom mm | boom mm/s | bucket mm | bucket mm/s | " +
+              " | ".join(f"{m} mean error kg" for m in methods) + " |")
+        print("|---" * (6 + len(methods)) + "|")
+        for s in range(int(t[0]), int(t[-1]) + 1):
+            idx = [i for i in range(n) if s <= t[i] < s + 1]
+            if not idx:
+                continue
+            mean = lambda xs: sum(xs) / len(xs) if xs else float("nan")  # noqa: E731
+            speed = mean([float(log[i]["true_ground_speed_mps"]) for i in idx])
+            errs = [mean([float(ests[m][i]["payload_kg"]) - truth[i] for i in idx if ests[m][i]["payload_kg"] != ""])
+                    for m in methods]
+            print(f"| {s} | {speed:.2f} | {mean([boom[i] for i in idx]):.0f} | {mean([bvel[i] for i in idx]):.0f} | "
+                  f"{mean([bucket[i] for i in idx]):.0f} | {mean([kvel[i] for i in idx]):.0f} | " +
+                  " | ".join(f"{e:+.0f}" for e in errs) + " |")
+        return
     print(f"{a.log}: {n} rows, boom {min(boom):.0f} to {max(boom):.0f} mm (stroke {BOOM[0]:.0f} to "
           f"{BOOM[0] + BOOM[1]:.0f}), bucket {min(bucket):.0f} to {max(bucket):.0f} mm (stroke {BUCKET[0]:.0f} to "
           f"{BUCKET[0] + BUCKET[1]:.0f}), {len(changes) - 1} change(s) of load")
