@@ -1,4 +1,5 @@
 // zbar estimate, train and ambiguity through the built binary: exit codes, messages, files.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -268,6 +269,46 @@ TEST(EstimateCli, TareMeasuresTheOffsetAndEstimateUsesIt) {
                " --tare " + bad.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("/boom_force_offset_N"), std::string::npos) << r.err;
+}
+
+}  // namespace
+
+namespace {
+
+// The weighing window on the bucket through the binary: rows inside it say "held", none
+// without it; --hold-after-s alone and a speed that is not positive are exit 2.
+TEST(EstimateCli, BucketHoldMarksTheHeldRows) {
+  TempDir dir;
+  const zbar::Model model = zbar::default_model();
+  std::string csv = "time_s,boom_rod_kPa,boom_head_kPa,boom_pos_pct,bucket_rod_kPa,bucket_head_kPa,bucket_pos_pct\n";
+  char line[256];
+  for (int i = 0; i * 0.015 < 20.0; ++i) {
+    const double t = i * 0.015;
+    // The bucket still, then curling at 50 mm/s from 5 s to 8 s, then still again.
+    const double bucket_mm = 1400.0 + 50.0 * std::clamp(t - 5.0, 0.0, 3.0);
+    const auto r = zbar::test::held_row(model, 1600.0, bucket_mm, 3000.0);
+    std::snprintf(line, sizeof line, "%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f\n", t, r.boom_rod_kPa, r.boom_head_kPa,
+                  r.boom_pos_pct, r.bucket_rod_kPa, r.bucket_head_kPa, r.bucket_pos_pct);
+    csv += line;
+  }
+  const auto log = dir.write("bucket.csv", csv);
+  const auto est = dir.path() / "est.csv";
+  auto r = zbar_cli("estimate " + log.string() + " --out " + est.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(zbar::test::read_text(est).find(",held"), std::string::npos);
+  r = zbar_cli("estimate " + log.string() + " --out " + est.string() + " --hold-bucket-mmps 10 --hold-after-s 0.5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = zbar::test::read_text(est);
+  int held = 0;
+  for (std::size_t at = text.find(",held\n"); at != std::string::npos; at = text.find(",held\n", at + 1)) ++held;
+  EXPECT_GT(held, static_cast<int>(2.5 / 0.015));
+  EXPECT_LT(held, static_cast<int>(4.5 / 0.015));
+  r = zbar_cli("estimate " + log.string() + " --out " + est.string() + " --hold-after-s 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-after-s"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + log.string() + " --out " + est.string() + " --hold-bucket-mmps 0");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-bucket-mmps"), std::string::npos) << r.err;
 }
 
 }  // namespace
