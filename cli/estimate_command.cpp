@@ -86,7 +86,7 @@ struct EstimateArgs {
   bool skip_bad_rows = false;
   std::optional<double> input_cutoff_hz;
   std::optional<int> input_filter_order;
-  std::optional<double> hold_bucket_mmps, hold_after_s;
+  std::optional<double> hold_bucket_mmps, hold_after_s, hold_release_kg;
   bool score_second_half = false;
   bool pdf = true;
 };
@@ -131,14 +131,20 @@ int run_estimate(const EstimateArgs& a) {
   }
   // The weighing window (EstimatorModel::hold_bucket_mmps), set on any method's model.
   if (a.hold_after_s && !a.hold_bucket_mmps) throw UsageError("option --hold-after-s: needs --hold-bucket-mmps");
+  if (a.hold_release_kg && !a.hold_bucket_mmps) throw UsageError("option --hold-release-kg: needs --hold-bucket-mmps");
   if (a.hold_bucket_mmps) {
     if (!(*a.hold_bucket_mmps > 0.0 && std::isfinite(*a.hold_bucket_mmps)))
       throw UsageError("option --hold-bucket-mmps: " + std::to_string(*a.hold_bucket_mmps) + ": must be positive");
     const double after = a.hold_after_s.value_or(1.0);
     if (!(after >= 0.0 && after <= 60.0))
       throw UsageError("option --hold-after-s: " + std::to_string(after) + ": must be 0 to 60 s");
+    // A change of load beyond 10 % of the machine's full scale releases the window.
+    const double release = a.hold_release_kg.value_or(0.1 * machine.machine().full_scale_payload_kg);
+    if (!(release >= 0.0 && std::isfinite(release)))
+      throw UsageError("option --hold-release-kg: " + std::to_string(release) + ": must be 0 (never) or positive");
     model.hold_bucket_mmps = *a.hold_bucket_mmps;
     model.hold_after_s = after;
+    model.hold_release_kg = release;
   }
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -389,6 +395,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--input-filter-order", a->input_filter_order, "Parameter-free methods: first-order stages of the input low-pass, 1 to 4 (default: dynamic 3, else 1)");
     sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (status 'held'; default: no hold)");
     sub->add_option("--hold-after-s", a->hold_after_s, "With --hold-bucket-mmps: keep holding T s after the bucket stops (default 1)");
+    sub->add_option("--hold-release-kg", a->hold_release_kg, "With --hold-bucket-mmps: a row whose own estimate departs from the held one by more than D kg releases the window (a change of load; default 10 % of the machine's full scale; 0: never)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
     sub->add_option("--tare", a->tare, "A tare from zbar tare: its boom force offset is subtracted from the boom force");
     sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });

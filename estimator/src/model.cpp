@@ -136,6 +136,8 @@ bool EstimatorModel::IsValid(std::string* why) const {
     return fail(why, "rest_gate_accel_mps2: needs rest_gate_mmps (the gate it opens)");
   if (!(hold_bucket_mmps >= 0.0 && std::isfinite(hold_bucket_mmps)))
     return fail(why, "hold_bucket_mmps: " + number_text(hold_bucket_mmps) + " must be 0 (no hold) or positive");
+  if (!(hold_release_kg >= 0.0 && std::isfinite(hold_release_kg)))
+    return fail(why, "hold_release_kg: " + number_text(hold_release_kg) + " must be 0 (never released) or positive");
   if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
     return fail(why, "hold_after_s: " + number_text(hold_after_s) + " must be 0 to 60 s");
   if (geometry_hash.size() != 16 || geometry_hash.find_first_not_of("0123456789abcdef") != std::string::npos)
@@ -262,6 +264,7 @@ EstimatorModel parse_model_json(std::string_view text, const std::string& source
     m.rest_gate_accel_mps2 = r.number(*it, "/rest_gate_accel_mps2");
   if (const auto it = doc.find("hold_bucket_mmps"); it != doc.end()) m.hold_bucket_mmps = r.number(*it, "/hold_bucket_mmps");
   if (const auto it = doc.find("hold_after_s"); it != doc.end()) m.hold_after_s = r.number(*it, "/hold_after_s");
+  if (const auto it = doc.find("hold_release_kg"); it != doc.end()) m.hold_release_kg = r.number(*it, "/hold_release_kg");
   const Json& features = r.array(r.at(doc, "", "features"), "/features");
   for (std::size_t i = 0; i < features.size(); ++i) {
     const std::string p = "/features/" + std::to_string(i);
@@ -342,6 +345,7 @@ nlohmann::ordered_json to_json(const EstimatorModel& m) {
   if (m.hold_bucket_mmps != 0.0) {  // optional, default none
     j["hold_bucket_mmps"] = m.hold_bucket_mmps;
     j["hold_after_s"] = m.hold_after_s;
+    j["hold_release_kg"] = m.hold_release_kg;
   }
   j["features"] = Json::array();
   for (Feature f : m.features) j["features"].push_back(name(f));

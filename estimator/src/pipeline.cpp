@@ -107,16 +107,26 @@ double Pipeline::network_output(const std::array<double, kFeatureCount>& feature
 }
 
 // The weighing window: inside it (the bucket moving, or quiet for less than hold_after_s)
-// the last estimate from outside a window is given instead of this row's.
+// the last estimate from outside a window is given instead of this row's, unless the row's
+// own estimate departs from it by more than hold_release_kg (a change of load), which
+// releases the rest of the window.
 void Pipeline::apply_bucket_hold(Estimate& e, PipelineState& st) const {
   const bool window = st.bucket_quiet_s < model_.hold_after_s || st.bucket_quiet_s == 0.0;
-  if (window && st.has_last_output) {
-    e.payload_kg = st.last_output_kg;
-    e.held = true;
-  } else if (!window && std::isfinite(e.payload_kg)) {
-    st.last_output_kg = e.payload_kg;
-    st.has_last_output = true;
+  if (!window) {
+    st.hold_released = false;
+    if (std::isfinite(e.payload_kg)) {
+      st.last_output_kg = e.payload_kg;
+      st.has_last_output = true;
+    }
+    return;
   }
+  if (st.hold_released || !st.has_last_output) return;
+  if (model_.hold_release_kg > 0.0 && !(std::abs(e.payload_kg - st.last_output_kg) <= model_.hold_release_kg)) {
+    st.hold_released = true;
+    return;
+  }
+  e.payload_kg = st.last_output_kg;
+  e.held = true;
 }
 
 Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {

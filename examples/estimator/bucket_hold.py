@@ -17,7 +17,7 @@ tares and spans; seed 1 plain is protocol.py's model-default.json, the same byte
 
 Cells: p95 |error| % FS parked / moving. Per setting and candidate: the five held-out cells
 of seed 1, the worst held-out cell over the seeds, how many of the 15 held-out cells (5 runs
-x 3 seeds) are better than without the window (parked / moving), and the worst of the three
+x 3 seeds) are better and how many worse than without the window (parked / moving), and the worst of the three
 dump runs (seed 1's model).
 """
 import argparse
@@ -37,7 +37,9 @@ def main():
     ap.add_argument("--work", default="protocol-work")
     ap.add_argument("--budget", default="budget-work")
     ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
-    ap.add_argument("--holds", default="5:1,10:1,10:2,20:2", help="V:T pairs (mm/s : s)")
+    ap.add_argument("--holds", default="10:1:0,5:1,10:1,10:2,20:2,10:1:500,10:1:1500",
+                    help="V:T[:D] (mm/s : s : kg; D the release on a change of load, default zbar's, 10 %% of full "
+                         "scale; 0 never)")
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--span", type=float, default=4000.0)
     a = ap.parse_args()
@@ -67,15 +69,20 @@ def main():
             cmd += ["--tare", tare]
         if hold:
             cmd += ["--hold-bucket-mmps", f"{hold[0]:g}", "--hold-after-s", f"{hold[1]:g}"]
+            if len(hold) > 2:
+                cmd += ["--hold-release-kg", f"{hold[2]:g}"]
         run(cmd)
         s = zs.read_scores(est[:-4] + ".json")
         return s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]
 
     def label(h):
-        return "default" if h is None else f"+ hold {h[0]:g} mm/s, {h[1]:g} s"
+        if h is None:
+            return "default"
+        release = "675 kg (10 % FS)" if len(h) < 3 else "never" if h[2] == 0 else f"{h[2]:g} kg"
+        return f"+ hold {h[0]:g} mm/s, {h[1]:g} s, release {release}"
 
     print("| tare | candidate | held-out, seed 1: t-r-l 3436, t-r-l 5563->2500, truck 1500, 3436, 5000 | worst held-out "
-          "over the seeds | cells better than default, parked / moving | dump runs, worst |")
+          "over the seeds | of the 15 cells, parked / moving | dump runs, worst |")
     print("|---|---|---|---|---|---|")
     for setting, (tare_of, tag) in settings.items():
         if tare_of(zs.SEEDS[zs.HELD_OUT[0]]) and not all(os.path.exists(tare_of(zs.SEEDS[n])) for n in zs.TRAIN + zs.HELD_OUT):
@@ -93,7 +100,7 @@ def main():
                     cmd += ["--tares", ",".join(tare_of(zs.SEEDS[n]) for n in zs.TRAIN)]
                 run(cmd)
             for h in holds:
-                htag = "none" if h is None else f"{h[0]:g}-{h[1]:g}"
+                htag = "none" if h is None else "-".join(f"{x:g}" for x in h)
                 cells[(h, seed)] = [score(log, model, h, tare_of(zs.SEEDS[n]), f"{setting}-s{seed}-{htag}-{n}")
                                     for n, log in zip(zs.HELD_OUT, held)]
                 if seed == seeds[0]:
@@ -104,10 +111,12 @@ def main():
             worst = [(max(c[0] for s in seeds for c in cells[(h, s)])), max(c[1] for s in seeds for c in cells[(h, s)])]
             better = [sum(1 for s in seeds for c, b in zip(cells[(h, s)], cells[(None, s)]) if c[k] < b[k] - 1e-9)
                       for k in (0, 1)]
+            worse = [sum(1 for s in seeds for c, b in zip(cells[(h, s)], cells[(None, s)]) if c[k] > b[k] + 1e-9)
+                     for k in (0, 1)]
             dw = (max(c[0] for c in dump_cells[h]), max(c[1] for c in dump_cells[h]))
             print(f"| {setting} | {label(h)} | " + ", ".join(f"{c[0]:.2f} / {c[1]:.2f}" for c in first) +
                   f" | {worst[0]:.2f} / {worst[1]:.2f} | " +
-                  ("-" if h is None else f"{better[0]} / {better[1]} of {5 * len(seeds)}") +
+                  ("-" if h is None else f"{better[0]} / {better[1]} better, {worse[0]} / {worse[1]} worse") +
                   f" | {dw[0]:.2f} / {dw[1]:.2f} |", flush=True)
     # The error budget's ideal plants (its seed-1 models and logs), plain.
     for v in ("ideal-level", "ideal"):
@@ -117,7 +126,7 @@ def main():
             print(f"| {v} plant | (run error_budget.py --variants {v} first) |||||")
             continue
         for h in holds:
-            htag = "none" if h is None else f"{h[0]:g}-{h[1]:g}"
+            htag = "none" if h is None else "-".join(f"{x:g}" for x in h)
             c = [score(log, model, h, None, f"{v}-{htag}-{n}") for n, log in zip(zs.HELD_OUT, logs)]
             print(f"| {v} plant | {label(h)} | " + ", ".join(f"{x[0]:.2f} / {x[1]:.2f}" for x in c) +
                   f" | {max(x[0] for x in c):.2f} / {max(x[1] for x in c):.2f} | - | - |", flush=True)

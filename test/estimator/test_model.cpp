@@ -202,9 +202,11 @@ TEST(ModelFile, BucketHoldRoundTripsAndIsOptional) {
   EXPECT_EQ(to_json(em).count("hold_bucket_mmps"), 0u);
   em.hold_bucket_mmps = 10.0;
   em.hold_after_s = 1.0;
+  em.hold_release_kg = 675.0;
   const EstimatorModel back = parse_model_json(to_json_text(em), "mem.json");
   EXPECT_EQ(back.hold_bucket_mmps, 10.0);
   EXPECT_EQ(back.hold_after_s, 1.0);
+  EXPECT_EQ(back.hold_release_kg, 675.0);
   EXPECT_EQ(to_json_text(back), to_json_text(em));
   std::string why;
   em.hold_bucket_mmps = -1.0;

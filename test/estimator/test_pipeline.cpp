@@ -390,5 +390,38 @@ TEST(Pipeline, BucketHoldKeepsTheLastEstimateWhileTheBucketMoves) {
   EXPECT_GT(std::abs(e.payload_kg - 2000.0), 100.0);  // the row's own estimate again
 }
 
+// With hold_release_kg a change of load inside the window (here 2000 -> 3000 kg while the
+// bucket moves) releases it: from the first row whose own estimate is more than that away
+// from the held one, every row of the window gives its own estimate; the next window holds
+// again.
+TEST(Pipeline, BucketHoldIsReleasedByAChangeOfLoad) {
+  const Model model = default_model();
+  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
+  em.velocity_cutoff_hz = 2.0;
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 0.3;
+  em.hold_release_kg = 500.0;
+  const Pipeline p(model, em, false);
+  PipelineState s = p.make_state();
+  SensorRow r = held_row(model, 1500.0, 1500.0, 2000.0);
+  Estimate e;
+  for (int i = 0; i < 50; ++i) e = p.update(r, s);
+  const SensorRow other = held_row(model, 1500.0, 1500.0, 3000.0);
+  const double pct_per_row = 100.0 * 50.0 * 0.015 / model.bucket_cylinder().stroke_mm;
+  for (int i = 0; i < 100; ++i) {
+    r.bucket_pos_pct += pct_per_row;
+    if (i == 10) r.boom_head_kPa = other.boom_head_kPa, r.boom_rod_kPa = other.boom_rod_kPa;
+    e = p.update(r, s);
+    if (i == 9) EXPECT_TRUE(e.held);
+    if (i >= 10) EXPECT_FALSE(e.held) << i;
+  }
+  EXPECT_GT(e.payload_kg, 2600.0);  // the row's own estimate (the pressures of 3000 kg at the pose before the curl)
+  for (int i = 0; i < 100; ++i) e = p.update(r, s);  // the window closes
+  EXPECT_FALSE(e.held);
+  r.bucket_pos_pct -= 20 * pct_per_row;  // a second motion: a new window, held again
+  for (int i = 0; i < 20; ++i) r.bucket_pos_pct += pct_per_row, e = p.update(r, s);
+  EXPECT_TRUE(e.held);
+}
+
 }  // namespace
 }  // namespace zbar::estimator

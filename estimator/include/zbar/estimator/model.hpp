@@ -125,8 +125,12 @@ struct EstimatorModel {
   // (pipeline step 3) exceeds hold_bucket_mmps in magnitude, and for hold_after_s after it
   // falls below, the output is the last estimate from before (the row's status says
   // "held"). Optional in the file, written only when not 0. Not in the fixed-point core.
+  // hold_release_kg > 0: a row inside a window whose own estimate differs from the held one
+  // by more than this releases the window (that row and the rest of the window give their
+  // own estimates): a change of load (a dump) is followed, not held. 0: never released.
   double hold_bucket_mmps = 0.0;
   double hold_after_s = 0.0;
+  double hold_release_kg = 0.0;
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
   Range output_scaling;              // the network's output (the residual for a residual model)

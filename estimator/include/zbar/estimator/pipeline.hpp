@@ -72,6 +72,7 @@ struct PipelineState {
   double bucket_quiet_s = 1e30;
   double last_output_kg = 0.0;
   bool has_last_output = false;
+  bool hold_released = false;  // this window was released by a change of load
   std::vector<double> scratch_a, scratch_b;
 };
 
