@@ -69,6 +69,9 @@ def main():
     ap.add_argument("--span", type=float, default=0.0,
                     help="with a span: a known test weight (kg) held like the tare, for the gain (implies --tare)")
     ap.add_argument("--rich", action="store_true", help="eight more training runs (a second protocol; not the study's)")
+    ap.add_argument("--hold-bucket-mmps", type=float, default=0.0,
+                    help="score every method with zbar estimate's weighing window on the bucket at this speed "
+                         "(default 1 s after, release 10 %% of full scale); the training is unchanged")
     a = ap.parse_args()
     if a.span < 0:
         sys.exit("--span: the test weight must be positive kg")
@@ -126,6 +129,8 @@ def main():
     for method in a.methods.split(","):
         model = []
         tag = f"-span{a.span:g}" if a.span > 0 else "-tared" if a.tare else ""
+        hold = ["--hold-bucket-mmps", f"{a.hold_bucket_mmps:g}"] if a.hold_bucket_mmps > 0 else []
+        est_tag = tag + (f"-hold{a.hold_bucket_mmps:g}" if hold else "")
         if method not in ("static", "thesis-eq1", "dynamic"):
             path = os.path.join(a.work, f"model-{method}{tag}.json")
             run([a.zbar, "train", *machine, *train_logs, "--method", method, "--split", "half", "--seed",
@@ -141,9 +146,9 @@ def main():
         for set_name, logs in sets.items():
             merged = {}
             for log, second_half in logs:
-                summary = os.path.join(a.work, f"est-{method}{tag}-{os.path.basename(log)}.json")
+                summary = os.path.join(a.work, f"est-{method}{est_tag}-{os.path.basename(log)}.json")
                 cmd = [a.zbar, "estimate", *machine, log, *model, "--out",
-                       os.path.join(a.work, f"est-{method}{tag}-{os.path.basename(log)}"), "--json", summary]
+                       os.path.join(a.work, f"est-{method}{est_tag}-{os.path.basename(log)}"), "--json", summary, *hold]
                 if a.tare:
                     cmd += ["--tare", tares[log]]
                 if second_half:
