@@ -384,6 +384,144 @@ class Estimator {
   // out[o] = tanh(round(sums[o] / 2^shift)) in Q12, by the table (steps of 1/32: index
   // z >> 7, linear between entries, the last entry from z >= 2^15); past that test z < 2^15
   // and the rest is 16-bit arithmetic.
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+  // The same on the AVR, the whole layer in one asm loop per neuron: z < 2^15 is u < 2^16
+  // for u = (mag >> (s - 1)) + 1 (z = u >> 1: round(mag / 2^s) = floor((mag + 2^(s-1)) / 2^s);
+  // for s = 0, u = 2 mag + 1), so the table index z >> 7 is u's high byte and 2 (z & 127) is
+  // u's low byte with bit 0 cleared. u is taken from the magnitude's bytes c - 1, c, c + 1,
+  // c = (s + 6) >> 3, each multiplied by 2^k, k = 8 c - s + 1 in [0, 7] (a left shift whose
+  // two halves do not overlap: OR, not add), with the bytes above u tested for zero; each c
+  // has its own block (TANH_EXTRACT_c). Then t0 + ((t1 - t0) 2f + 2^7) >> 8 as tanh_lookup.
+#define ZBAR_TANH_LOOP(EXTRACT)                                                                     \
+  __asm__ __volatile__(                                                                             \
+      "1:\n\t"                                                                                     \
+      "ld   %[a0], X+\n\t"                                                                          \
+      "ld   %[a1], X+\n\t"                                                                          \
+      "ld   %[a2], X+\n\t"                                                                          \
+      "ld   %[a3], X+\n\t"                                                                          \
+      "bst  %[a3], 7\n\t" /* T: the sum is negative */                                              \
+      "brtc 2f\n\t"                                                                                 \
+      "com  %[a3]\n\t"                                                                              \
+      "com  %[a2]\n\t"                                                                              \
+      "com  %[a1]\n\t"                                                                              \
+      "neg  %[a0]\n\t"                                                                              \
+      "sbci %[a1], 0xFF\n\t"                                                                        \
+      "sbci %[a2], 0xFF\n\t"                                                                        \
+      "sbci %[a3], 0xFF\n"                                                                           \
+      "2:\n\t" EXTRACT                                                                               \
+      "subi %[a0], 0xFF\n\t" /* u + 1; C clear: it was 0xFFFF, u + 1 = 2^16 */                     \
+      "sbci %[a1], 0xFF\n\t"                                                                        \
+      "brcc 8f\n\t"                                                                                 \
+      "andi %[a0], 0xFE\n\t" /* 2 (z & 127) */                                                      \
+      "mov  r30, %[a1]\n\t"   /* Z = table + 2 (z >> 7) */                                          \
+      "clr  r31\n\t"                                                                                \
+      "lsl  r30\n\t"                                                                                \
+      "rol  r31\n\t"                                                                                \
+      "add  r30, %A[tb]\n\t"                                                                        \
+      "adc  r31, %B[tb]\n\t"                                                                        \
+      "ld   %[a2], Z+\n\t" /* t0 */                                                                 \
+      "ld   %[a3], Z+\n\t"                                                                          \
+      "ld   %[dl], Z+\n\t" /* t1 */                                                                 \
+      "ld   %[dh], Z\n\t"                                                                           \
+      "sub  %[dl], %[a2]\n\t"                                                                       \
+      "sbc  %[dh], %[a3]\n\t"                                                                       \
+      "mul  %[dh], %[a0]\n\t" /* t0 + (d 2f + 2^7) >> 8, d = t1 - t0 < 2^12 */                     \
+      "add  %[a2], r0\n\t"                                                                          \
+      "adc  %[a3], r1\n\t"                                                                          \
+      "clr  %[dh]\n\t"                                                                              \
+      "mul  %[dl], %[a0]\n\t"                                                                       \
+      "lsl  r0\n\t"                                                                                 \
+      "adc  %[a2], r1\n\t"                                                                          \
+      "adc  %[a3], %[dh]\n\t"                                                                       \
+      "rjmp 3f\n"                                                                                    \
+      "8:\n\t" /* z >= 2^15: the last entry */                                                      \
+      "movw r30, %[tb]\n\t"                                                                         \
+      "subi r31, 0xFE\n\t" /* + 512 bytes: entry 256 */                                             \
+      "ld   %[a2], Z+\n\t"                                                                          \
+      "ld   %[a3], Z\n"                                                                              \
+      "3:\n\t"                                                                                      \
+      "brtc 4f\n\t"                                                                                 \
+      "com  %[a3]\n\t"                                                                              \
+      "neg  %[a2]\n\t"                                                                              \
+      "sbci %[a3], 0xFF\n"                                                                           \
+      "4:\n\t"                                                                                      \
+      "movw r30, %[out]\n\t"                                                                        \
+      "st   Z+, %[a2]\n\t"                                                                          \
+      "st   Z+, %[a3]\n\t"                                                                          \
+      "movw %[out], r30\n\t"                                                                        \
+      "dec  %[n]\n\t"                                                                               \
+      "breq 5f\n\t"                                                                                 \
+      "rjmp 1b\n"                                                                                    \
+      "5:\n\t"                                                                                      \
+      "clr  __zero_reg__"                                                                           \
+      : "+x"(sums), [out] "+r"(out), [n] "+r"(n), [a0] "=&d"(a0), [a1] "=&d"(a1), [a2] "=&d"(a2),    \
+        [a3] "=&d"(a3), [dl] "=&r"(dl), [dh] "=&r"(dh), "=&z"(z)                                   \
+      : [tb] "r"(tanh_), [m] "r"(m)                                                                 \
+      : "r0", "memory")
+  // (a0, a1) = u's bytes from the magnitude a0..a3; to 8f when u >= 2^16 (a byte above u is not 0).
+#define ZBAR_TANH_EXTRACT_0 /* s = 0, 1: u = bytes 0, 1 of mag 2^k; a2, a3 and hi(a1 2^k) must be 0 */ \
+  "or   %[a2], %[a3]\n\t"                                                                           \
+  "brne 8f\n\t"                                                                                     \
+  "mul  %[a1], %[m]\n\t"                                                                            \
+  "tst  r1\n\t"                                                                                     \
+  "brne 8f\n\t"                                                                                     \
+  "mov  %[a1], r0\n\t"                                                                              \
+  "mul  %[a0], %[m]\n\t"                                                                            \
+  "mov  %[a0], r0\n\t"                                                                              \
+  "or   %[a1], r1\n\t"
+#define ZBAR_TANH_EXTRACT_1 /* s = 2..9: bytes 1, 2 of mag 2^k; a3 and hi(a2 2^k) must be 0 */     \
+  "tst  %[a3]\n\t"                                                                                  \
+  "brne 8f\n\t"                                                                                     \
+  "mul  %[a0], %[m]\n\t"                                                                            \
+  "mov  %[a0], r1\n\t"                                                                              \
+  "mul  %[a1], %[m]\n\t"                                                                            \
+  "or   %[a0], r0\n\t"                                                                              \
+  "mov  %[a1], r1\n\t"                                                                              \
+  "mul  %[a2], %[m]\n\t"                                                                            \
+  "or   %[a1], r0\n\t"                                                                              \
+  "tst  r1\n\t"                                                                                     \
+  "brne 8f\n\t"
+#define ZBAR_TANH_EXTRACT_2 /* s = 10..17: bytes 2, 3 of mag 2^k; hi(a3 2^k) must be 0 */          \
+  "mul  %[a1], %[m]\n\t"                                                                            \
+  "mov  %[a0], r1\n\t"                                                                              \
+  "mul  %[a2], %[m]\n\t"                                                                            \
+  "or   %[a0], r0\n\t"                                                                              \
+  "mov  %[a1], r1\n\t"                                                                              \
+  "mul  %[a3], %[m]\n\t"                                                                            \
+  "or   %[a1], r0\n\t"                                                                              \
+  "tst  r1\n\t"                                                                                     \
+  "brne 8f\n\t"
+#define ZBAR_TANH_EXTRACT_3 /* s = 18..25: bytes 3, 4 of mag 2^k */                                 \
+  "mul  %[a2], %[m]\n\t"                                                                            \
+  "mov  %[a0], r1\n\t"                                                                              \
+  "mul  %[a3], %[m]\n\t"                                                                            \
+  "or   %[a0], r0\n\t"                                                                              \
+  "mov  %[a1], r1\n\t"
+#define ZBAR_TANH_EXTRACT_4 /* s = 26..30: byte 4 of mag 2^k */                                     \
+  "mul  %[a3], %[m]\n\t"                                                                            \
+  "mov  %[a0], r1\n\t"                                                                              \
+  "clr  %[a1]\n\t"
+  void tanh_layer(const int32_t* sums, int16_t* out, uint8_t n, uint8_t shift) const {
+    const uint8_t c = uint8_t((shift + 6u) >> 3);
+    const uint8_t m = uint8_t(1u << uint8_t(8u * c + 1u - shift));
+    uint8_t a0, a1, a2, a3, dl, dh;
+    const int16_t* z;
+    switch (c) {
+      case 0: ZBAR_TANH_LOOP(ZBAR_TANH_EXTRACT_0); break;
+      case 1: ZBAR_TANH_LOOP(ZBAR_TANH_EXTRACT_1); break;
+      case 2: ZBAR_TANH_LOOP(ZBAR_TANH_EXTRACT_2); break;
+      case 3: ZBAR_TANH_LOOP(ZBAR_TANH_EXTRACT_3); break;
+      default: ZBAR_TANH_LOOP(ZBAR_TANH_EXTRACT_4); break;
+    }
+    (void)a0, (void)a1, (void)a2, (void)a3, (void)dl, (void)dh, (void)z;
+  }
+#undef ZBAR_TANH_LOOP
+#undef ZBAR_TANH_EXTRACT_0
+#undef ZBAR_TANH_EXTRACT_1
+#undef ZBAR_TANH_EXTRACT_2
+#undef ZBAR_TANH_EXTRACT_3
+#undef ZBAR_TANH_EXTRACT_4
+#else
   void tanh_layer(const int32_t* sums, int16_t* out, uint8_t n, uint8_t shift) const {
     const int16_t last = tanh_[kTanhEntries - 1];
     for (uint8_t o = 0; o < n; ++o) {
@@ -400,6 +538,7 @@ class Estimator {
       out[o] = negative ? int16_t(-y) : y;
     }
   }
+#endif
 
   // t0 + round((t1 - t0) f / 2^7), t = table + (z >> 7), f = z & 127, for z < 255 x 2^7:
   // t1 >= t0 (tanh rises) and t1 - t0 < 2^12, so v = (t1 - t0) f < 2^19, and round(v / 2^7)
