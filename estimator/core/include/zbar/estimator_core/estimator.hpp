@@ -592,7 +592,9 @@ class Estimator {
     // One buffer: a layer's sums are all formed (sums) before its outputs overwrite its inputs.
     // Members, not locals: on the AVR a 192-byte frame puts the compiler's spill slots beyond
     // the 63-byte reach of LDD/STD Y+q, and every spill then costs an extra SUBI/SBCI pair.
-    int16_t* const act = act_;
+    // A fused tanh layer (layer_tanh) writes the other buffer: act_ and act2_ in turn.
+    int16_t* act = act_;
+    int16_t* other = act2_;
     int32_t* const sums = sums_;
     for (uint8_t i = 0; i < p_.feature_count; ++i) {
       bool clamped = false;
@@ -612,8 +614,16 @@ class Estimator {
       // int32 sums: the exporter bounds |bias| + sum |w| max|x| below 2^31 for every neuron
       // (inputs held in [-2, 2] -- in fact [-1, 1] -- tanh outputs in [-1, 1]), and the load
       // refuses a set that does not, so no sum can overflow.
-      layer_sums(*mem_, at + 4u, act, n_in, n_out, sums);
+      const uint32_t layer_at = at + 4u;
       at += 4u + 4u * n_out + 2u * uint16_t(uint16_t(n_out) * n_in);  // <= 2048: no 32-bit product
+      if (act_kind == kTanh && shift >= 10u && shift <= 17u &&
+          layer_tanh(*mem_, layer_at, act, n_in, n_out, other, tanh_, uint8_t(1u << uint8_t(17u - shift)))) {
+        int16_t* const t = act;
+        act = other;
+        other = t;
+        continue;
+      }
+      layer_sums(*mem_, layer_at, act, n_in, n_out, sums);
       if (act_kind == kTanh) {
         tanh_layer(sums, act, n_out, shift);
         continue;
@@ -688,6 +698,7 @@ class Estimator {
   int32_t last_length_[2] = {};
   uint16_t feature_at_[kMaxFeatures] = {};  // feature_source of each network feature
   int16_t act_[kMaxWidth] = {};  // the network's activations, Q12
+  int16_t act2_[kMaxWidth] = {};  // the next layer's, where a tanh layer is fused (layer_tanh)
   int16_t tanh_[kTanhEntries] = {};  // the set's tanh table (network methods), Q12
   int32_t sums_[kMaxWidth] = {};  // one layer's sums
   int16_t scratch_[16] = {};  // a static or eq1 cell's four nodes' entries (bilinear_all)

@@ -285,6 +285,14 @@ template <class Mem>
 struct HasLayer<Mem, typename Voider<decltype(&Mem::layer_i16)>::type> {
   static const bool value = true;
 };
+template <class Mem, class = void>
+struct HasTanhLayer {
+  static const bool value = false;
+};
+template <class Mem>
+struct HasTanhLayer<Mem, typename Voider<decltype(&Mem::layer_tanh_i16)>::type> {
+  static const bool value = true;
+};
 template <bool>
 struct Words {
   template <class Mem>
@@ -388,6 +396,33 @@ struct Layer<true> {
   }
 };
 }  // namespace detail
+
+namespace detail {
+template <bool>
+struct TanhLayer {
+  template <class Mem>
+  static bool get(const Mem&, uint32_t, const int16_t*, uint8_t, uint8_t, int16_t*, const int16_t*, uint8_t) {
+    return false;
+  }
+};
+template <>
+struct TanhLayer<true> {
+  template <class Mem>
+  static bool get(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n_in, uint8_t n_out, int16_t* out,
+                  const int16_t* table, uint8_t m) {
+    mem.layer_tanh_i16(at, x, n_in, n_out, out, table, m);
+    return true;
+  }
+};
+}  // namespace detail
+
+// A tanh layer's outputs in one call where the byte source has one (the firmware's
+// layer_tanh_i16, for shifts 10..17, m = 2^(17 - shift)): false (nothing done) elsewhere.
+template <class Mem>
+inline bool layer_tanh(const Mem& mem, uint32_t at, const int16_t* x, uint8_t n_in, uint8_t n_out, int16_t* out,
+                       const int16_t* table, uint8_t m) {
+  return detail::TanhLayer<detail::HasTanhLayer<Mem>::value>::get(mem, at, x, n_in, n_out, out, table, m);
+}
 
 // One layer's sums: sums[o] = bias_o + sum_i w_oi x_i, the n_out int32 biases stored from
 // `at`, then the n_out x n_in int16 weights (row o contiguous); every sum must fit int32.
