@@ -77,6 +77,35 @@ TEST(FirmwareAvr, ThesisEq1AndAnEq1NetworkBitIdenticalToTheHostOverALogAndExtrem
   expect_identical(hybrid, coded_log(hybrid, 5200.0, 1.3, 2.0), "hybrid_network");
 }
 
+// The tanh activation's byte alignments on the AVR: a layer's shift s selects which bytes of
+// the sum hold the table index (c = (s + 6) / 8, one asm block each; s in 10..17 fused with the
+// dot products). The seeded hybrid network with its weights scaled so that the exporter picks
+// s = 1 and s = 10..17 (c = 0, 2), then s = 2..9 and s = 18 (c = 1, 3).
+TEST(FirmwareAvr, TanhLayersOfEveryShiftAlignmentBitIdenticalToTheHost) {
+  const Model model = default_model();
+  // {the first layer's large weight, the factor of the second layer's weights}
+  const std::pair<double, double> scales[] = {{12000.0, 1.0}, {200.0, 0.02}};
+  const std::pair<int, int> c_expected[] = {{0, 2}, {1, 3}};
+  for (int v = 0; v < 2; ++v) {
+    nlohmann::json j = hybrid_network_json(model);
+    // The first layer: one large weight sets its shift, its other neurons' sums stay inside
+    // the table (saturated sums would not exercise the interpolation); the second: all scaled.
+    j["layers"][0]["weights"][0][0] = scales[v].first;
+    for (auto& row : j["layers"][1]["weights"])
+      for (auto& w : row) w = w.get<double>() * scales[v].second;
+    const auto bytes = firmware::export_parameter_set(
+        model, estimator::parse_model_json(j.dump(1), "<scaled network>"), firmware::ExportOptions{});
+    const fxcore::Params p = firmware::read_parameter_header(bytes, "<set>");
+    std::size_t at = p.network_offset;
+    for (int l = 0; l < 2; ++l) {
+      const int n_in = bytes.at(at), n_out = bytes.at(at + 1), shift = bytes.at(at + 3);
+      EXPECT_EQ((shift + 6) / 8, l == 0 ? c_expected[v].first : c_expected[v].second) << "layer " << l << " shift " << shift;
+      at += 4u + 4u * std::size_t(n_out) + 2u * std::size_t(n_out) * std::size_t(n_in);
+    }
+    expect_identical(bytes, coded_log(bytes, 3700.0, 0.9, 1.0), v == 0 ? "tanh_shift_c0_c2" : "tanh_shift_c1_c3");
+  }
+}
+
 TEST(FirmwareAvr, RefusesADamagedParameterSet) {
   const Model model = default_model();
   auto bytes = static_params(model);
