@@ -94,6 +94,31 @@ TEST(FirmwareCoreArithmetic, DivisionSaturationPredicateMatchesTheDivision) {
   EXPECT_GT(saturating, 100);
 }
 
+// divide_shifted against exact 128-bit arithmetic: round(n 2^s / d) half away from zero,
+// saturated (flagged) outside int32; every s the core allows, quotients of every size.
+TEST(FirmwareCoreArithmetic, DivideShiftedEqualsTheExactRoundedQuotient) {
+  std::mt19937_64 rng(23);
+  for (int i = 0; i < 300000; ++i) {
+    const int bits = int(rng() % 32);
+    std::int32_t n = std::int32_t(std::uint32_t(rng()) >> (31 - bits) >> 1) * ((rng() & 1) ? -1 : 1);
+    if (i % 1000 == 0) n = (i % 2000 == 0) ? fxcore::kInt32Min : fxcore::kInt32Max;
+    const std::int32_t d = std::int32_t(std::max<std::uint32_t>(1u, std::uint32_t(rng()) >> (1 + rng() % 31)));
+    const std::uint8_t s = std::uint8_t(rng() % 31);
+    const unsigned __int128 mag = std::uint64_t(n < 0 ? -std::int64_t(n) : std::int64_t(n));
+    const unsigned __int128 r = ((mag << (s + 1)) + std::uint64_t(d)) / (2u * std::uint64_t(d));  // half up
+    const unsigned __int128 limit = n < 0 ? (unsigned __int128)1 << 31 : (unsigned __int128)fxcore::kInt32Max;
+    fxcore::Saturation sat{false};
+    const std::int32_t got = fxcore::divide_shifted(n, d, s, sat);
+    if (r > limit) {
+      ASSERT_TRUE(sat.hit) << n << " 2^" << int(s) << " / " << d;
+      ASSERT_EQ(got, n < 0 ? fxcore::kInt32Min : fxcore::kInt32Max);
+    } else {
+      ASSERT_FALSE(sat.hit) << n << " 2^" << int(s) << " / " << d;
+      ASSERT_EQ(got, n < 0 ? std::int32_t(-std::int64_t(r)) : std::int32_t(r)) << n << " 2^" << int(s) << " / " << d;
+    }
+  }
+}
+
 TEST(FirmwareCoreArithmetic, HalvesAndByteShiftsEqualTheInt64Forms) {
   std::mt19937_64 rng(17);
   std::uniform_int_distribution<std::uint32_t> u32;

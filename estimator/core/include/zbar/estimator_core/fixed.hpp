@@ -579,8 +579,32 @@ inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& s
     q = 1u;
     r = n - d;
   } else {
-    q = n / d;
-    r = n % d;
+    // The loop below saturates iff its last test sees q = floor(n 2^(s-1) / d) >= 2^31, i.e.
+    // iff n >= d 2^(32 - s): then at once, without the quotient (the rails' updates: a
+    // 32-bit division and s steps, about 1,000 cycles on the AVR, for nothing).
+    if (s >= 1u && shr32(n, uint8_t(32u - s)) >= d) {
+      sat.hit = true;
+      return negative ? kInt32Min : kInt32Max;
+    }
+    // Else floor(n / d) < 2^(32 - s) (s >= 1): the long division's steps over n's low 32 - s
+    // bits only, from r = n >> (32 - s) < d, instead of the library's 32-step division.
+    if (s >= 1u) {
+      r = shr32(n, uint8_t(32u - s));
+      uint32_t low = shl32(n, s);  // the bits still to bring down, highest first
+      q = 0u;
+      for (uint8_t i = uint8_t(32u - s); i != 0u; --i) {
+        r = (r << 1) | (low >> 31);  // r < d < 2^31: no overflow
+        low <<= 1;
+        q <<= 1;
+        if (r >= d) {
+          r -= d;
+          q |= 1u;
+        }
+      }
+    } else {
+      q = n / d;
+      r = n % d;
+    }
   }
   for (uint8_t i = 0; i < s; ++i) {
     if (q >= (uint32_t(1) << 31)) {  // the next bit would not fit
