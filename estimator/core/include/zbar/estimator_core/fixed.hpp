@@ -587,15 +587,12 @@ inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& s
       return negative ? kInt32Min : kInt32Max;
     }
     // Else floor(n / d) < 2^(32 - s) (s >= 1): the long division's steps over n's low 32 - s
-    // bits only, from r = n >> (32 - s) < d, instead of the library's 32-step division; and
-    // while the next 8 bits leave n's prefix below d (8 quotient bits of 0), those 8 at once.
+    // bits only, from r = n >> (32 - s) < d, instead of the library's 32-step division.
     if (s >= 1u) {
-      uint8_t left = uint8_t(32u - s);  // bits of n still to bring down
-      while (left >= 8u && shr32(n, uint8_t(left - 8u)) < d) left = uint8_t(left - 8u);
-      r = shr32(n, left);  // < d; left >= 1, as n >= d
-      uint32_t low = shl32(n, uint8_t(32u - left));  // the bits still to bring down, highest first
+      r = shr32(n, uint8_t(32u - s));
+      uint32_t low = shl32(n, s);  // the bits still to bring down, highest first
       q = 0u;
-      for (uint8_t i = left; i != 0u; --i) {
+      for (uint8_t i = uint8_t(32u - s); i != 0u; --i) {
         r = (r << 1) | (low >> 31);  // r < d < 2^31: no overflow
         low <<= 1;
         q <<= 1;
