@@ -562,61 +562,94 @@ inline int32_t clamp32(int32_t v, int32_t lo, int32_t hi, bool& clamped) {
   return v;
 }
 
-// round(num * 2^s / den), half away from zero; den > 0, s <= 30. One 32-bit division for
-// the integer part, then s bits of restoring long division: no 64-bit division.
+// `steps` >= 1 steps of restoring long division: r = 2 r + (the next bit of `low`, highest
+// first: low <<= 1), q = 2 q + (r >= d), r -= d if so; r < d < 2^31 throughout, q may not
+// overflow (the caller's bound). On the AVR one asm loop, the quotient bit shifted in inverted
+// (the compare's carry is r < d) into ~q; steps_low0 for low = 0.
+#if defined(__AVR__)
+ZBAR_FX_INLINE void division_steps(uint32_t& q, uint32_t& r, uint32_t d, uint32_t low, uint8_t steps) {
+  uint32_t nq = ~q;
+  __asm__(
+      "1:\n\t"
+      "lsl  %A[low]\n\trol  %B[low]\n\trol  %C[low]\n\trol  %D[low]\n\t"
+      "rol  %A[r]\n\trol  %B[r]\n\trol  %C[r]\n\trol  %D[r]\n\t"
+      "cp   %A[r], %A[d]\n\tcpc  %B[r], %B[d]\n\tcpc  %C[r], %C[d]\n\tcpc  %D[r], %D[d]\n\t"
+      "brcs 2f\n\t"
+      "sub  %A[r], %A[d]\n\tsbc  %B[r], %B[d]\n\tsbc  %C[r], %C[d]\n\tsbc  %D[r], %D[d]\n"
+      "2:\n\t"
+      "rol  %A[q]\n\trol  %B[q]\n\trol  %C[q]\n\trol  %D[q]\n\t"
+      "dec  %[n]\n\t"
+      "brne 1b"
+      : [q] "+r"(nq), [r] "+r"(r), [low] "+r"(low), [n] "+r"(steps)
+      : [d] "r"(d));
+  q = ~nq;
+}
+ZBAR_FX_INLINE void division_steps_low0(uint32_t& q, uint32_t& r, uint32_t d, uint8_t steps) {
+  uint32_t nq = ~q;
+  __asm__(
+      "1:\n\t"
+      "lsl  %A[r]\n\trol  %B[r]\n\trol  %C[r]\n\trol  %D[r]\n\t"
+      "cp   %A[r], %A[d]\n\tcpc  %B[r], %B[d]\n\tcpc  %C[r], %C[d]\n\tcpc  %D[r], %D[d]\n\t"
+      "brcs 2f\n\t"
+      "sub  %A[r], %A[d]\n\tsbc  %B[r], %B[d]\n\tsbc  %C[r], %C[d]\n\tsbc  %D[r], %D[d]\n"
+      "2:\n\t"
+      "rol  %A[q]\n\trol  %B[q]\n\trol  %C[q]\n\trol  %D[q]\n\t"
+      "dec  %[n]\n\t"
+      "brne 1b"
+      : [q] "+r"(nq), [r] "+r"(r), [n] "+r"(steps)
+      : [d] "r"(d));
+  q = ~nq;
+}
+#else
+inline void division_steps(uint32_t& q, uint32_t& r, uint32_t d, uint32_t low, uint8_t steps) {
+  for (; steps != 0u; --steps) {
+    r = (r << 1) | (low >> 31);
+    low <<= 1;
+    q <<= 1;
+    if (r >= d) {
+      r -= d;
+      q |= 1u;
+    }
+  }
+}
+inline void division_steps_low0(uint32_t& q, uint32_t& r, uint32_t d, uint8_t steps) {
+  division_steps(q, r, d, 0u, steps);
+}
+#endif
+
+// round(num * 2^s / den), half away from zero; den > 0, s <= 30: restoring long division,
+// no 64-bit division. Saturated (flagged) where the rounded quotient is outside int32.
 inline int32_t divide_shifted(int32_t num, int32_t den, uint8_t s, Saturation& sat) {
   const bool negative = num < 0;
   const uint32_t n = negative ? 0u - uint32_t(num) : uint32_t(num);
   const uint32_t d = uint32_t(den);
   // The integer part is 0 or 1 for every payload below 2 x 4096 kg (kg Q4 over m/s^2 Q16):
-  // those by one comparison each, the 32-bit division (its 32 steps, ~600 cycles on the AVR)
-  // only beyond. d < 2^31, so 2 d fits. The same q and r.
+  // those by one comparison each, then s steps. d < 2^31, so 2 d fits. After i of the s steps
+  // q = floor(n 2^i / d) < 2^(i + 1): no step can overflow (s <= 30).
   uint32_t q, r;
   if (n < d) {
     q = 0u;
     r = n;
+    if (s != 0u) division_steps_low0(q, r, d, s);
   } else if (n - d < d) {
     q = 1u;
     r = n - d;
+    if (s != 0u) division_steps_low0(q, r, d, s);
+  } else if (s == 0u) {
+    q = n / d;
+    r = n % d;
   } else {
-    // The loop below saturates iff its last test sees q = floor(n 2^(s-1) / d) >= 2^31, i.e.
-    // iff n >= d 2^(32 - s): then at once, without the quotient (the rails' updates: a
-    // 32-bit division and s steps, about 1,000 cycles on the AVR, for nothing).
-    if (s >= 1u && shr32(n, uint8_t(32u - s)) >= d) {
+    // floor(n 2^s / d) >= 2^32 (n >= d 2^(32 - s)) saturates: at once, without the quotient
+    // (the rails' updates). Else the quotient fits 32 bits and r = n >> (32 - s) < d: 32 steps
+    // bring down n's low 32 - s bits, then s zeros (instead of the library's 32-bit division
+    // and s steps more).
+    if (shr32(n, uint8_t(32u - s)) >= d) {
       sat.hit = true;
       return negative ? kInt32Min : kInt32Max;
     }
-    // Else floor(n / d) < 2^(32 - s) (s >= 1): the long division's steps over n's low 32 - s
-    // bits only, from r = n >> (32 - s) < d, instead of the library's 32-step division.
-    if (s >= 1u) {
-      r = shr32(n, uint8_t(32u - s));
-      uint32_t low = shl32(n, s);  // the bits still to bring down, highest first
-      q = 0u;
-      for (uint8_t i = uint8_t(32u - s); i != 0u; --i) {
-        r = (r << 1) | (low >> 31);  // r < d < 2^31: no overflow
-        low <<= 1;
-        q <<= 1;
-        if (r >= d) {
-          r -= d;
-          q |= 1u;
-        }
-      }
-    } else {
-      q = n / d;
-      r = n % d;
-    }
-  }
-  for (uint8_t i = 0; i < s; ++i) {
-    if (q >= (uint32_t(1) << 31)) {  // the next bit would not fit
-      sat.hit = true;
-      return negative ? kInt32Min : kInt32Max;
-    }
-    q <<= 1;
-    r <<= 1;  // r < d < 2^31: no overflow
-    if (r >= d) {
-      r -= d;
-      q |= 1u;
-    }
+    r = shr32(n, uint8_t(32u - s));
+    q = 0u;
+    division_steps(q, r, d, shl32(n, s), 32u);
   }
   if (r >= d - r) ++q;  // the remainder is at least half the divisor: round away from zero
   if (q > uint32_t(kInt32Max)) {
