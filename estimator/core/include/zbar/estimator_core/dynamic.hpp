@@ -50,7 +50,7 @@ struct InputStages {
       return x;
     }
     for (uint8_t k = 0; k < n; ++k) {
-      x = lowpass(st[k], x, a_q15, sat);
+      x = lowpass_code(st[k], x, a_q15, sat);  // codes Q16: fixed.hpp
       st[k] = x;
     }
     return x;

@@ -135,7 +135,7 @@ class Estimator {
       // The earlier stages of a multi-stage low-pass (dynamic.hpp).
       const int32_t in =
           p_.input_filter_order > 1 ? stages_.feed(j, x, first_, p_.input_filter_order, p_.input_a_q15, sat) : x;
-      y_[j] = filtered ? lowpass(y_[j], in, p_.input_a_q15, sat) : x;
+      y_[j] = filtered ? lowpass_code(y_[j], in, p_.input_a_q15, sat) : x;  // codes Q16: fixed.hpp
       t_.filtered_code[j] = y_[j];
       t_.engineering[j] = filtered ? apply(y_[j], p_.channel[j], sat) : apply_code(c, p_.channel[j], sat);
     }

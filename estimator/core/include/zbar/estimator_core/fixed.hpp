@@ -788,12 +788,24 @@ ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation&
   if (uint8_t(tx | ty) >= 0x20u) return lowpass_reference(y, x, a_q15, sat);
   return towards_q15(y, x, a_q15);
 }
+// A stage of the input low-pass of 12-bit codes Q16: its input and every state lie in
+// [0, 4095 x 2^16] (a stage starts at its input and each step moves by round(w d / 2^15),
+// w <= 2^15, at most |d|, towards it), so lowpass()'s range test always passes: towards_q15
+// at once, the same value (nothing can saturate).
+ZBAR_FX_INLINE int32_t lowpass_code(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
+  (void)sat;
+  return towards_q15(y, x, a_q15);
+}
 #else
 ZBAR_FX_INLINE int32_t towards_q15(int32_t y, int32_t x, uint16_t w) {
   Saturation unused{false};
   return y + mul_q15(x - y, w, unused);
 }
 ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
+  return lowpass_reference(y, x, a_q15, sat);
+}
+// The host keeps the saturating reference (the same value inside the range).
+ZBAR_FX_INLINE int32_t lowpass_code(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
   return lowpass_reference(y, x, a_q15, sat);
 }
 #endif
