@@ -783,9 +783,13 @@ ZBAR_FX_INLINE int32_t towards_q15(int32_t y, int32_t x, uint16_t w) {
 // last value. There |x - y| < 2^29 and nothing saturates: towards_q15. Elsewhere (never
 // reached by the core's filters) the saturating reference. The test: both top bytes in
 // 0xF0..0x0F, i.e. top byte + 0x10 (mod 256) below 0x20 for both.
+// The saturating reference out of line: the cold path, not inlined at each call site.
+__attribute__((noinline)) inline int32_t lowpass_cold(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
+  return lowpass_reference(y, x, a_q15, sat);
+}
 ZBAR_FX_INLINE int32_t lowpass(int32_t y, int32_t x, uint16_t a_q15, Saturation& sat) {
   const uint8_t tx = uint8_t(uint8_t(uint32_t(x) >> 24) + 0x10u), ty = uint8_t(uint8_t(uint32_t(y) >> 24) + 0x10u);
-  if (uint8_t(tx | ty) >= 0x20u) return lowpass_reference(y, x, a_q15, sat);
+  if (uint8_t(tx | ty) >= 0x20u) return lowpass_cold(y, x, a_q15, sat);
   return towards_q15(y, x, a_q15);
 }
 // A stage of the input low-pass of 12-bit codes Q16: its input and every state lie in
