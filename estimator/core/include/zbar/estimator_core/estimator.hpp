@@ -501,7 +501,9 @@ class Estimator {
   "mul  %[a3], %[m]\n\t"                                                                            \
   "mov  %[a0], r1\n\t"                                                                              \
   "clr  %[a1]\n\t"
-  void tanh_layer(const int32_t* sums, int16_t* out, uint8_t n, uint8_t shift) const {
+  // Out of line: beside the fused layer (layer_tanh) the cold path, its five blocks not inlined
+  // into the update.
+  __attribute__((noinline)) void tanh_layer(const int32_t* sums, int16_t* out, uint8_t n, uint8_t shift) const {
     const uint8_t c = uint8_t((shift + 6u) >> 3);
     const uint8_t m = uint8_t(1u << uint8_t(8u * c + 1u - shift));
     uint8_t a0, a1, a2, a3, dl, dh;
