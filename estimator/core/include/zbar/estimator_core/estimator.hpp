@@ -590,6 +590,24 @@ class Estimator {
   }
 #endif
 
+  // A linear hidden layer's outputs: round(sum / 2^shift) held in int16 (saturation
+  // reported). Out of line: no set written by the exporter from `zbar train` has one.
+  __attribute__((noinline)) static void linear_layer(const int32_t* sums, int16_t* act, uint8_t n_out, uint8_t shift,
+                                                     Saturation& sat) {
+    for (uint8_t o = 0; o < n_out; ++o) {
+      const int32_t acc = sums[o];
+      const bool negative = acc < 0;
+      const uint32_t mag = negative ? 0u - uint32_t(acc) : uint32_t(acc);
+      const uint32_t z = shift == 0 ? mag : round_shr32(mag, shift);  // Q12 magnitude
+      if (z > (negative ? 32768u : 32767u)) {
+        sat.hit = true;
+        act[o] = negative ? int16_t(-32768) : int16_t(32767);
+      } else {
+        act[o] = int16_t(negative ? -int32_t(z) : int32_t(z));
+      }
+    }
+  }
+
   int32_t network(const int32_t* eng, uint16_t& status, Saturation& sat) {
     // One buffer: a layer's sums are all formed (sums) before its outputs overwrite its inputs.
     // Members, not locals: on the AVR a 192-byte frame puts the compiler's spill slots beyond
@@ -630,18 +648,7 @@ class Estimator {
         tanh_layer(sums, act, n_out, shift);
         continue;
       }
-      for (uint8_t o = 0; o < n_out; ++o) {
-        const int32_t acc = sums[o];
-        const bool negative = acc < 0;
-        const uint32_t mag = negative ? 0u - uint32_t(acc) : uint32_t(acc);
-        const uint32_t z = shift == 0 ? mag : round_shr32(mag, shift);  // Q12 magnitude
-        if (z > (negative ? 32768u : 32767u)) {
-          sat.hit = true;
-          act[o] = negative ? int16_t(-32768) : int16_t(32767);
-        } else {
-          act[o] = int16_t(negative ? -int32_t(z) : int32_t(z));
-        }
-      }
+      linear_layer(sums, act, n_out, shift, sat);
     }
     // The output layer (one neuron, linear: the load checks both).
     const uint8_t n_in = mem_->byte(at), shift = mem_->byte(at + 3);
