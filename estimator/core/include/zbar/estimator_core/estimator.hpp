@@ -361,7 +361,8 @@ class Estimator {
     return kFeatureComputed;
   }
 
-  int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
+  // Out of line: only the features that are not an int32 of the estimator (feature_source).
+  __attribute__((noinline)) int32_t feature_value(uint8_t id, const int32_t* eng, Saturation& sat) const {
     switch (id) {
       case kFeatBoomHead: return eng[kBoomHead];
       case kFeatBoomRod: return eng[kBoomRod];
