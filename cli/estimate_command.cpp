@@ -132,9 +132,14 @@ int run_estimate(const EstimateArgs& a) {
   // The weighing window (EstimatorModel::hold_bucket_mmps), set on any method's model.
   if (a.hold_after_s && !a.hold_bucket_mmps) throw UsageError("option --hold-after-s: needs --hold-bucket-mmps");
   if (a.hold_release_kg && !a.hold_bucket_mmps) throw UsageError("option --hold-release-kg: needs --hold-bucket-mmps");
-  if (a.hold_bucket_mmps) {
+  if (a.hold_bucket_mmps && *a.hold_bucket_mmps == 0.0) {  // off, also a trained default model's window
+    if (a.hold_after_s || a.hold_release_kg)
+      throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
+                       ": no weighing window with --hold-bucket-mmps 0");
+    model.hold_bucket_mmps = model.hold_after_s = model.hold_release_kg = 0.0;
+  } else if (a.hold_bucket_mmps) {
     if (!(*a.hold_bucket_mmps > 0.0 && std::isfinite(*a.hold_bucket_mmps)))
-      throw UsageError("option --hold-bucket-mmps: " + std::to_string(*a.hold_bucket_mmps) + ": must be positive");
+      throw UsageError("option --hold-bucket-mmps: " + std::to_string(*a.hold_bucket_mmps) + ": must be 0 (none) or positive");
     const double after = a.hold_after_s.value_or(1.0);
     if (!(after >= 0.0 && after <= 60.0))
       throw UsageError("option --hold-after-s: " + std::to_string(after) + ": must be 0 to 60 s");
@@ -264,6 +269,7 @@ struct TrainArgs {
   std::vector<int> hidden;
   std::vector<std::string> features, tares;
   std::optional<double> input_cutoff_hz, velocity_cutoff_hz, rest_gate_mmps, rest_gate_accel_mps2;
+  std::optional<double> hold_bucket_mmps, hold_after_s, hold_release_kg;
   std::optional<int> input_filter_order;
   int max_iterations = 200;
   std::size_t max_rows = 60000;
@@ -301,6 +307,26 @@ int run_train(const TrainArgs& a) {
   }
   o.max_rows = a.max_rows;
   if (a.rest_gate_mmps) o.rest_gate_mmps = *a.rest_gate_mmps;
+  // The weighing window the model carries (default's: 10 mm/s, 1 s, 10 % of full scale).
+  if (a.hold_bucket_mmps) {
+    if (!(*a.hold_bucket_mmps >= 0.0 && std::isfinite(*a.hold_bucket_mmps)))
+      throw UsageError("option --hold-bucket-mmps: " + std::to_string(*a.hold_bucket_mmps) + ": must be 0 (no window) or positive");
+    o.hold_bucket_mmps = *a.hold_bucket_mmps;
+  }
+  const bool window = o.hold_bucket_mmps > 0.0 || (o.hold_bucket_mmps < 0.0 && method_hold_bucket_mmps(o.method) > 0.0);
+  if ((a.hold_after_s || a.hold_release_kg) && !window)
+    throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
+                     ": no weighing window (method " + a.method + " without --hold-bucket-mmps V, or V = 0)");
+  if (a.hold_after_s) {
+    if (!(*a.hold_after_s >= 0.0 && *a.hold_after_s <= 60.0))
+      throw UsageError("option --hold-after-s: " + std::to_string(*a.hold_after_s) + ": must be 0 to 60 s");
+    o.hold_after_s = *a.hold_after_s;
+  }
+  if (a.hold_release_kg) {
+    if (!(*a.hold_release_kg >= 0.0 && std::isfinite(*a.hold_release_kg)))
+      throw UsageError("option --hold-release-kg: " + std::to_string(*a.hold_release_kg) + ": must be 0 (never) or positive");
+    o.hold_release_kg = *a.hold_release_kg;
+  }
   if (a.rest_gate_accel_mps2) o.rest_gate_accel_mps2 = *a.rest_gate_accel_mps2;
   if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
   if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
@@ -393,7 +419,7 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_flag("--skip-bad-rows", a->skip_bad_rows, "Use the clean rows of a damaged log, listing each skipped line");
     sub->add_option("--input-cutoff-hz", a->input_cutoff_hz, "Parameter-free methods: input low-pass cutoff (default: static 0.25 Hz, thesis-eq1 none, dynamic 0.45 Hz)");
     sub->add_option("--input-filter-order", a->input_filter_order, "Parameter-free methods: first-order stages of the input low-pass, 1 to 4 (default: dynamic 3, else 1)");
-    sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (status 'held'; default: no hold)");
+    sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (status 'held'; default: the model's, a trained default model carries 10; 0: none)");
     sub->add_option("--hold-after-s", a->hold_after_s, "With --hold-bucket-mmps: keep holding T s after the bucket stops (default 1)");
     sub->add_option("--hold-release-kg", a->hold_release_kg, "With --hold-bucket-mmps: a row whose own estimate departs from the held one by more than D kg releases the window (a change of load; default 10 % of the machine's full scale; 0: never)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
@@ -415,6 +441,9 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--velocity-cutoff-hz", a->velocity_cutoff_hz, "Velocity low-pass cutoff (default: the method's)");
     sub->add_option("--input-filter-order", a->input_filter_order, "First-order stages of the input low-pass, 1 to 4 (default: the method's)");
     sub->add_option("--rest-gate-accel", a->rest_gate_accel_mps2, "With --rest-gate-mmps: also open the gate by the accelerometer's activity A, m/s^2 (s^2 = (v/V)^2 + (activity/A)^2, gate s^2/(1+s^2))");
+    sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window the model carries: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (default: 10 for default, else none; 0: none)");
+    sub->add_option("--hold-after-s", a->hold_after_s, "The window's hold after the bucket stops, s (default 1)");
+    sub->add_option("--hold-release-kg", a->hold_release_kg, "A row departing from the held estimate by more than D kg releases the window (default 10 % of the machine's full scale; 0: never)");
     sub->add_option("--rest-gate-mmps", a->rest_gate_mmps, "default, dynamic-net: gate the residual by v^2 / (v^2 + V^2) on the boom velocity, mm/s (default: no gate)");
     sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();

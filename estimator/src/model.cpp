@@ -1,5 +1,6 @@
 #include "zbar/estimator/model.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -328,6 +329,12 @@ EstimatorModel read_model_json(const std::filesystem::path& path) {
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_model_json(ss.str(), path.string());
+}
+
+int hold_window_rows(const EstimatorModel& m) {
+  // hold_after_s <= 60 s (IsValid); the tolerance keeps T = n dt at n rows, not n + 1.
+  const double rows = std::ceil(m.hold_after_s / m.sample_period_s - 1e-9);
+  return std::max(1, static_cast<int>(std::min(rows, 65535.0)));
 }
 
 nlohmann::ordered_json to_json(const EstimatorModel& m) {

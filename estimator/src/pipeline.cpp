@@ -111,7 +111,7 @@ double Pipeline::network_output(const std::array<double, kFeatureCount>& feature
 // own estimate departs from it by more than hold_release_kg (a change of load), which
 // releases the rest of the window.
 void Pipeline::apply_bucket_hold(Estimate& e, PipelineState& st) const {
-  const bool window = st.bucket_quiet_s < model_.hold_after_s || st.bucket_quiet_s == 0.0;
+  const bool window = st.bucket_quiet_rows < hold_window_rows(model_);
   if (!window) {
     st.hold_released = false;
     if (std::isfinite(e.payload_kg)) {
@@ -173,7 +173,9 @@ Estimate Pipeline::update(const SensorRow& row, PipelineState& st) const {
       st.accel_activity += activity_gain_ * (std::abs(x[6] - y[6]) + std::abs(x[7] - y[7]) - st.accel_activity);
   }
   if (model_.hold_bucket_mmps > 0.0)
-    st.bucket_quiet_s = std::abs(st.velocity[1]) > model_.hold_bucket_mmps ? 0.0 : st.bucket_quiet_s + model_.sample_period_s;
+    st.bucket_quiet_rows = std::abs(st.velocity[1]) > model_.hold_bucket_mmps ? 0
+                           : st.bucket_quiet_rows < (1 << 30)        ? st.bucket_quiet_rows + 1
+                                                                     : st.bucket_quiet_rows;
   // Rows of dynamic-inverse history; a row that is not served (below) breaks the history.
   const int dynamic_rows = st.dynamic_rows;
   st.dynamic_rows = 0;

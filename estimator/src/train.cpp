@@ -335,6 +335,8 @@ std::vector<int> method_hidden(Method m) {
 }
 double method_velocity_cutoff_hz(Method) { return 2.0; }
 
+double method_hold_bucket_mmps(Method m) { return m == Method::Default ? 10.0 : 0.0; }
+
 bool TrainingOptions::IsValid(std::string* why) const {
   auto bad = [&](const std::string& m) {
     if (why) *why = m;
@@ -355,6 +357,10 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("rest_gate_accel_mps2 needs rest_gate_mmps (the gate it opens)");
   if (input_filter_order < 0 || input_filter_order > 4)
     return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
+  if (!std::isfinite(hold_bucket_mmps)) return bad("hold_bucket_mmps must be finite (0: no window, < 0: the method's own)");
+  if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
+    return bad("hold_after_s " + std::to_string(hold_after_s) + ": must be 0 to 60 s");
+  if (!std::isfinite(hold_release_kg)) return bad("hold_release_kg must be finite (0: never, < 0: 10 % of full scale)");
   return fit.IsValid(why);
 }
 
@@ -543,6 +549,15 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     summary->fit = fs;
     summary->train_rmse_kg = std::sqrt(fs.train_mse) * half_range;
     summary->validation_rmse_kg = std::sqrt(fs.validation_mse) * half_range;
+  }
+  // The weighing window: in the served output only, after the fit (the network is trained on
+  // every row's own features as before).
+  const double hold = options.hold_bucket_mmps >= 0.0 ? options.hold_bucket_mmps : method_hold_bucket_mmps(options.method);
+  if (hold > 0.0) {
+    model.hold_bucket_mmps = hold;
+    model.hold_after_s = options.hold_after_s;
+    model.hold_release_kg =
+        options.hold_release_kg >= 0.0 ? options.hold_release_kg : 0.1 * machine.machine().full_scale_payload_kg;
   }
   std::string invalid;
   if (!model.IsValid(&invalid)) throw std::logic_error("trained model invalid: " + invalid);

@@ -71,6 +71,8 @@ def main():
             cmd += ["--hold-bucket-mmps", f"{hold[0]:g}", "--hold-after-s", f"{hold[1]:g}"]
             if len(hold) > 2:
                 cmd += ["--hold-release-kg", f"{hold[2]:g}"]
+        else:  # the baseline without a window (a trained default model now carries one)
+            cmd += ["--hold-bucket-mmps", "0"]
         run(cmd)
         s = zs.read_scores(est[:-4] + ".json")
         return s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]

@@ -69,9 +69,10 @@ def main():
     ap.add_argument("--span", type=float, default=0.0,
                     help="with a span: a known test weight (kg) held like the tare, for the gain (implies --tare)")
     ap.add_argument("--rich", action="store_true", help="eight more training runs (a second protocol; not the study's)")
-    ap.add_argument("--hold-bucket-mmps", type=float, default=0.0,
+    ap.add_argument("--hold-bucket-mmps", type=float, default=None,
                     help="score every method with zbar estimate's weighing window on the bucket at this speed "
-                         "(default 1 s after, release 10 %% of full scale); the training is unchanged")
+                         "(default 1 s after, release 10 %% of full scale; 0: none, also not default's own, "
+                         "which a trained default model carries); the training is unchanged")
     a = ap.parse_args()
     if a.span < 0:
         sys.exit("--span: the test weight must be positive kg")
@@ -129,7 +130,7 @@ def main():
     for method in a.methods.split(","):
         model = []
         tag = f"-span{a.span:g}" if a.span > 0 else "-tared" if a.tare else ""
-        hold = ["--hold-bucket-mmps", f"{a.hold_bucket_mmps:g}"] if a.hold_bucket_mmps > 0 else []
+        hold = ["--hold-bucket-mmps", f"{a.hold_bucket_mmps:g}"] if a.hold_bucket_mmps is not None else []
         est_tag = tag + (f"-hold{a.hold_bucket_mmps:g}" if hold else "")
         if method not in ("static", "thesis-eq1", "dynamic"):
             path = os.path.join(a.work, f"model-{method}{tag}.json")

@@ -276,7 +276,8 @@ TEST(EstimateCli, TareMeasuresTheOffsetAndEstimateUsesIt) {
 namespace {
 
 // The weighing window on the bucket through the binary: rows inside it say "held", none
-// without it; --hold-after-s alone and a speed that is not positive are exit 2.
+// without it or with --hold-bucket-mmps 0; --hold-after-s alone, a negative speed and
+// --hold-after-s with a speed of 0 are exit 2.
 TEST(EstimateCli, BucketHoldMarksTheHeldRows) {
   TempDir dir;
   const zbar::Model model = zbar::default_model();
@@ -307,6 +308,12 @@ TEST(EstimateCli, BucketHoldMarksTheHeldRows) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--hold-after-s"), std::string::npos) << r.err;
   r = zbar_cli("estimate " + log.string() + " --out " + est.string() + " --hold-bucket-mmps 0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(zbar::test::read_text(est).find(",held"), std::string::npos);
+  r = zbar_cli("estimate " + log.string() + " --out " + est.string() + " --hold-bucket-mmps 0 --hold-after-s 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-after-s"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + log.string() + " --out " + est.string() + " --hold-bucket-mmps -1");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--hold-bucket-mmps"), std::string::npos) << r.err;
 }

@@ -68,6 +68,11 @@ TEST(Train, ResidualModelOnExactStaticsStaysExact) {
   const EstimatorModel em = train(model, logs, o, &s);
   EXPECT_TRUE(em.residual);
   EXPECT_EQ(em.geometry_hash, geometry_hash(model.machine()));
+  // default's weighing window: 10 mm/s, 1 s, released by 10 % of full scale; no other method's.
+  EXPECT_EQ(em.hold_bucket_mmps, 10.0);
+  EXPECT_EQ(em.hold_after_s, 1.0);
+  EXPECT_DOUBLE_EQ(em.hold_release_kg, 0.1 * model.machine().full_scale_payload_kg);
+  EXPECT_EQ(method_hold_bucket_mmps(Method::DynamicNet), 0.0);
   EXPECT_GT(s.rows_validation, 0u);
   EXPECT_LE(s.rows_used + s.rows_validation, 2100u);
   const Pipeline p(model, em, true);

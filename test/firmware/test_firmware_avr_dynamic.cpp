@@ -73,6 +73,24 @@ TEST(FirmwareAvrDynamic, DynamicNetBitIdenticalToTheHostOverALogAndExtremeInputs
   expect_identical(bytes, coded_log(bytes, 2500.0, 1.7), "dynamic_net");
 }
 
+// dynamic-net with the weighing window (as `default` carries it): the bucket moves in the
+// synthetic log and in the corner steps, so rows are held (and released) on both.
+TEST(FirmwareAvrDynamic, DynamicNetWithTheWeighingWindowBitIdenticalToTheHost) {
+  const Model model = default_model();
+  estimator::EstimatorModel est = dynamic_net(model);
+  est.hold_bucket_mmps = 10.0;
+  est.hold_after_s = 1.0;
+  est.hold_release_kg = 675.0;
+  const auto bytes = firmware::export_parameter_set(model, est, firmware::ExportOptions{});
+  const firmware::CodedLog coded = coded_log(bytes, 2500.0, 1.7);
+  const firmware::LogRun host = firmware::run_on_host(bytes, coded);
+  std::size_t held = 0;
+  for (const auto& e : host.estimates) held += (e.status & fxcore::kStatusHeld) != 0;
+  EXPECT_GT(held, 0u) << "no row held: the test does not exercise the window";
+  std::printf("window: %zu of %zu rows held on the host\n", held, host.estimates.size());
+  expect_identical(bytes, coded, "dynamic_net_window");
+}
+
 TEST(FirmwareAvrDynamic, ThreeStageStaticBitIdenticalToTheHost) {
   const Model model = default_model();
   estimator::EstimatorModel est = firmware::static_model(model, 0.45);

@@ -76,18 +76,38 @@ TEST(FirmwareCliDynamic, DynamicAndDynamicNetExportRunAndScoreLikeZbarEstimate) 
   EXPECT_NE(r.err.find("dynamic_boom_nodes = 1"), std::string::npos) << r.err;
 }
 
-// The weighing window on the bucket (zbar estimate --hold-bucket-mmps) is not in the core:
-// a model that carries one is refused, naming it.
-TEST(FirmwareCliDynamic, ExportRefusesABucketHold) {
+// The weighing window on the bucket (zbar estimate --hold-bucket-mmps) is in the core: a
+// model that carries one exports, and firmware-run marks the held rows as zbar estimate does.
+TEST(FirmwareCliDynamic, ExportCarriesTheWeighingWindowAndTheRunMarksHeldRows) {
   TempDir dir;
   nlohmann::json j = dynamic_net_json(default_model());
   j["hold_bucket_mmps"] = 10.0;
   j["hold_after_s"] = 1.0;
+  j["hold_release_kg"] = 675.0;
   const auto model = dir.path() / "held.json";
   std::ofstream(model) << j.dump(1);
-  const auto r = run_zbar("export-estimator --model " + model.string() + " --out " + (dir.path() / "p.bin").string());
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("hold_bucket_mmps"), std::string::npos) << r.err;
+  const auto params = dir.path() / "p.bin";
+  auto r = run_zbar("export-estimator --model " + model.string() + " --out " + params.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto full = dir.path() / "run.csv";
+  r = run_zbar("simulate-run " + std::string(ZBAR_EXAMPLES_DIR) + "/runs/truck-loading.toml --payload 5000 --seed 260 --out " +
+               full.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto out = dir.path() / "fw.csv";
+  r = run_zbar("firmware-run --host " + params.string() + " " + full.string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto est = dir.path() / "est.csv";
+  r = run_zbar("estimate " + full.string() + " --model " + model.string() + " --out " + est.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto count = [](const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  const std::size_t fw_held = count(read_text(out), "held\n"), est_held = count(read_text(est), ",held\n");
+  EXPECT_GT(fw_held, 0u);
+  EXPECT_NEAR(double(fw_held), double(est_held), 0.02 * double(est_held) + 2.0);
+  std::printf("held rows: firmware-run --host %zu, zbar estimate %zu\n", fw_held, est_held);
 }
 
 }  // namespace

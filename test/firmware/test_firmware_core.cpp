@@ -150,8 +150,8 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   const Model model = default_model();
   std::vector<std::uint8_t> bytes = static_params(model);
   const Params p = firmware::read_parameter_header(bytes, "<set>");
-  EXPECT_EQ(p.version, 3);
-  EXPECT_EQ(p.header_bytes, 417);  // as estimator/firmware/README.md says
+  EXPECT_EQ(p.version, 4);
+  EXPECT_EQ(p.header_bytes, 427);  // as estimator/firmware/README.md says
   EXPECT_EQ(p.total_bytes, bytes.size());
   EXPECT_EQ(p.boom_axis.nodes, 49);
   EXPECT_EQ(p.method, fxcore::kMethodStatic);

@@ -228,6 +228,48 @@ TEST(FirmwareDynamic, DynamicNetWithinATenthOfAPercentOfFullScaleOfTheDoublePipe
   }
 }
 
+// The weighing window (hold_bucket_mmps 10, hold_after_s 1, release 10 % of full scale, as
+// `default` carries it) on dynamic-net: the core holds the same rows as the double pipeline
+// (the bucket velocity's threshold in Q12 and the release in integer kg may move a window's
+// edge by a row) and stays within 0.1 % of full scale of it.
+TEST(FirmwareDynamic, WeighingWindowHoldsTheDoublePipelinesRowsWithinATenthOfAPercentOfFullScale) {
+  const Model model = default_model();
+  estimator::EstimatorModel est = dynamic_net(model);
+  est.hold_bucket_mmps = 10.0;
+  est.hold_after_s = 1.0;
+  est.hold_release_kg = 0.1 * kFullScaleKg;
+  const auto bytes = firmware::export_parameter_set(model, est, firmware::ExportOptions{});
+  const Params p = firmware::read_parameter_header(bytes, "<set>");
+  EXPECT_EQ(p.hold_velocity_q12, 10 * 4096);
+  EXPECT_EQ(p.hold_rows, estimator::hold_window_rows(est));
+  EXPECT_EQ(p.hold_release_kg, 675);
+  for (const HeldOut& h : kHeldOut) {
+    const estimator::SensorLog log = virtual_loader_log(h.scenario, h.payload_kg, h.seed);
+    const Comparison c = compare(model, bytes, est, log);
+    // Held rows, core and double, on the same decoded rows.
+    const firmware::CodedLog coded = firmware::to_codes(p, log);
+    const firmware::LogRun run = firmware::run_on_host(bytes, coded);
+    const estimator::Pipeline reference(model, est, true);
+    estimator::PipelineState state = reference.make_state();
+    const firmware::Transducers t = firmware::transducers_of(p);
+    std::size_t held_fixed = 0, held_double = 0, differ = 0;
+    for (std::size_t i = 0; i < coded.codes.size(); ++i) {
+      const bool f = (run.estimates[i].status & fxcore::kStatusHeld) != 0;
+      const bool d = reference.update(decoded_row(coded.codes[i], t), state).held;
+      held_fixed += f;
+      held_double += d;
+      differ += f != d;
+    }
+    std::printf("dynamic-net + window, %s %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows; "
+                "held %zu (core) %zu (double), %zu rows differ\n",
+                h.scenario, h.payload_kg, c.p95, c.max, c.rows, held_fixed, held_double, differ);
+    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << h.scenario;
+    EXPECT_LE(double(differ), 0.01 * double(coded.codes.size())) << h.scenario;
+    if (std::string(h.scenario) == "truck-loading") EXPECT_GT(held_double, 0u);
+    RecordProperty(std::string("window_p95_kg_") + h.scenario, std::to_string(c.p95));
+  }
+}
+
 // Step 1 alone: the static inverse behind a three-stage low-pass.
 TEST(FirmwareDynamic, MultiStageInputFilterWithinATenthOfAPercentOfFullScale) {
   const Model model = default_model();

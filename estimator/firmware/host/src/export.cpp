@@ -213,9 +213,6 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   if (est.rest_gate_mmps != 0.0)
     throw std::invalid_argument("model: rest_gate_mmps " + std::to_string(est.rest_gate_mmps) +
                                 ": the fixed-point core has no gate at rest");
-  if (est.hold_bucket_mmps != 0.0)
-    throw std::invalid_argument("model: hold_bucket_mmps " + std::to_string(est.hold_bucket_mmps) +
-                                ": the fixed-point core has no weighing window");
   const bool eq1 = std::find(est.features.begin(), est.features.end(), estimator::Feature::Eq1Kg) != est.features.end();
   const bool dynamic_base = network && est.residual && estimator::residual_base(est) == estimator::Feature::DynamicKg;
   const bool dynamic = dynamic_base || std::find(est.features.begin(), est.features.end(), estimator::Feature::DynamicKg) !=
@@ -239,6 +236,15 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   p.flags = options.use_accelerometer ? kFlagAccelerometer : 0;
   p.input_a_q15 = filter_q15(est.input_cutoff_hz, sample_period_s);
   p.velocity_a_q15 = filter_q15(est.velocity_cutoff_hz, sample_period_s);
+  // The weighing window (0: none): V in the velocity's Q12, T as rows, D as integer kg.
+  if (est.hold_bucket_mmps > 0.0) {
+    p.hold_velocity_q12 = to_i32(std::ldexp(est.hold_bucket_mmps, kVelocityFrac), "hold_bucket_mmps");
+    if (p.hold_velocity_q12 < 1)
+      throw std::invalid_argument("model: hold_bucket_mmps " + std::to_string(est.hold_bucket_mmps) +
+                                  ": below the core's velocity step of 1/4096 mm/s");
+    p.hold_rows = std::uint16_t(estimator::hold_window_rows(est));
+    p.hold_release_kg = to_i32(std::round(est.hold_release_kg), "hold_release_kg");
+  }
 
   // Filtered code (Q16) -> engineering value in the channel's Q format.
   const double per_code = 1.0 / kAdcMax;

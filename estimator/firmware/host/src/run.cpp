@@ -116,6 +116,7 @@ std::string describe_status(std::uint16_t status) {
   if (status & fxcore::kStatusCannotLift) add("cannot_lift");
   if (status & fxcore::kStatusSaturated) add("saturated");
   if (status & fxcore::kStatusFeatureClamped) add("feature_clamped");
+  if (status & fxcore::kStatusHeld) add("held");
   if (status & fxcore::kStatusNoParams) add("no_parameters");
   return s;
 }

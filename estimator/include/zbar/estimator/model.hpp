@@ -124,13 +124,15 @@ struct EstimatorModel {
   // A weighing window on the bucket (0: none): while the filtered bucket cylinder velocity
   // (pipeline step 3) exceeds hold_bucket_mmps in magnitude, and for hold_after_s after it
   // falls below, the output is the last estimate from before (the row's status says
-  // "held"). Optional in the file, written only when not 0. Not in the fixed-point core.
+  // "held"). Optional in the file, written only when not 0.
   // hold_release_kg > 0: a row inside a window whose own estimate differs from the held one
   // by more than this releases the window (that row and the rest of the window give their
   // own estimates): a change of load (a dump) is followed, not held. 0: never released.
   double hold_bucket_mmps = 0.0;
   double hold_after_s = 0.0;
   double hold_release_kg = 0.0;
+  // In the fixed-point core too (estimator/firmware/README.md): the bucket velocity compared
+  // in mm/s Q12, the timer in rows (hold_window_rows), the release in integer kg.
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
   Range output_scaling;              // the network's output (the residual for a residual model)
@@ -184,6 +186,12 @@ class ModelFileError : public std::runtime_error {
 
 EstimatorModel parse_model_json(std::string_view text, const std::string& source);
 EstimatorModel read_model_json(const std::filesystem::path& path);
+// The weighing window's length in rows: a row whose bucket has been quiet for k rows (0: it
+// moves on this row) is inside the window while k < hold_window_rows, i.e. k * dt <
+// hold_after_s (at least 1: the moving row itself). The double pipeline and the fixed-point
+// core count the same rows.
+int hold_window_rows(const EstimatorModel& model);
+
 nlohmann::ordered_json to_json(const EstimatorModel& model);
 // to_json as text (finite numbers only, two-space indent, trailing newline).
 std::string to_json_text(const EstimatorModel& model);

@@ -67,9 +67,9 @@ struct PipelineState {
   std::array<double, 10> cg_velocity{};
   std::array<double, 4> angular_velocity{};
   int dynamic_rows = 0;
-  // The weighing window: seconds since the bucket last moved (large before any motion), the
-  // last estimate given outside a window and whether there is one.
-  double bucket_quiet_s = 1e30;
+  // The weighing window: rows since the bucket last moved (0: this row; large before any
+  // motion), the last estimate given outside a window and whether there is one.
+  int bucket_quiet_rows = 1 << 30;
   double last_output_kg = 0.0;
   bool has_last_output = false;
   bool hold_released = false;  // this window was released by a change of load

@@ -67,6 +67,12 @@ struct TrainingOptions {
   double rest_gate_mmps = 0.0;
   // ... also opened by the accelerometer's activity (EstimatorModel::rest_gate_accel_mps2); 0: not.
   double rest_gate_accel_mps2 = 0.0;
+  // The weighing window the model carries (EstimatorModel::hold_bucket_mmps; not used in the
+  // fit): hold_bucket_mmps < 0 is the method's own (default: 10 mm/s; every other method:
+  // none), 0 none; hold_release_kg < 0: 10 % of the machine's full scale.
+  double hold_bucket_mmps = -1.0;
+  double hold_after_s = 1.0;
+  double hold_release_kg = -1.0;
   // One tare per log (tare.hpp: each log's boom force offset, N), or empty for none.
   std::vector<double> boom_force_offsets_N;
   // One span gain per log (tare.hpp; 1 for a tare without a span), or empty for none.
@@ -93,6 +99,9 @@ std::vector<Feature> method_features(Method m);
 std::vector<int> method_hidden(Method m);
 double method_input_cutoff_hz(Method m);
 double method_velocity_cutoff_hz(Method m);
+// The weighing window a trained model of the method carries (TrainingOptions::hold_bucket_mmps < 0),
+// mm/s: default 10, every other method 0 (none).
+double method_hold_bucket_mmps(Method m);
 
 // Needs true_payload_kg in every log. Throws std::invalid_argument naming the log or option.
 EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, const TrainingOptions& options,

@@ -24,6 +24,7 @@ enum StatusBit : uint16_t {
   kStatusCannotLift = 0x0400,         // f . payload_rate <= 0.25 m/s^2: static_kg set to 0
   kStatusSaturated = 0x0800,          // an intermediate reached the int32 limit (held there)
   kStatusFeatureClamped = 0x1000,     // a network input beyond [-1, 1] of its training range
+  kStatusHeld = 0x2000,               // the weighing window: the estimate is the held one, not this row's
   kStatusNoParams = 0x8000,           // no valid parameter set: no estimate
 };
 
@@ -83,6 +84,8 @@ class Estimator {
         if (p_.feature_id[i] == kFeatBucketVel) used_velocities_ |= 2u;
       }
     uses_dynamic_ = uses_dynamic();
+    if (p_.hold_velocity_q12 > 0) used_velocities_ |= 2u;  // the weighing window reads the bucket's
+    hold_reset();
     // Where each network feature is read from (feature_value's switch once, not per update).
     for (uint8_t i = 0; i < uint8_t(kMaxFeatures); ++i) feature_at_[i] = feature_source(p_.feature_id[i]);
     // static_kg itself (its division) only where the method or a feature reads it.
@@ -98,7 +101,10 @@ class Estimator {
     return kLoadOk;
   }
 
-  void reset() { first_ = true; }
+  void reset() {
+    first_ = true;
+    hold_reset();
+  }
   const Params& params() const { return p_; }
   const Trace& trace() const { return t_; }
   const DynamicTrace& dynamic_trace() const { return dyn_.trace(); }
@@ -158,6 +164,7 @@ class Estimator {
       t_.velocity[k] = v_[k];
     }
     first_ = false;
+    if (p_.hold_velocity_q12 > 0) hold_tick();
 
     t_.force_q4 = sub_sat(scale(eng[kBoomHead], p_.head_force, sat), scale(eng[kBoomRod], p_.rod_force, sat), sat);
     static_estimate(eng, status, sat);
@@ -179,13 +186,56 @@ class Estimator {
     t_.payload_q4 = kg_q4;
     if (sat.hit) status |= kStatusSaturated;
     e.payload_kg = round_shift32(kg_q4, kMassFrac);
+    if (p_.hold_velocity_q12 > 0) e.payload_kg = hold(e.payload_kg, status);
     e.status = status;
     return e;
   }
 
  private:
+  // The weighing window, as the double pipeline's apply_bucket_hold (estimator/README.md).
+  // hold_quiet_ counts the rows since the filtered bucket velocity last exceeded the
+  // threshold (0: this row; it stops at 0xFFFF, "long ago").
+  void hold_reset() {
+    hold_quiet_ = 0xFFFFu;
+    hold_has_ = false;
+    hold_released_ = false;
+  }
+  void hold_tick() {
+    const int32_t v = v_[1];
+    const uint32_t mag = v < 0 ? 0u - uint32_t(v) : uint32_t(v);
+    if (mag > uint32_t(p_.hold_velocity_q12))
+      hold_quiet_ = 0;
+    else if (hold_quiet_ != 0xFFFFu)
+      ++hold_quiet_;
+  }
+  // A row inside the window gives the held estimate (kStatusHeld) unless its own departs from
+  // it by more than hold_release_kg, which releases the rest of the window. Rows the core
+  // cannot serve (kStatusCannotLift) neither hold nor are held, as the double pipeline's
+  // rows without an estimate.
+  int32_t hold(int32_t kg, uint16_t& status) {
+    if (status & kStatusCannotLift) return kg;
+    const bool window = hold_quiet_ == 0 || hold_quiet_ < p_.hold_rows;
+    if (!window) {
+      hold_released_ = false;
+      hold_kg_ = kg;
+      hold_has_ = true;
+      return kg;
+    }
+    if (hold_released_ || !hold_has_) return kg;
+    // |kg - held| in 32 bits: both are int32 kg from a Q4 payload (|.| < 2^27).
+    const int32_t d = kg - hold_kg_;
+    const uint32_t mag = d < 0 ? 0u - uint32_t(d) : uint32_t(d);
+    if (p_.hold_release_kg > 0 && mag > uint32_t(p_.hold_release_kg)) {
+      hold_released_ = true;
+      return kg;
+    }
+    status |= kStatusHeld;
+    return hold_kg_;
+  }
+
   bool layout_ok(uint32_t body_end) const {
     if (p_.method > kMethodDynamicResidual) return false;
+    if (p_.hold_velocity_q12 < 0 || p_.hold_release_kg < 0) return false;
     if (p_.input_a_q15 > 32768u || p_.velocity_a_q15 > 32768u) return false;
     if (p_.input_filter_order < 1 || p_.input_filter_order > kMaxInputFilterOrder) return false;
     for (int i = 0; i < kChannelCount; ++i)
@@ -552,6 +602,11 @@ class Estimator {
   int16_t tanh_[kTanhEntries] = {};  // the set's tanh table (network methods), Q12
   int32_t sums_[kMaxWidth] = {};  // one layer's sums
   int16_t scratch_[16] = {};  // a static or eq1 cell's four nodes' entries (bilinear_all)
+  // The weighing window (hold).
+  uint16_t hold_quiet_ = 0xFFFFu;
+  bool hold_has_ = false;
+  bool hold_released_ = false;
+  int32_t hold_kg_ = 0;
 };
 
 }  // namespace fxcore

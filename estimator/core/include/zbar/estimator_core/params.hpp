@@ -1,7 +1,7 @@
 #pragma once
 // The parameter set: everything one machine's estimator needs, as one little-endian byte
 // block that the firmware reads from a fixed flash region (format "zbar.estimator-params",
-// version 3, described field by field in estimator/firmware/README.md). `zbar export-estimator`
+// version 4, described field by field in estimator/firmware/README.md). `zbar export-estimator`
 // writes it; the firmware is the same for every machine.
 //
 // Layout: the header (visit_header, in that order, fixed size kHeaderBytes), then the
@@ -20,7 +20,7 @@ namespace zbar {
 namespace fxcore {
 
 constexpr uint32_t kParamsMagic = 0x5045425Au;  // bytes "ZBEP"
-constexpr uint16_t kParamsVersion = 3;  // 2: the eq1 table; 3: the filter order and the dynamic table (older sets are refused)
+constexpr uint16_t kParamsVersion = 4;  // 2: the eq1 table; 3: the filter order and the dynamic table; 4: the weighing window (older sets are refused)
 constexpr int kChannelCount = 8;
 constexpr int kMaxFeatures = 16;
 constexpr int kMaxLayers = 4;
@@ -144,6 +144,13 @@ struct Params {
   Axis dyn_boom_axis;
   Axis dyn_bucket_axis;
   int8_t dyn_exp[4];
+  // Version 4. The weighing window (estimator.hpp's hold): while |filtered bucket velocity|
+  // > hold_velocity_q12 (mm/s Q12; 0: no window), and for the next hold_rows - 1 rows after
+  // it falls below, the output is the last estimate from outside a window, unless a row's own
+  // estimate departs from it by more than hold_release_kg (integer kg; 0: never released).
+  int32_t hold_velocity_q12;
+  uint16_t hold_rows;
+  int32_t hold_release_kg;
 };
 
 // Field order of the header, shared by reader and writer. V has u8/i8/u16/i32/u32 taking
@@ -207,6 +214,9 @@ void visit_header(V& v, Params& p) {
     v.u16(dyn_axes[i]->nodes);
   }
   for (int i = 0; i < 4; ++i) v.i8(p.dyn_exp[i]);
+  v.i32(p.hold_velocity_q12);
+  v.u16(p.hold_rows);
+  v.i32(p.hold_release_kg);
 }
 
 // Counts the header's bytes (a visitor that only adds up sizes).
