@@ -108,6 +108,24 @@ TEST(FirmwareCliDynamic, ExportCarriesTheWeighingWindowAndTheRunMarksHeldRows) {
   EXPECT_GT(fw_held, 0u);
   EXPECT_NEAR(double(fw_held), double(est_held), 0.02 * double(est_held) + 2.0);
   std::printf("held rows: firmware-run --host %zu, zbar estimate %zu\n", fw_held, est_held);
+
+  // The held-out run's first 30 s (its first dump and window) on the simulated AVR: the same
+  // EST.csv as the host build, bit for bit.
+  const auto part = dir.path() / "run-30s.csv";
+  {
+    std::ifstream in(full);
+    std::ofstream o(part);
+    std::string line;
+    for (int i = 0; i <= 2000 && std::getline(in, line); ++i) o << line << "\n";
+  }
+  const auto avr = dir.path() / "avr.csv", host = dir.path() / "host.csv";
+  r = run_zbar("firmware-run " + params.string() + " " + part.string() + " --out " + avr.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_zbar("firmware-run --host " + params.string() + " " + part.string() + " --out " + host.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string avr_text = read_text(avr);
+  EXPECT_GT(count(avr_text, "held\n"), 0u);
+  EXPECT_TRUE(avr_text == read_text(host)) << "the AVR's EST.csv differs from the host build's";
 }
 
 }  // namespace
