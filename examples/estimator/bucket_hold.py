@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The weighing window on the bucket (`zbar estimate --hold-bucket-mmps V --hold-after-s T`),
-scored: `default` as it is against the same model with the window, on the protocol's five
+scored: `default` without a window (`--hold-bucket-mmps 0`: a trained `default` model carries
+one since branch `window`) against the same model with each window, on the protocol's five
 held-out runs (plain, with the tare, with the span; training seeds 1 to 3), on `truck-loading`
 runs whose load really leaves at the dump, and on the error budget's ideal plants.
 
