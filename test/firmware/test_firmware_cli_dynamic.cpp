@@ -89,6 +89,7 @@ TEST(FirmwareCliDynamic, ExportCarriesTheWeighingWindowAndTheRunMarksHeldRows) {
   const auto params = dir.path() / "p.bin";
   auto r = run_zbar("export-estimator --model " + model.string() + " --out " + params.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("weighing window 10 mm/s, 67 rows, release 675 kg"), std::string::npos) << r.out;
   const auto full = dir.path() / "run.csv";
   r = run_zbar("simulate-run " + std::string(ZBAR_EXAMPLES_DIR) + "/runs/truck-loading.toml --payload 5000 --seed 260 --out " +
                full.string());

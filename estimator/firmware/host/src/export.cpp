@@ -498,6 +498,9 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     summary->max_eq1_rate = max_eq1_rate;
     summary->max_eq1_bias_kg = max_eq1_bias;
     summary->filter_order = est.input_filter_order;
+    summary->hold_velocity_q12 = p.hold_velocity_q12;
+    summary->hold_rows = p.hold_rows;
+    summary->hold_release_kg = p.hold_release_kg;
     summary->dynamic = dynamic;
     for (int g = 0; g < 4; ++g) {
       summary->dynamic_exp[g] = p.dyn_exp[g];
@@ -516,6 +519,9 @@ std::string ExportSummary::BriefReport() const {
     s << "; eq1 rate Q" << eq1_rate_exp << " (max " << num(max_eq1_rate) << " kg/N), bias Q" << eq1_bias_exp << " (max "
       << num(max_eq1_bias_kg) << " kg)";
   if (filter_order != 1) s << "; input low-pass " << filter_order << " stages";
+  if (hold_velocity_q12 > 0)
+    s << "; weighing window " << num(std::ldexp(double(hold_velocity_q12), -12)) << " mm/s, " << hold_rows
+      << " rows, release " << hold_release_kg << " kg";
   if (dynamic)
     s << "; dynamic table link_m Q" << dynamic_exp[0] << " (max " << num(dynamic_max[0]) << "), link_c Q"
       << dynamic_exp[1] << " (max " << num(dynamic_max[1]) << "), pay_m Q" << dynamic_exp[2] << " (max "

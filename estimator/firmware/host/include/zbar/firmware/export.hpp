@@ -70,6 +70,10 @@ struct ExportSummary {
   double max_eq1_rate = 0.0;
   double max_eq1_bias_kg = 0.0;
   int filter_order = 1;
+  // The weighing window (hold_velocity_q12 0: none): V Q12, rows, D integer kg.
+  std::int32_t hold_velocity_q12 = 0;
+  int hold_rows = 0;
+  std::int32_t hold_release_kg = 0;
   bool dynamic = false;  // the set carries the dynamic table
   std::array<int, 4> dynamic_exp{};
   std::array<double, 4> dynamic_max{};
