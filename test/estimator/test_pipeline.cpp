@@ -368,7 +368,9 @@ TEST(Pipeline, BucketHoldKeepsTheLastEstimateWhileTheBucketMoves) {
     r.bucket_pos_pct += pct_per_row;
     if (i == 10) r.boom_head_kPa = other.boom_head_kPa, r.boom_rod_kPa = other.boom_rod_kPa;
     e = p.update(r, s);
-    if (i == 9) ASSERT_TRUE(e.held);
+    if (i == 9) {
+      ASSERT_TRUE(e.held);
+    }
     if (e.held) {
       ++held;
       EXPECT_EQ(e.payload_kg, last_free);
@@ -412,8 +414,12 @@ TEST(Pipeline, BucketHoldIsReleasedByAChangeOfLoad) {
     r.bucket_pos_pct += pct_per_row;
     if (i == 10) r.boom_head_kPa = other.boom_head_kPa, r.boom_rod_kPa = other.boom_rod_kPa;
     e = p.update(r, s);
-    if (i == 9) EXPECT_TRUE(e.held);
-    if (i >= 10) EXPECT_FALSE(e.held) << i;
+    if (i == 9) {
+      EXPECT_TRUE(e.held);
+    }
+    if (i >= 10) {
+      EXPECT_FALSE(e.held) << i;
+    }
   }
   EXPECT_GT(e.payload_kg, 2600.0);  // the row's own estimate (the pressures of 3000 kg at the pose before the curl)
   for (int i = 0; i < 100; ++i) e = p.update(r, s);  // the window closes
