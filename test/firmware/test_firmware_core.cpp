@@ -2,6 +2,7 @@
 // network pipelines against the same pipeline in double, the no-overflow argument over
 // the whole ADC input box, and saturation reported by status.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -534,6 +535,67 @@ TEST(FirmwareCoreOverflow, ReachedSaturationIsReportedNotWrapped) {
   const fxcore::Estimate est = e.update(codes);
   EXPECT_NE(est.status & fxcore::kStatusSaturated, 0);
   EXPECT_GT(e.trace().force_q4, 1 << 30) << "held at the limit, not wrapped";
+}
+
+// The weighing window's state (quiet-row count, held estimate, release) across reset() and
+// load(): mid-window, either gives the same estimates, row for row, as a fresh estimator.
+TEST(FirmwareCoreWindow, ResetAndLoadInsideAWindowEqualAFreshEstimator) {
+  const Model model = default_model();
+  auto bytes = static_params(model);
+  Params p = firmware::read_parameter_header(bytes, "<set>");
+  p.hold_velocity_q12 = 10 * 4096;  // 10 mm/s
+  p.hold_rows = 20;
+  p.hold_release_kg = 0;  // never released: every window row is held
+  struct Writer {
+    std::vector<std::uint8_t>& out;
+    std::size_t at = 0;
+    void put(std::uint32_t v, int n) {
+      for (int i = 0; i < n; ++i) out[at++] = std::uint8_t(v >> (8 * i));
+    }
+    void u8(std::uint8_t& x) { put(x, 1); }
+    void i8(std::int8_t& x) { put(std::uint8_t(x), 1); }
+    void u16(std::uint16_t& x) { put(x, 2); }
+    void i32(std::int32_t& x) { put(std::uint32_t(x), 4); }
+    void u32(std::uint32_t& x) { put(x, 4); }
+  } w{bytes};
+  fxcore::visit_header(w, p);
+  std::uint32_t crc = fxcore::crc32(ByteSpan{bytes.data(), bytes.size() - 4}, std::uint32_t(bytes.size() - 4));
+  w.at = bytes.size() - 4;
+  w.u32(crc);
+  const ByteSpan span{bytes.data(), bytes.size()};
+  // Rows: still, then the bucket moving (and the boom head pressure changing) for 60 rows.
+  std::vector<std::array<std::uint16_t, 8>> rows;
+  for (int i = 0; i < 60; ++i) rows.push_back({1500, 400, 1000, 300, 2048, 1500, 2048, 2560});
+  for (int i = 0; i < 60; ++i)
+    rows.push_back({std::uint16_t(1500 + 5 * i), 400, 1000, 300, 2048, std::uint16_t(1500 + 8 * i), 2048, 2560});
+  fxcore::Estimator<ByteSpan> a;
+  ASSERT_EQ(a.load(span), fxcore::kLoadOk);
+  int held = 0;
+  std::size_t cut = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const fxcore::Estimate e = a.update(rows[i].data());
+    if (e.status & fxcore::kStatusHeld) {
+      ++held;
+      if (held == 10) cut = i + 1;
+    }
+  }
+  ASSERT_GT(held, 10) << "the moving rows open the window";
+  // Inside the window: reset (a), load again (b) and a fresh estimator (c) on the rest.
+  for (int how = 0; how < 2; ++how) {
+    fxcore::Estimator<ByteSpan> b, c;
+    ASSERT_EQ(b.load(span), fxcore::kLoadOk);
+    ASSERT_EQ(c.load(span), fxcore::kLoadOk);
+    for (std::size_t i = 0; i < cut; ++i) b.update(rows[i].data());
+    if (how == 0)
+      b.reset();
+    else
+      ASSERT_EQ(b.load(span), fxcore::kLoadOk);
+    for (std::size_t i = cut; i < rows.size(); ++i) {
+      const fxcore::Estimate eb = b.update(rows[i].data()), ec = c.update(rows[i].data());
+      ASSERT_EQ(eb.status, ec.status) << (how == 0 ? "reset" : "load") << ", row " << i;
+      ASSERT_EQ(eb.payload_kg, ec.payload_kg) << (how == 0 ? "reset" : "load") << ", row " << i;
+    }
+  }
 }
 
 TEST(FirmwareCoreStatus, LengthsBeyondTheStrokeAreHeldAtTheTableEdgeAndReported) {
