@@ -15,6 +15,33 @@ extern "C" {
 extern const uint8_t zbar_params[zbar::firmware::kParamsCapacity];
 __attribute__((section(".zbar_params"), used)) const uint8_t zbar_params[zbar::firmware::kParamsCapacity] = {0};
 }
+// One weight of a neuron's sum (zbar_layer_i16 and zbar_layer_tanh_i16): w (r17:r16, from
+// flash at Z+) times x (r19:r18, from RAM at X+), signed 16 x 16, added to the int32 sum
+// r25..r22; r20 is zero, r1:r0 clobbered.
+#define ZBAR_MAC_WEIGHT \
+  "elpm r16, Z+\n\t"  /* w low, high */ \
+  "elpm r17, Z+\n\t" \
+  "ld   r18, X+\n\t"  /* x low, high */ \
+  "ld   r19, X+\n\t" \
+  "muls r17, r19\n\t" \
+  "add  r24, r0\n\t" \
+  "adc  r25, r1\n\t" \
+  "mul  r16, r18\n\t" \
+  "add  r22, r0\n\t" \
+  "adc  r23, r1\n\t" \
+  "adc  r24, r20\n\t" \
+  "adc  r25, r20\n\t" \
+  "mulsu r17, r18\n\t" \
+  "sbc  r25, r20\n\t" \
+  "add  r23, r0\n\t" \
+  "adc  r24, r1\n\t" \
+  "adc  r25, r20\n\t" \
+  "mulsu r19, r16\n\t" \
+  "sbc  r25, r20\n\t" \
+  "add  r23, r0\n\t" \
+  "adc  r24, r1\n\t" \
+  "adc  r25, r20\n\t"
+
 // sums[o] = bias_o + sum_i w_oi x_i for o < n_out (the parameter set's layer layout: n_out
 // int32 biases from bias_z, then the int16 weights row by row), all in flash page 1 (RAMPZ =
 // 1, the offset is Z). avr-gcc's calling convention: bias_z r25:r24, x r23:r22, n_in r20,
@@ -53,76 +80,13 @@ __asm__(
     "mov  r21, r10\n\t"
     "lsr  r21\n\t"        // pairs of weights; an odd one first
     "brcc 3f\n\t"
-    "elpm r16, Z+\n\t"    // w low, high
-    "elpm r17, Z+\n\t"
-    "ld   r18, X+\n\t"    // x low, high
-    "ld   r19, X+\n\t"
-    "muls r17, r19\n\t"
-    "add  r24, r0\n\t"
-    "adc  r25, r1\n\t"
-    "mul  r16, r18\n\t"
-    "add  r22, r0\n\t"
-    "adc  r23, r1\n\t"
-    "adc  r24, r20\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r17, r18\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r19, r16\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
+    ZBAR_MAC_WEIGHT
     "3:\n\t"
     "tst  r21\n\t"
     "breq 4f\n"
     "2:\n\t"
-    "elpm r16, Z+\n\t"    // w low, high
-    "elpm r17, Z+\n\t"
-    "ld   r18, X+\n\t"    // x low, high
-    "ld   r19, X+\n\t"
-    "muls r17, r19\n\t"
-    "add  r24, r0\n\t"
-    "adc  r25, r1\n\t"
-    "mul  r16, r18\n\t"
-    "add  r22, r0\n\t"
-    "adc  r23, r1\n\t"
-    "adc  r24, r20\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r17, r18\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r19, r16\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "elpm r16, Z+\n\t"
-    "elpm r17, Z+\n\t"
-    "ld   r18, X+\n\t"
-    "ld   r19, X+\n\t"
-    "muls r17, r19\n\t"
-    "add  r24, r0\n\t"
-    "adc  r25, r1\n\t"
-    "mul  r16, r18\n\t"
-    "add  r22, r0\n\t"
-    "adc  r23, r1\n\t"
-    "adc  r24, r20\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r17, r18\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r19, r16\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
+    ZBAR_MAC_WEIGHT
+    ZBAR_MAC_WEIGHT
     "dec  r21\n\t"
     "brne 2b\n"
     "4:\n\t"
@@ -183,76 +147,13 @@ __asm__(
     "mov  r21, r10\n\t"
     "lsr  r21\n\t"        // pairs of weights; an odd one first
     "brcc 3f\n\t"
-    "elpm r16, Z+\n\t"
-    "elpm r17, Z+\n\t"
-    "ld   r18, X+\n\t"
-    "ld   r19, X+\n\t"
-    "muls r17, r19\n\t"
-    "add  r24, r0\n\t"
-    "adc  r25, r1\n\t"
-    "mul  r16, r18\n\t"
-    "add  r22, r0\n\t"
-    "adc  r23, r1\n\t"
-    "adc  r24, r20\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r17, r18\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r19, r16\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
+    ZBAR_MAC_WEIGHT
     "3:\n\t"
     "tst  r21\n\t"
     "breq 4f\n"
     "2:\n\t"
-    "elpm r16, Z+\n\t"
-    "elpm r17, Z+\n\t"
-    "ld   r18, X+\n\t"
-    "ld   r19, X+\n\t"
-    "muls r17, r19\n\t"
-    "add  r24, r0\n\t"
-    "adc  r25, r1\n\t"
-    "mul  r16, r18\n\t"
-    "add  r22, r0\n\t"
-    "adc  r23, r1\n\t"
-    "adc  r24, r20\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r17, r18\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r19, r16\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "elpm r16, Z+\n\t"
-    "elpm r17, Z+\n\t"
-    "ld   r18, X+\n\t"
-    "ld   r19, X+\n\t"
-    "muls r17, r19\n\t"
-    "add  r24, r0\n\t"
-    "adc  r25, r1\n\t"
-    "mul  r16, r18\n\t"
-    "add  r22, r0\n\t"
-    "adc  r23, r1\n\t"
-    "adc  r24, r20\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r17, r18\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
-    "mulsu r19, r16\n\t"
-    "sbc  r25, r20\n\t"
-    "add  r23, r0\n\t"
-    "adc  r24, r1\n\t"
-    "adc  r25, r20\n\t"
+    ZBAR_MAC_WEIGHT
+    ZBAR_MAC_WEIGHT
     "dec  r21\n\t"
     "brne 2b\n"
     "4:\n\t"
