@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""How fast `default` follows a change of load SMALLER than the weighing window's release
+(10 % of full scale, 675 kg) while the bucket moves, with its window and without it
+(`--hold-bucket-mmps 0`): the brief's "follow a change of load within 3 s".
+
+    python3 examples/estimator/window_follow.py --zbar build/cli/zbar --model MODEL.json \
+        [--work window-follow] [--seed 244] [--change 400]
+
+MODEL.json: a trained `default` model (protocol.py's model-default.json; it carries the
+window). Three `truck-loading` runs (seed 244, test-truck-3436's): +change kg at 5 s (the
+fill, the bucket curling since 4 s), -change kg at 24 s (a partial dump, the bucket rolling
+out), and 3436 -> 0 kg at 24 s (a whole dump, beyond the release). For each: the time after
+the change at which the estimate first passes half-way to the new load, the first time after
+which it stays within 200 kg of it for 2 s, the held rows and the 1-s means of the estimate.
+"""
+import argparse
+import csv
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--zbar", default="build/cli/zbar")
+    ap.add_argument("--model", required=True)
+    ap.add_argument("--work", default="window-follow")
+    ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
+    ap.add_argument("--seed", type=int, default=244)
+    ap.add_argument("--change", type=float, default=400.0, help="kg, below the release")
+    a = ap.parse_args()
+    os.makedirs(a.work, exist_ok=True)
+    base = 3436.0
+    cases = [("fill", 5.0, base - a.change, base), ("partial-dump", 24.0, base, base - a.change),
+             ("dump", 24.0, base, 0.0)]
+    for name, tc, before, after in cases:
+        log = os.path.join(a.work, f"{name}.csv")
+        zs.run([a.zbar, "simulate-run", os.path.join(a.runs, "truck-loading.toml"), "--payload", f"{before:g}",
+                "--payload-after", f"{after:g}", "--change-at", f"{tc:g}", "--seed", str(a.seed), "--out", log])
+        print(f"{name}: {before:g} -> {after:g} kg at {tc:g} s")
+        for label, extra in (("without the window", ["--hold-bucket-mmps", "0"]), ("with the window", [])):
+            est_path = os.path.join(a.work, f"est-{name}-{'win' if not extra else 'nowin'}.csv")
+            zs.run([a.zbar, "estimate", log, "--model", a.model, "--out", est_path] + extra)
+            est = rows(est_path)
+            t = [float(r["time_s"]) for r in est]
+            kg = [float(r["payload_kg"]) for r in est]
+            st = [r["status"] for r in est]
+            mid = 0.5 * (before + after)
+            t50 = next((t[i] for i in range(len(t)) if t[i] >= tc and (kg[i] - mid) * (after - before) > 0), None)
+            t200 = None
+            for i in range(len(t)):
+                if t[i] < tc:
+                    continue
+                j = i
+                while j < len(t) and t[j] < t[i] + 2.0 and abs(kg[j] - after) <= 200.0:
+                    j += 1
+                if j == len(t) or t[j] >= t[i] + 2.0:
+                    t200 = t[i]
+                    break
+            held = [t[i] for i in range(len(t)) if tc <= t[i] < tc + 15.0 and st[i] == "held"]
+            means = []
+            for k in range(6):
+                v = [kg[i] for i in range(len(t)) if tc + k <= t[i] < tc + k + 1 and st[i] in ("ok", "held")]
+                means.append(f"{sum(v) / len(v):.0f}" if v else "-")
+            since = lambda x: "never" if x is None else f"{x - tc:.2f} s"  # noqa: E731
+            span = f" ({held[0]:.2f} to {held[-1]:.2f} s)" if held else ""
+            print(f"  {label}: half-way after {since(t50)}, within 200 kg for 2 s after {since(t200)}; "
+                  f"{len(held)} held rows{span}; 1-s means from the change: {', '.join(means)} kg")
+
+
+if __name__ == "__main__":
+    main()
