@@ -357,10 +357,10 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("rest_gate_accel_mps2 needs rest_gate_mmps (the gate it opens)");
   if (input_filter_order < 0 || input_filter_order > 4)
     return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
-  if (!std::isfinite(hold_bucket_mmps)) return bad("hold_bucket_mmps must be finite (0: no window, < 0: the method's own)");
+  if (!std::isfinite(hold_bucket_mmps)) return bad("hold_bucket_mmps " + std::to_string(hold_bucket_mmps) + ": must be finite (0: no window, < 0: the method's own)");
   if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
     return bad("hold_after_s " + std::to_string(hold_after_s) + ": must be 0 to 60 s");
-  if (!std::isfinite(hold_release_kg)) return bad("hold_release_kg must be finite (0: never, < 0: 10 % of full scale)");
+  if (!std::isfinite(hold_release_kg)) return bad("hold_release_kg " + std::to_string(hold_release_kg) + ": must be finite (0: never, < 0: 10 % of full scale)");
   return fit.IsValid(why);
 }
 

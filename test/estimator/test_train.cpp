@@ -1,5 +1,7 @@
 #include <cmath>
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "synthetic_log.hpp"
@@ -141,6 +143,25 @@ TEST(Ambiguity, TheStudysProductExperiment) {
   EXPECT_LT(mean_clean, 0.1);
   EXPECT_GT(mean_dirty, 0.3);
   EXPECT_GT(mean_dirty, 10.0 * mean_clean);
+}
+
+// The weighing window's options name the offending value.
+TEST(Train, WindowOptionsNameTheOffendingValue) {
+  TrainingOptions o;
+  o.method = Method::Default;
+  std::string why;
+  ASSERT_TRUE(o.IsValid(&why)) << why;
+  o.hold_bucket_mmps = std::nan("");
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("hold_bucket_mmps nan"), std::string::npos) << why;
+  o.hold_bucket_mmps = -1.0;
+  o.hold_release_kg = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("hold_release_kg inf"), std::string::npos) << why;
+  o.hold_release_kg = -1.0;
+  o.hold_after_s = 61.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("hold_after_s 61"), std::string::npos) << why;
 }
 
 }  // namespace
