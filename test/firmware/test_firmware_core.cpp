@@ -598,6 +598,19 @@ TEST(FirmwareCoreWindow, ResetAndLoadInsideAWindowEqualAFreshEstimator) {
   }
 }
 
+// A release below half a kg is exported as 1 kg, not rounded to 0 (the core's "never").
+TEST(FirmwareCoreWindow, ASmallReleaseIsNotExportedAsNever) {
+  const Model model = default_model();
+  estimator::EstimatorModel est = firmware::static_model(model);
+  est.hold_bucket_mmps = 10.0;
+  est.hold_after_s = 1.0;
+  for (const auto& [kg, expected] : {std::pair{0.3, 1}, std::pair{0.0, 0}, std::pair{2.6, 3}}) {
+    est.hold_release_kg = kg;
+    const auto bytes = firmware::export_parameter_set(model, est, firmware::ExportOptions{});
+    EXPECT_EQ(firmware::read_parameter_header(bytes, "<set>").hold_release_kg, expected) << kg;
+  }
+}
+
 TEST(FirmwareCoreStatus, LengthsBeyondTheStrokeAreHeldAtTheTableEdgeAndReported) {
   const Model model = default_model();
   const auto bytes = static_params(model);

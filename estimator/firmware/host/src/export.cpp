@@ -243,7 +243,9 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
       throw std::invalid_argument("model: hold_bucket_mmps " + std::to_string(est.hold_bucket_mmps) +
                                   ": below the core's velocity step of 1/4096 mm/s");
     p.hold_rows = std::uint16_t(estimator::hold_window_rows(est));
+    // A release below half a kg would round to 0, the core's "never": the core's smallest, 1 kg.
     p.hold_release_kg = to_i32(std::round(est.hold_release_kg), "hold_release_kg");
+    if (est.hold_release_kg > 0.0 && p.hold_release_kg < 1) p.hold_release_kg = 1;
   }
 
   // Filtered code (Q16) -> engineering value in the channel's Q format.
