@@ -228,16 +228,10 @@ TEST(FirmwareDynamic, DynamicNetWithinATenthOfAPercentOfFullScaleOfTheDoublePipe
   }
 }
 
-// The weighing window (hold_bucket_mmps 10, hold_after_s 1, release 10 % of full scale, as
-// `default` carries it) on dynamic-net: the core holds the same rows as the double pipeline
-// (the bucket velocity's threshold in Q12 and the release in integer kg may move a window's
-// edge by a row) and stays within 0.1 % of full scale of it.
-TEST(FirmwareDynamic, WeighingWindowHoldsTheDoublePipelinesRowsWithinATenthOfAPercentOfFullScale) {
-  const Model model = default_model();
-  estimator::EstimatorModel est = dynamic_net(model);
-  est.hold_bucket_mmps = 10.0;
-  est.hold_after_s = 1.0;
-  est.hold_release_kg = 0.1 * kFullScaleKg;
+// The weighing window on `est` (its hold_* set): the core holds the same rows as the double
+// pipeline (the bucket velocity's threshold in Q12 and the release in integer kg may move a
+// window's edge by a row) and stays within 0.1 % of full scale of it, on every held-out run.
+void expect_window_as_the_double_pipeline(const Model& model, const estimator::EstimatorModel& est, const char* label) {
   const auto bytes = firmware::export_parameter_set(model, est, firmware::ExportOptions{});
   const Params p = firmware::read_parameter_header(bytes, "<set>");
   EXPECT_EQ(p.hold_velocity_q12, 10 * 4096);
@@ -260,14 +254,35 @@ TEST(FirmwareDynamic, WeighingWindowHoldsTheDoublePipelinesRowsWithinATenthOfAPe
       held_double += d;
       differ += f != d;
     }
-    std::printf("dynamic-net + window, %s %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows; "
+    std::printf("%s + window, %s %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows; "
                 "held %zu (core) %zu (double), %zu rows differ\n",
-                h.scenario, h.payload_kg, c.p95, c.max, c.rows, held_fixed, held_double, differ);
-    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << h.scenario;
-    EXPECT_LE(double(differ), 0.01 * double(coded.codes.size())) << h.scenario;
-    if (std::string(h.scenario) == "truck-loading") EXPECT_GT(held_double, 0u);
-    RecordProperty(std::string("window_p95_kg_") + h.scenario, std::to_string(c.p95));
+                label, h.scenario, h.payload_kg, c.p95, c.max, c.rows, held_fixed, held_double, differ);
+    EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << label << ", " << h.scenario;
+    EXPECT_LE(double(differ), 0.01 * double(coded.codes.size())) << label << ", " << h.scenario;
+    if (std::string(h.scenario) == "truck-loading") EXPECT_GT(held_double, 0u) << label;
+    ::testing::Test::RecordProperty(std::string(label) + "_window_p95_kg_" + h.scenario, std::to_string(c.p95));
   }
+}
+
+// As `default` carries it (10 mm/s, 1 s, release 10 % of full scale), on dynamic-net.
+TEST(FirmwareDynamic, WeighingWindowHoldsTheDoublePipelinesRowsWithinATenthOfAPercentOfFullScale) {
+  const Model model = default_model();
+  estimator::EstimatorModel est = dynamic_net(model);
+  est.hold_bucket_mmps = 10.0;
+  est.hold_after_s = 1.0;
+  est.hold_release_kg = 0.1 * kFullScaleKg;
+  expect_window_as_the_double_pipeline(model, est, "dynamic-net");
+}
+
+// The same on static, where nothing but the window reads the bucket velocity (the core
+// computes it for the window alone: load()'s used_velocities_).
+TEST(FirmwareDynamic, WeighingWindowOnStaticHoldsTheDoublePipelinesRows) {
+  const Model model = default_model();
+  estimator::EstimatorModel est = firmware::static_model(model);
+  est.hold_bucket_mmps = 10.0;
+  est.hold_after_s = 1.0;
+  est.hold_release_kg = 0.1 * kFullScaleKg;
+  expect_window_as_the_double_pipeline(model, est, "static");
 }
 
 // Step 1 alone: the static inverse behind a three-stage low-pass.
