@@ -429,5 +429,43 @@ TEST(Pipeline, BucketHoldIsReleasedByAChangeOfLoad) {
   EXPECT_TRUE(e.held);
 }
 
+// A change of load smaller than hold_release_kg inside the window (2000 -> 2300 kg, release
+// 500 kg) is not followed: every row of the window is held at the estimate from before, until
+// the window closes (the cost of the release's threshold: README, "A change of load below the
+// release").
+TEST(Pipeline, BucketHoldHoldsAChangeOfLoadBelowTheRelease) {
+  const Model model = default_model();
+  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
+  em.velocity_cutoff_hz = 2.0;
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 0.3;
+  em.hold_release_kg = 500.0;
+  const Pipeline p(model, em, false);
+  PipelineState s = p.make_state();
+  SensorRow r = held_row(model, 1500.0, 1500.0, 2000.0);
+  Estimate e;
+  for (int i = 0; i < 50; ++i) e = p.update(r, s);
+  const double before = e.payload_kg;
+  const SensorRow other = held_row(model, 1500.0, 1500.0, 2300.0);
+  const double pct_per_row = 100.0 * 50.0 * 0.015 / model.bucket_cylinder().stroke_mm;
+  for (int i = 0; i < 100; ++i) {
+    r.bucket_pos_pct += pct_per_row;
+    if (i == 10) r.boom_head_kPa = other.boom_head_kPa, r.boom_rod_kPa = other.boom_rod_kPa;
+    e = p.update(r, s);
+    if (i >= 10) {
+      ASSERT_TRUE(e.held) << i;
+      EXPECT_NEAR(e.payload_kg, before, 5.0) << i;
+    }
+  }
+  int held_after_stop = 0;
+  for (int i = 0; i < 100; ++i) {
+    e = p.update(r, s);
+    held_after_stop += e.held ? 1 : 0;
+  }
+  EXPECT_GT(held_after_stop, 0);
+  EXPECT_FALSE(e.held);
+  EXPECT_GT(e.payload_kg, before + 200.0);  // followed once the window has closed
+}
+
 }  // namespace
 }  // namespace zbar::estimator
