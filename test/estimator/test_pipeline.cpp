@@ -342,15 +342,26 @@ TEST(Pipeline, AccelActivityFollowsTheShaking) {
   EXPECT_NO_THROW(Pipeline(model, gated, true));
 }
 
+// The weighing window's tests: static with a 2 Hz velocity filter, V 10 mm/s, T 0.3 s (20 rows
+// of 0.015 s) and the release D (0: never); the bucket's stroke step of 50 mm/s a row.
+EstimatorModel window_model(const Model& model, double release_kg) {
+  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
+  em.velocity_cutoff_hz = 2.0;
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 0.3;
+  em.hold_release_kg = release_kg;
+  return em;
+}
+double bucket_pct_per_row_at_50mmps(const Model& model) {
+  return 100.0 * 50.0 * 0.015 / model.bucket_cylinder().stroke_mm;
+}
+
 // The weighing window on the bucket: while the bucket cylinder moves faster than the hold's
 // speed, and for hold_after_s after it stops, the output is the last estimate from before
 // (flagged held); outside the window it is the row's own.
 TEST(Pipeline, BucketHoldKeepsTheLastEstimateWhileTheBucketMoves) {
   const Model model = default_model();
-  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
-  em.velocity_cutoff_hz = 2.0;
-  em.hold_bucket_mmps = 10.0;
-  em.hold_after_s = 0.3;  // 20 rows of 0.015 s
+  const EstimatorModel em = window_model(model, 0.0);
   const Pipeline p(model, em, false);
   PipelineState s = p.make_state();
   SensorRow r = held_row(model, 1500.0, 1500.0, 2000.0);
@@ -361,7 +372,7 @@ TEST(Pipeline, BucketHoldKeepsTheLastEstimateWhileTheBucketMoves) {
   // The bucket curls at 50 mm/s; once the window is open the boom pressures change: held at
   // the estimate from before the window.
   const SensorRow other = held_row(model, 1500.0, 1500.0, 3000.0);
-  const double pct_per_row = 100.0 * 50.0 * 0.015 / model.bucket_cylinder().stroke_mm;
+  const double pct_per_row = bucket_pct_per_row_at_50mmps(model);
   int held = 0;
   double last_free = e.payload_kg;
   for (int i = 0; i < 100; ++i) {
@@ -398,18 +409,14 @@ TEST(Pipeline, BucketHoldKeepsTheLastEstimateWhileTheBucketMoves) {
 // again.
 TEST(Pipeline, BucketHoldIsReleasedByAChangeOfLoad) {
   const Model model = default_model();
-  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
-  em.velocity_cutoff_hz = 2.0;
-  em.hold_bucket_mmps = 10.0;
-  em.hold_after_s = 0.3;
-  em.hold_release_kg = 500.0;
+  const EstimatorModel em = window_model(model, 500.0);
   const Pipeline p(model, em, false);
   PipelineState s = p.make_state();
   SensorRow r = held_row(model, 1500.0, 1500.0, 2000.0);
   Estimate e;
   for (int i = 0; i < 50; ++i) e = p.update(r, s);
   const SensorRow other = held_row(model, 1500.0, 1500.0, 3000.0);
-  const double pct_per_row = 100.0 * 50.0 * 0.015 / model.bucket_cylinder().stroke_mm;
+  const double pct_per_row = bucket_pct_per_row_at_50mmps(model);
   for (int i = 0; i < 100; ++i) {
     r.bucket_pos_pct += pct_per_row;
     if (i == 10) r.boom_head_kPa = other.boom_head_kPa, r.boom_rod_kPa = other.boom_rod_kPa;
@@ -435,11 +442,7 @@ TEST(Pipeline, BucketHoldIsReleasedByAChangeOfLoad) {
 // release").
 TEST(Pipeline, BucketHoldHoldsAChangeOfLoadBelowTheRelease) {
   const Model model = default_model();
-  EstimatorModel em = make_parameter_free_model(Method::Static, model.machine(), 0.0);
-  em.velocity_cutoff_hz = 2.0;
-  em.hold_bucket_mmps = 10.0;
-  em.hold_after_s = 0.3;
-  em.hold_release_kg = 500.0;
+  const EstimatorModel em = window_model(model, 500.0);
   const Pipeline p(model, em, false);
   PipelineState s = p.make_state();
   SensorRow r = held_row(model, 1500.0, 1500.0, 2000.0);
@@ -447,7 +450,7 @@ TEST(Pipeline, BucketHoldHoldsAChangeOfLoadBelowTheRelease) {
   for (int i = 0; i < 50; ++i) e = p.update(r, s);
   const double before = e.payload_kg;
   const SensorRow other = held_row(model, 1500.0, 1500.0, 2300.0);
-  const double pct_per_row = 100.0 * 50.0 * 0.015 / model.bucket_cylinder().stroke_mm;
+  const double pct_per_row = bucket_pct_per_row_at_50mmps(model);
   for (int i = 0; i < 100; ++i) {
     r.bucket_pos_pct += pct_per_row;
     if (i == 10) r.boom_head_kPa = other.boom_head_kPa, r.boom_rod_kPa = other.boom_rod_kPa;
