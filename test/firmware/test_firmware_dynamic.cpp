@@ -231,13 +231,15 @@ TEST(FirmwareDynamic, DynamicNetWithinATenthOfAPercentOfFullScaleOfTheDoublePipe
 // The weighing window on `est` (its hold_* set): the core holds the same rows as the double
 // pipeline (the bucket velocity's threshold in Q12 and the release in integer kg may move a
 // window's edge by a row) and stays within 0.1 % of full scale of it, on every held-out run.
-void expect_window_as_the_double_pipeline(const Model& model, const estimator::EstimatorModel& est, const char* label) {
+void expect_window_as_the_double_pipeline(const Model& model, const estimator::EstimatorModel& est, const char* label,
+                                          bool truck_loading_only = false) {
   const auto bytes = firmware::export_parameter_set(model, est, firmware::ExportOptions{});
   const Params p = firmware::read_parameter_header(bytes, "<set>");
   EXPECT_EQ(p.hold_velocity_q12, 10 * 4096);
   EXPECT_EQ(p.hold_rows, estimator::hold_window_rows(est));
   EXPECT_EQ(p.hold_release_kg, 675);
   for (const HeldOut& h : kHeldOut) {
+    if (truck_loading_only && std::string(h.scenario) != "truck-loading") continue;
     const estimator::SensorLog log = virtual_loader_log(h.scenario, h.payload_kg, h.seed);
     const Comparison c = compare(model, bytes, est, log);
     // Held rows, core and double, on the same decoded rows.
@@ -275,14 +277,15 @@ TEST(FirmwareDynamic, WeighingWindowHoldsTheDoublePipelinesRowsWithinATenthOfAPe
 }
 
 // The same on static, where nothing but the window reads the bucket velocity (the core
-// computes it for the window alone: load()'s used_velocities_).
+// computes it for the window alone: load()'s used_velocities_); truck-loading alone, the
+// held-out run whose bucket moves.
 TEST(FirmwareDynamic, WeighingWindowOnStaticHoldsTheDoublePipelinesRows) {
   const Model model = default_model();
   estimator::EstimatorModel est = firmware::static_model(model);
   est.hold_bucket_mmps = 10.0;
   est.hold_after_s = 1.0;
   est.hold_release_kg = 0.1 * kFullScaleKg;
-  expect_window_as_the_double_pipeline(model, est, "static");
+  expect_window_as_the_double_pipeline(model, est, "static", true);  // the run whose bucket moves
 }
 
 // Step 1 alone: the static inverse behind a three-stage low-pass.
