@@ -28,6 +28,14 @@ namespace {
 using namespace zbar::estimator;
 using Json = nlohmann::ordered_json;
 
+// An option's value as the user would write it back ("-1", "1e-07"), not std::to_string's
+// six fixed decimals, which print a tiny value as "0.000000".
+std::string format_value(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", v);
+  return text;
+}
+
 void write_text(const std::string& path, const std::string& text, const std::string& option) {
   try {
     reports::write_file_atomically(path, text);
@@ -129,27 +137,42 @@ int run_estimate(const EstimateArgs& a) {
       model.input_filter_order = *a.input_filter_order;
     }
   }
-  // The weighing window (EstimatorModel::hold_bucket_mmps), set on any method's model.
-  if (a.hold_after_s && !a.hold_bucket_mmps) throw UsageError("option --hold-after-s: needs --hold-bucket-mmps");
-  if (a.hold_release_kg && !a.hold_bucket_mmps) throw UsageError("option --hold-release-kg: needs --hold-bucket-mmps");
+  // The weighing window (EstimatorModel::hold_bucket_mmps), set on any method's model. Each
+  // option replaces its own field only, so a trained default model's window keeps its release
+  // when only its speed is changed; a model without a window gets 1 s and 10 % of full scale.
+  const double full_scale_kg = machine.machine().full_scale_payload_kg;
   if (a.hold_bucket_mmps && *a.hold_bucket_mmps == 0.0) {  // off, also a trained default model's window
     if (a.hold_after_s || a.hold_release_kg)
       throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
                        ": no weighing window with --hold-bucket-mmps 0");
     model.hold_bucket_mmps = model.hold_after_s = model.hold_release_kg = 0.0;
-  } else if (a.hold_bucket_mmps) {
-    if (!(*a.hold_bucket_mmps > 0.0 && std::isfinite(*a.hold_bucket_mmps)))
-      throw UsageError("option --hold-bucket-mmps: " + std::to_string(*a.hold_bucket_mmps) + ": must be 0 (none) or positive");
-    const double after = a.hold_after_s.value_or(1.0);
-    if (!(after >= 0.0 && after <= 60.0))
-      throw UsageError("option --hold-after-s: " + std::to_string(after) + ": must be 0 to 60 s");
-    // A change of load beyond 10 % of the machine's full scale releases the window.
-    const double release = a.hold_release_kg.value_or(0.1 * machine.machine().full_scale_payload_kg);
-    if (!(release >= 0.0 && std::isfinite(release)))
-      throw UsageError("option --hold-release-kg: " + std::to_string(release) + ": must be 0 (never) or positive");
-    model.hold_bucket_mmps = *a.hold_bucket_mmps;
-    model.hold_after_s = after;
-    model.hold_release_kg = release;
+  } else {
+    if (a.hold_bucket_mmps) {
+      if (!(*a.hold_bucket_mmps > 0.0 && std::isfinite(*a.hold_bucket_mmps)))
+        throw UsageError("option --hold-bucket-mmps: " + format_value(*a.hold_bucket_mmps) +
+                         ": must be 0 (none) or positive");
+      if (!(model.hold_bucket_mmps > 0.0)) {
+        model.hold_after_s = 1.0;
+        // A change of load beyond 10 % of the machine's full scale releases the window.
+        model.hold_release_kg = 0.1 * full_scale_kg;
+      }
+      model.hold_bucket_mmps = *a.hold_bucket_mmps;
+    }
+    if ((a.hold_after_s || a.hold_release_kg) && !(model.hold_bucket_mmps > 0.0))
+      throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
+                       ": needs --hold-bucket-mmps (" + (a.model.empty() ? "no model" : "the model has no weighing window") +
+                       ")");
+    if (a.hold_after_s) {
+      if (!(*a.hold_after_s >= 0.0 && *a.hold_after_s <= 60.0))
+        throw UsageError("option --hold-after-s: " + format_value(*a.hold_after_s) + ": must be 0 to 60 s");
+      model.hold_after_s = *a.hold_after_s;
+    }
+    if (a.hold_release_kg) {
+      if (!(*a.hold_release_kg >= 0.0 && std::isfinite(*a.hold_release_kg)))
+        throw UsageError("option --hold-release-kg: " + format_value(*a.hold_release_kg) +
+                         ": must be 0 (never) or positive");
+      model.hold_release_kg = *a.hold_release_kg;
+    }
   }
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -310,7 +333,7 @@ int run_train(const TrainArgs& a) {
   // The weighing window the model carries (default's: 10 mm/s, 1 s, 10 % of full scale).
   if (a.hold_bucket_mmps) {
     if (!(*a.hold_bucket_mmps >= 0.0 && std::isfinite(*a.hold_bucket_mmps)))
-      throw UsageError("option --hold-bucket-mmps: " + std::to_string(*a.hold_bucket_mmps) + ": must be 0 (no window) or positive");
+      throw UsageError("option --hold-bucket-mmps: " + format_value(*a.hold_bucket_mmps) + ": must be 0 (no window) or positive");
     o.hold_bucket_mmps = *a.hold_bucket_mmps;
   }
   const bool window = o.hold_bucket_mmps > 0.0 || (o.hold_bucket_mmps < 0.0 && method_hold_bucket_mmps(o.method) > 0.0);
@@ -319,12 +342,12 @@ int run_train(const TrainArgs& a) {
                      ": no weighing window (method " + a.method + " without --hold-bucket-mmps V, or V = 0)");
   if (a.hold_after_s) {
     if (!(*a.hold_after_s >= 0.0 && *a.hold_after_s <= 60.0))
-      throw UsageError("option --hold-after-s: " + std::to_string(*a.hold_after_s) + ": must be 0 to 60 s");
+      throw UsageError("option --hold-after-s: " + format_value(*a.hold_after_s) + ": must be 0 to 60 s");
     o.hold_after_s = *a.hold_after_s;
   }
   if (a.hold_release_kg) {
     if (!(*a.hold_release_kg >= 0.0 && std::isfinite(*a.hold_release_kg)))
-      throw UsageError("option --hold-release-kg: " + std::to_string(*a.hold_release_kg) + ": must be 0 (never) or positive");
+      throw UsageError("option --hold-release-kg: " + format_value(*a.hold_release_kg) + ": must be 0 (never) or positive");
     o.hold_release_kg = *a.hold_release_kg;
   }
   if (a.rest_gate_accel_mps2) o.rest_gate_accel_mps2 = *a.rest_gate_accel_mps2;

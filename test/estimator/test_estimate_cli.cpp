@@ -172,6 +172,38 @@ TEST(EstimateCli, TrainThenEstimateAndRefuseAnotherDesign) {
   EXPECT_NE(r.err.find("accel_x_mps2"), std::string::npos) << r.err;
 }
 
+// A model that carries a weighing window takes --hold-after-s and --hold-release-kg alone
+// (each replaces its own field); a model without one refuses them, and a bad value is
+// named as the user wrote it.
+TEST(EstimateCli, WindowOptionsAdjustAModelsOwnWindow) {
+  TempDir dir;
+  const auto a = dir.write("a.csv", sweep_csv(0.0, 3000.0, 40.0));
+  const auto b = dir.write("b.csv", sweep_csv(5000.0, 1500.0, 40.0));
+  const std::string windowed = (dir.path() / "w.json").string();
+  const std::string plain = (dir.path() / "p.json").string();
+  const std::string est = (dir.path() / "e.csv").string();
+  auto r = zbar_cli("train " + a.string() + " " + b.string() + " --method ann3 --hidden 3 --max-iterations 5 "
+                    "--max-rows 1500 --hold-bucket-mmps 10 --out " + windowed);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(nlohmann::json::parse(zbar::test::read_text(windowed))["hold_bucket_mmps"].get<double>(), 0.0);
+  r = zbar_cli("train " + a.string() + " " + b.string() + " --method ann3 --hidden 3 --max-iterations 5 "
+               "--max-rows 1500 --out " + plain);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-after-s 0.5 --hold-release-kg 300 --out " + est);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + plain + " --hold-after-s 0.5 --out " + est);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("the model has no weighing window"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-release-kg -5 --out " + est);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-release-kg: -5:"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-after-s 1e-9 --hold-release-kg 0 --out " + est);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-after-s 61 --out " + est);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-after-s: 61:"), std::string::npos) << r.err;
+}
+
 TEST(AmbiguityCli, FindsTheNonUniquePairByLine) {
   TempDir dir;
   std::string csv = "x,y,product\n";
