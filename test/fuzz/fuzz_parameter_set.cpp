@@ -8,7 +8,7 @@
 // update without undefined behaviour (UBSan traps on signed overflow, shifts, bounds) and
 // report through its status: a set it refuses gives kStatusNoParams and no estimate; a set
 // it takes gives no kStatusNoParams, the rail bits of exactly the codes at 0 or 4095, and
-// the payload its trace holds.
+// the payload its trace holds (inside a weighing window, kStatusHeld, an earlier row's).
 #include <array>
 #include <cstdint>
 #include <cstdio>
@@ -76,6 +76,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const Bytes mem{set.data(), n};
   Estimator<Bytes> e;
   const LoadStatus load = e.load(mem);
+  std::vector<std::int32_t> free_kg;  // this pass's estimates that were not held
   for (int pass = 0; pass < 2; ++pass) {
     for (const auto& codes : inputs) {
       const Estimate est = e.update(codes.data());
@@ -89,9 +90,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (codes[static_cast<std::size_t>(j)] == 0 || codes[static_cast<std::size_t>(j)] >= kAdcMax)
           rails = static_cast<std::uint16_t>(rails | (1u << j));
       require((est.status & kStatusRailMask) == rails, "the rail bits are not those of the codes at 0 or 4095");
-      require(est.payload_kg == static_cast<std::int32_t>(round_shift64(e.trace().payload_q4, kMassFrac)),
-              "the payload is not the trace's");
+      if (est.status & kStatusHeld) {
+        // The weighing window shows the estimate of an earlier row of this pass outside it.
+        bool earlier = false;
+        for (const std::int32_t kg : free_kg) earlier = earlier || kg == est.payload_kg;
+        require(earlier, "a held payload is no earlier row's estimate");
+      } else {
+        require(est.payload_kg == static_cast<std::int32_t>(round_shift64(e.trace().payload_q4, kMassFrac)),
+                "the payload is not the trace's");
+        free_kg.push_back(est.payload_kg);
+      }
     }
+    free_kg.clear();
     e.reset();  // the filters start again from the next row, as after a power cycle
   }
   return 0;
