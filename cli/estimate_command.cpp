@@ -36,6 +36,17 @@ std::string format_value(double v) {
   return text;
 }
 
+// The weighing window's hold and release, as zbar estimate and zbar train take them.
+double checked_hold_after_s(double s) {
+  if (!(s >= 0.0 && s <= 60.0)) throw UsageError("option --hold-after-s: " + format_value(s) + ": must be 0 to 60 s");
+  return s;
+}
+double checked_hold_release_kg(double kg) {
+  if (!(kg >= 0.0 && std::isfinite(kg)))
+    throw UsageError("option --hold-release-kg: " + format_value(kg) + ": must be 0 (never) or positive");
+  return kg;
+}
+
 void write_text(const std::string& path, const std::string& text, const std::string& option) {
   try {
     reports::write_file_atomically(path, text);
@@ -162,17 +173,8 @@ int run_estimate(const EstimateArgs& a) {
       throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
                        ": needs --hold-bucket-mmps (" + (a.model.empty() ? "no model" : "the model has no weighing window") +
                        ")");
-    if (a.hold_after_s) {
-      if (!(*a.hold_after_s >= 0.0 && *a.hold_after_s <= 60.0))
-        throw UsageError("option --hold-after-s: " + format_value(*a.hold_after_s) + ": must be 0 to 60 s");
-      model.hold_after_s = *a.hold_after_s;
-    }
-    if (a.hold_release_kg) {
-      if (!(*a.hold_release_kg >= 0.0 && std::isfinite(*a.hold_release_kg)))
-        throw UsageError("option --hold-release-kg: " + format_value(*a.hold_release_kg) +
-                         ": must be 0 (never) or positive");
-      model.hold_release_kg = *a.hold_release_kg;
-    }
+    if (a.hold_after_s) model.hold_after_s = checked_hold_after_s(*a.hold_after_s);
+    if (a.hold_release_kg) model.hold_release_kg = checked_hold_release_kg(*a.hold_release_kg);
   }
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -340,16 +342,8 @@ int run_train(const TrainArgs& a) {
   if ((a.hold_after_s || a.hold_release_kg) && !window)
     throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
                      ": no weighing window (method " + a.method + " without --hold-bucket-mmps V, or V = 0)");
-  if (a.hold_after_s) {
-    if (!(*a.hold_after_s >= 0.0 && *a.hold_after_s <= 60.0))
-      throw UsageError("option --hold-after-s: " + format_value(*a.hold_after_s) + ": must be 0 to 60 s");
-    o.hold_after_s = *a.hold_after_s;
-  }
-  if (a.hold_release_kg) {
-    if (!(*a.hold_release_kg >= 0.0 && std::isfinite(*a.hold_release_kg)))
-      throw UsageError("option --hold-release-kg: " + format_value(*a.hold_release_kg) + ": must be 0 (never) or positive");
-    o.hold_release_kg = *a.hold_release_kg;
-  }
+  if (a.hold_after_s) o.hold_after_s = checked_hold_after_s(*a.hold_after_s);
+  if (a.hold_release_kg) o.hold_release_kg = checked_hold_release_kg(*a.hold_release_kg);
   if (a.rest_gate_accel_mps2) o.rest_gate_accel_mps2 = *a.rest_gate_accel_mps2;
   if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
   if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
