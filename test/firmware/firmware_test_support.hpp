@@ -13,11 +13,32 @@
 #include "synthetic_log.hpp"
 #include "zbar/estimator/log.hpp"
 #include "zbar/estimator/model.hpp"
+#include "zbar/estimator_core/params.hpp"
 #include "zbar/firmware/export.hpp"
 #include "zbar/firmware/run.hpp"
 #include "zbar/kinematics/machine_file.hpp"
 
 namespace zbar::test {
+
+// Writes p over the set's header and its CRC anew (a set the exporter would not write).
+inline void rewrite_header(std::vector<std::uint8_t>& bytes, fxcore::Params& p) {
+  struct Writer {
+    std::vector<std::uint8_t>& out;
+    std::size_t at = 0;
+    void put(std::uint32_t v, int n) {
+      for (int i = 0; i < n; ++i) out[at++] = std::uint8_t(v >> (8 * i));
+    }
+    void u8(std::uint8_t& x) { put(x, 1); }
+    void i8(std::int8_t& x) { put(std::uint8_t(x), 1); }
+    void u16(std::uint16_t& x) { put(x, 2); }
+    void i32(std::int32_t& x) { put(std::uint32_t(x), 4); }
+    void u32(std::uint32_t& x) { put(x, 4); }
+  } w{bytes};
+  fxcore::visit_header(w, p);
+  std::uint32_t crc = fxcore::crc32(firmware::ByteSpan{bytes.data(), bytes.size() - 4}, std::uint32_t(bytes.size() - 4));
+  w.at = bytes.size() - 4;
+  w.u32(crc);
+}
 
 inline std::vector<std::uint8_t> static_params(const Model& model, bool accelerometer = true) {
   firmware::ExportOptions o;

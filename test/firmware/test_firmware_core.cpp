@@ -24,26 +24,6 @@ using firmware::ByteSpan;
 
 constexpr double kFullScaleKg = 6750.0;
 
-// Writes p over the set's header and its CRC anew (a set the exporter would not write).
-void rewrite_header(std::vector<std::uint8_t>& bytes, Params& p) {
-  struct Writer {
-    std::vector<std::uint8_t>& out;
-    std::size_t at = 0;
-    void put(std::uint32_t v, int n) {
-      for (int i = 0; i < n; ++i) out[at++] = std::uint8_t(v >> (8 * i));
-    }
-    void u8(std::uint8_t& x) { put(x, 1); }
-    void i8(std::int8_t& x) { put(std::uint8_t(x), 1); }
-    void u16(std::uint16_t& x) { put(x, 2); }
-    void i32(std::int32_t& x) { put(std::uint32_t(x), 4); }
-    void u32(std::uint32_t& x) { put(x, 4); }
-  } w{bytes};
-  fxcore::visit_header(w, p);
-  std::uint32_t crc = fxcore::crc32(ByteSpan{bytes.data(), bytes.size() - 4}, std::uint32_t(bytes.size() - 4));
-  w.at = bytes.size() - 4;
-  w.u32(crc);
-}
-
 // Exact reference of round(x * m / 2^s), half away from zero, in long double (64-bit mantissa).
 std::int64_t exact_scale(std::int64_t x, std::int64_t m, int s) {
   const long double v = static_cast<long double>(x) * static_cast<long double>(m) / std::ldexp(1.0L, s);

@@ -478,23 +478,8 @@ TEST(FirmwareDynamic, AFeatureCountOfAMethodWithoutANetworkIsNotRead) {
                                 : firmware::export_parameter_set(model, dynamic_model(model), firmware::ExportOptions{});
     Params p = firmware::read_parameter_header(bytes, "<set>");
     auto damaged = bytes;
-    struct Writer {
-      std::vector<std::uint8_t>& out;
-      std::size_t at = 0;
-      void put(std::uint32_t v, int n) {
-        for (int i = 0; i < n; ++i) out[at++] = std::uint8_t(v >> (8 * i));
-      }
-      void u8(std::uint8_t& x) { put(x, 1); }
-      void i8(std::int8_t& x) { put(std::uint8_t(x), 1); }
-      void u16(std::uint16_t& x) { put(x, 2); }
-      void i32(std::int32_t& x) { put(std::uint32_t(x), 4); }
-      void u32(std::uint32_t& x) { put(x, 4); }
-    } w{damaged};
     p.feature_count = 200;
-    fxcore::visit_header(w, p);
-    std::uint32_t crc = fxcore::crc32(ByteSpan{damaged.data(), damaged.size() - 4}, std::uint32_t(damaged.size() - 4));
-    w.at = damaged.size() - 4;
-    w.u32(crc);
+    rewrite_header(damaged, p);
     const ByteSpan a{bytes.data(), bytes.size()}, b{damaged.data(), damaged.size()};
     fxcore::Estimator<ByteSpan> ea, eb;
     ASSERT_EQ(ea.load(a), fxcore::kLoadOk);
