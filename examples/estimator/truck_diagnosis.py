@@ -5,7 +5,7 @@ estimator).
 
     python3 examples/estimator/truck_diagnosis.py --work protocol-work [--log test-truck-5000]
         [--methods default,dynamic] [--cushion-mm 25] [--bucket-mmps 20] [--boom-accel 100]
-        [--recent-s 2]
+        [--recent-s 2] [--machine MACHINE.toml]
 
 Reads WORK/LOG.csv (a protocol.py log with its truth columns) and WORK/est-METHOD-LOG.csv
 (protocol.py's estimates; --est for error_budget.py's). Scored rows are those `zbar estimate` scores: served, 3 s or more
@@ -13,7 +13,7 @@ after the start and after each change of true_payload_kg; parked when |true_grou
 < 0.1. Classes of a row (each on its own, so they overlap):
 
 - boom end / bucket end: the true cylinder length within --cushion-mm of either end of its
-  stroke (the machine file's retracted and stroke lengths; the plant's cushion is the last
+  stroke (--machine's retracted and stroke lengths; the plant's cushion is the last
   25 mm, its [hydraulics] cushion_length_mm);
 - bucket moving: |true_bucket_vel_mmps| > --bucket-mmps;
 - bucket moved lately: that, on some row of the last --recent-s s (the estimator's three
@@ -32,18 +32,32 @@ import argparse
 import math
 import os
 import sys
+import tomllib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zbar_scripts as zs  # noqa: E402
 
-# examples/machines/zbar-15t.toml's [cylinders]: retracted, stroke (mm).
-BOOM = (1175.0, 1010.0)
-BUCKET = (1200.0, 780.0)
+DEFAULT_MACHINE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "machines", "zbar-15t.toml")
+
+
+def cylinder_ends(machine_path):
+    """The machine file's [cylinders.boom] and [cylinders.bucket] (retracted_mm, stroke_mm)."""
+    try:
+        with open(machine_path, "rb") as f:
+            cylinders = tomllib.load(f)["cylinders"]
+        return tuple((float(cylinders[c]["retracted_mm"]), float(cylinders[c]["stroke_mm"]))
+                     for c in ("boom", "bucket"))
+    except (OSError, tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as e:
+        sys.exit(f"truck_diagnosis.py: {machine_path}: no [cylinders.boom] and [cylinders.bucket] "
+                 f"retracted_mm and stroke_mm ({type(e).__name__}: {e})")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--work", default="protocol-work")
+    ap.add_argument("--machine", default=DEFAULT_MACHINE,
+                    help="the machine file the log was simulated on, for its cylinders' ends "
+                         "(default: examples/machines/zbar-15t.toml, the protocol's)")
     ap.add_argument("--log", default="test-truck-5000")
     ap.add_argument("--methods", default="default,dynamic")
     ap.add_argument("--est", default="{work}/est-{method}-{log}.csv",
@@ -59,6 +73,7 @@ def main():
                     help="print instead how many rows of the log lie beyond the model's training range of "
                          "boom_cyl_mm and boom_vel_mmps (the pipeline's filters replayed on the boom stroke column)")
     a = ap.parse_args()
+    boom_ends, bucket_ends = cylinder_ends(a.machine)
     log = zs.read_csv(os.path.join(a.work, a.log + ".csv"))
     if a.ranges:
         model = zs.read_json(a.ranges)
@@ -67,7 +82,7 @@ def main():
         gv = 1 - math.exp(-2 * math.pi * model["velocity_cutoff_hz"] * dt)
         lengths, velocities, st, v, prev = [], [], None, 0.0, 0.0
         for r in log:  # estimator/README.md steps 1 to 3 on the boom stroke (the drawing: no sensor offset)
-            x = BOOM[0] + BOOM[1] * float(r["boom_pos_pct"]) / 100
+            x = boom_ends[0] + boom_ends[1] * float(r["boom_pos_pct"]) / 100
             if st is None:
                 st, prev = [x] * stages, x
             else:
@@ -110,8 +125,8 @@ def main():
             j1 += 1
         acc = (bvel[j1] - bvel[j0]) / (t[j1] - t[j0]) if t[j1] > t[j0] else 0.0
         since = t[i] - max(c for c in changes if c <= t[i])
-        classes["boom end"].append(near_end(boom[i], BOOM))
-        classes["bucket end"].append(near_end(bucket[i], BUCKET))
+        classes["boom end"].append(near_end(boom[i], boom_ends))
+        classes["bucket end"].append(near_end(bucket[i], bucket_ends))
         classes["bucket moving"].append(abs(kvel[i]) > a.bucket_mmps)
         classes["bucket moved lately"].append(t[i] - last_bucket_motion <= a.recent_s)
         classes["boom accelerating"].append(abs(acc) > a.boom_accel)
@@ -136,9 +151,9 @@ def main():
                   f"{mean([bucket[i] for i in idx]):.0f} | {mean([kvel[i] for i in idx]):.0f} | " +
                   " | ".join(f"{e:+.0f}" for e in errs) + " |")
         return
-    print(f"{a.log}: {n} rows, boom {min(boom):.0f} to {max(boom):.0f} mm (stroke {BOOM[0]:.0f} to "
-          f"{BOOM[0] + BOOM[1]:.0f}), bucket {min(bucket):.0f} to {max(bucket):.0f} mm (stroke {BUCKET[0]:.0f} to "
-          f"{BUCKET[0] + BUCKET[1]:.0f}), {len(changes) - 1} change(s) of load")
+    print(f"{a.log}: {n} rows, boom {min(boom):.0f} to {max(boom):.0f} mm (stroke {boom_ends[0]:.0f} to "
+          f"{boom_ends[0] + boom_ends[1]:.0f}), bucket {min(bucket):.0f} to {max(bucket):.0f} mm (stroke {bucket_ends[0]:.0f} to "
+          f"{bucket_ends[0] + bucket_ends[1]:.0f}), {len(changes) - 1} change(s) of load")
     print("| method | segment | class | rows in / out | p95 \\|error\\| kg in / out | of the worst 5 % rows in the class |")
     print("|---|---|---|---|---|---|")
     for method in a.methods.split(","):
