@@ -298,6 +298,8 @@ struct TrainArgs {
   std::optional<int> input_filter_order;
   int max_iterations = 200;
   std::size_t max_rows = 60000;
+  int ensemble = TrainingOptions{}.ensemble, seed_candidates = TrainingOptions{}.seed_candidates;
+  double weight_decay = NetworkFitOptions{}.weight_decay;
   bool skip_bad_rows = false;
 };
 
@@ -324,6 +326,9 @@ int run_train(const TrainArgs& a) {
   else throw UsageError("option --split: '" + a.split + "'; expected half or none");
   o.fit.seed = a.seed;
   o.fit.max_iterations = a.max_iterations;
+  o.fit.weight_decay = a.weight_decay;
+  o.ensemble = a.ensemble;
+  o.seed_candidates = a.seed_candidates;
   o.hidden = a.hidden;
   for (const std::string& f : a.features) {
     const auto feature = feature_from_name(f);
@@ -364,7 +369,13 @@ int run_train(const TrainArgs& a) {
     o.boom_force_offsets_N.push_back(t.boom_force_offset_N);
     o.boom_force_gains.push_back(t.boom_force_gain);
   }
-  if (std::string why; !o.IsValid(&why)) throw UsageError("zbar train: " + why);
+  if (std::string why; !o.IsValid(&why)) {
+    for (const auto& [field, flag] : {std::pair<std::string, std::string>{"ensemble", "--ensemble"},
+                                      {"seed_candidates", "--seed-candidates"},
+                                      {"weight_decay", "--weight-decay"}})
+      if (why.compare(0, field.size() + 1, field + ":") == 0) throw UsageError("option " + flag + why.substr(field.size()));
+    throw UsageError("zbar train: " + why);
+  }
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
   std::vector<SensorLog> data;
@@ -464,6 +475,12 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--rest-gate-mmps", a->rest_gate_mmps, "default, dynamic-net: gate the residual by v^2 / (v^2 + V^2) on the boom velocity, mm/s (default: no gate)");
     sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();
+    sub->add_option("--ensemble", a->ensemble, "Average K networks (seeds S, S+1, ...) into one of K x the hidden widths, 1 to 8")
+        ->capture_default_str();
+    sub->add_option("--seed-candidates", a->seed_candidates, "Fit N seeds (S, S+1, ...) and keep the --ensemble K with the lowest validation error (0: N = K)")
+        ->capture_default_str();
+    sub->add_option("--weight-decay", a->weight_decay, "L2 regularisation: minimise the mean squared scaled error + LAMBDA x the sum of squared weights, 0 to 1")
+        ->capture_default_str();
     sub->add_option("--max-rows", a->max_rows, "Thin the training rows by a constant stride beyond this many")
         ->capture_default_str();
     sub->add_option("--json", a->json, "Write the training report as JSON");

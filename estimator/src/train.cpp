@@ -126,6 +126,38 @@ class BlockCost : public ceres::CostFunction {
   mutable std::vector<double> row_;
 };
 
+// sqrt(lambda * rows) * w for every weight (not the biases): with the data blocks' sum of
+// squared residuals, the cost is rows * (mse + lambda * |w|^2), so lambda does not depend on
+// how many rows there are.
+class DecayCost : public ceres::CostFunction {
+ public:
+  DecayCost(const Shape& s, double scale) : scale_(scale) {
+    int k = 0;
+    for (std::size_t l = 1; l < s.widths.size(); ++l) {
+      const int n_w = s.widths[l] * s.widths[l - 1];
+      for (int i = 0; i < n_w; ++i) weights_.push_back(k + i);
+      k += n_w + s.widths[l];
+    }
+    parameters_ = k;
+    set_num_residuals(static_cast<int>(weights_.size()));
+    mutable_parameter_block_sizes()->push_back(parameters_);
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    for (std::size_t r = 0; r < weights_.size(); ++r) residuals[r] = scale_ * params[0][weights_[r]];
+    if (jacobians && jacobians[0]) {
+      std::fill(jacobians[0], jacobians[0] + weights_.size() * static_cast<std::size_t>(parameters_), 0.0);
+      for (std::size_t r = 0; r < weights_.size(); ++r)
+        jacobians[0][r * static_cast<std::size_t>(parameters_) + static_cast<std::size_t>(weights_[r])] = scale_;
+    }
+    return true;
+  }
+
+ private:
+  double scale_;
+  int parameters_ = 0;
+  std::vector<int> weights_;
+};
+
 double mse(const Shape& s, const double* p, const Eigen::MatrixXd& x, const Eigen::VectorXd& t,
            const Eigen::VectorXd* g) {
   if (x.rows() == 0) return 0.0;
@@ -199,7 +231,58 @@ bool NetworkFitOptions::IsValid(std::string* why) const {
   if (max_iterations < 1) return bad("max_iterations: " + std::to_string(max_iterations) + " must be positive");
   if (patience < 1) return bad("patience: " + std::to_string(patience) + " must be positive");
   if (rows_per_block < 1) return bad("rows_per_block must be positive");
+  if (!(weight_decay >= 0.0 && weight_decay <= 1.0))
+    return bad("weight_decay: " + std::to_string(weight_decay) + " must be 0 (none) to 1");
   return true;
+}
+
+std::vector<Layer> average_networks(const std::vector<std::vector<Layer>>& members) {
+  if (members.empty()) throw std::invalid_argument("average_networks: no networks");
+  const std::size_t L = members.front().size();
+  if (L == 0) throw std::invalid_argument("average_networks: a network without layers");
+  for (const auto& m : members) {
+    if (m.size() != L) throw std::invalid_argument("average_networks: the networks differ in depth");
+    for (std::size_t l = 0; l < L; ++l)
+      if (m[l].weights.rows() != members.front()[l].weights.rows() ||
+          m[l].weights.cols() != members.front()[l].weights.cols() || m[l].activation != members.front()[l].activation ||
+          m[l].biases.size() != m[l].weights.rows())
+        throw std::invalid_argument("average_networks: the networks differ in layer " + std::to_string(l));
+    if (m.back().weights.rows() != 1 || m.back().activation != Activation::Linear)
+      throw std::invalid_argument("average_networks: the output layer must be one linear unit");
+    for (std::size_t l = 0; l + 1 < L; ++l)
+      if (m[l].activation != Activation::Tanh) throw std::invalid_argument("average_networks: hidden layers are tanh");
+  }
+  const auto K = static_cast<Eigen::Index>(members.size());
+  std::vector<Layer> out(L);
+  for (std::size_t l = 0; l < L; ++l) {
+    const Eigen::Index rows = members.front()[l].weights.rows(), cols = members.front()[l].weights.cols();
+    const bool first = l == 0, last = l + 1 == L;
+    Layer& o = out[l];
+    o.activation = members.front()[l].activation;
+    if (last) {  // one linear unit: the mean of the members' outputs
+      o.weights = Eigen::MatrixXd::Zero(1, first ? cols : K * cols);
+      o.biases = Eigen::VectorXd::Zero(1);
+      for (Eigen::Index k = 0; k < K; ++k) {
+        const Layer& m = members[static_cast<std::size_t>(k)][l];
+        if (first) o.weights += m.weights;  // no hidden layer: the networks are linear maps
+        else o.weights.block(0, k * cols, 1, cols) = m.weights;
+        o.biases += m.biases;
+      }
+      o.weights /= static_cast<double>(K);
+      o.biases /= static_cast<double>(K);
+      continue;
+    }
+    // Hidden: the first layer reads the shared inputs (members stacked), a later one reads
+    // only its own member's units (block diagonal).
+    o.weights = Eigen::MatrixXd::Zero(K * rows, first ? cols : K * cols);
+    o.biases.resize(K * rows);
+    for (Eigen::Index k = 0; k < K; ++k) {
+      const Layer& m = members[static_cast<std::size_t>(k)][l];
+      o.weights.block(k * rows, first ? 0 : k * cols, rows, cols) = m.weights;
+      o.biases.segment(k * rows, rows) = m.biases;
+    }
+  }
+  return out;
 }
 
 double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd& x) {
@@ -251,6 +334,9 @@ std::vector<Layer> fit_network(const Eigen::MatrixXd& x, const Eigen::VectorXd& 
     const int count = static_cast<int>(std::min<Eigen::Index>(o.rows_per_block, x.rows() - first));
     problem.AddResidualBlock(new BlockCost(shape, x, t, first, count, gains), nullptr, p.data());
   }
+  if (o.weight_decay > 0.0)
+    problem.AddResidualBlock(new DecayCost(shape, std::sqrt(o.weight_decay * static_cast<double>(x.rows()))), nullptr,
+                             p.data());
   ValidationStop stop(shape, p.data(), vx, vt, o.patience, validation_gains);
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
@@ -357,6 +443,15 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("rest_gate_accel_mps2 needs rest_gate_mmps (the gate it opens)");
   if (input_filter_order < 0 || input_filter_order > 4)
     return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
+  if (ensemble < 1 || ensemble > 8)
+    return bad("ensemble: " + std::to_string(ensemble) + " networks; must be 1 to 8");
+  if (seed_candidates != 0 && (seed_candidates < ensemble || seed_candidates > 32))
+    return bad("seed_candidates: " + std::to_string(seed_candidates) + "; must be 0 (as many as the ensemble) or " +
+               std::to_string(ensemble) + " (the ensemble) to 32");
+  for (int h : hidden.empty() ? method_hidden(method) : hidden)
+    if (h * ensemble > 256)
+      return bad("ensemble: " + std::to_string(ensemble) + " networks of " + std::to_string(h) +
+                 " units make a layer wider than 256");
   if (!std::isfinite(hold_bucket_mmps)) return bad("hold_bucket_mmps " + std::to_string(hold_bucket_mmps) + ": must be finite (0: no window, < 0: the method's own)");
   if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
     return bad("hold_after_s " + std::to_string(hold_after_s) + ": must be 0 to 60 s");
@@ -375,6 +470,12 @@ std::string TrainingSummary::BriefReport() const {
 std::string TrainingSummary::FullReport() const {
   std::ostringstream s;
   s << BriefReport() << "\n  stride " << stride << ", termination: " << fit.termination;
+  if (candidate_validation_rmse_kg.size() > 1) {
+    s << "\n  seeds kept:";
+    for (std::uint64_t seed : member_seeds) s << " " << seed;
+    s << "; every candidate's validation rmse, kg:";
+    for (double v : candidate_validation_rmse_kg) s << " " << v;
+  }
   return s.str();
 }
 
@@ -522,9 +623,75 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
 
   NetworkFitOptions fo = options.fit;
   fo.hidden = options.hidden.empty() ? method_hidden(options.method) : options.hidden;
-  NetworkFitSummary fs;
-  model.layers = gated ? fit_network(x, t, vx, vt, fo, &fs, &g, &vg) : fit_network(x, t, vx, vt, fo, &fs);
   const double half_range = 0.5 * (out.max - out.min);
+  // Every candidate seed fitted alike on the same rows; the ensemble's members are the ones
+  // with the lowest validation error (every one when there are as many candidates as
+  // members), stored in seed order so that the model does not depend on ties' order.
+  const int candidates = options.seed_candidates > 0 ? options.seed_candidates : options.ensemble;
+  struct Candidate {
+    std::uint64_t seed;
+    std::vector<Layer> layers;
+    NetworkFitSummary fit;
+  };
+  std::vector<Candidate> fitted;
+  for (int c = 0; c < candidates; ++c) {
+    NetworkFitOptions co = fo;
+    co.seed = fo.seed + static_cast<std::uint64_t>(c);
+    Candidate cand{co.seed, {}, {}};
+    cand.layers = gated ? fit_network(x, t, vx, vt, co, &cand.fit, &g, &vg) : fit_network(x, t, vx, vt, co, &cand.fit);
+    fitted.push_back(std::move(cand));
+  }
+  std::vector<std::size_t> order(fitted.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (vx.rows() > 0)
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return fitted[a].fit.validation_mse < fitted[b].fit.validation_mse;
+    });
+  order.resize(static_cast<std::size_t>(options.ensemble));
+  std::sort(order.begin(), order.end());
+  NetworkFitSummary fs;
+  std::vector<std::vector<Layer>> members;
+  nlohmann::ordered_json member_json = nlohmann::ordered_json::array();
+  std::vector<std::uint64_t> kept_seeds;
+  for (std::size_t i : order) {
+    const Candidate& c = fitted[i];
+    members.push_back(c.layers);
+    kept_seeds.push_back(c.seed);
+    member_json.push_back({{"seed", c.seed},
+                           {"iterations", c.fit.iterations},
+                           {"best_iteration", c.fit.best_iteration},
+                           {"train_rmse_kg", std::sqrt(c.fit.train_mse) * half_range},
+                           {"validation_rmse_kg", std::sqrt(c.fit.validation_mse) * half_range}});
+  }
+  if (members.size() == 1) {
+    model.layers = members.front();
+    fs = fitted[order.front()].fit;
+  } else {
+    model.layers = average_networks(members);
+    auto network_mse = [&](const Eigen::MatrixXd& m, const Eigen::VectorXd& y, const Eigen::VectorXd& gain) {
+      double sum = 0.0;
+      for (Eigen::Index i = 0; i < m.rows(); ++i) {
+        const double e = (gated ? gain(i) : 1.0) * evaluate_network(model.layers, m.row(i).transpose()) - y(i);
+        sum += e * e;
+      }
+      return m.rows() > 0 ? sum / static_cast<double>(m.rows()) : 0.0;
+    };
+    fs.train_mse = network_mse(x, t, g);
+    fs.validation_mse = network_mse(vx, vt, vg);
+    fs.termination = "average of " + std::to_string(members.size()) + " networks";
+  }
+  if (fitted.size() > 1) {  // the work of every candidate, kept or not
+    fs.iterations = fs.best_iteration = 0;
+    fs.seconds = 0.0;
+    for (const Candidate& c : fitted) {
+      fs.iterations += c.fit.iterations;
+      fs.best_iteration += c.fit.best_iteration;
+      fs.seconds += c.fit.seconds;
+    }
+    if (members.size() == 1)
+      fs.termination = "seed " + std::to_string(kept_seeds.front()) + " of " + std::to_string(fitted.size()) +
+                       " by validation error; " + fs.termination;
+  }
   nlohmann::ordered_json sources = nlohmann::ordered_json::array();
   for (const SensorLog& l : logs) sources.push_back(l.source);
   model.training = {{"optimizer", "ceres levenberg-marquardt"},
@@ -540,6 +707,15 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
                     {"train_rmse_kg", std::sqrt(fs.train_mse) * half_range},
                     {"validation_rmse_kg", std::sqrt(fs.validation_mse) * half_range},
                     {"termination", fs.termination}};
+  if (fitted.size() > 1 || options.fit.weight_decay > 0.0) {
+    model.training["ensemble"] = options.ensemble;
+    model.training["seed_candidates"] = candidates;
+    model.training["weight_decay"] = options.fit.weight_decay;
+    model.training["members"] = member_json;
+    nlohmann::ordered_json all = nlohmann::ordered_json::array();
+    for (const Candidate& c : fitted) all.push_back(std::sqrt(c.fit.validation_mse) * half_range);
+    model.training["candidate_validation_rmse_kg"] = all;
+  }
   if (summary) {
     summary->method = options.method;
     summary->logs = logs.size();
@@ -547,6 +723,9 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     summary->rows_validation = static_cast<std::size_t>(vi);
     summary->stride = stride;
     summary->fit = fs;
+    summary->member_seeds = kept_seeds;
+    summary->candidate_validation_rmse_kg.clear();
+    for (const Candidate& c : fitted) summary->candidate_validation_rmse_kg.push_back(std::sqrt(c.fit.validation_mse) * half_range);
     summary->train_rmse_kg = std::sqrt(fs.train_mse) * half_range;
     summary->validation_rmse_kg = std::sqrt(fs.validation_mse) * half_range;
   }

@@ -31,6 +31,9 @@ eight more training runs, also trained on their first halves: `static-raise-lowe
 boom raised and lowered at three speeds) at 0, 1500, 3000, 4500 and 5000 kg and
 `transport-raise-lower` at 1000, 2000 and 4500 kg, seeds 301 to 308. The held-out runs are
 the study's, unchanged; `truck-loading` stays out of training, a manoeuvre never seen.
+
+--ensemble K and --weight-decay LAMBDA are passed to every `zbar train` (README, "Seed
+sensitivity"); models keep their names, so use another --work for another setting.
 """
 import argparse
 import json
@@ -73,7 +76,13 @@ def main():
                     help="score every method with zbar estimate's weighing window on the bucket at this speed "
                          "(default 1 s after, release 10 %% of full scale; 0: none, also not default's own, "
                          "which a trained default model carries); the training is unchanged")
+    ap.add_argument("--ensemble", type=int, default=0,
+                    help="zbar train --ensemble K for every trained method (README, \"Seed sensitivity\"; "
+                         "default: zbar train's own)")
+    ap.add_argument("--weight-decay", type=float, default=None, help="zbar train --weight-decay LAMBDA likewise")
     a = ap.parse_args()
+    train_extra = (["--ensemble", str(a.ensemble)] if a.ensemble else []) + \
+        (["--weight-decay", f"{a.weight_decay:g}"] if a.weight_decay is not None else [])
     if a.span < 0:
         sys.exit("--span: the test weight must be positive kg")
     if a.span > 0:
@@ -136,7 +145,7 @@ def main():
             path = os.path.join(a.work, f"model-{method}{tag}.json")
             run([a.zbar, "train", *machine, *train_logs, "--method", method, "--split", "half", "--seed",
                  str(a.seed), "--out", path, "--json", os.path.join(a.work, f"train-{method}{tag}.json")] +
-                (["--tares", ",".join(tares[l] for l in train_logs)] if a.tare else []))
+                (["--tares", ",".join(tares[l] for l in train_logs)] if a.tare else []) + train_extra)
             model = ["--model", path]
         else:
             model = ["--method", method]

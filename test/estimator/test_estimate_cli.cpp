@@ -172,6 +172,40 @@ TEST(EstimateCli, TrainThenEstimateAndRefuseAnotherDesign) {
   EXPECT_NE(r.err.find("accel_x_mps2"), std::string::npos) << r.err;
 }
 
+// zbar train --ensemble K stores one network of K x the hidden widths, which zbar estimate
+// and zbar export-estimator (the fixed-point core's parameter set) take as any other; the
+// ensemble's options name the offending value (exit 2).
+TEST(EstimateCli, EnsembleTrainsOneWiderNetworkAndOptionsAreChecked) {
+  TempDir dir;
+  const auto a = dir.write("a.csv", sweep_csv(0.0, 3000.0, 40.0));
+  const auto b = dir.write("b.csv", sweep_csv(5000.0, 1500.0, 40.0));
+  const std::string model = (dir.path() / "m.json").string();
+  const std::string common = "train " + a.string() + " " + b.string() + " --max-iterations 10 --max-rows 1500 --out " + model;
+  auto r = zbar_cli(common + " --ensemble 2 --weight-decay 1e-4");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("seeds kept: 1 2"), std::string::npos) << r.out;
+  const auto m = nlohmann::json::parse(zbar::test::read_text(model));
+  ASSERT_EQ(m["layers"].size(), 2u);
+  EXPECT_EQ(m["layers"][0]["weights"].size(), 8u);  // 2 x default's 4 hidden units
+  EXPECT_EQ(m["training"]["ensemble"], 2);
+  EXPECT_EQ(m["training"]["weight_decay"], 1e-4);
+  r = zbar_cli("estimate " + a.string() + " --model " + model + " --out " + (dir.path() / "e.csv").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = zbar_cli("export-estimator --model " + model + " --nodes 3 --dynamic-nodes 3 --out " +
+               (dir.path() / "p.bin").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& [option, message] :
+       {std::pair<std::string, std::string>{"--ensemble 0", "option --ensemble: 0 networks"},
+        {"--ensemble 9", "option --ensemble: 9 networks"},
+        {"--ensemble 3 --seed-candidates 2", "option --seed-candidates: 2;"},
+        {"--weight-decay -1", "option --weight-decay: -1"},
+        {"--weight-decay 2", "option --weight-decay: 2"}}) {
+    r = zbar_cli(common + " " + option);
+    EXPECT_EQ(r.exit_code, 2) << option;
+    EXPECT_NE(r.err.find(message), std::string::npos) << option << ": " << r.err;
+  }
+}
+
 // A model that carries a weighing window takes --hold-after-s and --hold-release-kg alone
 // (each replaces its own field); a model without one refuses them, and a bad value is
 // named as the user wrote it.

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 
 #include <limits>
@@ -162,6 +163,164 @@ TEST(Train, WindowOptionsNameTheOffendingValue) {
   o.hold_after_s = 61.0;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("hold_after_s 61"), std::string::npos) << why;
+}
+
+
+// Networks of one shape with weights drawn from a fixed sequence (no training): the average
+// network's output is the members' mean to rounding, for one and for two hidden layers.
+TEST(AverageNetworks, IsTheMeanOfItsMembers) {
+  for (const std::vector<int>& widths : {std::vector<int>{3, 4, 1}, std::vector<int>{3, 5, 2, 1}}) {
+    std::vector<std::vector<Layer>> members;
+    double v = 0.3;
+    auto next = [&v] { return v = std::fmod(v * 7.31 + 0.17, 2.0) - 1.0; };
+    for (int k = 0; k < 3; ++k) {
+      std::vector<Layer> net;
+      for (std::size_t l = 1; l < widths.size(); ++l) {
+        Layer layer;
+        layer.weights.resize(widths[l], widths[l - 1]);
+        layer.biases.resize(widths[l]);
+        for (Eigen::Index i = 0; i < layer.weights.size(); ++i) layer.weights.data()[i] = next();
+        for (Eigen::Index i = 0; i < layer.biases.size(); ++i) layer.biases(i) = next();
+        layer.activation = l + 1 == widths.size() ? Activation::Linear : Activation::Tanh;
+        net.push_back(std::move(layer));
+      }
+      members.push_back(std::move(net));
+    }
+    const std::vector<Layer> avg = average_networks(members);
+    ASSERT_EQ(avg.size(), widths.size() - 1);
+    EXPECT_EQ(avg.front().weights.rows(), 3 * widths[1]);
+    EXPECT_EQ(avg.back().weights.cols(), 3 * widths[widths.size() - 2]);
+    for (int r = 0; r < 50; ++r) {
+      const Eigen::Vector3d x(next(), next(), next());
+      double mean = 0.0;
+      for (const auto& m : members) mean += evaluate_network(m, x) / 3.0;
+      EXPECT_NEAR(evaluate_network(avg, x), mean, 1e-14);
+    }
+  }
+  auto one = std::vector<std::vector<Layer>>{};
+  EXPECT_THROW(average_networks(one), std::invalid_argument);
+  Layer out;
+  out.weights = Eigen::MatrixXd::Ones(1, 2);
+  out.biases = Eigen::VectorXd::Zero(1);
+  out.activation = Activation::Linear;
+  Layer other = out;
+  other.weights = Eigen::MatrixXd::Ones(1, 3);
+  EXPECT_THROW(average_networks({{out}, {other}}), std::invalid_argument);
+}
+
+// An ensemble trained on logs: the stored network is the average of the single-seed models
+// of seeds s, s + 1, s + 2 trained alike (the same rows, the same scaling), deterministic,
+// and it survives the model file's round trip; a choice of seeds keeps the candidates with
+// the lowest validation error.
+TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
+  const Model model = default_model();
+  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+  TrainingOptions o;
+  o.method = Method::Default;
+  o.fit.max_iterations = 15;
+  o.max_rows = 1500;
+  o.hold_bucket_mmps = 0.0;  // the window's release compares each model's own estimates
+  std::vector<EstimatorModel> singles;
+  for (std::uint64_t s = 4; s < 7; ++s) {
+    o.fit.seed = s;
+    singles.push_back(train(model, logs, o));
+  }
+  o.fit.seed = 4;
+  o.ensemble = 3;
+  TrainingSummary summary;
+  const EstimatorModel em = train(model, logs, o, &summary);
+  ASSERT_EQ(em.layers.size(), 2u);
+  EXPECT_EQ(em.layers[0].weights.rows(), 12);  // 3 x default's 4
+  EXPECT_EQ(summary.member_seeds, (std::vector<std::uint64_t>{4, 5, 6}));
+  EXPECT_EQ(em.training["ensemble"], 3);
+  ASSERT_EQ(em.training["members"].size(), 3u);
+  for (std::size_t j = 0; j < em.input_scaling.size(); ++j) {
+    EXPECT_EQ(em.input_scaling[j].min, singles[0].input_scaling[j].min);
+    EXPECT_EQ(em.input_scaling[j].max, singles[0].input_scaling[j].max);
+  }
+  for (int r = 0; r < 40; ++r) {
+    const Eigen::Vector3d x(std::sin(r * 0.7), std::cos(r * 1.3), std::sin(r * 2.1 + 0.4));
+    double mean = 0.0;
+    for (const EstimatorModel& s : singles) mean += evaluate_network(s.layers, x) / 3.0;
+    EXPECT_NEAR(evaluate_network(em.layers, x), mean, 1e-13);
+  }
+  // And so are the served estimates, row by row, through the pipeline.
+  const SensorLog test = sweep_log(model, 2500.0, 10.0, 2.0);
+  const auto est = run_pipeline(Pipeline(model, em, true), test);
+  std::vector<std::vector<Estimate>> each;
+  for (const EstimatorModel& s : singles) each.push_back(run_pipeline(Pipeline(model, s, true), test));
+  for (std::size_t i = 0; i < est.size(); i += 37) {
+    ASSERT_EQ(est[i].status, EstimateStatus::Ok);
+    const double mean = (each[0][i].payload_kg + each[1][i].payload_kg + each[2][i].payload_kg) / 3.0;
+    EXPECT_NEAR(est[i].payload_kg, mean, 1e-8) << "row " << i;
+  }
+  EXPECT_EQ(to_json_text(train(model, logs, o)), to_json_text(em));
+  const EstimatorModel back = parse_model_json(to_json_text(em), "round-trip.json");
+  EXPECT_EQ(to_json_text(back), to_json_text(em));
+  ASSERT_EQ(back.layers.size(), em.layers.size());
+  EXPECT_EQ(back.layers[0].weights, em.layers[0].weights);
+  EXPECT_EQ(back.layers[1].weights, em.layers[1].weights);
+
+  // Two of four candidates (seeds 4..7): the two with the lowest validation error, in seed order.
+  o.ensemble = 2;
+  o.seed_candidates = 4;
+  const EstimatorModel picked = train(model, logs, o, &summary);
+  ASSERT_EQ(summary.candidate_validation_rmse_kg.size(), 4u);
+  std::vector<std::uint64_t> best{4, 5, 6, 7};
+  std::stable_sort(best.begin(), best.end(), [&](std::uint64_t a, std::uint64_t b) {
+    return summary.candidate_validation_rmse_kg[a - 4] < summary.candidate_validation_rmse_kg[b - 4];
+  });
+  best.resize(2);
+  std::sort(best.begin(), best.end());
+  EXPECT_EQ(summary.member_seeds, best);
+  EXPECT_EQ(picked.layers[0].weights.rows(), 8);
+}
+
+// Weight decay shrinks the weights (not fitted any worse than it must be: the data term
+// is what the validation stop watches), and the options name the offending value.
+TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
+  const Model model = default_model();
+  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+  TrainingOptions o;
+  o.method = Method::Default;
+  o.fit.max_iterations = 30;
+  o.max_rows = 1500;
+  o.fit.patience = 30;
+  auto weights2 = [](const EstimatorModel& m) {
+    double s = 0.0;
+    for (const Layer& l : m.layers) s += l.weights.squaredNorm();
+    return s;
+  };
+  const double plain = weights2(train(model, logs, o));
+  o.fit.weight_decay = 1e-2;
+  const EstimatorModel decayed = train(model, logs, o);
+  EXPECT_LT(weights2(decayed), 0.5 * plain);
+  EXPECT_EQ(decayed.training["weight_decay"], 1e-2);
+
+  std::string why;
+  o.fit.weight_decay = -0.5;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why.rfind("weight_decay: -0.5", 0), 0u) << why;
+  o.fit.weight_decay = std::nan("");
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("weight_decay: nan"), std::string::npos) << why;
+  o.fit.weight_decay = 0.0;
+  o.ensemble = 0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why.rfind("ensemble: 0 networks", 0), 0u) << why;
+  o.ensemble = 9;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why.rfind("ensemble: 9 networks", 0), 0u) << why;
+  o.ensemble = 3;
+  o.seed_candidates = 2;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why.rfind("seed_candidates: 2;", 0), 0u) << why;
+  o.seed_candidates = 0;
+  o.hidden = {100};
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("wider than 256"), std::string::npos) << why;
+  o.hidden.clear();
+  EXPECT_TRUE(o.IsValid(&why)) << why;
 }
 
 }  // namespace

@@ -27,6 +27,10 @@ struct NetworkFitOptions {
   int max_iterations = 200;  // Levenberg-Marquardt iterations
   int patience = 6;          // stop after this many iterations without a better validation error
   int rows_per_block = 64;   // residuals per Ceres residual block
+  // L2 weight regularisation, per row: the fit minimises the mean squared scaled error plus
+  // weight_decay times the sum of the squared weights (biases are not decayed), as one more
+  // Ceres residual block sqrt(weight_decay * rows) * w. 0: none.
+  double weight_decay = 0.0;
   bool IsValid(std::string* why) const;
 };
 
@@ -49,6 +53,14 @@ std::vector<Layer> fit_network(const Eigen::MatrixXd& inputs, const Eigen::Vecto
 
 // Forward pass of layers on one scaled input row (the arithmetic of Pipeline::network_output).
 double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd& scaled_input);
+
+// The average of networks of one shape (tanh hidden layers, a linear output) on the same
+// scaled inputs, as one network: the first hidden layers stacked, later hidden layers block
+// diagonal, the output layer's weights side by side divided by the count and its bias the
+// members' mean. Its output equals the members' mean output to rounding, so the pipeline,
+// the exporter and the fixed-point core run it as any other network. Throws
+// std::invalid_argument when the members are empty or differ in shape.
+std::vector<Layer> average_networks(const std::vector<std::vector<Layer>>& members);
 
 // -------------------------------------------------------------- estimator training
 
@@ -82,6 +94,13 @@ struct TrainingOptions {
   double settle_after_change_s = 3.0;  // rows after the start and each change of true load are left out
   std::size_t max_rows = 60000;        // training rows beyond this are thinned by a constant stride
   NetworkFitOptions fit;
+  // An ensemble: the seed_candidates networks of seeds fit.seed, fit.seed + 1, ... are fitted
+  // alike, the `ensemble` of them with the lowest validation error are kept and averaged into
+  // one network (average_networks: ensemble x the hidden widths). seed_candidates 0: as many
+  // as the ensemble (every seed kept). ensemble 1 with more candidates is a choice of seed by
+  // the validation error. No truth beyond the training rows' own.
+  int ensemble = 1;
+  int seed_candidates = 0;
   bool IsValid(std::string* why) const;
 };
 
@@ -89,7 +108,9 @@ struct TrainingSummary {
   Method method = Method::Default;
   std::size_t logs = 0;
   std::size_t rows_used = 0, rows_validation = 0, stride = 1;
-  NetworkFitSummary fit;
+  NetworkFitSummary fit;  // the served network's (an ensemble's: the average's mse, the members' iterations summed)
+  std::vector<std::uint64_t> member_seeds;         // the seeds kept, in the order they are stored
+  std::vector<double> candidate_validation_rmse_kg;  // every candidate's, in seed order
   double train_rmse_kg = 0.0, validation_rmse_kg = 0.0;
   std::string BriefReport() const;
   std::string FullReport() const;

@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""`default`'s dependence on its training seed, and what reduces it (README, "Seed sensitivity").
+
+Each candidate is `zbar train --method default` on the protocol's six training runs (first
+halves; run protocol.py first, with --tare for --tare here) with extra training options, for
+every seed; each model is scored on the protocol's five held-out runs (p95 |error| % FS,
+parked and moving). Per candidate and held-out cell: the median and the worst over the
+seeds, and the training time (/usr/bin/time: wall and user seconds, median over the seeds).
+The candidates use only what training already has: the training rows and their validation
+blocks (the held-out runs are scored, never used to choose).
+
+    python3 examples/estimator/seed_spread.py --zbar build/cli/zbar --work protocol-work --out seed-work
+
+--only 0,1: those candidates (by index); --seeds 1,2,3,4,5 (the default); --json FILE writes
+every score. The table is printed as each candidate finishes.
+"""
+import argparse
+import json
+import os
+import statistics
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
+
+CANDIDATES = [  # label, extra train arguments
+    ("default", []),
+    ("--ensemble 2", ["--ensemble", "2"]),
+    ("--ensemble 3", ["--ensemble", "3"]),
+    ("--weight-decay 1e-5", ["--weight-decay", "1e-5"]),
+    ("--weight-decay 1e-4", ["--weight-decay", "1e-4"]),
+    ("--weight-decay 1e-3", ["--weight-decay", "1e-3"]),
+    ("--seed-candidates 5 (best 1 of 5 by validation)", ["--seed-candidates", "5"]),
+    ("--ensemble 3 --seed-candidates 6 (best 3 of 6)", ["--ensemble", "3", "--seed-candidates", "6"]),
+    ("--ensemble 3 --weight-decay 1e-4", ["--ensemble", "3", "--weight-decay", "1e-4"]),
+    ("--ensemble 3 --weight-decay 1e-3", ["--ensemble", "3", "--weight-decay", "1e-3"]),
+]
+SHORT = {"test-trl-3436": "trl 3436", "test-trl-change": "trl 5563->2500", "test-truck-1500": "truck 1500",
+         "test-truck-3436": "truck 3436", "test-truck-5000": "truck 5000"}
+
+
+def timed(cmd):
+    """Runs cmd under /usr/bin/time; returns (wall s, user s)."""
+    r = zs.run_process(["/usr/bin/time", "-f", "TIME %e %U", *cmd])
+    line = [l for l in r.stderr.splitlines() if l.startswith("TIME ")][-1]
+    _, wall, user = line.split()
+    return float(wall), float(user)
+
+
+def print_candidate(label, rows):
+    med = statistics.median
+    cells = []
+    for i in range(len(zs.HELD_OUT)):
+        p = [r["held_out"][i][0] for r in rows]
+        m = [r["held_out"][i][1] for r in rows]
+        cells.append(f"{med(p):.2f} / {max(p):.2f}; {med(m):.2f} / {max(m):.2f}")
+    wp = [max(c[0] for c in r["held_out"]) for r in rows]
+    wm = [max(c[1] for c in r["held_out"]) for r in rows]
+    wall = med(r["train_wall_s"] for r in rows)
+    user = med(r["train_user_s"] for r in rows)
+    print(f"| {label} | " + " | ".join(cells) + f" | {med(wp):.2f} / {max(wp):.2f}; {med(wm):.2f} / {max(wm):.2f} "
+          f"| {wall:.1f} / {user:.1f} |", flush=True)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--zbar", default="build/cli/zbar")
+    ap.add_argument("--work", default="protocol-work", help="protocol.py's --work (its logs and tares)")
+    ap.add_argument("--out", default="seed-work", help="models and estimates go here")
+    ap.add_argument("--seeds", default="1,2,3,4,5")
+    ap.add_argument("--only", default="")
+    ap.add_argument("--json", default="")
+    ap.add_argument("--tare", action="store_true", help="every log with its seed's tare (after protocol.py --tare)")
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    train = zs.require_protocol_logs(a.work, zs.TRAIN)
+    zs.require_protocol_logs(a.work, zs.HELD_OUT)
+
+    def tare_of(name):
+        p = os.path.join(a.work, f"tare-{zs.SEEDS[name]}.json")
+        if not os.path.exists(p):
+            sys.exit(f"{p}: missing; run protocol.py --tare --work {a.work} first")
+        return p
+    tag_tare = "-tared" if a.tare else ""
+    picks = [int(i) for i in a.only.split(",")] if a.only else range(len(CANDIDATES))
+    print("p95 |error| % FS over seeds " + a.seeds + (" (tared)" if a.tare else "") +
+          ": each cell parked median / worst; moving median / worst")
+    print()
+    print("| candidate | " + " | ".join(SHORT[h] for h in zs.HELD_OUT) +
+          " | worst of the 5 runs | train s, wall / user (median) |")
+    print("|---" * (len(zs.HELD_OUT) + 3) + "|")
+    results = []
+    for i in picks:
+        label, extra = CANDIDATES[i]
+        rows = []
+        for seed in a.seeds.split(","):
+            tag = f"c{i}-s{seed}{tag_tare}"
+            model = os.path.join(a.out, f"model-{tag}.json")
+            tares = ["--tares", ",".join(tare_of(n) for n in zs.TRAIN)] if a.tare else []
+            wall, user = timed([a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", seed,
+                                "--out", model, *extra, *tares])
+            cells = []
+            for h in zs.HELD_OUT:
+                out = os.path.join(a.out, f"est-{tag}-{h}.csv")
+                zs.run([a.zbar, "estimate", os.path.join(a.work, h + ".csv"), "--model", model, "--out", out,
+                        "--json", out + ".json"] + (["--tare", tare_of(h)] if a.tare else []))
+                s = zs.read_scores(out + ".json")
+                cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]))
+            rows.append({"candidate": label, "seed": seed, "held_out": cells, "train_wall_s": wall,
+                         "train_user_s": user})
+        print_candidate(label, rows)
+        results += rows
+    if a.json:
+        tmp = a.json + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(results, f, indent=1)
+        os.replace(tmp, a.json)
+
+
+if __name__ == "__main__":
+    main()
