@@ -32,7 +32,7 @@ boom raised and lowered at three speeds) at 0, 1500, 3000, 4500 and 5000 kg and
 `transport-raise-lower` at 1000, 2000 and 4500 kg, seeds 301 to 308. The held-out runs are
 the study's, unchanged; `truck-loading` stays out of training, a manoeuvre never seen.
 
---ensemble K and --weight-decay LAMBDA are passed to every `zbar train` (README, "Seed
+--ensemble K, --weight-decay LAMBDA and --hidden W,... are passed to every `zbar train` (README, "Seed
 sensitivity"); models keep their names, so use another --work for another setting.
 """
 import argparse
@@ -80,9 +80,11 @@ def main():
                     help="zbar train --ensemble K for every trained method (README, \"Seed sensitivity\"; "
                          "default: zbar train's own)")
     ap.add_argument("--weight-decay", type=float, default=None, help="zbar train --weight-decay LAMBDA likewise")
+    ap.add_argument("--hidden", default="", help="zbar train --hidden W,... likewise (with --methods default)")
     a = ap.parse_args()
     train_extra = (["--ensemble", str(a.ensemble)] if a.ensemble else []) + \
-        (["--weight-decay", f"{a.weight_decay:g}"] if a.weight_decay is not None else [])
+        (["--weight-decay", f"{a.weight_decay:g}"] if a.weight_decay is not None else []) + \
+        (["--hidden", a.hidden] if a.hidden else [])
     if a.span < 0:
         sys.exit("--span: the test weight must be positive kg")
     if a.span > 0:
