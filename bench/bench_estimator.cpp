@@ -67,6 +67,29 @@ BENCHMARK_CAPTURE(BM_Pipeline, default, Method::Default);
 BENCHMARK_CAPTURE(BM_Pipeline, dynamic, Method::Dynamic);
 BENCHMARK_CAPTURE(BM_Pipeline, dynamic_net, Method::DynamicNet);
 
+// default trained with --ensemble K (README, "Seed sensitivity"): one network of K x 4 hidden
+// units, so the row's cost grows with K's tanh units.
+void BM_PipelineDefaultEnsemble(benchmark::State& state) {
+  const Model model = default_model();
+  const SensorLog log = synthetic_log(model, 60.0);
+  TrainingOptions o;
+  o.method = Method::Default;
+  o.fit.max_iterations = 3;
+  o.max_rows = 2000;
+  o.ensemble = static_cast<int>(state.range(0));
+  const EstimatorModel em = train(model, {log}, o);
+  const Pipeline p(model, em, true);
+  PipelineState s = p.make_state();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Estimate e = p.update(log.rows[i], s);
+    benchmark::DoNotOptimize(e.payload_kg);
+    if (++i == log.size()) i = 0;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_PipelineDefaultEnsemble)->Arg(1)->Arg(2)->Arg(3);
+
 // The study's network (hybrid-accel, 6 inputs x 5x10x10x1) on an hour of rows (240,000;
 // thinned to the default 60,000 training rows), split half, validation stopping.
 void BM_TrainStudyNetworkOneHour(benchmark::State& state) {
