@@ -448,6 +448,9 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (seed_candidates != 0 && (seed_candidates < ensemble || seed_candidates > 32))
     return bad("seed_candidates: " + std::to_string(seed_candidates) + "; must be 0 (as many as the ensemble) or " +
                std::to_string(ensemble) + " (the ensemble) to 32");
+  if (seed_candidates > ensemble && !(validation_fraction > 0.0))
+    return bad("seed_candidates: " + std::to_string(seed_candidates) +
+               " candidates are chosen by the validation error; validation_fraction is 0");
   for (int h : hidden.empty() ? method_hidden(method) : hidden)
     if (h * ensemble > 256)
       return bad("ensemble: " + std::to_string(ensemble) + " networks of " + std::to_string(h) +

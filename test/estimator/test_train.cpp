@@ -315,6 +315,11 @@ TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
   o.seed_candidates = 2;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_EQ(why.rfind("seed_candidates: 2;", 0), 0u) << why;
+  o.seed_candidates = 4;
+  o.validation_fraction = 0.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("validation_fraction is 0"), std::string::npos) << why;
+  o.validation_fraction = 0.2;
   o.seed_candidates = 0;
   o.hidden = {100};
   EXPECT_FALSE(o.IsValid(&why));
