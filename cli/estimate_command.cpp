@@ -298,8 +298,9 @@ struct TrainArgs {
   std::optional<int> input_filter_order;
   int max_iterations = 200;
   std::size_t max_rows = 60000;
-  int ensemble = TrainingOptions{}.ensemble, seed_candidates = TrainingOptions{}.seed_candidates;
-  double weight_decay = NetworkFitOptions{}.weight_decay;
+  std::optional<int> ensemble;        // unset: the method's own (method_ensemble)
+  std::optional<double> weight_decay;  // unset: the method's own (method_weight_decay)
+  int seed_candidates = TrainingOptions{}.seed_candidates;
   bool skip_bad_rows = false;
 };
 
@@ -326,8 +327,18 @@ int run_train(const TrainArgs& a) {
   else throw UsageError("option --split: '" + a.split + "'; expected half or none");
   o.fit.seed = a.seed;
   o.fit.max_iterations = a.max_iterations;
-  o.fit.weight_decay = a.weight_decay;
-  o.ensemble = a.ensemble;
+  // Given on the command line, 0 is a value (no decay; an ensemble of none is refused), not
+  // the library's "the method's own".
+  if (a.weight_decay) {
+    if (!(*a.weight_decay >= 0.0 && *a.weight_decay <= 1.0))
+      throw UsageError("option --weight-decay: " + format_value(*a.weight_decay) + ": must be 0 (none) to 1");
+    o.weight_decay = *a.weight_decay;
+  }
+  if (a.ensemble) {
+    if (*a.ensemble < 1 || *a.ensemble > 8)
+      throw UsageError("option --ensemble: " + std::to_string(*a.ensemble) + " networks; must be 1 to 8");
+    o.ensemble = *a.ensemble;
+  }
   o.seed_candidates = a.seed_candidates;
   o.hidden = a.hidden;
   for (const std::string& f : a.features) {
@@ -475,12 +486,12 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--rest-gate-mmps", a->rest_gate_mmps, "default, dynamic-net: gate the residual by v^2 / (v^2 + V^2) on the boom velocity, mm/s (default: no gate)");
     sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();
-    sub->add_option("--ensemble", a->ensemble, "Average K networks (seeds S, S+1, ...) into one of K x the hidden widths, 1 to 8")
-        ->capture_default_str();
+    sub->add_option("--ensemble", a->ensemble,
+                    "Average K networks (seeds S, S+1, ...) into one of K x the hidden widths, 1 to 8 (default: the method's own, 2 for default, else 1)");
     sub->add_option("--seed-candidates", a->seed_candidates, "Fit N seeds (S, S+1, ...) and keep the --ensemble K with the lowest validation error (0: N = K)")
         ->capture_default_str();
-    sub->add_option("--weight-decay", a->weight_decay, "L2 regularisation: minimise the mean squared scaled error + LAMBDA x the sum of squared weights, 0 to 1")
-        ->capture_default_str();
+    sub->add_option("--weight-decay", a->weight_decay,
+                    "L2 regularisation: minimise the mean squared scaled error + LAMBDA x the sum of squared weights, 0 to 1 (default: the method's own, 1e-3 for default, else 0)");
     sub->add_option("--max-rows", a->max_rows, "Thin the training rows by a constant stride beyond this many")
         ->capture_default_str();
     sub->add_option("--json", a->json, "Write the training report as JSON");

@@ -420,6 +420,8 @@ std::vector<int> method_hidden(Method m) {
   return {5, 10, 10};  // the study's 5x10x10x1
 }
 double method_velocity_cutoff_hz(Method) { return 2.0; }
+int method_ensemble(Method m) { return m == Method::Default ? 2 : 1; }
+double method_weight_decay(Method m) { return m == Method::Default ? 1e-3 : 0.0; }
 
 double method_hold_bucket_mmps(Method m) { return m == Method::Default ? 10.0 : 0.0; }
 
@@ -443,17 +445,20 @@ bool TrainingOptions::IsValid(std::string* why) const {
     return bad("rest_gate_accel_mps2 needs rest_gate_mmps (the gate it opens)");
   if (input_filter_order < 0 || input_filter_order > 4)
     return bad("input_filter_order " + std::to_string(input_filter_order) + ": must be 1 to 4 (0: the method's own)");
-  if (ensemble < 1 || ensemble > 8)
-    return bad("ensemble: " + std::to_string(ensemble) + " networks; must be 1 to 8");
-  if (seed_candidates != 0 && (seed_candidates < ensemble || seed_candidates > 32))
+  if (ensemble < 0 || ensemble > 8)
+    return bad("ensemble: " + std::to_string(ensemble) + " networks; must be 1 to 8 (0: the method's own)");
+  if (!(weight_decay < 0.0 || weight_decay <= 1.0))
+    return bad("weight_decay: " + std::to_string(weight_decay) + " must be 0 (none) to 1 (< 0: the method's own)");
+  const int members = ensemble > 0 ? ensemble : method_ensemble(method);
+  if (seed_candidates != 0 && (seed_candidates < members || seed_candidates > 32))
     return bad("seed_candidates: " + std::to_string(seed_candidates) + "; must be 0 (as many as the ensemble) or " +
-               std::to_string(ensemble) + " (the ensemble) to 32");
-  if (seed_candidates > ensemble && !(validation_fraction > 0.0))
+               std::to_string(members) + " (the ensemble) to 32");
+  if (seed_candidates > members && !(validation_fraction > 0.0))
     return bad("seed_candidates: " + std::to_string(seed_candidates) +
                " candidates are chosen by the validation error; validation_fraction is 0");
   for (int h : hidden.empty() ? method_hidden(method) : hidden)
-    if (h * ensemble > 256)
-      return bad("ensemble: " + std::to_string(ensemble) + " networks of " + std::to_string(h) +
+    if (h * members > 256)
+      return bad("ensemble: " + std::to_string(members) + " networks of " + std::to_string(h) +
                  " units make a layer wider than 256");
   if (!std::isfinite(hold_bucket_mmps)) return bad("hold_bucket_mmps " + std::to_string(hold_bucket_mmps) + ": must be finite (0: no window, < 0: the method's own)");
   if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
@@ -626,11 +631,13 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
 
   NetworkFitOptions fo = options.fit;
   fo.hidden = options.hidden.empty() ? method_hidden(options.method) : options.hidden;
+  fo.weight_decay = options.weight_decay < 0.0 ? method_weight_decay(options.method) : options.weight_decay;
+  const int ensemble = options.ensemble > 0 ? options.ensemble : method_ensemble(options.method);
   const double half_range = 0.5 * (out.max - out.min);
   // Every candidate seed fitted alike on the same rows; the ensemble's members are the ones
   // with the lowest validation error (every one when there are as many candidates as
   // members), stored in seed order so that the model does not depend on ties' order.
-  const int candidates = options.seed_candidates > 0 ? options.seed_candidates : options.ensemble;
+  const int candidates = options.seed_candidates > 0 ? options.seed_candidates : ensemble;
   struct Candidate {
     std::uint64_t seed;
     std::vector<Layer> layers;
@@ -650,7 +657,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       return fitted[a].fit.validation_mse < fitted[b].fit.validation_mse;
     });
-  order.resize(static_cast<std::size_t>(options.ensemble));
+  order.resize(static_cast<std::size_t>(ensemble));
   std::sort(order.begin(), order.end());
   NetworkFitSummary fs;
   std::vector<std::vector<Layer>> members;
@@ -710,10 +717,10 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
                     {"train_rmse_kg", std::sqrt(fs.train_mse) * half_range},
                     {"validation_rmse_kg", std::sqrt(fs.validation_mse) * half_range},
                     {"termination", fs.termination}};
-  if (fitted.size() > 1 || options.fit.weight_decay > 0.0) {
-    model.training["ensemble"] = options.ensemble;
+  if (fitted.size() > 1 || fo.weight_decay > 0.0) {
+    model.training["ensemble"] = ensemble;
     model.training["seed_candidates"] = candidates;
-    model.training["weight_decay"] = options.fit.weight_decay;
+    model.training["weight_decay"] = fo.weight_decay;
     model.training["members"] = member_json;
     nlohmann::ordered_json all = nlohmann::ordered_json::array();
     for (const Candidate& c : fitted) all.push_back(std::sqrt(c.fit.validation_mse) * half_range);

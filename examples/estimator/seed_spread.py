@@ -12,7 +12,9 @@ blocks (the held-out runs are scored, never used to choose).
     python3 examples/estimator/seed_spread.py --zbar build/cli/zbar --work protocol-work --out seed-work
 
 --only 0,1: those candidates (by index); --seeds 1,2,3,4,5 (the default); --json FILE writes
-every score. The table is printed as each candidate finishes.
+every score; --fresh scores on five other held-out runs (FRESH below: other payloads and seeds,
+simulated once into OUT/fresh), a check that a choice made on the protocol's held-out runs
+holds on runs it was not made on. The table is printed as each candidate finishes.
 """
 import argparse
 import json
@@ -23,27 +25,35 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
-CANDIDATES = [  # label, extra train arguments
-    ("default", []),
-    ("--ensemble 2", ["--ensemble", "2"]),
-    ("--ensemble 3", ["--ensemble", "3"]),
-    ("--ensemble 3 --hidden 3", ["--ensemble", "3", "--hidden", "3"]),
-    ("--hidden 8 (one network, --ensemble 2's size)", ["--hidden", "8"]),
-    ("--weight-decay 1e-5", ["--weight-decay", "1e-5"]),
-    ("--weight-decay 1e-4", ["--weight-decay", "1e-4"]),
-    ("--weight-decay 3e-4", ["--weight-decay", "3e-4"]),
-    ("--weight-decay 1e-3", ["--weight-decay", "1e-3"]),
-    ("--seed-candidates 5 (best 1 of 5 by validation)", ["--seed-candidates", "5"]),
-    ("--ensemble 2 --seed-candidates 4 (best 2 of 4)", ["--ensemble", "2", "--seed-candidates", "4"]),
-    ("--ensemble 3 --seed-candidates 6 (best 3 of 6)", ["--ensemble", "3", "--seed-candidates", "6"]),
+CANDIDATES = [  # label, extra train arguments (each explicit: default's own is --ensemble 2 --weight-decay 1e-3)
+    ("single network (default before, --ensemble 1 --weight-decay 0)", ["--ensemble", "1", "--weight-decay", "0"]),
+    ("--ensemble 2", ["--ensemble", "2", "--weight-decay", "0"]),
+    ("--ensemble 3", ["--ensemble", "3", "--weight-decay", "0"]),
+    ("--ensemble 3 --hidden 3", ["--ensemble", "3", "--hidden", "3", "--weight-decay", "0"]),
+    ("--hidden 8 (one network, --ensemble 2's size)", ["--ensemble", "1", "--hidden", "8", "--weight-decay", "0"]),
+    ("--weight-decay 1e-5", ["--ensemble", "1", "--weight-decay", "1e-5"]),
+    ("--weight-decay 1e-4", ["--ensemble", "1", "--weight-decay", "1e-4"]),
+    ("--weight-decay 3e-4", ["--ensemble", "1", "--weight-decay", "3e-4"]),
+    ("--weight-decay 1e-3", ["--ensemble", "1", "--weight-decay", "1e-3"]),
+    ("--seed-candidates 5 (best 1 of 5 by validation)", ["--ensemble", "1", "--seed-candidates", "5", "--weight-decay", "0"]),
+    ("--ensemble 2 --seed-candidates 4 (best 2 of 4)", ["--ensemble", "2", "--seed-candidates", "4", "--weight-decay", "0"]),
+    ("--ensemble 3 --seed-candidates 6 (best 3 of 6)", ["--ensemble", "3", "--seed-candidates", "6", "--weight-decay", "0"]),
     ("--ensemble 2 --weight-decay 1e-4", ["--ensemble", "2", "--weight-decay", "1e-4"]),
-    ("--ensemble 2 --weight-decay 1e-3", ["--ensemble", "2", "--weight-decay", "1e-3"]),
+    ("--ensemble 2 --weight-decay 1e-3 (default now)", ["--ensemble", "2", "--weight-decay", "1e-3"]),
     ("--ensemble 3 --weight-decay 1e-3", ["--ensemble", "3", "--weight-decay", "1e-3"]),
-    ("--ensemble 4 --hidden 2", ["--ensemble", "4", "--hidden", "2"]),
-    ("--ensemble 5 --hidden 2", ["--ensemble", "5", "--hidden", "2"]),
+    ("--ensemble 4 --hidden 2", ["--ensemble", "4", "--hidden", "2", "--weight-decay", "0"]),
+    ("--ensemble 5 --hidden 2", ["--ensemble", "5", "--hidden", "2", "--weight-decay", "0"]),
 ]
 SHORT = {"test-trl-3436": "trl 3436", "test-trl-change": "trl 5563->2500", "test-truck-1500": "truck 1500",
          "test-truck-3436": "truck 3436", "test-truck-5000": "truck 5000"}
+# --fresh: five held-out runs that no choice of this script's candidates was made on (the same
+# scenarios at other payloads, seeds 901 to 905), in place of the protocol's five, in its order:
+# log name, scenario, payload kg, seed, payload after and the change's time (s), label.
+FRESH = [("fresh-trl-2800", "transport-raise-lower", 2800, 901, None, None, "trl 2800"),
+         ("fresh-trl-change", "transport-raise-lower", 4800, 902, 1800, 40, "trl 4800->1800"),
+         ("fresh-truck-2200", "truck-loading", 2200, 903, None, None, "truck 2200"),
+         ("fresh-truck-4000", "truck-loading", 4000, 904, None, None, "truck 4000"),
+         ("fresh-truck-5400", "truck-loading", 5400, 905, None, None, "truck 5400")]
 
 
 def timed(cmd):
@@ -57,7 +67,7 @@ def timed(cmd):
 def print_candidate(label, rows):
     med = statistics.median
     cells = []
-    for i in range(len(zs.HELD_OUT)):
+    for i in range(len(rows[0]["held_out"])):
         p = [r["held_out"][i][0] for r in rows]
         m = [r["held_out"][i][1] for r in rows]
         cells.append(f"{med(p):.2f} / {max(p):.2f}; {med(m):.2f} / {max(m):.2f}")
@@ -78,10 +88,29 @@ def main():
     ap.add_argument("--only", default="")
     ap.add_argument("--json", default="")
     ap.add_argument("--tare", action="store_true", help="every log with its seed's tare (after protocol.py --tare)")
+    ap.add_argument("--fresh", action="store_true",
+                    help="score on five fresh held-out runs (simulated into OUT/fresh once) instead of the protocol's")
+    ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     a = ap.parse_args()
+    if a.fresh and a.tare:
+        sys.exit("seed_spread.py: --fresh has no tares (the fresh runs' seeds have no tare logs); give one or the other")
     os.makedirs(a.out, exist_ok=True)
     train = zs.require_protocol_logs(a.work, zs.TRAIN)
-    zs.require_protocol_logs(a.work, zs.HELD_OUT)
+    if a.fresh:
+        fresh = os.path.join(a.out, "fresh")
+        os.makedirs(fresh, exist_ok=True)
+        held_out = []
+        for name, scenario, kg, seed, after, change_at, label in FRESH:
+            path = os.path.join(fresh, name + ".csv")
+            if not os.path.exists(path):
+                cmd = [a.zbar, "simulate-run", os.path.join(a.runs, scenario + ".toml"), "--payload", str(kg),
+                       "--seed", str(seed), "--out", path]
+                if after is not None:
+                    cmd += ["--payload-after", str(after), "--change-at", str(change_at)]
+                zs.run(cmd)
+            held_out.append((name, path, label))
+    else:
+        held_out = [(h, p, SHORT[h]) for h, p in zip(zs.HELD_OUT, zs.require_protocol_logs(a.work, zs.HELD_OUT))]
 
     def tare_of(name):
         p = os.path.join(a.work, f"tare-{zs.SEEDS[name]}.json")
@@ -93,9 +122,9 @@ def main():
     print("p95 |error| % FS over seeds " + a.seeds + (" (tared)" if a.tare else "") +
           ": each cell parked median / worst; moving median / worst")
     print()
-    print("| candidate | " + " | ".join(SHORT[h] for h in zs.HELD_OUT) +
+    print("| candidate | " + " | ".join(label for _, _, label in held_out) +
           " | worst of the 5 runs | train s, wall / user (median) |")
-    print("|---" * (len(zs.HELD_OUT) + 3) + "|")
+    print("|---" * (len(held_out) + 3) + "|")
     results = []
     for i in picks:
         label, extra = CANDIDATES[i]
@@ -107,9 +136,9 @@ def main():
             wall, user = timed([a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", seed,
                                 "--out", model, *extra, *tares])
             cells = []
-            for h in zs.HELD_OUT:
+            for h, log, _ in held_out:
                 out = os.path.join(a.out, f"est-{tag}-{h}.csv")
-                zs.run([a.zbar, "estimate", os.path.join(a.work, h + ".csv"), "--model", model, "--out", out,
+                zs.run([a.zbar, "estimate", log, "--model", model, "--out", out,
                         "--json", out + ".json"] + (["--tare", tare_of(h)] if a.tare else []))
                 s = zs.read_scores(out + ".json")
                 cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]))

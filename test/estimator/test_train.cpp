@@ -220,6 +220,8 @@ TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
   o.fit.max_iterations = 15;
   o.max_rows = 1500;
   o.hold_bucket_mmps = 0.0;  // the window's release compares each model's own estimates
+  o.weight_decay = 0.0;
+  o.ensemble = 1;  // default's own is 2
   std::vector<EstimatorModel> singles;
   for (std::uint64_t s = 4; s < 7; ++s) {
     o.fit.seed = s;
@@ -276,6 +278,39 @@ TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
   EXPECT_EQ(picked.layers[0].weights.rows(), 8);
 }
 
+// default's own training (README, "Seed sensitivity"): two networks averaged, with weight
+// decay 1e-3; dynamic-net, the same design, one network without decay; set values win.
+TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {
+  EXPECT_EQ(method_ensemble(Method::Default), 2);
+  EXPECT_EQ(method_weight_decay(Method::Default), 1e-3);
+  EXPECT_EQ(method_ensemble(Method::DynamicNet), 1);
+  EXPECT_EQ(method_weight_decay(Method::DynamicNet), 0.0);
+  const Model model = default_model();
+  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+  TrainingOptions o;
+  o.method = Method::Default;
+  o.fit.max_iterations = 10;
+  o.max_rows = 1500;
+  const EstimatorModel own = train(model, logs, o);
+  ASSERT_EQ(own.layers.size(), 2u);
+  EXPECT_EQ(own.layers[0].weights.rows(), 8);
+  EXPECT_EQ(own.training["ensemble"], 2);
+  EXPECT_EQ(own.training["weight_decay"], 1e-3);
+  o.ensemble = 2;
+  o.weight_decay = 1e-3;
+  EXPECT_EQ(to_json_text(train(model, logs, o)), to_json_text(own));
+  o.ensemble = 1;
+  o.weight_decay = 0.0;
+  const EstimatorModel single = train(model, logs, o);
+  EXPECT_EQ(single.layers[0].weights.rows(), 4);
+  EXPECT_FALSE(single.training.contains("ensemble"));
+  o = TrainingOptions{};
+  o.method = Method::DynamicNet;
+  o.fit.max_iterations = 10;
+  o.max_rows = 1500;
+  EXPECT_EQ(train(model, logs, o).layers[0].weights.rows(), 4);
+}
+
 // Weight decay shrinks the weights (not fitted any worse than it must be: the data term
 // is what the validation stop watches), and the options name the offending value.
 TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
@@ -286,28 +321,37 @@ TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
   o.fit.max_iterations = 30;
   o.max_rows = 1500;
   o.fit.patience = 30;
+  o.ensemble = 1;
+  o.weight_decay = 0.0;  // default's own is 1e-3
   auto weights2 = [](const EstimatorModel& m) {
     double s = 0.0;
     for (const Layer& l : m.layers) s += l.weights.squaredNorm();
     return s;
   };
   const double plain = weights2(train(model, logs, o));
-  o.fit.weight_decay = 1e-2;
+  o.weight_decay = 1e-2;
   const EstimatorModel decayed = train(model, logs, o);
   EXPECT_LT(weights2(decayed), 0.5 * plain);
   EXPECT_EQ(decayed.training["weight_decay"], 1e-2);
 
   std::string why;
-  o.fit.weight_decay = -0.5;
+  o.weight_decay = 1.5;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why.rfind("weight_decay: -0.5", 0), 0u) << why;
-  o.fit.weight_decay = std::nan("");
+  EXPECT_EQ(why.rfind("weight_decay: 1.5", 0), 0u) << why;
+  o.weight_decay = std::nan("");
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("weight_decay: nan"), std::string::npos) << why;
+  o.weight_decay = -1.0;  // the method's own
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.fit.weight_decay = -0.5;  // the fit alone refuses what the training options read as "the method's own"
+  EXPECT_FALSE(o.fit.IsValid(&why));
+  EXPECT_EQ(why.rfind("weight_decay: -0.5", 0), 0u) << why;
   o.fit.weight_decay = 0.0;
-  o.ensemble = 0;
+  o.ensemble = -1;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why.rfind("ensemble: 0 networks", 0), 0u) << why;
+  EXPECT_EQ(why.rfind("ensemble: -1 networks", 0), 0u) << why;
+  o.ensemble = 0;  // the method's own
+  EXPECT_TRUE(o.IsValid(&why)) << why;
   o.ensemble = 9;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_EQ(why.rfind("ensemble: 9 networks", 0), 0u) << why;

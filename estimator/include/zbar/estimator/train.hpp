@@ -93,14 +93,20 @@ struct TrainingOptions {
   double validation_fraction = 0.2;    // of the training rows, in contiguous blocks, for stopping
   double settle_after_change_s = 3.0;  // rows after the start and each change of true load are left out
   std::size_t max_rows = 60000;        // training rows beyond this are thinned by a constant stride
+  // The fit's own options; its hidden and weight_decay are replaced by this struct's hidden
+  // and weight_decay (each the method's own unless set).
   NetworkFitOptions fit;
   // An ensemble: the seed_candidates networks of seeds fit.seed, fit.seed + 1, ... are fitted
   // alike, the `ensemble` of them with the lowest validation error are kept and averaged into
-  // one network (average_networks: ensemble x the hidden widths). seed_candidates 0: as many
-  // as the ensemble (every seed kept). ensemble 1 with more candidates is a choice of seed by
-  // the validation error. No truth beyond the training rows' own.
-  int ensemble = 1;
+  // one network (average_networks: ensemble x the hidden widths). ensemble 0: the method's own
+  // (method_ensemble: default 2, every other method 1). seed_candidates 0: as many as the
+  // ensemble (every seed kept). ensemble 1 with more candidates is a choice of seed by the
+  // validation error. No truth beyond the training rows' own.
+  int ensemble = 0;
   int seed_candidates = 0;
+  // L2 weight decay of the fit (NetworkFitOptions::weight_decay); < 0: the method's own
+  // (method_weight_decay: default 1e-3, every other method 0).
+  double weight_decay = -1.0;
   bool IsValid(std::string* why) const;
 };
 
@@ -118,6 +124,11 @@ struct TrainingSummary {
 
 std::vector<Feature> method_features(Method m);
 std::vector<int> method_hidden(Method m);
+// default's: two networks averaged, with weight decay 1e-3 (README, "Seed sensitivity": the
+// worst held-out run over training seeds 1 to 10, on the protocol's runs and on five fresh
+// ones); every other method: one network, no decay.
+int method_ensemble(Method m);
+double method_weight_decay(Method m);
 double method_input_cutoff_hz(Method m);
 double method_velocity_cutoff_hz(Method m);
 // The weighing window a trained model of the method carries (TrainingOptions::hold_bucket_mmps < 0),
