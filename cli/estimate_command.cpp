@@ -47,6 +47,23 @@ double checked_hold_release_kg(double kg) {
   return kg;
 }
 
+double checked_hold_persist_kg(double kg) {
+  if (!(kg >= 0.0 && std::isfinite(kg)))
+    throw UsageError("option --hold-persist-kg: " + format_value(kg) + ": must be 0 (no release by persistence) or positive");
+  return kg;
+}
+double checked_hold_persist_s(double s) {
+  if (!(s >= 0.0 && s <= 60.0))
+    throw UsageError("option --hold-persist-s: " + format_value(s) + ": must be 0 (no release by persistence) to 60 s");
+  return s;
+}
+// The first of the window's timing and release options given, for a message that names it.
+const char* first_window_option(const std::optional<double>& after_s, const std::optional<double>& release_kg,
+                                const std::optional<double>& persist_kg, const std::optional<double>& persist_s) {
+  return after_s ? "--hold-after-s" : release_kg ? "--hold-release-kg" : persist_kg ? "--hold-persist-kg"
+         : persist_s ? "--hold-persist-s" : nullptr;
+}
+
 void write_text(const std::string& path, const std::string& text, const std::string& option) {
   try {
     reports::write_file_atomically(path, text);
@@ -105,7 +122,7 @@ struct EstimateArgs {
   bool skip_bad_rows = false;
   std::optional<double> input_cutoff_hz;
   std::optional<int> input_filter_order;
-  std::optional<double> hold_bucket_mmps, hold_after_s, hold_release_kg;
+  std::optional<double> hold_bucket_mmps, hold_after_s, hold_release_kg, hold_persist_kg, hold_persist_s;
   bool score_second_half = false;
   bool pdf = true;
 };
@@ -152,11 +169,12 @@ int run_estimate(const EstimateArgs& a) {
   // option replaces its own field only, so a trained default model's window keeps its release
   // when only its speed is changed; a model without a window gets 1 s and 10 % of full scale.
   const double full_scale_kg = machine.machine().full_scale_payload_kg;
+  const char* window_option = first_window_option(a.hold_after_s, a.hold_release_kg, a.hold_persist_kg, a.hold_persist_s);
   if (a.hold_bucket_mmps && *a.hold_bucket_mmps == 0.0) {  // off, also a trained default model's window
-    if (a.hold_after_s || a.hold_release_kg)
-      throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
-                       ": no weighing window with --hold-bucket-mmps 0");
+    if (window_option)
+      throw UsageError(std::string("option ") + window_option + ": no weighing window with --hold-bucket-mmps 0");
     model.hold_bucket_mmps = model.hold_after_s = model.hold_release_kg = 0.0;
+    model.hold_persist_kg = model.hold_persist_s = 0.0;
   } else {
     if (a.hold_bucket_mmps) {
       if (!(*a.hold_bucket_mmps > 0.0 && std::isfinite(*a.hold_bucket_mmps)))
@@ -166,15 +184,24 @@ int run_estimate(const EstimateArgs& a) {
         model.hold_after_s = 1.0;
         // A change of load beyond 10 % of the machine's full scale releases the window.
         model.hold_release_kg = 0.1 * full_scale_kg;
+        model.hold_persist_kg = kDefaultHoldPersistFraction * full_scale_kg;
+        model.hold_persist_s = kDefaultHoldPersist_s;
       }
       model.hold_bucket_mmps = *a.hold_bucket_mmps;
     }
-    if ((a.hold_after_s || a.hold_release_kg) && !(model.hold_bucket_mmps > 0.0))
-      throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
-                       ": needs --hold-bucket-mmps (" + (a.model.empty() ? "no model" : "the model has no weighing window") +
-                       ")");
+    if (window_option && !(model.hold_bucket_mmps > 0.0))
+      throw UsageError(std::string("option ") + window_option + ": needs --hold-bucket-mmps (" +
+                       (a.model.empty() ? "no model" : "the model has no weighing window") + ")");
     if (a.hold_after_s) model.hold_after_s = checked_hold_after_s(*a.hold_after_s);
     if (a.hold_release_kg) model.hold_release_kg = checked_hold_release_kg(*a.hold_release_kg);
+    if (a.hold_persist_kg) model.hold_persist_kg = checked_hold_persist_kg(*a.hold_persist_kg);
+    if (a.hold_persist_s) model.hold_persist_s = checked_hold_persist_s(*a.hold_persist_s);
+    // A model from before the release by persistence has neither: the one given takes the other's default.
+    if (a.hold_persist_kg && !a.hold_persist_s && model.hold_persist_s == 0.0) model.hold_persist_s = kDefaultHoldPersist_s;
+    if (a.hold_persist_s && !a.hold_persist_kg && model.hold_persist_kg == 0.0)
+      model.hold_persist_kg = kDefaultHoldPersistFraction * full_scale_kg;
+    // One of the two at 0 turns the release by persistence off; the model keeps both at 0 then.
+    if (!(model.hold_persist_kg > 0.0 && model.hold_persist_s > 0.0)) model.hold_persist_kg = model.hold_persist_s = 0.0;
   }
   LogReadOptions ro;
   ro.skip_bad_rows = a.skip_bad_rows;
@@ -294,7 +321,7 @@ struct TrainArgs {
   std::vector<int> hidden;
   std::vector<std::string> features, tares;
   std::optional<double> input_cutoff_hz, velocity_cutoff_hz, rest_gate_mmps, rest_gate_accel_mps2;
-  std::optional<double> hold_bucket_mmps, hold_after_s, hold_release_kg;
+  std::optional<double> hold_bucket_mmps, hold_after_s, hold_release_kg, hold_persist_kg, hold_persist_s;
   std::optional<int> input_filter_order;
   int max_iterations = 200;
   std::size_t max_rows = 60000;
@@ -339,11 +366,14 @@ int run_train(const TrainArgs& a) {
     o.hold_bucket_mmps = *a.hold_bucket_mmps;
   }
   const bool window = o.hold_bucket_mmps > 0.0 || (o.hold_bucket_mmps < 0.0 && method_hold_bucket_mmps(o.method) > 0.0);
-  if ((a.hold_after_s || a.hold_release_kg) && !window)
-    throw UsageError(std::string("option ") + (a.hold_after_s ? "--hold-after-s" : "--hold-release-kg") +
-                     ": no weighing window (method " + a.method + " without --hold-bucket-mmps V, or V = 0)");
+  if (const char* option = first_window_option(a.hold_after_s, a.hold_release_kg, a.hold_persist_kg, a.hold_persist_s);
+      option && !window)
+    throw UsageError(std::string("option ") + option + ": no weighing window (method " + a.method +
+                     " without --hold-bucket-mmps V, or V = 0)");
   if (a.hold_after_s) o.hold_after_s = checked_hold_after_s(*a.hold_after_s);
   if (a.hold_release_kg) o.hold_release_kg = checked_hold_release_kg(*a.hold_release_kg);
+  if (a.hold_persist_kg) o.hold_persist_kg = checked_hold_persist_kg(*a.hold_persist_kg);
+  if (a.hold_persist_s) o.hold_persist_s = checked_hold_persist_s(*a.hold_persist_s);
   if (a.rest_gate_accel_mps2) o.rest_gate_accel_mps2 = *a.rest_gate_accel_mps2;
   if (a.input_cutoff_hz) o.input_cutoff_hz = *a.input_cutoff_hz;
   if (a.velocity_cutoff_hz) o.velocity_cutoff_hz = *a.velocity_cutoff_hz;
@@ -439,6 +469,8 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (status 'held'; default: the model's, a trained default model carries 10; 0: none)");
     sub->add_option("--hold-after-s", a->hold_after_s, "With --hold-bucket-mmps: keep holding T s after the bucket stops (default 1)");
     sub->add_option("--hold-release-kg", a->hold_release_kg, "With --hold-bucket-mmps: a row whose own estimate departs from the held one by more than D kg releases the window (a change of load; default 10 % of the machine's full scale; 0: never)");
+    sub->add_option("--hold-persist-kg", a->hold_persist_kg, "With --hold-bucket-mmps: rows whose own estimates stay more than d kg on one side of the held one for --hold-persist-s running release the window (a smaller change of load; default: the model's, else 3 % of the machine's full scale; 0: no such release)");
+    sub->add_option("--hold-persist-s", a->hold_persist_s, "With --hold-bucket-mmps: how long the departure of --hold-persist-kg must last, s (default: the model's, else 1.5; 0: no such release)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
     sub->add_option("--tare", a->tare, "A tare from zbar tare: its boom force offset is subtracted from the boom force");
     sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });
@@ -461,6 +493,8 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window the model carries: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (default: 10 for default, else none; 0: none)");
     sub->add_option("--hold-after-s", a->hold_after_s, "The window's hold after the bucket stops, s (default 1)");
     sub->add_option("--hold-release-kg", a->hold_release_kg, "A row departing from the held estimate by more than D kg releases the window (default 10 % of the machine's full scale; 0: never)");
+    sub->add_option("--hold-persist-kg", a->hold_persist_kg, "Rows departing from the held estimate by more than d kg on one side for --hold-persist-s running release the window (default 3 % of the machine's full scale; 0: no such release)");
+    sub->add_option("--hold-persist-s", a->hold_persist_s, "How long the departure of --hold-persist-kg must last, s (default 1.5; 0: no such release)");
     sub->add_option("--rest-gate-mmps", a->rest_gate_mmps, "default, dynamic-net: gate the residual by v^2 / (v^2 + V^2) on the boom velocity, mm/s (default: no gate)");
     sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();

@@ -141,6 +141,10 @@ bool EstimatorModel::IsValid(std::string* why) const {
     return fail(why, "hold_release_kg: " + number_text(hold_release_kg) + " must be 0 (never released) or positive");
   if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
     return fail(why, "hold_after_s: " + number_text(hold_after_s) + " must be 0 to 60 s");
+  if (!(hold_persist_kg >= 0.0 && std::isfinite(hold_persist_kg)))
+    return fail(why, "hold_persist_kg: " + number_text(hold_persist_kg) + " must be 0 (no release by persistence) or positive");
+  if (!(hold_persist_s >= 0.0 && hold_persist_s <= 60.0))
+    return fail(why, "hold_persist_s: " + number_text(hold_persist_s) + " must be 0 to 60 s");
   if (geometry_hash.size() != 16 || geometry_hash.find_first_not_of("0123456789abcdef") != std::string::npos)
     return fail(why, "machine.geometry_hash: '" + geometry_hash + "' must be 16 lower-case hex digits");
   if (features.empty()) return fail(why, "features: empty; a model needs at least one feature");
@@ -266,6 +270,8 @@ EstimatorModel parse_model_json(std::string_view text, const std::string& source
   if (const auto it = doc.find("hold_bucket_mmps"); it != doc.end()) m.hold_bucket_mmps = r.number(*it, "/hold_bucket_mmps");
   if (const auto it = doc.find("hold_after_s"); it != doc.end()) m.hold_after_s = r.number(*it, "/hold_after_s");
   if (const auto it = doc.find("hold_release_kg"); it != doc.end()) m.hold_release_kg = r.number(*it, "/hold_release_kg");
+  if (const auto it = doc.find("hold_persist_kg"); it != doc.end()) m.hold_persist_kg = r.number(*it, "/hold_persist_kg");
+  if (const auto it = doc.find("hold_persist_s"); it != doc.end()) m.hold_persist_s = r.number(*it, "/hold_persist_s");
   const Json& features = r.array(r.at(doc, "", "features"), "/features");
   for (std::size_t i = 0; i < features.size(); ++i) {
     const std::string p = "/features/" + std::to_string(i);
@@ -337,6 +343,13 @@ int hold_window_rows(const EstimatorModel& m) {
   return std::max(1, static_cast<int>(std::min(rows, 65535.0)));
 }
 
+int hold_persist_rows(const EstimatorModel& m) {
+  if (!(m.hold_persist_kg > 0.0 && m.hold_persist_s > 0.0)) return 0;
+  // hold_persist_s <= 60 s (IsValid); the same tolerance as hold_window_rows.
+  const double rows = std::ceil(m.hold_persist_s / m.sample_period_s - 1e-9);
+  return std::max(1, static_cast<int>(std::min(rows, 65535.0)));
+}
+
 nlohmann::ordered_json to_json(const EstimatorModel& m) {
   Json j;
   j["format"] = kModelFormat;
@@ -353,6 +366,10 @@ nlohmann::ordered_json to_json(const EstimatorModel& m) {
     j["hold_bucket_mmps"] = m.hold_bucket_mmps;
     j["hold_after_s"] = m.hold_after_s;
     j["hold_release_kg"] = m.hold_release_kg;
+    if (m.hold_persist_kg != 0.0 || m.hold_persist_s != 0.0) {  // optional, default none
+      j["hold_persist_kg"] = m.hold_persist_kg;
+      j["hold_persist_s"] = m.hold_persist_s;
+    }
   }
   j["features"] = Json::array();
   for (Feature f : m.features) j["features"].push_back(name(f));

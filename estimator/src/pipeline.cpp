@@ -108,12 +108,15 @@ double Pipeline::network_output(const std::array<double, kFeatureCount>& feature
 
 // The weighing window: inside it (the bucket moving, or quiet for less than hold_after_s)
 // the last estimate from outside a window is given instead of this row's, unless the row's
-// own estimate departs from it by more than hold_release_kg (a change of load), which
+// own estimate departs from it by more than hold_release_kg (a change of load), or by more
+// than hold_persist_kg on one side for hold_persist_s running (a smaller change of load: the
+// estimate's excursions while the bucket moves are shorter or swing both ways), which
 // releases the rest of the window.
 void Pipeline::apply_bucket_hold(Estimate& e, PipelineState& st) const {
   const bool window = st.bucket_quiet_rows < hold_window_rows(model_);
   if (!window) {
     st.hold_released = false;
+    st.persist_side = st.persist_rows = 0;
     if (std::isfinite(e.payload_kg)) {
       st.last_output_kg = e.payload_kg;
       st.has_last_output = true;
@@ -121,9 +124,19 @@ void Pipeline::apply_bucket_hold(Estimate& e, PipelineState& st) const {
     return;
   }
   if (st.hold_released || !st.has_last_output) return;
-  if (model_.hold_release_kg > 0.0 && !(std::abs(e.payload_kg - st.last_output_kg) <= model_.hold_release_kg)) {
+  const double departure = e.payload_kg - st.last_output_kg;
+  if (model_.hold_release_kg > 0.0 && !(std::abs(departure) <= model_.hold_release_kg)) {
     st.hold_released = true;
     return;
+  }
+  if (const int persist = hold_persist_rows(model_); persist > 0) {
+    const int side = departure > model_.hold_persist_kg ? 1 : departure < -model_.hold_persist_kg ? -1 : 0;
+    st.persist_rows = side == 0 ? 0 : side == st.persist_side ? st.persist_rows + 1 : 1;
+    st.persist_side = side;
+    if (st.persist_rows >= persist) {
+      st.hold_released = true;
+      return;
+    }
   }
   e.payload_kg = st.last_output_kg;
   e.held = true;

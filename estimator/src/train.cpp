@@ -361,6 +361,9 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
     return bad("hold_after_s " + std::to_string(hold_after_s) + ": must be 0 to 60 s");
   if (!std::isfinite(hold_release_kg)) return bad("hold_release_kg " + std::to_string(hold_release_kg) + ": must be finite (0: never, < 0: 10 % of full scale)");
+  if (!std::isfinite(hold_persist_kg)) return bad("hold_persist_kg " + std::to_string(hold_persist_kg) + ": must be finite (0: no release by persistence, < 0: the default fraction of full scale)");
+  if (!(hold_persist_s >= 0.0 && hold_persist_s <= 60.0))
+    return bad("hold_persist_s " + std::to_string(hold_persist_s) + ": must be 0 to 60 s");
   return fit.IsValid(why);
 }
 
@@ -558,6 +561,11 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     model.hold_after_s = options.hold_after_s;
     model.hold_release_kg =
         options.hold_release_kg >= 0.0 ? options.hold_release_kg : 0.1 * machine.machine().full_scale_payload_kg;
+    model.hold_persist_kg = options.hold_persist_kg >= 0.0
+                                ? options.hold_persist_kg
+                                : kDefaultHoldPersistFraction * machine.machine().full_scale_payload_kg;
+    model.hold_persist_s = options.hold_persist_s;
+    if (!(model.hold_persist_kg > 0.0 && model.hold_persist_s > 0.0)) model.hold_persist_kg = model.hold_persist_s = 0.0;
   }
   std::string invalid;
   if (!model.IsValid(&invalid)) throw std::logic_error("trained model invalid: " + invalid);

@@ -6,7 +6,7 @@ held-out runs (plain, with the tare, with the span; training seeds 1 to 3), on `
 runs whose load really leaves at the dump, and on the error budget's ideal plants.
 
     python3 examples/estimator/bucket_hold.py --zbar build/cli/zbar --work protocol-work \
-        [--budget budget-work] [--holds 5:1,10:1,10:2,20:2] [--seeds 1,2,3]
+        [--budget budget-work] [--holds 5:1,10:1,10:2,20:2,10:1:675:270:1] [--seeds 1,2,3]
 
 Needs protocol.py's logs and tares in --work (run protocol.py plain, with --tare and with
 --span 4000 first) and, for the ideal plants, error_budget.py's in --budget (`--variants
@@ -39,8 +39,9 @@ def main():
     ap.add_argument("--budget", default="budget-work")
     ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     ap.add_argument("--holds", default="10:1:0,5:1,10:1,10:2,20:2,10:1:500,10:1:1500",
-                    help="V:T[:D] (mm/s : s : kg; D the release on a change of load, default zbar's, 10 %% of full "
-                         "scale; 0 never)")
+                    help="V:T[:D[:d:P]] (mm/s : s : kg : kg : s; D the release on a change of load, default zbar's, "
+                         "10 %% of full scale; 0 never; d:P the release by persistence, d kg on one side for P s; "
+                         "without them none)")
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--span", type=float, default=4000.0)
     a = ap.parse_args()
@@ -72,6 +73,10 @@ def main():
             cmd += ["--hold-bucket-mmps", f"{hold[0]:g}", "--hold-after-s", f"{hold[1]:g}"]
             if len(hold) > 2:
                 cmd += ["--hold-release-kg", f"{hold[2]:g}"]
+            # V:T[:D] is the window without the release by persistence (as before it existed);
+            # V:T:D:d:P adds it (d kg for P s).
+            cmd += ["--hold-persist-kg", f"{hold[3]:g}", "--hold-persist-s", f"{hold[4]:g}"] if len(hold) > 4 \
+                else ["--hold-persist-kg", "0"]
         else:  # the baseline without a window (a trained default model now carries one)
             cmd += ["--hold-bucket-mmps", "0"]
         run(cmd)
@@ -82,7 +87,8 @@ def main():
         if h is None:
             return "default"
         release = "675 kg (10 % FS)" if len(h) < 3 else "never" if h[2] == 0 else f"{h[2]:g} kg"
-        return f"+ hold {h[0]:g} mm/s, {h[1]:g} s, release {release}"
+        persist = f", persist {h[3]:g} kg {h[4]:g} s" if len(h) > 4 else ""
+        return f"+ hold {h[0]:g} mm/s, {h[1]:g} s, release {release}{persist}"
 
     print("| tare | candidate | held-out, seed 1: t-r-l 3436, t-r-l 5563->2500, truck 1500, 3436, 5000 | worst held-out "
           "over the seeds | of the 15 cells, parked / moving | dump runs, worst |")

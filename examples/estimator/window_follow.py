@@ -4,7 +4,7 @@
 (`--hold-bucket-mmps 0`): the brief's "follow a change of load within 3 s".
 
     python3 examples/estimator/window_follow.py --zbar build/cli/zbar --model MODEL.json \
-        [--work window-follow] [--seed 244] [--change 400]
+        [--work window-follow] [--seed 244] [--change 300,400,500] [--hold-persist-kg d --hold-persist-s P]
 
 MODEL.json: a trained `default` model (protocol.py's model-default.json; it carries the
 window). Three `truck-loading` runs (seed 244, test-truck-3436's): +change kg at 5 s (the
@@ -12,6 +12,10 @@ fill, the bucket curling since 4 s), -change kg at 24 s (a partial dump, the buc
 out), and 3436 -> 0 kg at 24 s (a whole dump, beyond the release). For each: the time after
 the change at which the estimate first passes half-way to the new load, the first time after
 which it stays within 200 kg of it for 2 s, the held rows and the 1-s means of the estimate.
+`--change` takes a list (one fill and one partial dump per size; the whole dump once); the
+window is the model's own, its release by persistence replaced by `--hold-persist-kg` /
+`--hold-persist-s` when given (`--hold-persist-kg 0`: the window without it). The last lines
+are a summary: per change, the half-way times with the window.
 """
 import argparse
 import csv
@@ -34,19 +38,29 @@ def main():
     ap.add_argument("--work", default="window-follow")
     ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     ap.add_argument("--seed", type=int, default=244)
-    ap.add_argument("--change", type=float, default=400.0, help="kg, below the release")
+    ap.add_argument("--change", default="400", help="kg, comma-separated, below the release")
+    ap.add_argument("--hold-persist-kg", type=float, help="the window's release by persistence, kg (0: none)")
+    ap.add_argument("--hold-persist-s", type=float, help="... for this long, s")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     base = 3436.0
-    cases = [("fill", 5.0, base - a.change, base), ("partial-dump", 24.0, base, base - a.change),
-             ("dump", 24.0, base, 0.0)]
+    changes = [float(c) for c in a.change.split(",")]
+    cases = [(f"fill-{c:g}", 5.0, base - c, base) for c in changes] + \
+            [(f"partial-dump-{c:g}", 24.0, base, base - c) for c in changes] + [("dump", 24.0, base, 0.0)]
+    window = []
+    if a.hold_persist_kg is not None:
+        window += ["--hold-persist-kg", f"{a.hold_persist_kg:g}"]
+    if a.hold_persist_s is not None:
+        window += ["--hold-persist-s", f"{a.hold_persist_s:g}"]
+    summary = []
     for name, tc, before, after in cases:
-        log = os.path.join(a.work, f"{name}.csv")
-        zs.run([a.zbar, "simulate-run", os.path.join(a.runs, "truck-loading.toml"), "--payload", f"{before:g}",
-                "--payload-after", f"{after:g}", "--change-at", f"{tc:g}", "--seed", str(a.seed), "--out", log])
+        log = os.path.join(a.work, f"{name}-s{a.seed}.csv")
+        if not os.path.exists(log):  # the same command and seed give the same log
+            zs.run([a.zbar, "simulate-run", os.path.join(a.runs, "truck-loading.toml"), "--payload", f"{before:g}",
+                    "--payload-after", f"{after:g}", "--change-at", f"{tc:g}", "--seed", str(a.seed), "--out", log])
         print(f"{name}: {before:g} -> {after:g} kg at {tc:g} s")
-        for label, extra in (("without the window", ["--hold-bucket-mmps", "0"]), ("with the window", [])):
-            est_path = os.path.join(a.work, f"est-{name}-{'win' if not extra else 'nowin'}.csv")
+        for label, extra in (("without the window", ["--hold-bucket-mmps", "0"]), ("with the window", window)):
+            est_path = os.path.join(a.work, f"est-{name}-{'nowin' if label.startswith('without') else 'win'}.csv")
             zs.run([a.zbar, "estimate", log, "--model", a.model, "--out", est_path] + extra)
             est = rows(est_path)
             t = [float(r["time_s"]) for r in est]
@@ -73,6 +87,9 @@ def main():
             span = f" ({held[0]:.2f} to {held[-1]:.2f} s)" if held else ""
             print(f"  {label}: half-way after {since(t50)}, within 200 kg for 2 s after {since(t200)}; "
                   f"{len(held)} held rows{span}; 1-s means from the change: {', '.join(means)} kg")
+            if label == "with the window":
+                summary.append(f"{name}: half-way {since(t50)}, within 200 kg for 2 s {since(t200)}")
+    print("summary, with the window: " + "; ".join(summary))
 
 
 if __name__ == "__main__":

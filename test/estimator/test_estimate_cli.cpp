@@ -202,6 +202,33 @@ TEST(EstimateCli, WindowOptionsAdjustAModelsOwnWindow) {
   r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-after-s 61 --out " + est);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--hold-after-s: 61:"), std::string::npos) << r.err;
+  // The release by persistence: set, off with either at 0, refused without a window and named.
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-persist-kg 200 --hold-persist-s 0.5 --out " + est);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-persist-s 0 --out " + est);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + plain + " --hold-persist-kg 200 --out " + est);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-persist-kg: needs --hold-bucket-mmps"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-persist-kg -3 --out " + est);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-persist-kg: -3:"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-persist-s 61 --out " + est);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-persist-s: 61:"), std::string::npos) << r.err;
+  r = zbar_cli("estimate " + a.string() + " --model " + windowed + " --hold-bucket-mmps 0 --hold-persist-s 1 --out " + est);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-persist-s: no weighing window"), std::string::npos) << r.err;
+  r = zbar_cli("train " + a.string() + " " + b.string() + " --method ann3 --hidden 3 --max-iterations 5 "
+               "--max-rows 1500 --hold-persist-kg 100 --out " + plain);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--hold-persist-kg: no weighing window"), std::string::npos) << r.err;
+  r = zbar_cli("train " + a.string() + " " + b.string() + " --method ann3 --hidden 3 --max-iterations 5 "
+               "--max-rows 1500 --hold-bucket-mmps 10 --hold-persist-kg 150 --hold-persist-s 0.75 --out " + windowed);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto trained = nlohmann::json::parse(zbar::test::read_text(windowed));
+  EXPECT_EQ(trained["hold_persist_kg"].get<double>(), 150.0);
+  EXPECT_EQ(trained["hold_persist_s"].get<double>(), 0.75);
 }
 
 TEST(AmbiguityCli, FindsTheNonUniquePairByLine) {

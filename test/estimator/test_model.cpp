@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "zbar/estimator/model.hpp"
 #include "zbar/estimator/pipeline.hpp"
 #include "zbar/kinematics/machine_file.hpp"
@@ -216,6 +218,33 @@ TEST(ModelFile, BucketHoldRoundTripsAndIsOptional) {
   em.hold_after_s = 3600.0;
   EXPECT_FALSE(em.IsValid(&why));
   EXPECT_NE(why.find("hold_after_s"), std::string::npos) << why;
+}
+
+// The window's release by persistence: written with the window only when set, read back
+// (a file without it: none), its length in rows as the core counts them, bad values named.
+TEST(ModelFile, HoldPersistRoundTripsAndIsOptional) {
+  const Machine m = default_model().machine();
+  EstimatorModel em = small_network(m);
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 1.0;
+  em.hold_release_kg = 675.0;
+  EXPECT_EQ(to_json(em).count("hold_persist_kg"), 0u);
+  EXPECT_EQ(hold_persist_rows(em), 0);
+  em.hold_persist_kg = 270.0;
+  em.hold_persist_s = 1.0;
+  const EstimatorModel back = parse_model_json(to_json_text(em), "mem.json");
+  EXPECT_EQ(back.hold_persist_kg, 270.0);
+  EXPECT_EQ(back.hold_persist_s, 1.0);
+  EXPECT_EQ(to_json_text(back), to_json_text(em));
+  EXPECT_EQ(hold_persist_rows(em), static_cast<int>(std::lround(1.0 / em.sample_period_s)));
+  std::string why;
+  em.hold_persist_kg = -1.0;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_NE(why.find("hold_persist_kg: -1"), std::string::npos) << why;
+  em.hold_persist_kg = 270.0;
+  em.hold_persist_s = 61.0;
+  EXPECT_FALSE(em.IsValid(&why));
+  EXPECT_NE(why.find("hold_persist_s: 61"), std::string::npos) << why;
 }
 
 }  // namespace

@@ -436,6 +436,88 @@ TEST(Pipeline, BucketHoldIsReleasedByAChangeOfLoad) {
   EXPECT_TRUE(e.held);
 }
 
+// The release by persistence: a change of load smaller than hold_release_kg inside the window
+// (2000 -> 2300 kg, release 500 kg) whose rows stay more than hold_persist_kg (150 kg) above
+// the held estimate for hold_persist_s (0.15 s, 10 rows) releases the window on the tenth such
+// row; a departure as large that lasts fewer rows (here 6, then back) does not, nor does one
+// that swings from one side to the other.
+TEST(Pipeline, BucketHoldIsReleasedByAPersistentSmallChange) {
+  const Model model = default_model();
+  EstimatorModel em = window_model(model, 500.0);
+  em.hold_persist_kg = 150.0;
+  em.hold_persist_s = 0.15;
+  ASSERT_EQ(hold_persist_rows(em), 10);
+  const Pipeline p(model, em, false);
+  const SensorRow at_2000 = held_row(model, 1500.0, 1500.0, 2000.0);
+  const SensorRow at_2300 = held_row(model, 1500.0, 1500.0, 2300.0);
+  const SensorRow at_1700 = held_row(model, 1500.0, 1500.0, 1700.0);
+  const double pct_per_row = bucket_pct_per_row_at_50mmps(model);
+  const auto with_load = [](SensorRow r, const SensorRow& load) {
+    r.boom_head_kPa = load.boom_head_kPa;
+    r.boom_rod_kPa = load.boom_rod_kPa;
+    return r;
+  };
+  // Persistent: released on the tenth row beyond 150 kg (no input filter: the step is there at once).
+  {
+    PipelineState s = p.make_state();
+    SensorRow r = at_2000;
+    Estimate e;
+    for (int i = 0; i < 50; ++i) e = p.update(r, s);
+    const double before = e.payload_kg;
+    int first_free = -1;
+    for (int i = 0; i < 100; ++i) {
+      r.bucket_pos_pct += pct_per_row;
+      if (i == 10) r = with_load(r, at_2300);
+      e = p.update(r, s);
+      if (i == 9) {
+        ASSERT_TRUE(e.held);
+      }
+      if (!e.held && first_free < 0 && i >= 10) first_free = i;
+      if (i >= 10 && first_free >= 0) {
+        EXPECT_FALSE(e.held) << i;  // the rest of the window is released
+      }
+    }
+    EXPECT_EQ(first_free, 19);  // rows 10 to 18 held, the tenth (19) gives its own
+    EXPECT_GT(e.payload_kg, before + 200.0);
+  }
+  // Short: 6 rows beyond 150 kg, then back to 2000 kg: held throughout.
+  {
+    PipelineState s = p.make_state();
+    SensorRow r = at_2000;
+    Estimate e;
+    for (int i = 0; i < 50; ++i) e = p.update(r, s);
+    const double before = e.payload_kg;
+    for (int i = 0; i < 100; ++i) {
+      r.bucket_pos_pct += pct_per_row;
+      r = with_load(r, i >= 10 && i < 16 ? at_2300 : at_2000);
+      e = p.update(r, s);
+      if (i >= 10) {
+        ASSERT_TRUE(e.held) << i;
+        EXPECT_NEAR(e.payload_kg, before, 5.0) << i;
+      }
+    }
+  }
+  // Swinging: 6 rows above, 6 below, repeated: each side's run restarts, never 10.
+  {
+    PipelineState s = p.make_state();
+    SensorRow r = at_2000;
+    Estimate e;
+    for (int i = 0; i < 50; ++i) e = p.update(r, s);
+    for (int i = 0; i < 100; ++i) {
+      r.bucket_pos_pct += pct_per_row;
+      r = with_load(r, i < 10 ? at_2000 : (i / 6) % 2 ? at_2300 : at_1700);
+      e = p.update(r, s);
+      if (i >= 10) {
+        ASSERT_TRUE(e.held) << i;
+      }
+    }
+  }
+  // Off (hold_persist_s 0): the persistent change is held, as without it.
+  EstimatorModel off = em;
+  off.hold_persist_s = 0.0;
+  EXPECT_EQ(hold_persist_rows(off), 0);
+}
+
 // A change of load smaller than hold_release_kg inside the window (2000 -> 2300 kg, release
 // 500 kg) is not followed: every row of the window is held at the estimate from before, until
 // the window closes (the cost of the release's threshold: README, "A change of load below the

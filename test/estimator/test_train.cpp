@@ -74,6 +74,8 @@ TEST(Train, ResidualModelOnExactStaticsStaysExact) {
   EXPECT_EQ(em.hold_bucket_mmps, 10.0);
   EXPECT_EQ(em.hold_after_s, 1.0);
   EXPECT_DOUBLE_EQ(em.hold_release_kg, 0.1 * model.machine().full_scale_payload_kg);
+  EXPECT_DOUBLE_EQ(em.hold_persist_kg, kDefaultHoldPersistFraction * model.machine().full_scale_payload_kg);
+  EXPECT_EQ(em.hold_persist_s, kDefaultHoldPersist_s);
   EXPECT_EQ(method_hold_bucket_mmps(Method::DynamicNet), 0.0);
   EXPECT_GT(s.rows_validation, 0u);
   EXPECT_LE(s.rows_used + s.rows_validation, 2100u);
@@ -162,6 +164,14 @@ TEST(Train, WindowOptionsNameTheOffendingValue) {
   o.hold_after_s = 61.0;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("hold_after_s 61"), std::string::npos) << why;
+  o.hold_after_s = 1.0;
+  o.hold_persist_kg = std::nan("");
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("hold_persist_kg nan"), std::string::npos) << why;
+  o.hold_persist_kg = -1.0;
+  o.hold_persist_s = -0.5;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("hold_persist_s -0.5"), std::string::npos) << why;
 }
 
 }  // namespace

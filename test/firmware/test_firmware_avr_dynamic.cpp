@@ -74,20 +74,32 @@ TEST(FirmwareAvrDynamic, DynamicNetBitIdenticalToTheHostOverALogAndExtremeInputs
 }
 
 // dynamic-net with the weighing window (as `default` carries it): the bucket moves in the
-// synthetic log and in the corner steps, so rows are held (and released) on both.
+// synthetic log and in the corner steps, so rows are held (and released) on both. Its
+// release by persistence is tight here (50 kg for 0.15 s) so that it fires on this log:
+// fewer rows are held on the host than without it.
 TEST(FirmwareAvrDynamic, DynamicNetWithTheWeighingWindowBitIdenticalToTheHost) {
   const Model model = default_model();
   estimator::EstimatorModel est = dynamic_net(model);
   est.hold_bucket_mmps = 10.0;
   est.hold_after_s = 1.0;
   est.hold_release_kg = 675.0;
+  est.hold_persist_kg = 50.0;
+  est.hold_persist_s = 0.15;
   const auto bytes = firmware::export_parameter_set(model, est, firmware::ExportOptions{});
   const firmware::CodedLog coded = coded_log(bytes, 2500.0, 1.7);
   const firmware::LogRun host = firmware::run_on_host(bytes, coded);
   std::size_t held = 0;
   for (const auto& e : host.estimates) held += (e.status & fxcore::kStatusHeld) != 0;
   EXPECT_GT(held, 0u) << "no row held: the test does not exercise the window";
-  std::printf("window: %zu of %zu rows held on the host\n", held, host.estimates.size());
+  estimator::EstimatorModel without = est;
+  without.hold_persist_kg = without.hold_persist_s = 0.0;
+  const auto bytes_without = firmware::export_parameter_set(model, without, firmware::ExportOptions{});
+  std::size_t held_without = 0;
+  for (const auto& e : firmware::run_on_host(bytes_without, coded).estimates)
+    held_without += (e.status & fxcore::kStatusHeld) != 0;
+  EXPECT_LT(held, held_without) << "the release by persistence never fired: the test does not exercise it";
+  std::printf("window: %zu of %zu rows held on the host (%zu without the release by persistence)\n", held,
+              host.estimates.size(), held_without);
   expect_identical(bytes, coded, "dynamic_net_window");
 }
 

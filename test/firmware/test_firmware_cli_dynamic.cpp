@@ -84,12 +84,15 @@ TEST(FirmwareCliDynamic, ExportCarriesTheWeighingWindowAndTheRunMarksHeldRows) {
   j["hold_bucket_mmps"] = 10.0;
   j["hold_after_s"] = 1.0;
   j["hold_release_kg"] = 675.0;
+  j["hold_persist_kg"] = 270.0;
+  j["hold_persist_s"] = 1.0;
   const auto model = dir.path() / "held.json";
   std::ofstream(model) << j.dump(1);
   const auto params = dir.path() / "p.bin";
   auto r = run_zbar("export-estimator --model " + model.string() + " --out " + params.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("weighing window 10 mm/s, 67 rows, release 675 kg"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("weighing window 10 mm/s, 67 rows, release 675 kg, or 270 kg for 67 rows"), std::string::npos)
+      << r.out;
   const auto full = dir.path() / "run.csv";
   r = run_zbar("simulate-run " + std::string(ZBAR_EXAMPLES_DIR) + "/runs/truck-loading.toml --payload 5000 --seed 260 --out " +
                full.string());

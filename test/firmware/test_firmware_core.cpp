@@ -176,8 +176,8 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   const Model model = default_model();
   std::vector<std::uint8_t> bytes = static_params(model);
   const Params p = firmware::read_parameter_header(bytes, "<set>");
-  EXPECT_EQ(p.version, 4);
-  EXPECT_EQ(p.header_bytes, 427);  // as estimator/firmware/README.md says
+  EXPECT_EQ(p.version, 5);
+  EXPECT_EQ(p.header_bytes, 433);  // as estimator/firmware/README.md says
   EXPECT_EQ(p.total_bytes, bytes.size());
   EXPECT_EQ(p.boom_axis.nodes, 49);
   EXPECT_EQ(p.method, fxcore::kMethodStatic);
@@ -195,6 +195,9 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   auto version = bytes;
   version[4] = 2;  // a version 2 set (before the filter order and the dynamic table) is refused, not misread
   EXPECT_EQ(load(version), fxcore::kLoadBadVersion);
+  auto version4 = bytes;
+  version4[4] = 4;  // a version 4 set (before the release by persistence) likewise
+  EXPECT_EQ(load(version4), fxcore::kLoadBadVersion);
   EXPECT_THROW(
       {
         try {
@@ -564,6 +567,103 @@ TEST(FirmwareCoreWindow, ResetAndLoadInsideAWindowEqualAFreshEstimator) {
       ASSERT_EQ(eb.payload_kg, ec.payload_kg) << (how == 0 ? "reset" : "load") << ", row " << i;
     }
   }
+}
+
+// The window's release by persistence in the core: inside a long window (never released by
+// a large change), a boom pressure step that keeps the row's own estimate more than d above
+// the held one releases it on the tenth row beyond d (hold_persist_rows 10), and from there
+// every row is the core's own estimate; a step as large that lasts fewer rows beyond d does
+// not. d is half the step's own departure, read from the same rows without a window (and
+// without the input low-pass, so that the short step's rows beyond d are the step's own).
+TEST(FirmwareCoreWindow, APersistentSmallDepartureReleasesAndAShortOneDoesNot) {
+  const Model model = default_model();
+  auto bytes = static_params(model);
+  Params p = firmware::read_parameter_header(bytes, "<set>");
+  p.hold_velocity_q12 = 10 * 4096;  // 10 mm/s
+  p.hold_rows = 400;                // longer than the rows: one window
+  p.hold_release_kg = 0;            // no release by a large change
+  p.input_a_q15 = 32768;            // no input low-pass: a pressure step is in the estimate at once
+  rewrite_header(bytes, p);
+  const ByteSpan plain_span{bytes.data(), bytes.size()};
+  // Rows: still for 60, then the bucket moving; the boom head pressure steps up at row 80,
+  // for `length` rows (then back).
+  const auto rows_with_step = [](int length) {
+    std::vector<std::array<std::uint16_t, 8>> rows;
+    for (int i = 0; i < 60; ++i) rows.push_back({1500, 400, 1000, 300, 2048, 1500, 2048, 2560});
+    for (int i = 0; i < 140; ++i) {
+      const bool up = i >= 20 && i < 20 + length;
+      rows.push_back({std::uint16_t(up ? 1600 : 1500), 400, 1000, 300, 2048, std::uint16_t(1500 + 8 * i), 2048, 2560});
+    }
+    return rows;
+  };
+  const auto run = [](const ByteSpan& span, const std::vector<std::array<std::uint16_t, 8>>& rows) {
+    fxcore::Estimator<ByteSpan> e;
+    EXPECT_EQ(e.load(span), fxcore::kLoadOk);
+    std::vector<fxcore::Estimate> out;
+    for (const auto& r : rows) out.push_back(e.update(r.data()));
+    return out;
+  };
+  // The held estimate and each row's own, from a window that is never released.
+  const auto persistent = rows_with_step(140);
+  const auto held_throughout = run(plain_span, persistent);
+  int first_held = -1;
+  for (std::size_t i = 0; i < held_throughout.size(); ++i)
+    if (held_throughout[i].status & fxcore::kStatusHeld) {
+      first_held = int(i);
+      break;
+    }
+  ASSERT_GT(first_held, 55);
+  ASSERT_LT(first_held, 80);
+  const std::int32_t held_kg = held_throughout[std::size_t(first_held)].payload_kg;
+  Params q = p;
+  q.hold_velocity_q12 = 0;  // no window: each row's own estimate
+  auto free_bytes = bytes;
+  rewrite_header(free_bytes, q);
+  const auto own = run(ByteSpan{free_bytes.data(), free_bytes.size()}, persistent);
+  const std::int32_t step_kg = own.back().payload_kg - held_kg;
+  ASSERT_GT(step_kg, 100) << "the pressure step must move the estimate";
+  const std::int32_t d = step_kg / 2;
+  // The row on which the tenth row running beyond d falls.
+  int expected_release = -1;
+  for (int i = first_held, run_rows = 0; i < int(own.size()); ++i) {
+    run_rows = own[std::size_t(i)].payload_kg - held_kg > d ? run_rows + 1 : 0;
+    if (run_rows == 10) {
+      expected_release = i;
+      break;
+    }
+  }
+  ASSERT_GT(expected_release, 80);
+  p.hold_persist_kg = d;
+  p.hold_persist_rows = 10;
+  rewrite_header(bytes, p);
+  const ByteSpan span{bytes.data(), bytes.size()};
+  const auto released = run(span, persistent);
+  for (std::size_t i = std::size_t(first_held); i < released.size(); ++i) {
+    const bool held = (released[i].status & fxcore::kStatusHeld) != 0;
+    ASSERT_EQ(held, int(i) < expected_release) << "row " << i;
+    ASSERT_EQ(released[i].payload_kg, held ? held_kg : own[i].payload_kg) << "row " << i;
+  }
+  // A short step: its rows beyond d are fewer than 10 running, and the window holds throughout.
+  const auto short_rows = rows_with_step(4);
+  const auto own_short = run(ByteSpan{free_bytes.data(), free_bytes.size()}, short_rows);
+  int beyond = 0, longest = 0;
+  for (int i = first_held, run_rows = 0; i < int(own_short.size()); ++i) {
+    run_rows = own_short[std::size_t(i)].payload_kg - held_kg > d ? run_rows + 1 : 0;
+    beyond += run_rows > 0;
+    longest = std::max(longest, run_rows);
+  }
+  ASSERT_GT(beyond, 0) << "the short step must depart by more than d";
+  ASSERT_LT(longest, 10);
+  const auto held_short = run(span, short_rows);
+  for (std::size_t i = std::size_t(first_held); i < held_short.size(); ++i) {
+    ASSERT_NE(held_short[i].status & fxcore::kStatusHeld, 0) << "row " << i;
+    ASSERT_EQ(held_short[i].payload_kg, held_kg) << "row " << i;
+  }
+  // hold_persist_rows without a departure (0 kg) is refused by the loader.
+  p.hold_persist_kg = 0;
+  rewrite_header(bytes, p);
+  fxcore::Estimator<ByteSpan> e;
+  EXPECT_EQ(e.load(span), fxcore::kLoadBadLayout);
 }
 
 // A release below half a kg is exported as 1 kg, not rounded to 0 (the core's "never").

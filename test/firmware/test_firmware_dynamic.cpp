@@ -238,6 +238,8 @@ void expect_window_as_the_double_pipeline(const Model& model, const estimator::E
   EXPECT_EQ(p.hold_velocity_q12, 10 * 4096);
   EXPECT_EQ(p.hold_rows, estimator::hold_window_rows(est));
   EXPECT_EQ(p.hold_release_kg, 675);
+  EXPECT_EQ(p.hold_persist_rows, estimator::hold_persist_rows(est));
+  EXPECT_EQ(p.hold_persist_kg, p.hold_persist_rows > 0 ? std::lround(est.hold_persist_kg) : 0);
   for (const HeldOut& h : kHeldOut) {
     if (truck_loading_only && std::string(h.scenario) != "truck-loading") continue;
     const estimator::SensorLog log = virtual_loader_log(h.scenario, h.payload_kg, h.seed);
@@ -266,14 +268,53 @@ void expect_window_as_the_double_pipeline(const Model& model, const estimator::E
   }
 }
 
-// As `default` carries it (10 mm/s, 1 s, release 10 % of full scale), on dynamic-net.
+// As `default` carries it (10 mm/s, 1 s, release 10 % of full scale, and by persistence
+// zbar train's), on dynamic-net.
 TEST(FirmwareDynamic, WeighingWindowHoldsTheDoublePipelinesRowsWithinATenthOfAPercentOfFullScale) {
   const Model model = default_model();
   estimator::EstimatorModel est = dynamic_net(model);
   est.hold_bucket_mmps = 10.0;
   est.hold_after_s = 1.0;
   est.hold_release_kg = 0.1 * kFullScaleKg;
+  est.hold_persist_kg = estimator::kDefaultHoldPersistFraction * kFullScaleKg;
+  est.hold_persist_s = estimator::kDefaultHoldPersist_s;
   expect_window_as_the_double_pipeline(model, est, "dynamic-net");
+}
+
+// A release by persistence that fires on the held-out truck-loading run (100 kg for 0.3 s:
+// the estimate's own swings inside its windows exceed it): the core still holds the double
+// pipeline's rows, and fewer rows are held than without it, in both.
+TEST(FirmwareDynamic, WeighingWindowReleasedByPersistenceHoldsTheDoublePipelinesRows) {
+  const Model model = default_model();
+  estimator::EstimatorModel est = dynamic_net(model);
+  est.hold_bucket_mmps = 10.0;
+  est.hold_after_s = 1.0;
+  est.hold_release_kg = 0.1 * kFullScaleKg;
+  est.hold_persist_kg = 100.0;
+  est.hold_persist_s = 0.3;
+  expect_window_as_the_double_pipeline(model, est, "dynamic-net, persist 100 kg 0.3 s", true);
+  estimator::EstimatorModel without = est;
+  without.hold_persist_kg = without.hold_persist_s = 0.0;
+  const estimator::SensorLog log = virtual_loader_log("truck-loading", 5000.0, 260);
+  std::size_t held[2][2] = {};  // [with, without][core, double]
+  for (int k = 0; k < 2; ++k) {
+    const estimator::EstimatorModel& m = k == 0 ? est : without;
+    const auto bytes = firmware::export_parameter_set(model, m, firmware::ExportOptions{});
+    const Params p = firmware::read_parameter_header(bytes, "<set>");
+    const firmware::CodedLog coded = firmware::to_codes(p, log);
+    const firmware::LogRun run = firmware::run_on_host(bytes, coded);
+    const estimator::Pipeline reference(model, m, true);
+    estimator::PipelineState state = reference.make_state();
+    const firmware::Transducers t = firmware::transducers_of(p);
+    for (std::size_t i = 0; i < coded.codes.size(); ++i) {
+      held[k][0] += (run.estimates[i].status & fxcore::kStatusHeld) != 0;
+      held[k][1] += reference.update(decoded_row(coded.codes[i], t), state).held;
+    }
+  }
+  std::printf("held rows with / without the release by persistence: core %zu / %zu, double %zu / %zu\n", held[0][0],
+              held[1][0], held[0][1], held[1][1]);
+  EXPECT_LT(held[0][0], held[1][0]);
+  EXPECT_LT(held[0][1], held[1][1]);
 }
 
 // The same on static, where nothing but the window reads the bucket velocity (the core

@@ -1,5 +1,6 @@
 #include "zbar/firmware/export.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -246,6 +247,11 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     // A release below half a kg would round to 0, the core's "never": the core's smallest, 1 kg.
     p.hold_release_kg = to_i32(std::round(est.hold_release_kg), "hold_release_kg");
     if (est.hold_release_kg > 0.0 && p.hold_release_kg < 1) p.hold_release_kg = 1;
+    // The release by persistence (0 rows: none): d as integer kg (at least 1, as D), P as rows.
+    p.hold_persist_rows = std::uint16_t(estimator::hold_persist_rows(est));
+    if (p.hold_persist_rows > 0) {
+      p.hold_persist_kg = std::max<std::int32_t>(1, to_i32(std::round(est.hold_persist_kg), "hold_persist_kg"));
+    }
   }
 
   // Filtered code (Q16) -> engineering value in the channel's Q format.
@@ -503,6 +509,8 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     summary->hold_velocity_q12 = p.hold_velocity_q12;
     summary->hold_rows = p.hold_rows;
     summary->hold_release_kg = p.hold_release_kg;
+    summary->hold_persist_kg = p.hold_persist_kg;
+    summary->hold_persist_rows = p.hold_persist_rows;
     summary->dynamic = dynamic;
     for (int g = 0; g < 4; ++g) {
       summary->dynamic_exp[g] = p.dyn_exp[g];
@@ -524,6 +532,8 @@ std::string ExportSummary::BriefReport() const {
   if (hold_velocity_q12 > 0)
     s << "; weighing window " << num(std::ldexp(double(hold_velocity_q12), -12)) << " mm/s, " << hold_rows
       << " rows, release " << hold_release_kg << " kg";
+  if (hold_velocity_q12 > 0 && hold_persist_rows > 0)
+    s << ", or " << hold_persist_kg << " kg for " << hold_persist_rows << " rows";
   if (dynamic)
     s << "; dynamic table link_m Q" << dynamic_exp[0] << " (max " << num(dynamic_max[0]) << "), link_c Q"
       << dynamic_exp[1] << " (max " << num(dynamic_max[1]) << "), pay_m Q" << dynamic_exp[2] << " (max "

@@ -128,11 +128,20 @@ struct EstimatorModel {
   // hold_release_kg > 0: a row inside a window whose own estimate differs from the held one
   // by more than this releases the window (that row and the rest of the window give their
   // own estimates): a change of load (a dump) is followed, not held. 0: never released.
+  // hold_persist_kg > 0 and hold_persist_s > 0: a release by persistence beside it, for a
+  // change of load smaller than hold_release_kg (a partial dump, a top-up): a window whose
+  // rows' own estimates stay more than hold_persist_kg on one side of the held one for
+  // hold_persist_s running (hold_persist_rows rows) is released on the last of them. The
+  // estimate's own excursions while the bucket moves are short or change side, so they do
+  // not release it. Either 0: no such release. Optional in the file, written with the window.
   double hold_bucket_mmps = 0.0;
   double hold_after_s = 0.0;
   double hold_release_kg = 0.0;
+  double hold_persist_kg = 0.0;
+  double hold_persist_s = 0.0;
   // In the fixed-point core too (estimator/firmware/README.md): the bucket velocity compared
-  // in mm/s Q12, the timer in rows (hold_window_rows), the release in integer kg.
+  // in mm/s Q12, the timer in rows (hold_window_rows), the releases in integer kg and the
+  // persistence in rows (hold_persist_rows).
   std::vector<Feature> features;
   std::vector<Range> input_scaling;  // one per feature
   Range output_scaling;              // the network's output (the residual for a residual model)
@@ -191,6 +200,15 @@ EstimatorModel read_model_json(const std::filesystem::path& path);
 // hold_after_s (at least 1: the moving row itself). The double pipeline and the fixed-point
 // core count the same rows.
 int hold_window_rows(const EstimatorModel& model);
+// The release by persistence that zbar train gives a default model's window and zbar estimate
+// a window it opens on a model without one: hold_persist_kg = this fraction of the machine's
+// full scale, for hold_persist_s (README, "What limits `default` on truck-loading, and a
+// weighing window": measured over the held-out runs and window_follow.py's changes).
+inline constexpr double kDefaultHoldPersistFraction = 0.03;
+inline constexpr double kDefaultHoldPersist_s = 1.5;
+// The release by persistence's length in rows: ceil(hold_persist_s / dt), at least 1; 0 when
+// it is off (hold_persist_kg or hold_persist_s 0). The double pipeline and the core count alike.
+int hold_persist_rows(const EstimatorModel& model);
 
 nlohmann::ordered_json to_json(const EstimatorModel& model);
 // to_json as text (finite numbers only, two-space indent, trailing newline).

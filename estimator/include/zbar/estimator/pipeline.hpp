@@ -73,6 +73,10 @@ struct PipelineState {
   double last_output_kg = 0.0;
   bool has_last_output = false;
   bool hold_released = false;  // this window was released by a change of load
+  // The release by persistence: the side (+1 above, -1 below, 0 within hold_persist_kg) of
+  // this window's last row against the held estimate, and how many rows running it has been so.
+  int persist_side = 0;
+  int persist_rows = 0;
   std::vector<double> scratch_a, scratch_b;
 };
 

@@ -69,10 +69,13 @@ struct TrainingOptions {
   double rest_gate_accel_mps2 = 0.0;
   // The weighing window the model carries (EstimatorModel::hold_bucket_mmps; not used in the
   // fit): hold_bucket_mmps < 0 is the method's own (default: 10 mm/s; every other method:
-  // none), 0 none; hold_release_kg < 0: 10 % of the machine's full scale.
+  // none), 0 none; hold_release_kg < 0: 10 % of the machine's full scale; hold_persist_kg < 0:
+  // kDefaultHoldPersistFraction of full scale, with hold_persist_s (0 either: none).
   double hold_bucket_mmps = -1.0;
   double hold_after_s = 1.0;
   double hold_release_kg = -1.0;
+  double hold_persist_kg = -1.0;
+  double hold_persist_s = kDefaultHoldPersist_s;
   // One tare per log (tare.hpp: each log's boom force offset, N), or empty for none.
   std::vector<double> boom_force_offsets_N;
   // One span gain per log (tare.hpp; 1 for a tare without a span), or empty for none.

@@ -199,6 +199,8 @@ class Estimator {
     hold_quiet_ = 0xFFFFu;
     hold_has_ = false;
     hold_released_ = false;
+    hold_side_ = 0;
+    hold_run_ = 0;
   }
   void hold_tick() {
     const int32_t v = v_[1];
@@ -209,7 +211,8 @@ class Estimator {
       ++hold_quiet_;
   }
   // A row inside the window gives the held estimate (kStatusHeld) unless its own departs from
-  // it by more than hold_release_kg, which releases the rest of the window. Rows the core
+  // it by more than hold_release_kg, or by more than hold_persist_kg on one side for
+  // hold_persist_rows rows running, which releases the rest of the window. Rows the core
   // cannot serve (kStatusCannotLift) neither hold nor are held, as the double pipeline's
   // rows without an estimate.
   int32_t hold(int32_t kg, uint16_t& status) {
@@ -217,6 +220,8 @@ class Estimator {
     const bool window = hold_quiet_ == 0 || hold_quiet_ < p_.hold_rows;
     if (!window) {
       hold_released_ = false;
+      hold_side_ = 0;
+      hold_run_ = 0;
       hold_kg_ = kg;
       hold_has_ = true;
       return kg;
@@ -229,13 +234,24 @@ class Estimator {
       hold_released_ = true;
       return kg;
     }
+    if (p_.hold_persist_rows > 0) {
+      const int8_t side = mag > uint32_t(p_.hold_persist_kg) ? (d < 0 ? int8_t(-1) : int8_t(1)) : int8_t(0);
+      // hold_run_ < hold_persist_rows here (it releases on reaching it): no overflow.
+      hold_run_ = side == 0 ? 0u : side == hold_side_ ? uint16_t(hold_run_ + 1u) : 1u;
+      hold_side_ = side;
+      if (hold_run_ >= p_.hold_persist_rows) {
+        hold_released_ = true;
+        return kg;
+      }
+    }
     status |= kStatusHeld;
     return hold_kg_;
   }
 
   bool layout_ok(uint32_t body_end) const {
     if (p_.method > kMethodDynamicResidual) return false;
-    if (p_.hold_velocity_q12 < 0 || p_.hold_release_kg < 0) return false;
+    if (p_.hold_velocity_q12 < 0 || p_.hold_release_kg < 0 || p_.hold_persist_kg < 0) return false;
+    if (p_.hold_persist_rows > 0 && p_.hold_persist_kg == 0) return false;  // "0 kg" would release on any departure
     if (p_.input_a_q15 > 32768u || p_.velocity_a_q15 > 32768u) return false;
     if (p_.input_filter_order < 1 || p_.input_filter_order > kMaxInputFilterOrder) return false;
     for (int i = 0; i < kChannelCount; ++i)
@@ -767,6 +783,8 @@ class Estimator {
   bool hold_has_ = false;
   bool hold_released_ = false;
   int32_t hold_kg_ = 0;
+  int8_t hold_side_ = 0;   // the release by persistence: the last row's side (+1, -1, 0) ...
+  uint16_t hold_run_ = 0;  // ... and how many rows running it has been on it
 };
 
 }  // namespace fxcore

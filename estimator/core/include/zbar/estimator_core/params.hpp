@@ -1,7 +1,7 @@
 #pragma once
 // The parameter set: everything one machine's estimator needs, as one little-endian byte
 // block that the firmware reads from a fixed flash region (format "zbar.estimator-params",
-// version 4, described field by field in estimator/firmware/README.md). `zbar export-estimator`
+// version 5, described field by field in estimator/firmware/README.md). `zbar export-estimator`
 // writes it; the firmware is the same for every machine.
 //
 // Layout: the header (visit_header, in that order, fixed size kHeaderBytes), then the
@@ -20,7 +20,7 @@ namespace zbar {
 namespace fxcore {
 
 constexpr uint32_t kParamsMagic = 0x5045425Au;  // bytes "ZBEP"
-constexpr uint16_t kParamsVersion = 4;  // 2: the eq1 table; 3: the filter order and the dynamic table; 4: the weighing window (older sets are refused)
+constexpr uint16_t kParamsVersion = 5;  // 2: the eq1 table; 3: the filter order and the dynamic table; 4: the weighing window; 5: its release by persistence (older sets are refused)
 constexpr int kChannelCount = 8;
 constexpr int kMaxFeatures = 16;
 constexpr int kMaxLayers = 4;
@@ -151,6 +151,11 @@ struct Params {
   int32_t hold_velocity_q12;
   uint16_t hold_rows;
   int32_t hold_release_kg;
+  // Version 5. The window's release by persistence: rows whose own estimates stay more than
+  // hold_persist_kg (integer kg, above 0 when hold_persist_rows is) on one side of the held
+  // one for hold_persist_rows rows running release it (0: no such release).
+  int32_t hold_persist_kg;
+  uint16_t hold_persist_rows;
 };
 
 // Field order of the header, shared by reader and writer. V has u8/i8/u16/i32/u32 taking
@@ -217,6 +222,8 @@ void visit_header(V& v, Params& p) {
   v.i32(p.hold_velocity_q12);
   v.u16(p.hold_rows);
   v.i32(p.hold_release_kg);
+  v.i32(p.hold_persist_kg);
+  v.u16(p.hold_persist_rows);
 }
 
 // Counts the header's bytes (a visitor that only adds up sizes).

@@ -74,6 +74,9 @@ struct ExportSummary {
   std::int32_t hold_velocity_q12 = 0;
   int hold_rows = 0;
   std::int32_t hold_release_kg = 0;
+  // Its release by persistence (hold_persist_rows 0: none): d integer kg, P rows.
+  std::int32_t hold_persist_kg = 0;
+  int hold_persist_rows = 0;
   bool dynamic = false;  // the set carries the dynamic table
   std::array<int, 4> dynamic_exp{};
   std::array<double, 4> dynamic_max{};
