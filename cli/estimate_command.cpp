@@ -469,8 +469,8 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (status 'held'; default: the model's, a trained default model carries 10; 0: none)");
     sub->add_option("--hold-after-s", a->hold_after_s, "With --hold-bucket-mmps: keep holding T s after the bucket stops (default 1)");
     sub->add_option("--hold-release-kg", a->hold_release_kg, "With --hold-bucket-mmps: a row whose own estimate departs from the held one by more than D kg releases the window (a change of load; default 10 % of the machine's full scale; 0: never)");
-    sub->add_option("--hold-persist-kg", a->hold_persist_kg, "With --hold-bucket-mmps: rows whose own estimates stay more than d kg on one side of the held one for --hold-persist-s running release the window (a smaller change of load; default: the model's, else 3 % of the machine's full scale; 0: no such release)");
-    sub->add_option("--hold-persist-s", a->hold_persist_s, "With --hold-bucket-mmps: how long the departure of --hold-persist-kg must last, s (default: the model's, else 1.5; 0: no such release)");
+    sub->add_option("--hold-persist-kg", a->hold_persist_kg, "With --hold-bucket-mmps: rows whose own estimates stay more than d kg on one side of the held one for --hold-persist-s running release the window (a smaller change of load; default: the model's, else 4 % of the machine's full scale; 0: no such release)");
+    sub->add_option("--hold-persist-s", a->hold_persist_s, "With --hold-bucket-mmps: how long the departure of --hold-persist-kg must last, s (default: the model's, else 1.25; 0: no such release)");
     sub->add_flag("--score-second-half", a->score_second_half, "Score only the second half (the protocol's test half)");
     sub->add_option("--tare", a->tare, "A tare from zbar tare: its boom force offset is subtracted from the boom force");
     sub->callback([&run, a] { run = [a] { return run_estimate(*a); }; });
@@ -493,8 +493,8 @@ void add_estimate_commands(CLI::App& app, Runner& run) {
     sub->add_option("--hold-bucket-mmps", a->hold_bucket_mmps, "Weighing window the model carries: hold the last estimate while the filtered bucket cylinder velocity exceeds V mm/s (default: 10 for default, else none; 0: none)");
     sub->add_option("--hold-after-s", a->hold_after_s, "The window's hold after the bucket stops, s (default 1)");
     sub->add_option("--hold-release-kg", a->hold_release_kg, "A row departing from the held estimate by more than D kg releases the window (default 10 % of the machine's full scale; 0: never)");
-    sub->add_option("--hold-persist-kg", a->hold_persist_kg, "Rows departing from the held estimate by more than d kg on one side for --hold-persist-s running release the window (default 3 % of the machine's full scale; 0: no such release)");
-    sub->add_option("--hold-persist-s", a->hold_persist_s, "How long the departure of --hold-persist-kg must last, s (default 1.5; 0: no such release)");
+    sub->add_option("--hold-persist-kg", a->hold_persist_kg, "Rows departing from the held estimate by more than d kg on one side for --hold-persist-s running release the window (default 4 % of the machine's full scale; 0: no such release)");
+    sub->add_option("--hold-persist-s", a->hold_persist_s, "How long the departure of --hold-persist-kg must last, s (default 1.25; 0: no such release)");
     sub->add_option("--rest-gate-mmps", a->rest_gate_mmps, "default, dynamic-net: gate the residual by v^2 / (v^2 + V^2) on the boom velocity, mm/s (default: no gate)");
     sub->add_option("--tares", a->tares, "One TARE.json (zbar tare) per log, in the logs' order")->delimiter(',');
     sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iteration limit")->capture_default_str();

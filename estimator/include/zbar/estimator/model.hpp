@@ -204,8 +204,8 @@ int hold_window_rows(const EstimatorModel& model);
 // a window it opens on a model without one: hold_persist_kg = this fraction of the machine's
 // full scale, for hold_persist_s (README, "What limits `default` on truck-loading, and a
 // weighing window": measured over the held-out runs and window_follow.py's changes).
-inline constexpr double kDefaultHoldPersistFraction = 0.03;
-inline constexpr double kDefaultHoldPersist_s = 1.5;
+inline constexpr double kDefaultHoldPersistFraction = 0.04;
+inline constexpr double kDefaultHoldPersist_s = 1.25;
 // The release by persistence's length in rows: ceil(hold_persist_s / dt), at least 1; 0 when
 // it is off (hold_persist_kg or hold_persist_s 0). The double pipeline and the core count alike.
 int hold_persist_rows(const EstimatorModel& model);
