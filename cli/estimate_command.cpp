@@ -167,7 +167,8 @@ int run_estimate(const EstimateArgs& a) {
   }
   // The weighing window (EstimatorModel::hold_bucket_mmps), set on any method's model. Each
   // option replaces its own field only, so a trained default model's window keeps its release
-  // when only its speed is changed; a model without a window gets 1 s and 10 % of full scale.
+  // when only its speed is changed; a model without a window gets 1 s, 10 % of full scale and
+  // the release by persistence zbar train gives default (kDefaultHoldPersist*).
   const double full_scale_kg = machine.machine().full_scale_payload_kg;
   const char* window_option = first_window_option(a.hold_after_s, a.hold_release_kg, a.hold_persist_kg, a.hold_persist_s);
   if (a.hold_bucket_mmps && *a.hold_bucket_mmps == 0.0) {  // off, also a trained default model's window
