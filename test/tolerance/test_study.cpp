@@ -4,6 +4,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include "zbar/reports/io.hpp"
 #include "zbar/tolerance/study.hpp"
 #include "zbar/tolerance/study_json.hpp"
+#include "json_text.hpp"
 
 namespace zbar::tolerance {
 namespace {
@@ -221,6 +223,35 @@ TEST(Study, JsonIsByteIdenticalOnEverySimdTargetAndTheScalarPath) {
 // The study written as text pose by pose (write_json_text, what zbar study --json writes) is
 // the whole document's dump, byte for byte: on one line and indented, for every method and
 // model, with plot samples, poses that do not assemble, per-joint overrides and truncation.
+// The plot samples' numbers written without nlohmann's conversion give its bytes: random values
+// over 21 decades, both signs, and the edges (zero, -0, powers of ten, 15 and 16 digits, halves).
+TEST(Study, RoundedNumbersAreNlohmannsText) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> decade(-9.0, 12.0), unit(0.0, 1.0);
+  std::vector<double> values = {0.0, -0.0, 1e-7, -1e-7, 0.5e-6, 1e-6, 1e-5, 1e-4, 1e-3, 0.1, 1.0, 10.0, 1e14, 1e15,
+                                999999999999999.0, 1e16, 123456.789, -0.0000015, 2.5e-6, 1.2345e-5};
+  for (int i = 0; i < 400000; ++i) {
+    const double x = std::pow(10.0, decade(rng)) * (unit(rng) < 0.5 ? -1.0 : 1.0);
+    values.push_back(x);
+  }
+  int fast = 0, total = 0;
+  for (int decimals : {2, 4, 6}) {
+    const double scale = std::pow(10.0, decimals);
+    for (double x : values) {
+      std::string ours, theirs;
+      zbar::tolerance::detail::JsonText(ours, -1).rounded_number(x, scale);
+      zbar::tolerance::detail::JsonText(theirs, -1).number(std::round(x * scale) / scale);
+      ASSERT_EQ(ours, theirs) << "x = " << x << ", decimals " << decimals;
+      const double n = std::round(x * scale);
+      char buf[64];
+      ++total;
+      if (zbar::tolerance::detail::rounded_number_text(buf, n / scale, n, scale) != nullptr) ++fast;
+    }
+  }
+  // The shortcut is taken for most numbers (it is what makes it worth having).
+  EXPECT_GT(fast, total / 2) << fast << " of " << total;
+}
+
 TEST(Study, StreamedJsonEqualsTheWholeDocument) {
   const auto& b = model().bores();
   const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +

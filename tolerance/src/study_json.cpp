@@ -409,7 +409,7 @@ void write_pose_text(JsonText& w, const StudyResult& res, const PoseResult& r, s
     auto rounded = [&](const std::vector<double>& v, int decimals) {
       const double scale = std::pow(10.0, decimals);
       w.begin_array();
-      for (double x : v) w.number(std::round(x * scale) / scale);
+      for (double x : v) w.rounded_number(x, scale);
       w.end_array();
     };
     w.key("plot_samples");
