@@ -18,6 +18,15 @@
 #include "zbar/kinematics/counter_random.hpp"  // Random123's philox.h: the multipliers and key bumps
 #include "zbar/kinematics/statics.hpp"
 
+// GCC left the power sums' lambdas out of line (a call per quantity and batch).
+#ifndef HWY_ATTR_INLINE_LAMBDA
+#if defined(__GNUC__)
+#define HWY_ATTR_INLINE_LAMBDA __attribute__((always_inline))
+#else
+#define HWY_ATTR_INLINE_LAMBDA
+#endif
+#endif
+
 HWY_BEFORE_NAMESPACE();
 namespace zbar::tolerance::detail {
 namespace HWY_NAMESPACE {
@@ -544,10 +553,10 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
     const bool all0 = hn::AllTrue(d, m0) && hn::AllTrue(d, m1);
     const bool all_lift = all0 && hn::AllTrue(d, ml0) && hn::AllTrue(d, ml1);
     // Quantity q's sums of virtual lanes [v, v + N): x0 from batch lanes v.., then x1 from v + 8...
-    auto add_masked = [&](bool masked, int q, const M& mask0, V x0, const M& mask1, V x1) {
+    auto add_masked = [&](bool masked, int q, const M& mask0, V x0, const M& mask1, V x1) HWY_ATTR_INLINE_LAMBDA {
       V s1 = hn::Load(d, &bank.s1[q][v]), s2 = hn::Load(d, &bank.s2[q][v]), s3 = hn::Load(d, &bank.s3[q][v]),
         s4 = hn::Load(d, &bank.s4[q][v]), lo = hn::Load(d, &bank.lo[q][v]), hi = hn::Load(d, &bank.hi[q][v]);
-      auto one_half = [&](const M& mask, V x) {
+      auto one_half = [&](const M& mask, V x) HWY_ATTR_INLINE_LAMBDA {
         if (masked) x = hn::IfThenElseZero(mask, x);
         const V x2 = hn::Mul(x, x);
         s1 = hn::Add(s1, x);
@@ -558,8 +567,11 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
           lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
           hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
         } else {
-          lo = hn::IfThenElse(hn::Lt(x, lo), x, lo);
-          hi = hn::IfThenElse(hn::Lt(hi, x), x, hi);
+          // x < lo ? x : lo and x > hi ? x : hi, the scalar path's std::min(lo, x) and
+          // std::max(hi, x), in one instruction each (x86's minpd / maxpd, Highway's scalar
+          // HWY_MIN / HWY_MAX; they differ only where x is NaN, which an added lane never is).
+          lo = hn::Min(x, lo);
+          hi = hn::Max(x, hi);
         }
       };
       one_half(mask0, x0);
@@ -571,7 +583,7 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
       hn::Store(lo, d, &bank.lo[q][v]);
       hn::Store(hi, d, &bank.hi[q][v]);
     };
-    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
+    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) HWY_ATTR_INLINE_LAMBDA {
       if (all0)
         add_masked(false, q, mask0, x0, mask1, x1);
       else
