@@ -38,6 +38,13 @@ void PhiloxSampler::fill16(std::uint64_t first, int dims, double* unit, int stri
     for (int k = 0; k < dims; ++k) unit[l * stride + k] = lanes[k][l];
 }
 
+void PhiloxSampler::fill16_by_coordinate(std::uint64_t first, int dims, double* unit) const {
+  static_assert(detail::kBatchLanes == 16 && detail::kRegressionStride == 32);
+  const int blocks = (dims + 3) / 4;
+  if (blocks > 8) throw std::invalid_argument("fill16_by_coordinate: more than 32 numbers per sample");
+  detail::philox_units_simd(seed_, kSampleStream, first, blocks, reinterpret_cast<double (*)[detail::kBatchLanes]>(unit));
+}
+
 SobolSampler::SobolSampler(int dims, std::uint64_t seed, int replicate)
     : dims_(dims), engine_(static_cast<std::size_t>(dims)), shift_{} {
   if (dims < 1 || dims > 64) throw std::invalid_argument("Sobol dimension " + std::to_string(dims) + " not in [1, 64]");

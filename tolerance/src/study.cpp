@@ -464,6 +464,10 @@ class UnitSource {
   void draw16(std::int64_t first, double* unit, int stride) const {
     philox_.fill16(static_cast<std::uint64_t>(first), dims_, unit, stride);
   }
+  // The same, number k of lane l at unit[16 k + l].
+  void draw16_by_coordinate(std::int64_t first, double* unit) const {
+    philox_.fill16_by_coordinate(static_cast<std::uint64_t>(first), dims_, unit);
+  }
   // Samples must be drawn in order from ch.first (Sobol is sequential).
   void draw(std::int64_t i, double* unit) {
     if (sobol_) {
@@ -518,11 +522,15 @@ struct SampledRun {
   detail::PrepareConstants prepare_constants;
   std::vector<std::vector<PlotRow>> plot_rows;        // per pose; empty unless the pose keeps plot samples
   std::vector<LatinHypercube> designs;
+  // Every zone an untruncated normal (the default): a deviation is sigma times the normal
+  // quantile, so draw_batch can stay coordinate by coordinate (its fast path).
+  bool plain_normal = false;
 
   void execute(StudyResult& result);
 
  private:
   void draw_batch(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const;
+  void draw_batch_by_coordinate(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const;
   void run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulator>& acc, std::vector<Histogram>& hist,
                  std::atomic<std::int64_t>& done, std::mutex& progress_mutex, std::int64_t total);
 };
@@ -537,6 +545,10 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
   double* const normal_numbers = b.normal_numbers;
   auto unit_of = [&](int l) { return unit_numbers + l * dims; };
   auto normal_of = [&](int l) { return normal_numbers + l * dims; };
+  if (options.vectorised && plain_normal && source.random_access()) {
+    draw_batch_by_coordinate(source, first, lanes, b);
+    return;
+  }
   if (options.vectorised && source.random_access())
     source.draw16(first, unit_numbers, dims);  // lanes from `lanes` on are not read
   else
@@ -625,6 +637,71 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
     for (int r = 0; r < 2 * detail::kFrameJointCount; ++r) b.frame_dev_soa[r][l] = 0.0;
     b.geometry.lane[l] = b.geometry.lane[lanes - 1];
     b.geometry.store(l);
+  }
+}
+
+void SampledRun::draw_batch_by_coordinate(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const {
+  // draw_batch's vectorised path for untruncated normal zones, without the two transpositions
+  // (Philox's lanes into samples, samples back into coordinates): unit and normal numbers stay
+  // coordinate by coordinate (number k of lane l at 16 k + l), the deviations are sigma times
+  // the quantile, the bores nominal plus the deviation: the same operations on the same numbers,
+  // so the same bits. The regression's rows (b.x, sample by sample) are filled only for a batch
+  // that has samples below --regression-samples, the only ones that read them.
+  constexpr int L = detail::kBatchLanes;
+  const PreparedGeometry<double>& nominal_g = model.geometry();
+  const int dims = pert.dimension_count();
+  double* const unit_numbers = b.unit_numbers;
+  double* const normal_numbers = b.normal_numbers;
+  source.draw16_by_coordinate(first, unit_numbers);
+  // All 16 lanes (beyond `lanes`, Philox's numbers of the samples after the chunk: valid, unread).
+  standard_normal_quantiles(unit_numbers, static_cast<std::size_t>(dims) * L, normal_numbers);
+  b.first = first;
+  b.lanes = lanes;
+  alignas(64) double dev[kMaxDimensionCount][L];
+  for (int k = 0; k < pert.input_count(); ++k) {
+    const double sigma = pert.zone(k).sigma_mm;
+    for (int c = 2 * k; c < 2 * k + 2; ++c)
+      for (int l = 0; l < L; ++l) dev[c][l] = sigma * normal_numbers[c * L + l];
+  }
+  if (first < options.regression_samples)
+    for (int l = 0; l < lanes; ++l)
+      for (int c = 0; c < dims; ++c) b.x[l][c] = dev[c][l];
+  alignas(64) detail::BoreBatch bb;
+  for (int bo = 0; bo < kBoreCount; ++bo) {
+    const Vec2& nominal_bore = model.bores()[bo];
+    const int in = pert.input_of_bore(bo);
+    const double nx = nominal_bore.x(), ny = nominal_bore.y();
+    for (int l = 0; l < L; ++l) {
+      bb.x[bo][l] = nx + dev[2 * in][l];
+      bb.y[bo][l] = ny + dev[2 * in + 1][l];
+    }
+  }
+  // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
+  for (int l = lanes; l < L; ++l)
+    for (int bo = 0; bo < kBoreCount; ++bo) {
+      bb.x[bo][l] = bb.x[bo][lanes - 1];
+      bb.y[bo][l] = bb.y[bo][lanes - 1];
+    }
+  alignas(64) double links[kBorePairCount][L];
+  detail::prepare_batch_simd(bb, prepare_constants, b.geometry, links);
+  const Bore frame[detail::kFrameJointCount] = {Bore::FrameA, Bore::FrameB, Bore::FrameC};
+  const Vec2 nominal_frame[detail::kFrameJointCount] = {nominal_g.frame_A, nominal_g.frame_B, nominal_g.frame_C};
+  for (int l = 0; l < L; ++l) {
+    const bool used = l < lanes;
+    for (int j = 0; j < detail::kFrameJointCount; ++j) {
+      const Vec2 d(bb.x[index(frame[j])][l] - nominal_frame[j].x(), bb.y[index(frame[j])][l] - nominal_frame[j].y());
+      b.frame_dev_soa[2 * j][l] = used ? d.x() : 0.0;
+      b.frame_dev_soa[2 * j + 1][l] = used ? d.y() : 0.0;
+      if (!used) continue;
+      b.frame_dev[l][j] = d;
+      b.v[l][detail::kJointScalar + 2 * j] = d.x();
+      b.v[l][detail::kJointScalar + 2 * j + 1] = d.y();
+    }
+    if (!used) continue;
+    for (int k = 0; k < kBorePairCount; ++k) {
+      b.links[l][k] = links[k][l];
+      b.v[l][detail::kLinkScalar + k] = links[k][l] - nominal_links[k];
+    }
   }
 }
 
@@ -839,6 +916,9 @@ void SampledRun::execute(StudyResult& result) {
   // Histogram ranges come from the linearised spread: +/-12 sigma holds every quantile we
   // report; anything beyond is still counted (overflow bins) and bounded by min/max.
   ranges.assign(poses.size(), {0.0, 1.0});
+  plain_normal = dims <= 32;
+  for (int k = 0; k < pert.input_count(); ++k)
+    plain_normal = plain_normal && pert.zone(k).distribution == ToleranceDistribution::Normal && !pert.zone(k).truncated;
   for (int k = 0; k < kMovingBodyCount; ++k) prepare_constants.cg[k] = machine.bodies[index(kMovingBodies[k])].cg;
   prepare_constants.payload_cg = machine.payload_cg;
   constants.resize(poses.size());

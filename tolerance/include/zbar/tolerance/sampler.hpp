@@ -24,6 +24,9 @@ class PhiloxSampler {
   // The same for the 16 samples first, first + 1, ..., first + 15 at once (Philox in SIMD
   // lanes, the same numbers): sample first + l's at unit + l * stride.
   void fill16(std::uint64_t first, int dims, double* unit, int stride) const;
+  // The same numbers coordinate by coordinate: sample first + l's number k at unit[16 k + l]
+  // (unit holds 16 x 32 numbers; rows from dims up to a multiple of 4 are filled too).
+  void fill16_by_coordinate(std::uint64_t first, int dims, double* unit) const;
 
  private:
   std::uint64_t seed_;
