@@ -174,6 +174,11 @@ void accumulate_lanes_scalar(const BatchOutputs& out, const PoseConstants& pc, i
 void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
                            LaneOutputs& lout);
 
+// bank.add_range<0, kPoseInvariantScalarCount>(v[l]) for l in [0, lanes), in that order, in SIMD
+// lanes across the scalars: the same bits.
+void add_invariant_scalars_simd(const std::array<std::array<double, kScalarCount>, kBatchLanes>& v, int lanes,
+                                ScalarBank& bank);
+
 // The regression cross moments of some lanes of one batch, in lane (sample) order. Output r of
 // lane l: frame_dev[r][l] for the frame joints A, B, C (r < 6), out->dev[r][l] for D..I, then
 // y->y[r - kLiftOutput][l].

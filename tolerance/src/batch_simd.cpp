@@ -633,6 +633,39 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
   }
 }
 
+// ScalarBank::add_range<0, kPoseInvariantScalarCount> of lanes [0, lanes), in lane (sample)
+// order: each scalar's sums add its lanes one after the other, as there, with several scalars
+// side by side in SIMD lanes and the sums held in registers across the batch (the library's
+// baseline build gives the compiler two doubles per vector, and it loaded and stored every sum
+// at every lane). min / max: x < lo ? x : lo and x > hi ? x : hi (minpd / maxpd; Highway's scalar
+// HWY_MIN / HWY_MAX for non-NaN values: link lengths and frame offsets are never NaN).
+void AddInvariantScalars(const std::array<std::array<double, kScalarCount>, kBatchLanes>& v, int lanes,
+                         ScalarBank& bank) {
+  const hn::CappedTag<double, 4> d;
+  const std::size_t N = hn::Lanes(d);
+  static_assert(kPoseInvariantScalarCount % 4 == 0);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kPoseInvariantScalarCount); k += N) {
+    auto s1 = hn::LoadU(d, &bank.s1[k]), s2 = hn::LoadU(d, &bank.s2[k]), s3 = hn::LoadU(d, &bank.s3[k]),
+         s4 = hn::LoadU(d, &bank.s4[k]), lo = hn::LoadU(d, &bank.lo[k]), hi = hn::LoadU(d, &bank.hi[k]);
+    for (int l = 0; l < lanes; ++l) {
+      const auto x = hn::LoadU(d, &v[static_cast<std::size_t>(l)][k]);
+      const auto x2 = hn::Mul(x, x);
+      s1 = hn::Add(s1, x);
+      s2 = hn::Add(s2, x2);
+      s3 = hn::Add(s3, hn::Mul(x2, x));
+      s4 = hn::Add(s4, hn::Mul(x2, x2));
+      lo = hn::Min(x, lo);
+      hi = hn::Max(x, hi);
+    }
+    hn::StoreU(s1, d, &bank.s1[k]);
+    hn::StoreU(s2, d, &bank.s2[k]);
+    hn::StoreU(s3, d, &bank.s3[k]);
+    hn::StoreU(s4, d, &bank.s4[k]);
+    hn::StoreU(lo, d, &bank.lo[k]);
+    hn::StoreU(hi, d, &bank.hi[k]);
+  }
+}
+
 void AccumulateRegression(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin, int row_end,
                           bool with_x) {
   const hn::CappedTag<double, 8> d;  // kBatchLanes and kRegressionStride are multiples of 8
@@ -761,6 +794,7 @@ HWY_EXPORT(PhiloxUnits);
 HWY_EXPORT(PhiloxWords);
 HWY_EXPORT(AccumulateLanes);
 HWY_EXPORT(AccumulateRegression);
+HWY_EXPORT(AddInvariantScalars);
 HWY_EXPORT(NormalQuantiles);
 
 }  // namespace zbar::tolerance::detail
@@ -780,6 +814,11 @@ namespace zbar::tolerance::detail {
 void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
                            LaneOutputs& lout) {
   HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, pc, lanes, bank, lout);
+}
+
+void add_invariant_scalars_simd(const std::array<std::array<double, kScalarCount>, kBatchLanes>& v, int lanes,
+                                ScalarBank& bank) {
+  HWY_DYNAMIC_DISPATCH(AddInvariantScalars)(v, lanes, bank);
 }
 
 void accumulate_regression_simd(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin,

@@ -877,10 +877,12 @@ void SampledRun::run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulato
       shared_in.lanes = eligible;
       detail::accumulate_regression_simd(shared_in, dims, *shared_reg, 0, detail::kSharedRegressionRows, true);
     }
-    for (int l = 0; l < lanes; ++l) {
-      shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
+    if (options.vectorised)
+      detail::add_invariant_scalars_simd(b.v, lanes, shared);
+    else
+      for (int l = 0; l < lanes; ++l) shared.add_range<0, detail::kPoseInvariantScalarCount>(b.v[l]);
+    for (int l = 0; l < lanes; ++l)
       for (int j = 0; j < detail::kFrameJointCount; ++j) shared_xy[j] += b.frame_dev[l][j].x() * b.frame_dev[l][j].y();
-    }
     if (options.keep_samples)
       for (int l = 0; l < lanes; ++l) {
         ch.csv += csv_rows[l];
