@@ -18,6 +18,15 @@
 #include "zbar/kinematics/counter_random.hpp"  // Random123's philox.h: the multipliers and key bumps
 #include "zbar/kinematics/statics.hpp"
 
+// GCC left the power sums' lambdas out of line (a call per quantity and batch).
+#ifndef HWY_ATTR_INLINE_LAMBDA
+#if defined(__GNUC__)
+#define HWY_ATTR_INLINE_LAMBDA __attribute__((always_inline))
+#else
+#define HWY_ATTR_INLINE_LAMBDA
+#endif
+#endif
+
 HWY_BEFORE_NAMESPACE();
 namespace zbar::tolerance::detail {
 namespace HWY_NAMESPACE {
@@ -544,10 +553,10 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
     const bool all0 = hn::AllTrue(d, m0) && hn::AllTrue(d, m1);
     const bool all_lift = all0 && hn::AllTrue(d, ml0) && hn::AllTrue(d, ml1);
     // Quantity q's sums of virtual lanes [v, v + N): x0 from batch lanes v.., then x1 from v + 8...
-    auto add_masked = [&](bool masked, int q, const M& mask0, V x0, const M& mask1, V x1) {
+    auto add_masked = [&](bool masked, int q, const M& mask0, V x0, const M& mask1, V x1) HWY_ATTR_INLINE_LAMBDA {
       V s1 = hn::Load(d, &bank.s1[q][v]), s2 = hn::Load(d, &bank.s2[q][v]), s3 = hn::Load(d, &bank.s3[q][v]),
         s4 = hn::Load(d, &bank.s4[q][v]), lo = hn::Load(d, &bank.lo[q][v]), hi = hn::Load(d, &bank.hi[q][v]);
-      auto one_half = [&](const M& mask, V x) {
+      auto one_half = [&](const M& mask, V x) HWY_ATTR_INLINE_LAMBDA {
         if (masked) x = hn::IfThenElseZero(mask, x);
         const V x2 = hn::Mul(x, x);
         s1 = hn::Add(s1, x);
@@ -558,8 +567,11 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
           lo = hn::IfThenElse(hn::And(mask, hn::Lt(x, lo)), x, lo);
           hi = hn::IfThenElse(hn::And(mask, hn::Lt(hi, x)), x, hi);
         } else {
-          lo = hn::IfThenElse(hn::Lt(x, lo), x, lo);
-          hi = hn::IfThenElse(hn::Lt(hi, x), x, hi);
+          // x < lo ? x : lo and x > hi ? x : hi, the scalar path's std::min(lo, x) and
+          // std::max(hi, x), in one instruction each (x86's minpd / maxpd, Highway's scalar
+          // HWY_MIN / HWY_MAX; they differ only where x is NaN, which an added lane never is).
+          lo = hn::Min(x, lo);
+          hi = hn::Max(x, hi);
         }
       };
       one_half(mask0, x0);
@@ -571,7 +583,7 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
       hn::Store(lo, d, &bank.lo[q][v]);
       hn::Store(hi, d, &bank.hi[q][v]);
     };
-    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) {
+    auto add = [&](int q, const M& mask0, V x0, const M& mask1, V x1) HWY_ATTR_INLINE_LAMBDA {
       if (all0)
         add_masked(false, q, mask0, x0, mask1, x1);
       else
@@ -618,6 +630,39 @@ void AccumulateLanes(const BatchOutputs& out, const PoseConstants& pc, int lanes
       add_masked(false, kLaneLift, ml0, lift0, ml1, lift1);
     else
       add_masked(true, kLaneLift, ml0, lift0, ml1, lift1);
+  }
+}
+
+// ScalarBank::add_range<0, kPoseInvariantScalarCount> of lanes [0, lanes), in lane (sample)
+// order: each scalar's sums add its lanes one after the other, as there, with several scalars
+// side by side in SIMD lanes and the sums held in registers across the batch (the library's
+// baseline build gives the compiler two doubles per vector, and it loaded and stored every sum
+// at every lane). min / max: x < lo ? x : lo and x > hi ? x : hi (minpd / maxpd; Highway's scalar
+// HWY_MIN / HWY_MAX for non-NaN values: link lengths and frame offsets are never NaN).
+void AddInvariantScalars(const std::array<std::array<double, kScalarCount>, kBatchLanes>& v, int lanes,
+                         ScalarBank& bank) {
+  const hn::CappedTag<double, 4> d;
+  const std::size_t N = hn::Lanes(d);
+  static_assert(kPoseInvariantScalarCount % 4 == 0);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kPoseInvariantScalarCount); k += N) {
+    auto s1 = hn::LoadU(d, &bank.s1[k]), s2 = hn::LoadU(d, &bank.s2[k]), s3 = hn::LoadU(d, &bank.s3[k]),
+         s4 = hn::LoadU(d, &bank.s4[k]), lo = hn::LoadU(d, &bank.lo[k]), hi = hn::LoadU(d, &bank.hi[k]);
+    for (int l = 0; l < lanes; ++l) {
+      const auto x = hn::LoadU(d, &v[static_cast<std::size_t>(l)][k]);
+      const auto x2 = hn::Mul(x, x);
+      s1 = hn::Add(s1, x);
+      s2 = hn::Add(s2, x2);
+      s3 = hn::Add(s3, hn::Mul(x2, x));
+      s4 = hn::Add(s4, hn::Mul(x2, x2));
+      lo = hn::Min(x, lo);
+      hi = hn::Max(x, hi);
+    }
+    hn::StoreU(s1, d, &bank.s1[k]);
+    hn::StoreU(s2, d, &bank.s2[k]);
+    hn::StoreU(s3, d, &bank.s3[k]);
+    hn::StoreU(s4, d, &bank.s4[k]);
+    hn::StoreU(lo, d, &bank.lo[k]);
+    hn::StoreU(hi, d, &bank.hi[k]);
   }
 }
 
@@ -749,6 +794,7 @@ HWY_EXPORT(PhiloxUnits);
 HWY_EXPORT(PhiloxWords);
 HWY_EXPORT(AccumulateLanes);
 HWY_EXPORT(AccumulateRegression);
+HWY_EXPORT(AddInvariantScalars);
 HWY_EXPORT(NormalQuantiles);
 
 }  // namespace zbar::tolerance::detail
@@ -768,6 +814,11 @@ namespace zbar::tolerance::detail {
 void accumulate_lanes_simd(const BatchOutputs& out, const PoseConstants& pc, int lanes, LaneBank& bank,
                            LaneOutputs& lout) {
   HWY_DYNAMIC_DISPATCH(AccumulateLanes)(out, pc, lanes, bank, lout);
+}
+
+void add_invariant_scalars_simd(const std::array<std::array<double, kScalarCount>, kBatchLanes>& v, int lanes,
+                                ScalarBank& bank) {
+  HWY_DYNAMIC_DISPATCH(AddInvariantScalars)(v, lanes, bank);
 }
 
 void accumulate_regression_simd(const BatchRegression& in, int dims, RegressionMoments& m, int row_begin,
