@@ -4,6 +4,8 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 find_package(CGAL REQUIRED)
+# libpng encodes the PNG figures PLplot draws into memory (cairo links it already).
+find_package(PNG REQUIRED)
 add_library(zbar_reports
   src/io.cpp
   src/envelope.cpp
@@ -21,4 +23,4 @@ target_include_directories(zbar_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 # Eigen and the Model appear in the public headers; PLplot and CGAL stay implementation details.
 target_link_libraries(zbar_reports
   PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen zbar::kinematics
-  PRIVATE PkgConfig::PLPLOT CGAL::CGAL zbar::warnings)
+  PRIVATE PkgConfig::PLPLOT CGAL::CGAL PNG::PNG TBB::tbb zbar::warnings)

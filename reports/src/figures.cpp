@@ -7,11 +7,15 @@
 #include <fstream>
 #include <mutex>
 #include <numbers>
+#include <memory>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <system_error>
 
 #include <plplot.h>
+#include <png.h>
+#include <tbb/task_group.h>
 
 namespace zbar::reports {
 
@@ -646,13 +650,15 @@ class Stream {
     plsdev(device);
     plsfnam(file.c_str());
     plspage(0.0, 0.0, width_px, height_px, 0, 0);
-    set_palette();
-    plssub(columns, rows);
-    plinit();
-    plfontld(1);
-    // Plain numbers on the axes up to 7 digits, never "(x10^3)".
-    plsxax(7, 0);
-    plsyax(7, 0);
+    init(columns, rows);
+  }
+  // memcairo: draws into `rgb`, width_px x height_px 8-bit RGB pixels.
+  Stream(const char* device, unsigned char* rgb, int width_px, int height_px, int columns, int rows) {
+    plmkstrm(&id_);
+    plsdev(device);
+    plsmem(width_px, height_px, rgb);
+    plspage(0.0, 0.0, width_px, height_px, 0, 0);
+    init(columns, rows);
   }
   ~Stream() {
     plsstrm(id_);
@@ -662,13 +668,75 @@ class Stream {
   Stream& operator=(const Stream&) = delete;
 
  private:
+  void init(int columns, int rows) {
+    set_palette();
+    plssub(columns, rows);
+    plinit();
+    plfontld(1);
+    // Plain numbers on the axes up to 7 digits, never "(x10^3)".
+    plsxax(7, 0);
+    plsyax(7, 0);
+  }
+
   PLINT id_ = 0;
 };
 
 }  // namespace
 
-std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::filesystem::path& stem,
-                                               const FigureOptions& options) {
+namespace {
+
+// A figure's PNG drawn but not yet encoded: PLplot's memcairo device draws into `rgb` (8-bit RGB,
+// rows top to bottom), prefilled with the background as pngcairo paints it, so that encoding,
+// which is most of a figure's time and needs no PLplot, can run off the PLplot lock.
+struct PngPixels {
+  std::filesystem::path target;
+  int width = 0, height = 0;
+  std::vector<unsigned char> rgb;
+};
+
+// The PNG cairo_surface_write_to_png writes for an opaque surface (what pngcairo wrote: RGB,
+// 8 bits, a white bKGD chunk), so the pixels are those of before; only the compression differs.
+void encode_png(const PngPixels& image, const std::filesystem::path& file) {
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  if (!out) throw std::runtime_error(image.target.string() + ": cannot write " + file.string());
+  std::string error;
+  png_structp png = png_create_write_struct(
+      PNG_LIBPNG_VER_STRING, &error,
+      [](png_structp p, png_const_charp message) {
+        *static_cast<std::string*>(png_get_error_ptr(p)) = message ? message : "unknown libpng error";
+        png_longjmp(p, 1);
+      },
+      [](png_structp, png_const_charp) {});
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  std::vector<png_bytep> rows(static_cast<size_t>(image.height));
+  for (int y = 0; y < image.height; ++y)
+    rows[static_cast<size_t>(y)] = const_cast<png_bytep>(image.rgb.data()) + static_cast<size_t>(y) * 3 * static_cast<size_t>(image.width);
+  bool ok = png && info;
+  if (ok && setjmp(png_jmpbuf(png)) == 0) {
+    png_init_io(png, out);
+    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_color_16 white{};
+    white.red = white.green = white.blue = white.gray = 255;
+    png_set_bKGD(png, info, &white);
+    png_write_info(png, info);
+    png_write_image(png, rows.data());
+    png_write_end(png, info);
+  } else {
+    ok = false;
+  }
+  png_destroy_write_struct(png ? &png : nullptr, info ? &info : nullptr);
+  const bool closed = std::fclose(out) == 0;
+  if (!ok) throw std::runtime_error(image.target.string() + ": libpng: " + (error.empty() ? std::string("out of memory") : error));
+  if (!closed) throw std::runtime_error(image.target.string() + ": cannot write " + file.string());
+}
+
+void write_png(const PngPixels& image) {
+  write_file_atomically(image.target, [&](const std::filesystem::path& tmp) { encode_png(image, tmp); });
+}
+
+// Draws every format of `plot`: the vector ones written at once, the PNG returned as pixels.
+std::optional<PngPixels> draw_plot(const Plot& plot, const std::filesystem::path& stem, const FigureOptions& options) {
   namespace fs = std::filesystem;
   options.validate();
   if (plot.panels.empty()) throw std::invalid_argument("plot " + stem.string() + " has no panels");
@@ -682,34 +750,77 @@ std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::file
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw std::runtime_error(stem.string() + ": directory " + dir.string() + " does not exist");
 
-  static const std::pair<const char*, const char*> devices[] = {{".png", "pngcairo"}, {".svg", "svgcairo"}, {".pdf", "pdfcairo"}};
-  std::vector<fs::path> written;
+  static const std::pair<const char*, const char*> devices[] = {{".svg", "svgcairo"}, {".pdf", "pdfcairo"}};
+  const int width = plot.width_px(options), height = plot.height_px(options);
+  std::optional<PngPixels> png;
   std::lock_guard lock(plplot_mutex);
   compact_panels = plot.panels.size() > 1;
   plsabort(on_plplot_abort);
   for (const std::string& ext : options.extensions()) {
+    const fs::path target = fs::path(stem.string() + ext);
+    plplot_abort_message.clear();
+    if (ext == ".png") {
+      png.emplace();
+      png->target = target;
+      png->width = width;
+      png->height = height;
+      // White: palette entry 0, the background pngcairo fills each page with.
+      png->rgb.assign(static_cast<size_t>(width) * static_cast<size_t>(height) * 3, 255);
+      {
+        Stream stream("memcairo", png->rgb.data(), width, height, columns, rows);
+        for (const Panel& p : plot.panels) draw_panel(p);
+      }
+      if (!plplot_abort_message.empty()) throw std::runtime_error(target.string() + ": PLplot: " + plplot_abort_message);
+      continue;
+    }
     const char* device = nullptr;
     for (const auto& [e, d] : devices)
       if (ext == e) device = d;
-    const fs::path target = fs::path(stem.string() + ext);
     write_file_atomically(target, [&](const fs::path& tmp) {
       // PLplot exits the process when it cannot open its file, so make sure it can.
       {
         std::ofstream probe(tmp, std::ios::binary | std::ios::trunc);
         if (!probe) throw std::runtime_error(target.string() + ": cannot create " + tmp.string());
       }
-      plplot_abort_message.clear();
       {
-        Stream stream(device, tmp, plot.width_px(options), plot.height_px(options), columns, rows);
+        Stream stream(device, tmp, width, height, columns, rows);
         for (const Panel& p : plot.panels) draw_panel(p);
       }
       if (!plplot_abort_message.empty()) throw std::runtime_error(target.string() + ": PLplot: " + plplot_abort_message);
       if (std::error_code size_ec; fs::file_size(tmp, size_ec) == 0 || size_ec)
         throw std::runtime_error(target.string() + ": PLplot wrote nothing");
     });
-    written.push_back(target);
   }
+  return png;
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::filesystem::path& stem,
+                                               const FigureOptions& options) {
+  const std::optional<PngPixels> png = draw_plot(plot, stem, options);
+  if (png) write_png(*png);
+  std::vector<std::filesystem::path> written;
+  for (const std::string& ext : options.extensions()) written.emplace_back(stem.string() + ext);
   return written;
+}
+
+void render_plots(const std::vector<std::pair<const Plot*, std::filesystem::path>>& plots, const FigureOptions& options) {
+  // Drawing is serial (PLplot's state is global); each PNG is encoded on TBB's threads while
+  // the next figure is drawn. The pixels live in the tasks, so memory is a few figures' worth.
+  tbb::task_group encoders;
+  try {
+    for (const auto& [plot, stem] : plots)
+      if (std::optional<PngPixels> png = draw_plot(*plot, stem, options))
+        encoders.run([image = std::make_shared<const PngPixels>(std::move(*png))] { write_png(*image); });
+  } catch (...) {
+    try {
+      encoders.wait();
+    } catch (...) {
+    }
+    throw;
+  }
+  encoders.wait();
 }
 
 }  // namespace zbar::reports

@@ -181,7 +181,9 @@ void write_page(const Page& page, const std::filesystem::path& dir, const Figure
   // Render the HTML first: it validates the stems before any figure is drawn.
   const std::string html = render_html(page, options);
   fs::create_directories(dir / kFigureDirectory);
-  for (const Figure* f : figures_of(page)) render_plot(f->plot, dir / kFigureDirectory / f->stem, options);
+  std::vector<std::pair<const Plot*, fs::path>> plots;
+  for (const Figure* f : figures_of(page)) plots.emplace_back(&f->plot, dir / kFigureDirectory / f->stem);
+  render_plots(plots, options);
   write_file_atomically(dir / "index.html", html);
 }
 

@@ -147,6 +147,11 @@ struct Plot {
 std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::filesystem::path& stem,
                                                const FigureOptions& options);
 
+// render_plot for each (plot, stem) in turn, with each PNG encoded (libpng, on TBB's threads)
+// while the next plot is drawn: the same files. The first error is thrown once every started
+// encoding has finished.
+void render_plots(const std::vector<std::pair<const Plot*, std::filesystem::path>>& plots, const FigureOptions& options);
+
 // A closed-form helper curve: the normal density N(mean, std^2) over [lo, hi].
 Curve normal_density_curve(double mean, double std, double lo, double hi, std::string label,
                            Color color = Color::Red);
