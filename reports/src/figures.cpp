@@ -29,6 +29,8 @@ bool FigureOptions::IsValid(std::string* error) const {
     return fail("figure options: width_px " + std::to_string(width_px) + " is outside 200..6000");
   if (height_px < 200 || height_px > 6000)
     return fail("figure options: height_px " + std::to_string(height_px) + " is outside 200..6000");
+  if (png_compression < -1 || png_compression > 9)
+    return fail("figure options: png_compression " + std::to_string(png_compression) + " is outside -1..9");
   return true;
 }
 
@@ -695,11 +697,9 @@ struct PngPixels {
 };
 
 // The PNG cairo_surface_write_to_png writes for an opaque surface (what pngcairo wrote: RGB,
-// 8 bits, a white bKGD chunk), so the pixels are those of before; only the compression differs.
-void encode_png(const PngPixels& image, const std::filesystem::path& file) {
-  std::FILE* out = std::fopen(file.c_str(), "wb");
-  if (!out) throw std::runtime_error(image.target.string() + ": cannot write " + file.string());
-  std::string error;
+// 8 bits, a white bKGD chunk); compression -1 keeps its zlib level and filters too (the same bytes).
+// Only this function calls setjmp, and none of its locals is changed after it.
+bool encode_png_rows(std::FILE* out, const PngPixels& image, png_bytep* rows, int compression, std::string& error) {
   png_structp png = png_create_write_struct(
       PNG_LIBPNG_VER_STRING, &error,
       [](png_structp p, png_const_charp message) {
@@ -707,32 +707,44 @@ void encode_png(const PngPixels& image, const std::filesystem::path& file) {
         png_longjmp(p, 1);
       },
       [](png_structp, png_const_charp) {});
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png) return false;
+  png_infop info = png_create_info_struct(png);
+  if (!info || setjmp(png_jmpbuf(png)) != 0) {
+    png_destroy_write_struct(&png, info ? &info : nullptr);
+    return false;
+  }
+  png_init_io(png, out);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_color_16 white{};
+  white.red = white.green = white.blue = white.gray = 255;
+  png_set_bKGD(png, info, &white);
+  if (compression >= 0) {
+    png_set_compression_level(png, compression);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+  }
+  png_write_info(png, info);
+  png_write_image(png, rows);
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
+
+void encode_png(const PngPixels& image, const std::filesystem::path& file, int compression) {
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  if (!out) throw std::runtime_error(image.target.string() + ": cannot write " + file.string());
   std::vector<png_bytep> rows(static_cast<size_t>(image.height));
   for (int y = 0; y < image.height; ++y)
     rows[static_cast<size_t>(y)] = const_cast<png_bytep>(image.rgb.data()) + static_cast<size_t>(y) * 3 * static_cast<size_t>(image.width);
-  bool ok = png && info;
-  if (ok && setjmp(png_jmpbuf(png)) == 0) {
-    png_init_io(png, out);
-    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB,
-                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_color_16 white{};
-    white.red = white.green = white.blue = white.gray = 255;
-    png_set_bKGD(png, info, &white);
-    png_write_info(png, info);
-    png_write_image(png, rows.data());
-    png_write_end(png, info);
-  } else {
-    ok = false;
-  }
-  png_destroy_write_struct(png ? &png : nullptr, info ? &info : nullptr);
+  std::string error;
+  const bool ok = encode_png_rows(out, image, rows.data(), compression, error);
   const bool closed = std::fclose(out) == 0;
   if (!ok) throw std::runtime_error(image.target.string() + ": libpng: " + (error.empty() ? std::string("out of memory") : error));
   if (!closed) throw std::runtime_error(image.target.string() + ": cannot write " + file.string());
 }
 
-void write_png(const PngPixels& image) {
-  write_file_atomically(image.target, [&](const std::filesystem::path& tmp) { encode_png(image, tmp); });
+void write_png(const PngPixels& image, int compression) {
+  write_file_atomically(image.target, [&](const std::filesystem::path& tmp) { encode_png(image, tmp, compression); });
 }
 
 // Draws every format of `plot`: the vector ones written at once, the PNG returned as pixels.
@@ -799,7 +811,7 @@ std::optional<PngPixels> draw_plot(const Plot& plot, const std::filesystem::path
 std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::filesystem::path& stem,
                                                const FigureOptions& options) {
   const std::optional<PngPixels> png = draw_plot(plot, stem, options);
-  if (png) write_png(*png);
+  if (png) write_png(*png, options.png_compression);
   std::vector<std::filesystem::path> written;
   for (const std::string& ext : options.extensions()) written.emplace_back(stem.string() + ext);
   return written;
@@ -812,7 +824,7 @@ void render_plots(const std::vector<std::pair<const Plot*, std::filesystem::path
   try {
     for (const auto& [plot, stem] : plots)
       if (std::optional<PngPixels> png = draw_plot(*plot, stem, options))
-        encoders.run([image = std::make_shared<const PngPixels>(std::move(*png))] { write_png(*image); });
+        encoders.run([image = std::make_shared<const PngPixels>(std::move(*png)), level = options.png_compression] { write_png(*image, level); });
   } catch (...) {
     try {
       encoders.wait();

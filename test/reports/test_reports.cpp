@@ -17,6 +17,7 @@
 #include <libxml/parser.h>
 #include <libxml/tree.h>
 #include <libxml/xpath.h>
+#include <png.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -198,6 +199,102 @@ TEST(Figures, BadDataIsRefusedAndLeavesNoFile) {
   FigureOptions none;
   none.png = none.svg = none.pdf = false;
   EXPECT_THROW(none.validate(), std::invalid_argument);
+}
+
+// The pixels of a PNG file as 8-bit RGB (libpng's simplified reader); empty when unreadable.
+std::vector<unsigned char> png_rgb(const fs::path& file, unsigned* width = nullptr) {
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&image, file.c_str())) return {};
+  image.format = PNG_FORMAT_RGB;
+  std::vector<unsigned char> rgb(PNG_IMAGE_SIZE(image));
+  if (!png_image_finish_read(&image, nullptr, rgb.data(), 0, nullptr)) return {};
+  if (width) *width = image.width;
+  return rgb;
+}
+
+std::string file_bytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(Figures, PngCompressionChangesTheBytesNotThePixels) {
+  const fs::path dir = fresh_dir("png-compression");
+  Plot plot;
+  plot.columns = 2;
+  XYPlot xy;
+  xy.title = "scatter";
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Points pts;
+  for (int i = 0; i < 300; ++i) {
+    pts.x.push_back(n(rng));
+    pts.y.push_back(n(rng));
+  }
+  xy.points.push_back(pts);
+  plot.panels.push_back(xy);
+  plot.panels.push_back(HeatMap{"map", "boom (mm)", "bucket (mm)", "σ (kg)", {1.0, 2.0, 3.0}, {10.0, 20.0},
+                                {{1.0, 2.0, 2.5}, {3.0, 4.0, 5.0}}, true, 3, std::nullopt, std::nullopt});
+  FigureOptions cairo_bytes;
+  cairo_bytes.svg = cairo_bytes.pdf = false;
+  cairo_bytes.png_compression = -1;
+  FigureOptions fast = cairo_bytes;
+  fast.png_compression = 2;
+  render_plot(plot, dir / "cairo", cairo_bytes);
+  render_plot(plot, dir / "fast", fast);
+  unsigned width = 0;
+  const std::vector<unsigned char> a = png_rgb(dir / "cairo.png", &width), b = png_rgb(dir / "fast.png");
+  EXPECT_EQ(width, static_cast<unsigned>(plot.width_px(fast)));
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a.size(), static_cast<size_t>(plot.width_px(fast)) * static_cast<size_t>(plot.height_px(fast)) * 3);
+  EXPECT_TRUE(a == b) << "the zlib level must not change a pixel";
+  EXPECT_NE(file_bytes(dir / "cairo.png"), file_bytes(dir / "fast.png"));
+  // Something is drawn on the white background.
+  EXPECT_NE(std::count(a.begin(), a.end(), static_cast<unsigned char>(255)), static_cast<std::ptrdiff_t>(a.size()));
+
+  for (int level : {-2, 10}) {
+    FigureOptions bad;
+    bad.png_compression = level;
+    std::string why;
+    EXPECT_FALSE(bad.IsValid(&why));
+    EXPECT_NE(why.find("png_compression " + std::to_string(level)), std::string::npos) << why;
+  }
+}
+
+TEST(Figures, RenderPlotsWritesWhatRenderPlotWritesAndStopsAtABadPlot) {
+  const fs::path one = fresh_dir("render-one"), many = fresh_dir("render-many");
+  std::vector<Plot> plots(3);
+  for (int k = 0; k < 3; ++k) {
+    Histogram h;
+    h.title = "histogram " + std::to_string(k);
+    for (int i = 0; i < 200; ++i) h.values.push_back(std::sin(0.37 * i * (k + 1)));
+    plots[static_cast<size_t>(k)].panels.push_back(h);
+  }
+  FigureOptions o;
+  o.pdf = false;
+  std::vector<std::pair<const Plot*, fs::path>> jobs;
+  for (size_t k = 0; k < plots.size(); ++k) {
+    render_plot(plots[k], one / ("p" + std::to_string(k)), o);
+    jobs.emplace_back(&plots[k], many / ("p" + std::to_string(k)));
+  }
+  render_plots(jobs, o);
+  // The PNGs byte for byte; cairo numbers the SVG's surfaces over the process, so those are checked as figures.
+  for (size_t k = 0; k < plots.size(); ++k) {
+    const std::string name = "p" + std::to_string(k);
+    EXPECT_EQ(file_bytes(one / (name + ".png")), file_bytes(many / (name + ".png"))) << name;
+    expect_figure_files(many / name, o);
+  }
+  // A bad plot in the middle: its error, after the PNG before it is whole; nothing of it or after.
+  const fs::path bad = fresh_dir("render-bad");
+  XYPlot nan_plot;
+  nan_plot.points.push_back(Points{{0.0, std::nan("")}, {1.0, 2.0}, "", Color::Grey, 0.5});
+  Plot broken;
+  broken.panels.push_back(nan_plot);
+  EXPECT_THROW(render_plots({{&plots[0], bad / "a"}, {&broken, bad / "b"}, {&plots[1], bad / "c"}}, o), std::invalid_argument);
+  EXPECT_EQ(file_bytes(bad / "a.png"), file_bytes(one / "p0.png"));
+  EXPECT_FALSE(fs::exists(bad / "b.png"));
+  EXPECT_FALSE(fs::exists(bad / "c.png"));
+  for (const auto& e : fs::directory_iterator(bad)) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
 }
 
 // ---- page ----

@@ -24,6 +24,11 @@ struct FigureOptions {
   // PNG size in pixels; SVG and PDF get the same size in points.
   int width_px = 900;
   int height_px = 720;
+  // zlib level of the PNG files, 0..9, with no row filters: drawn plots are mostly flat colour,
+  // which deflate packs as well unfiltered. Level 2 is 40% less CPU per figure than cairo's
+  // own writer (level 6 and libpng's filter search: the same pixels), at 14% more bytes
+  // (README, "Scale in poses"); -1 writes cairo's exact bytes.
+  int png_compression = 2;
 
   // Throws std::invalid_argument naming the field and its value (no format, size out of 200..6000).
   // Ceres-style: true, or false with the reason (naming the field and its value) in *error.
