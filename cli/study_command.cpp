@@ -11,6 +11,7 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "command.hpp"
 #include "option_binding.hpp"
@@ -252,15 +253,36 @@ int run_study(const StudyArgs& a) {
   // reads a saved study: the same page.
   nlohmann::ordered_json study;
   std::vector<std::string> written;
+  // With --report the JSON file is written on a thread of its own while the report is built
+  // (both only read `res`), and the terminal's lines are printed once both are done: the same
+  // lines, files and exit codes, in less wall time.
+  std::thread json_writer;
+  std::exception_ptr json_error;
+  struct Join {
+    std::thread& thread;
+    ~Join() {
+      if (thread.joinable()) thread.join();
+    }
+  } join_on_exit{json_writer};
+  if (!a.json_path.empty()) {
+    if (a.report_dir.empty()) {
+      write_study_json_streamed(a.json_path, res, indent);
+    } else {
+      json_writer = std::thread([&] {
+        try {
+          write_study_json_streamed(a.json_path, res, indent);
+        } catch (...) {
+          json_error = std::current_exception();
+        }
+      });
+    }
+    written.push_back(a.json_path + " (the study, JSON)");
+  }
   if (!a.report_dir.empty()) {
     std::size_t detailed = res.poses.size();
     for (std::size_t p = 0; p < res.poses.size() && detailed == res.poses.size(); ++p)
       if (res.poses[p].nominal_status == PoseStatus::Ok) detailed = p;
     study = tolerance::to_json(res, [detailed](std::size_t p) { return p == detailed; });
-  }
-  if (!a.json_path.empty()) {
-    write_study_json_streamed(a.json_path, res, indent);
-    written.push_back(a.json_path + " (the study, JSON)");
   }
   if (!a.csv_path.empty()) {
     reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
@@ -270,6 +292,16 @@ int run_study(const StudyArgs& a) {
     reports::write_file_atomically(a.dump_path, res.samples_csv);
     written.push_back(a.dump_path + " (every sample, CSV)");
   }
+  if (!a.report_dir.empty()) {
+    reports::StudyReportOptions options;
+    options.source_name = a.json_path.empty() ? std::string("this study (not saved)") : a.json_path;
+    options.figures.pdf = a.report_pdf;
+#if !ZBAR_CLI_LEAN
+    reports::write_study_report(study, model, a.report_dir, options);
+#endif
+  }
+  if (json_writer.joinable()) json_writer.join();
+  if (json_error) std::rethrow_exception(json_error);
 
   std::printf("%s\n", res.summary.BriefReport().c_str());
   std::printf("cylinder forces and head-side pressures at the full-scale payload, %.1f kg; worst joint: the largest "
@@ -298,12 +330,6 @@ int run_study(const StudyArgs& a) {
   for (const std::string& w : written) std::printf("wrote %s\n", w.c_str());
   if (written.empty() && a.report_dir.empty()) std::printf("wrote nothing (--json FILE, --csv FILE or --report DIR to keep it)\n");
   if (!a.report_dir.empty()) {
-    reports::StudyReportOptions options;
-    options.source_name = a.json_path.empty() ? std::string("this study (not saved)") : a.json_path;
-    options.figures.pdf = a.report_pdf;
-#if !ZBAR_CLI_LEAN
-    reports::write_study_report(study, model, a.report_dir, options);
-#endif
     std::printf("report written: %s (open it in a browser), its figures in %s\n",
                 (std::filesystem::path(a.report_dir) / "index.html").string().c_str(),
                 (std::filesystem::path(a.report_dir) / "figures").string().c_str());

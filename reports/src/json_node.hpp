@@ -90,7 +90,13 @@ class JsonNode {
     if (!j_->is_array()) fail("expected an array of numbers");
     std::vector<double> v;
     v.reserve(j_->size());
-    for (size_t i = 0; i < j_->size(); ++i) v.push_back(at(i).number());
+    for (size_t i = 0; i < j_->size(); ++i) {
+      // An element's node (its pointer's text) only for the complaint: a plot_samples array has thousands.
+      const json& e = (*j_)[i];
+      const double x = e.is_number() ? e.get<double>() : 0.0;
+      if (!e.is_number() || !std::isfinite(x)) (void)at(i).number();
+      v.push_back(x);
+    }
     return v;
   }
   Eigen::Vector2d vec2() const {

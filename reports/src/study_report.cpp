@@ -3,10 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <map>
 #include <numbers>
 #include <optional>
 #include <set>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <Eigen/Core>
 #include <Eigen/LU>
@@ -208,8 +212,22 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
   const bool sampled = is_sampled(method);
   const Node poses_node = study.at("poses");
   if (poses_node.size() == 0) poses_node.fail("holds no pose");
-  std::vector<PoseStats> poses;
-  for (size_t i = 0; i < poses_node.size(); ++i) poses.push_back(read_pose(poses_node.at(i), i, method));
+  // The poses are read on TBB's threads (a 100x100 grid has 10,000); a bad document is
+  // refused for its first bad pose, as a loop over them would.
+  const size_t pose_count = poses_node.size();
+  std::vector<PoseStats> poses(pose_count);
+  std::vector<std::exception_ptr> errors(pose_count);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, pose_count, 64), [&](const tbb::blocked_range<size_t>& range) {
+    for (size_t i = range.begin(); i != range.end(); ++i) {
+      try {
+        poses[i] = read_pose(poses_node.at(i), i, method);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  });
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
   for (const PoseStats& p : poses)
     if (!p.nominal_status) check_machine(model, p, options.machine_match_tolerance_mm);
 
