@@ -27,8 +27,9 @@ for r in $(seq "${ROUNDS:-2}"); do
     for outputs in "--json s.json" "--json s.json --report r --no-pdf"; do
       # shellcheck disable=SC2086  # the outputs are several words on purpose
       run "$which" "$exe" $outputs
-      printf '  JSON %4d MB  whole/compute CPU %.2f wall %.2f\n' $(( $(stat -c %s s.json) / 1048576 )) \
-        "$(echo "$cpu / $c0" | bc -l)" "$(echo "$wall / $w0" | bc -l)"
+      # /usr/bin/time has 10 ms steps: a study of a few poses has no measurable compute to divide by.
+      ratio() { if [ "$(echo "$2 > 0.05" | bc)" = 1 ]; then printf '%.2f' "$(echo "$1 / $2" | bc -l)"; else printf -- '-'; fi; }
+      printf '  JSON %4d MB  whole/compute CPU %s wall %s\n' $(( $(stat -c %s s.json) / 1048576 )) "$(ratio "$cpu" "$c0")" "$(ratio "$wall" "$w0")"
     done
   done
 done

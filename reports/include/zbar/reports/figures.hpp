@@ -25,9 +25,9 @@ struct FigureOptions {
   int width_px = 900;
   int height_px = 720;
   // zlib level of the PNG files, 0..9, with no row filters: drawn plots are mostly flat colour,
-  // which deflate packs as well unfiltered. Level 2 is 40% less CPU per figure than cairo's
-  // own writer (level 6 and libpng's filter search: the same pixels), at 14% more bytes
-  // (README, "Scale in poses"); -1 writes cairo's exact bytes.
+  // which deflate packs about as well unfiltered. Level 2 takes half the CPU of cairo's own
+  // writer (level 6 and libpng's filter search) for the same pixels and ~12% more bytes
+  // (bench_reports, README "Scale in poses"); -1 writes cairo's exact bytes.
   int png_compression = 2;
 
   // Throws std::invalid_argument naming the field and its value (no format, size out of 200..6000).
