@@ -24,6 +24,11 @@ struct FigureOptions {
   // PNG size in pixels; SVG and PDF get the same size in points.
   int width_px = 900;
   int height_px = 720;
+  // zlib level of the PNG files, 0..9, with no row filters: drawn plots are mostly flat colour,
+  // which deflate packs about as well unfiltered. Level 2 takes half the CPU of cairo's own
+  // writer (level 6 and libpng's filter search) for the same pixels and ~12% more bytes
+  // (bench_reports, README "Scale in poses"); -1 writes cairo's exact bytes.
+  int png_compression = 2;
 
   // Throws std::invalid_argument naming the field and its value (no format, size out of 200..6000).
   // Ceres-style: true, or false with the reason (naming the field and its value) in *error.
@@ -146,6 +151,11 @@ struct Plot {
 // PLplot reports an error. Serialised internally (PLplot keeps global state).
 std::vector<std::filesystem::path> render_plot(const Plot& plot, const std::filesystem::path& stem,
                                                const FigureOptions& options);
+
+// render_plot for each (plot, stem) in turn, with each PNG encoded (libpng, on TBB's threads)
+// while the next plot is drawn: the same files. The first error is thrown once every started
+// encoding has finished.
+void render_plots(const std::vector<std::pair<const Plot*, std::filesystem::path>>& plots, const FigureOptions& options);
 
 // A closed-form helper curve: the normal density N(mean, std^2) over [lo, hi].
 Curve normal_density_curve(double mean, double std, double lo, double hi, std::string label,
