@@ -167,7 +167,7 @@ TEST(Figures, EveryPanelKindRendersToValidPngSvgAndPdf) {
   EXPECT_EQ(bars.categories.back(), "other");
   ErrorBarChart eb{"shifts", "shift (mm)", {"boom:A-F", "boom:A-D"}, {0.5, -0.2}, {0.1, 0.3}, "calibrated ± 2σ", 0.0, {0.4, 0.4}, "tolerance ± 1σ"};
   HeatMap hm{"map", "boom (mm)", "bucket (mm)", "σ (kg)", {1.0, 2.0, 3.0}, {10.0, 20.0},
-             {{1.0, 2.0, std::numeric_limits<double>::quiet_NaN()}, {3.0, 4.0, 5.0}}, true, 3};
+             {{1.0, 2.0, std::numeric_limits<double>::quiet_NaN()}, {3.0, 4.0, 5.0}}, true, 3, std::nullopt, std::nullopt};
   int k = 0;
   for (const Panel& p : std::vector<Panel>{xy, h, bars, eb, hm}) {
     Plot plot;
