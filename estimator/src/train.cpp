@@ -641,6 +641,16 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
   // with the lowest validation error (every one when there are as many candidates as
   // members), stored in seed order so that the model does not depend on ties' order.
   const int candidates = options.seed_candidates > 0 ? options.seed_candidates : ensemble;
+  // IsValid refuses validation_fraction 0 with a choice, but a fraction below 5 % rounds to no
+  // validation block, and a block may have no usable row: without rows to choose by, the first
+  // seeds would be kept and reported as chosen.
+  if (candidates > ensemble && vx.rows() == 0) {
+    std::ostringstream m;
+    m << "training: seed_candidates " << candidates
+      << ": the candidates are chosen by the validation error, and no training row is held out for it"
+      << " (validation_fraction " << options.validation_fraction << ")";
+    throw std::invalid_argument(m.str());
+  }
   struct Candidate {
     std::uint64_t seed;
     std::vector<Layer> layers;

@@ -286,6 +286,21 @@ TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
   std::sort(best.begin(), best.end());
   EXPECT_EQ(summary.member_seeds, best);
   EXPECT_EQ(picked.layers[0].weights.rows(), 8);
+
+  // A validation fraction below 5 % holds out no block: there is nothing to choose by, so the
+  // choice is refused rather than the first seeds kept and reported as chosen.
+  o.validation_fraction = 0.04;
+  ASSERT_TRUE(o.IsValid(nullptr));
+  try {
+    train(model, logs, o);
+    ADD_FAILURE() << "a choice of seeds without validation rows was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("seed_candidates 4: the candidates are chosen by the validation error"),
+              std::string::npos)
+        << e.what();
+  }
+  o.seed_candidates = 0;  // every seed kept: no choice, no validation rows needed
+  EXPECT_EQ(train(model, logs, o).layers[0].weights.rows(), 8);
 }
 
 // default's own training (README, "Seed sensitivity"): two networks averaged, with weight
