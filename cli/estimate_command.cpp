@@ -414,7 +414,8 @@ int run_train(const TrainArgs& a) {
   if (std::string why; !o.IsValid(&why)) {
     for (const auto& [field, flag] : {std::pair<std::string, std::string>{"ensemble", "--ensemble"},
                                       {"seed_candidates", "--seed-candidates"},
-                                      {"weight_decay", "--weight-decay"}})
+                                      {"weight_decay", "--weight-decay"},
+                                      {"hidden", "--hidden"}})
       if (why.compare(0, field.size() + 1, field + ":") == 0) throw UsageError("option " + flag + why.substr(field.size()));
     throw UsageError("zbar train: " + why);
   }

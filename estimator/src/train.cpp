@@ -456,10 +456,18 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (seed_candidates > members && !(validation_fraction > 0.0))
     return bad("seed_candidates: " + std::to_string(seed_candidates) +
                " candidates are chosen by the validation error; validation_fraction is 0");
+  // hidden replaces fit.hidden (whose own check is of the default), so it is checked here,
+  // before any log is read; a too wide ensemble names the option that was set, the ensemble
+  // or the widths.
+  for (int h : hidden)
+    if (h < 1 || h > 256) return bad("hidden: layer width " + std::to_string(h) + " must be 1 to 256");
   for (int h : hidden.empty() ? method_hidden(method) : hidden)
-    if (h * members > 256)
-      return bad("ensemble: " + std::to_string(members) + " networks of " + std::to_string(h) +
-                 " units make a layer wider than 256");
+    if (h * members > 256) {
+      const std::string layer = " make a layer of " + std::to_string(h * members) + " units, wider than 256";
+      return bad(ensemble > 0 ? "ensemble: " + std::to_string(members) + " networks of " + std::to_string(h) + " units" + layer
+                              : "hidden: " + std::to_string(members) + " networks (the method's own ensemble) of " +
+                                    std::to_string(h) + " units" + layer);
+    }
   if (!std::isfinite(hold_bucket_mmps)) return bad("hold_bucket_mmps " + std::to_string(hold_bucket_mmps) + ": must be finite (0: no window, < 0: the method's own)");
   if (!(hold_after_s >= 0.0 && hold_after_s <= 60.0))
     return bad("hold_after_s " + std::to_string(hold_after_s) + ": must be 0 to 60 s");

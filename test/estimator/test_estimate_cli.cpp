@@ -199,7 +199,13 @@ TEST(EstimateCli, EnsembleTrainsOneWiderNetworkAndOptionsAreChecked) {
         {"--ensemble 9", "option --ensemble: 9 networks"},
         {"--ensemble 3 --seed-candidates 2", "option --seed-candidates: 2;"},
         {"--weight-decay -1", "option --weight-decay: -1"},
-        {"--weight-decay 2", "option --weight-decay: 2"}}) {
+        {"--weight-decay 2", "option --weight-decay: 2"},
+        // The widths are checked before the logs are read, and a too wide ensemble names the
+        // option that was given: --hidden for default's own two networks, else --ensemble.
+        {"--hidden 200", "option --hidden: 2 networks (the method's own ensemble) of 200 units make a layer of 400"},
+        {"--ensemble 3 --hidden 100", "option --ensemble: 3 networks of 100 units make a layer of 300"},
+        {"--method dynamic-net --hidden 300", "option --hidden: layer width 300 must be 1 to 256"},
+        {"--hidden 4,0", "option --hidden: layer width 0 must be 1 to 256"}}) {
     r = zbar_cli(common + " " + option);
     EXPECT_EQ(r.exit_code, 2) << option;
     EXPECT_NE(r.err.find(message), std::string::npos) << option << ": " << r.err;

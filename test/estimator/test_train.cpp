@@ -392,7 +392,14 @@ TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
   o.seed_candidates = 0;
   o.hidden = {100};
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(why.find("wider than 256"), std::string::npos) << why;
+  EXPECT_EQ(why.rfind("ensemble: 3 networks of 100 units make a layer of 300 units, wider than 256", 0), 0u) << why;
+  o.ensemble = 0;  // default's own two: the widths are what was set
+  o.hidden = {200};
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why.rfind("hidden: 2 networks", 0), 0u) << why;
+  o.hidden = {4, 0};
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "hidden: layer width 0 must be 1 to 256");
   o.hidden.clear();
   EXPECT_TRUE(o.IsValid(&why)) << why;
 }
