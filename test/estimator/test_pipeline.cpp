@@ -512,10 +512,62 @@ TEST(Pipeline, BucketHoldIsReleasedByAPersistentSmallChange) {
       }
     }
   }
-  // Off (hold_persist_s 0): the persistent change is held, as without it.
+  // The run beyond d starts again in every window: a window released by a large change
+  // (2700 kg) after 6 rows above d keeps no count into the next window (whose first row in
+  // the window could otherwise continue it), and the next window's persistent change is
+  // released on its own tenth row.
+  {
+    PipelineState s = p.make_state();
+    SensorRow r = at_2000;
+    Estimate e;
+    for (int i = 0; i < 50; ++i) e = p.update(r, s);
+    const SensorRow at_2700 = held_row(model, 1500.0, 1500.0, 2700.0);
+    for (int i = 0; i < 20; ++i) {
+      r.bucket_pos_pct += pct_per_row;
+      r = with_load(r, i < 10 ? at_2000 : i < 16 ? at_2300 : at_2700);
+      e = p.update(r, s);
+      if (i >= 9) {
+        ASSERT_EQ(e.held, i < 16) << i;  // released by the large change on row 16
+      }
+    }
+    EXPECT_EQ(s.persist_side, 1);  // the released window's count stays as it was ...
+    EXPECT_EQ(s.persist_rows, 6);
+    r = with_load(r, at_2000);
+    for (int i = 0; i < 100; ++i) e = p.update(r, s);  // the bucket still: the window closes
+    ASSERT_FALSE(e.held);
+    EXPECT_EQ(s.persist_side, 0);  // ... until the window closes
+    EXPECT_EQ(s.persist_rows, 0);
+    int first_free = -1;
+    for (int i = 0; i < 40 && first_free < 0; ++i) {
+      r.bucket_pos_pct += pct_per_row;
+      r = with_load(r, i < 10 ? at_2000 : at_2300);
+      e = p.update(r, s);
+      if (i == 9) {
+        ASSERT_TRUE(e.held);
+      }
+      if (i >= 10 && !e.held) first_free = i;
+    }
+    EXPECT_EQ(first_free, 19);
+  }
+  // Off (hold_persist_s 0): the persistent change is held to the end, as without it.
   EstimatorModel off = em;
   off.hold_persist_s = 0.0;
   EXPECT_EQ(hold_persist_rows(off), 0);
+  {
+    const Pipeline q(model, off, false);
+    PipelineState s = q.make_state();
+    SensorRow r = at_2000;
+    Estimate e;
+    for (int i = 0; i < 50; ++i) e = q.update(r, s);
+    for (int i = 0; i < 100; ++i) {
+      r.bucket_pos_pct += pct_per_row;
+      r = with_load(r, i < 10 ? at_2000 : at_2300);
+      e = q.update(r, s);
+      if (i >= 9) {
+        ASSERT_TRUE(e.held) << i;
+      }
+    }
+  }
 }
 
 // A change of load smaller than hold_release_kg inside the window (2000 -> 2300 kg, release
