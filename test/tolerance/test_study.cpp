@@ -220,9 +220,6 @@ TEST(Study, JsonIsByteIdenticalOnEverySimdTargetAndTheScalarPath) {
   }
 }
 
-// The study written as text pose by pose (write_json_text, what zbar study --json writes) is
-// the whole document's dump, byte for byte: on one line and indented, for every method and
-// model, with plot samples, poses that do not assemble, per-joint overrides and truncation.
 // The plot samples' numbers written without nlohmann's conversion give its bytes: random values
 // over 21 decades, both signs, and the edges (zero, -0, powers of ten, 15 and 16 digits, halves).
 TEST(Study, RoundedNumbersAreNlohmannsText) {
@@ -252,6 +249,9 @@ TEST(Study, RoundedNumbersAreNlohmannsText) {
   EXPECT_GT(fast, total / 2) << fast << " of " << total;
 }
 
+// The study written as text pose by pose (write_json_text, what zbar study --json writes) is
+// the whole document's dump, byte for byte: on one line and indented, for every method and
+// model, with plot samples, poses that do not assemble, per-joint overrides and truncation.
 TEST(Study, StreamedJsonEqualsTheWholeDocument) {
   const auto& b = model().bores();
   const double reach = (b[index(Bore::FrameB)] - b[index(Bore::FrameA)]).norm() +
