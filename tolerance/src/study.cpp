@@ -531,6 +531,9 @@ struct SampledRun {
  private:
   void draw_batch(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const;
   void draw_batch_by_coordinate(UnitSource& source, std::int64_t first, int lanes, SampleBatch& b) const;
+  // Both vectorised draws' last step, from the bores of lanes [0, lanes) on: prepare<double> and
+  // link_lengths in SIMD lanes, and each lane's links, frame deviations and invariant scalars.
+  void prepare_bores_simd(detail::BoreBatch& bb, int lanes, SampleBatch& b) const;
   void run_chunk(Chunk& ch, int p0, int p1, std::vector<PoseAccumulator>& acc, std::vector<Histogram>& hist,
                  std::atomic<std::int64_t>& done, std::mutex& progress_mutex, std::int64_t total);
 };
@@ -577,33 +580,7 @@ void SampledRun::draw_batch(UnitSource& source, std::int64_t first, int lanes, S
         bb.y[bo][l] = nominal_bore.y() + dv.y();
       }
     }
-    // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
-    for (int l = lanes; l < detail::kBatchLanes; ++l)
-      for (int bo = 0; bo < kBoreCount; ++bo) {
-        bb.x[bo][l] = bb.x[bo][lanes - 1];
-        bb.y[bo][l] = bb.y[bo][lanes - 1];
-      }
-    alignas(64) double links[kBorePairCount][detail::kBatchLanes];
-    detail::prepare_batch_simd(bb, prepare_constants, b.geometry, links);
-    const Bore frame[detail::kFrameJointCount] = {Bore::FrameA, Bore::FrameB, Bore::FrameC};
-    const Vec2 nominal_frame[detail::kFrameJointCount] = {nominal_g.frame_A, nominal_g.frame_B, nominal_g.frame_C};
-    for (int l = 0; l < detail::kBatchLanes; ++l) {
-      const bool used = l < lanes;
-      for (int j = 0; j < detail::kFrameJointCount; ++j) {
-        const Vec2 dev(bb.x[index(frame[j])][l] - nominal_frame[j].x(), bb.y[index(frame[j])][l] - nominal_frame[j].y());
-        b.frame_dev_soa[2 * j][l] = used ? dev.x() : 0.0;
-        b.frame_dev_soa[2 * j + 1][l] = used ? dev.y() : 0.0;
-        if (!used) continue;
-        b.frame_dev[l][j] = dev;
-        b.v[l][detail::kJointScalar + 2 * j] = dev.x();
-        b.v[l][detail::kJointScalar + 2 * j + 1] = dev.y();
-      }
-      if (!used) continue;
-      for (int k = 0; k < kBorePairCount; ++k) {
-        b.links[l][k] = links[k][l];
-        b.v[l][detail::kLinkScalar + k] = links[k][l] - nominal_links[k];
-      }
-    }
+    prepare_bores_simd(bb, lanes, b);
     return;
   }
   for (int l = 0; l < lanes; ++l) {
@@ -648,7 +625,6 @@ void SampledRun::draw_batch_by_coordinate(UnitSource& source, std::int64_t first
   // so the same bits. The regression's rows (b.x, sample by sample) are filled only for a batch
   // that has samples below --regression-samples, the only ones that read them.
   constexpr int L = detail::kBatchLanes;
-  const PreparedGeometry<double>& nominal_g = model.geometry();
   const int dims = pert.dimension_count();
   double* const unit_numbers = b.unit_numbers;
   double* const normal_numbers = b.normal_numbers;
@@ -676,6 +652,12 @@ void SampledRun::draw_batch_by_coordinate(UnitSource& source, std::int64_t first
       bb.y[bo][l] = ny + dev[2 * in + 1][l];
     }
   }
+  prepare_bores_simd(bb, lanes, b);
+}
+
+void SampledRun::prepare_bores_simd(detail::BoreBatch& bb, int lanes, SampleBatch& b) const {
+  constexpr int L = detail::kBatchLanes;
+  const PreparedGeometry<double>& nominal_g = model.geometry();
   // Unused lanes pose a copy of the last sample, so that every lane computes finite values.
   for (int l = lanes; l < L; ++l)
     for (int bo = 0; bo < kBoreCount; ++bo) {
