@@ -38,6 +38,21 @@ SensorLog synthetic_log(const Model& model, double seconds) {
   return log;
 }
 
+// One row of the log per iteration through the double pipeline, the log's rows in a loop.
+void time_rows(benchmark::State& state, const Model& model, const EstimatorModel& em, const SensorLog& log) {
+  const Pipeline p(model, em, true);
+  PipelineState s = p.make_state();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Estimate e = p.update(log.rows[i], s);
+    benchmark::DoNotOptimize(e.payload_kg);
+    if (++i == log.size()) i = 0;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+// Each method as zbar train trains it: default with its own two averaged networks (the row of
+// BM_PipelineDefaultEnsemble/2), dynamic-net with one.
 void BM_Pipeline(benchmark::State& state, Method method) {
   const Model model = default_model();
   const SensorLog log = synthetic_log(model, 60.0);
@@ -51,15 +66,7 @@ void BM_Pipeline(benchmark::State& state, Method method) {
   } else {
     em = make_parameter_free_model(method, model.machine(), 1.0);
   }
-  const Pipeline p(model, em, true);
-  PipelineState s = p.make_state();
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const Estimate e = p.update(log.rows[i], s);
-    benchmark::DoNotOptimize(e.payload_kg);
-    if (++i == log.size()) i = 0;
-  }
-  state.SetItemsProcessed(state.iterations());
+  time_rows(state, model, em, log);
 }
 BENCHMARK_CAPTURE(BM_Pipeline, static, Method::Static);
 BENCHMARK_CAPTURE(BM_Pipeline, hybrid_accel, Method::HybridAccel);
@@ -78,15 +85,7 @@ void BM_PipelineDefaultEnsemble(benchmark::State& state) {
   o.max_rows = 2000;
   o.ensemble = static_cast<int>(state.range(0));
   const EstimatorModel em = train(model, {log}, o);
-  const Pipeline p(model, em, true);
-  PipelineState s = p.make_state();
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const Estimate e = p.update(log.rows[i], s);
-    benchmark::DoNotOptimize(e.payload_kg);
-    if (++i == log.size()) i = 0;
-  }
-  state.SetItemsProcessed(state.iterations());
+  time_rows(state, model, em, log);
 }
 BENCHMARK(BM_PipelineDefaultEnsemble)->Arg(1)->Arg(2)->Arg(3);
 
