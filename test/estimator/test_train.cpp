@@ -303,6 +303,69 @@ TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
   EXPECT_EQ(train(model, logs, o).layers[0].weights.rows(), 8);
 }
 
+// A gated residual (rest_gate_mmps) with a choice of seeds: the gate multiplies the averaged
+// network as it multiplied each member in its fit, so the served estimates are the mean of the
+// kept seeds' own gated models row by row, and the average's reported errors (computed with the
+// gate) are no worse than the worse kept member's (the squared error is convex).
+TEST(Train, GatedEnsembleOfChosenSeedsIsTheMeanOfTheirGatedModels) {
+  const Model model = default_model();
+  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+  TrainingOptions o;
+  o.method = Method::Default;
+  o.fit.max_iterations = 15;
+  o.max_rows = 1500;
+  o.hold_bucket_mmps = 0.0;
+  o.weight_decay = 1e-3;
+  o.rest_gate_mmps = 20.0;
+  o.fit.seed = 4;
+  o.ensemble = 2;
+  o.seed_candidates = 3;
+  TrainingSummary summary;
+  const EstimatorModel em = train(model, logs, o, &summary);
+  ASSERT_EQ(summary.member_seeds.size(), 2u);
+  ASSERT_EQ(summary.candidate_validation_rmse_kg.size(), 3u);
+  EXPECT_EQ(em.rest_gate_mmps, 20.0);
+  ASSERT_EQ(em.training["members"].size(), 2u);
+  double worst_train = 0.0, worst_validation = 0.0;
+  for (const auto& m : em.training["members"]) {
+    worst_train = std::max(worst_train, m["train_rmse_kg"].get<double>());
+    worst_validation = std::max(worst_validation, m["validation_rmse_kg"].get<double>());
+  }
+  EXPECT_LE(summary.train_rmse_kg, worst_train * (1.0 + 1e-12));
+  EXPECT_LE(summary.validation_rmse_kg, worst_validation * (1.0 + 1e-12));
+  EXPECT_GT(summary.validation_rmse_kg, 0.0);
+  o.ensemble = 1;
+  o.seed_candidates = 0;
+  std::vector<EstimatorModel> singles;
+  for (std::uint64_t seed : summary.member_seeds) {
+    o.fit.seed = seed;
+    singles.push_back(train(model, logs, o));
+  }
+  const SensorLog test = sweep_log(model, 2500.0, 10.0, 2.0);
+  const auto est = run_pipeline(Pipeline(model, em, true), test);
+  const auto a = run_pipeline(Pipeline(model, singles[0], true), test);
+  const auto b = run_pipeline(Pipeline(model, singles[1], true), test);
+  // The served output clamps the network's to [-1, 1] (the scaled range): the average is
+  // clamped once, each single model on its own, so rows where a member is beyond the range
+  // are compared before the clamp only.
+  int compared = 0, moving = 0;
+  for (std::size_t i = 0; i < est.size(); i += 13) {
+    ASSERT_EQ(est[i].status, EstimateStatus::Ok);
+    Eigen::VectorXd u(3);
+    for (int j = 0; j < 3; ++j)
+      u(j) = std::clamp(em.input_scaling[j].to_unit(est[i].features[static_cast<std::size_t>(index(em.features[j]))]),
+                        -1.0, 1.0);
+    const double ua = evaluate_network(singles[0].layers, u), ub = evaluate_network(singles[1].layers, u);
+    EXPECT_NEAR(evaluate_network(em.layers, u), 0.5 * (ua + ub), 1e-13) << "row " << i;
+    if (std::abs(ua) > 1.0 || std::abs(ub) > 1.0) continue;
+    ++compared;
+    EXPECT_NEAR(est[i].payload_kg, 0.5 * (a[i].payload_kg + b[i].payload_kg), 1e-8) << "row " << i;
+    moving += std::abs(a[i].payload_kg - b[i].payload_kg) > 1e-6;
+  }
+  EXPECT_GT(compared, 20);
+  EXPECT_GT(moving, 0) << "the members must differ somewhere for the mean to be tested";
+}
+
 // default's own training (README, "Seed sensitivity"): two networks averaged, with weight
 // decay 1e-3; dynamic-net, the same design, one network without decay; set values win.
 TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {

@@ -58,7 +58,9 @@ double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd&
 // scaled inputs, as one network: the first hidden layers stacked, later hidden layers block
 // diagonal, the output layer's weights side by side divided by the count and its bias the
 // members' mean. Its output equals the members' mean output to rounding, so the pipeline,
-// the exporter and the fixed-point core run it as any other network. Throws
+// the exporter and the fixed-point core run it as any other network (the served output clamps
+// the average to the scaled range once: where a member alone is beyond it, the model is not
+// the mean of the members' own clamped models). Throws
 // std::invalid_argument when the members are empty or differ in shape.
 std::vector<Layer> average_networks(const std::vector<std::vector<Layer>>& members);
 
