@@ -119,7 +119,9 @@ struct TrainingSummary {
   Method method = Method::Default;
   std::size_t logs = 0;
   std::size_t rows_used = 0, rows_validation = 0, stride = 1;
-  NetworkFitSummary fit;  // the served network's (an ensemble's: the average's mse, the members' iterations summed)
+  // The served network's: an ensemble's mse is the average's; with more than one candidate,
+  // iterations, best_iteration and seconds are every candidate's summed, kept or not (the work done).
+  NetworkFitSummary fit;
   std::vector<std::uint64_t> member_seeds;         // the seeds kept, in the order they are stored
   std::vector<double> candidate_validation_rmse_kg;  // every candidate's, in seed order
   double train_rmse_kg = 0.0, validation_rmse_kg = 0.0;
