@@ -3,8 +3,10 @@
 // the whole ADC input box, and saturation reported by status.
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <cstdio>
 #include <cstdlib>
@@ -664,6 +666,85 @@ TEST(FirmwareCoreWindow, APersistentSmallDepartureReleasesAndAShortOneDoesNot) {
   rewrite_header(bytes, p);
   fxcore::Estimator<ByteSpan> e;
   EXPECT_EQ(e.load(span), fxcore::kLoadBadLayout);
+}
+
+// The run of rows beyond d starts again in every window in the core too: a window released by
+// a large change after 6 rows above d keeps no count into the next window, whose first row in
+// the window already departs by more than d (the pressure steps up there): released on its own
+// tenth row, not on the fourth (the double pipeline's count: Pipeline.BucketHoldIsReleasedByAPersistentSmallChange).
+TEST(FirmwareCoreWindow, APersistentDepartureCountsFromTheWindowsOwnFirstRow) {
+  const Model model = default_model();
+  auto bytes = static_params(model);
+  Params p = firmware::read_parameter_header(bytes, "<set>");
+  p.hold_velocity_q12 = 10 * 4096;  // 10 mm/s
+  p.hold_rows = 20;
+  p.hold_release_kg = 0;
+  p.input_a_q15 = 32768;  // no input low-pass: a pressure step is in the estimate at once
+  rewrite_header(bytes, p);
+  // Still for 60 rows, the bucket moving for 60, still for 100, moving for 80; the boom head
+  // pressure code of each row from `head`.
+  const auto rows_with = [](const std::function<std::uint16_t(int)>& head) {
+    std::vector<std::array<std::uint16_t, 8>> rows;
+    int bucket = 1500;
+    for (int i = 0; i < 300; ++i) {
+      if ((i >= 60 && i < 120) || i >= 220) bucket += 8;
+      rows.push_back({head(i), 400, 1000, 300, 2048, std::uint16_t(bucket), 2048, 2560});
+    }
+    return rows;
+  };
+  const auto run = [](const std::vector<std::uint8_t>& set, const std::vector<std::array<std::uint16_t, 8>>& rows) {
+    fxcore::Estimator<ByteSpan> e;
+    EXPECT_EQ(e.load(ByteSpan{set.data(), set.size()}), fxcore::kLoadOk);
+    std::vector<fxcore::Estimate> out;
+    for (const auto& r : rows) out.push_back(e.update(r.data()));
+    return out;
+  };
+  // The windows' first rows, from a log whose load does not change (the window reads the bucket only).
+  const auto steady = run(bytes, rows_with([](int) { return std::uint16_t(1500); }));
+  const auto held = [&](int i) { return (steady[std::size_t(i)].status & fxcore::kStatusHeld) != 0; };
+  int a1 = -1, a2 = -1;
+  for (int i = 1; i < 300; ++i)
+    if (held(i) && !held(i - 1)) (a1 < 0 ? a1 : a2) = i;
+  ASSERT_GE(a1, 60);
+  ASSERT_GE(a2, 220);
+  ASSERT_FALSE(held(a2 - 1));
+  // Window 1: up 6 rows from a1 + 5, then a large step; window 2: up from its first row on.
+  const auto head = [&](int i) {
+    if (i >= a1 + 5 && i < a1 + 11) return std::uint16_t(1600);
+    if (i >= a1 + 11 && i < a1 + 14) return std::uint16_t(2000);
+    return std::uint16_t(i >= a2 ? 1600 : 1500);
+  };
+  const auto rows = rows_with(head);
+  Params q = p;
+  q.hold_velocity_q12 = 0;  // each row's own estimate
+  auto free_bytes = bytes;
+  rewrite_header(free_bytes, q);
+  const auto own = run(free_bytes, rows);
+  auto kg = [&](int i) { return own[std::size_t(i)].payload_kg; };
+  // Each window's departures from its held estimate (the row before it).
+  std::int32_t up_min = INT32_MAX, up_max = INT32_MIN;
+  const auto up = [&](int from, int to, int before) {
+    for (int i = from; i < to; ++i) {
+      up_min = std::min(up_min, kg(i) - kg(before));
+      up_max = std::max(up_max, kg(i) - kg(before));
+    }
+  };
+  up(a1 + 5, a1 + 11, a1 - 1);
+  up(a2, a2 + 10, a2 - 1);
+  const std::int32_t big_min = kg(a1 + 11) - kg(a1 - 1);
+  ASSERT_GT(up_min, 50) << "the small step must move the estimate";
+  ASSERT_GT(big_min, 2 * up_max) << "the large step must be well beyond the small one";
+  p.hold_release_kg = (up_max + big_min) / 2;
+  p.hold_persist_kg = up_min / 2;
+  p.hold_persist_rows = 10;
+  rewrite_header(bytes, p);
+  const auto out = run(bytes, rows);
+  auto is_held = [&](int i) { return (out[std::size_t(i)].status & fxcore::kStatusHeld) != 0; };
+  for (int i = a1; i < a1 + 11; ++i) ASSERT_TRUE(is_held(i)) << "row " << i;  // six rows beyond d: held
+  ASSERT_FALSE(is_held(a1 + 11));  // released by the large change, its count of 6 left as it was
+  for (int i = a2; i < a2 + 9; ++i) ASSERT_TRUE(is_held(i)) << "row " << i << " (window 2 from " << a2 << ")";
+  EXPECT_FALSE(is_held(a2 + 9));
+  EXPECT_EQ(out[std::size_t(a2 + 9)].payload_kg, kg(a2 + 9));
 }
 
 // A release below half a kg is exported as 1 kg, not rounded to 0 (the core's "never").
