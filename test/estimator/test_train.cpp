@@ -32,6 +32,19 @@ SensorLog sweep_log(const Model& model, double payload_kg, double seconds, doubl
   return parse_log(csv, "sweep-" + std::to_string(static_cast<int>(payload_kg)) + ".csv");
 }
 
+// The training tests' runs: two sweeps, empty and at 4000 kg.
+std::vector<SensorLog> two_sweeps(const Model& model) {
+  return {sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+}
+// A short training of `method` on 1500 rows: these tests check what is stored, not the fit.
+TrainingOptions short_training(Method method, int max_iterations) {
+  TrainingOptions o;
+  o.method = method;
+  o.fit.max_iterations = max_iterations;
+  o.max_rows = 1500;
+  return o;
+}
+
 // Levenberg-Marquardt on x*y: a smooth target a small network fits well.
 TEST(FitNetwork, LearnsAProductAndIsDeterministic) {
   Eigen::MatrixXd x(121, 2);
@@ -61,7 +74,7 @@ TEST(FitNetwork, LearnsAProductAndIsDeterministic) {
 // model runs through the same pipeline: the training path end to end, kept tiny.
 TEST(Train, ResidualModelOnExactStaticsStaysExact) {
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+  const std::vector<SensorLog> logs = two_sweeps(model);
   TrainingOptions o;
   o.method = Method::Default;
   o.hidden = {3};
@@ -224,11 +237,8 @@ TEST(AverageNetworks, IsTheMeanOfItsMembers) {
 // the lowest validation error.
 TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
-  TrainingOptions o;
-  o.method = Method::Default;
-  o.fit.max_iterations = 15;
-  o.max_rows = 1500;
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 15);
   o.hold_bucket_mmps = 0.0;  // the window's release compares each model's own estimates
   o.weight_decay = 0.0;
   o.ensemble = 1;  // default's own is 2
@@ -309,11 +319,8 @@ TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
 // gate) are no worse than the worse kept member's (the squared error is convex).
 TEST(Train, GatedEnsembleOfChosenSeedsIsTheMeanOfTheirGatedModels) {
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
-  TrainingOptions o;
-  o.method = Method::Default;
-  o.fit.max_iterations = 15;
-  o.max_rows = 1500;
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 15);
   o.hold_bucket_mmps = 0.0;
   o.weight_decay = 1e-3;
   o.rest_gate_mmps = 20.0;
@@ -374,11 +381,8 @@ TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {
   EXPECT_EQ(method_ensemble(Method::DynamicNet), 1);
   EXPECT_EQ(method_weight_decay(Method::DynamicNet), 0.0);
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
-  TrainingOptions o;
-  o.method = Method::Default;
-  o.fit.max_iterations = 10;
-  o.max_rows = 1500;
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 10);
   const EstimatorModel own = train(model, logs, o);
   ASSERT_EQ(own.layers.size(), 2u);
   EXPECT_EQ(own.layers[0].weights.rows(), 8);
@@ -392,10 +396,7 @@ TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {
   const EstimatorModel single = train(model, logs, o);
   EXPECT_EQ(single.layers[0].weights.rows(), 4);
   EXPECT_FALSE(single.training.contains("ensemble"));
-  o = TrainingOptions{};
-  o.method = Method::DynamicNet;
-  o.fit.max_iterations = 10;
-  o.max_rows = 1500;
+  o = short_training(Method::DynamicNet, 10);
   EXPECT_EQ(train(model, logs, o).layers[0].weights.rows(), 4);
 }
 
@@ -403,11 +404,8 @@ TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {
 // is what the validation stop watches), and the options name the offending value.
 TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
-  TrainingOptions o;
-  o.method = Method::Default;
-  o.fit.max_iterations = 30;
-  o.max_rows = 1500;
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 30);
   o.fit.patience = 30;
   o.ensemble = 1;
   o.weight_decay = 0.0;  // default's own is 1e-3
