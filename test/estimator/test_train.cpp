@@ -32,6 +32,19 @@ SensorLog sweep_log(const Model& model, double payload_kg, double seconds, doubl
   return parse_log(csv, "sweep-" + std::to_string(static_cast<int>(payload_kg)) + ".csv");
 }
 
+// The training tests' runs: two sweeps, empty and at 4000 kg.
+std::vector<SensorLog> two_sweeps(const Model& model) {
+  return {sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+}
+// A short training of `method` on 1500 rows: these tests check what is stored, not the fit.
+TrainingOptions short_training(Method method, int max_iterations) {
+  TrainingOptions o;
+  o.method = method;
+  o.fit.max_iterations = max_iterations;
+  o.max_rows = 1500;
+  return o;
+}
+
 // Levenberg-Marquardt on x*y: a smooth target a small network fits well.
 TEST(FitNetwork, LearnsAProductAndIsDeterministic) {
   Eigen::MatrixXd x(121, 2);
@@ -61,7 +74,7 @@ TEST(FitNetwork, LearnsAProductAndIsDeterministic) {
 // model runs through the same pipeline: the training path end to end, kept tiny.
 TEST(Train, ResidualModelOnExactStaticsStaysExact) {
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
+  const std::vector<SensorLog> logs = two_sweeps(model);
   TrainingOptions o;
   o.method = Method::Default;
   o.hidden = {3};
@@ -224,11 +237,8 @@ TEST(AverageNetworks, IsTheMeanOfItsMembers) {
 // the lowest validation error.
 TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
-  TrainingOptions o;
-  o.method = Method::Default;
-  o.fit.max_iterations = 15;
-  o.max_rows = 1500;
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 15);
   o.hold_bucket_mmps = 0.0;  // the window's release compares each model's own estimates
   o.weight_decay = 0.0;
   o.ensemble = 1;  // default's own is 2
@@ -286,6 +296,81 @@ TEST(Train, EnsembleIsTheAverageOfItsSeedsModels) {
   std::sort(best.begin(), best.end());
   EXPECT_EQ(summary.member_seeds, best);
   EXPECT_EQ(picked.layers[0].weights.rows(), 8);
+
+  // A validation fraction below 5 % holds out no block: there is nothing to choose by, so the
+  // choice is refused rather than the first seeds kept and reported as chosen.
+  o.validation_fraction = 0.04;
+  ASSERT_TRUE(o.IsValid(nullptr));
+  try {
+    train(model, logs, o);
+    ADD_FAILURE() << "a choice of seeds without validation rows was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("seed_candidates 4: the candidates are chosen by the validation error"),
+              std::string::npos)
+        << e.what();
+  }
+  o.seed_candidates = 0;  // every seed kept: no choice, no validation rows needed
+  EXPECT_EQ(train(model, logs, o).layers[0].weights.rows(), 8);
+}
+
+// A gated residual (rest_gate_mmps) with a choice of seeds: the gate multiplies the averaged
+// network as it multiplied each member in its fit, so the served estimates are the mean of the
+// kept seeds' own gated models row by row, and the average's reported errors (computed with the
+// gate) are no worse than the worse kept member's (the squared error is convex).
+TEST(Train, GatedEnsembleOfChosenSeedsIsTheMeanOfTheirGatedModels) {
+  const Model model = default_model();
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 15);
+  o.hold_bucket_mmps = 0.0;
+  o.weight_decay = 1e-3;
+  o.rest_gate_mmps = 20.0;
+  o.fit.seed = 4;
+  o.ensemble = 2;
+  o.seed_candidates = 3;
+  TrainingSummary summary;
+  const EstimatorModel em = train(model, logs, o, &summary);
+  ASSERT_EQ(summary.member_seeds.size(), 2u);
+  ASSERT_EQ(summary.candidate_validation_rmse_kg.size(), 3u);
+  EXPECT_EQ(em.rest_gate_mmps, 20.0);
+  ASSERT_EQ(em.training["members"].size(), 2u);
+  double worst_train = 0.0, worst_validation = 0.0;
+  for (const auto& m : em.training["members"]) {
+    worst_train = std::max(worst_train, m["train_rmse_kg"].get<double>());
+    worst_validation = std::max(worst_validation, m["validation_rmse_kg"].get<double>());
+  }
+  EXPECT_LE(summary.train_rmse_kg, worst_train * (1.0 + 1e-12));
+  EXPECT_LE(summary.validation_rmse_kg, worst_validation * (1.0 + 1e-12));
+  EXPECT_GT(summary.validation_rmse_kg, 0.0);
+  o.ensemble = 1;
+  o.seed_candidates = 0;
+  std::vector<EstimatorModel> singles;
+  for (std::uint64_t seed : summary.member_seeds) {
+    o.fit.seed = seed;
+    singles.push_back(train(model, logs, o));
+  }
+  const SensorLog test = sweep_log(model, 2500.0, 10.0, 2.0);
+  const auto est = run_pipeline(Pipeline(model, em, true), test);
+  const auto a = run_pipeline(Pipeline(model, singles[0], true), test);
+  const auto b = run_pipeline(Pipeline(model, singles[1], true), test);
+  // The served output clamps the network's to [-1, 1] (the scaled range): the average is
+  // clamped once, each single model on its own, so rows where a member is beyond the range
+  // are compared before the clamp only.
+  int compared = 0, moving = 0;
+  for (std::size_t i = 0; i < est.size(); i += 13) {
+    ASSERT_EQ(est[i].status, EstimateStatus::Ok);
+    Eigen::VectorXd u(3);
+    for (int j = 0; j < 3; ++j)
+      u(j) = std::clamp(em.input_scaling[j].to_unit(est[i].features[static_cast<std::size_t>(index(em.features[j]))]),
+                        -1.0, 1.0);
+    const double ua = evaluate_network(singles[0].layers, u), ub = evaluate_network(singles[1].layers, u);
+    EXPECT_NEAR(evaluate_network(em.layers, u), 0.5 * (ua + ub), 1e-13) << "row " << i;
+    if (std::abs(ua) > 1.0 || std::abs(ub) > 1.0) continue;
+    ++compared;
+    EXPECT_NEAR(est[i].payload_kg, 0.5 * (a[i].payload_kg + b[i].payload_kg), 1e-8) << "row " << i;
+    moving += std::abs(a[i].payload_kg - b[i].payload_kg) > 1e-6;
+  }
+  EXPECT_GT(compared, 20);
+  EXPECT_GT(moving, 0) << "the members must differ somewhere for the mean to be tested";
 }
 
 // default's own training (README, "Seed sensitivity"): two networks averaged, with weight
@@ -296,11 +381,8 @@ TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {
   EXPECT_EQ(method_ensemble(Method::DynamicNet), 1);
   EXPECT_EQ(method_weight_decay(Method::DynamicNet), 0.0);
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
-  TrainingOptions o;
-  o.method = Method::Default;
-  o.fit.max_iterations = 10;
-  o.max_rows = 1500;
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 10);
   const EstimatorModel own = train(model, logs, o);
   ASSERT_EQ(own.layers.size(), 2u);
   EXPECT_EQ(own.layers[0].weights.rows(), 8);
@@ -314,10 +396,7 @@ TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {
   const EstimatorModel single = train(model, logs, o);
   EXPECT_EQ(single.layers[0].weights.rows(), 4);
   EXPECT_FALSE(single.training.contains("ensemble"));
-  o = TrainingOptions{};
-  o.method = Method::DynamicNet;
-  o.fit.max_iterations = 10;
-  o.max_rows = 1500;
+  o = short_training(Method::DynamicNet, 10);
   EXPECT_EQ(train(model, logs, o).layers[0].weights.rows(), 4);
 }
 
@@ -325,11 +404,8 @@ TEST(Train, DefaultAveragesTwoDecayedNetworksOfItsOwn) {
 // is what the validation stop watches), and the options name the offending value.
 TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
   const Model model = default_model();
-  std::vector<SensorLog> logs{sweep_log(model, 0.0, 40.0, 0.0), sweep_log(model, 4000.0, 40.0, 1.0)};
-  TrainingOptions o;
-  o.method = Method::Default;
-  o.fit.max_iterations = 30;
-  o.max_rows = 1500;
+  const std::vector<SensorLog> logs = two_sweeps(model);
+  TrainingOptions o = short_training(Method::Default, 30);
   o.fit.patience = 30;
   o.ensemble = 1;
   o.weight_decay = 0.0;  // default's own is 1e-3
@@ -377,7 +453,14 @@ TEST(Train, WeightDecayShrinksTheWeightsAndOptionsAreChecked) {
   o.seed_candidates = 0;
   o.hidden = {100};
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(why.find("wider than 256"), std::string::npos) << why;
+  EXPECT_EQ(why.rfind("ensemble: 3 networks of 100 units make a layer of 300 units, wider than 256", 0), 0u) << why;
+  o.ensemble = 0;  // default's own two: the widths are what was set
+  o.hidden = {200};
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why.rfind("hidden: 2 networks", 0), 0u) << why;
+  o.hidden = {4, 0};
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "hidden: layer width 0 must be 1 to 256");
   o.hidden.clear();
   EXPECT_TRUE(o.IsValid(&why)) << why;
 }

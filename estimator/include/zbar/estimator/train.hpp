@@ -58,7 +58,9 @@ double evaluate_network(const std::vector<Layer>& layers, const Eigen::VectorXd&
 // scaled inputs, as one network: the first hidden layers stacked, later hidden layers block
 // diagonal, the output layer's weights side by side divided by the count and its bias the
 // members' mean. Its output equals the members' mean output to rounding, so the pipeline,
-// the exporter and the fixed-point core run it as any other network. Throws
+// the exporter and the fixed-point core run it as any other network (the served output clamps
+// the average to the scaled range once: where a member alone is beyond it, the model is not
+// the mean of the members' own clamped models). Throws
 // std::invalid_argument when the members are empty or differ in shape.
 std::vector<Layer> average_networks(const std::vector<std::vector<Layer>>& members);
 
@@ -117,7 +119,9 @@ struct TrainingSummary {
   Method method = Method::Default;
   std::size_t logs = 0;
   std::size_t rows_used = 0, rows_validation = 0, stride = 1;
-  NetworkFitSummary fit;  // the served network's (an ensemble's: the average's mse, the members' iterations summed)
+  // The served network's: an ensemble's mse is the average's; with more than one candidate,
+  // iterations, best_iteration and seconds are every candidate's summed, kept or not (the work done).
+  NetworkFitSummary fit;
   std::vector<std::uint64_t> member_seeds;         // the seeds kept, in the order they are stored
   std::vector<double> candidate_validation_rmse_kg;  // every candidate's, in seed order
   double train_rmse_kg = 0.0, validation_rmse_kg = 0.0;
