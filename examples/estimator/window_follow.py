@@ -19,6 +19,7 @@ are a summary: per change, the half-way times with the window.
 """
 import argparse
 import csv
+import hashlib
 import os
 import sys
 
@@ -54,10 +55,16 @@ def main():
         window += ["--hold-persist-s", f"{a.hold_persist_s:g}"]
     summary = []
     for name, tc, before, after in cases:
-        log = os.path.join(a.work, f"{name}-s{a.seed}.csv")
-        if not os.path.exists(log):  # the same command and seed give the same log
-            zs.run([a.zbar, "simulate-run", os.path.join(a.runs, "truck-loading.toml"), "--payload", f"{before:g}",
-                    "--payload-after", f"{after:g}", "--change-at", f"{tc:g}", "--seed", str(a.seed), "--out", log])
+        scenario = os.path.join(a.runs, "truck-loading.toml")
+        args = ["--payload", f"{before:g}", "--payload-after", f"{after:g}", "--change-at", f"{tc:g}",
+                "--seed", str(a.seed)]
+        # The same scenario file and arguments give the same log: the cached log's name carries
+        # a hash of both, so another --runs folder or an edited scenario simulates anew.
+        with open(scenario, "rb") as f:
+            key = hashlib.sha1(f.read() + " ".join(args).encode()).hexdigest()[:12]
+        log = os.path.join(a.work, f"{name}-s{a.seed}-{key}.csv")
+        if not os.path.exists(log):
+            zs.run([a.zbar, "simulate-run", scenario, *args, "--out", log])
         print(f"{name}: {before:g} -> {after:g} kg at {tc:g} s")
         for label, extra in (("without the window", ["--hold-bucket-mmps", "0"]), ("with the window", window)):
             est_path = os.path.join(a.work, f"est-{name}-{'nowin' if label.startswith('without') else 'win'}.csv")
