@@ -693,8 +693,9 @@ TEST(FirmwareCoreWindow, APersistentDepartureCountsFromTheWindowsOwnFirstRow) {
     return rows;
   };
   const auto run = [](const std::vector<std::uint8_t>& set, const std::vector<std::array<std::uint16_t, 8>>& rows) {
+    const ByteSpan span{set.data(), set.size()};  // the estimator reads through it at every update
     fxcore::Estimator<ByteSpan> e;
-    EXPECT_EQ(e.load(ByteSpan{set.data(), set.size()}), fxcore::kLoadOk);
+    EXPECT_EQ(e.load(span), fxcore::kLoadOk);
     std::vector<fxcore::Estimate> out;
     for (const auto& r : rows) out.push_back(e.update(r.data()));
     return out;

@@ -55,7 +55,9 @@ template <class Mem>
 class Estimator {
  public:
   // Parses and checks the parameter set; false (and every update reports kStatusNoParams)
-  // when it is not a valid one.
+  // when it is not a valid one. The estimator keeps a pointer to mem and reads the set through
+  // it at every update, so mem must outlive it; a temporary is refused at compile time.
+  LoadStatus load(const Mem&& mem) = delete;
   LoadStatus load(const Mem& mem) {
     mem_ = &mem;
     valid_ = false;
