@@ -337,17 +337,20 @@ EstimatorModel read_model_json(const std::filesystem::path& path) {
   return parse_model_json(ss.str(), path.string());
 }
 
-int hold_window_rows(const EstimatorModel& m) {
-  // hold_after_s <= 60 s (IsValid); the tolerance keeps T = n dt at n rows, not n + 1.
-  const double rows = std::ceil(m.hold_after_s / m.sample_period_s - 1e-9);
+namespace {
+// A duration of the window in rows (1 to 65535; the core counts them in 16 bits). The
+// duration is at most 60 s (IsValid); the tolerance keeps T = n dt at n rows, not n + 1.
+int window_rows(double seconds, double sample_period_s) {
+  const double rows = std::ceil(seconds / sample_period_s - 1e-9);
   return std::max(1, static_cast<int>(std::min(rows, 65535.0)));
 }
+}  // namespace
+
+int hold_window_rows(const EstimatorModel& m) { return window_rows(m.hold_after_s, m.sample_period_s); }
 
 int hold_persist_rows(const EstimatorModel& m) {
   if (!(m.hold_persist_kg > 0.0 && m.hold_persist_s > 0.0)) return 0;
-  // hold_persist_s <= 60 s (IsValid); the same tolerance as hold_window_rows.
-  const double rows = std::ceil(m.hold_persist_s / m.sample_period_s - 1e-9);
-  return std::max(1, static_cast<int>(std::min(rows, 65535.0)));
+  return window_rows(m.hold_persist_s, m.sample_period_s);
 }
 
 nlohmann::ordered_json to_json(const EstimatorModel& m) {

@@ -672,6 +672,8 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     cand.layers = gated ? fit_network(x, t, vx, vt, co, &cand.fit, &g, &vg) : fit_network(x, t, vx, vt, co, &cand.fit);
     fitted.push_back(std::move(cand));
   }
+  std::vector<double> candidate_rmse_kg;  // every candidate's validation rmse, in seed order
+  for (const Candidate& c : fitted) candidate_rmse_kg.push_back(std::sqrt(c.fit.validation_mse) * half_range);
   std::vector<std::size_t> order(fitted.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   if (vx.rows() > 0)
@@ -692,7 +694,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
                            {"iterations", c.fit.iterations},
                            {"best_iteration", c.fit.best_iteration},
                            {"train_rmse_kg", std::sqrt(c.fit.train_mse) * half_range},
-                           {"validation_rmse_kg", std::sqrt(c.fit.validation_mse) * half_range}});
+                           {"validation_rmse_kg", candidate_rmse_kg[i]}});
   }
   if (members.size() == 1) {
     model.layers = members.front();
@@ -743,9 +745,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     model.training["seed_candidates"] = candidates;
     model.training["weight_decay"] = fo.weight_decay;
     model.training["members"] = member_json;
-    nlohmann::ordered_json all = nlohmann::ordered_json::array();
-    for (const Candidate& c : fitted) all.push_back(std::sqrt(c.fit.validation_mse) * half_range);
-    model.training["candidate_validation_rmse_kg"] = all;
+    model.training["candidate_validation_rmse_kg"] = candidate_rmse_kg;
   }
   if (summary) {
     summary->method = options.method;
@@ -755,8 +755,7 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
     summary->stride = stride;
     summary->fit = fs;
     summary->member_seeds = kept_seeds;
-    summary->candidate_validation_rmse_kg.clear();
-    for (const Candidate& c : fitted) summary->candidate_validation_rmse_kg.push_back(std::sqrt(c.fit.validation_mse) * half_range);
+    summary->candidate_validation_rmse_kg = candidate_rmse_kg;
     summary->train_rmse_kg = std::sqrt(fs.train_mse) * half_range;
     summary->validation_rmse_kg = std::sqrt(fs.validation_mse) * half_range;
   }
