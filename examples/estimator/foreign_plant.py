@@ -41,8 +41,11 @@ m/s^2) per axis, noise 0.08 m/s^2, same filter, 16 bits over +-4 g. Sampled ever
 offsets, gains and noise off and, with --no-accel, the rigid motion too (no road, no linkage
 accelerations during holds: moves still happen, parked rows are exactly static).
 
-Scenarios (--scenario): transport, transport-raise-lower, truck-loading, parked-raise-lower; the timing,
-speeds, heights and move speeds are drawn per seed. --payload-after KG --change-at S changes the load.
+Scenarios (--scenario): transport, transport-raise-lower, truck-loading, parked-raise-lower, and tare (20 s
+parked on level ground, boom held at 15 %: the transducers are drawn from the seed alone, so a tare run of
+a seed has the same transducers as every other run of that seed); the timing,
+speeds, heights and move speeds are drawn per seed. --payload-after KG --change-at S changes the load;
+truck-loading empties the bucket half-way through each dump and fills it again half-way through the next fill.
 
     python3 examples/estimator/foreign_plant.py --scenario transport-raise-lower --payload 3000 --seed 1 --out f.csv
 """
@@ -189,11 +192,11 @@ def scenario_segments(name, rng):
     elif name == "truck-loading":
         segs = [(u(2, 4), 0.0, 0.05, 0.35)]
         for _ in range(2):
-            segs += [(u(3, 5), 1.0, None, u(0.6, 0.75)),          # fill: curl while pushing in
+            segs += [(u(3, 5), 1.0, None, u(0.6, 0.75), "fill"),  # fill: curl while pushing in
                      (u(3, 5), -u(1.5, 2.5), carry, None),         # reverse
                      (u(6, 9), u(2.0, 3.0), u(0.8, 0.92), None),  # travel raising
                      (u(2, 4), 0.0, None, None),                   # stop at the truck
-                     (u(3, 4), 0.0, None, u(0.1, 0.2)),            # dump
+                     (u(3, 4), 0.0, None, u(0.1, 0.2), "dump"),    # dump
                      (u(4, 6), -u(1.5, 2.5), 0.05, 0.35),          # reverse lowering
                      (u(3, 5), 0.0, None, None)]
     elif name == "parked-raise-lower":
@@ -201,19 +204,24 @@ def scenario_segments(name, rng):
         for speed in (0.4, 0.7, 1.0):
             segs += [(u(6, 9), 0.0, u(0.6, 0.9), None), (u(5, 7), 0.0, None, None),
                      (u(6, 9), 0.0, carry, None), (u(5, 7), 0.0, None, None)]
+    elif name == "tare":  # the operator's tare: parked on level ground, bucket empty, boom held
+        segs = [(20.0, 0.0, 0.15, 0.45)]
     else:
         raise SystemExit(f"--scenario: '{name}' is not one of transport, transport-raise-lower, truck-loading, "
-                         "parked-raise-lower")
+                         "parked-raise-lower, tare")
     return segs
 
 
 def build_motion(m, segs, rng, ideal):
-    """Fine-grid time and prescribed paths: boom and bucket lengths (mm), speed (m/s), distance (m)."""
+    """Fine-grid time and prescribed paths: boom and bucket lengths (mm), speed (m/s), distance (m), and the
+    [(time, tag)] of the tagged segments' bucket moves' mid-points (fill, dump)."""
+    events = []
     knots = {"boom": [], "bucket": [], "v": []}
     t = 0.0
     cur = {"boom": None, "bucket": None, "v": 0.0}
     cyl_max = {"boom": rng.uniform(70, 130), "bucket": rng.uniform(60, 110)}  # mm/s peak per run
-    for k, (dur, v, boom, bucket) in enumerate(segs):
+    for seg in segs:
+        dur, v, boom, bucket = seg[:4]
         for key, frac in (("boom", boom), ("bucket", bucket)):
             if frac is None:
                 continue
@@ -225,6 +233,8 @@ def build_motion(m, segs, rng, ideal):
                 move = max(0.5, math.pi / 2 * abs(target - cur[key]) / (cyl_max[key] * rng.uniform(0.6, 1.0)))
                 knots[key].append((t, t + move, cur[key], target))
                 dur = max(dur, move + 0.5)
+                if key == "bucket" and len(seg) > 4:
+                    events.append((t + move / 2, seg[4]))
             cur[key] = target
         ramp = max(0.6, math.pi / 2 * abs(v - cur["v"]) / 1.2)  # peak 1.2 m/s^2
         knots["v"].append((t, t + ramp, cur["v"], v))
@@ -235,7 +245,7 @@ def build_motion(m, segs, rng, ideal):
     l1, l2 = blend(tf, knots["boom"]), blend(tf, knots["bucket"])
     speed = blend(tf, knots["v"])
     dist = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * FINE_DT)])
-    return tf, l1, l2, speed, dist
+    return tf, l1, l2, speed, dist, events
 
 
 def second_order_response(x, freq_hz, zeta):
@@ -311,9 +321,16 @@ def main():
     m = Machine(a.machine)
     rng = np.random.default_rng(a.seed)
     segs = scenario_segments(a.scenario, rng)
-    tf, l1, l2, speed, dist = build_motion(m, segs, rng, a.ideal)
+    tf, l1, l2, speed, dist, events = build_motion(m, segs, rng, a.ideal)
     n = len(tf)
     payload = np.full(n, a.payload)
+    # truck-loading: the bucket is emptied half-way through each dump and filled again half-way through
+    # the next fill (it starts full: the first fill tops up a loaded bucket).
+    for t_event, tag in events:
+        if tag == "dump":
+            payload[tf >= t_event] = 0.0
+        elif tag == "fill" and t_event > events[0][0]:
+            payload[tf >= t_event] = a.payload
     if a.change_at is not None:
         payload[tf >= a.change_at] = a.payload_after
 
@@ -323,7 +340,7 @@ def main():
     road = lambda s: np.sum(amp * np.cos(2 * math.pi * s[:, None] / lam + phase), axis=1)  # noqa: E731
     front, rear = road(dist + 1.0), road(dist - 2.3)
     accel_x = np.gradient(speed, FINE_DT)
-    if a.ideal and a.no_accel:
+    if (a.ideal and a.no_accel) or a.scenario == "tare":
         pitch, heave = np.zeros(n), np.zeros(n)
     else:
         pitch = second_order_response(np.arctan((front - rear) / 3.3) - 0.004 * accel_x, 2.0, 0.2)

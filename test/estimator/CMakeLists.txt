@@ -13,3 +13,11 @@ add_executable(test_estimate_cli test_estimate_cli.cpp)
 target_link_libraries(test_estimate_cli PRIVATE zbar::estimator GTest::gtest_main zbar::warnings)
 zbar_test_runs_binary(test_estimate_cli)
 gtest_discover_tests(test_estimate_cli DISCOVERY_TIMEOUT 60)
+
+# The static inverse on a plant written apart from simulation/ (examples/estimator/foreign_plant.py, numpy):
+# parked rows of its --ideal runs within 0.1 % of full scale (the script says why that bound).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME ForeignPlant.StaticMatchesOnParkedRows
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/check_foreign_plant.py
+    --zbar $<TARGET_FILE:zbar> --work ${CMAKE_CURRENT_BINARY_DIR}/foreign)
+set_tests_properties(ForeignPlant.StaticMatchesOnParkedRows PROPERTIES TIMEOUT 120)
