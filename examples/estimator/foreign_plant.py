@@ -44,7 +44,7 @@ accelerations during holds: moves still happen, parked rows are exactly static).
 Scenarios (--scenario): transport, transport-raise-lower, truck-loading, parked-raise-lower, and tare (20 s
 parked on level ground, boom held at 15 %: the transducers are drawn from the seed alone, so a tare run of
 a seed has the same transducers as every other run of that seed); the timing,
-speeds, heights and move speeds are drawn per seed. --payload-after KG --change-at S changes the load;
+speeds, heights (the carry height too, unless --carry-pct) and move speeds are drawn per seed. --payload-after KG --change-at S changes the load;
 truck-loading empties the bucket half-way through each dump and fills it again half-way through the next fill.
 
     python3 examples/estimator/foreign_plant.py --scenario transport-raise-lower --payload 3000 --seed 1 --out f.csv
@@ -172,10 +172,12 @@ def blend(t, knots):
     return y
 
 
-def scenario_segments(name, rng):
-    """[(duration_s, speed_mps, boom_frac or None, bucket_frac or None)] drawn for the scenario."""
+def scenario_segments(name, rng, carry_pct=None):
+    """[(duration_s, speed_mps, boom_frac or None, bucket_frac or None[, tag])] drawn for the scenario."""
     u = rng.uniform
     carry, curl = u(0.10, 0.22), u(0.55, 0.7)
+    if carry_pct is not None:  # drawn all the same, so that the rest of the run is the seed's
+        carry = carry_pct / 100
     if name == "transport":
         v = u(2.5, 4.5)
         segs = [(u(2, 4), 0.0, carry, curl), (u(5, 8), v, None, None)]
@@ -310,6 +312,8 @@ def main():
     ap.add_argument("--jitter-ms", type=float, default=0.0)
     ap.add_argument("--ideal", action="store_true", help="no friction, no sensor offsets, gains or noise")
     ap.add_argument("--no-accel", action="store_true", help="with --ideal: a flat road and level frame")
+    ap.add_argument("--carry-pct", type=float, default=None,
+                    help="the boom's carry height, %% of stroke, instead of one drawn per seed in 10 to 22 %%")
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
     if not (0.001 <= a.dt <= 0.1):
@@ -320,7 +324,9 @@ def main():
         sys.exit("--payload-after and --change-at go together")
     m = Machine(a.machine)
     rng = np.random.default_rng(a.seed)
-    segs = scenario_segments(a.scenario, rng)
+    if a.carry_pct is not None and not (5 <= a.carry_pct <= 50):
+        sys.exit(f"--carry-pct: {a.carry_pct} must lie in [5, 50]")
+    segs = scenario_segments(a.scenario, rng, a.carry_pct)
     tf, l1, l2, speed, dist, events = build_motion(m, segs, rng, a.ideal)
     n = len(tf)
     payload = np.full(n, a.payload)

@@ -15,6 +15,8 @@ as protocol.py prints them.
 
 --tare: every run preceded by the operator's tare on the same transducers (the plant's `tare` scenario, the
 same seed), measured by `zbar tare`, given to `zbar train --tares` and `zbar estimate --tare`.
+--carry-pct P: every run carries its boom at P % (the plant draws a carry height per seed otherwise, which
+tells a network on boom_cyl_mm which training run, so which payload, a row is from).
 --ideal passes the plant's --ideal (no friction, no sensor errors) to every run.
 """
 import argparse
@@ -39,6 +41,7 @@ def main():
     ap.add_argument("--jitter-ms", type=float, default=0.0, help="the plant's timestamp jitter")
     ap.add_argument("--ideal", action="store_true")
     ap.add_argument("--tare", action="store_true")
+    ap.add_argument("--carry-pct", type=float, default=None, help="the plant's --carry-pct for every run but the tare")
     ap.add_argument("--json", default="")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
@@ -57,6 +60,8 @@ def main():
         if not os.path.exists(out):
             cmd = [sys.executable, PLANT, "--scenario", scenario, "--payload", f"{kg:g}", "--seed", str(seed),
                    "--out", out, *plant_args]
+            if a.carry_pct is not None:
+                cmd += ["--carry-pct", f"{a.carry_pct:g}"]
             if after is not None:
                 cmd += ["--payload-after", f"{after:g}", "--change-at", f"{change_at:g}"]
             zs.run(cmd)
