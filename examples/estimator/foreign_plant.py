@@ -45,7 +45,8 @@ Scenarios (--scenario): transport, transport-raise-lower, truck-loading, parked-
 parked on level ground, boom held at 15 %: the transducers are drawn from the seed alone, so a tare run of
 a seed has the same transducers as every other run of that seed); the timing,
 speeds, heights (the carry height too, unless --carry-pct) and move speeds are drawn per seed. --payload-after KG --change-at S changes the load;
-truck-loading empties the bucket half-way through each dump and fills it again half-way through the next fill.
+truck-loading empties the bucket half-way through each dump and fills it again half-way through the next fill
+(without --change-at; with it, that change is the only one).
 
     python3 examples/estimator/foreign_plant.py --scenario transport-raise-lower --payload 3000 --seed 1 --out f.csv
 """
@@ -314,6 +315,8 @@ def main():
     ap.add_argument("--no-accel", action="store_true", help="with --ideal: a flat road and level frame")
     ap.add_argument("--carry-pct", type=float, default=None,
                     help="the boom's carry height, %% of stroke, instead of one drawn per seed in 10 to 22 %%")
+    ap.add_argument("--print-events", action="store_true",
+                    help="print the fill and dump mid-points (s) of truck-loading, one 'TAG TIME' a line")
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
     if not (0.001 <= a.dt <= 0.1):
@@ -329,10 +332,13 @@ def main():
     segs = scenario_segments(a.scenario, rng, a.carry_pct)
     tf, l1, l2, speed, dist, events = build_motion(m, segs, rng, a.ideal)
     n = len(tf)
+    if a.print_events:
+        for t_event, tag in events:
+            print(f"{tag} {t_event:.3f}")
     payload = np.full(n, a.payload)
     # truck-loading: the bucket is emptied half-way through each dump and filled again half-way through
     # the next fill (it starts full: the first fill tops up a loaded bucket).
-    for t_event, tag in events:
+    for t_event, tag in events if a.change_at is None else []:
         if tag == "dump":
             payload[tf >= t_event] = 0.0
         elif tag == "fill" and t_event > events[0][0]:
