@@ -14,10 +14,11 @@ target_link_libraries(test_estimate_cli PRIVATE zbar::estimator GTest::gtest_mai
 zbar_test_runs_binary(test_estimate_cli)
 gtest_discover_tests(test_estimate_cli DISCOVERY_TIMEOUT 60)
 
-# The static inverse on a plant written apart from simulation/ (examples/estimator/foreign_plant.py, numpy):
-# parked rows of its --ideal runs within 0.1 % of full scale (the script says why that bound). numpy is an
-# install dependency (scripts/install-deps: python3-numpy), which the first Python found need not have (a
-# pyenv one ahead of the system's on PATH): the first of those candidates that imports numpy runs the test.
+# The static and dynamic inverses on a plant written apart from simulation/ (examples/estimator/
+# foreign_plant.py, numpy): `static` on the parked rows of its --ideal runs within 0.1 % of full scale,
+# `dynamic` on its moving boom within 0.2 % (the script says why those bounds). numpy is an install
+# dependency (scripts/install-deps: python3-numpy), which the first Python found need not have (a pyenv one
+# ahead of the system's on PATH): the first of those candidates that imports numpy runs the test.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(ZBAR_NUMPY_PYTHON "")
 find_program(ZBAR_SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
@@ -31,10 +32,10 @@ foreach(candidate ${Python3_EXECUTABLE} ${ZBAR_SYSTEM_PYTHON3})
 endforeach()
 if(NOT ZBAR_NUMPY_PYTHON)
   message(WARNING "no Python 3 with numpy (scripts/install-deps installs python3-numpy): "
-                  "ForeignPlant.StaticMatchesOnParkedRows will fail")
+                  "ForeignPlant.InversesOnItsIdealRuns will fail")
   set(ZBAR_NUMPY_PYTHON ${Python3_EXECUTABLE})
 endif()
-add_test(NAME ForeignPlant.StaticMatchesOnParkedRows
+add_test(NAME ForeignPlant.InversesOnItsIdealRuns
   COMMAND ${ZBAR_NUMPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_foreign_plant.py
     --zbar $<TARGET_FILE:zbar> --work ${CMAKE_CURRENT_BINARY_DIR}/foreign)
-set_tests_properties(ForeignPlant.StaticMatchesOnParkedRows PROPERTIES TIMEOUT 120)
+set_tests_properties(ForeignPlant.InversesOnItsIdealRuns PROPERTIES TIMEOUT 120)

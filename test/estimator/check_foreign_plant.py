@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""ctest: `zbar estimate --method static` on parked rows of examples/estimator/foreign_plant.py (a plant written
-apart from simulation/) gives the payload it was run with.
+"""ctest ForeignPlant.InversesOnItsIdealRuns: `zbar estimate --method static` on parked rows of
+examples/estimator/foreign_plant.py (a plant written apart from simulation/) gives the payload it was run with,
+and `--method dynamic` does on the rows where its boom moves.
 
 With --ideal (no friction, no transducer offsets, gains or noise) the plant's boom force on a held boom is the
 virtual-work statics of its own closed-form assembly, so the static inverse must return the payload up to the
@@ -9,6 +10,13 @@ plant's quantisation: 14 bits over 60 MPa is 3.7 kPa a pressure step, so a boom 
 the stroke); 12 bits of stroke (0.25 mm) move the lever by less. Bound: 0.1 % of full scale (6.75 kg) on the
 95th percentile, 0.05 % on the mean, over rows still for 3 s or more (the static method's input low-pass has
 settled). The observed figures are a quarter of the bound or less (README "A plant we did not write").
+
+On the level run, `--method dynamic` on the rows where the boom moves (|true_boom_vel_mmps| > 1, 3 s after the
+start): the plant's inverse dynamics against the estimator's, two independent codes. What they leave apart: the
+estimator differentiates the filtered strokes once and twice (backward differences) where the plant takes
+central differences of the exact path, and the machine file gives no inertias, so the estimator omits the
+bodies' I alpha that the plant has (boom 1430 kg m^2). Observed 4.9 kg p95 (0.07 % FS; `static` there: 109 kg,
+1.6 %, which is what the bound must tell apart); bound 0.2 % FS (13.5 kg).
 """
 import argparse
 import csv
@@ -62,8 +70,21 @@ def main():
         mean = sum(errors) / len(errors)
         ok = a95 <= 0.001 * FULL_SCALE_KG and abs(mean) <= 0.0005 * FULL_SCALE_KG
         failed |= not ok
-        print(f"{label}: {len(errors)} rows, mean {mean:+.2f} kg, p95 |error| {a95:.2f} kg "
+        print(f"{label}: static, {len(errors)} settled parked rows, mean {mean:+.2f} kg, p95 |error| {a95:.2f} kg "
               f"({100 * a95 / FULL_SCALE_KG:.4f} % FS) {'ok' if ok else 'FAILED (bounds 6.75 kg, mean 3.375 kg)'}")
+        if i == 0:
+            dyn = os.path.join(a.work, f"foreign-{i}-dynamic.csv")
+            run([a.zbar, "estimate", log, "--method", "dynamic", "--out", dyn])
+            with open(dyn) as f:
+                moving = [float(e["payload_kg"]) - float(r["true_payload_kg"]) for r, e in zip(rows, csv.DictReader(f))
+                          if abs(float(r["true_boom_vel_mmps"])) > 1 and float(r["time_s"]) > 3 and e["payload_kg"]]
+            if len(moving) < 500:
+                sys.exit(f"{label}: only {len(moving)} rows with the boom moving")
+            m95 = sorted(abs(x) for x in moving)[int(0.95 * len(moving))]
+            ok = m95 <= 0.002 * FULL_SCALE_KG
+            failed |= not ok
+            print(f"{label}: dynamic, {len(moving)} rows with the boom moving, p95 |error| {m95:.2f} kg "
+                  f"({100 * m95 / FULL_SCALE_KG:.3f} % FS) {'ok' if ok else 'FAILED (bound 13.5 kg)'}")
     sys.exit(1 if failed else 0)
 
 
