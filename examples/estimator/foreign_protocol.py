@@ -42,6 +42,9 @@ def main():
     ap.add_argument("--ideal", action="store_true")
     ap.add_argument("--tare", action="store_true")
     ap.add_argument("--carry-pct", type=float, default=None, help="the plant's --carry-pct for every run but the tare")
+    ap.add_argument("--train-args", default="", help="more `zbar train` arguments, space-separated (e.g. "
+                    "'--rest-gate-mmps 10'); the models are then named with --tag")
+    ap.add_argument("--tag", default="", help="a suffix for the models' and estimates' file names")
     ap.add_argument("--json", default="")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
@@ -81,11 +84,11 @@ def main():
         if method in ("static", "thesis-eq1", "dynamic"):
             model = ["--method", method]
         else:
-            tag = "-tared" if a.tare else ""
+            tag = ("-tared" if a.tare else "") + a.tag
             path = os.path.join(a.work, f"model-{method}{tag}.json")
             zs.run([a.zbar, "train", *train_logs, "--method", method, "--split", "half", "--seed", str(a.seed),
                     "--out", path, "--json", os.path.join(a.work, f"train-{method}{tag}.json")] +
-                   (["--tares", ",".join(tares[l] for l in train_logs)] if a.tare else []))
+                   (["--tares", ",".join(tares[l] for l in train_logs)] if a.tare else []) + a.train_args.split())
             model = ["--model", path]
         sets = {"training runs, 2nd halves": [(l, True) for l in train_logs]}
         sets.update({name: [(log, False)] for name, log in held_out.items()})
@@ -93,7 +96,7 @@ def main():
         for set_name, logs in sets.items():
             merged = {"parked": [], "moving": [], "lifts": [], "parked_mean_kg": []}
             for log, second_half in logs:
-                base = os.path.join(a.work, f"est-{method}{'-tared' if a.tare else ''}-{os.path.basename(log)}")
+                base = os.path.join(a.work, f"est-{method}{'-tared' if a.tare else ''}{a.tag}-{os.path.basename(log)}")
                 zs.run([a.zbar, "estimate", log, *model, "--out", base, "--json", base + ".json"] +
                        (["--score-second-half"] if second_half else []) + (["--tare", tares[log]] if a.tare else []))
                 s = zs.read_scores(base + ".json")
