@@ -47,6 +47,8 @@ def main():
     ap.add_argument("--tag", default="", help="a suffix for the models' and estimates' file names")
     ap.add_argument("--json", default="")
     a = ap.parse_args()
+    if a.train_args and not a.tag:
+        sys.exit("--train-args: give a --tag too, so that the variant's models do not overwrite the method's own")
     os.makedirs(a.work, exist_ok=True)
     plant_args = ["--dt", f"{a.dt:g}", "--jitter-ms", f"{a.jitter_ms:g}"] + (["--ideal"] if a.ideal else [])
 
