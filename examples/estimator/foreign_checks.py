@@ -11,7 +11,9 @@
 3. the tare's boom force offset against the truth (the logged less the true pressures, over the tare's rows);
 4. the statics check's teeth: the plant's payload cg moved 20 mm forward, `static` on its ideal parked rows;
 5. the fixed-point core (`zbar export-estimator`, `zbar firmware-run`, host build and simavr) against
-   `zbar estimate` on two held-out logs.
+   `zbar estimate` on two held-out logs;
+6. a logger that drops rows: 1 % and 5 % of two held-out logs' rows removed at random (seed 1), `dynamic`
+   and `default` (the estimator takes the log's median period, so a gap is one long step).
 """
 import argparse
 import math
@@ -113,6 +115,23 @@ def main():
                 s = zs.read_scores(sc)
                 cells.append(f"{label} {s['parked']['p95_abs_error_pct_fs']:.2f} / {s['moving']['p95_abs_error_pct_fs']:.2f}")
             print(f"   {rows_name} {name}: " + ", ".join(cells))
+
+    print("6. rows dropped at random, p95 % FS parked / moving")
+    for name in ("test-trl-3436", "test-truck-3436"):
+        with open(os.path.join(a.work, name + ".csv")) as f:
+            lines = f.read().splitlines()
+        for drop in (0.0, 0.01, 0.05):
+            rng = np.random.default_rng(1)
+            kept = [lines[0]] + [l for l in lines[1:] if rng.random() >= drop]
+            log = os.path.join(out, f"dropped-{drop:g}-{name}.csv")
+            with open(log, "w") as f:
+                f.write("\n".join(kept) + "\n")
+            cells = []
+            for label, args in (("dynamic", ["--method", "dynamic"]),
+                                ("default", ["--model", os.path.join(a.work, "model-default.json")])):
+                s = scores(a.zbar, log, log + f"-{label}.csv", *args)
+                cells.append(f"{label} {s['parked']['p95_abs_error_pct_fs']:.2f} / {s['moving']['p95_abs_error_pct_fs']:.2f}")
+            print(f"   {name}, {100 * drop:g} % dropped: " + ", ".join(cells))
 
 
 if __name__ == "__main__":
