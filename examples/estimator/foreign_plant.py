@@ -27,8 +27,8 @@ I = m (l^2 + (0.35 l)^2) / 12.
 
 Friction (the plant's own, not the virtual loader's): a Dahl-type presliding state per cylinder,
 z -> F_c(v) sgn(v) over 0.2 mm of travel (so a stopped cylinder keeps the friction it stopped with),
-F_c = (1200 N + 1.5 % of the cylinder's load) x (1 + 0.4 exp(-(v / 8 mm/s)^2)), plus 3000 N s/m viscous,
-per cylinder. Rod-side pressure: 0.3 MPa tank back-pressure, up to +1.5 MPa while retracting (meter-in)
+F_c = (1200 N + 1.5 % of the cylinder's load) x (1 + 0.4 exp(-(v / 8 mm/s)^2)) x a factor drawn per run
+in [0.8, 1.2], plus 3000 N s/m viscous, per cylinder. Rod-side pressure: 0.3 MPa tank back-pressure, up to +1.5 MPa while retracting (meter-in)
 and +0.8 MPa while extending (meter-out), head pressure from the force balance (at least 0.2 MPa, the
 rod side then taking the load).
 
@@ -59,6 +59,14 @@ import tomllib
 import numpy as np
 
 G = 9.80665
+
+
+def fail(message):
+    """Bad input: the message on stderr, exit 2 (the project's convention)."""
+    print(f"foreign_plant.py: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
 FINE_DT = 0.001  # s, the plant's grid
 BODIES = ("boom", "bell_crank", "bucket_link", "bucket")
 
@@ -87,8 +95,16 @@ def side_of(c1, c2, p):
 
 class Machine:
     def __init__(self, path):
-        with open(path, "rb") as f:
-            m = tomllib.load(f)
+        try:
+            with open(path, "rb") as f:
+                m = tomllib.load(f)
+            self._read(m)
+        except (OSError, tomllib.TOMLDecodeError) as e:
+            fail(f"{path}: {e}")
+        except KeyError as e:
+            fail(f"{path}: missing field {e}")
+
+    def _read(self, m):
         self.name = m["machine"]["name"]
         self.fs = m["machine"]["full_scale_payload_kg"]
         j = {k: np.array(v, float) for k, v in m["joints"].items()}
@@ -210,12 +226,12 @@ def scenario_segments(name, rng, carry_pct=None):
     elif name == "tare":  # the operator's tare: parked on level ground, bucket empty, boom held
         segs = [(20.0, 0.0, 0.15, 0.45)]
     else:
-        raise SystemExit(f"--scenario: '{name}' is not one of transport, transport-raise-lower, truck-loading, "
-                         "parked-raise-lower, tare")
+        fail(f"--scenario: '{name}' is not one of transport, transport-raise-lower, truck-loading, "
+             "parked-raise-lower, tare")
     return segs
 
 
-def build_motion(m, segs, rng, ideal):
+def build_motion(m, segs, rng):
     """Fine-grid time and prescribed paths: boom and bucket lengths (mm), speed (m/s), distance (m), and the
     [(time, tag)] of the tagged segments' bucket moves' mid-points (fill, dump)."""
     events = []
@@ -320,17 +336,19 @@ def main():
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
     if not (0.001 <= a.dt <= 0.1):
-        sys.exit(f"--dt: {a.dt} must lie in [0.001, 0.1] s")
+        fail(f"--dt: {a.dt} must lie in [0.001, 0.1] s")
     if a.jitter_ms < 0 or a.jitter_ms >= 500 * a.dt:
-        sys.exit(f"--jitter-ms: {a.jitter_ms} must lie in [0, dt/2)")
+        fail(f"--jitter-ms: {a.jitter_ms} must lie in [0, dt/2)")
+    if a.payload < 0 or (a.payload_after is not None and a.payload_after < 0):
+        fail("--payload, --payload-after: a payload is a mass, kg >= 0")
     if (a.payload_after is None) != (a.change_at is None):
-        sys.exit("--payload-after and --change-at go together")
+        fail("--payload-after and --change-at go together")
     m = Machine(a.machine)
     rng = np.random.default_rng(a.seed)
     if a.carry_pct is not None and not (5 <= a.carry_pct <= 50):
-        sys.exit(f"--carry-pct: {a.carry_pct} must lie in [5, 50]")
+        fail(f"--carry-pct: {a.carry_pct} must lie in [5, 50]")
     segs = scenario_segments(a.scenario, rng, a.carry_pct)
-    tf, l1, l2, speed, dist, events = build_motion(m, segs, rng, a.ideal)
+    tf, l1, l2, speed, dist, events = build_motion(m, segs, rng)
     n = len(tf)
     if a.print_events:
         for t_event, tag in events:
@@ -363,7 +381,8 @@ def main():
     f_boom, f_bucket, cg, _ = m.cylinder_forces(tf, l1, l2, pitch, origin, payload)
     if not np.all(np.isfinite(f_boom)) or not np.all(np.isfinite(f_bucket)):
         bad = tf[~np.isfinite(f_boom + f_bucket)][0]
-        sys.exit(f"the linkage does not assemble at t = {bad:.3f} s")
+        print(f"foreign_plant.py: the linkage does not assemble at t = {bad:.3f} s", file=sys.stderr)
+        sys.exit(3)  # as zbar simulate-run: the run left the assembly range
     v1, v2 = np.gradient(l1, FINE_DT) / 1000, np.gradient(l2, FINE_DT) / 1000
     cb, ck = m.cyl["boom"], m.cyl["bucket"]
     if not a.ideal:
