@@ -19,6 +19,7 @@ import argparse
 import math
 import os
 import sys
+import tomllib
 
 import numpy as np
 
@@ -33,6 +34,11 @@ MACHINE = os.path.join(HERE, os.pardir, "machines", "zbar-15t.toml")
 def scores(zbar, log, out, *args):
     zs.run([zbar, "estimate", log, *args, "--out", out, "--json", out + ".json"])
     return zs.read_scores(out + ".json")
+
+
+def cell(s):
+    """'P / M': a summary's parked and moving p95 |error| % FS."""
+    return f"{s['parked']['p95_abs_error_pct_fs']:.2f} / {s['moving']['p95_abs_error_pct_fs']:.2f}"
 
 
 def settled_parked_errors(log, est):
@@ -60,7 +66,7 @@ def main():
         cells = []
         for method in ("static", "dynamic"):
             s = scores(a.zbar, log, log + f"-{method}.csv", "--method", method)
-            cells.append(f"{method} {s['parked']['p95_abs_error_pct_fs']:.2f} / {s['moving']['p95_abs_error_pct_fs']:.2f}")
+            cells.append(f"{method} {cell(s)}")
         print(f"   {label}: " + ", ".join(cells))
 
     d = np.genfromtxt(os.path.join(a.work, "train-transport-3945.csv"), delimiter=",", names=True)
@@ -71,7 +77,6 @@ def main():
 
     print("3. the tare's boom force offset against the truth")
     with open(MACHINE, "rb") as f:
-        import tomllib
         cyl = tomllib.load(f)["cylinders"]["boom"]
     a_head = math.pi / 4 * cyl["bore_mm"] ** 2
     a_rod = a_head - math.pi / 4 * cyl["rod_mm"] ** 2
@@ -108,12 +113,12 @@ def main():
             log = os.path.join(work, name + ".csv")
             ref = scores(a.zbar, log, os.path.join(out, f"ref-{rows_name[:2]}-{name}.csv"),
                          "--model", os.path.join(work, "model-default.json"))
-            cells = [f"reference {ref['parked']['p95_abs_error_pct_fs']:.2f} / {ref['moving']['p95_abs_error_pct_fs']:.2f}"]
+            cells = [f"reference {cell(ref)}"]
             for label, extra in (("host", ["--host"]), ("simavr", [])):
                 sc = os.path.join(out, f"fw-{label}-{rows_name[:2]}-{name}.json")
                 zs.run([a.zbar, "firmware-run", params, log, "--out", sc + ".csv", "--scores", sc, *extra])
                 s = zs.read_scores(sc)
-                cells.append(f"{label} {s['parked']['p95_abs_error_pct_fs']:.2f} / {s['moving']['p95_abs_error_pct_fs']:.2f}")
+                cells.append(f"{label} {cell(s)}")
             print(f"   {rows_name} {name}: " + ", ".join(cells))
 
     print("6. rows dropped at random, p95 % FS parked / moving")
@@ -130,7 +135,7 @@ def main():
             for label, args in (("dynamic", ["--method", "dynamic"]),
                                 ("default", ["--model", os.path.join(a.work, "model-default.json")])):
                 s = scores(a.zbar, log, log + f"-{label}.csv", *args)
-                cells.append(f"{label} {s['parked']['p95_abs_error_pct_fs']:.2f} / {s['moving']['p95_abs_error_pct_fs']:.2f}")
+                cells.append(f"{label} {cell(s)}")
             print(f"   {name}, {100 * drop:g} % dropped: " + ", ".join(cells))
 
 

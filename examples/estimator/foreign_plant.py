@@ -28,9 +28,9 @@ I = m (l^2 + (0.35 l)^2) / 12.
 Friction (the plant's own, not the virtual loader's): a Dahl-type presliding state per cylinder,
 z -> F_c(v) sgn(v) over 0.2 mm of travel (so a stopped cylinder keeps the friction it stopped with),
 F_c = (1200 N + 1.5 % of the cylinder's load) x (1 + 0.4 exp(-(v / 8 mm/s)^2)) x a factor drawn per run
-in [0.8, 1.2], plus 3000 N s/m viscous, per cylinder. Rod-side pressure: 0.3 MPa tank back-pressure, up to +1.5 MPa while retracting (meter-in)
-and +0.8 MPa while extending (meter-out), head pressure from the force balance (at least 0.2 MPa, the
-rod side then taking the load).
+in [0.8, 1.2], plus 3000 N s/m viscous, per cylinder. Rod-side pressure: 0.3 MPa tank back-pressure, up
+to +1.5 MPa while retracting (meter-in) and +0.8 MPa while extending (meter-out); head pressure from the
+force balance (at least 0.2 MPa, the rod side then taking the load).
 
 Sensors: pressure transducers with a gain 1 + N(0, 0.4 %) and an offset N(0, 40 kPa) per channel drawn
 per seed, white noise 25 kPa at 1 kHz, two first-order anti-alias stages at 4 Hz, 14 bits over 0 to 60
@@ -38,15 +38,16 @@ MPa; stroke sensors with white noise 0.05 % and 12 bits over the stroke, same fi
 on the frame at (-500, -800) mm, specific force in frame axes, gain 1 + N(0, 0.5 %), offset N(0, 0.03
 m/s^2) per axis, noise 0.08 m/s^2, same filter, 16 bits over +-4 g. Sampled every --dt s (default 0.01);
 --jitter-ms J samples each row J * U(-1, 1) ms off its slot and logs that time. --ideal turns friction,
-offsets, gains and noise off and, with --no-accel, the rigid motion too (no road, no linkage
-accelerations during holds: moves still happen, parked rows are exactly static).
+offsets, gains and noise off (the filters and quantisation stay); with it --no-accel makes the road level: no
+pitch or heave (the machine still speeds up and slows down, the linkage still moves), so a parked row
+of an --ideal --no-accel run is exactly static.
 
 Scenarios (--scenario): transport, transport-raise-lower, truck-loading, parked-raise-lower, and tare (20 s
 parked on level ground, boom held at 15 %: the transducers are drawn from the seed alone, so a tare run of
-a seed has the same transducers as every other run of that seed); the timing,
-speeds, heights (the carry height too, unless --carry-pct) and move speeds are drawn per seed. --payload-after KG --change-at S changes the load;
-truck-loading empties the bucket half-way through each dump and fills it again half-way through the next fill
-(without --change-at; with it, that change is the only one).
+a seed has the same transducers as every other run of that seed); the timing, speeds, heights (the
+carry height too, unless --carry-pct) and move speeds are drawn per seed. --payload-after KG --change-at S
+changes the load; truck-loading empties the bucket half-way through each dump and fills it again half-way
+through the next fill (without --change-at; with it, that change is the only one). Same seed, same bytes.
 
     python3 examples/estimator/foreign_plant.py --scenario transport-raise-lower --payload 3000 --seed 1 --out f.csv
 """
@@ -268,7 +269,8 @@ def build_motion(m, segs, rng):
 
 
 def second_order_response(x, freq_hz, zeta):
-    """Causal response of a unit-gain second-order system to x on the fine grid (convolution with its impulse response)."""
+    """Causal response of a unit-gain second-order system to x on the fine grid (convolution with its impulse
+    response)."""
     w = 2 * math.pi * freq_hz
     wd = w * math.sqrt(1 - zeta ** 2)
     tt = np.arange(0.0, 8.0 / (zeta * w), FINE_DT)

@@ -44,7 +44,8 @@ def main():
     os.makedirs(a.work, exist_ok=True)
     failed = False
     cases = [("level, 10 ms", ["--no-accel", "--dt", "0.01"], 4000.0),
-             ("on the road's pitch (accelerometer), 20 ms, jittered 3 ms", ["--dt", "0.02", "--jitter-ms", "3"], 2500.0)]
+             ("on the road's pitch (accelerometer), 20 ms, jittered 3 ms",
+              ["--dt", "0.02", "--jitter-ms", "3"], 2500.0)]
     for i, (label, extra, kg) in enumerate(cases):
         log, est = os.path.join(a.work, f"foreign-{i}.csv"), os.path.join(a.work, f"foreign-{i}-est.csv")
         run([sys.executable, PLANT, "--scenario", "parked-raise-lower", "--payload", f"{kg:g}", "--seed", str(5 + i),
