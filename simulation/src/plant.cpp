@@ -45,6 +45,18 @@ double orifice(double area, double dp, const HydraulicParameters& h) {
 
 double opt_or(const std::optional<double>& v, double d) { return v ? *v : d; }
 
+// Head-side swept volume of `count` cylinders, mm^3: the size that a function's flow
+// defaults scale with. The reference's is computed by the same expression, so that a machine
+// with the reference's cylinders gets a ratio of exactly 1 and the reference's values bit
+// for bit.
+double swept_head_volume(int count, double bore_mm, double stroke_mm) {
+  CylinderSpec c;
+  c.count = count;
+  c.bore_mm = bore_mm;
+  c.stroke_mm = stroke_mm;
+  return c.count * c.head_area_mm2() * c.stroke_mm;
+}
+
 // Default rotational inertia about the CG when the machine file has none: a slender bar
 // spanning the body's extent (its farthest bore pair, or twice its CG's distance to a bore,
 // whichever is larger): I = m l^2 / 12.
@@ -108,11 +120,19 @@ Plant::Plant(const Model& model, const Scenario& scenario, const SimulationOptio
     const double payload_lever = ref.payload_cg.x() * 1e-3 - xf;
     const double need = linkage_moment + vp_.static_tipping_load_per_payload * m.full_scale_payload_kg * payload_lever;
     chassis_x = xf - need / chassis_mass_;
-    if (!(payload_lever > 0.0) || !(chassis_x > rear_axle_.x()) || !(chassis_x < xf)) {
+    // The chassis CG itself may lie behind the rear axle (a large loader's counterweight
+    // puts it there: 980-class machines carry their chassis CG about at the rear axle); what
+    // a machine cannot have is an empty machine that does not stand on both axles. So the
+    // test is the whole empty machine's CG, linkage at the reference pose, between the axles.
+    // (Until 2026-12 the chassis CG alone had to lie inside the wheelbase, which zbar-15t
+    // met at 0.95 of it and a 30-t machine file with heavier bodies missed.)
+    const double empty_x = (chassis_mass_ * chassis_x + linkage_moment + linkage_mass * xf) / (chassis_mass_ + linkage_mass);
+    if (!(payload_lever > 0.0) || !(empty_x > rear_axle_.x()) || !(chassis_x < xf)) {
       std::ostringstream os;
       os << "vehicle.static_tipping_load_per_payload: value " << vp_.static_tipping_load_per_payload
          << ": the chassis (" << chassis_mass_ << " kg) would need its CG " << (xf - chassis_x) * 1e3
-         << " mm behind the front axle, outside the wheelbase of " << wheelbase * 1e3
+         << " mm behind the front axle, which puts the empty machine's CG " << (xf - empty_x) * 1e3
+         << " mm behind it, outside the wheelbase of " << wheelbase * 1e3
          << " mm; give vehicle.chassis_cg_x_mm, chassis_mass_kg or wheelbase_mm";
       throw std::invalid_argument(os.str());
     }
@@ -124,10 +144,38 @@ Plant::Plant(const Model& model, const Scenario& scenario, const SimulationOptio
   const Vec B = m.joints[index(Joint::B)] * 1e-3;
   accel_pos_ = Vec(opt_or(vp_.accelerometer_x_m, 0.5 * (A.x() + B.x())), opt_or(vp_.accelerometer_y_m, 0.5 * (A.y() + B.y())));
 
+  // Sizes the defaults scale with (parameters.hpp, kReferenceSizing): the tyres with the
+  // operating weight; the pump with the boom's head-side swept volume and each function's
+  // spool with its own (all its cylinders); the hoses, given per cylinder line, with one
+  // cylinder's.
+  const ReferenceSizing& rs = kReferenceSizing;
+  // (The operating weight as the default chassis mass was derived from it, so that the
+  // reference's ratio is exactly 1 rather than a rounding of chassis + linkage.)
+  const double operating_weight = vp_.chassis_mass_kg ? chassis_mass_ + linkage_mass
+                                                      : vp_.operating_weight_per_payload * m.full_scale_payload_kg;
+  const double weight_ratio = operating_weight / (rs.operating_weight_per_payload * rs.full_scale_payload_kg);
+  tyre_kz_ = opt_or(vp_.tyre_vertical_stiffness_N_per_m, rs.tyre_vertical_stiffness_N_per_m * weight_ratio);
+  tyre_cz_ = opt_or(vp_.tyre_vertical_damping_Ns_per_m, rs.tyre_vertical_damping_Ns_per_m * weight_ratio);
+  tyre_kx_ = opt_or(vp_.tyre_longitudinal_stiffness_N_per_m, rs.tyre_longitudinal_stiffness_N_per_m * weight_ratio);
+  tyre_cx_ = opt_or(vp_.tyre_longitudinal_damping_Ns_per_m, rs.tyre_longitudinal_damping_Ns_per_m * weight_ratio);
+  const CylinderSpec& bc = m.boom_cylinder;
+  const CylinderSpec& kc = m.bucket_cylinder;
+  const double function_ratio[2] = {
+      swept_head_volume(bc.count, bc.bore_mm, bc.stroke_mm) / swept_head_volume(rs.boom_count, rs.boom_bore_mm, rs.boom_stroke_mm),
+      swept_head_volume(kc.count, kc.bore_mm, kc.stroke_mm) /
+          swept_head_volume(rs.bucket_count, rs.bucket_bore_mm, rs.bucket_stroke_mm)};
+  const double line_ratio[2] = {
+      swept_head_volume(1, bc.bore_mm, bc.stroke_mm) / swept_head_volume(1, rs.boom_bore_mm, rs.boom_stroke_mm),
+      swept_head_volume(1, kc.bore_mm, kc.stroke_mm) / swept_head_volume(1, rs.bucket_bore_mm, rs.bucket_stroke_mm)};
+  pump_displacement_ = opt_or(hp_.pump_displacement_m3_per_rev, rs.pump_displacement_m3_per_rev * function_ratio[0]);
+  for (int k = 0; k < 2; ++k) spool_area_[k] = opt_or(hp_.spool_area_m2, rs.spool_area_m2 * function_ratio[k]);
+
   // Cylinders.
   const CylinderSpec* specs[2] = {&m.boom_cylinder, &m.bucket_cylinder};
-  const double head_hose[2] = {hp_.boom_head_hose_L, hp_.bucket_head_hose_L};
-  const double rod_hose[2] = {hp_.boom_rod_hose_L, hp_.bucket_rod_hose_L};
+  const double head_hose[2] = {opt_or(hp_.boom_head_hose_L, rs.boom_head_hose_L * line_ratio[0]),
+                               opt_or(hp_.bucket_head_hose_L, rs.bucket_head_hose_L * line_ratio[1])};
+  const double rod_hose[2] = {opt_or(hp_.boom_rod_hose_L, rs.boom_rod_hose_L * line_ratio[0]),
+                              opt_or(hp_.bucket_rod_hose_L, rs.bucket_rod_hose_L * line_ratio[1])};
   for (int k = 0; k < 2; ++k) {
     const CylinderSpec& c = *specs[k];
     CylinderSide& s = cyl_[k];
@@ -294,7 +342,7 @@ State Plant::initial_state() {
   const double xbar = Mx / W;
   const double Nf = W * kStandardGravity * (xbar - rear_axle_.x()) / (front_axle_.x() - rear_axle_.x());
   const double Nr = W * kStandardGravity - Nf;
-  const double k = vp_.tyre_vertical_stiffness_N_per_m;
+  const double k = tyre_kz_;
   x[kZ] = tyre_radius_ - front_axle_.y();
   free_radius_front_ = tyre_radius_ + Nf / k - road_.height(front_axle_.x());
   free_radius_rear_ = x[kZ] + rear_axle_.y() - road_.height(rear_axle_.x()) + Nr / k;
@@ -391,8 +439,8 @@ void Plant::rhs(const State& x, State& dxdt, double t, Outputs* out) const {
     G << 1, 0, rp.x(), 0, 0, 0, 1, rp.y(), 0, 0;
     return G;
   };
-  const double kz = vp_.tyre_vertical_stiffness_N_per_m;
-  const double cz = losses_ ? vp_.tyre_vertical_damping_Ns_per_m : 0.0;
+  const double kz = tyre_kz_;
+  const double cz = losses_ ? tyre_cz_ : 0.0;
   const Vec axles[2] = {front_axle_, rear_axle_};
   const double free_r[2] = {free_radius_front_, free_radius_rear_};
   double Fz[2], defl[2];
@@ -412,8 +460,8 @@ void Plant::rhs(const State& x, State& dxdt, double t, Outputs* out) const {
   double x_ref, v_ref;
   ground_reference(t, x_ref, v_ref);
   {
-    const double kx = 0.5 * vp_.tyre_longitudinal_stiffness_N_per_m;
-    const double cx = losses_ ? 0.5 * vp_.tyre_longitudinal_damping_Ns_per_m : 0.0;
+    const double kx = 0.5 * tyre_kx_;
+    const double cx = losses_ ? 0.5 * tyre_cx_ : 0.0;
     for (int a = 0; a < 2; ++a) {
       const Vec contact = axles[a] - Vec(0.0, tyre_radius_);
       const Vec P = R + rot(c, s, contact);
@@ -445,19 +493,19 @@ void Plant::rhs(const State& x, State& dxdt, double t, Outputs* out) const {
     const double Vh = cs.head_area * std::max(0.05 * dead, dead + stroke_pos);
     const double Vr = cs.rod_area * std::max(0.05 * dead, dead + cs.stroke - stroke_pos);
     const double u = losses_ ? lever(k, t, position_pct(k, L)) : 0.0;
-    const double open = hp_.spool_area_m2 * smoothstep((std::abs(u) - hp_.spool_overlap) / (1.0 - hp_.spool_overlap) * 4.0) *
+    const double open = spool_area_[k] * smoothstep((std::abs(u) - hp_.spool_overlap) / (1.0 - hp_.spool_overlap) * 4.0) *
                         std::clamp((std::abs(u) - hp_.spool_overlap) / (1.0 - hp_.spool_overlap), 0.0, 1.0);
     double qh = 0.0, qr = 0.0;
     if (u > 0.0) {
       qh = orifice(open, ps - ph, hp_);
       qr = -orifice(open, pr - pt, hp_);
       q_supply += qh;
-      p_ls = std::max(p_ls, pt + smoothstep(open / (0.05 * hp_.spool_area_m2)) * (ph - pt));
+      p_ls = std::max(p_ls, pt + smoothstep(open / (0.05 * spool_area_[k])) * (ph - pt));
     } else if (u < 0.0) {
       qr = orifice(open, ps - pr, hp_);
       qh = -orifice(open, ph - pt, hp_);
       q_supply += qr;
-      p_ls = std::max(p_ls, pt + smoothstep(open / (0.05 * hp_.spool_area_m2)) * (pr - pt));
+      p_ls = std::max(p_ls, pt + smoothstep(open / (0.05 * spool_area_[k])) * (pr - pt));
     }
     if (losses_) {
       const double w_valve = 0.05e6;
@@ -584,7 +632,7 @@ void Plant::rhs(const State& x, State& dxdt, double t, Outputs* out) const {
     double rpm = 0.0;
     int i = static_cast<int>(std::upper_bound(segment_start_.begin(), segment_start_.end(), t) - segment_start_.begin()) - 1;
     rpm = scenario_.segments[std::max(i, 0)].engine_rpm;
-    const double qmax = hp_.pump_displacement_m3_per_rev * rpm / 60.0;
+    const double qmax = pump_displacement_ * rpm / 60.0;
     const double band = hp_.pump_regulation_band_Pa;
     const double cutoff = m.boom_cylinder.relief_MPa * 1e6 + p_atm;
     const double q_pump = qmax * std::clamp(0.5 + (p_ls + hp_.load_sense_margin_Pa - ps) / band, 0.0, 1.0) *
@@ -645,14 +693,14 @@ double Plant::energy(const State& x, double t) const {
   for (int a = 0; a < 2; ++a) {
     const Vec P = R + rot(c, s, axles[a]);
     const double defl = road_.height(P.x()) + free_r[a] - P.y();
-    if (defl > 0.0) E += 0.5 * vp_.tyre_vertical_stiffness_N_per_m * defl * defl;
+    if (defl > 0.0) E += 0.5 * tyre_kz_ * defl * defl;
   }
   double x_ref, v_ref;
   ground_reference(t, x_ref, v_ref);
   for (int a = 0; a < 2; ++a) {
     const Vec contact = axles[a] - Vec(0.0, tyre_radius_);
     const double dx = x_ref + contact.x() - (R + rot(c, s, contact)).x();
-    E += 0.25 * vp_.tyre_longitudinal_stiffness_N_per_m * dx * dx;
+    E += 0.25 * tyre_kx_ * dx * dx;
   }
   const double p_atm = hp_.atmosphere_Pa;
   for (int k = 0; k < 2; ++k) {

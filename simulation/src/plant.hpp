@@ -108,6 +108,10 @@ class Plant {
   PreparedGeometry<ceres::Jet<double, 1>> jet_geometry_;
   std::array<Body, kBodyCount> bodies_{};
   double payload_kg_ = 0.0;
+  // Defaults resolved against the machine's size (parameters.hpp, kReferenceSizing).
+  double tyre_kz_ = 0.0, tyre_cz_ = 0.0, tyre_kx_ = 0.0, tyre_cx_ = 0.0;
+  double pump_displacement_ = 0.0;
+  std::array<double, 2> spool_area_{};
   double payload_inertia_per_kg_ = 0.0;
   double chassis_mass_ = 0.0, chassis_inertia_ = 0.0;
   double static_tipping_reference_kg_ = 0.0;

@@ -51,16 +51,22 @@ struct VehicleParameters {
   // Chassis pitch inertia about its CG: a uniform box of wheelbase x 0.75 wheelbase.
   std::optional<double> chassis_pitch_inertia_kgm2;  // vehicle.chassis_pitch_inertia_kgm2
   // 23.5R25 L3 tyres: radial stiffness about 1.2 MN/m each (earthmover tyre data sheets
-  // quote 1.0-1.5 MN/m at rated inflation), two per axle.
-  double tyre_vertical_stiffness_N_per_m = 2.4e6;  // per axle; vehicle.tyre_stiffness_N_per_m
+  // quote 1.0-1.5 MN/m at rated inflation), two per axle: 2.4 MN/m per axle on the
+  // reference machine (kReferenceSizing); by default scaled with the machine's operating
+  // weight over the reference's, since a loader's tyres are chosen for its axle loads (the
+  // static deflection and the bounce frequency stay those of the reference).
+  std::optional<double> tyre_vertical_stiffness_N_per_m;  // per axle; vehicle.tyre_stiffness_N_per_m
   // Tyre damping: about 5 % of critical for the bounce mode (rubber hysteresis; loaders
-  // have no other suspension). Per axle.
-  double tyre_vertical_damping_Ns_per_m = 2.0e4;  // vehicle.tyre_damping_Ns_per_m
+  // have no other suspension). Per axle: 2.0e4 Ns/m on the reference, scaled as the
+  // stiffness (so the damping ratio stays).
+  std::optional<double> tyre_vertical_damping_Ns_per_m;  // vehicle.tyre_damping_Ns_per_m
   std::optional<double> tyre_radius_m;  // 0.28 |AF|; vehicle.tyre_radius_m
   // Tread and carcass longitudinal compliance between the wheels (driven at the commanded
-  // speed by the drivetrain) and the ground, all four tyres: about 0.5 MN/m per tyre.
-  double tyre_longitudinal_stiffness_N_per_m = 2.0e6;  // vehicle.longitudinal_stiffness_N_per_m
-  double tyre_longitudinal_damping_Ns_per_m = 4.0e4;  // about 10 % of critical; vehicle.longitudinal_damping_Ns_per_m
+  // speed by the drivetrain) and the ground, all four tyres: about 0.5 MN/m per tyre on the
+  // reference (2.0e6 N/m, damping 4.0e4 Ns/m, about 10 % of critical), scaled as the
+  // vertical stiffness.
+  std::optional<double> tyre_longitudinal_stiffness_N_per_m;  // vehicle.longitudinal_stiffness_N_per_m
+  std::optional<double> tyre_longitudinal_damping_Ns_per_m;   // vehicle.longitudinal_damping_Ns_per_m
   double traction_coefficient = 0.6;  // gravel/earth; vehicle.traction_coefficient
   // The contact patch averages the road over its length (moving average = sinc filter).
   double contact_length_m = 0.35;  // vehicle.contact_length_m
@@ -85,21 +91,32 @@ struct HydraulicParameters {
   // Hose wall compliance: two-wire braid hoses expand about 2 % in volume at 14 MPa
   // (manufacturers' volumetric-expansion tables), i.e. about 0.7 GPa.
   double hose_bulk_modulus_Pa = 0.7e9;  // hydraulics.hose_bulk_modulus_MPa
-  // Hose volumes per cylinder line (L): 1" (head) and 3/4" (rod) lines of 3-4.5 m.
-  double boom_head_hose_L = 1.5, boom_rod_hose_L = 1.0;      // hydraulics.boom_head_hose_L, ...
-  double bucket_head_hose_L = 2.0, bucket_rod_hose_L = 1.3;  // hydraulics.bucket_head_hose_L, ...
+  // Hose volumes per cylinder line (L): 1" (head) and 3/4" (rod) lines of 3-4.5 m on the
+  // reference (boom 1.5 / 1.0, bucket 2.0 / 1.3); by default scaled with the function's
+  // head-side swept volume over the reference's, as the lines are sized for its flow, so
+  // that hose and chamber share the oil's compliance as on the reference.
+  std::optional<double> boom_head_hose_L, boom_rod_hose_L;      // hydraulics.boom_head_hose_L, ...
+  std::optional<double> bucket_head_hose_L, bucket_rod_hose_L;  // hydraulics.bucket_head_hose_L, ...
   // Oil left in a chamber at its end of stroke (ports, cushion spear): 20 mm of its area.
   double dead_length_m = 0.020;  // hydraulics.dead_length_mm
-  // Load-sensing variable pump (closed-centre system): 130 cm^3/rev, margin 2 MPa, the
-  // machine file's relief as pressure cut-off. Pump line volume 2 L.
-  double pump_displacement_m3_per_rev = 130e-6;  // hydraulics.pump_displacement_cm3
+  // Load-sensing variable pump (closed-centre system): 130 cm^3/rev on the reference, margin
+  // 2 MPa, the machine file's relief as pressure cut-off. Pump line volume 2 L. The
+  // displacement defaults to the reference's scaled with the boom's head-side swept volume
+  // (count x head area x stroke) over the reference's: a loader's pump is sized for its
+  // cycle times, which are about the same across classes (a full raise in 5-6 s on
+  // manufacturers' sheets from 5 t to 30 t), not for a fixed flow. (Until 2026-12 it was
+  // 130 cm^3/rev for every machine: a 5-t machine file raised its boom three times as fast
+  // in % of stroke, a 30-t one at half the speed and short of the scenarios' targets.)
+  std::optional<double> pump_displacement_m3_per_rev;  // hydraulics.pump_displacement_cm3
   double load_sense_margin_Pa = 2.0e6;           // hydraulics.load_sense_margin_MPa
   double pump_regulation_band_Pa = 0.5e6;        // hydraulics.pump_regulation_band_MPa
   double pump_line_L = 2.0;                      // hydraulics.pump_line_L
   double tank_Pa = 0.2e6;  // return-line back pressure, gauge; hydraulics.tank_MPa
   // Spool: four metering edges, each opening to `spool_area_mm2` at full lever (sized for
-  // 250 L/min at the load-sense margin), closed inside a 10 % overlap.
-  double spool_area_m2 = 100e-6;   // hydraulics.spool_area_mm2 (boom; bucket the same)
+  // 250 L/min at the load-sense margin), closed inside a 10 % overlap. 100 mm^2 on the
+  // reference for both functions; by default each function's spool is scaled with its
+  // head-side swept volume over the reference's (the pump's rule); given, both use it.
+  std::optional<double> spool_area_m2;   // hydraulics.spool_area_mm2 (boom and bucket)
   double spool_overlap = 0.10;     // hydraulics.spool_overlap
   double discharge_coefficient = 0.7;  // sharp-edged orifice; hydraulics.discharge_coefficient
   // Below this pressure drop an orifice's flow turns laminar (linear), so the flow law is smooth.
@@ -185,6 +202,26 @@ struct SolverParameters {
   double absolute_tolerance = 1e-5;
   double relative_tolerance = 1e-5;
 };
+
+// The machine that the flow, hose and tyre defaults above are given for: the reference
+// study's 644J-class loader as examples/machines/zbar-15t.toml draws it. Other machines scale
+// them by their own swept volumes and operating weight (Plant's constructor), so that the
+// reference itself gets exactly the values above.
+struct ReferenceSizing {
+  int boom_count = 2;
+  double boom_bore_mm = 140.0, boom_stroke_mm = 1010.0;
+  int bucket_count = 1;
+  double bucket_bore_mm = 180.0, bucket_stroke_mm = 780.0;
+  double full_scale_payload_kg = 6750.0;
+  double operating_weight_per_payload = 2.6;  // VehicleParameters' default: 17.55 t
+  double pump_displacement_m3_per_rev = 130e-6;
+  double spool_area_m2 = 100e-6;
+  double boom_head_hose_L = 1.5, boom_rod_hose_L = 1.0;
+  double bucket_head_hose_L = 2.0, bucket_rod_hose_L = 1.3;
+  double tyre_vertical_stiffness_N_per_m = 2.4e6, tyre_vertical_damping_Ns_per_m = 2.0e4;
+  double tyre_longitudinal_stiffness_N_per_m = 2.0e6, tyre_longitudinal_damping_Ns_per_m = 4.0e4;
+};
+inline constexpr ReferenceSizing kReferenceSizing{};
 
 struct PlantParameters {
   VehicleParameters vehicle;
