@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The reference study's protocol on the virtual loader, for every estimator method.
 
-Training runs: for each of 0, 3945 and 5563 kg one `transport` and one
+Training runs: for each of 0, 3945 and 5563 kg (on another machine than the study's
+6750 kg one, the same fractions of its full scale) one `transport` and one
 `transport-raise-lower` run; each method is trained on the first half of each run
 (`zbar train --split half`) and tested on the second halves (`--score-second-half`).
 Held-out runs that training never saw: `transport-raise-lower` at 3436 kg, the same with
@@ -91,6 +92,10 @@ def main():
         a.tare = True
     os.makedirs(a.work, exist_ok=True)
     machine = [a.machine] if a.machine else []
+    # The study's payloads are kg on a 6750 kg machine: on another machine the same fractions
+    # of its full scale (the runs' names carry the kg simulated; the seeds stay the study's).
+    fs = zs.full_scale_kg(a.machine)
+    kg = lambda x: zs.protocol_payload(x, fs)  # noqa: E731
 
     tares = {}  # log -> its tare document
 
@@ -120,22 +125,22 @@ def main():
             run(cmd)
         return out
 
-    train_logs = [simulate(name, scenario, kg, seed) for name, scenario, kg, seed in zs.TRAIN_RUNS]
+    train_logs = [simulate(f"train-{scenario}-{kg(p)}", scenario, kg(p), seed) for _, scenario, p, seed in zs.TRAIN_RUNS]
     if a.rich:
         seed = 300
-        for scenario, kg in [("static-raise-lower", 0), ("static-raise-lower", 1500), ("static-raise-lower", 3000),
-                             ("static-raise-lower", 4500), ("static-raise-lower", 5000),
-                             ("transport-raise-lower", 1000), ("transport-raise-lower", 2000),
-                             ("transport-raise-lower", 4500)]:
+        for scenario, p in [("static-raise-lower", 0), ("static-raise-lower", 1500), ("static-raise-lower", 3000),
+                            ("static-raise-lower", 4500), ("static-raise-lower", 5000),
+                            ("transport-raise-lower", 1000), ("transport-raise-lower", 2000),
+                            ("transport-raise-lower", 4500)]:
             seed += 1
-            train_logs.append(simulate(f"train-{scenario}-{kg}", scenario, kg, seed))
+            train_logs.append(simulate(f"train-{scenario}-{kg(p)}", scenario, kg(p), seed))
     held_out = {
-        "transport-raise-lower 3436 kg": simulate("test-trl-3436", "transport-raise-lower", 3436, 201),
-        "transport-raise-lower 5563->2500 kg": simulate("test-trl-change", "transport-raise-lower", 5563, 202,
-                                                         after=2500, change_at=40),
+        f"transport-raise-lower {kg(3436)} kg": simulate(f"test-trl-{kg(3436)}", "transport-raise-lower", kg(3436), 201),
+        f"transport-raise-lower {kg(5563)}->{kg(2500)} kg": simulate("test-trl-change", "transport-raise-lower", kg(5563),
+                                                                     202, after=kg(2500), change_at=40),
     }
-    for kg in (1500, 3436, 5000):
-        held_out[f"truck-loading {kg} kg"] = simulate(f"test-truck-{kg}", "truck-loading", kg, 210 + kg // 100)
+    for p in (1500, 3436, 5000):
+        held_out[f"truck-loading {kg(p)} kg"] = simulate(f"test-truck-{kg(p)}", "truck-loading", kg(p), 210 + p // 100)
 
     results = {}
     for method in a.methods.split(","):

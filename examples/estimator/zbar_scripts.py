@@ -27,6 +27,27 @@ SEEDS = {**{name: seed for name, _, _, seed in TRAIN_RUNS},
          "test-truck-5000": 260}
 
 
+# The protocol's payloads are the reference study's, in kg on its machine (zbar-15t's full scale).
+PROTOCOL_FULL_SCALE_KG = 6750.0
+
+
+def full_scale_kg(machine):
+    """The full-scale payload of a machine file (the embedded zbar-15t's when machine is empty)."""
+    if not machine:
+        return PROTOCOL_FULL_SCALE_KG
+    import tomllib
+    with open(machine, "rb") as f:
+        return float(tomllib.load(f)["machine"]["full_scale_payload_kg"])
+
+
+def protocol_payload(kg, full_scale):
+    """A protocol payload given in kg on the study's machine, as the same fraction of another
+    machine's full scale (rounded to the kg); the study's own kg on a machine of its full scale."""
+    if full_scale == PROTOCOL_FULL_SCALE_KG:
+        return kg
+    return int(round(kg * full_scale / PROTOCOL_FULL_SCALE_KG))
+
+
 def run_process(cmd, ok=(0,)):
     """Runs cmd; exits with the command and its stderr unless its exit code is in ok; returns the CompletedProcess."""
     r = subprocess.run(cmd, capture_output=True, text=True)
