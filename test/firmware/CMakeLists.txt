@@ -9,6 +9,16 @@ target_link_libraries(test_firmware_dynamic PRIVATE zbar::firmware_host zbar::ki
 target_compile_definitions(test_firmware_dynamic PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(test_firmware_dynamic DISCOVERY_TIMEOUT 60)
 
+# The chain on every example machine; with avr-gcc also the AVR's bit identity per machine.
+add_executable(test_firmware_machines test_firmware_machines.cpp)
+target_link_libraries(test_firmware_machines PRIVATE zbar::firmware_host zbar::kinematics zbar::simulation
+  zbar::estimator nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(test_firmware_machines PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+if(ZBAR_HAVE_AVR)
+  target_compile_definitions(test_firmware_machines PRIVATE ZBAR_FIRMWARE_ELF="${ZBAR_FIRMWARE_ELF}")
+endif()
+gtest_discover_tests(test_firmware_machines DISCOVERY_TIMEOUT 60)
+
 if(ZBAR_HAVE_AVR)
   add_executable(test_firmware_avr test_firmware_avr.cpp)
   target_link_libraries(test_firmware_avr PRIVATE zbar::firmware_host zbar::kinematics nlohmann_json::nlohmann_json
