@@ -170,6 +170,11 @@ int run_firmware(const RunArgs& a) {
     // Scored as zbar estimate scores (estimator/evaluate.hpp), the boom raises found from the
     // core's own filtered boom velocity (the host build's: the AVR's estimates are the same bits).
     const Model machine = load_model_or_default(a.machine);
+    // The set carries no full scale of its own: say which one the percentages are of, since
+    // a set exported from another machine file is scored against zbar-15t's without --machine.
+    if (a.machine.empty())
+      std::cerr << "zbar firmware-run: scores in % of the embedded zbar-15t's full scale ("
+                << machine.machine().full_scale_payload_kg << " kg); give --machine for another machine's\n";
     const std::vector<double> velocity =
         a.host ? run.boom_velocity_mmps : firmware::run_on_host(bytes, coded).boom_velocity_mmps;
     std::vector<estimator::Estimate> est(log.rows.size());
