@@ -22,6 +22,7 @@ statics is exact). Each cell: the 95th percentile of |error| in % of full scale,
 (over its payloads' rows together), then the median and the largest over the machines.
 
     python3 examples/estimator/calibration_gain.py --zbar build/cli/zbar --work gain-work
+    python3 examples/estimator/calibration_gain.py --machine examples/machines/zbar-5t.toml --work gain-5t
 
 With --span KG, every run is preceded by the operator's tare and span on the same machine
 (examples/runs/tare.toml empty and with a KG kg test weight, --as-built TRUE.toml, the run's
@@ -89,7 +90,9 @@ def main():
     ap.add_argument("--scenario", default="static-raise-lower")
     ap.add_argument("--machines", type=int, default=20)
     ap.add_argument("--scales", default="3,1")
-    ap.add_argument("--payloads", default="1500,4500")
+    ap.add_argument("--machine", default="", help="the drawing, a machine file (default: the embedded zbar-15t)")
+    ap.add_argument("--payloads", default="",
+                    help="kg (default 1500,4500 on zbar-15t; on another machine the same fractions of its full scale)")
     ap.add_argument("--plants", default="real,ideal")
     ap.add_argument("--offset-sigma", type=float, default=2.0, help="stroke-sensor offsets drawn with this sigma, mm")
     ap.add_argument("--methods", default="static,default",
@@ -107,7 +110,10 @@ def main():
     os.makedirs(a.work, exist_ok=True)
     started = time.time()
     scales = [float(s) for s in a.scales.split(",")]
-    payloads = [float(p) for p in a.payloads.split(",")]
+    drawing = [a.machine] if a.machine else []
+    fs_drawing = zs.full_scale_kg(a.machine)
+    payloads = ([float(p) for p in a.payloads.split(",")] if a.payloads else
+                [float(zs.protocol_payload(p, fs_drawing)) for p in (1500, 4500)])
     plants = a.plants.split(",")
     fs_kg = None
     givens = ["drawing", "calibrated", "true"]
@@ -119,12 +125,12 @@ def main():
         for name, scenario, kg, seed in zs.TRAIN_RUNS:
             log = os.path.join(a.work, name + ".csv")
             if not os.path.exists(log):
-                run([a.zbar, "simulate-run", os.path.join(a.runs, scenario + ".toml"), "--payload", str(kg),
-                     "--seed", str(seed), "--out", log])
+                run([a.zbar, "simulate-run", *drawing, os.path.join(a.runs, scenario + ".toml"), "--payload",
+                     str(zs.protocol_payload(kg, fs_drawing)), "--seed", str(seed), "--out", log])
             logs.append(log)
         model = os.path.join(a.work, "model-default.json")
         if not os.path.exists(model):
-            run([a.zbar, "train", *logs, "--method", "default", "--split", "half", "--seed", "1", "--out", model])
+            run([a.zbar, "train", *drawing, *logs, "--method", "default", "--split", "half", "--seed", "1", "--out", model])
         method_args["default"] = ["--model", model]
     results = []  # one dict per (scale, machine, plant)
     for scale in scales:
@@ -137,19 +143,19 @@ def main():
             calibrated = os.path.join(a.work, tag + "-calibrated.toml")
             cal_json = os.path.join(a.work, tag + "-calibration.json")
             if not os.path.exists(calibrated):
-                run([a.zbar, "simulate-measurements", "--perturb-seed", str(seed), "--perturb-scale", f"{scale:g}",
+                run([a.zbar, "simulate-measurements", *drawing, "--perturb-seed", str(seed), "--perturb-scale", f"{scale:g}",
                      "--poses", "12", "--offsets", f"{offsets[0]},{offsets[1]}", "--out", meas, "--truth", truth])
-                r = run([a.zbar, "calibrate", meas, "--out", calibrated, "--json", cal_json], ok=(0, 4))
+                r = run([a.zbar, "calibrate", *drawing, meas, "--out", calibrated, "--json", cal_json], ok=(0, 4))
                 if r.returncode == 4:
                     print(f"# {tag}: calibration reported a misfit; machine left out", file=sys.stderr)
                     continue
-            machine_files = {"drawing": [], "calibrated": [calibrated], "true": [truth]}
+            machine_files = {"drawing": drawing, "calibrated": [calibrated], "true": [truth]}
             for plant in plants:
                 per = {(m, g): ([], [], []) for m in methods for g in givens}
                 for j, payload in enumerate(payloads):
                     log = os.path.join(a.work, f"{tag}-{plant}-{payload:g}.csv")
                     if not os.path.exists(log):
-                        cmd = [a.zbar, "simulate-run", os.path.join(a.runs, a.scenario + ".toml"), "--as-built", truth,
+                        cmd = [a.zbar, "simulate-run", *drawing, os.path.join(a.runs, a.scenario + ".toml"), "--as-built", truth,
                                "--payload", f"{payload:g}", "--seed", str(100 * seed + j + 1), "--out", log]
                         run(cmd + (["--ideal"] if plant == "ideal" else []))
                     tare_args = {g: [] for g in givens}
@@ -158,7 +164,7 @@ def main():
                         for kg in (0.0, a.span):
                             hold = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-hold-{kg:g}.csv")
                             if not os.path.exists(hold):
-                                cmd = [a.zbar, "simulate-run", os.path.join(a.runs, "tare.toml"), "--as-built", truth,
+                                cmd = [a.zbar, "simulate-run", *drawing, os.path.join(a.runs, "tare.toml"), "--as-built", truth,
                                        "--payload", f"{kg:g}", "--seed", str(100 * seed + j + 1), "--out", hold]
                                 run(cmd + (["--ideal"] if plant == "ideal" else []))
                             holds.append(hold)
