@@ -147,7 +147,7 @@ Plant::Plant(const Model& model, const Scenario& scenario, const SimulationOptio
   // Sizes the defaults scale with (parameters.hpp, kReferenceSizing): the tyres with the
   // operating weight; the pump with the boom's head-side swept volume and each function's
   // spool with its own (all its cylinders); the hoses, given per cylinder line, with one
-  // cylinder's.
+  // cylinder's; the seals with the bore.
   const ReferenceSizing& rs = kReferenceSizing;
   // (The operating weight as the default chassis mass was derived from it, so that the
   // reference's ratio is exactly 1 rather than a rounding of chassis + linkage.)
@@ -168,6 +168,13 @@ Plant::Plant(const Model& model, const Scenario& scenario, const SimulationOptio
       swept_head_volume(1, bc.bore_mm, bc.stroke_mm) / swept_head_volume(1, rs.boom_bore_mm, rs.boom_stroke_mm),
       swept_head_volume(1, kc.bore_mm, kc.stroke_mm) / swept_head_volume(1, rs.bucket_bore_mm, rs.bucket_stroke_mm)};
   pump_displacement_ = opt_or(hp_.pump_displacement_m3_per_rev, rs.pump_displacement_m3_per_rev * function_ratio[0]);
+  // Seals by the bore (their circumference) over the reference function's.
+  const double bore_ratio[2] = {bc.bore_mm / rs.boom_bore_mm, kc.bore_mm / rs.bucket_bore_mm};
+  for (int k = 0; k < 2; ++k) {
+    seal_coulomb_[k] = opt_or(fp_.seal_coulomb_N, rs.seal_coulomb_N * bore_ratio[k]);
+    seal_viscous_[k] = opt_or(fp_.seal_viscous_Ns_per_m, rs.seal_viscous_Ns_per_m * bore_ratio[k]);
+    seal_viscous_per_MPa_[k] = opt_or(fp_.seal_viscous_per_MPa_Ns_per_m, rs.seal_viscous_per_MPa_Ns_per_m * bore_ratio[k]);
+  }
   for (int k = 0; k < 2; ++k) spool_area_[k] = opt_or(hp_.spool_area_m2, rs.spool_area_m2 * function_ratio[k]);
 
   // Cylinders.
@@ -531,11 +538,11 @@ void Plant::rhs(const State& x, State& dxdt, double t, Outputs* out) const {
       const double pressure_force = phg * cs.head_area_one + prg * cs.rod_area_one;
       double coulomb = 0.0, stat = 0.0;
       if (friction_static_) {
-        coulomb = cs.count * (fp_.seal_coulomb_N + fp_.seal_coulomb_per_force * pressure_force);
+        coulomb = cs.count * (seal_coulomb_[k] + fp_.seal_coulomb_per_force * pressure_force);
         stat = fp_.seal_static_ratio * coulomb;
       }
       const double vs = fp_.stribeck_velocity_mps;
-      const double viscous = cs.count * (fp_.seal_viscous_Ns_per_m + fp_.seal_viscous_per_MPa_Ns_per_m * (phg + prg) * 1e-6) *
+      const double viscous = cs.count * (seal_viscous_[k] + seal_viscous_per_MPa_[k] * (phg + prg) * 1e-6) *
                              viscosity_ratio_;
       F -= std::tanh(v / fp_.smoothing_velocity_mps) * (coulomb + (stat - coulomb) * std::exp(-(v / vs) * (v / vs))) +
            viscous * v;

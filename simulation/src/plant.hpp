@@ -112,6 +112,7 @@ class Plant {
   double tyre_kz_ = 0.0, tyre_cz_ = 0.0, tyre_kx_ = 0.0, tyre_cx_ = 0.0;
   double pump_displacement_ = 0.0;
   std::array<double, 2> spool_area_{};
+  std::array<double, 2> seal_coulomb_{}, seal_viscous_{}, seal_viscous_per_MPa_{};
   double payload_inertia_per_kg_ = 0.0;
   double chassis_mass_ = 0.0, chassis_inertia_ = 0.0;
   double static_tipping_reference_kg_ = 0.0;

@@ -153,15 +153,16 @@ void parse_plant(TomlReader& r, const toml::table& root, PlantParameters& p) {
   }
   if (const toml::table* t = r.table(root, "friction", "friction")) {
     FrictionParameters& f = p.friction;
+    auto opt = [](std::optional<double>& o) { return [&o](double x) { o = x; }; };
     auto val = [](double& o) { return [&o](double x) { o = x; }; };
     read_numbers(r, *t, "friction",
-                 {{"seal_coulomb_N", 0.0, 1e6, 1.0, val(f.seal_coulomb_N)},
+                 {{"seal_coulomb_N", 0.0, 1e6, 1.0, opt(f.seal_coulomb_N)},
                   {"seal_coulomb_per_force", 0.0, 0.5, 1.0, val(f.seal_coulomb_per_force)},
                   {"seal_static_ratio", 1.0, 5.0, 1.0, val(f.seal_static_ratio)},
                   {"stribeck_velocity_mmps", 0.01, 1000.0, 1e-3, val(f.stribeck_velocity_mps)},
                   {"smoothing_velocity_mmps", 0.01, 100.0, 1e-3, val(f.smoothing_velocity_mps)},
-                  {"seal_viscous_Ns_per_m", 0.0, 1e8, 1.0, val(f.seal_viscous_Ns_per_m)},
-                  {"seal_viscous_per_MPa_Ns_per_m", 0.0, 1e7, 1.0, val(f.seal_viscous_per_MPa_Ns_per_m)},
+                  {"seal_viscous_Ns_per_m", 0.0, 1e8, 1.0, opt(f.seal_viscous_Ns_per_m)},
+                  {"seal_viscous_per_MPa_Ns_per_m", 0.0, 1e7, 1.0, opt(f.seal_viscous_per_MPa_Ns_per_m)},
                   {"viscosity_40C_mm2_per_s", 1.0, 1000.0, 1.0, val(f.viscosity_40C_mm2_per_s)},
                   {"viscosity_100C_mm2_per_s", 0.5, 200.0, 1.0, val(f.viscosity_100C_mm2_per_s)},
                   {"pin_coefficient", 0.0, 1.0, 1.0, val(f.pin_friction_coefficient)}},

@@ -143,7 +143,10 @@ struct FrictionParameters {
   // Seal friction per cylinder, F = sign_smooth(v) * (Fc + (Fs - Fc) exp(-(v/vs)^2)) + Fv * v.
   // Coulomb part: seal preload plus a fraction of the chamber pressure forces (industrial
   // cylinders lose 2-5 % of their force to friction at low speed; 1.5 % per side here).
-  double seal_coulomb_N = 400.0;           // friction.seal_coulomb_N
+  // The preload is 400 N per cylinder on the reference (kReferenceSizing); by default scaled
+  // with the cylinder's bore over the reference function's, as a seal's preload and viscous
+  // drag grow with its circumference (the pressure part scales by itself).
+  std::optional<double> seal_coulomb_N;    // friction.seal_coulomb_N
   double seal_coulomb_per_force = 0.015;   // friction.seal_coulomb_per_force
   double seal_static_ratio = 1.5;          // breakaway / Coulomb; friction.seal_static_ratio
   double stribeck_velocity_mps = 0.005;    // friction.stribeck_velocity_mmps
@@ -151,8 +154,9 @@ struct FrictionParameters {
   double smoothing_velocity_mps = 0.001;   // friction.smoothing_velocity_mmps
   // Viscous part at 40 C, growing with the chamber pressures, scaled by the oil's
   // kinematic viscosity at the run's temperature (Walther's equation, ISO VG 46).
-  double seal_viscous_Ns_per_m = 3000.0;          // friction.seal_viscous_Ns_per_m
-  double seal_viscous_per_MPa_Ns_per_m = 150.0;   // friction.seal_viscous_per_MPa_Ns_per_m
+  // 3000 Ns/m and 150 Ns/m per MPa per cylinder on the reference, scaled as the preload.
+  std::optional<double> seal_viscous_Ns_per_m;          // friction.seal_viscous_Ns_per_m
+  std::optional<double> seal_viscous_per_MPa_Ns_per_m;  // friction.seal_viscous_per_MPa_Ns_per_m
   // ISO VG 46: 46 mm^2/s at 40 C (the grade's definition), 6.8 mm^2/s at 100 C (VI ~ 100).
   double viscosity_40C_mm2_per_s = 46.0;
   double viscosity_100C_mm2_per_s = 6.8;
@@ -220,6 +224,7 @@ struct ReferenceSizing {
   double bucket_head_hose_L = 2.0, bucket_rod_hose_L = 1.3;
   double tyre_vertical_stiffness_N_per_m = 2.4e6, tyre_vertical_damping_Ns_per_m = 2.0e4;
   double tyre_longitudinal_stiffness_N_per_m = 2.0e6, tyre_longitudinal_damping_Ns_per_m = 4.0e4;
+  double seal_coulomb_N = 400.0, seal_viscous_Ns_per_m = 3000.0, seal_viscous_per_MPa_Ns_per_m = 150.0;
 };
 inline constexpr ReferenceSizing kReferenceSizing{};
 
