@@ -198,6 +198,39 @@ TEST_P(MachineChain, TrainedDefaultExportsAndTheCoreFollowsTheDoublePipeline) {
 #endif
 }
 
+// The scaled defaults are defaults: a scenario's own values win. zbar-5t given zbar-15t's
+// pump and spool (130 cm^3/rev, 100 mm^2: the fixed values before the scaling) raises its
+// boom faster than with its own, as it did then (by the ratio of the swept volumes); given
+// its own scaled pump explicitly, as by default.
+TEST(MachineChainDefaults, ScenarioValuesOverrideTheScaledDefaults) {
+  const Model model = machine("zbar-5t");
+  const std::string text = "[scenario]\nname = \"raise\"\n[start]\nboom_pct = 5.0\nbucket_pct = 45.0\n"
+                           "[road]\nclass = \"level\"\n[[segment]]\nduration_s = 1.0\nengine_rpm = 2000\n"
+                           "[[segment]]\nduration_s = 3.0\nengine_rpm = 2000\nboom_lever = 1.0\n";
+  const auto max_speed = [&](const std::string& extra) {
+    const simulation::Scenario sc = simulation::parse_scenario(text + extra, "<raise>");
+    simulation::SimulationOptions o;
+    o.payload_kg = 1000.0;
+    const auto& columns = simulation::log_columns();
+    const std::size_t vel = std::size_t(std::find(columns.begin(), columns.end(), "true_boom_vel_mmps") - columns.begin());
+    double top = 0.0;
+    simulation::simulate(model, sc, o, [&](const simulation::LogRow& r) {
+      top = std::max(top, r[vel]);
+    });
+    return top;
+  };
+  const double own = max_speed("");
+  const double reference = max_speed("[hydraulics]\npump_displacement_cm3 = 130.0\nspool_area_mm2 = 100.0\n");
+  std::printf("zbar-5t, full lever at 2000 rpm: boom up to %.0f mm/s with its own pump and spools, %.0f mm/s with zbar-15t's\n",
+              own, reference);
+  EXPECT_GT(reference, 1.5 * own);  // 3.5 x: zbar-15t's boom swept volume over zbar-5t's
+  // zbar-5t's own: 130 x (2 x 90^2 x 700) / (2 x 140^2 x 1010) cm^3/rev, and its boom spool likewise.
+  const double ratio = (2.0 * 90.0 * 90.0 * 700.0) / (2.0 * 140.0 * 140.0 * 1010.0);
+  char extra[200];
+  std::snprintf(extra, sizeof extra, "[hydraulics]\npump_displacement_cm3 = %.17g\n", 130.0 * ratio);
+  EXPECT_NEAR(max_speed(extra), own, 1e-6 * own);
+}
+
 INSTANTIATE_TEST_SUITE_P(ExampleMachines, MachineChain, ::testing::Values("zbar-5t", "zbar-15t", "zbar-30t"),
                          [](const ::testing::TestParamInfo<const char*>& info) {
                            std::string s = info.param;
