@@ -2,7 +2,9 @@
 // Every physical parameter of the virtual loader, with its default and the reasoning or
 // source behind it. Nothing here is tuned to make a result come out: each default is a
 // value an engineer would pick for a 15-25 t wheel loader before seeing any log, and each
-// can be overridden in a scenario file (table and key named beside each field).
+// can be overridden in a scenario file (table and key named beside each field). The ones that
+// depend on the machine's size (geometry, flows, hoses, seals, tyres) are given for the
+// reference machine (kReferenceSizing, below) and scaled from the machine file.
 //
 // Units: SI inside (m, kg, s, Pa, N); the scenario file uses the unit its key names
 // (_mm, _MPa, _L, _kgm2, ...). Frame: the machine file's front-frame axes, x forward, y up.
