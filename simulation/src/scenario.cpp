@@ -109,11 +109,11 @@ void parse_plant(TomlReader& r, const toml::table& root, PlantParameters& p) {
                   {"static_tipping_load_per_payload", 1.0, 10.0, 1.0, val(v.static_tipping_load_per_payload)},
                   {"pitch_limit_deg", 0.5, 80.0, 3.14159265358979323846 / 180.0, val(v.pitch_limit_rad)},
                   {"chassis_pitch_inertia_kgm2", 1.0, kInf, 1.0, opt(v.chassis_pitch_inertia_kgm2)},
-                  {"tyre_stiffness_N_per_m", 1e3, 1e9, 1.0, val(v.tyre_vertical_stiffness_N_per_m)},
-                  {"tyre_damping_Ns_per_m", 0.0, 1e8, 1.0, val(v.tyre_vertical_damping_Ns_per_m)},
+                  {"tyre_stiffness_N_per_m", 1e3, 1e9, 1.0, opt(v.tyre_vertical_stiffness_N_per_m)},
+                  {"tyre_damping_Ns_per_m", 0.0, 1e8, 1.0, opt(v.tyre_vertical_damping_Ns_per_m)},
                   {"tyre_radius_mm", 50.0, 5000.0, 1e-3, opt(v.tyre_radius_m)},
-                  {"longitudinal_stiffness_N_per_m", 1e3, 1e10, 1.0, val(v.tyre_longitudinal_stiffness_N_per_m)},
-                  {"longitudinal_damping_Ns_per_m", 0.0, 1e9, 1.0, val(v.tyre_longitudinal_damping_Ns_per_m)},
+                  {"longitudinal_stiffness_N_per_m", 1e3, 1e10, 1.0, opt(v.tyre_longitudinal_stiffness_N_per_m)},
+                  {"longitudinal_damping_Ns_per_m", 0.0, 1e9, 1.0, opt(v.tyre_longitudinal_damping_Ns_per_m)},
                   {"traction_coefficient", 0.01, 2.0, 1.0, val(v.traction_coefficient)},
                   {"contact_length_mm", 0.0, 3000.0, 1e-3, val(v.contact_length_m)},
                   {"acceleration_mps2", 0.01, 10.0, 1.0, val(v.acceleration_mps2)},
@@ -123,6 +123,7 @@ void parse_plant(TomlReader& r, const toml::table& root, PlantParameters& p) {
   }
   if (const toml::table* t = r.table(root, "hydraulics", "hydraulics")) {
     HydraulicParameters& h = p.hydraulics;
+    auto opt = [](std::optional<double>& o) { return [&o](double x) { o = x; }; };
     auto val = [](double& o) { return [&o](double x) { o = x; }; };
     read_numbers(r, *t, "hydraulics",
                  {{"oil_density_kg_per_m3", 600.0, 1200.0, 1.0, val(h.oil_density_kg_per_m3)},
@@ -130,17 +131,17 @@ void parse_plant(TomlReader& r, const toml::table& root, PlantParameters& p) {
                   {"air_fraction", 0.0, 0.2, 1.0, val(h.air_fraction_at_atmosphere)},
                   {"air_polytropic_index", 1.0, 1.4, 1.0, val(h.air_polytropic_index)},
                   {"hose_bulk_modulus_MPa", 10.0, 1e5, 1e6, val(h.hose_bulk_modulus_Pa)},
-                  {"boom_head_hose_L", 0.0, 100.0, 1.0, val(h.boom_head_hose_L)},
-                  {"boom_rod_hose_L", 0.0, 100.0, 1.0, val(h.boom_rod_hose_L)},
-                  {"bucket_head_hose_L", 0.0, 100.0, 1.0, val(h.bucket_head_hose_L)},
-                  {"bucket_rod_hose_L", 0.0, 100.0, 1.0, val(h.bucket_rod_hose_L)},
+                  {"boom_head_hose_L", 0.0, 100.0, 1.0, opt(h.boom_head_hose_L)},
+                  {"boom_rod_hose_L", 0.0, 100.0, 1.0, opt(h.boom_rod_hose_L)},
+                  {"bucket_head_hose_L", 0.0, 100.0, 1.0, opt(h.bucket_head_hose_L)},
+                  {"bucket_rod_hose_L", 0.0, 100.0, 1.0, opt(h.bucket_rod_hose_L)},
                   {"dead_length_mm", 1.0, 500.0, 1e-3, val(h.dead_length_m)},
-                  {"pump_displacement_cm3", 1.0, 2000.0, 1e-6, val(h.pump_displacement_m3_per_rev)},
+                  {"pump_displacement_cm3", 1.0, 2000.0, 1e-6, opt(h.pump_displacement_m3_per_rev)},
                   {"load_sense_margin_MPa", 0.1, 10.0, 1e6, val(h.load_sense_margin_Pa)},
                   {"pump_regulation_band_MPa", 0.01, 10.0, 1e6, val(h.pump_regulation_band_Pa)},
                   {"pump_line_L", 0.01, 100.0, 1.0, val(h.pump_line_L)},
                   {"tank_MPa", 0.0, 2.0, 1e6, val(h.tank_Pa)},
-                  {"spool_area_mm2", 0.1, 10000.0, 1e-6, val(h.spool_area_m2)},
+                  {"spool_area_mm2", 0.1, 10000.0, 1e-6, opt(h.spool_area_m2)},
                   {"spool_overlap", 0.0, 0.9, 1.0, val(h.spool_overlap)},
                   {"discharge_coefficient", 0.1, 1.0, 1.0, val(h.discharge_coefficient)},
                   {"laminar_transition_MPa", 0.001, 5.0, 1e6, val(h.laminar_transition_Pa)},
@@ -152,15 +153,16 @@ void parse_plant(TomlReader& r, const toml::table& root, PlantParameters& p) {
   }
   if (const toml::table* t = r.table(root, "friction", "friction")) {
     FrictionParameters& f = p.friction;
+    auto opt = [](std::optional<double>& o) { return [&o](double x) { o = x; }; };
     auto val = [](double& o) { return [&o](double x) { o = x; }; };
     read_numbers(r, *t, "friction",
-                 {{"seal_coulomb_N", 0.0, 1e6, 1.0, val(f.seal_coulomb_N)},
+                 {{"seal_coulomb_N", 0.0, 1e6, 1.0, opt(f.seal_coulomb_N)},
                   {"seal_coulomb_per_force", 0.0, 0.5, 1.0, val(f.seal_coulomb_per_force)},
                   {"seal_static_ratio", 1.0, 5.0, 1.0, val(f.seal_static_ratio)},
                   {"stribeck_velocity_mmps", 0.01, 1000.0, 1e-3, val(f.stribeck_velocity_mps)},
                   {"smoothing_velocity_mmps", 0.01, 100.0, 1e-3, val(f.smoothing_velocity_mps)},
-                  {"seal_viscous_Ns_per_m", 0.0, 1e8, 1.0, val(f.seal_viscous_Ns_per_m)},
-                  {"seal_viscous_per_MPa_Ns_per_m", 0.0, 1e7, 1.0, val(f.seal_viscous_per_MPa_Ns_per_m)},
+                  {"seal_viscous_Ns_per_m", 0.0, 1e8, 1.0, opt(f.seal_viscous_Ns_per_m)},
+                  {"seal_viscous_per_MPa_Ns_per_m", 0.0, 1e7, 1.0, opt(f.seal_viscous_per_MPa_Ns_per_m)},
                   {"viscosity_40C_mm2_per_s", 1.0, 1000.0, 1.0, val(f.viscosity_40C_mm2_per_s)},
                   {"viscosity_100C_mm2_per_s", 0.5, 200.0, 1.0, val(f.viscosity_100C_mm2_per_s)},
                   {"pin_coefficient", 0.0, 1.0, 1.0, val(f.pin_friction_coefficient)}},
