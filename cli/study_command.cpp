@@ -248,10 +248,9 @@ int run_study(const StudyArgs& a) {
 
   // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
   const int indent = opt.plot_samples > 0 ? -1 : 2;
-  // The JSON is written pose by pose. The report is built from a document holding the pose
-  // it details whole and the others' summaries (tolerance::keep_pose_summary), as zbar report
-  // reads a saved study: the same page.
-  nlohmann::ordered_json study;
+  // The JSON is written pose by pose. The report is built from the result itself (a document
+  // of the pose it details, the others' summaries straight from the result): the page zbar
+  // report draws of the saved study.
   std::vector<std::string> written;
   // With --report the JSON file is written on a thread of its own while the report is built
   // (both only read `res`), and the terminal's lines are printed once both are done: the same
@@ -278,12 +277,6 @@ int run_study(const StudyArgs& a) {
     }
     written.push_back(a.json_path + " (the study, JSON)");
   }
-  if (!a.report_dir.empty()) {
-    std::size_t detailed = res.poses.size();
-    for (std::size_t p = 0; p < res.poses.size() && detailed == res.poses.size(); ++p)
-      if (res.poses[p].nominal_status == PoseStatus::Ok) detailed = p;
-    study = tolerance::to_json(res, [detailed](std::size_t p) { return p == detailed; });
-  }
   if (!a.csv_path.empty()) {
     reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
     written.push_back(a.csv_path + " (per-pose summary, CSV)");
@@ -297,7 +290,7 @@ int run_study(const StudyArgs& a) {
     options.source_name = a.json_path.empty() ? std::string("this study (not saved)") : a.json_path;
     options.figures.pdf = a.report_pdf;
 #if !ZBAR_CLI_LEAN
-    reports::write_study_report(study, model, a.report_dir, options);
+    reports::write_study_report(res, model, a.report_dir, options);
 #endif
   }
   if (json_writer.joinable()) json_writer.join();

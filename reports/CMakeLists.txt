@@ -20,7 +20,7 @@ add_library(zbar_reports
   src/estimate_report.cpp)
 add_library(zbar::reports ALIAS zbar_reports)
 target_include_directories(zbar_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# Eigen and the Model appear in the public headers; PLplot and CGAL stay implementation details.
+# Eigen, the Model and the study result appear in the public headers; PLplot and CGAL stay implementation details.
 target_link_libraries(zbar_reports
-  PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen zbar::kinematics
+  PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen zbar::kinematics zbar::tolerance
   PRIVATE PkgConfig::PLPLOT CGAL::CGAL PNG::PNG TBB::tbb zbar::warnings)

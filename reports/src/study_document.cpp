@@ -79,7 +79,12 @@ PoseStats read_pose(const Node& p, size_t index, const std::string& method) {
         }
     ps.joints.push_back(std::move(js));
   }
-  if (auto lift = p.find("lift_capacity_kg"); lift && lift->raw().is_object()) ps.lift = lift;
+  if (auto lift = p.find("lift_capacity_kg"); lift && lift->raw().is_object()) {
+    ps.lift = lift;
+    ps.has_lift = true;
+    ps.lift_nominal = optional_number(*lift, "nominal");
+    ps.lift_std = optional_number(*lift, "std");
+  }
   if (dlm) {
     if (auto l = dlm->find("lift_capacity_kg")) ps.lift_dlm_std = optional_number(*l, "std");
   }
@@ -116,6 +121,68 @@ PoseStats read_pose(const Node& p, size_t index, const std::string& method) {
   ps.contributions = p.find("contributions");
   ps.contributions_regression = p.find("contributions_regression");
   (void)method;
+  return ps;
+}
+
+PoseStats summary_pose(const tolerance::StudyResult& res, size_t index, const std::string& source) {
+  const tolerance::PoseResult& r = res.poses.at(index);
+  const std::string at = "/poses/" + std::to_string(index);
+  auto fail = [&](const std::string& pointer, const std::string& what) -> void {
+    throw StudyFormatError(source + ": " + at + pointer + ": " + what);
+  };
+  auto finite = [&](double v, const std::string& pointer) {
+    if (!std::isfinite(v)) fail(pointer, "is not finite");
+    return v;
+  };
+  auto finite2 = [&](const Eigen::Vector2d& v, const std::string& pointer) {
+    for (int i = 0; i < 2; ++i) (void)finite(v(i), pointer + "/" + std::to_string(i));
+    return v;
+  };
+  // As read_pose's: every covariance is drawn as an ellipse somewhere.
+  auto covariance = [&](const Eigen::Matrix2d& c, const std::string& pointer) {
+    for (int i = 0; i < 2; ++i)
+      for (int k = 0; k < 2; ++k) (void)finite(c(i, k), pointer + "/" + std::to_string(i) + "/" + std::to_string(k));
+    try {
+      (void)ellipse_from_covariance(c, kP95);
+    } catch (const std::invalid_argument& e) {
+      fail(pointer, e.what());
+    }
+    return c;
+  };
+  const bool sampled = res.options.method != tolerance::Method::Dlm;
+  PoseStats ps;
+  ps.index = index;
+  ps.boom_cyl_mm = finite(r.pose.boom_cyl_mm, "/boom_cyl_mm");
+  ps.bucket_cyl_mm = finite(r.pose.bucket_cyl_mm, "/bucket_cyl_mm");
+  if (r.nominal_status != PoseStatus::Ok) {
+    ps.assembled_fraction = 0.0;
+    ps.nominal_status = describe(r.nominal_status);
+    return ps;
+  }
+  ps.assembled_fraction = finite(sampled ? r.assembled_fraction() : 1.0, "/assembled_fraction");
+  for (int j = 0; j < kJointCount; ++j) {
+    const tolerance::JointStats& s = r.joints[j];
+    JointStats js;
+    js.name = std::string(kJointNames[j]);
+    const std::string jp = "/joints/" + js.name;
+    js.nominal = finite2(s.nominal, jp + "/nominal");
+    js.mean_offset = finite2(s.mean, jp + "/mean") - js.nominal;
+    js.cov = covariance(s.cov, jp + "/cov");
+    // The engine's ellipses, as the document writes them.
+    js.e95 = error_ellipse(s.cov, kP95);
+    js.e9973 = error_ellipse(s.cov, kP9973);
+    for (double v : {js.e95.a, js.e95.b, js.e95.angle_deg}) (void)finite(v, jp + "/ellipse95");
+    for (double v : {js.e9973.a, js.e9973.b, js.e9973.angle_deg}) (void)finite(v, jp + "/ellipse9973");
+    if (sampled) js.max_dev = finite2(s.max_dev, jp + "/max_dev");
+    js.dlm_cov = covariance(r.dlm.joint_cov[j], "/dlm/joints/" + js.name + "/cov");
+    ps.joints.push_back(std::move(js));
+  }
+  if (r.lift_defined) {
+    ps.has_lift = true;
+    ps.lift_nominal = finite(r.lift_capacity_kg.nominal, "/lift_capacity_kg/nominal");
+    ps.lift_std = finite(r.lift_capacity_kg.std, "/lift_capacity_kg/std");
+    ps.lift_dlm_std = finite(r.dlm.lift_capacity_std_kg, "/dlm/lift_capacity_kg/std");
+  }
   return ps;
 }
 

@@ -17,6 +17,7 @@
 #include "json_node.hpp"
 #include "zbar/reports/envelope.hpp"
 #include "zbar/reports/study_report.hpp"
+#include "zbar/tolerance/study.hpp"
 
 namespace zbar::reports::study {
 
@@ -81,7 +82,11 @@ struct PoseStats {
   // no statistics for it.
   std::optional<std::string> nominal_status;
   std::vector<JointStats> joints;
-  std::optional<Node> lift;  // the lift_capacity_kg block
+  std::optional<Node> lift;  // the lift_capacity_kg block (of a pose read from the document)
+  // Its nominal and std, which the table of every pose and the stroke map read: set with `lift`,
+  // or from the result itself for a pose summarised without a document (summary_pose).
+  bool has_lift = false;
+  std::optional<double> lift_nominal, lift_std;
   std::optional<double> lift_dlm_std;
   std::vector<double> lift_samples;
   std::vector<ScalarStats> forces, links;
@@ -94,6 +99,12 @@ inline bool is_sampled(const std::string& method) { return method != "dlm"; }
 ScalarStats scalar_stats(const Node& n, const std::string& name);
 
 PoseStats read_pose(const Node& p, size_t index, const std::string& method);
+
+// What read_pose gives of pose `index`'s summary in tolerance::to_json(result) (the members
+// tolerance::keep_pose_summary keeps), taken from the result without the document: the same
+// values (the document holds the result's doubles), checked as read_pose checks them, each
+// complaint naming `source` and the JSON pointer the document would have.
+PoseStats summary_pose(const tolerance::StudyResult& result, size_t index, const std::string& source);
 
 std::string pose_heading(const PoseStats& p);
 

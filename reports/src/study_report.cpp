@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <map>
 #include <numbers>
 #include <optional>
@@ -19,6 +20,7 @@
 #include "zbar/kinematics/topology.hpp"
 #include "zbar/reports/envelope.hpp"
 #include "study_document.hpp"
+#include "zbar/tolerance/study_json.hpp"
 #include "study_panels.hpp"
 #include "study_tables.hpp"
 
@@ -203,7 +205,10 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
 
 }  // namespace
 
-Page build_study_page(const json& study_json, const Model& model, const StudyReportOptions& options) {
+// The page of a study document whose poses k for which summarised(k) is true are null: those
+// come from make_summary(k) (the result itself), the others are read from the document.
+Page study_page(const json& study_json, const std::function<bool(size_t)>& summarised, const std::function<PoseStats(size_t)>& make_summary,
+                const Model& model, const StudyReportOptions& options) {
   options.validate();
   const Node study(study_json, "", options.source_name);
   if (!study_json.is_object()) study.fail("expected a JSON object (a zbar study)");
@@ -220,7 +225,7 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pose_count, 64), [&](const tbb::blocked_range<size_t>& range) {
     for (size_t i = range.begin(); i != range.end(); ++i) {
       try {
-        poses[i] = read_pose(poses_node.at(i), i, method);
+        poses[i] = summarised(i) ? make_summary(i) : read_pose(poses_node.at(i), i, method);
       } catch (...) {
         errors[i] = std::current_exception();
       }
@@ -256,7 +261,7 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
     summary.blocks.emplace_back(Figure{"grid-largest-ellipse", "Over the stroke grid: the largest 99.73 % ellipse semi-axis of any joint (mm).", std::move(ellipse_map)});
     Plot lift_map;
     lift_map.panels.emplace_back(grid_map(model, *g, "Lift-capacity spread", "σ (kg)", [](const PoseStats& p) -> std::optional<double> {
-      return p.lift ? optional_number(*p.lift, "std") : std::nullopt;
+      return p.lift_std;
     }));
     summary.blocks.emplace_back(Figure{"grid-lift-capacity-std", "Over the stroke grid: the standard deviation of the lift capacity (kg).", std::move(lift_map)});
   } else if (poses.size() > 1) {
@@ -271,6 +276,30 @@ Page build_study_page(const json& study_json, const Model& model, const StudyRep
     if (options.detailed_poses == DetailedPoses::First) break;
   }
   return page;
+}
+
+Page build_study_page(const json& study, const Model& model, const StudyReportOptions& options) {
+  return study_page(study, [](size_t) { return false; }, {}, model, options);
+}
+
+Page build_study_page(const tolerance::StudyResult& result, const Model& model, const StudyReportOptions& options) {
+  // The poses the page details whole (the first that assembles, or all), as a document; the
+  // others' summaries straight from the result.
+  std::vector<bool> detailed(result.poses.size(), false);
+  for (size_t k = 0; k < result.poses.size(); ++k) {
+    if (result.poses[k].nominal_status != PoseStatus::Ok) continue;
+    detailed[k] = true;
+    if (options.detailed_poses == DetailedPoses::First) break;
+  }
+  const json study = tolerance::to_json_detailed_only(result, [&](size_t k) { return detailed[k]; });
+  return study_page(study, [&](size_t k) { return !detailed[k]; },
+                    [&](size_t k) { return summary_pose(result, k, options.source_name); }, model, options);
+}
+
+void write_study_report(const tolerance::StudyResult& result, const Model& model, const std::filesystem::path& dir,
+                        const StudyReportOptions& options) {
+  const Page page = build_study_page(result, model, options);
+  write_page(page, dir, options.figures);
 }
 
 void write_study_report(const json& study, const Model& model, const std::filesystem::path& dir, const StudyReportOptions& options) {

@@ -71,11 +71,7 @@ Table grid_table(const std::vector<PoseStats>& poses) {
     }
     const JointStats* big = largest_ellipse_joint(p);
     const Agreement a = joint_agreement(p);
-    std::optional<double> nominal, std;
-    if (p.lift) {
-      nominal = optional_number(*p.lift, "nominal");
-      std = optional_number(*p.lift, "std");
-    }
+    const std::optional<double> nominal = p.lift_nominal, std = p.lift_std;
     t.rows.push_back({std::to_string(p.index + 1), fixed(p.boom_cyl_mm, 3), fixed(p.bucket_cyl_mm, 3),
                       p.assembled_fraction ? percent(*p.assembled_fraction, 2) : "—", big ? sig(big->e9973.a, 4) : "—",
                       big ? big->name : "—", fixed_or_dash(nominal, 1), sig_or_dash(std, 4), sig_or_dash(p.lift_dlm_std, 4),

@@ -622,6 +622,55 @@ TEST(StudyPageText, SummariesOfTheUndetailedPosesGiveTheSamePage) {
 namespace zbar::reports {
 namespace {
 
+// `zbar study --report` draws the page from the result itself (the poses it does not detail
+// summarised without a document): the page of the result's whole document, for a sampled and a
+// linearised study, one pose that does not assemble (the first, so that the detailed pose is
+// the second) or none, and every pose detailed.
+TEST(StudyPageText, TheResultItselfGivesTheDocumentsPage) {
+  const Model model = default_model();
+  const FigureOptions fo;
+  for (const bool dlm : {false, true})
+    for (const bool unassembled : {false, true})
+      for (const DetailedPoses detailed : {DetailedPoses::First, DetailedPoses::All}) {
+        test::SyntheticStudyOptions so;
+        so.samples = 200;
+        so.grid = 2;
+        so.dlm_only = dlm;
+        so.unassembled_pose = unassembled;
+        so.plot_poses = detailed == DetailedPoses::All ? tolerance::PlotPoses::All : tolerance::PlotPoses::First;
+        tolerance::StudyResult result = test::synthetic_study_result(model, so);
+        if (unassembled) std::swap(result.poses[0], result.poses[1]);
+        ASSERT_EQ(result.poses[0].nominal_status != PoseStatus::Ok, unassembled);
+        StudyReportOptions ro;
+        ro.detailed_poses = detailed;
+        const std::string from_result = render_html(build_study_page(result, model, ro), fo);
+        EXPECT_EQ(from_result, render_html(build_study_page(tolerance::to_json(result), model, ro), fo))
+            << "dlm " << dlm << ", unassembled " << unassembled << ", all " << (detailed == DetailedPoses::All);
+        EXPECT_EQ(from_result.find("Pose 5:") != std::string::npos, detailed == DetailedPoses::All);
+      }
+}
+
+// A summary's bad number is refused as the document's would be, naming the pose's pointer.
+TEST(StudyPageText, TheResultsSummariesAreChecked) {
+  const Model model = default_model();
+  test::SyntheticStudyOptions so;
+  so.samples = 100;
+  so.grid = 1;
+  tolerance::StudyResult result = test::synthetic_study_result(model, so);
+  result.poses[1].joints[2].cov(0, 1) = std::nan("");
+  StudyReportOptions ro;
+  ro.source_name = "s.json";
+  try {
+    (void)build_study_page(result, model, ro);
+    FAIL() << "a NaN covariance was drawn";
+  } catch (const StudyFormatError& e) {
+    EXPECT_EQ(std::string(e.what()), "s.json: /poses/1/joints/C/cov/0/1: is not finite");
+  }
+  result.poses[1].joints[2].cov(0, 1) = 0.0;
+  result.poses[1].joints[2].cov(0, 0) = -1.0;
+  EXPECT_THROW((void)build_study_page(result, model, ro), StudyFormatError);
+}
+
 // The stroke maps print each cell's value while the cells are wide enough to read it.
 TEST(StudyPageText, StrokeMapsLabelTheirCellsOnSmallGridsOnly) {
   const Model model = default_model();

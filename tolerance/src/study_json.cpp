@@ -495,6 +495,14 @@ nlohmann::ordered_json to_json(const StudyResult& res, const std::function<bool(
   return j;
 }
 
+nlohmann::ordered_json to_json_detailed_only(const StudyResult& res, const std::function<bool(std::size_t)>& detailed) {
+  json j = study_head(res);
+  json poses = json::array();
+  for (std::size_t k = 0; k < res.poses.size(); ++k) poses.push_back(detailed(k) ? pose_json(res, res.poses[k], k + 1, false) : json(nullptr));
+  j["poses"] = std::move(poses);
+  return j;
+}
+
 void keep_pose_summary(nlohmann::ordered_json& pose) {
   auto keep_only = [](json& object, std::initializer_list<std::string_view> keys) {
     if (!object.is_object()) return;

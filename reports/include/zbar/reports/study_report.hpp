@@ -14,6 +14,7 @@
 #include "zbar/kinematics/model.hpp"
 #include "zbar/reports/figures.hpp"
 #include "zbar/reports/page.hpp"
+#include "zbar/tolerance/study.hpp"
 
 namespace zbar::reports {
 
@@ -62,6 +63,15 @@ struct StudyReportOptions {
 // The page of a study without writing any figure (the tables and the figure list with
 // the file names the figures get). Throws StudyFormatError or StudyMachineMismatch.
 Page build_study_page(const nlohmann::ordered_json& study, const Model& model, const StudyReportOptions& options = {});
+
+// The page of a study result itself, as `zbar study --report` draws it: the page of
+// build_study_page(tolerance::to_json(result)) (StudyPageText.TheResultItselfGivesTheDocumentsPage),
+// with a document's tree built only for the poses it details; the table of every pose, the
+// stroke maps and the machine check read the others' summaries from the result (at 10,000
+// poses their tree cost more CPU than the figures). source_name still names the complaints.
+Page build_study_page(const tolerance::StudyResult& result, const Model& model, const StudyReportOptions& options = {});
+void write_study_report(const tolerance::StudyResult& result, const Model& model, const std::filesystem::path& dir,
+                        const StudyReportOptions& options = {});
 
 // Writes dir/index.html and its figures under dir/figures/ (dir is created when absent).
 // Every file is written under a temporary name and renamed into place. Throws

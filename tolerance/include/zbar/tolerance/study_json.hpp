@@ -60,6 +60,10 @@ nlohmann::ordered_json to_json(const StudyResult& result);
 // keep_pose_summary would leave of to_json(result) (Study.SummaryPosesAreTheReducedWholeOnes).
 void keep_pose_summary(nlohmann::ordered_json& pose);
 nlohmann::ordered_json to_json(const StudyResult& result, const std::function<bool(std::size_t)>& detailed);
+// The document with null in place of every pose k for which detailed(k) is false: for a reader
+// that takes those poses' summaries from the result itself (reports::build_study_page of a
+// StudyResult), so that no tree is built for them at all.
+nlohmann::ordered_json to_json_detailed_only(const StudyResult& result, const std::function<bool(std::size_t)>& detailed);
 
 void write_json_text(const StudyResult& result, int indent, const std::function<void(std::string_view)>& sink);
 std::string summary_csv(const StudyResult& result);
