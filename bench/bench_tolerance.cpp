@@ -3,6 +3,11 @@
 // capacity and all per-pose statistics (moments, histogram, regression cross moments on
 // the first 20,000 samples), over the default sweep of 26 poses or at one pose.
 // *Scalar: the scalar reference path (StudyOptions::vectorised = false), same results.
+#include <charconv>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -10,6 +15,7 @@
 #include "zbar/kinematics/machine_file.hpp"
 #include "zbar/tolerance/sampler.hpp"
 #include "zbar/tolerance/study.hpp"
+#include "zbar/tolerance/study_json.hpp"
 
 namespace {
 
@@ -137,6 +143,100 @@ void BM_PhiloxSixteenSimd(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 16);
 }
 BENCHMARK(BM_PhiloxSixteenSimd);
+
+// The study JSON's text (write_json_text, what `zbar study --json` writes) of a 1,000-sample
+// study over a 20x20 grid without plot samples (indented, as the command writes it), on 1 or 2
+// threads; and the number conversion that is most of it: nlohmann's grisu2 (the one dump()
+// uses, and so the document's bytes) against libstdc++'s std::to_chars shortest round trip,
+// over every number of that document. "same_digits" is the fraction of numbers for which both
+// give the same digits and exponent (where they differ, to_chars would change the bytes).
+const StudyResult& grid_study() {
+  static const StudyResult r = [] {
+    const Model model = default_model();
+    std::vector<StudyPose> poses;
+    for (int a = 0; a < 20; ++a)
+      for (int b = 0; b < 20; ++b)
+        poses.push_back({model.boom_cylinder().retracted_mm + model.boom_cylinder().stroke_mm * (0.5 + a) / 20.0,
+                         model.bucket_cylinder().retracted_mm + model.bucket_cylinder().stroke_mm * (0.5 + b) / 20.0});
+    StudyOptions o;
+    o.samples = 1000;
+    o.plot_samples = 0;
+    return run_study(model, model.machine().tolerance, poses, o);
+  }();
+  return r;
+}
+
+void BM_StudyJsonText(benchmark::State& state) {
+  const StudyResult& r = grid_study();
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    bytes = 0;
+    write_json_text(r, 2, [&](std::string_view piece) { bytes += piece.size(); }, static_cast<int>(state.range(0)));
+    benchmark::DoNotOptimize(bytes);
+  }
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(bytes));
+}
+BENCHMARK(BM_StudyJsonText)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+const std::vector<double>& document_numbers() {
+  static const std::vector<double> v = [] {
+    std::vector<double> out;
+    std::function<void(const nlohmann::ordered_json&)> walk = [&](const nlohmann::ordered_json& j) {
+      if (j.is_number_float()) out.push_back(j.get<double>());
+      else if (j.is_structured())
+        for (const auto& e : j) walk(e);
+    };
+    walk(to_json(grid_study()));
+    return out;
+  }();
+  return v;
+}
+
+// Digits without leading or trailing zeros and the decimal exponent of the last one.
+std::pair<std::string, int> digits_of(std::string_view text) {
+  std::string digits;
+  int exponent = 0, after_point = 0;
+  bool point = false;
+  std::size_t i = 0;
+  for (; i < text.size() && text[i] != 'e' && text[i] != 'E'; ++i) {
+    if (text[i] == '.') point = true;
+    else if (text[i] >= '0' && text[i] <= '9') {
+      digits += text[i];
+      if (point) ++after_point;
+    }
+  }
+  if (i < text.size()) exponent = std::stoi(std::string(text.substr(i + 1)));
+  exponent -= after_point;
+  while (!digits.empty() && digits.back() == '0') digits.pop_back(), ++exponent;
+  const std::size_t lead = digits.find_first_not_of('0');
+  digits = lead == std::string::npos ? std::string("0") : digits.substr(lead);
+  if (digits == "0") exponent = 0;
+  return {digits, exponent};
+}
+
+void number_text(benchmark::State& state, bool grisu2) {
+  const std::vector<double>& v = document_numbers();
+  char buf[64];
+  for (auto _ : state)
+    for (double x : v) {
+      char* end = grisu2 ? nlohmann::detail::to_chars(buf, buf + sizeof buf, x) : std::to_chars(buf, buf + sizeof buf, x).ptr;
+      benchmark::DoNotOptimize(end);
+    }
+  std::size_t same = 0;
+  for (double x : v) {
+    char* a = nlohmann::detail::to_chars(buf, buf + sizeof buf, x);
+    const auto ga = digits_of(std::string_view(buf, static_cast<std::size_t>(a - buf)));
+    char* b = std::to_chars(buf, buf + sizeof buf, x).ptr;
+    same += ga == digits_of(std::string_view(buf, static_cast<std::size_t>(b - buf)));
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(v.size()));
+  state.counters["numbers"] = static_cast<double>(v.size());
+  state.counters["same_digits"] = static_cast<double>(same) / static_cast<double>(v.size());
+}
+void BM_NumberTextGrisu2(benchmark::State& state) { number_text(state, true); }
+void BM_NumberTextToChars(benchmark::State& state) { number_text(state, false); }
+BENCHMARK(BM_NumberTextGrisu2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NumberTextToChars)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -148,13 +148,14 @@ ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
 // to_json_text(to_json(res), indent) without the whole document in memory, as a tree or as
 // text. Atomic like write_file_atomically: a temporary file beside `path`, renamed over it
 // when complete.
-void write_study_json_streamed(const std::string& path, const tolerance::StudyResult& res, int indent) {
+void write_study_json_streamed(const std::string& path, const tolerance::StudyResult& res, int indent, int threads) {
   namespace fs = std::filesystem;
   // The shared atomic writer: a killed run leaves at most a temporary that the next write removes.
   reports::write_file_atomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path + ": cannot create " + tmp.string());
-    tolerance::write_json_text(res, indent, [&](std::string_view piece) { out.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
+    tolerance::write_json_text(res, indent, [&](std::string_view piece) { out.write(piece.data(), static_cast<std::streamsize>(piece.size())); },
+                               threads);
     out.flush();
     if (!out) throw std::runtime_error(path + ": write failed");
   });
@@ -265,11 +266,11 @@ int run_study(const StudyArgs& a) {
   } join_on_exit{json_writer};
   if (!a.json_path.empty()) {
     if (a.report_dir.empty()) {
-      write_study_json_streamed(a.json_path, res, indent);
+      write_study_json_streamed(a.json_path, res, indent, opt.threads);
     } else {
       json_writer = std::thread([&] {
         try {
-          write_study_json_streamed(a.json_path, res, indent);
+          write_study_json_streamed(a.json_path, res, indent, opt.threads);
         } catch (...) {
           json_error = std::current_exception();
         }

@@ -267,11 +267,37 @@ TEST(Study, StreamedJsonEqualsTheWholeDocument) {
       t.joint_radius_mm[index(Joint::F)] = 0.35;
       const StudyResult r = run_study(model(), t, poses, o);
       for (int indent : {-1, 2}) {
+        const std::string whole = reports::to_json_text(to_json(r), indent);
         std::string text;
         write_json_text(r, indent, [&](std::string_view piece) { text += piece; });
-        EXPECT_EQ(text, reports::to_json_text(to_json(r), indent)) << name(method) << " indent " << indent;
+        EXPECT_EQ(text, whole) << name(method) << " indent " << indent;
+        // Blocks of poses on several threads: the same bytes.
+        for (const int threads : {2, 3})
+          for (const std::size_t block : {1u, 3u}) {
+            text.clear();
+            write_json_text(r, indent, [&](std::string_view piece) { text += piece; }, threads, block);
+            EXPECT_EQ(text, whole) << name(method) << " indent " << indent << " threads " << threads << " block " << block;
+          }
       }
     }
+  // A grid of many blocks, formatted on more threads than blocks in flight.
+  {
+    std::vector<StudyPose> grid;
+    for (int i = 0; i < 40; ++i) grid.push_back({1250.0 + 20.0 * i, 1300.0 + 15.0 * (i % 7)});
+    const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), grid, options(Method::MonteCarlo, 60, 2));
+    for (int indent : {-1, 2}) {
+      const std::string whole = reports::to_json_text(to_json(r), indent);
+      for (const int threads : {1, 2, 4, 0}) {
+        std::string text;
+        std::size_t pieces = 0;
+        write_json_text(r, indent, [&](std::string_view piece) { text += piece, ++pieces; }, threads, 3);
+        EXPECT_EQ(text, whole) << "grid, indent " << indent << " threads " << threads;
+        EXPECT_EQ(pieces, 2u + 14u);  // the head, 14 blocks of 3 poses (the last of 1), the tail
+      }
+    }
+    EXPECT_THROW(write_json_text(r, -1, [](std::string_view) {}, -1), std::invalid_argument);
+    EXPECT_THROW(write_json_text(r, -1, [](std::string_view) {}, 1, 0), std::invalid_argument);
+  }
   StudyResult none = run_study(model(), spec(ToleranceModel::Bore), {reference_pose()}, options(Method::Dlm, 0));
   none.poses.clear();
   for (int indent : {-1, 2}) {

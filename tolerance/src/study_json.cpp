@@ -6,6 +6,10 @@
 #include <stdexcept>
 #include <utility>
 
+#include <tbb/info.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
 #include "json_text.hpp"
 #include "zbar/kinematics/number_text.hpp"
 
@@ -521,7 +525,10 @@ void keep_pose_summary(nlohmann::ordered_json& pose) {
   if (auto dlm = pose.find("dlm"); dlm != pose.end()) keep_only(*dlm, {"joints", "lift_capacity_kg"});
 }
 
-void write_json_text(const StudyResult& res, int indent, const std::function<void(std::string_view)>& sink) {
+void write_json_text(const StudyResult& res, int indent, const std::function<void(std::string_view)>& sink, int threads,
+                     std::size_t poses_per_block) {
+  if (threads < 0) throw std::invalid_argument("write_json_text: threads " + std::to_string(threads) + " must be 0 (all cores) or positive");
+  if (poses_per_block == 0) throw std::invalid_argument("write_json_text: poses_per_block must be positive");
   json head = study_head(res);
   head["poses"] = json::array();
   std::string text = head.dump(indent);
@@ -532,16 +539,49 @@ void write_json_text(const StudyResult& res, int indent, const std::function<voi
   text.resize(text.size() - empty_tail.size());
   text += '[';
   sink(text);
-  for (std::size_t p = 0; p < res.poses.size(); ++p) {
-    text.clear();
-    if (p > 0) text += ',';
-    if (indent >= 0) {
-      text += '\n';
-      text.append(2 * static_cast<std::size_t>(indent), ' ');
+  // A block of poses as text: each pose's text depends on nothing but the pose and its
+  // number, so blocks formatted on any thread, handed to the sink in order, are the bytes of
+  // one loop over the poses.
+  const std::size_t pose_count = res.poses.size();
+  auto format_block = [&](std::size_t b, std::string& out) {
+    for (std::size_t p = b * poses_per_block; p < std::min(pose_count, (b + 1) * poses_per_block); ++p) {
+      if (p > 0) out += ',';
+      if (indent >= 0) {
+        out += '\n';
+        out.append(2 * static_cast<std::size_t>(indent), ' ');
+      }
+      detail::JsonText w(out, indent, 2);
+      write_pose_text(w, res, res.poses[p], p + 1);
     }
-    detail::JsonText w(text, indent, 2);
-    write_pose_text(w, res, res.poses[p], p + 1);
-    sink(text);
+  };
+  const std::size_t blocks = (pose_count + poses_per_block - 1) / poses_per_block;
+  const int workers = threads > 0 ? threads : tbb::info::default_concurrency();
+  if (workers == 1 || blocks <= 1) {
+    for (std::size_t b = 0; b < blocks; ++b) {
+      text.clear();
+      format_block(b, text);
+      sink(text);
+    }
+  } else {
+    // At most two blocks per thread in flight: the text held stays bounded in the pose count.
+    tbb::task_arena arena(workers);
+    arena.execute([&] {
+      std::size_t next = 0;
+      tbb::parallel_pipeline(
+          static_cast<std::size_t>(2 * workers),
+          tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
+                                              [&](tbb::flow_control& fc) -> std::size_t {
+                                                if (next == blocks) fc.stop();
+                                                return next++;
+                                              }) &
+              tbb::make_filter<std::size_t, std::string>(tbb::filter_mode::parallel,
+                                                         [&](std::size_t b) {
+                                                           std::string out;
+                                                           format_block(b, out);
+                                                           return out;
+                                                         }) &
+              tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order, [&](const std::string& out) { sink(out); }));
+    });
   }
   text.clear();
   if (!res.poses.empty() && indent >= 0) {

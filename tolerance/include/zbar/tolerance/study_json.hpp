@@ -65,7 +65,13 @@ nlohmann::ordered_json to_json(const StudyResult& result, const std::function<bo
 // StudyResult), so that no tree is built for them at all.
 nlohmann::ordered_json to_json_detailed_only(const StudyResult& result, const std::function<bool(std::size_t)>& detailed);
 
-void write_json_text(const StudyResult& result, int indent, const std::function<void(std::string_view)>& sink);
+// The poses' text is formatted in blocks of poses_per_block on `threads` threads (0: all cores;
+// TBB's), at most two blocks per thread held, and handed to `sink` in order, from the calling
+// thread or one of TBB's, one call at a time: the bytes are the same for any threads and block
+// (Study.StreamedJsonEqualsTheWholeDocument). Throws std::invalid_argument on threads < 0 or a
+// block of 0.
+void write_json_text(const StudyResult& result, int indent, const std::function<void(std::string_view)>& sink, int threads = 1,
+                     std::size_t poses_per_block = 32);
 std::string summary_csv(const StudyResult& result);
 
 }  // namespace zbar::tolerance
