@@ -138,16 +138,18 @@ PoseStats summary_pose(const tolerance::StudyResult& res, size_t index, const st
     for (int i = 0; i < 2; ++i) (void)finite(v(i), pointer + "/" + std::to_string(i));
     return v;
   };
-  // As read_pose's: every covariance is drawn as an ellipse somewhere.
+  // As read_pose's: every covariance is drawn as an ellipse somewhere. Returns its 95 %
+  // ellipse (zbar::error_ellipse's, once the covariance is checked: what the document holds).
   auto covariance = [&](const Eigen::Matrix2d& c, const std::string& pointer) {
     for (int i = 0; i < 2; ++i)
       for (int k = 0; k < 2; ++k) (void)finite(c(i, k), pointer + "/" + std::to_string(i) + "/" + std::to_string(k));
+    Ellipse e95;
     try {
-      (void)ellipse_from_covariance(c, kP95);
+      e95 = ellipse_from_covariance(c, kP95);
     } catch (const std::invalid_argument& e) {
       fail(pointer, e.what());
     }
-    return c;
+    return e95;
   };
   const bool sampled = res.options.method != tolerance::Method::Dlm;
   PoseStats ps;
@@ -167,14 +169,15 @@ PoseStats summary_pose(const tolerance::StudyResult& res, size_t index, const st
     const std::string jp = "/joints/" + js.name;
     js.nominal = finite2(s.nominal, jp + "/nominal");
     js.mean_offset = finite2(s.mean, jp + "/mean") - js.nominal;
-    js.cov = covariance(s.cov, jp + "/cov");
+    js.cov = s.cov;
     // The engine's ellipses, as the document writes them.
-    js.e95 = error_ellipse(s.cov, kP95);
+    js.e95 = covariance(s.cov, jp + "/cov");
     js.e9973 = error_ellipse(s.cov, kP9973);
     for (double v : {js.e95.a, js.e95.b, js.e95.angle_deg}) (void)finite(v, jp + "/ellipse95");
     for (double v : {js.e9973.a, js.e9973.b, js.e9973.angle_deg}) (void)finite(v, jp + "/ellipse9973");
     if (sampled) js.max_dev = finite2(s.max_dev, jp + "/max_dev");
-    js.dlm_cov = covariance(r.dlm.joint_cov[j], "/dlm/joints/" + js.name + "/cov");
+    (void)covariance(r.dlm.joint_cov[j], "/dlm/joints/" + js.name + "/cov");
+    js.dlm_cov = r.dlm.joint_cov[j];
     ps.joints.push_back(std::move(js));
   }
   if (r.lift_defined) {
