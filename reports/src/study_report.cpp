@@ -205,6 +205,8 @@ Section pose_section(const PoseStats& p, const Model& model, const StudyReportOp
 
 }  // namespace
 
+namespace {
+
 // The page of a study document whose poses k for which summarised(k) is true are null: those
 // come from make_summary(k) (the result itself), the others are read from the document.
 Page study_page(const json& study_json, const std::function<bool(size_t)>& summarised, const std::function<PoseStats(size_t)>& make_summary,
@@ -277,6 +279,8 @@ Page study_page(const json& study_json, const std::function<bool(size_t)>& summa
   }
   return page;
 }
+
+}  // namespace
 
 Page build_study_page(const json& study, const Model& model, const StudyReportOptions& options) {
   return study_page(study, [](size_t) { return false; }, {}, model, options);
