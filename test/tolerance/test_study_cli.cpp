@@ -62,6 +62,23 @@ TEST(StudyCli, StreamedStudyEqualsTheWholeDocument) {
   }
 }
 
+// The JSON's poses are formatted in blocks of 32 on --threads threads: a grid of 49 poses (two
+// blocks) gives the same file on 1, 2 and 3 threads, beside a report or not.
+TEST(StudyCli, JsonIsTheSameOnAnyThreads) {
+  std::string first;
+  for (const char* threads : {"1", "2", "3"})
+    for (const bool report : {false, true}) {
+      const std::string args = std::string("study --samples 30 --grid 7x7 --plot-samples 5 --threads ") + threads + " --json " + out_json() +
+                               (report ? " --report " + (scratch().path() / "report").string() + " --no-pdf" : std::string());
+      const CommandResult r = zbar(args);
+      ASSERT_EQ(r.exit_code, 0) << args << "\n" << r.err;
+      const std::string text = read_file(out_json());
+      EXPECT_EQ(count_of(text, "\"pose\":"), 49u);
+      if (first.empty()) first = text;
+      else EXPECT_EQ(text, first) << args;
+    }
+}
+
 TEST(StudyCli, ZeroSamplesIsABadOption) {
   const CommandResult r = zbar("study --samples 0 --json " + out_json());
   EXPECT_EQ(r.exit_code, 2);
