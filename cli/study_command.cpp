@@ -148,13 +148,14 @@ ToleranceSpec tolerance_from(const Model& model, const StudyArgs& a) {
 // to_json_text(to_json(res), indent) without the whole document in memory, as a tree or as
 // text. Atomic like write_file_atomically: a temporary file beside `path`, renamed over it
 // when complete.
-void write_study_json_streamed(const std::string& path, const tolerance::StudyResult& res, int indent) {
+void write_study_json_streamed(const std::string& path, const tolerance::StudyResult& res, int indent, int threads) {
   namespace fs = std::filesystem;
   // The shared atomic writer: a killed run leaves at most a temporary that the next write removes.
   reports::write_file_atomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path + ": cannot create " + tmp.string());
-    tolerance::write_json_text(res, indent, [&](std::string_view piece) { out.write(piece.data(), static_cast<std::streamsize>(piece.size())); });
+    tolerance::write_json_text(res, indent, [&](std::string_view piece) { out.write(piece.data(), static_cast<std::streamsize>(piece.size())); },
+                               threads);
     out.flush();
     if (!out) throw std::runtime_error(path + ": write failed");
   });
@@ -248,10 +249,9 @@ int run_study(const StudyArgs& a) {
 
   // One line: with plot samples an indented study is 2.3 times larger (45 MB for the default sweep).
   const int indent = opt.plot_samples > 0 ? -1 : 2;
-  // The JSON is written pose by pose. The report is built from a document holding the pose
-  // it details whole and the others' summaries (tolerance::keep_pose_summary), as zbar report
-  // reads a saved study: the same page.
-  nlohmann::ordered_json study;
+  // The JSON is written pose by pose. The report is built from the result itself (a document
+  // of the pose it details, the others' summaries straight from the result): the page zbar
+  // report draws of the saved study.
   std::vector<std::string> written;
   // With --report the JSON file is written on a thread of its own while the report is built
   // (both only read `res`), and the terminal's lines are printed once both are done: the same
@@ -266,23 +266,17 @@ int run_study(const StudyArgs& a) {
   } join_on_exit{json_writer};
   if (!a.json_path.empty()) {
     if (a.report_dir.empty()) {
-      write_study_json_streamed(a.json_path, res, indent);
+      write_study_json_streamed(a.json_path, res, indent, opt.threads);
     } else {
       json_writer = std::thread([&] {
         try {
-          write_study_json_streamed(a.json_path, res, indent);
+          write_study_json_streamed(a.json_path, res, indent, opt.threads);
         } catch (...) {
           json_error = std::current_exception();
         }
       });
     }
     written.push_back(a.json_path + " (the study, JSON)");
-  }
-  if (!a.report_dir.empty()) {
-    std::size_t detailed = res.poses.size();
-    for (std::size_t p = 0; p < res.poses.size() && detailed == res.poses.size(); ++p)
-      if (res.poses[p].nominal_status == PoseStatus::Ok) detailed = p;
-    study = tolerance::to_json(res, [detailed](std::size_t p) { return p == detailed; });
   }
   if (!a.csv_path.empty()) {
     reports::write_file_atomically(a.csv_path, tolerance::summary_csv(res));
@@ -297,7 +291,7 @@ int run_study(const StudyArgs& a) {
     options.source_name = a.json_path.empty() ? std::string("this study (not saved)") : a.json_path;
     options.figures.pdf = a.report_pdf;
 #if !ZBAR_CLI_LEAN
-    reports::write_study_report(study, model, a.report_dir, options);
+    reports::write_study_report(res, model, a.report_dir, options);
 #endif
   }
   if (json_writer.joinable()) json_writer.join();
