@@ -20,6 +20,10 @@ Cells: p95 |error| % FS parked / moving. Per setting and candidate: the five hel
 of seed 1, the worst held-out cell over the seeds, how many of the 15 held-out cells (5 runs
 x 3 seeds) are better and how many worse than without the window (parked / moving), and the worst of the three
 dump runs (seed 1's model).
+
+--machine M: protocol.py --machine M's logs (and error_budget.py --machine M's in --budget); the
+dump runs' payloads are the same fractions of M's full scale (22, 51, 74 %). The kg of --holds
+(D, d) and --span are used as given, as protocol.py's --span is.
 """
 import argparse
 import os
@@ -44,18 +48,23 @@ def main():
                          "without them none)")
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--span", type=float, default=4000.0)
+    ap.add_argument("--machine", default="", help=zs.MACHINE_HELP)
     a = ap.parse_args()
+    machine = zs.machine_arg(a.machine)
+    fs = zs.full_scale_kg(a.machine)
+    train_runs, held_runs, SEEDS, labels = zs.protocol_runs(fs)
+    TRAIN, HELD_OUT = [r[0] for r in train_runs], [r[0] for r in held_runs]
     out = os.path.join(a.work, "bucket-hold")
     os.makedirs(out, exist_ok=True)
-    train = zs.require_protocol_logs(a.work, zs.TRAIN)
-    held = zs.require_protocol_logs(a.work, zs.HELD_OUT)
+    train = zs.require_protocol_logs(a.work, TRAIN)
+    held = zs.require_protocol_logs(a.work, HELD_OUT)
     dump_dir = os.path.join(a.work, "dump")
     os.makedirs(dump_dir, exist_ok=True)
     dumps = []
-    for kg, seed in DUMPS:
+    for kg, seed in ((zs.protocol_payload(p, fs), seed) for p, seed in DUMPS):
         path = os.path.join(dump_dir, f"test-truck-{kg}-dump.csv")
         if not os.path.exists(path):
-            run([a.zbar, "simulate-run", os.path.join(a.runs, "truck-loading.toml"), "--payload", str(kg),
+            run([a.zbar, "simulate-run", *machine, os.path.join(a.runs, "truck-loading.toml"), "--payload", str(kg),
                  "--payload-after", "0", "--change-at", "24", "--seed", str(seed), "--out", path])
         dumps.append((path, seed))
     holds = [None] + [tuple(float(x) for x in h.split(":")) for h in a.holds.split(",")]
@@ -66,7 +75,7 @@ def main():
 
     def score(log, model, hold, tare, tag):
         est = os.path.join(out, f"est-{tag}.csv")
-        cmd = [a.zbar, "estimate", log, "--model", model, "--out", est, "--json", est[:-4] + ".json"]
+        cmd = [a.zbar, "estimate", *machine, log, "--model", model, "--out", est, "--json", est[:-4] + ".json"]
         if tare:
             cmd += ["--tare", tare]
         if hold:
@@ -86,15 +95,15 @@ def main():
     def label(h):
         if h is None:
             return "default"
-        release = "675 kg (10 % FS)" if len(h) < 3 else "never" if h[2] == 0 else f"{h[2]:g} kg"
+        release = f"{fs / 10:.0f} kg (10 % FS)" if len(h) < 3 else "never" if h[2] == 0 else f"{h[2]:g} kg"
         persist = f", persist {h[3]:g} kg {h[4]:g} s" if len(h) > 4 else ""
         return f"+ hold {h[0]:g} mm/s, {h[1]:g} s, release {release}{persist}"
 
-    print("| tare | candidate | held-out, seed 1: t-r-l 3436, t-r-l 5563->2500, truck 1500, 3436, 5000 | worst held-out "
+    print("| tare | candidate | held-out, seed 1: " + ", ".join(labels[n] for n in HELD_OUT) + " | worst held-out "
           "over the seeds | of the 15 cells, parked / moving | dump runs, worst |")
     print("|---|---|---|---|---|---|")
     for setting, (tare_of, tag) in settings.items():
-        if tare_of(zs.SEEDS[zs.HELD_OUT[0]]) and not all(os.path.exists(tare_of(zs.SEEDS[n])) for n in zs.TRAIN + zs.HELD_OUT):
+        if tare_of(SEEDS[HELD_OUT[0]]) and not all(os.path.exists(tare_of(SEEDS[n])) for n in TRAIN + HELD_OUT):
             print(f"| {setting} | (tares missing: run protocol.py with the setting first) |||||")
             continue
         cells = {}  # (hold, seed) -> list of (parked, moving)
@@ -103,15 +112,15 @@ def main():
             model = os.path.join(a.work, "model-default.json") if seed == 1 and not tag else \
                 os.path.join(out, f"model-default{tag}-s{seed}.json")
             if not os.path.exists(model):
-                cmd = [a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", str(seed),
+                cmd = [a.zbar, "train", *machine, *train, "--method", "default", "--split", "half", "--seed", str(seed),
                        "--out", model]
                 if tare_of(1):
-                    cmd += ["--tares", ",".join(tare_of(zs.SEEDS[n]) for n in zs.TRAIN)]
+                    cmd += ["--tares", ",".join(tare_of(SEEDS[n]) for n in TRAIN)]
                 run(cmd)
             for h in holds:
                 htag = "none" if h is None else "-".join(f"{x:g}" for x in h)
-                cells[(h, seed)] = [score(log, model, h, tare_of(zs.SEEDS[n]), f"{setting}-s{seed}-{htag}-{n}")
-                                    for n, log in zip(zs.HELD_OUT, held)]
+                cells[(h, seed)] = [score(log, model, h, tare_of(SEEDS[n]), f"{setting}-s{seed}-{htag}-{n}")
+                                    for n, log in zip(HELD_OUT, held)]
                 if seed == seeds[0]:
                     dump_cells[h] = [score(log, model, h, tare_of(s), f"{setting}-s{seed}-{htag}-dump-{i}")
                                      for i, (log, s) in enumerate(dumps)]
@@ -130,13 +139,13 @@ def main():
     # The error budget's ideal plants (its seed-1 models and logs), plain.
     for v in ("ideal-level", "ideal"):
         model = os.path.join(a.budget, f"model-default-{v}-s1.json")
-        logs = [os.path.join(a.budget, v, n + ".csv") for n in zs.HELD_OUT]
+        logs = [os.path.join(a.budget, v, n + ".csv") for n in HELD_OUT]
         if not os.path.exists(model) or not all(os.path.exists(p) for p in logs):
             print(f"| {v} plant | (run error_budget.py --variants {v} first) |||||")
             continue
         for h in holds:
             htag = "none" if h is None else "-".join(f"{x:g}" for x in h)
-            c = [score(log, model, h, None, f"{v}-{htag}-{n}") for n, log in zip(zs.HELD_OUT, logs)]
+            c = [score(log, model, h, None, f"{v}-{htag}-{n}") for n, log in zip(HELD_OUT, logs)]
             print(f"| {v} plant | {label(h)} | " + ", ".join(f"{x[0]:.2f} / {x[1]:.2f}" for x in c) +
                   f" | {max(x[0] for x in c):.2f} / {max(x[1] for x in c):.2f} | - | - |", flush=True)
 

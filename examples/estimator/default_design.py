@@ -14,6 +14,8 @@ wrote (the held-out runs are never trained on).
 what the network adds to `static_kg` (the model's estimate minus `static`'s), beside the
 static inverse's own mean error there: a network that learned the training runs'
 transducer errors adds a run-specific offset that does not carry to a new machine.
+
+--machine M: protocol.py --machine M's logs (their names carry the kg simulated).
 """
 import argparse
 import os
@@ -22,8 +24,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
-TRAIN = zs.TRAIN
-HELD_OUT = list(zip(["t-r-l 3436", "t-r-l 5563->2500", "truck 1500", "truck 3436", "truck 5000"], zs.HELD_OUT))
 DEFAULT6 = "static_kg,boom_cyl_mm,bucket_cyl_mm,boom_vel_mmps,boom_rod_kPa,accel_x_mps2"
 CANDIDATES = [  # (label, features, hidden)
     ("default as on main (6 inputs, 8)", DEFAULT6, "8"),
@@ -40,10 +40,10 @@ CANDIDATES = [  # (label, features, hidden)
 run = zs.run
 
 
-def estimate(zbar, work, log, model_args, tag, extra=()):
+def estimate(zbar, work, log, model_args, tag, extra=(), machine=()):
     out = os.path.join(work, f"dd-{tag}-{log}.csv")
     summary = out + ".json"
-    run([zbar, "estimate", os.path.join(work, log + ".csv"), *model_args, "--out", out, "--json", summary, *extra])
+    run([zbar, "estimate", *machine, os.path.join(work, log + ".csv"), *model_args, "--out", out, "--json", summary, *extra])
     return zs.read_scores(summary), out
 
 
@@ -70,7 +70,12 @@ def main():
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--only", default="", help="comma-separated candidate indices (default: all)")
     ap.add_argument("--residual-probe", action="store_true")
+    ap.add_argument("--machine", default="", help=zs.MACHINE_HELP)
     a = ap.parse_args()
+    machine = zs.machine_arg(a.machine)
+    train_runs, held_runs, _, labels = zs.protocol_runs(zs.full_scale_kg(a.machine))
+    TRAIN = [r[0] for r in train_runs]
+    HELD_OUT = [(labels[r[0]], r[0]) for r in held_runs]
     logs = zs.require_protocol_logs(a.work, TRAIN)
     zs.require_protocol_logs(a.work, [h for _, h in HELD_OUT])
     picks = [int(i) for i in a.only.split(",")] if a.only else range(len(CANDIDATES))
@@ -80,20 +85,20 @@ def main():
     static_est = {}
     if a.residual_probe:
         for _, h in HELD_OUT:
-            static_est[h] = estimate(a.zbar, a.work, h, ["--method", "static"], "static")
+            static_est[h] = estimate(a.zbar, a.work, h, ["--method", "static"], "static", machine=machine)
     for i in picks:
         label, features, hidden = CANDIDATES[i]
         for seed in a.seeds.split(","):
             tag = f"c{i}-s{seed}"
             model = os.path.join(a.work, f"dd-model-{tag}.json")
             report = os.path.join(a.work, f"dd-train-{tag}.json")
-            run([a.zbar, "train", *logs, "--method", "default", "--features", features, "--hidden", hidden,
+            run([a.zbar, "train", *machine, *logs, "--method", "default", "--features", features, "--hidden", hidden,
                  "--input-filter-order", "1", "--input-cutoff-hz", "0.25",
                  "--split", "half", "--seed", seed, "--out", model, "--json", report])
             tr = zs.read_json(report)
             cells, lifts, probe = [], [], []
             for _, h in HELD_OUT:
-                s, out = estimate(a.zbar, a.work, h, ["--model", model], tag)
+                s, out = estimate(a.zbar, a.work, h, ["--model", model], tag, machine=machine)
                 cells.append(f"{s['parked']['p95_abs_error_pct_fs']:.2f} / {s['moving']['p95_abs_error_pct_fs']:.2f}")
                 lifts.append(f"{s['lifts']['summary']['p95_abs_error_pct_fs']:.2f}")
                 if a.residual_probe:

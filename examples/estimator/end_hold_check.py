@@ -9,7 +9,9 @@ from before the boom entered the band (causal: the hold uses only earlier rows).
 served row of the run, parked or moving, settling or not, is counted: this asks how much
 there is to gain, not how a method scores.
 
-    python3 examples/estimator/end_hold_check.py --work protocol-work
+    python3 examples/estimator/end_hold_check.py --work protocol-work [--machine M]
+
+--machine M: protocol.py --machine M's logs, and M's boom stroke unless --stroke-mm is given.
 """
 import argparse
 import os
@@ -18,7 +20,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
-HELD_OUT = zs.HELD_OUT
 
 
 def p95(values):
@@ -35,8 +36,17 @@ def main():
     ap.add_argument("--work", default="protocol-work")
     ap.add_argument("--methods", default="static,default,dynamic-net")
     ap.add_argument("--band-mm", type=float, default=25.0, help="the band at each end of the stroke, mm")
-    ap.add_argument("--stroke-mm", type=float, default=1010.0, help="the boom cylinder's stroke (zbar-15t: 1010)")
+    ap.add_argument("--stroke-mm", type=float, default=None,
+                    help="the boom cylinder's stroke (default: --machine's [cylinders.boom] stroke_mm; zbar-15t: 1010)")
+    ap.add_argument("--machine", default="", help=zs.MACHINE_HELP)
     a = ap.parse_args()
+    HELD_OUT = [r[0] for r in zs.protocol_runs(zs.full_scale_kg(a.machine))[1]]
+    if a.stroke_mm is None:
+        a.stroke_mm = 1010.0
+        if a.machine:
+            import tomllib
+            with open(a.machine, "rb") as f:
+                a.stroke_mm = float(tomllib.load(f)["cylinders"]["boom"]["stroke_mm"])
     band_pct = 100.0 * a.band_mm / a.stroke_mm
     print(f"| run | method | rows in the {a.band_mm:g} mm bands / served rows | p95 \\|error\\| kg there, as is | held |")
     print("|---|---|---|---|---|")

@@ -12,12 +12,15 @@ physics is not changed: a variant sets parameters of the scenario file's [fricti
 [sensors] tables (the same keys a user can set) or passes `zbar simulate-run --ideal`.
 
     python3 examples/estimator/error_budget.py --zbar build/cli/zbar --work budget-work \
-        --real protocol-work
+        --real protocol-work [--machine MACHINE.toml]
+
+--machine: another machine than the embedded zbar-15t; its payloads are the study's as fractions of
+its full scale and its logs named as protocol.py --machine names them (so --real can reuse them).
 
 --real reuses the protocol's logs (and trains on them again) for the `real` row.
 
 --ends (after a run of the variants) prints instead, per variant and method, on the held-out
-`truck-loading` 5000 kg run: the p95 of |error| in kg over the rows with the machine standing
+`truck-loading` 5000 kg run (74 % of full scale on another machine): the p95 of |error| in kg over the rows with the machine standing
 (|true_ground_speed_mps| < 0.1, after the first 3 s) and the boom within 25 mm of the
 shortest or the longest length it reaches in that run (true_boom_cyl_mm), and over the other
 standing rows.
@@ -30,12 +33,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
-TRAIN = zs.TRAIN_RUNS
-HELD_OUT = [("t-r-l 3436", "test-trl-3436", "transport-raise-lower", 3436, 201, None),
-            ("t-r-l 5563->2500", "test-trl-change", "transport-raise-lower", 5563, 202, (2500, 40)),
-            ("truck 1500", "test-truck-1500", "truck-loading", 1500, 225, None),
-            ("truck 3436", "test-truck-3436", "truck-loading", 3436, 244, None),
-            ("truck 5000", "test-truck-5000", "truck-loading", 5000, 260, None)]
 NO_FRICTION = "[friction]\nseal_coulomb_N = 0.0\nseal_coulomb_per_force = 0.0\npin_coefficient = 0.0\n"
 NO_CAL = ("[sensors]\npressure_offset_sigma_kPa = 0.0\npressure_gain_sigma = 0.0\nstroke_gain_sigma = 0.0\n"
           "accel_offset_sigma_mps2 = 0.0\naccel_gain_sigma = 0.0\n")
@@ -71,15 +68,20 @@ def main():
     ap.add_argument("--seed", default="1", help="training seed of `default`")
     ap.add_argument("--json", default="")
     ap.add_argument("--ends", action="store_true")
+    ap.add_argument("--machine", default="", help=zs.MACHINE_HELP)
     a = ap.parse_args()
+    machine = zs.machine_arg(a.machine)
+    TRAIN, held_runs, _, labels = zs.protocol_runs(zs.full_scale_kg(a.machine))
+    HELD_OUT = [(labels[n], n, s, kg, seed, ch) for n, s, kg, seed, ch in held_runs]
+    heavy = HELD_OUT[-1][1]  # the heaviest truck-loading run, test-truck-5000 on zbar-15t
     if a.ends:
         for v in a.variants.split(","):
             work = a.real if v == "real" and a.real else os.path.join(a.work, v)
-            log = zs.read_csv(os.path.join(work, "test-truck-5000.csv"))
+            log = zs.read_csv(os.path.join(work, heavy + ".csv"))
             lengths = [float(r["true_boom_cyl_mm"]) for r in log]
             lo, hi = min(lengths), max(lengths)
             for method in ("default", "dynamic"):
-                est = zs.read_csv(os.path.join(a.work, f"est-{v}-{method}-test-truck-5000.csv"))
+                est = zs.read_csv(os.path.join(a.work, f"est-{v}-{method}-{heavy}.csv"))
                 near, far = [], []
                 for r, e in zip(log, est):
                     if not zs.standing(r, float(log[0]["time_s"])) or e["payload_kg"] == "":
@@ -112,7 +114,7 @@ def main():
                 with open(src2, "w") as g:
                     g.write(body + "\n" + text)
                 src = src2
-            cmd = [a.zbar, "simulate-run", src, "--payload", str(kg), "--seed", str(seed), "--out", out, *flags]
+            cmd = [a.zbar, "simulate-run", *machine, src, "--payload", str(kg), "--seed", str(seed), "--out", out, *flags]
             if change:
                 cmd += ["--payload-after", str(change[0]), "--change-at", str(change[1])]
             run(cmd)
@@ -121,13 +123,13 @@ def main():
         train = [simulate(n, s, kg, seed) for n, s, kg, seed in TRAIN]
         held = [(label, simulate(n, s, kg, seed, ch)) for label, n, s, kg, seed, ch in HELD_OUT]
         model = os.path.join(a.work, f"model-default-{v}-s{a.seed}.json")
-        run([a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", a.seed, "--out", model])
+        run([a.zbar, "train", *machine, *train, "--method", "default", "--split", "half", "--seed", a.seed, "--out", model])
         results[v] = {}
         for method, margs in (("default", ["--model", model]), ("dynamic", ["--method", "dynamic"])):
             cells = []
             for label, log in held:
                 summary = os.path.join(a.work, f"est-{v}-{method}-{os.path.basename(log)[:-4]}.json")
-                run([a.zbar, "estimate", log, *margs, "--out", summary[:-5] + ".csv", "--json", summary])
+                run([a.zbar, "estimate", *machine, log, *margs, "--out", summary[:-5] + ".csv", "--json", summary])
                 s = zs.read_scores(summary)
                 cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"],
                               s["parked"]["mean_error_kg"]))

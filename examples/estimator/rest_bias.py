@@ -23,6 +23,9 @@ the settled rows (parked, the machine still for 4 s), and the p95 on every parke
 
     python3 examples/estimator/rest_bias.py --zbar build/cli/zbar --work protocol-work --parked-work rest-work
 
+--machine M: protocol.py --machine M's logs, and the parked logs simulated on M at the same fractions
+of its full scale (22 and 67 %: 1500 and 4500 kg on zbar-15t), scored in % of M's full scale.
+
 --summarize A.json,B.json (files written by --json) prints one row per candidate over its
 seeds instead: the worst held-out run's p95 (range over the seeds), how many of the 15
 held-out cells (5 runs x 3 seeds) beat `default`'s of the same seed, parked / moving, the
@@ -42,7 +45,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zbar_scripts as zs  # noqa: E402  (the shared helpers, beside this script)
 
-SEEDS, TRAIN, HELD_OUT = zs.SEEDS, zs.TRAIN, zs.HELD_OUT
 BASE = "dynamic_kg,boom_vel_mmps,boom_cyl_mm"
 CANDIDATES = [  # label, extra train arguments
     ("default (dynamic_kg, boom_vel, boom_cyl; 4)", []),
@@ -58,14 +60,13 @@ CANDIDATES = [  # label, extra train arguments
     ("gate 5 mm/s or 1 m/s^2", ["--rest-gate-mmps", "5", "--rest-gate-accel", "1"]),
 ]
 PARKED = [(plant, kg, seed) for plant in ("real", "ideal") for kg in (1500, 4500) for seed in (101, 102, 201, 202)]
-FULL_SCALE = 6750.0
 
 
 run = zs.run
 p95 = zs.p95
 
 
-def parked_scores(log_path, est_path, still_s=4.0, settle_s=3.0):
+def parked_scores(log_path, est_path, full_scale, still_s=4.0, settle_s=3.0):
     log, est = zs.read_csv(log_path), zs.read_csv(est_path)
     t0 = float(log[0]["time_s"])
     parked, settled = [], []
@@ -76,8 +77,9 @@ def parked_scores(log_path, est_path, still_s=4.0, settle_s=3.0):
         parked.append(e)
         if still_for is not None and still_for >= still_s:
             settled.append(e)
-    return (sum(settled) / len(settled) if settled else float("nan"), 100 * p95(settled) / FULL_SCALE,
-            100 * p95(parked) / FULL_SCALE)
+    if not settled:  # never still for still_s: no settled figures (None, not nan, in --json)
+        return None, None, 100 * p95(parked) / full_scale
+    return sum(settled) / len(settled), 100 * p95(settled) / full_scale, 100 * p95(parked) / full_scale
 
 
 def summarize(label, rows):
@@ -102,8 +104,12 @@ def summarize(label, rows):
             cmp = f"{bp} / {bm} of {n}"
         out = []
         for plant in ("real", "ideal"):
-            means = [sum(m for m, _, _ in r["parked"][plant]) / len(r["parked"][plant]) for r in rs]
-            worst = [max(sp for _, sp, _ in r["parked"][plant]) for r in rs]
+            settled = [[x for x in r["parked"][plant] if x[0] is not None] for r in rs]  # logs with settled rows
+            if not all(settled):
+                out.append("- (a seed's logs never settled)")
+                continue
+            means = [sum(m for m, _, _ in v) / len(v) for v in settled]
+            worst = [max(sp for _, sp, _ in v) for v in settled]
             out.append(f"{rng(means, '%+.0f')} kg, {rng(worst)}")
         print(f"| {label} | {c} | {rng(wp)} / {rng(wm)} | {cmp} | {rng(lf)} | {out[0]} | {out[1]} |")
 
@@ -120,7 +126,13 @@ def main():
     ap.add_argument("--tare", action="store_true")
     ap.add_argument("--span", type=float, default=0.0)
     ap.add_argument("--summarize", default="", help="LABEL=A.json+B.json,...: print the summary of saved runs")
+    ap.add_argument("--machine", default="", help=zs.MACHINE_HELP)
     a = ap.parse_args()
+    machine = zs.machine_arg(a.machine)
+    fs = zs.full_scale_kg(a.machine)
+    train_runs, held_runs, SEEDS, _ = zs.protocol_runs(fs)
+    TRAIN, HELD_OUT = [r[0] for r in train_runs], [r[0] for r in held_runs]
+    parked = [(plant, zs.protocol_payload(kg, fs), seed) for plant, kg, seed in PARKED]
     if a.summarize:
         print("| tare | candidate | worst held-out p95 % FS, parked / moving | cells better than default, parked / moving "
               "| worst per lift | raise/lower real: settled mean, worst settled p95 % FS | same, ideal |")
@@ -147,10 +159,10 @@ def main():
     train = zs.require_protocol_logs(a.work, TRAIN)
     zs.require_protocol_logs(a.work, HELD_OUT)
     parked_logs = []
-    for plant, kg, seed in PARKED:
+    for plant, kg, seed in parked:
         log = os.path.join(a.parked_work, f"srl-{plant}-{kg}-{seed}.csv")
         if not os.path.exists(log):
-            run([a.zbar, "simulate-run", os.path.join(a.runs, "static-raise-lower.toml"), "--payload", str(kg),
+            run([a.zbar, "simulate-run", *machine, os.path.join(a.runs, "static-raise-lower.toml"), "--payload", str(kg),
                  "--seed", str(seed), "--out", log] + (["--ideal"] if plant == "ideal" else []))
         parked_logs.append((plant, log))
     picks = [int(i) for i in a.only.split(",")] if a.only else range(len(CANDIDATES))
@@ -164,27 +176,32 @@ def main():
             tag = f"rb{i}-s{seed}{suffix}"
             model = os.path.join(a.parked_work, f"model-{tag}.json")
             tares = ["--tares", ",".join(tare_of(SEEDS[n]) for n in TRAIN)] if a.tare else []
-            run([a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", seed, "--out", model,
+            run([a.zbar, "train", *machine, *train, "--method", "default", "--split", "half", "--seed", seed, "--out", model,
                  *extra, *tares])
             cells, lifts = [], []
             for h in HELD_OUT:
                 out = os.path.join(a.parked_work, f"est-{tag}-{h}.csv")
-                run([a.zbar, "estimate", os.path.join(a.work, h + ".csv"), "--model", model, "--out", out,
+                run([a.zbar, "estimate", *machine, os.path.join(a.work, h + ".csv"), "--model", model, "--out", out,
                      "--json", out + ".json"] + (["--tare", tare_of(SEEDS[h])] if a.tare else []))
                 s = zs.read_scores(out + ".json")
                 cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]))
                 lifts.append(s["lifts"]["summary"]["p95_abs_error_pct_fs"])
             pk = {"real": [], "ideal": []}
-            for (plant, kg, pseed), (_, log) in zip(PARKED, parked_logs):
+            for (plant, kg, pseed), (_, log) in zip(parked, parked_logs):
                 out = os.path.join(a.parked_work, f"est-{tag}-{os.path.basename(log)}")
                 # The ideal plant has no transducer errors: no tare is needed (nor given).
-                run([a.zbar, "estimate", log, "--model", model, "--out", out] +
+                run([a.zbar, "estimate", *machine, log, "--model", model, "--out", out] +
                     (["--tare", tare_of(pseed)] if a.tare and plant == "real" else []))
-                pk[plant].append(parked_scores(log, out))
+                pk[plant].append(parked_scores(log, out, fs))
             def pcell(v):
-                means = [m for m, _, _ in v]
+                # A log whose machine is never still for 4 s (zbar-30t's ideal plant at 67 %) has no
+                # settled rows: it is left out of the settled figures and counted, not printed as nan.
+                means = [m for m, _, _ in v if m is not None]
+                unsettled = f" ({len(v) - len(means)} of {len(v)} logs never settled)" if len(means) < len(v) else ""
+                if not means:
+                    return f"-, -, {max(p for _, _, p in v):.2f}{unsettled}"
                 return (f"{sum(means) / len(means):+.0f} ({min(means):+.0f}..{max(means):+.0f}), "
-                        f"{max(s for _, s, _ in v):.2f}, {max(p for _, _, p in v):.2f}")
+                        f"{max(s for _, s, _ in v if s is not None):.2f}, {max(p for _, _, p in v):.2f}{unsettled}")
             worst = (max(c[0] for c in cells), max(c[1] for c in cells))
             print(f"| {label} | {seed} | " + ", ".join(f"{c[0]:.2f} / {c[1]:.2f}" for c in cells) +
                   f" | {worst[0]:.2f} / {worst[1]:.2f} | {max(lifts):.2f} | {pcell(pk['real'])} | {pcell(pk['ideal'])} |",

@@ -14,7 +14,9 @@ blocks (the held-out runs are scored, never used to choose).
 --only 0,1: those candidates (by index); --seeds 1,2,3,4,5 (the default); --json FILE writes
 every score; --fresh scores on five other held-out runs (FRESH below: other payloads and seeds,
 simulated once into OUT/fresh), a check that a choice made on the protocol's held-out runs
-holds on runs it was not made on. The table is printed as each candidate finishes.
+holds on runs it was not made on. The table is printed as each candidate finishes. --machine
+M: protocol.py --machine M's logs (their names carry the kg simulated), the fresh runs' payloads
+the same fractions of M's full scale.
 """
 import argparse
 import json
@@ -44,16 +46,28 @@ CANDIDATES = [  # label, extra train arguments (each explicit: default's own is 
     ("--ensemble 4 --hidden 2", ["--ensemble", "4", "--hidden", "2", "--weight-decay", "0"]),
     ("--ensemble 5 --hidden 2", ["--ensemble", "5", "--hidden", "2", "--weight-decay", "0"]),
 ]
-SHORT = {"test-trl-3436": "trl 3436", "test-trl-change": "trl 5563->2500", "test-truck-1500": "truck 1500",
-         "test-truck-3436": "truck 3436", "test-truck-5000": "truck 5000"}
 # --fresh: five held-out runs that no choice of this script's candidates was made on (the same
 # scenarios at other payloads, seeds 901 to 905), in place of the protocol's five, in its order:
-# log name, scenario, payload kg, seed, payload after and the change's time (s), label.
+# log name, scenario, payload kg, seed, payload after and the change's time (s), label; kg on
+# zbar-15t (its full scale, 6750 kg), scaled to another machine's full scale (fresh_runs).
 FRESH = [("fresh-trl-2800", "transport-raise-lower", 2800, 901, None, None, "trl 2800"),
          ("fresh-trl-change", "transport-raise-lower", 4800, 902, 1800, 40, "trl 4800->1800"),
          ("fresh-truck-2200", "truck-loading", 2200, 903, None, None, "truck 2200"),
          ("fresh-truck-4000", "truck-loading", 4000, 904, None, None, "truck 4000"),
          ("fresh-truck-5400", "truck-loading", 5400, 905, None, None, "truck 5400")]
+
+
+def fresh_runs(full_scale):
+    """FRESH on a machine of this full scale: names and labels carry the kg simulated (FRESH itself on zbar-15t)."""
+    kg = lambda x: x if x is None else zs.protocol_payload(x, full_scale)  # noqa: E731
+    out = []
+    for name, scenario, p, seed, after, change_at, label in FRESH:
+        if "change" not in name:
+            name, label = name.replace(str(p), str(kg(p))), label.replace(str(p), str(kg(p)))
+        else:
+            label = label.replace(f"{p}->{after}", f"{kg(p)}->{kg(after)}")
+        out.append((name, scenario, kg(p), seed, kg(after), change_at, label))
+    return out
 
 
 def timed(cmd):
@@ -91,29 +105,35 @@ def main():
     ap.add_argument("--fresh", action="store_true",
                     help="score on five fresh held-out runs (simulated into OUT/fresh once) instead of the protocol's")
     ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
+    ap.add_argument("--machine", default="", help=zs.MACHINE_HELP)
     a = ap.parse_args()
+    machine = zs.machine_arg(a.machine)
+    fs = zs.full_scale_kg(a.machine)
+    train_runs, held_runs, seeds, labels = zs.protocol_runs(fs)
+    TRAIN, HELD_OUT = [r[0] for r in train_runs], [r[0] for r in held_runs]
     if a.fresh and a.tare:
         sys.exit("seed_spread.py: --fresh has no tares (the fresh runs' seeds have no tare logs); give one or the other")
     os.makedirs(a.out, exist_ok=True)
-    train = zs.require_protocol_logs(a.work, zs.TRAIN)
+    train = zs.require_protocol_logs(a.work, TRAIN)
     if a.fresh:
         fresh = os.path.join(a.out, "fresh")
         os.makedirs(fresh, exist_ok=True)
         held_out = []
-        for name, scenario, kg, seed, after, change_at, label in FRESH:
+        for name, scenario, kg, seed, after, change_at, label in fresh_runs(fs):
             path = os.path.join(fresh, name + ".csv")
             if not os.path.exists(path):
-                cmd = [a.zbar, "simulate-run", os.path.join(a.runs, scenario + ".toml"), "--payload", str(kg),
+                cmd = [a.zbar, "simulate-run", *machine, os.path.join(a.runs, scenario + ".toml"), "--payload", str(kg),
                        "--seed", str(seed), "--out", path]
                 if after is not None:
                     cmd += ["--payload-after", str(after), "--change-at", str(change_at)]
                 zs.run(cmd)
             held_out.append((name, path, label))
     else:
-        held_out = [(h, p, SHORT[h]) for h, p in zip(zs.HELD_OUT, zs.require_protocol_logs(a.work, zs.HELD_OUT))]
+        held_out = [(h, p, labels[h].replace("t-r-l", "trl"))
+                    for h, p in zip(HELD_OUT, zs.require_protocol_logs(a.work, HELD_OUT))]
 
     def tare_of(name):
-        p = os.path.join(a.work, f"tare-{zs.SEEDS[name]}.json")
+        p = os.path.join(a.work, f"tare-{seeds[name]}.json")
         if not os.path.exists(p):
             sys.exit(f"{p}: missing; run protocol.py --tare --work {a.work} first")
         return p
@@ -132,13 +152,13 @@ def main():
         for seed in a.seeds.split(","):
             tag = f"c{i}-s{seed}{tag_tare}"
             model = os.path.join(a.out, f"model-{tag}.json")
-            tares = ["--tares", ",".join(tare_of(n) for n in zs.TRAIN)] if a.tare else []
-            wall, user = timed([a.zbar, "train", *train, "--method", "default", "--split", "half", "--seed", seed,
+            tares = ["--tares", ",".join(tare_of(n) for n in TRAIN)] if a.tare else []
+            wall, user = timed([a.zbar, "train", *machine, *train, "--method", "default", "--split", "half", "--seed", seed,
                                 "--out", model, *extra, *tares])
             cells = []
             for h, log, _ in held_out:
                 out = os.path.join(a.out, f"est-{tag}-{h}.csv")
-                zs.run([a.zbar, "estimate", log, "--model", model, "--out", out,
+                zs.run([a.zbar, "estimate", *machine, log, "--model", model, "--out", out,
                         "--json", out + ".json"] + (["--tare", tare_of(h)] if a.tare else []))
                 s = zs.read_scores(out + ".json")
                 cells.append((s["parked"]["p95_abs_error_pct_fs"], s["moving"]["p95_abs_error_pct_fs"]))

@@ -58,7 +58,9 @@ def main():
     ap.add_argument("--machine", default=DEFAULT_MACHINE,
                     help="the machine file the log was simulated on, for its cylinders' ends "
                          "(default: examples/machines/zbar-15t.toml, the protocol's)")
-    ap.add_argument("--log", default="test-truck-5000")
+    ap.add_argument("--log", default="",
+                    help="the log's name in WORK (default: the protocol's heaviest truck-loading run on --machine, "
+                         "74 %% of its full scale: test-truck-5000 on zbar-15t)")
     ap.add_argument("--methods", default="default,dynamic")
     ap.add_argument("--est", default="{work}/est-{method}-{log}.csv",
                     help="the estimates' paths (error_budget.py's: budget-work/est-VARIANT-{method}-{log}.csv)")
@@ -73,6 +75,8 @@ def main():
                     help="print instead how many rows of the log lie beyond the model's training range of "
                          "boom_cyl_mm and boom_vel_mmps (the pipeline's filters replayed on the boom stroke column)")
     a = ap.parse_args()
+    if not a.log:
+        a.log = zs.protocol_runs(zs.full_scale_kg(a.machine))[1][-1][0]
     boom_ends, bucket_ends = cylinder_ends(a.machine)
     log = zs.read_csv(os.path.join(a.work, a.log + ".csv"))
     if a.ranges:

@@ -16,6 +16,10 @@ which it stays within 200 kg of it for 2 s, the held rows and the 1-s means of t
 window is the model's own, its release by persistence replaced by `--hold-persist-kg` /
 `--hold-persist-s` when given (`--hold-persist-kg 0`: the window without it). The last lines
 are a summary: per change, the half-way times with the window.
+
+--machine M (the model's machine): the runs on M, the base load 3436 kg and the 200 kg band the
+same fractions of M's full scale (51 % and 3 %, as protocol.py scales its payloads); --change is kg
+on M as given.
 """
 import argparse
 import csv
@@ -42,9 +46,13 @@ def main():
     ap.add_argument("--change", default="400", help="kg, comma-separated, below the release")
     ap.add_argument("--hold-persist-kg", type=float, help="the window's release by persistence, kg (0: none)")
     ap.add_argument("--hold-persist-s", type=float, help="... for this long, s")
+    ap.add_argument("--machine", default="", help="the model's machine file (default: the embedded zbar-15t)")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
-    base = 3436.0
+    machine = zs.machine_arg(a.machine)
+    fs = zs.full_scale_kg(a.machine)
+    base = float(zs.protocol_payload(3436, fs))
+    band = float(zs.protocol_payload(200, fs))
     changes = [float(c) for c in a.change.split(",")]
     cases = [(f"fill-{c:g}", 5.0, base - c, base) for c in changes] + \
             [(f"partial-dump-{c:g}", 24.0, base, base - c) for c in changes] + [("dump", 24.0, base, 0.0)]
@@ -61,14 +69,18 @@ def main():
         # The same scenario file and arguments give the same log: the cached log's name carries
         # a hash of both, so another --runs folder or an edited scenario simulates anew.
         with open(scenario, "rb") as f:
-            key = hashlib.sha1(f.read() + " ".join(args).encode()).hexdigest()[:12]
+            body = f.read()
+        if a.machine:  # and the machine's (zbar-15t's logs keep their names)
+            with open(a.machine, "rb") as f:
+                body += f.read()
+        key = hashlib.sha1(body + " ".join(args).encode()).hexdigest()[:12]
         log = os.path.join(a.work, f"{name}-s{a.seed}-{key}.csv")
         if not os.path.exists(log):
-            zs.run([a.zbar, "simulate-run", scenario, *args, "--out", log])
+            zs.run([a.zbar, "simulate-run", *machine, scenario, *args, "--out", log])
         print(f"{name}: {before:g} -> {after:g} kg at {tc:g} s")
         for label, extra in (("without the window", ["--hold-bucket-mmps", "0"]), ("with the window", window)):
             est_path = os.path.join(a.work, f"est-{name}-{'nowin' if label.startswith('without') else 'win'}.csv")
-            zs.run([a.zbar, "estimate", log, "--model", a.model, "--out", est_path] + extra)
+            zs.run([a.zbar, "estimate", *machine, log, "--model", a.model, "--out", est_path] + extra)
             est = rows(est_path)
             t = [float(r["time_s"]) for r in est]
             kg = [float(r["payload_kg"]) for r in est]
@@ -80,7 +92,7 @@ def main():
                 if t[i] < tc:
                     continue
                 j = i
-                while j < len(t) and t[j] < t[i] + 2.0 and abs(kg[j] - after) <= 200.0:
+                while j < len(t) and t[j] < t[i] + 2.0 and abs(kg[j] - after) <= band:
                     j += 1
                 if j == len(t) or t[j] >= t[i] + 2.0:
                     t200 = t[i]
@@ -92,10 +104,10 @@ def main():
                 means.append(f"{sum(v) / len(v):.0f}" if v else "-")
             since = lambda x: "never" if x is None else f"{x - tc:.2f} s"  # noqa: E731
             span = f" ({held[0]:.2f} to {held[-1]:.2f} s)" if held else ""
-            print(f"  {label}: half-way after {since(t50)}, within 200 kg for 2 s after {since(t200)}; "
+            print(f"  {label}: half-way after {since(t50)}, within {band:g} kg for 2 s after {since(t200)}; "
                   f"{len(held)} held rows{span}; 1-s means from the change: {', '.join(means)} kg")
             if label == "with the window":
-                summary.append(f"{name}: half-way {since(t50)}, within 200 kg for 2 s {since(t200)}")
+                summary.append(f"{name}: half-way {since(t50)}, within {band:g} kg for 2 s {since(t200)}")
     print("summary, with the window: " + "; ".join(summary))
 
 

@@ -48,6 +48,33 @@ def protocol_payload(kg, full_scale):
     return int(round(kg * full_scale / PROTOCOL_FULL_SCALE_KG))
 
 
+def protocol_runs(full_scale):
+    """protocol.py's logs on a machine of this full scale, its payloads as the same fractions of it:
+    (train, held_out, seeds, labels). train: (name, scenario, kg, seed); held_out: (name, scenario, kg,
+    seed, (kg after, change at s) or None); seeds: name -> seed; labels: name -> a short label in kg.
+    On a machine of the study's full scale they are TRAIN_RUNS, HELD_OUT and SEEDS, names and all."""
+    kg = lambda x: protocol_payload(x, full_scale)  # noqa: E731
+    train = [(f"train-{scenario}-{kg(p)}", scenario, kg(p), seed) for _, scenario, p, seed in TRAIN_RUNS]
+    held = [(f"test-trl-{kg(3436)}", "transport-raise-lower", kg(3436), 201, None),
+            ("test-trl-change", "transport-raise-lower", kg(5563), 202, (kg(2500), 40))]
+    held += [(f"test-truck-{kg(p)}", "truck-loading", kg(p), 210 + p // 100, None) for p in (1500, 3436, 5000)]
+    seeds = {name: seed for name, _, _, seed in train}
+    seeds.update({h[0]: h[3] for h in held})
+    labels = {h[0]: f"t-r-l {h[2]}" for h in held[:1]}
+    labels[held[1][0]] = f"t-r-l {held[1][2]}->{held[1][4][0]}"
+    labels.update({h[0]: f"truck {h[2]}" for h in held[2:]})
+    return train, held, seeds, labels
+
+
+def machine_arg(machine):
+    """The `zbar` arguments naming a machine file: none for the embedded zbar-15t (machine empty)."""
+    return [machine] if machine else []
+
+
+MACHINE_HELP = ("machine file the protocol's logs are of (default: the embedded zbar-15t); the payloads are "
+                "the study's kg as fractions of its full scale, as protocol.py --machine simulates them")
+
+
 def run_process(cmd, ok=(0,)):
     """Runs cmd; exits with the command and its stderr unless its exit code is in ok; returns the CompletedProcess."""
     r = subprocess.run(cmd, capture_output=True, text=True)
