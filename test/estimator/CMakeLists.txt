@@ -39,3 +39,6 @@ add_test(NAME ForeignPlant.InversesOnItsIdealRuns
   COMMAND ${ZBAR_NUMPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_foreign_plant.py
     --zbar $<TARGET_FILE:zbar> --work ${CMAKE_CURRENT_BINARY_DIR}/foreign)
 set_tests_properties(ForeignPlant.InversesOnItsIdealRuns PROPERTIES TIMEOUT 120)
+add_test(NAME EstimatorScripts.ProtocolRunsPerMachine
+  COMMAND ${ZBAR_NUMPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_script_machines.py)
+set_tests_properties(EstimatorScripts.ProtocolRunsPerMachine PROPERTIES TIMEOUT 30)
