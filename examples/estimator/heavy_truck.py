@@ -27,6 +27,12 @@ gives its joints and masses). Prints per machine:
    0.005 % FS).
 
 With --tare: the tared models and estimates (protocol.py --tare), each log with its seed's tare.
+
+--tare-seed S (after protocol.py --tare): the tare WORK/tare-S.json against what the plant drew for seed S
+(`zbar simulate-run MACHINE examples/runs/tare.toml --payload 0 --seed S --json`): the boom force of
+the transducers' offsets, of their gain errors at the tare log's true pressures, and of the
+accelerometer's vertical gain error on the boom force the machine file predicts (the true force over
+the hold), beside the tare's measured offset.
 """
 import argparse
 import math
@@ -77,6 +83,36 @@ def windows(status):
     return out
 
 
+def tare_check(a, work, machine, mf):
+    """The tare of seed a.tare_seed against the plant's drawn transducer errors (see --tare-seed)."""
+    seed = a.tare_seed
+    path = os.path.join(work, f"tare-{seed}.json")
+    if not os.path.exists(path):
+        sys.exit(f"heavy_truck.py: {path}: missing; run protocol.py --tare --work {work} first")
+    tare = zs.read_json(path)
+    summary = os.path.join(work, f"heavy-tare-{seed}.json")
+    zs.run([a.zbar, "simulate-run", *machine, os.path.join(a.runs, "tare.toml"), "--payload", "0", "--seed",
+            str(seed), "--out", os.path.join(work, f"heavy-tare-{seed}.csv"), "--json", summary])
+    err = zs.read_json(summary)["sensor_errors"]
+    cyl = mf["cylinders"]["boom"]
+    n, bore, rod = cyl.get("count", 1), cyl["bore_mm"] / 1000.0, cyl["rod_mm"] / 1000.0
+    a_head, a_rod = n * math.pi / 4 * bore ** 2, n * math.pi / 4 * (bore ** 2 - rod ** 2)
+    rows = [r for r in zs.read_csv(os.path.join(work, f"tare-{seed}.csv"))
+            if tare["from_s"] <= float(r["time_s"]) <= tare["to_s"]]
+    head = sum(float(r["true_boom_head_kPa"]) for r in rows) / len(rows)
+    rod_p = sum(float(r["true_boom_rod_kPa"]) for r in rows) / len(rows)
+    force = 1e3 * (head * a_head - rod_p * a_rod)
+    off = 1e3 * (err["pressure_offset_kPa"]["boom_head"] * a_head - err["pressure_offset_kPa"]["boom_rod"] * a_rod)
+    gain = 1e3 * ((err["pressure_gain"]["boom_head"] - 1) * head * a_head - (err["pressure_gain"]["boom_rod"] - 1) * rod_p * a_rod)
+    acc = -(err["accel_gain"]["y"] - 1) * force
+    print(f"5. tare-{seed}: measured {tare['boom_force_offset_N']:+.0f} N ({tare['payload_kg_equivalent']:+.0f} kg); "
+          f"drawn: offsets head {err['pressure_offset_kPa']['boom_head']:+.1f} / rod "
+          f"{err['pressure_offset_kPa']['boom_rod']:+.1f} kPa = {off:+.0f} N, pressure gains "
+          f"{err['pressure_gain']['boom_head']:.4f} / {err['pressure_gain']['boom_rod']:.4f} = {gain:+.0f} N, "
+          f"accelerometer gain {err['accel_gain']['y']:.4f} on the {force / 1e3:.0f} kN boom force = {acc:+.0f} N; "
+          f"sum {off + gain + acc:+.0f} N")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--zbar", default="build/cli/zbar")
@@ -85,6 +121,8 @@ def main():
     ap.add_argument("--from-s", type=float, default=19.5)
     ap.add_argument("--to-s", type=float, default=24.0)
     ap.add_argument("--latch-s", default="0.5,1,1.5")
+    ap.add_argument("--tare-seed", type=int, default=None)
+    ap.add_argument("--runs", default=zs.RUNS, help=zs.RUNS_HELP)
     a = ap.parse_args()
     tag = "-tared" if a.tare else ""
     for pair in a.pair:
@@ -98,6 +136,8 @@ def main():
         heavy = trucks[-1]
         name = mf["machine"].get("name", machine_path or "zbar-15t")
         print(f"## {name} ({work}, full scale {fs:g} kg{', tared' if a.tare else ''})")
+        if a.tare_seed is not None:
+            tare_check(a, work, machine, mf)
 
         # 1. the rocking before the first dump, and the unseen pitch acceleration at the bucket
         d = np.genfromtxt(os.path.join(work, heavy + ".csv"), delimiter=",", names=True)
