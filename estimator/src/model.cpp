@@ -270,8 +270,16 @@ EstimatorModel parse_model_json(std::string_view text, const std::string& source
   if (const auto it = doc.find("hold_bucket_mmps"); it != doc.end()) m.hold_bucket_mmps = r.number(*it, "/hold_bucket_mmps");
   if (const auto it = doc.find("hold_after_s"); it != doc.end()) m.hold_after_s = r.number(*it, "/hold_after_s");
   if (const auto it = doc.find("hold_release_kg"); it != doc.end()) m.hold_release_kg = r.number(*it, "/hold_release_kg");
-  if (const auto it = doc.find("hold_persist_kg"); it != doc.end()) m.hold_persist_kg = r.number(*it, "/hold_persist_kg");
-  if (const auto it = doc.find("hold_persist_s"); it != doc.end()) m.hold_persist_s = r.number(*it, "/hold_persist_s");
+  // The release by persistence is the pair: a file with one of them would read as no release at
+  // all (hold_persist_rows needs both), silently, so one without the other is refused.
+  const auto persist_kg = doc.find("hold_persist_kg"), persist_s = doc.find("hold_persist_s");
+  if ((persist_kg == doc.end()) != (persist_s == doc.end()))
+    r.fail(persist_kg == doc.end() ? "/hold_persist_kg" : "/hold_persist_s",
+           std::string("missing: the release by persistence needs both hold_persist_kg and hold_persist_s "
+                       "(0 for either: no release by persistence), this model has only ") +
+               (persist_kg == doc.end() ? "hold_persist_s" : "hold_persist_kg"));
+  if (persist_kg != doc.end()) m.hold_persist_kg = r.number(*persist_kg, "/hold_persist_kg");
+  if (persist_s != doc.end()) m.hold_persist_s = r.number(*persist_s, "/hold_persist_s");
   const Json& features = r.array(r.at(doc, "", "features"), "/features");
   for (std::size_t i = 0; i < features.size(); ++i) {
     const std::string p = "/features/" + std::to_string(i);

@@ -247,5 +247,23 @@ TEST(ModelFile, HoldPersistRoundTripsAndIsOptional) {
   EXPECT_NE(why.find("hold_persist_s: 61"), std::string::npos) << why;
 }
 
+// One of the pair alone in a file would read as no release by persistence, without a word.
+TEST(ModelFile, HoldPersistNeedsBothKeys) {
+  EstimatorModel em = small_network(default_model().machine());
+  em.hold_bucket_mmps = 10.0;
+  em.hold_after_s = 1.0;
+  em.hold_persist_kg = 270.0;
+  em.hold_persist_s = 1.25;
+  const std::string text = to_json_text(em);
+  const auto without = [&](const std::string& key) {
+    const auto at = text.find("\"" + key + "\"");
+    const auto end = text.find_first_of(",}", at);
+    EXPECT_NE(at, std::string::npos) << key;
+    return text.substr(0, at) + text.substr(end + 1);
+  };
+  expect_error(without("hold_persist_s"), "/hold_persist_s", "this model has only hold_persist_kg");
+  expect_error(without("hold_persist_kg"), "/hold_persist_kg", "this model has only hold_persist_s");
+}
+
 }  // namespace
 }  // namespace zbar::estimator
