@@ -23,8 +23,8 @@ struct CompareArgs {
 int run_compare(const CompareArgs& a) {
   reports::check_outputs({{"--json", a.json}, {"--report", a.report_dir, reports::OutputPath::Kind::Directory}},
                          {a.a, a.b});
-  const nlohmann::ordered_json ja = read_json_document(a.a, "the study file"),
-                               jb = read_json_document(a.b, "the study file");
+  const nlohmann::ordered_json ja = read_json_document(a.a, "the study file (the JSON of zbar study --json)"),
+                               jb = read_json_document(a.b, "the study file (the JSON of zbar study --json)");
   reports::CompareOptions options;
   options.pose_match_mm = a.pose_match_mm;
   reports::StudyComparison c;

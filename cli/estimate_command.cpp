@@ -72,15 +72,11 @@ void write_text(const std::string& path, const std::string& text, const std::str
   }
 }
 
-// An output that cannot be written is refused before any work.
-void require_writable(const std::string& path, const std::string& option) {
-  if (path.empty()) return;
-  const std::filesystem::path p(path);
-  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec))
-    throw UsageError("option " + option + ": directory '" + dir.string() + "' does not exist");
-  if (std::filesystem::is_directory(p, ec)) throw UsageError("option " + option + ": '" + path + "' is a directory");
+// An output that cannot be written, or that is one of the inputs, is refused before any work:
+// `zbar train log.csv --json log.csv` would otherwise replace the log with the report.
+void check_file_outputs(const std::vector<reports::OutputPath>& outputs, std::vector<std::filesystem::path> inputs) {
+  std::erase_if(inputs, [](const std::filesystem::path& p) { return p.empty(); });
+  reports::check_outputs(outputs, inputs);
 }
 
 Method parse_method(const std::string& m, const std::string& option) {
@@ -274,7 +270,11 @@ struct TareArgs {
 int run_tare(const TareArgs& a) {
   if (a.files.empty() || a.files.size() > 2)
     throw UsageError("expected [MACHINE] LOG.csv: zbar tare [MACHINE] LOG.csv --out TARE.json");
-  require_writable(a.out, "--out");
+  {
+    std::vector<std::filesystem::path> inputs(a.files.begin(), a.files.end());
+    inputs.emplace_back(a.span);
+    check_file_outputs({{"--out", a.out}}, inputs);
+  }
   const Model machine = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
   TareOptions o;
   o.method = parse_method(a.method, "--method");
@@ -334,8 +334,11 @@ struct TrainArgs {
 
 int run_train(const TrainArgs& a) {
   if (a.files.empty()) throw UsageError("expected [MACHINE] LOG.csv...: zbar train [MACHINE] LOG.csv... --out MODEL.json");
-  require_writable(a.out, "--out");
-  require_writable(a.json, "--json");
+  {
+    std::vector<std::filesystem::path> inputs(a.files.begin(), a.files.end());
+    inputs.insert(inputs.end(), a.tares.begin(), a.tares.end());
+    check_file_outputs({{"--out", a.out}, {"--json", a.json}}, inputs);
+  }
   // A first argument that is a machine file (TOML) is the machine; every other is a log.
   std::vector<std::string> logs = a.files;
   std::string machine_path;
@@ -453,7 +456,7 @@ struct AmbiguityArgs {
 };
 
 int run_ambiguity(const AmbiguityArgs& a) {
-  require_writable(a.json, "--json");
+  check_file_outputs({{"--json", a.json}}, {a.data});
   AmbiguityOptions o;
   o.radius = a.radius;
   o.jump = a.jump;

@@ -29,15 +29,11 @@ void write_output(const std::string& path, const std::string& content, const std
   }
 }
 
-// Refused before any work: a directory, or a folder that does not exist.
-void check_output(const std::string& path, const std::string& option) {
-  if (path.empty()) return;
-  std::error_code ec;
-  const std::filesystem::path p(path);
-  if (std::filesystem::is_directory(p, ec)) throw UsageError("option " + option + ": " + path + " is a directory");
-  const auto parent = p.parent_path();
-  if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
-    throw UsageError("option " + option + ": the folder " + parent.string() + " does not exist");
+// Refused before any work: an output that cannot be written, or that is one of the inputs
+// (`--out params.bin` would replace the parameter set with the estimates).
+void check_file_outputs(const std::vector<reports::OutputPath>& outputs, std::vector<std::filesystem::path> inputs) {
+  std::erase_if(inputs, [](const std::filesystem::path& p) { return p.empty(); });
+  reports::check_outputs(outputs, inputs);
 }
 
 std::string shortest(double v) {
@@ -64,8 +60,7 @@ struct ExportArgs {
 };
 
 int run_export(const ExportArgs& a) {
-  check_output(a.out, "--out");
-  check_output(a.header, "--header");
+  check_file_outputs({{"--out", a.out}, {"--header", a.header}}, {a.machine, a.model});
   const Model model = load_model_or_default(a.machine);
   firmware::ExportOptions o;
   o.boom_nodes = o.bucket_nodes = a.nodes;
@@ -123,9 +118,8 @@ struct RunArgs {
 
 int run_firmware(const RunArgs& a) {
   if (a.files.size() != 2) throw UsageError("expected PARAMS.bin LOG.csv: zbar firmware-run PARAMS.bin LOG.csv --out EST.csv");
-  check_output(a.out, "--out");
-  check_output(a.json, "--json");
-  check_output(a.scores, "--scores");
+  check_file_outputs({{"--out", a.out}, {"--json", a.json}, {"--scores", a.scores}},
+                     {a.files[0], a.files[1], a.elf, a.machine});
   if (a.host && !a.json.empty()) throw UsageError("option --json: cycle counts need the AVR (drop --host)");
   const std::vector<std::uint8_t> bytes = [&] {
     try {

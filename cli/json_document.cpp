@@ -12,6 +12,21 @@ nlohmann::ordered_json read_json_document(const std::string& path, const std::st
   // gigabyte or more on disk.
   std::ifstream in(path, std::ios::binary);
   if (!in) throw UsageError(path + ": cannot open " + what);
+  // A CSV (a sensor log, a study's --csv table) or TOML given here fails on its first byte with a
+  // grammar message; say what the file looks like instead, and what is expected.
+  {
+    std::string head(256, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    in.clear();
+    in.seekg(0);
+    const auto first = head.find_first_not_of(" \t\r\n");
+    if (first != std::string::npos && head[first] != '{' && head[first] != '[') {
+      std::string begins = head.substr(first, head.find_first_of("\r\n", first) - first);
+      if (begins.size() > 40) begins = begins.substr(0, 40) + "...";
+      throw UsageError(path + ":1: not a JSON document (it begins '" + begins + "'); expected " + what);
+    }
+  }
   try {
     return nlohmann::ordered_json::parse(in, callback);
   } catch (const nlohmann::json::parse_error& e) {

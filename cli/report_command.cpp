@@ -21,6 +21,9 @@ namespace zbar::cli {
 
 namespace {
 
+// What zbar report reads, for the messages on a file that is not one.
+constexpr const char* kReportInput = "the JSON that zbar study, calibrate or estimate writes with --json";
+
 struct ReportArgs {
   reports::StudyReportOptions options;  // --magnification and --pdf bound into it
   std::optional<OptionBinding> binding;
@@ -52,10 +55,10 @@ nlohmann::ordered_json read_document(const std::string& path, bool all_poses) {
     }
     return true;
   };
-  json doc = read_json_document(path, "the document", all_poses ? json::parser_callback_t() : reduce);
+  json doc = read_json_document(path, kReportInput, all_poses ? json::parser_callback_t() : reduce);
   // Read again only when something was reduced in a document that is not a study.
   if (reduced && !(doc.is_object() && doc.contains("format") && doc["format"] == tolerance::kStudyFormat))
-    return read_json_document(path, "the document");
+    return read_json_document(path, kReportInput);
   return doc;
 }
 

@@ -35,21 +35,6 @@ struct SimulateArgs {
   bool ideal = false, lossless = false;
 };
 
-// An output that cannot be written is a bad argument, found before any work is done.
-void require_writable(const std::string& path, const std::string& option) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw UsageError("option " + option + ": " + path + " is a directory");
-  fs::path dir = fs::path(path).parent_path();
-  if (dir.empty()) dir = ".";
-  if (!fs::is_directory(dir, ec)) throw UsageError("option " + option + ": cannot write " + path + ": no directory " + dir.string());
-  const fs::path probe = dir / (".zbar-probe-" + std::to_string(::getpid()));
-  {
-    std::ofstream f(probe);
-    if (!f) throw UsageError("option " + option + ": cannot write " + path + ": the directory is not writable");
-  }
-  fs::remove(probe, ec);
-}
 
 // Columns' printed precision: what each sensor resolves, and enough for truth.
 std::string format_row(const LogRow& r) {
@@ -142,8 +127,13 @@ int run_simulate(SimulateArgs& a) {
     throw UsageError(e.what());
   }
   // Reading the inputs is quick; the outputs are checked next, before the run.
-  require_writable(a.out, "--out");
-  if (!a.json.empty()) require_writable(a.json, "--json");
+  // An output on an input (`--out SCENARIO.toml`) is refused: it would replace the scenario.
+  {
+    std::vector<std::filesystem::path> inputs{scenario_path};
+    if (!machine_path.empty()) inputs.emplace_back(machine_path);
+    if (!a.as_built.empty()) inputs.emplace_back(a.as_built);
+    reports::check_outputs({{"--out", a.out}, {"--json", a.json}}, inputs);
+  }
   SimulationOptions o;
   o.payload_kg = *a.payload_kg;
   o.payload_after_kg = a.payload_after_kg;

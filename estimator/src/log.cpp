@@ -118,6 +118,14 @@ struct RowError {
 }  // namespace
 
 SensorLog parse_log(std::string_view text, const std::string& source, const LogReadOptions& options) {
+  // A spreadsheet's "CSV UTF-8" starts with a byte-order mark, which would otherwise be part of
+  // the first column's name ("time_s missing from the header").
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
+  // zbar's own JSON (a study, a model, a tare) given where a log belongs.
+  if (const auto first = text.find_first_not_of(" \t\r\n"); first != std::string_view::npos && text[first] == '{')
+    throw LogFileError(source, 1, "",
+                       "a JSON document, not a sensor log; a log is a CSV table whose header starts with time_s "
+                       "(zbar simulate-run --out writes one)");
   const auto first_newline = text.find('\n');
   const std::string_view first_line = text.substr(0, first_newline);
   const bool study = first_line.find('\t') != std::string_view::npos;

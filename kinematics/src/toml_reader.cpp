@@ -9,6 +9,21 @@ namespace zbar {
 
 namespace {
 
+// A file of another kind given where TOML is expected (a study or model JSON as the machine, a
+// sensor log as the scenario) fails on its first line with a TOML grammar message that does not
+// say so; this names what the file looks like.
+std::string kind_hint(std::string_view text) {
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return "";
+  if (text[first] == '{') return " (this is a JSON document, not TOML)";
+  const std::string_view line = text.substr(first, text.find('\n', first) - first);
+  if (line.find(',') != std::string_view::npos && line.find('=') == std::string_view::npos &&
+      line.find('[') == std::string_view::npos && line.find('#') == std::string_view::npos)
+    return " (the first line reads like a CSV header, not TOML)";
+  return "";
+}
+
 // As an ostream prints it (1e+300, 0.5): the form the scenario messages have always had.
 std::string value_text(double v) {
   std::ostringstream os;
@@ -29,7 +44,8 @@ toml::table TomlReader::parse(std::string_view text) const {
   try {
     return toml::parse(text, source_);
   } catch (const toml::parse_error& e) {
-    raise_(static_cast<int>(e.source().begin.line), "", "not valid TOML: " + std::string(e.description()));
+    raise_(static_cast<int>(e.source().begin.line), "",
+           "not valid TOML: " + std::string(e.description()) + kind_hint(text));
     std::abort();
   }
 }
