@@ -233,7 +233,10 @@ int run_estimate(const EstimateArgs& a) {
     scores = score(log, est, machine.machine().full_scale_payload_kg, so);
     std::cout << brief(*scores);
   }
-  if (!a.out.empty()) write_text(a.out, estimates_csv(log, est), "--out");
+  if (!a.out.empty()) {
+    write_text(a.out, estimates_csv(log, est), "--out");
+    std::printf("wrote %s (time_s,payload_kg,status)\n", a.out.c_str());
+  }
   if (a.json.empty() && a.report.empty()) return kExitOk;
   EstimateRunInfo info;
   info.machine_name = machine.machine().name;
@@ -245,7 +248,10 @@ int run_estimate(const EstimateArgs& a) {
   info.tare_boom_force_gain = span_gain;
   const Json summary = estimate_summary(log, est, info, scores ? &*scores : nullptr, so);
   // One line: the series put one number on a line when indented.
-  if (!a.json.empty()) write_text(a.json, reports::to_json_text(summary, -1), "--json");
+  if (!a.json.empty()) {
+    write_text(a.json, reports::to_json_text(summary, -1), "--json");
+    std::printf("wrote %s (the summary, JSON)\n", a.json.c_str());
+  }
   if (!a.report.empty()) {
     // The page is drawn from the summary, exactly as zbar report SUMMARY.json draws it.
     reports::EstimateReportOptions options;
@@ -310,6 +316,7 @@ int run_tare(const TareArgs& a) {
                 t.span_source.c_str(), t.span_rows, t.span_from_s, t.span_to_s, t.known_payload_kg,
                 t.span_payload_kg_before, t.boom_force_gain, t.boom_force_offset_N);
   write_text(a.out, reports::to_json_text(to_json_document(t)), "--out");
+  std::printf("wrote %s (give it to zbar estimate --tare, or zbar train --tares)\n", a.out.c_str());
   return kExitOk;
 }
 

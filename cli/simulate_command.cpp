@@ -120,6 +120,14 @@ int run_simulate(SimulateArgs& a) {
   const Model drawing = load_model_or_default(machine_path);
   const std::optional<Model> as_built = a.as_built.empty() ? std::nullopt : std::optional<Model>(load_model(a.as_built));
   const Model& plant = as_built ? *as_built : drawing;
+  // The machine is embedded but the scenarios are not: the README's `examples/runs/...` paths are
+  // the repository's, and from another folder they name nothing.
+  if (std::error_code ec; !std::filesystem::exists(scenario_path, ec))
+    throw UsageError(scenario_path + ": no such scenario file" +
+                     (std::filesystem::path(scenario_path).is_relative()
+                          ? " in " + std::filesystem::current_path(ec).string() +
+                                " (the example scenarios are in the repository's examples/runs/: give their path from here)"
+                          : std::string()));
   Scenario scenario;
   try {
     scenario = load_scenario(scenario_path);
@@ -165,6 +173,9 @@ int run_simulate(SimulateArgs& a) {
   reports::write_file_atomically(a.out, csv);
   if (!a.json.empty()) reports::write_file_atomically(a.json, reports::to_json_text(summary_json(s, a)));
   std::cout << s.FullReport();
+  std::cout << "wrote " << a.out << " (the sensor log, CSV)";
+  if (!a.json.empty()) std::cout << " and " << a.json << " (the run summary, JSON)";
+  std::cout << "\n";
   if (s.status == SimulationStatus::TippedOver) {
     // The log and summary up to the stop are written; the run itself failed physically.
     std::cerr << "zbar: error: " << s.warnings.back() << " (payload " << *a.payload_kg
@@ -180,11 +191,11 @@ void add_simulate_run_command(CLI::App& app, Runner& run) {
   auto a = std::make_shared<SimulateArgs>();
   CLI::App* sub = app.add_subcommand("simulate-run", "Run the virtual loader through a scenario and write its sensor log");
   sub->add_option("files", a->files, "[MACHINE] SCENARIO.toml (the machine defaults to the embedded zbar-15t)");  // counted by the command, whose message says what is expected
-  sub->add_option("--payload", a->payload_kg, "Payload in the bucket, kg");
+  sub->add_option("--payload", a->payload_kg, "Payload in the bucket, kg (required; 0 for an empty bucket)");
   sub->add_option("--payload-after", a->payload_after_kg, "Payload from --change-at on, kg");
   sub->add_option("--change-at", a->change_at_s, "Time of the payload change, s");
   sub->add_option("--seed", a->seed, "Seed of the road and the sensor errors")->capture_default_str();
-  sub->add_option("--out", a->out, "Log (CSV) to write");
+  sub->add_option("--out", a->out, "Log (CSV) to write (required): the sensors' columns, then the truth's (true_payload_kg, ...)");
   sub->add_option("--json", a->json, "Write the run summary (with the integrator's step statistics) as JSON");
   sub->add_option("--as-built", a->as_built, "Simulate this individual machine (as-built file); MACHINE stays the drawing");
   sub->add_option("--oil-temp", a->oil_temp_C, "Oil temperature, C")->capture_default_str();

@@ -1,4 +1,4 @@
-foreach(name test_cli_pose test_cli_study_report)
+foreach(name test_cli_pose test_cli_study_report test_cli_newuser)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

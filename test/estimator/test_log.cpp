@@ -94,5 +94,17 @@ TEST(Log, ReadsTheReferenceStudysAppendixE) {
   EXPECT_EQ(log.rows.back().boom_head_kPa, 10300.0);
 }
 
+TEST(Log, AByteOrderMarkIsSkippedAndAJsonDocumentIsNamed) {
+  const std::string rows = "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n0.015,301,9001,10.1,-51,2001,50,0,9.81,3436\n";
+  const SensorLog plain = parse_log(kHeader + rows, "run.csv");
+  const SensorLog marked = parse_log("\xEF\xBB\xBF" + kHeader + rows, "run.csv");
+  ASSERT_EQ(marked.size(), plain.size());
+  EXPECT_EQ(marked.rows[1].boom_head_kPa, plain.rows[1].boom_head_kPa);
+  EXPECT_EQ(marked.lines, plain.lines);
+  // Only at the start: a mark inside the header is a column name of its own.
+  expect_error("time_s,\xEF\xBB\xBF" + kHeader.substr(7) + rows, 1, "boom_rod_kPa", "missing from the header");
+  expect_error("\n  {\"format\": \"zbar.study/1\"}\n", 1, "", "a JSON document, not a sensor log");
+}
+
 }  // namespace
 }  // namespace zbar::estimator
