@@ -305,7 +305,10 @@ void add_simulate_measurements_command(CLI::App& app, Runner& run) {
   a->binding.emplace(sub);
   OptionBinding& bind = *a->binding;
   SimulationOptions& o = a->options;
-  bind.bind("--poses", "poses", o.poses, "Number of poses, drawn uniformly over both strokes")->required();
+  // Required, so its default is not shown: "INT=12 REQUIRED" read as a contradiction.
+  bind.bind("--poses", "poses", o.poses, "Number of poses, drawn uniformly over both strokes")
+      ->required()
+      ->default_str("");
   sub->add_option("--kinds", a->kinds, "Measurement kinds: point, angle")->delimiter(',')->capture_default_str();
   sub->add_option("--point-targets", a->point_targets, "Pins the tracker measures")->delimiter(',')->capture_default_str();
   sub->add_option("--angle-targets", a->angle_targets, "Bodies carrying inclinometers")->delimiter(',')->capture_default_str();

@@ -194,7 +194,8 @@ void add_simulate_run_command(CLI::App& app, Runner& run) {
   sub->add_option("--payload", a->payload_kg, "Payload in the bucket, kg (required; 0 for an empty bucket)");
   sub->add_option("--payload-after", a->payload_after_kg, "Payload from --change-at on, kg");
   sub->add_option("--change-at", a->change_at_s, "Time of the payload change, s");
-  sub->add_option("--seed", a->seed, "Seed of the road and the sensor errors")->capture_default_str();
+  sub->add_option("--seed", a->seed, "Seed of the road and the sensor errors (the machine's transducer offsets and gains: a tare run with the same seed is the same machine's tare)")
+      ->capture_default_str();
   sub->add_option("--out", a->out, "Log (CSV) to write (required): the sensors' columns, then the truth's (true_payload_kg, ...)");
   sub->add_option("--json", a->json, "Write the run summary (with the integrator's step statistics) as JSON");
   sub->add_option("--as-built", a->as_built, "Simulate this individual machine (as-built file); MACHINE stays the drawing");
