@@ -126,7 +126,8 @@ int run_simulate(SimulateArgs& a) {
     throw UsageError(scenario_path + ": no such scenario file" +
                      (std::filesystem::path(scenario_path).is_relative()
                           ? " in " + std::filesystem::current_path(ec).string() +
-                                " (the example scenarios are in the repository's examples/runs/: give their path from here)"
+                                " (the example scenarios are in the repository's examples/runs/: give their path "
+                                "from here)"
                           : std::string()));
   Scenario scenario;
   try {
@@ -194,9 +195,12 @@ void add_simulate_run_command(CLI::App& app, Runner& run) {
   sub->add_option("--payload", a->payload_kg, "Payload in the bucket, kg (required; 0 for an empty bucket)");
   sub->add_option("--payload-after", a->payload_after_kg, "Payload from --change-at on, kg");
   sub->add_option("--change-at", a->change_at_s, "Time of the payload change, s");
-  sub->add_option("--seed", a->seed, "Seed of the road and the sensor errors (the machine's transducer offsets and gains: a tare run with the same seed is the same machine's tare)")
+  sub->add_option("--seed", a->seed,
+                  "Seed of the road and the sensor errors (the machine's transducer offsets and gains: a tare run "
+                  "with the same seed is the same machine's tare)")
       ->capture_default_str();
-  sub->add_option("--out", a->out, "Log (CSV) to write (required): the sensors' columns, then the truth's (true_payload_kg, ...)");
+  sub->add_option("--out", a->out,
+                  "Log (CSV) to write (required): the sensors' columns, then the truth's (true_payload_kg, ...)");
   sub->add_option("--json", a->json, "Write the run summary (with the integrator's step statistics) as JSON");
   sub->add_option("--as-built", a->as_built, "Simulate this individual machine (as-built file); MACHINE stays the drawing");
   sub->add_option("--oil-temp", a->oil_temp_C, "Oil temperature, C")->capture_default_str();

@@ -103,9 +103,11 @@ TEST(CliNewUser, AFileOfTheWrongKindIsNamedAsSuch) {
   // A log given to zbar report or compare.
   r = run_zbar("report " + run.log.string() + " --out " + run.at("r").string());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find(run.log.string() + ":1: not a JSON document (it begins 'time_s,boom_rod_kPa,"), std::string::npos)
+  EXPECT_NE(r.err.find(run.log.string() + ":1: not a JSON document (it begins 'time_s,boom_rod_kPa,"),
+            std::string::npos)
       << r.err;
-  EXPECT_NE(r.err.find("expected the JSON that zbar study, calibrate or estimate writes with --json"), std::string::npos)
+  EXPECT_NE(r.err.find("expected the JSON that zbar study, calibrate or estimate writes with --json"),
+            std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(run.at("r") / "index.html"));
   r = run_zbar("compare " + study.string() + " " + run.log.string());
@@ -141,8 +143,8 @@ TEST(CliNewUser, ALogSavedWithAByteOrderMarkReadsAsWithout) {
 TEST(CliNewUser, TheSummariesSayWhereTheFilesWent) {
   ScratchRun run;
   const fs::path log = run.at("l.csv"), json = run.at("l.json");
-  CommandResult r =
-      run_zbar("simulate-run " + run.scenario.string() + " --payload 0 --out " + log.string() + " --json " + json.string());
+  CommandResult r = run_zbar("simulate-run " + run.scenario.string() + " --payload 0 --out " + log.string() +
+                             " --json " + json.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("wrote " + log.string() + " (the sensor log, CSV) and " + json.string()), std::string::npos)
       << r.out;
