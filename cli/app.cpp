@@ -59,6 +59,26 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // A misspelt option of the chosen command: name the nearest one.
     std::string hint;
+    // A misspelt command (`zbar stdy`): CLI11 says only "A subcommand is required".
+    if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
+      const std::string unknown = argv[1];
+      std::string best;
+      std::size_t best_score = 3;
+      for (const CLI::App* sub : app.get_subcommands({})) {
+        const std::string& name = sub->get_name();
+        const std::size_t score = name.rfind(unknown, 0) == 0 ? 1 : edit_distance(unknown, name);
+        if (score < best_score) {
+          best_score = score;
+          best = name;
+        } else if (score == best_score && !best.empty()) {
+          best += " or " + name;  // `zbar simulate`: both simulate commands
+        }
+      }
+      std::cerr << "zbar: error: unknown command '" << unknown << "'"
+                << (best.empty() ? std::string() : " (did you mean " + best + "?)")
+                << "\n(run 'zbar --help' for the commands)\n";
+      return kExitBadInput;
+    }
     for (const CLI::App* sub : app.get_subcommands())
       for (int i = 1; i < argc && hint.empty(); ++i) {
         std::string arg = argv[i];

@@ -173,5 +173,21 @@ TEST(CliNewUser, AReadmeScenarioPathFromAnotherFolderSaysWhereTheExamplesAre) {
   EXPECT_FALSE(fs::exists(dir.path() / "log.csv"));
 }
 
+TEST(CliNewUser, AMisspeltCommandNamesTheNearest) {
+  CommandResult r = run_zbar("stdy --samples 10");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown command 'stdy' (did you mean study?)"), std::string::npos) << r.err;
+  r = run_zbar("simulate --payload 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("(did you mean simulate-measurements or simulate-run?)"), std::string::npos) << r.err;
+  r = run_zbar("wheelbarrow");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown command 'wheelbarrow'\n"), std::string::npos) << r.err;
+  // No command at all is CLI11's own message.
+  r = run_zbar("");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("A subcommand is required"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace zbar::test
