@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -159,8 +160,20 @@ SensorLog parse_log(std::string_view text, const std::string& source, const LogR
       log.extra[names[i]];
     }
   }
+  // A spreadsheet set to another list separator writes the whole header as one field.
+  if (!study && names.size() == 1 && names[0].find(';') != std::string::npos)
+    throw LogFileError(source, header.line, "",
+                       "the header is one column with ';' in it: a log is separated by commas (a spreadsheet's "
+                       "list separator set to ';' writes semicolons, and often decimal commas)");
   for (std::size_t c = 0; c < kAx; ++c)
     if (at[c] < 0) {
+      const std::string_view want = study ? kStudyNames[c] : kLoaderNames[c];
+      for (const std::string& n : names)
+        if (n.size() == want.size() && std::equal(n.begin(), n.end(), want.begin(), [](char x, char y) {
+              return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+            }))
+          throw LogFileError(source, header.line, std::string(want),
+                             "missing from the header, which has '" + n + "': column names are case-sensitive");
       std::string list;
       for (std::size_t k = 0; k < kAx; ++k)
         list += (list.empty() ? "" : study ? "\t" : ",") + std::string(study ? kStudyNames[k] : kLoaderNames[k]);

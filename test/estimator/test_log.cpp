@@ -1,3 +1,5 @@
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "zbar/estimator/log.hpp"
@@ -104,6 +106,16 @@ TEST(Log, AByteOrderMarkIsSkippedAndAJsonDocumentIsNamed) {
   // Only at the start: a mark inside the header is a column name of its own.
   expect_error("time_s,\xEF\xBB\xBF" + kHeader.substr(7) + rows, 1, "boom_rod_kPa", "missing from the header");
   expect_error("\n  {\"format\": \"zbar.study/1\"}\n", 1, "", "a JSON document, not a sensor log");
+}
+
+TEST(Log, ASemicolonSeparatedOrMiscasedHeaderSaysSo) {
+  std::string semi = kHeader + "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n";
+  std::replace(semi.begin(), semi.end(), ',', ';');
+  expect_error(semi, 1, "", "a log is separated by commas");
+  std::string lower = kHeader;
+  lower.replace(lower.find("boom_rod_kPa"), 12, "boom_rod_kpa");
+  expect_error(lower + "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n", 1, "boom_rod_kPa",
+               "which has 'boom_rod_kpa': column names are case-sensitive");
 }
 
 }  // namespace
