@@ -18,6 +18,16 @@ int main(int argc, char** argv) {
   add_estimate_commands(app, run);
   add_firmware_commands(app, run);
   add_compare_command(app, run);
+  // What a first-time user looks for in `zbar --help`: where the options are, the order the
+  // commands go in, and what the exit codes mean. Set after the commands are added, which would inherit it.
+  app.footer(
+      "zbar COMMAND --help lists a command's options with their units and defaults. A command that needs a machine\n"
+      "takes a machine file (TOML) first, or uses the embedded zbar-15t without one.\n"
+      "In order: study -> report, compare (tolerances); calibrate --plan -> calibrate (one machine's as-built\n"
+      "geometry; simulate-measurements makes test data); simulate-run -> tare -> train -> estimate ->\n"
+      "export-estimator -> firmware-run (the payload estimator, on logs of the virtual loader).\n"
+      "Exit codes: 0 done, 2 bad input (the message names the file and line, or the option), 3 a pose that does\n"
+      "not assemble, 4 zbar calibrate's misfit, 1 an internal failure.");
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
   return execute(run);
 }

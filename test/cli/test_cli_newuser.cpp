@@ -189,5 +189,19 @@ TEST(CliNewUser, AMisspeltCommandNamesTheNearest) {
   EXPECT_NE(r.err.find("A subcommand is required"), std::string::npos) << r.err;
 }
 
+TEST(CliNewUser, TopLevelHelpSaysTheOrderAndTheExitCodes) {
+  CommandResult r = run_zbar("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("simulate-run -> tare -> train -> estimate ->"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Exit codes: 0 done, 2 bad input"), std::string::npos) << r.out;
+  // Only there: a command's own help ends with its options.
+  r = run_zbar("estimate --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out.find("Exit codes:"), std::string::npos) << r.out;
+  // The required --poses shows no default it would never use.
+  r = run_zbar("simulate-measurements --help");
+  EXPECT_NE(r.out.find("--poses INT REQUIRED"), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace zbar::test
