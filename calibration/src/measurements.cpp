@@ -141,6 +141,13 @@ std::string format_number(double v) { return exact_text(v); }
 }  // namespace
 
 MeasurementSet parse_measurements(std::string_view csv_text, const std::string& source) {
+  // A spreadsheet's "CSV UTF-8" byte-order mark is not part of the first column's name.
+  if (csv_text.starts_with("\xEF\xBB\xBF")) csv_text.remove_prefix(3);
+  if (const auto first = csv_text.find_first_not_of(" \t\r\n");
+      first != std::string_view::npos && csv_text[first] == '{')
+    throw MeasurementFileError(source, 1,
+                               "a JSON document, not measurements; they are a CSV table (zbar simulate-measurements "
+                               "--out writes one)");
   const std::vector<Record> records = tokenize(csv_text, source);
   if (records.empty()) throw MeasurementFileError(source, 0, "the file is empty; it needs a header and observations");
   const Record& header = records.front();
@@ -155,6 +162,10 @@ MeasurementSet parse_measurements(std::string_view csv_text, const std::string& 
         if (!list.empty()) list += ',';
         list += c;
       }
+      if (header.fields.size() == 1 && h.find(';') != std::string::npos)
+        throw MeasurementFileError(source, header.line,
+                                   "the header is one column with ';' in it: measurements are separated by commas (a "
+                                   "spreadsheet's list separator set to ';' writes semicolons)");
       throw MeasurementFileError(source, header.line, "unknown column '" + h + "' in the header; expected " + list);
     }
     int& slot = at[static_cast<std::size_t>(it - kColumns.begin())];

@@ -111,6 +111,19 @@ std::optional<double> to_number(const std::string& cell) {
   return v;
 }
 
+// The text a table starts at. A spreadsheet's "CSV UTF-8" begins with a byte-order mark, which
+// would otherwise be part of the first column's name ("time_s missing from the header"); zbar's
+// own JSON (a study, a model, a tare) given where a table belongs is named as such.
+std::string_view table_text(std::string_view text, const std::string& source, bool log) {
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
+  if (const auto first = text.find_first_not_of(" \t\r\n"); first != std::string_view::npos && text[first] == '{')
+    throw LogFileError(source, 1, "",
+                       log ? "a JSON document, not a sensor log; a log is a CSV table whose header starts with time_s "
+                             "(zbar simulate-run --out writes one)"
+                           : "a JSON document, not a CSV table with a header");
+  return text;
+}
+
 struct RowError {
   std::string column;
   std::string reason;
@@ -119,14 +132,7 @@ struct RowError {
 }  // namespace
 
 SensorLog parse_log(std::string_view text, const std::string& source, const LogReadOptions& options) {
-  // A spreadsheet's "CSV UTF-8" starts with a byte-order mark, which would otherwise be part of
-  // the first column's name ("time_s missing from the header").
-  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
-  // zbar's own JSON (a study, a model, a tare) given where a log belongs.
-  if (const auto first = text.find_first_not_of(" \t\r\n"); first != std::string_view::npos && text[first] == '{')
-    throw LogFileError(source, 1, "",
-                       "a JSON document, not a sensor log; a log is a CSV table whose header starts with time_s "
-                       "(zbar simulate-run --out writes one)");
+  text = table_text(text, source, true);
   const auto first_newline = text.find('\n');
   const std::string_view first_line = text.substr(0, first_newline);
   const bool study = first_line.find('\t') != std::string_view::npos;
@@ -244,6 +250,7 @@ const std::vector<double>& NumericTable::column(const std::string& name) const {
 }
 
 NumericTable parse_table(std::string_view text, const std::string& source, bool skip_bad_rows) {
+  text = table_text(text, source, false);
   const std::string_view first_line = text.substr(0, text.find('\n'));
   const std::vector<Record> records =
       tokenize(text, source, first_line.find('\t') != std::string_view::npos ? '\t' : ',');

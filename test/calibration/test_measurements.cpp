@@ -54,6 +54,22 @@ TEST(Measurements, ColumnsInAnyOrderAndCrlf) {
   EXPECT_DOUBLE_EQ(m.poses[0].bucket_cyl_mm, 1600.0);
 }
 
+TEST(Measurements, AByteOrderMarkIsSkippedAndTheWrongFileOrSeparatorNamed) {
+  const std::string rows = "a,1500,1600,point,E,1900,400,,0.02\n";
+  const MeasurementSet m = parse_measurements("\xEF\xBB\xBF" + kHeader + rows, "m.csv");
+  ASSERT_EQ(m.observations.size(), 1u);
+  EXPECT_EQ(m.observations[0].line, 2);
+  const auto [json_line, json_msg] = error_of("{\"format\": \"zbar.study/1\"}\n");
+  EXPECT_EQ(json_line, 1);
+  EXPECT_NE(json_msg.find("m.csv:1: a JSON document, not measurements"), std::string::npos) << json_msg;
+  std::string semi = kHeader + rows;
+  for (char& c : semi)
+    if (c == ',') c = ';';
+  const auto [semi_line, semi_msg] = error_of(semi);
+  EXPECT_EQ(semi_line, 1);
+  EXPECT_NE(semi_msg.find("measurements are separated by commas"), std::string::npos) << semi_msg;
+}
+
 TEST(Measurements, RoundTripsThroughCsv) {
   const std::string text = kHeader + "p1,1500.123456789,1600,point,F,2874.1,0.5,,0.02\np1,1500.123456789,1600,angle,boom,,,-3.25,0.05\n";
   const MeasurementSet a = parse_measurements(text, "m.csv");

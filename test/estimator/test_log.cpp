@@ -118,5 +118,17 @@ TEST(Log, ASemicolonSeparatedOrMiscasedHeaderSaysSo) {
                "which has 'boom_rod_kpa': column names are case-sensitive");
 }
 
+TEST(Log, ATableForAmbiguitySkipsTheMarkAndNamesAJsonDocument) {
+  const NumericTable t = parse_table("\xEF\xBB\xBF" "a,b\n1,2\n", "data.csv");
+  ASSERT_EQ(t.names.size(), 2u);
+  EXPECT_EQ(t.names[0], "a");
+  try {
+    parse_table("{}", "data.csv");
+    FAIL() << "accepted";
+  } catch (const LogFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("data.csv:1: a JSON document, not a CSV table"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace zbar::estimator
