@@ -450,6 +450,7 @@ int run_train(const TrainArgs& a) {
     write_text(a.json, reports::to_json_text(j), "--json");
   }
   std::printf("wrote the model to %s\n", a.out.c_str());
+  if (!a.json.empty()) std::printf("wrote the training report to %s\n", a.json.c_str());
   return kExitOk;
 }
 
@@ -478,7 +479,10 @@ int run_ambiguity(const AmbiguityArgs& a) {
                 p.output_difference);
   }
   if (r.pairs.size() > shown) std::printf("  ... %zu more pairs (all in --json)\n", r.pairs.size() - shown);
-  if (!a.json.empty()) write_text(a.json, reports::to_json_text(to_json(r), -1), "--json");
+  if (!a.json.empty()) {
+    write_text(a.json, reports::to_json_text(to_json(r), -1), "--json");
+    std::printf("wrote %s (every pair, JSON)\n", a.json.c_str());
+  }
   return kExitOk;
 }
 

@@ -107,6 +107,7 @@ int run_export(const ExportArgs& a) {
   write_output(a.out, std::string(bytes.begin(), bytes.end()), "--out");
   if (!a.header.empty()) write_output(a.header, firmware::parameter_set_header(bytes, "zbar_estimator_params"), "--header");
   std::cout << summary.BriefReport() << "wrote " << a.out << "\n";
+  if (!a.header.empty()) std::cout << "wrote " << a.header << " (the same set as a C header)\n";
   return kExitOk;
 }
 
@@ -187,6 +188,7 @@ int run_firmware(const RunArgs& a) {
       j["scored"] = a.score_second_half ? "second half" : "whole log";
       j["scores"] = estimator::to_json(s);
       write_output(a.scores, reports::to_json_text(j), "--scores");
+      std::cout << "wrote " << a.scores << " (the scores, JSON)\n";
     }
   }
   for (int j = 0; j < 8; ++j)
@@ -214,6 +216,7 @@ int run_firmware(const RunArgs& a) {
               static_cast<unsigned long long>(st.max), st.mean, static_cast<unsigned long long>(st.p99),
               static_cast<unsigned long long>(firmware::kBudgetCycles), run.resources.flash_bytes,
               run.resources.sram_bytes, run.resources.stack_bytes, a.out.c_str());
+  if (!a.json.empty()) std::printf("wrote %s (the timing and memory, JSON)\n", a.json.c_str());
   return kExitOk;
 }
 

@@ -579,7 +579,15 @@ EstimatorModel train(const Model& machine, const std::vector<SensorLog>& logs, c
   }
   std::size_t n_train = 0, n_val = 0;
   for (const Row& r : rows) (r.validation ? n_val : n_train)++;
-  if (n_train < 10) throw std::invalid_argument("training: fewer than 10 usable rows in the training span");
+  if (n_train < 10) {
+    // Short logs reach this; say what was left out, so the user knows to give longer ones.
+    std::ostringstream m;
+    m << "training: " << n_train << " usable rows to fit (and " << n_val << " to validate), at least 10 needed; rows "
+      << "within " << options.settle_after_change_s << " s of a log's start or of a change of true load, and rows the "
+      << "estimator does not serve, are left out"
+      << (options.split == Split::Half ? ", and only each log's first half is used (--split half)" : "");
+    throw std::invalid_argument(m.str());
+  }
   const std::size_t stride = std::max<std::size_t>(1, (n_train + n_val + options.max_rows - 1) / options.max_rows);
 
   const std::size_t k = model.features.size();

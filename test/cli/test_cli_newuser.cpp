@@ -203,5 +203,43 @@ TEST(CliNewUser, TopLevelHelpSaysTheOrderAndTheExitCodes) {
   EXPECT_NE(r.out.find("--poses INT REQUIRED"), std::string::npos) << r.out;
 }
 
+TEST(CliNewUser, TheControlsPathSaysWhereEveryFileWent) {
+  TempDir dir;
+  const fs::path log = dir.path() / "log.csv", model = dir.path() / "model.json", report = dir.path() / "train.json";
+  const fs::path params = dir.path() / "params.bin", header = dir.path() / "params.h";
+  const fs::path est = dir.path() / "fw.csv", scores = dir.path() / "scores.json", pairs = dir.path() / "pairs.json";
+  CommandResult r = run_zbar("simulate-run " + kExamples + "/runs/transport.toml --payload 3945 --out " + log.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_zbar("train " + log.string() + " --out " + model.string() + " --json " + report.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote the model to " + model.string() + "\nwrote the training report to " + report.string()),
+            std::string::npos)
+      << r.out;
+  r = run_zbar("export-estimator --model " + model.string() + " --out " + params.string() + " --header " +
+               header.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + header.string() + " (the same set as a C header)"), std::string::npos) << r.out;
+  r = run_zbar("firmware-run " + params.string() + " " + log.string() + " --host --out " + est.string() + " --scores " +
+               scores.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + scores.string() + " (the scores, JSON)"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_regular_file(scores));
+  r = run_zbar("ambiguity " + log.string() + " --inputs boom_head_kPa --output true_payload_kg --json " + pairs.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + pairs.string() + " (every pair, JSON)"), std::string::npos) << r.out;
+}
+
+TEST(CliNewUser, TrainingOnTooShortALogSaysWhatWasLeftOut) {
+  ScratchRun run;  // 2.5 s: every row within the 3 s after the start
+  const CommandResult r = run_zbar("train " + run.log.string() + " --out " + run.at("m.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("training: 0 usable rows to fit (and 0 to validate), at least 10 needed; rows within 3 s of a "
+                       "log's start"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("(--split half)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(run.at("m.json")));
+}
+
 }  // namespace
 }  // namespace zbar::test
