@@ -224,7 +224,8 @@ TEST(CliNewUser, TheControlsPathSaysWhereEveryFileWent) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("wrote " + scores.string() + " (the scores, JSON)"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::is_regular_file(scores));
-  r = run_zbar("ambiguity " + log.string() + " --inputs boom_head_kPa --output true_payload_kg --json " + pairs.string());
+  r = run_zbar("ambiguity " + log.string() + " --inputs boom_head_kPa --output true_payload_kg --json " +
+               pairs.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("wrote " + pairs.string() + " (every pair, JSON)"), std::string::npos) << r.out;
 }
