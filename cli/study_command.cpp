@@ -363,8 +363,8 @@ void add_study_command(CLI::App& app, Runner& run) {
   sub->add_option("--joint-radius", a->joint_radius, "Zone radius of one joint's bores, JOINT=MM (repeatable)");
   sub->add_option("--pose", a->poses,
                   "A pose: boom=MM,bucket=MM (cylinder lengths) or boom-angle=DEG,bucket-angle=DEG (rotations from "
-                  "the reference orientation, the bucket's measured from the frame; repeatable); default: the "
-                  "reference pose and a 5x5 grid");
+                  "the reference orientation, the bucket's measured from the frame; repeatable; one left out is the "
+                  "reference pose's); default: the reference pose and a 5x5 grid");
   sub->add_option("--grid", a->grid,
                   "RxC poses evenly over both strokes, ends included: R boom-cylinder lengths (rows) by C "
                   "bucket-cylinder lengths (columns), e.g. 5x5")

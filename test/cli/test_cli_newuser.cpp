@@ -198,6 +198,9 @@ TEST(CliNewUser, TopLevelHelpSaysTheOrderAndTheExitCodes) {
   r = run_zbar("estimate --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_EQ(r.out.find("Exit codes:"), std::string::npos) << r.out;
+  // --pose boom=MM alone keeps the reference bucket length: the help says so.
+  r = run_zbar("study --help");
+  EXPECT_NE(r.out.find("one left out is the reference pose's"), std::string::npos) << r.out;
   // The required --poses shows no default it would never use.
   r = run_zbar("simulate-measurements --help");
   EXPECT_NE(r.out.find("--poses INT REQUIRED"), std::string::npos) << r.out;
