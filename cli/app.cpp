@@ -47,6 +47,18 @@ std::string suggest_option(const CLI::App& sub, const std::string& unknown) {
   return best.empty() ? std::string() : " (did you mean " + best + "?)";
 }
 
+void refuse_negative_unsigned(CLI::App& app) {
+  for (CLI::App* sub : app.get_subcommands({}))
+    for (CLI::Option* o : sub->get_options())
+      if (o->get_type_name() == "UINT")
+        o->check(CLI::Validator(
+            [](const std::string& v) {
+              const auto b = v.find_first_not_of(" \t");
+              return b != std::string::npos && v[b] == '-' ? "value " + v + ": must be zero or more" : std::string();
+            },
+            "", "non-negative"));
+}
+
 int parse_command_line(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
@@ -86,7 +98,23 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
         arg = arg.substr(0, arg.find('='));
         if (sub->get_option_no_throw(arg) == nullptr && arg != "--help") hint = suggest_option(*sub, arg);
       }
-    std::cerr << "zbar: error: " << e.what() << hint << "\n(run 'zbar --help' or 'zbar COMMAND --help')\n";
+    std::string message = e.what();
+    // CLI11's "Could not convert: --samples = 1.5": say what the option takes instead.
+    if (const std::string prefix = "Could not convert: "; message.rfind(prefix, 0) == 0) {
+      const std::size_t eq = message.find(" = ", prefix.size());
+      if (eq != std::string::npos) {
+        const std::string name = message.substr(prefix.size(), eq - prefix.size()), value = message.substr(eq + 3);
+        std::string type;
+        for (const CLI::App* sub : app.get_subcommands())
+          if (const CLI::Option* o = sub->get_option_no_throw(name)) type = o->get_type_name();
+        const std::string takes = type == "FLOAT" ? "a number"
+                                  : type == "INT" ? "a whole number"
+                                  : type == "UINT" ? "a whole number, zero or more"
+                                                   : "a value of type " + (type.empty() ? std::string("?") : type);
+        message = "option " + name + ": '" + value + "' is not " + takes;
+      }
+    }
+    std::cerr << "zbar: error: " << message << hint << "\n(run 'zbar --help' or 'zbar COMMAND --help')\n";
     return kExitBadInput;
   }
   return -1;

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   Runner run;
   add_pose_command(app, run);
   add_study_command(app, run);
+  refuse_negative_unsigned(app);
   // Help and every parse error come from zbar-full, whose messages know every command.
   try {
     app.parse(argc, argv);

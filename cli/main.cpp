@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   add_estimate_commands(app, run);
   add_firmware_commands(app, run);
   add_compare_command(app, run);
+  refuse_negative_unsigned(app);
   // What a first-time user looks for in `zbar --help`: where the options are, the order the
   // commands go in, and what the exit codes mean. Set after the commands are added, which would inherit it.
   app.footer(

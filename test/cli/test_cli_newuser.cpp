@@ -245,5 +245,23 @@ TEST(CliNewUser, TrainingOnTooShortALogSaysWhatWasLeftOut) {
   EXPECT_FALSE(fs::exists(run.at("m.json")));
 }
 
+TEST(CliNewUser, AValueOfTheWrongTypeOrSignSaysWhatTheOptionTakes) {
+  // Run by the lean zbar (study) and by zbar-full (simulate-run, train) alike.
+  CommandResult r = run_zbar("study --samples 1.5");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("option --samples: '1.5' is not a whole number"), std::string::npos) << r.err;
+  r = run_zbar("estimate log.csv --out e.csv --hold-after-s soon");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("option --hold-after-s: 'soon' is not a number"), std::string::npos) << r.err;
+  // A negative seed was wrapped to 2^64 - 1 and run with.
+  for (const std::string cmd : {"study --samples 10 --seed -1", "simulate-run x.toml --payload 1 --out x.csv --seed -1",
+                                "train x.csv --out m.json --seed -1",
+                                "simulate-measurements --poses 3 --out m.csv --perturb-seed -1"}) {
+    r = run_zbar(cmd);
+    EXPECT_EQ(r.exit_code, 2) << cmd;
+    EXPECT_NE(r.err.find("value -1: must be zero or more"), std::string::npos) << cmd << "\n" << r.err;
+  }
+}
+
 }  // namespace
 }  // namespace zbar::test
