@@ -116,11 +116,21 @@ std::optional<double> to_number(const std::string& cell) {
 // own JSON (a study, a model, a tare) given where a table belongs is named as such.
 std::string_view table_text(std::string_view text, const std::string& source, bool log) {
   if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
-  if (const auto first = text.find_first_not_of(" \t\r\n"); first != std::string_view::npos && text[first] == '{')
-    throw LogFileError(source, 1, "",
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return text;
+  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(first), '\n'));
+  if (text[first] == '{')
+    throw LogFileError(source, line, "",
                        log ? "a JSON document, not a sensor log; a log is a CSV table whose header starts with time_s "
                              "(zbar simulate-run --out writes one)"
                            : "a JSON document, not a CSV table with a header");
+  // A machine or scenario file given where a log belongs (the files of `zbar estimate [MACHINE]
+  // LOG.csv` the other way round): a TOML table or comment line first.
+  if (text[first] == '[' || text[first] == '#')
+    throw LogFileError(source, line, "",
+                       log ? "a TOML file (a machine or a scenario?), not a sensor log; a machine file comes before "
+                             "the log: zbar COMMAND [MACHINE.toml] LOG.csv"
+                           : "a TOML file (a machine or a scenario?), not a CSV table with a header");
   return text;
 }
 

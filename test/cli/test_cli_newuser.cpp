@@ -100,6 +100,21 @@ TEST(CliNewUser, AFileOfTheWrongKindIsNamedAsSuch) {
     EXPECT_EQ(r.exit_code, 2) << cmd;
     EXPECT_NE(r.err.find(study.string() + ":1: a JSON document, not a sensor log"), std::string::npos) << cmd << r.err;
   }
+  // The files the other way round.
+  const fs::path machine = fs::path(kExamples) / "machines" / "zbar-15t.toml";
+  r = run_zbar("estimate " + run.log.string() + " " + machine.string() + " --out " + run.at("x.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("(the first line reads like a CSV header, not TOML)"), std::string::npos) << r.err;
+  r = run_zbar("train " + run.log.string() + " " + machine.string() + " --out " + run.at("m.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(machine.string() + ":1: a TOML file (a machine or a scenario?), not a sensor log; a machine "
+                       "file comes before the log"),
+            std::string::npos)
+      << r.err;
+  r = run_zbar("firmware-run " + run.log.string() + " " + study.string() + " --out " + run.at("f.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("the parameter set (zbar export-estimator --out) comes first, then the log"), std::string::npos)
+      << r.err;
   // A log given to zbar report or compare.
   r = run_zbar("report " + run.log.string() + " --out " + run.at("r").string());
   EXPECT_EQ(r.exit_code, 2);

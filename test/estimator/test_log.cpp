@@ -105,7 +105,9 @@ TEST(Log, AByteOrderMarkIsSkippedAndAJsonDocumentIsNamed) {
   EXPECT_EQ(marked.lines, plain.lines);
   // Only at the start: a mark inside the header is a column name of its own.
   expect_error("time_s,\xEF\xBB\xBF" + kHeader.substr(7) + rows, 1, "boom_rod_kPa", "missing from the header");
-  expect_error("\n  {\"format\": \"zbar.study/1\"}\n", 1, "", "a JSON document, not a sensor log");
+  expect_error("\n  {\"format\": \"zbar.study/1\"}\n", 2, "", "a JSON document, not a sensor log");
+  // A machine file given where the log belongs (`zbar estimate LOG.csv MACHINE.toml`).
+  expect_error("# Representative 15-t\n[machine]\nname = \"zbar-15t\"\n", 1, "", "a machine file comes before the log");
 }
 
 TEST(Log, ASemicolonSeparatedOrMiscasedHeaderSaysSo) {
