@@ -134,7 +134,8 @@ int run_firmware(const RunArgs& a) {
     params = firmware::read_parameter_header(bytes, a.files[0]);
   } catch (const std::invalid_argument& e) {
     // The two files the other way round is the likely slip: say the order.
-    throw UsageError(std::string(e.what()) + "; the parameter set (zbar export-estimator --out) comes first, then the log");
+    throw UsageError(std::string(e.what()) +
+                     "; the parameter set (zbar export-estimator --out) comes first, then the log");
   }
   estimator::SensorLog log;
   try {
