@@ -1,5 +1,7 @@
 // What every zbar executable shares: parsing with its messages, and the exit code of each error.
 #include <algorithm>
+#include <array>
+#include <string_view>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -124,7 +126,15 @@ int execute(const Runner& run) {
   try {
     return run ? run() : kExitOk;
   } catch (const zbar::MachineFileError& e) {
-    std::cerr << "zbar: error: " << e.what() << "\n";
+    // A scenario given where the machine belongs fails on its first table, which says nothing
+    // of the mix-up.
+    static const std::array<std::string_view, 8> scenario_tables{"scenario", "start",      "road",     "segment",
+                                                                 "vehicle",  "hydraulics", "friction", "solver"};
+    const bool scenario = std::find(scenario_tables.begin(), scenario_tables.end(), e.field()) != scenario_tables.end();
+    std::cerr << "zbar: error: " << e.what()
+              << (scenario ? " (this is a scenario file, not a machine: zbar simulate-run [MACHINE.toml] SCENARIO.toml)"
+                           : "")
+              << "\n";
     return kExitBadInput;
   } catch (const zbar::MachineInvalid& e) {
     std::cerr << "zbar: error: " << e.what() << "\n";

@@ -2,6 +2,8 @@
 // sensor log a controller would have recorded, with truth columns beside it.
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -133,7 +135,13 @@ int run_simulate(SimulateArgs& a) {
   try {
     scenario = load_scenario(scenario_path);
   } catch (const ScenarioFileError& e) {
-    throw UsageError(e.what());
+    // The machine given alone, or after the scenario: its first table is not a scenario's.
+    static const std::array<std::string_view, 6> machine_tables{"machine", "joints",   "bores",
+                                                                "tolerance", "bodies", "cylinders"};
+    const bool machine = std::find(machine_tables.begin(), machine_tables.end(), e.field()) != machine_tables.end();
+    throw UsageError(std::string(e.what()) + (machine ? " (this is a machine file, not a scenario: zbar "
+                                                        "simulate-run [MACHINE.toml] SCENARIO.toml)"
+                                                      : ""));
   }
   // Reading the inputs is quick; the outputs are checked next, before the run.
   // An output on an input (`--out SCENARIO.toml`) is refused: it would replace the scenario.

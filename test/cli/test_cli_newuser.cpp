@@ -115,6 +115,19 @@ TEST(CliNewUser, AFileOfTheWrongKindIsNamedAsSuch) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("the parameter set (zbar export-estimator --out) comes first, then the log"), std::string::npos)
       << r.err;
+  r = run_zbar("simulate-run " + run.scenario.string() + " " + machine.string() + " --payload 1 --out " +
+               run.at("y.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(run.scenario.string() + ":"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(this is a scenario file, not a machine: zbar simulate-run [MACHINE.toml] SCENARIO.toml)"),
+            std::string::npos)
+      << r.err;
+  r = run_zbar("simulate-run " + machine.string() + " --payload 1 --out " + run.at("y.csv").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("(this is a machine file, not a scenario: zbar simulate-run [MACHINE.toml] SCENARIO.toml)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(run.at("y.csv")));
   // A log given to zbar report or compare.
   r = run_zbar("report " + run.log.string() + " --out " + run.at("r").string());
   EXPECT_EQ(r.exit_code, 2);
