@@ -1,5 +1,7 @@
 // What every zbar executable shares: parsing with its messages, and the exit code of each error.
 #include <algorithm>
+#include <array>
+#include <string_view>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -47,6 +49,18 @@ std::string suggest_option(const CLI::App& sub, const std::string& unknown) {
   return best.empty() ? std::string() : " (did you mean " + best + "?)";
 }
 
+void refuse_negative_unsigned(CLI::App& app) {
+  for (CLI::App* sub : app.get_subcommands({}))
+    for (CLI::Option* o : sub->get_options())
+      if (o->get_type_name() == "UINT")
+        o->check(CLI::Validator(
+            [](const std::string& v) {
+              const auto b = v.find_first_not_of(" \t");
+              return b != std::string::npos && v[b] == '-' ? "value " + v + ": must be zero or more" : std::string();
+            },
+            "", "non-negative"));
+}
+
 int parse_command_line(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
@@ -59,6 +73,26 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // A misspelt option of the chosen command: name the nearest one.
     std::string hint;
+    // A misspelt command (`zbar stdy`): CLI11 says only "A subcommand is required".
+    if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
+      const std::string unknown = argv[1];
+      std::string best;
+      std::size_t best_score = 3;
+      for (const CLI::App* sub : app.get_subcommands({})) {
+        const std::string& name = sub->get_name();
+        const std::size_t score = name.rfind(unknown, 0) == 0 ? 1 : edit_distance(unknown, name);
+        if (score < best_score) {
+          best_score = score;
+          best = name;
+        } else if (score == best_score && !best.empty()) {
+          best += " or " + name;  // `zbar simulate`: both simulate commands
+        }
+      }
+      std::cerr << "zbar: error: unknown command '" << unknown << "'"
+                << (best.empty() ? std::string() : " (did you mean " + best + "?)")
+                << "\n(run 'zbar --help' for the commands)\n";
+      return kExitBadInput;
+    }
     for (const CLI::App* sub : app.get_subcommands())
       for (int i = 1; i < argc && hint.empty(); ++i) {
         std::string arg = argv[i];
@@ -66,7 +100,23 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
         arg = arg.substr(0, arg.find('='));
         if (sub->get_option_no_throw(arg) == nullptr && arg != "--help") hint = suggest_option(*sub, arg);
       }
-    std::cerr << "zbar: error: " << e.what() << hint << "\n(run 'zbar --help' or 'zbar COMMAND --help')\n";
+    std::string message = e.what();
+    // CLI11's "Could not convert: --samples = 1.5": say what the option takes instead.
+    if (const std::string prefix = "Could not convert: "; message.rfind(prefix, 0) == 0) {
+      const std::size_t eq = message.find(" = ", prefix.size());
+      if (eq != std::string::npos) {
+        const std::string name = message.substr(prefix.size(), eq - prefix.size()), value = message.substr(eq + 3);
+        std::string type;
+        for (const CLI::App* sub : app.get_subcommands())
+          if (const CLI::Option* o = sub->get_option_no_throw(name)) type = o->get_type_name();
+        const std::string takes = type == "FLOAT" ? "a number"
+                                  : type == "INT" ? "a whole number"
+                                  : type == "UINT" ? "a whole number, zero or more"
+                                                   : "a value of type " + (type.empty() ? std::string("?") : type);
+        message = "option " + name + ": '" + value + "' is not " + takes;
+      }
+    }
+    std::cerr << "zbar: error: " << message << hint << "\n(run 'zbar --help' or 'zbar COMMAND --help')\n";
     return kExitBadInput;
   }
   return -1;
@@ -76,7 +126,15 @@ int execute(const Runner& run) {
   try {
     return run ? run() : kExitOk;
   } catch (const zbar::MachineFileError& e) {
-    std::cerr << "zbar: error: " << e.what() << "\n";
+    // A scenario given where the machine belongs fails on its first table, which says nothing
+    // of the mix-up.
+    static const std::array<std::string_view, 8> scenario_tables{"scenario", "start",      "road",     "segment",
+                                                                 "vehicle",  "hydraulics", "friction", "solver"};
+    const bool scenario = std::find(scenario_tables.begin(), scenario_tables.end(), e.field()) != scenario_tables.end();
+    std::cerr << "zbar: error: " << e.what()
+              << (scenario ? " (this is a scenario file, not a machine: zbar simulate-run [MACHINE.toml] SCENARIO.toml)"
+                           : "")
+              << "\n";
     return kExitBadInput;
   } catch (const zbar::MachineInvalid& e) {
     std::cerr << "zbar: error: " << e.what() << "\n";

@@ -72,15 +72,11 @@ void write_text(const std::string& path, const std::string& text, const std::str
   }
 }
 
-// An output that cannot be written is refused before any work.
-void require_writable(const std::string& path, const std::string& option) {
-  if (path.empty()) return;
-  const std::filesystem::path p(path);
-  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec))
-    throw UsageError("option " + option + ": directory '" + dir.string() + "' does not exist");
-  if (std::filesystem::is_directory(p, ec)) throw UsageError("option " + option + ": '" + path + "' is a directory");
+// An output that cannot be written, or that is one of the inputs, is refused before any work:
+// `zbar train log.csv --json log.csv` would otherwise replace the log with the report.
+void check_file_outputs(const std::vector<reports::OutputPath>& outputs, std::vector<std::filesystem::path> inputs) {
+  std::erase_if(inputs, [](const std::filesystem::path& p) { return p.empty(); });
+  reports::check_outputs(outputs, inputs);
 }
 
 Method parse_method(const std::string& m, const std::string& option) {
@@ -237,7 +233,10 @@ int run_estimate(const EstimateArgs& a) {
     scores = score(log, est, machine.machine().full_scale_payload_kg, so);
     std::cout << brief(*scores);
   }
-  if (!a.out.empty()) write_text(a.out, estimates_csv(log, est), "--out");
+  if (!a.out.empty()) {
+    write_text(a.out, estimates_csv(log, est), "--out");
+    std::printf("wrote %s (time_s,payload_kg,status)\n", a.out.c_str());
+  }
   if (a.json.empty() && a.report.empty()) return kExitOk;
   EstimateRunInfo info;
   info.machine_name = machine.machine().name;
@@ -249,7 +248,10 @@ int run_estimate(const EstimateArgs& a) {
   info.tare_boom_force_gain = span_gain;
   const Json summary = estimate_summary(log, est, info, scores ? &*scores : nullptr, so);
   // One line: the series put one number on a line when indented.
-  if (!a.json.empty()) write_text(a.json, reports::to_json_text(summary, -1), "--json");
+  if (!a.json.empty()) {
+    write_text(a.json, reports::to_json_text(summary, -1), "--json");
+    std::printf("wrote %s (the summary, JSON)\n", a.json.c_str());
+  }
   if (!a.report.empty()) {
     // The page is drawn from the summary, exactly as zbar report SUMMARY.json draws it.
     reports::EstimateReportOptions options;
@@ -274,7 +276,11 @@ struct TareArgs {
 int run_tare(const TareArgs& a) {
   if (a.files.empty() || a.files.size() > 2)
     throw UsageError("expected [MACHINE] LOG.csv: zbar tare [MACHINE] LOG.csv --out TARE.json");
-  require_writable(a.out, "--out");
+  {
+    std::vector<std::filesystem::path> inputs(a.files.begin(), a.files.end());
+    inputs.emplace_back(a.span);
+    check_file_outputs({{"--out", a.out}}, inputs);
+  }
   const Model machine = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
   TareOptions o;
   o.method = parse_method(a.method, "--method");
@@ -310,6 +316,7 @@ int run_tare(const TareArgs& a) {
                 t.span_source.c_str(), t.span_rows, t.span_from_s, t.span_to_s, t.known_payload_kg,
                 t.span_payload_kg_before, t.boom_force_gain, t.boom_force_offset_N);
   write_text(a.out, reports::to_json_text(to_json_document(t)), "--out");
+  std::printf("wrote %s (give it to zbar estimate --tare, or zbar train --tares)\n", a.out.c_str());
   return kExitOk;
 }
 
@@ -334,8 +341,11 @@ struct TrainArgs {
 
 int run_train(const TrainArgs& a) {
   if (a.files.empty()) throw UsageError("expected [MACHINE] LOG.csv...: zbar train [MACHINE] LOG.csv... --out MODEL.json");
-  require_writable(a.out, "--out");
-  require_writable(a.json, "--json");
+  {
+    std::vector<std::filesystem::path> inputs(a.files.begin(), a.files.end());
+    inputs.insert(inputs.end(), a.tares.begin(), a.tares.end());
+    check_file_outputs({{"--out", a.out}, {"--json", a.json}}, inputs);
+  }
   // A first argument that is a machine file (TOML) is the machine; every other is a log.
   std::vector<std::string> logs = a.files;
   std::string machine_path;
@@ -440,6 +450,7 @@ int run_train(const TrainArgs& a) {
     write_text(a.json, reports::to_json_text(j), "--json");
   }
   std::printf("wrote the model to %s\n", a.out.c_str());
+  if (!a.json.empty()) std::printf("wrote the training report to %s\n", a.json.c_str());
   return kExitOk;
 }
 
@@ -453,7 +464,7 @@ struct AmbiguityArgs {
 };
 
 int run_ambiguity(const AmbiguityArgs& a) {
-  require_writable(a.json, "--json");
+  check_file_outputs({{"--json", a.json}}, {a.data});
   AmbiguityOptions o;
   o.radius = a.radius;
   o.jump = a.jump;
@@ -468,7 +479,10 @@ int run_ambiguity(const AmbiguityArgs& a) {
                 p.output_difference);
   }
   if (r.pairs.size() > shown) std::printf("  ... %zu more pairs (all in --json)\n", r.pairs.size() - shown);
-  if (!a.json.empty()) write_text(a.json, reports::to_json_text(to_json(r), -1), "--json");
+  if (!a.json.empty()) {
+    write_text(a.json, reports::to_json_text(to_json(r), -1), "--json");
+    std::printf("wrote %s (every pair, JSON)\n", a.json.c_str());
+  }
   return kExitOk;
 }
 

@@ -29,15 +29,11 @@ void write_output(const std::string& path, const std::string& content, const std
   }
 }
 
-// Refused before any work: a directory, or a folder that does not exist.
-void check_output(const std::string& path, const std::string& option) {
-  if (path.empty()) return;
-  std::error_code ec;
-  const std::filesystem::path p(path);
-  if (std::filesystem::is_directory(p, ec)) throw UsageError("option " + option + ": " + path + " is a directory");
-  const auto parent = p.parent_path();
-  if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
-    throw UsageError("option " + option + ": the folder " + parent.string() + " does not exist");
+// Refused before any work: an output that cannot be written, or that is one of the inputs
+// (`--out params.bin` would replace the parameter set with the estimates).
+void check_file_outputs(const std::vector<reports::OutputPath>& outputs, std::vector<std::filesystem::path> inputs) {
+  std::erase_if(inputs, [](const std::filesystem::path& p) { return p.empty(); });
+  reports::check_outputs(outputs, inputs);
 }
 
 std::string shortest(double v) {
@@ -64,8 +60,7 @@ struct ExportArgs {
 };
 
 int run_export(const ExportArgs& a) {
-  check_output(a.out, "--out");
-  check_output(a.header, "--header");
+  check_file_outputs({{"--out", a.out}, {"--header", a.header}}, {a.machine, a.model});
   const Model model = load_model_or_default(a.machine);
   firmware::ExportOptions o;
   o.boom_nodes = o.bucket_nodes = a.nodes;
@@ -112,6 +107,7 @@ int run_export(const ExportArgs& a) {
   write_output(a.out, std::string(bytes.begin(), bytes.end()), "--out");
   if (!a.header.empty()) write_output(a.header, firmware::parameter_set_header(bytes, "zbar_estimator_params"), "--header");
   std::cout << summary.BriefReport() << "wrote " << a.out << "\n";
+  if (!a.header.empty()) std::cout << "wrote " << a.header << " (the same set as a C header)\n";
   return kExitOk;
 }
 
@@ -123,9 +119,8 @@ struct RunArgs {
 
 int run_firmware(const RunArgs& a) {
   if (a.files.size() != 2) throw UsageError("expected PARAMS.bin LOG.csv: zbar firmware-run PARAMS.bin LOG.csv --out EST.csv");
-  check_output(a.out, "--out");
-  check_output(a.json, "--json");
-  check_output(a.scores, "--scores");
+  check_file_outputs({{"--out", a.out}, {"--json", a.json}, {"--scores", a.scores}},
+                     {a.files[0], a.files[1], a.elf, a.machine});
   if (a.host && !a.json.empty()) throw UsageError("option --json: cycle counts need the AVR (drop --host)");
   const std::vector<std::uint8_t> bytes = [&] {
     try {
@@ -138,7 +133,9 @@ int run_firmware(const RunArgs& a) {
   try {
     params = firmware::read_parameter_header(bytes, a.files[0]);
   } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
+    // The two files the other way round is the likely slip: say the order.
+    throw UsageError(std::string(e.what()) +
+                     "; the parameter set (zbar export-estimator --out) comes first, then the log");
   }
   estimator::SensorLog log;
   try {
@@ -198,6 +195,7 @@ int run_firmware(const RunArgs& a) {
       j["scored"] = a.score_second_half ? "second half" : "whole log";
       j["scores"] = estimator::to_json(s);
       write_output(a.scores, reports::to_json_text(j), "--scores");
+      std::cout << "wrote " << a.scores << " (the scores, JSON)\n";
     }
   }
   for (int j = 0; j < 8; ++j)
@@ -225,6 +223,7 @@ int run_firmware(const RunArgs& a) {
               static_cast<unsigned long long>(st.max), st.mean, static_cast<unsigned long long>(st.p99),
               static_cast<unsigned long long>(firmware::kBudgetCycles), run.resources.flash_bytes,
               run.resources.sram_bytes, run.resources.stack_bytes, a.out.c_str());
+  if (!a.json.empty()) std::printf("wrote %s (the timing and memory, JSON)\n", a.json.c_str());
   return kExitOk;
 }
 

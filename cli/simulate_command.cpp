@@ -2,6 +2,8 @@
 // sensor log a controller would have recorded, with truth columns beside it.
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -35,21 +37,6 @@ struct SimulateArgs {
   bool ideal = false, lossless = false;
 };
 
-// An output that cannot be written is a bad argument, found before any work is done.
-void require_writable(const std::string& path, const std::string& option) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw UsageError("option " + option + ": " + path + " is a directory");
-  fs::path dir = fs::path(path).parent_path();
-  if (dir.empty()) dir = ".";
-  if (!fs::is_directory(dir, ec)) throw UsageError("option " + option + ": cannot write " + path + ": no directory " + dir.string());
-  const fs::path probe = dir / (".zbar-probe-" + std::to_string(::getpid()));
-  {
-    std::ofstream f(probe);
-    if (!f) throw UsageError("option " + option + ": cannot write " + path + ": the directory is not writable");
-  }
-  fs::remove(probe, ec);
-}
 
 // Columns' printed precision: what each sensor resolves, and enough for truth.
 std::string format_row(const LogRow& r) {
@@ -135,15 +122,35 @@ int run_simulate(SimulateArgs& a) {
   const Model drawing = load_model_or_default(machine_path);
   const std::optional<Model> as_built = a.as_built.empty() ? std::nullopt : std::optional<Model>(load_model(a.as_built));
   const Model& plant = as_built ? *as_built : drawing;
+  // The machine is embedded but the scenarios are not: the README's `examples/runs/...` paths are
+  // the repository's, and from another folder they name nothing.
+  if (std::error_code ec; !std::filesystem::exists(scenario_path, ec))
+    throw UsageError(scenario_path + ": no such scenario file" +
+                     (std::filesystem::path(scenario_path).is_relative()
+                          ? " in " + std::filesystem::current_path(ec).string() +
+                                " (the example scenarios are in the repository's examples/runs/: give their path "
+                                "from here)"
+                          : std::string()));
   Scenario scenario;
   try {
     scenario = load_scenario(scenario_path);
   } catch (const ScenarioFileError& e) {
-    throw UsageError(e.what());
+    // The machine given alone, or after the scenario: its first table is not a scenario's.
+    static const std::array<std::string_view, 6> machine_tables{"machine", "joints",   "bores",
+                                                                "tolerance", "bodies", "cylinders"};
+    const bool machine = std::find(machine_tables.begin(), machine_tables.end(), e.field()) != machine_tables.end();
+    throw UsageError(std::string(e.what()) + (machine ? " (this is a machine file, not a scenario: zbar "
+                                                        "simulate-run [MACHINE.toml] SCENARIO.toml)"
+                                                      : ""));
   }
   // Reading the inputs is quick; the outputs are checked next, before the run.
-  require_writable(a.out, "--out");
-  if (!a.json.empty()) require_writable(a.json, "--json");
+  // An output on an input (`--out SCENARIO.toml`) is refused: it would replace the scenario.
+  {
+    std::vector<std::filesystem::path> inputs{scenario_path};
+    if (!machine_path.empty()) inputs.emplace_back(machine_path);
+    if (!a.as_built.empty()) inputs.emplace_back(a.as_built);
+    reports::check_outputs({{"--out", a.out}, {"--json", a.json}}, inputs);
+  }
   SimulationOptions o;
   o.payload_kg = *a.payload_kg;
   o.payload_after_kg = a.payload_after_kg;
@@ -175,6 +182,9 @@ int run_simulate(SimulateArgs& a) {
   reports::write_file_atomically(a.out, csv);
   if (!a.json.empty()) reports::write_file_atomically(a.json, reports::to_json_text(summary_json(s, a)));
   std::cout << s.FullReport();
+  std::cout << "wrote " << a.out << " (the sensor log, CSV)";
+  if (!a.json.empty()) std::cout << " and " << a.json << " (the run summary, JSON)";
+  std::cout << "\n";
   if (s.status == SimulationStatus::TippedOver) {
     // The log and summary up to the stop are written; the run itself failed physically.
     std::cerr << "zbar: error: " << s.warnings.back() << " (payload " << *a.payload_kg
@@ -190,11 +200,15 @@ void add_simulate_run_command(CLI::App& app, Runner& run) {
   auto a = std::make_shared<SimulateArgs>();
   CLI::App* sub = app.add_subcommand("simulate-run", "Run the virtual loader through a scenario and write its sensor log");
   sub->add_option("files", a->files, "[MACHINE] SCENARIO.toml (the machine defaults to the embedded zbar-15t)");  // counted by the command, whose message says what is expected
-  sub->add_option("--payload", a->payload_kg, "Payload in the bucket, kg");
+  sub->add_option("--payload", a->payload_kg, "Payload in the bucket, kg (required; 0 for an empty bucket)");
   sub->add_option("--payload-after", a->payload_after_kg, "Payload from --change-at on, kg");
   sub->add_option("--change-at", a->change_at_s, "Time of the payload change, s");
-  sub->add_option("--seed", a->seed, "Seed of the road and the sensor errors")->capture_default_str();
-  sub->add_option("--out", a->out, "Log (CSV) to write");
+  sub->add_option("--seed", a->seed,
+                  "Seed of the road and the sensor errors (the machine's transducer offsets and gains: a tare run "
+                  "with the same seed is the same machine's tare)")
+      ->capture_default_str();
+  sub->add_option("--out", a->out,
+                  "Log (CSV) to write (required): the sensors' columns, then the truth's (true_payload_kg, ...)");
   sub->add_option("--json", a->json, "Write the run summary (with the integrator's step statistics) as JSON");
   sub->add_option("--as-built", a->as_built, "Simulate this individual machine (as-built file); MACHINE stays the drawing");
   sub->add_option("--oil-temp", a->oil_temp_C, "Oil temperature, C")->capture_default_str();

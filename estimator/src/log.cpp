@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -110,6 +111,29 @@ std::optional<double> to_number(const std::string& cell) {
   return v;
 }
 
+// The text a table starts at. A spreadsheet's "CSV UTF-8" begins with a byte-order mark, which
+// would otherwise be part of the first column's name ("time_s missing from the header"); zbar's
+// own JSON (a study, a model, a tare) given where a table belongs is named as such.
+std::string_view table_text(std::string_view text, const std::string& source, bool log) {
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return text;
+  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(first), '\n'));
+  if (text[first] == '{')
+    throw LogFileError(source, line, "",
+                       log ? "a JSON document, not a sensor log; a log is a CSV table whose header starts with time_s "
+                             "(zbar simulate-run --out writes one)"
+                           : "a JSON document, not a CSV table with a header");
+  // A machine or scenario file given where a log belongs (the files of `zbar estimate [MACHINE]
+  // LOG.csv` the other way round): a TOML table or comment line first.
+  if (text[first] == '[' || text[first] == '#')
+    throw LogFileError(source, line, "",
+                       log ? "a TOML file (a machine or a scenario?), not a sensor log; a machine file comes before "
+                             "the log: zbar COMMAND [MACHINE.toml] LOG.csv"
+                           : "a TOML file (a machine or a scenario?), not a CSV table with a header");
+  return text;
+}
+
 struct RowError {
   std::string column;
   std::string reason;
@@ -118,6 +142,7 @@ struct RowError {
 }  // namespace
 
 SensorLog parse_log(std::string_view text, const std::string& source, const LogReadOptions& options) {
+  text = table_text(text, source, true);
   const auto first_newline = text.find('\n');
   const std::string_view first_line = text.substr(0, first_newline);
   const bool study = first_line.find('\t') != std::string_view::npos;
@@ -151,8 +176,20 @@ SensorLog parse_log(std::string_view text, const std::string& source, const LogR
       log.extra[names[i]];
     }
   }
+  // A spreadsheet set to another list separator writes the whole header as one field.
+  if (!study && names.size() == 1 && names[0].find(';') != std::string::npos)
+    throw LogFileError(source, header.line, "",
+                       "the header is one column with ';' in it: a log is separated by commas (a spreadsheet's "
+                       "list separator set to ';' writes semicolons, and often decimal commas)");
   for (std::size_t c = 0; c < kAx; ++c)
     if (at[c] < 0) {
+      const std::string_view want = study ? kStudyNames[c] : kLoaderNames[c];
+      for (const std::string& n : names)
+        if (n.size() == want.size() && std::equal(n.begin(), n.end(), want.begin(), [](char x, char y) {
+              return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+            }))
+          throw LogFileError(source, header.line, std::string(want),
+                             "missing from the header, which has '" + n + "': column names are case-sensitive");
       std::string list;
       for (std::size_t k = 0; k < kAx; ++k)
         list += (list.empty() ? "" : study ? "\t" : ",") + std::string(study ? kStudyNames[k] : kLoaderNames[k]);
@@ -223,6 +260,7 @@ const std::vector<double>& NumericTable::column(const std::string& name) const {
 }
 
 NumericTable parse_table(std::string_view text, const std::string& source, bool skip_bad_rows) {
+  text = table_text(text, source, false);
   const std::string_view first_line = text.substr(0, text.find('\n'));
   const std::vector<Record> records =
       tokenize(text, source, first_line.find('\t') != std::string_view::npos ? '\t' : ',');

@@ -1,3 +1,5 @@
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "zbar/estimator/log.hpp"
@@ -92,6 +94,42 @@ TEST(Log, ReadsTheReferenceStudysAppendixE) {
   EXPECT_EQ(log.rows.front().boom_rod_kPa, 307.0);
   EXPECT_EQ(log.rows.front().bucket_rod_kPa, -1630.0);
   EXPECT_EQ(log.rows.back().boom_head_kPa, 10300.0);
+}
+
+TEST(Log, AByteOrderMarkIsSkippedAndAJsonDocumentIsNamed) {
+  const std::string rows = "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n0.015,301,9001,10.1,-51,2001,50,0,9.81,3436\n";
+  const SensorLog plain = parse_log(kHeader + rows, "run.csv");
+  const SensorLog marked = parse_log("\xEF\xBB\xBF" + kHeader + rows, "run.csv");
+  ASSERT_EQ(marked.size(), plain.size());
+  EXPECT_EQ(marked.rows[1].boom_head_kPa, plain.rows[1].boom_head_kPa);
+  EXPECT_EQ(marked.lines, plain.lines);
+  // Only at the start: a mark inside the header is a column name of its own.
+  expect_error("time_s,\xEF\xBB\xBF" + kHeader.substr(7) + rows, 1, "boom_rod_kPa", "missing from the header");
+  expect_error("\n  {\"format\": \"zbar.study/1\"}\n", 2, "", "a JSON document, not a sensor log");
+  // A machine file given where the log belongs (`zbar estimate LOG.csv MACHINE.toml`).
+  expect_error("# Representative 15-t\n[machine]\nname = \"zbar-15t\"\n", 1, "", "a machine file comes before the log");
+}
+
+TEST(Log, ASemicolonSeparatedOrMiscasedHeaderSaysSo) {
+  std::string semi = kHeader + "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n";
+  std::replace(semi.begin(), semi.end(), ',', ';');
+  expect_error(semi, 1, "", "a log is separated by commas");
+  std::string lower = kHeader;
+  lower.replace(lower.find("boom_rod_kPa"), 12, "boom_rod_kpa");
+  expect_error(lower + "0,300,9000,10,-50,2000,50,0.1,9.8,3436\n", 1, "boom_rod_kPa",
+               "which has 'boom_rod_kpa': column names are case-sensitive");
+}
+
+TEST(Log, ATableForAmbiguitySkipsTheMarkAndNamesAJsonDocument) {
+  const NumericTable t = parse_table("\xEF\xBB\xBF" "a,b\n1,2\n", "data.csv");
+  ASSERT_EQ(t.names.size(), 2u);
+  EXPECT_EQ(t.names[0], "a");
+  try {
+    parse_table("{}", "data.csv");
+    FAIL() << "accepted";
+  } catch (const LogFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("data.csv:1: a JSON document, not a CSV table"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
