@@ -13,6 +13,7 @@
 #include "zbar/estimator/evaluate.hpp"
 #include "zbar/estimator/log.hpp"
 #include "zbar/estimator/model.hpp"
+#include "zbar/estimator/tare.hpp"
 #include "zbar/firmware/export.hpp"
 #include "zbar/firmware/run.hpp"
 #include "zbar/kinematics/machine_file.hpp"
@@ -51,7 +52,7 @@ firmware::TransducerRange range_option(const std::vector<double>& v, const firmw
 }
 
 struct ExportArgs {
-  std::string machine, model, method, out, header;
+  std::string machine, model, method, out, header, tare;
   int nodes = 49;
   int dynamic_nodes = 17;
   std::optional<double> input_cutoff_hz;
@@ -60,7 +61,7 @@ struct ExportArgs {
 };
 
 int run_export(const ExportArgs& a) {
-  check_file_outputs({{"--out", a.out}, {"--header", a.header}}, {a.machine, a.model});
+  check_file_outputs({{"--out", a.out}, {"--header", a.header}}, {a.machine, a.model, a.tare});
   const Model model = load_model_or_default(a.machine);
   firmware::ExportOptions o;
   o.boom_nodes = o.bucket_nodes = a.nodes;
@@ -94,6 +95,18 @@ int run_export(const ExportArgs& a) {
     est = firmware::eq1_model(model, a.input_cutoff_hz.value_or(estimator::default_input_cutoff_hz(estimator::Method::ThesisEq1)));
   } else {
     est = firmware::static_model(model, a.input_cutoff_hz.value_or(estimator::default_input_cutoff_hz(estimator::Method::Static)));
+  }
+  if (!a.tare.empty()) {
+    // As zbar estimate --tare reads it: a tare of another design is refused.
+    try {
+      const estimator::Tare t = estimator::read_tare_json(a.tare);
+      estimator::require_same_design(t, model.machine(), a.tare);
+      o.boom_force_offset_N = t.boom_force_offset_N;
+      o.boom_force_gain = t.boom_force_gain;
+    } catch (const estimator::ModelFileError& e) {
+      throw UsageError(e.what());
+    }
+    if (!o.IsValid(&why)) throw UsageError("option --tare: " + a.tare + ": " + why);
   }
   firmware::ExportSummary summary;
   std::vector<std::uint8_t> bytes;
@@ -239,6 +252,9 @@ void add_firmware_commands(CLI::App& app, Runner& run) {
     sub->add_option("--method", a->method, "static (default without --model), thesis-eq1, dynamic, or the model's method");
     sub->add_option("--out", a->out, "Parameter set to write (binary)")->required();
     sub->add_option("--header", a->header, "Also write the set as a C header");
+    sub->add_option("--tare", a->tare,
+                    "A tare (and span) from zbar tare, carried in the set: the core subtracts its boom force offset "
+                    "and divides by its gain, as zbar estimate --tare does");
     sub->add_option("--nodes", a->nodes, "Table nodes over each cylinder's stroke")->capture_default_str();
     sub->add_option("--dynamic-nodes", a->dynamic_nodes,
                     "Dynamic methods: the dynamic inverse's table nodes over each stroke")

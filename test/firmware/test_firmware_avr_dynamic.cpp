@@ -73,6 +73,32 @@ TEST(FirmwareAvrDynamic, DynamicNetBitIdenticalToTheHostOverALogAndExtremeInputs
   expect_identical(bytes, coded_log(bytes, 2500.0, 1.7), "dynamic_net");
 }
 
+// dynamic-net with the operator's tare and span in the set (zbar export-estimator --tare):
+// the offset's subtraction and the gain's product, saturating at the extreme inputs, the same
+// bits on the AVR as on the host; and the host's estimates differ from the untared set's, so
+// the tare is in them. The weighing window as `default` carries it, too.
+TEST(FirmwareAvrDynamic, DynamicNetWithATareAndASpanBitIdenticalToTheHost) {
+  const Model model = default_model();
+  estimator::EstimatorModel est = dynamic_net(model);
+  est.hold_bucket_mmps = 10.0;
+  est.hold_after_s = 1.0;
+  est.hold_release_kg = 675.0;
+  firmware::ExportOptions o;
+  o.boom_force_offset_N = 1641.0;
+  o.boom_force_gain = 1.043;
+  const auto bytes = firmware::export_parameter_set(model, est, o);
+  const firmware::CodedLog coded = coded_log(bytes, 3000.0, 0.9);
+  const auto untared = firmware::export_parameter_set(model, est, firmware::ExportOptions{});
+  const firmware::LogRun with = firmware::run_on_host(bytes, coded), without = firmware::run_on_host(untared, coded);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < with.estimates.size(); ++i)
+    differ += with.estimates[i].payload_kg != without.estimates[i].payload_kg;
+  EXPECT_GT(differ, with.estimates.size() / 2) << "the tare does not reach the estimates";
+  expect_identical(bytes, coded, "dynamic_net_tare_span");
+  o.boom_force_gain = 1.0;  // the tare alone: no product
+  expect_identical(firmware::export_parameter_set(model, est, o), coded, "dynamic_net_tare");
+}
+
 // dynamic-net with the weighing window (as `default` carries it): the bucket moves in the
 // synthetic log and in the corner steps, so rows are held (and released) on both. Its
 // release by persistence is tight here (50 kg for 0.15 s) so that it fires on this log:

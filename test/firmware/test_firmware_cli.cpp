@@ -87,6 +87,60 @@ TEST(FirmwareCli, ThesisEq1ExportsAndTheRunIsScoredLikeZbarEstimate) {
   EXPECT_NE(r.err.find("true_payload_kg"), std::string::npos) << r.err;
 }
 
+// export-estimator --tare: the tare's offset and the span's gain in the set (read back from
+// the header), the brief report saying so, the firmware's estimates moved by them; a tare of
+// another design, a damaged one and one the core cannot carry are exit 2 naming the file.
+TEST(FirmwareCli, ExportCarriesTheTareAndRefusesAForeignOrBadOne) {
+  TempDir dir;
+  const std::string hash = estimator::geometry_hash(default_model().machine());
+  const auto tare = dir.write("tare.json", "{\"format\": \"zbar.estimator-tare/2\", \"machine\": {\"geometry_hash\": \"" +
+                                               hash + "\"}, \"boom_force_offset_N\": 1641.25, \"boom_force_gain\": 1.04}");
+  const auto params = dir.path() / "tared.bin";
+  auto r = run_zbar("export-estimator --tare " + tare.string() + " --out " + params.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("tare 1641.25 N, span gain 1.04"), std::string::npos) << r.out;
+  const auto bytes = firmware::read_parameter_file(params.string());
+  const fxcore::Params p = firmware::read_parameter_header(bytes, params.string());
+  EXPECT_EQ(p.boom_force_offset_q4, 1641 * 16 + 4);
+  EXPECT_NEAR(1.0 / firmware::scale_value(p.boom_force_inv_gain), 1.04, 1e-7);
+  const auto plain = dir.path() / "plain.bin";
+  ASSERT_EQ(run_zbar("export-estimator --out " + plain.string()).exit_code, 0);
+  const auto log = dir.path() / "log.csv";
+  SyntheticLogOptions o;
+  o.payload_kg = 3000.0;
+  o.duration_s = 1.5;
+  std::ofstream(log) << synthetic_log(default_model(), o);
+  ASSERT_EQ(run_zbar("firmware-run --host " + params.string() + " " + log.string() + " --out " +
+                     (dir.path() / "t.csv").string()).exit_code, 0);
+  ASSERT_EQ(run_zbar("firmware-run --host " + plain.string() + " " + log.string() + " --out " +
+                     (dir.path() / "p.csv").string()).exit_code, 0);
+  EXPECT_NE(read_text(dir.path() / "t.csv"), read_text(dir.path() / "p.csv"));
+
+  const auto foreign = dir.write("foreign.json", "{\"format\": \"zbar.estimator-tare/1\", \"machine\": "
+                                                 "{\"geometry_hash\": \"0123456789abcdef\"}, \"boom_force_offset_N\": 100}");
+  r = run_zbar("export-estimator --tare " + foreign.string() + " --out " + (dir.path() / "f.bin").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("foreign.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("design"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "f.bin"));
+  const auto damaged = dir.write("damaged.json", "{\"format\": \"zbar.estimator-tare/1\", \"machine\": "
+                                                 "{\"geometry_hash\": \"" + hash + "\"}}");
+  r = run_zbar("export-estimator --tare " + damaged.string() + " --out " + (dir.path() / "d.bin").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("damaged.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("/boom_force_offset_N"), std::string::npos) << r.err;
+  const auto huge = dir.write("huge.json", "{\"format\": \"zbar.estimator-tare/1\", \"machine\": "
+                                           "{\"geometry_hash\": \"" + hash + "\"}, \"boom_force_offset_N\": 1e12}");
+  r = run_zbar("export-estimator --tare " + huge.string() + " --out " + (dir.path() / "h.bin").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("huge.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("boom_force_offset_N"), std::string::npos) << r.err;
+  r = run_zbar("export-estimator --tare " + (dir.path() / "none.json").string() + " --out " +
+               (dir.path() / "n.bin").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("none.json"), std::string::npos) << r.err;
+}
+
 TEST(FirmwareCli, BadInputIsExitTwoWithTheReason) {
   TempDir dir;
   const auto params = dir.path() / "params.bin";

@@ -178,8 +178,8 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   const Model model = default_model();
   std::vector<std::uint8_t> bytes = static_params(model);
   const Params p = firmware::read_parameter_header(bytes, "<set>");
-  EXPECT_EQ(p.version, 5);
-  EXPECT_EQ(p.header_bytes, 433);  // as estimator/firmware/README.md says
+  EXPECT_EQ(p.version, 6);
+  EXPECT_EQ(p.header_bytes, 442);  // as estimator/firmware/README.md says
   EXPECT_EQ(p.total_bytes, bytes.size());
   EXPECT_EQ(p.boom_axis.nodes, 49);
   EXPECT_EQ(p.method, fxcore::kMethodStatic);
@@ -200,6 +200,11 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
   auto version4 = bytes;
   version4[4] = 4;  // a version 4 set (before the release by persistence) likewise
   EXPECT_EQ(load(version4), fxcore::kLoadBadVersion);
+  auto version5 = bytes;
+  version5[4] = 5;  // a version 5 set (before the tare and the span) likewise
+  EXPECT_EQ(load(version5), fxcore::kLoadBadVersion);
+  EXPECT_EQ(p.boom_force_offset_q4, 0);  // untared: no offset, no span's product
+  EXPECT_EQ(p.boom_force_inv_gain.m, 0);
   EXPECT_THROW(
       {
         try {
@@ -232,12 +237,13 @@ struct Comparison {
   std::size_t rows = 0;
 };
 // The yardstick is the estimator's own double-precision pipeline (zbar::estimator::Pipeline).
+// With a tare (offset N, gain), the double pipeline gets the same as zbar estimate --tare does.
 Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, const estimator::EstimatorModel& est,
-                   const estimator::SensorLog& log, bool accelerometer) {
+                   const estimator::SensorLog& log, bool accelerometer, double tare_N = 0.0, double gain = 1.0) {
   const Params p = firmware::read_parameter_header(bytes, "<set>");
   const firmware::CodedLog coded = firmware::to_codes(p, log);
   const firmware::LogRun run = firmware::run_on_host(bytes, coded);
-  const estimator::Pipeline reference(model, est, accelerometer);
+  const estimator::Pipeline reference(model, est, accelerometer, tare_N, gain);
   estimator::PipelineState state = reference.make_state();
   const firmware::Transducers t = firmware::transducers_of(p);
   std::vector<double> diff;
@@ -337,6 +343,87 @@ TEST(FirmwareCoreAccuracy, HybridNetworkOnEq1WithinATenthOfAPercentOfFullScaleOf
                 payload, c.p95, c.max, c.rows);
     EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
   }
+}
+
+// The tare and the span in the set (version 6): exported as N Q4 and as 1 / gain, read back
+// as written, and the core against zbar estimate --tare's pipeline with the same offset and
+// gain within the untared bound (0.1 % FS p95, 0.3 % max), for the static inverse, thesis-eq1
+// (its moment of the same force) and a residual network on static_kg. The offset is large
+// (+2,500 N, worth about 110 kg at these poses) so that a core that left it out would fail.
+TEST(FirmwareCoreAccuracy, TareAndSpanAsTheDoublePipelineAppliesThem) {
+  const Model model = default_model();
+  constexpr double kTareN = 2500.0;
+  for (double gain : {1.0, 1.037, 0.962}) {
+    firmware::ExportOptions o;
+    o.boom_force_offset_N = kTareN;
+    o.boom_force_gain = gain;
+    firmware::ExportSummary summary;
+    const auto bytes = firmware::export_parameter_set(model, firmware::static_model(model), o, &summary);
+    const Params p = firmware::read_parameter_header(bytes, "<set>");
+    EXPECT_EQ(p.boom_force_offset_q4, std::int32_t(kTareN * 16.0));
+    EXPECT_EQ(summary.boom_force_offset_N, kTareN);
+    if (gain == 1.0) {
+      EXPECT_EQ(p.boom_force_inv_gain.m, 0) << "no span: no product";
+    } else {
+      EXPECT_GT(p.boom_force_inv_gain.m, 1 << 22);
+      EXPECT_NEAR(firmware::scale_value(p.boom_force_inv_gain) * gain, 1.0, 1e-7);
+      EXPECT_NEAR(summary.boom_force_gain, gain, 1e-7);
+      EXPECT_NE(summary.BriefReport().find("span gain"), std::string::npos) << summary.BriefReport();
+    }
+    EXPECT_NE(summary.BriefReport().find("tare 2500 N"), std::string::npos) << summary.BriefReport();
+    const auto untared = static_params(model);
+    for (double payload : {0.0, 3436.0, 6750.0}) {
+      SyntheticLogOptions lo;
+      lo.payload_kg = payload;
+      lo.phase = 0.4 + payload / 1700.0;
+      const estimator::SensorLog log = log_of(model, lo);
+      const Comparison c = compare(model, bytes, firmware::static_model(model), log, true, kTareN, gain);
+      std::printf("static, tare %.0f N, gain %.3f, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg\n", kTareN,
+                  gain, payload, c.p95, c.max);
+      EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "gain " << gain << " payload " << payload;
+      EXPECT_LE(c.max, 0.003 * kFullScaleKg) << "gain " << gain << " payload " << payload;
+      // The untared set is far from the tared double pipeline: the comparison sees the tare.
+      const Comparison off = compare(model, untared, firmware::static_model(model), log, true, kTareN, gain);
+      EXPECT_GT(off.p95, 50.0) << "gain " << gain << " payload " << payload;
+    }
+  }
+  firmware::ExportOptions o;
+  o.boom_force_offset_N = -1800.0;
+  o.boom_force_gain = 1.05;
+  const auto eq1 = firmware::export_parameter_set(model, firmware::eq1_model(model), o);
+  const estimator::EstimatorModel net = residual_network(model);
+  const auto residual = firmware::export_parameter_set(model, net, o);
+  for (double payload : {0.0, 5563.0}) {
+    SyntheticLogOptions lo;
+    lo.payload_kg = payload;
+    lo.phase = 0.7 + payload / 2100.0;
+    const estimator::SensorLog log = log_of(model, lo);
+    const Comparison ce = compare(model, eq1, firmware::eq1_model(model), log, true, -1800.0, 1.05);
+    const Comparison cn = compare(model, residual, net, log, true, -1800.0, 1.05);
+    std::printf("tare -1800 N, gain 1.05, payload %.0f kg: thesis-eq1 p95 %.2f kg, residual network p95 %.2f kg\n",
+                payload, ce.p95, cn.p95);
+    EXPECT_LE(ce.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+    EXPECT_LE(cn.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+  }
+  // A tare the exporter cannot carry says which option.
+  firmware::ExportOptions bad;
+  bad.boom_force_gain = 1.5;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("boom_force_gain"), std::string::npos) << why;
+  bad = firmware::ExportOptions{};
+  bad.boom_force_offset_N = std::nan("");
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("boom_force_offset_N"), std::string::npos) << why;
+  EXPECT_THROW(firmware::export_parameter_set(model, firmware::static_model(model), bad), std::invalid_argument);
+  // A negative inverse gain (a set the exporter never writes) is refused by the loader.
+  auto bytes = firmware::export_parameter_set(model, firmware::static_model(model), o);
+  Params p = firmware::read_parameter_header(bytes, "<set>");
+  p.boom_force_inv_gain.m = -p.boom_force_inv_gain.m;
+  rewrite_header(bytes, p);
+  const ByteSpan span{bytes.data(), bytes.size()};
+  fxcore::Estimator<ByteSpan> e;
+  EXPECT_EQ(e.load(span), fxcore::kLoadBadLayout);
 }
 
 TEST(FirmwareCoreAccuracy, TanhTableWithinAQuarterLsb) {

@@ -138,6 +138,11 @@ bool ExportOptions::IsValid(std::string* why) const {
     return fail("dynamic_boom_nodes = " + std::to_string(dynamic_boom_nodes) + ": needs 2..129");
   if (dynamic_bucket_nodes < 2 || dynamic_bucket_nodes > 129)
     return fail("dynamic_bucket_nodes = " + std::to_string(dynamic_bucket_nodes) + ": needs 2..129");
+  if (!std::isfinite(boom_force_offset_N) || std::abs(boom_force_offset_N) > 1e7)
+    return fail("boom_force_offset_N = " + num(boom_force_offset_N) + ": needs a finite offset within 1e7 N");
+  // The range measure_span accepts (tare.hpp): a transducer's gain error, not a wrong weight.
+  if (!(boom_force_gain >= 0.8 && boom_force_gain <= 1.25))
+    return fail("boom_force_gain = " + num(boom_force_gain) + ": needs 0.8..1.25");
   return transducers.IsValid(why);
 }
 
@@ -282,6 +287,10 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   p.head_force = make_scale(std::ldexp(boom.count * boom.head_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
   p.rod_force = make_scale(std::ldexp(boom.count * boom.rod_side_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
   p.gravity_q16 = to_i32(std::ldexp(kStandardGravity, kAccelFrac), "gravity");
+  // The tare in the force's own Q4 (1/16 N, a 0.0016 kg step on zbar-15t's boom); the span as
+  // its reciprocal, a Scale like the areas (relative 2^-23), none for a gain of exactly 1.
+  p.boom_force_offset_q4 = to_i32(std::ldexp(options.boom_force_offset_N, kForceFrac), "boom_force_offset_N");
+  p.boom_force_inv_gain = options.boom_force_gain == 1.0 ? Scale{0, 0} : make_scale(1.0 / options.boom_force_gain);
 
   // Table over the true pin-to-pin lengths the cylinders can take, retracted to extended.
   Axis* axes[2] = {&p.boom_axis, &p.bucket_axis};
@@ -511,6 +520,8 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
     summary->hold_release_kg = p.hold_release_kg;
     summary->hold_persist_kg = p.hold_persist_kg;
     summary->hold_persist_rows = p.hold_persist_rows;
+    summary->boom_force_offset_N = std::ldexp(double(p.boom_force_offset_q4), -kForceFrac);
+    summary->boom_force_gain = p.boom_force_inv_gain.m == 0 ? 1.0 : 1.0 / scale_value(p.boom_force_inv_gain);
     summary->dynamic = dynamic;
     for (int g = 0; g < 4; ++g) {
       summary->dynamic_exp[g] = p.dyn_exp[g];
@@ -534,6 +545,10 @@ std::string ExportSummary::BriefReport() const {
       << " rows, release " << hold_release_kg << " kg";
   if (hold_velocity_q12 > 0 && hold_persist_rows > 0)
     s << ", or " << hold_persist_kg << " kg for " << hold_persist_rows << " rows";
+  if (boom_force_offset_N != 0.0 || boom_force_gain != 1.0) {
+    s << "; tare " << num(boom_force_offset_N) << " N";
+    if (boom_force_gain != 1.0) s << ", span gain " << num(boom_force_gain);
+  }
   if (dynamic)
     s << "; dynamic table link_m Q" << dynamic_exp[0] << " (max " << num(dynamic_max[0]) << "), link_c Q"
       << dynamic_exp[1] << " (max " << num(dynamic_max[1]) << "), pay_m Q" << dynamic_exp[2] << " (max "

@@ -168,7 +168,12 @@ class Estimator {
     first_ = false;
     if (p_.hold_velocity_q12 > 0) hold_tick();
 
-    t_.force_q4 = sub_sat(scale(eng[kBoomHead], p_.head_force, sat), scale(eng[kBoomRod], p_.rod_force, sat), sat);
+    int32_t force = sub_sat(scale(eng[kBoomHead], p_.head_force, sat), scale(eng[kBoomRod], p_.rod_force, sat), sat);
+    // Less the tare, over the span's gain (params.hpp): every method's force, as in the double
+    // pipeline's step 4; a set without them skips both.
+    if (p_.boom_force_offset_q4 != 0) force = sub_sat(force, p_.boom_force_offset_q4, sat);
+    if (p_.boom_force_inv_gain.m != 0) force = scale(force, p_.boom_force_inv_gain, sat);
+    t_.force_q4 = force;
     static_estimate(eng, status, sat);
     const bool dynamic_method = p_.method == kMethodDynamic || p_.method == kMethodDynamicResidual;
     t_.dynamic_q4 = 0;
@@ -258,9 +263,10 @@ class Estimator {
     if (p_.input_filter_order < 1 || p_.input_filter_order > kMaxInputFilterOrder) return false;
     for (int i = 0; i < kChannelCount; ++i)
       if (p_.channel[i].k.s > 62) return false;
-    const Scale* scales[3] = {&p_.inv_dt, &p_.head_force, &p_.rod_force};
-    for (int i = 0; i < 3; ++i)
+    const Scale* scales[4] = {&p_.inv_dt, &p_.head_force, &p_.rod_force, &p_.boom_force_inv_gain};
+    for (int i = 0; i < 4; ++i)
       if (scales[i]->s > 62) return false;
+    if (p_.boom_force_inv_gain.m < 0) return false;  // a span's gain is positive (0: none)
     const Axis* axes[2] = {&p_.boom_axis, &p_.bucket_axis};
     for (int i = 0; i < 2; ++i)
       if (axes[i]->nodes < 2 || axes[i]->nodes > 256 || axes[i]->inv_step.s > 62) return false;

@@ -1,7 +1,7 @@
 #pragma once
 // The parameter set: everything one machine's estimator needs, as one little-endian byte
 // block that the firmware reads from a fixed flash region (format "zbar.estimator-params",
-// version 5, described field by field in estimator/firmware/README.md). `zbar export-estimator`
+// version 6, described field by field in estimator/firmware/README.md). `zbar export-estimator`
 // writes it; the firmware is the same for every machine.
 //
 // Layout: the header (visit_header, in that order, fixed size kHeaderBytes), then the
@@ -20,7 +20,7 @@ namespace zbar {
 namespace fxcore {
 
 constexpr uint32_t kParamsMagic = 0x5045425Au;  // bytes "ZBEP"
-constexpr uint16_t kParamsVersion = 5;  // 2: the eq1 table; 3: the filter order and the dynamic table; 4: the weighing window; 5: its release by persistence (older sets are refused)
+constexpr uint16_t kParamsVersion = 6;  // 2: the eq1 table; 3: the filter order and the dynamic table; 4: the weighing window; 5: its release by persistence; 6: the tare and the span (older sets are refused)
 constexpr int kChannelCount = 8;
 constexpr int kMaxFeatures = 16;
 constexpr int kMaxLayers = 4;
@@ -156,6 +156,12 @@ struct Params {
   // one for hold_persist_rows rows running release it (0: no such release).
   int32_t hold_persist_kg;
   uint16_t hold_persist_rows;
+  // Version 6. The operator's tare and span (estimator/include/zbar/estimator/tare.hpp), as
+  // the double pipeline's step 4 applies them: the boom force read less boom_force_offset_q4
+  // (N Q4), times boom_force_inv_gain (N Q4 -> N Q4: 1 / the span's gain; m = 0: no span, the
+  // force as it is, without the product). A machine's calibration, like its tables.
+  int32_t boom_force_offset_q4;
+  Scale boom_force_inv_gain;
 };
 
 // Field order of the header, shared by reader and writer. V has u8/i8/u16/i32/u32 taking
@@ -224,6 +230,8 @@ void visit_header(V& v, Params& p) {
   v.i32(p.hold_release_kg);
   v.i32(p.hold_persist_kg);
   v.u16(p.hold_persist_rows);
+  v.i32(p.boom_force_offset_q4);
+  visit_scale(v, p.boom_force_inv_gain);
 }
 
 // Counts the header's bytes (a visitor that only adds up sizes).

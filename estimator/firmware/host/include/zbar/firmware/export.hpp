@@ -52,6 +52,11 @@ struct ExportOptions {
   int dynamic_boom_nodes = 17;
   int dynamic_bucket_nodes = 17;
   Transducers transducers;
+  // The machine's tare and span (zbar tare; estimator/tare.hpp), carried in the set: the core
+  // subtracts the offset (N) from the boom force and divides by the gain, as zbar estimate
+  // --tare does. 0 and 1: untared.
+  double boom_force_offset_N = 0.0;
+  double boom_force_gain = 1.0;
 
   bool IsValid(std::string* why) const;
 };
@@ -77,6 +82,9 @@ struct ExportSummary {
   // Its release by persistence (hold_persist_rows 0: none): d integer kg, P rows.
   std::int32_t hold_persist_kg = 0;
   int hold_persist_rows = 0;
+  // The tare and span as carried (offset N Q4 as N; the gain as 1 / the core's inverse).
+  double boom_force_offset_N = 0.0;
+  double boom_force_gain = 1.0;
   bool dynamic = false;  // the set carries the dynamic table
   std::array<int, 4> dynamic_exp{};
   std::array<double, 4> dynamic_max{};
