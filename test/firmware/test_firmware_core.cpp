@@ -496,7 +496,10 @@ Interval static_bounds(const Params& p, const std::vector<std::uint8_t>& bytes, 
     const Interval dl = check(minus(eng[4 + k], eng[4 + k]), "length difference");
     check(scaled(dl, p.inv_dt), "velocity");  // its filter stays within [min, max] of these and 0
   }
-  const Interval force = check(minus(scaled(eng[0], p.head_force), scaled(eng[1], p.rod_force)), "force");
+  Interval force = check(minus(scaled(eng[0], p.head_force), scaled(eng[1], p.rod_force)), "force");
+  // Less the tare, over the span's gain (version 6; none: the force as it is).
+  force = check(plus(force, -static_cast<long double>(p.boom_force_offset_q4)), "tared force");
+  if (p.boom_force_inv_gain.m != 0) force = check(scaled(force, p.boom_force_inv_gain), "spanned force");
   const fxcore::Axis* axes[2] = {&p.boom_axis, &p.bucket_axis};
   for (int a = 0; a < 2; ++a) {
     const auto origin = static_cast<long double>(axes[a]->origin);
@@ -545,9 +548,17 @@ Interval static_bounds(const Params& p, const std::vector<std::uint8_t>& bytes, 
 
 TEST(FirmwareCoreOverflow, NoIntermediateLeavesItsWidthAnywhereInTheAdcBox) {
   const Model model = default_model();
-  for (int set = 0; set < 3; ++set) {
+  // Sets 3 and 4: static and thesis-eq1 with the largest tare the exporter takes (1e7 N)
+  // and the smallest span's gain (0.8: the largest 1 / gain).
+  firmware::ExportOptions tared;
+  tared.boom_force_offset_N = -1e7;
+  tared.boom_force_gain = 0.8;
+  for (int set = 0; set < 5; ++set) {
     const bool accel = set != 1;
-    const auto bytes = set == 2 ? eq1_params(model) : static_params(model, accel);
+    const auto bytes = set == 2 ? eq1_params(model)
+                       : set == 3 ? firmware::export_parameter_set(model, firmware::static_model(model), tared)
+                       : set == 4 ? firmware::export_parameter_set(model, firmware::eq1_model(model), tared)
+                                  : static_params(model, accel);
     const Params p = firmware::read_parameter_header(bytes, "<set>");
     bool ok = false;
     const Interval kg = static_bounds(p, bytes, ok);
@@ -559,9 +570,17 @@ TEST(FirmwareCoreOverflow, NoIntermediateLeavesItsWidthAnywhereInTheAdcBox) {
 
 TEST(FirmwareCoreOverflow, ExhaustiveCornersNeverSaturateAndRailsAreReported) {
   const Model model = default_model();
-  for (int set = 0; set < 3; ++set) {
+  // Sets 3 and 4: static and thesis-eq1 with the largest tare the exporter takes (1e7 N)
+  // and the smallest span's gain (0.8: the largest 1 / gain).
+  firmware::ExportOptions tared;
+  tared.boom_force_offset_N = -1e7;
+  tared.boom_force_gain = 0.8;
+  for (int set = 0; set < 5; ++set) {
     const bool accel = set != 1;
-    const auto bytes = set == 2 ? eq1_params(model) : static_params(model, accel);
+    const auto bytes = set == 2 ? eq1_params(model)
+                       : set == 3 ? firmware::export_parameter_set(model, firmware::static_model(model), tared)
+                       : set == 4 ? firmware::export_parameter_set(model, firmware::eq1_model(model), tared)
+                                  : static_params(model, accel);
     const Params p = firmware::read_parameter_header(bytes, "<set>");
     const ByteSpan span{bytes.data(), bytes.size()};
     fxcore::Estimator<ByteSpan> e;

@@ -11,7 +11,13 @@ table beside the double-precision figures: the 95th percentile of |error| in % o
 parked / moving, the worst run of each set, as protocol.py's compact table has them; and the
 worst cycles per update of each method over all its logs.
 
+With --tare (or --span KG), run after protocol.py with the same option: each log's machine has
+its own tare (protocol.py's tare-SEED.json, or tare-span-KG-SEED.json), so each log gets its own
+parameter set, `zbar export-estimator --tare` of that tare and the tared model
+(model-METHOD-tared.json, model-METHOD-spanKG.json), beside protocol.py's tared double figures.
+
     python3 estimator/firmware/scripts/protocol_firmware.py --zbar build/cli/zbar --work protocol-work
+    python3 estimator/firmware/scripts/protocol_firmware.py ... --tare; ... --span 4000
 """
 import argparse
 import json
@@ -42,7 +48,20 @@ def main():
     ap.add_argument("--work", default="protocol-work", help="protocol.py's work folder")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--json", default="", help="also write every score as JSON here")
+    ap.add_argument("--tare", action="store_true", help="protocol.py --tare's work: each log with its machine's tare")
+    ap.add_argument("--span", type=float, default=0.0, help="protocol.py --span KG's work (implies --tare)")
     a = ap.parse_args()
+    if a.span < 0:
+        sys.exit("--span: the test weight must be positive kg")
+    a.tare = a.tare or a.span > 0
+    tag = f"-span{a.span:g}" if a.span > 0 else "-tared" if a.tare else ""
+
+    def tare_of(log):
+        seed = zs.SEEDS[log]
+        path = os.path.join(a.work, f"tare-span-{a.span:g}-{seed}.json" if a.span > 0 else f"tare-{seed}.json")
+        if not os.path.exists(path):
+            sys.exit(f"{path}: missing; run examples/estimator/protocol.py with the same --tare / --span first")
+        return path
     fw = os.path.join(a.work, "firmware")
     os.makedirs(fw, exist_ok=True)
     sets = {"training runs, 2nd halves": [(t, True) for t in TRAIN]}
@@ -50,18 +69,22 @@ def main():
 
     results, cycles = {}, {}
     for method in a.methods.split(","):
-        params = os.path.join(fw, f"params-{method}.bin")
-        model = os.path.join(a.work, f"model-{method}.json")
+        params = os.path.join(fw, f"params-{method}{tag}.bin")
+        model = os.path.join(a.work, f"model-{method}{tag}.json")
         src = ["--model", model] if os.path.exists(model) else ["--method", method]
-        run([a.zbar, "export-estimator", *src, "--out", params])
+        if not a.tare:
+            run([a.zbar, "export-estimator", *src, "--out", params])
         results[method] = {}
         cycles[method] = 0
         for set_name, logs in sets.items():
             double, firmware = [], []
             for log, second_half in logs:
                 csv = os.path.join(a.work, log + ".csv")
-                double.append(zs.read_scores(os.path.join(a.work, f"est-{method}-{log}.csv.json")))
-                base = os.path.join(fw, f"est-{method}-{log}")
+                double.append(zs.read_scores(os.path.join(a.work, f"est-{method}{tag}-{log}.csv.json")))
+                base = os.path.join(fw, f"est-{method}{tag}-{log}")
+                if a.tare:  # this log's machine: its own tare in its own set
+                    params = os.path.join(fw, f"params-{method}{tag}-{log}.bin")
+                    run([a.zbar, "export-estimator", *src, "--tare", tare_of(log), "--out", params])
                 cmd = [a.zbar, "firmware-run", params, csv, "--out", base + ".csv", "--json", base + "-timing.json",
                        "--scores", base + "-scores.json"]
                 if second_half:
