@@ -287,7 +287,7 @@ std::vector<std::uint8_t> export_parameter_set(const Model& model, const estimat
   p.head_force = make_scale(std::ldexp(boom.count * boom.head_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
   p.rod_force = make_scale(std::ldexp(boom.count * boom.rod_side_area_mm2() / 1000.0, kForceFrac - kPressureFrac));
   p.gravity_q16 = to_i32(std::ldexp(kStandardGravity, kAccelFrac), "gravity");
-  // The tare in the force's own Q4 (1/16 N, a 0.0016 kg step on zbar-15t's boom); the span as
+  // The tare in the force's own Q4 (1/16 N, about 0.002 kg of payload on zbar-15t); the span as
   // its reciprocal, a Scale like the areas (relative 2^-23), none for a gain of exactly 1.
   p.boom_force_offset_q4 = to_i32(std::ldexp(options.boom_force_offset_N, kForceFrac), "boom_force_offset_N");
   p.boom_force_inv_gain = options.boom_force_gain == 1.0 ? Scale{0, 0} : make_scale(1.0 / options.boom_force_gain);
