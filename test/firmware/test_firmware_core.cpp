@@ -233,13 +233,18 @@ TEST(FirmwareParameterSet, RoundTripsAndRejectsDamage) {
 // Fixed point against the same pipeline in double on the values the codes decode to, so the
 // difference is the core's arithmetic: tables, Q formats, the tanh table, integer kg.
 struct Comparison {
-  double p95 = 0.0, max = 0.0;
+  double p95 = 0.0, max = 0.0;  // of |fixed - double|
+  double mean = 0.0;            // of fixed - double, signed: a biased rounding shows here first
   std::size_t rows = 0;
 };
 // The yardstick is the estimator's own double-precision pipeline (zbar::estimator::Pipeline).
 // With a tare (offset N, gain), the double pipeline gets the same as zbar estimate --tare does.
+// `code_shift` (codes, per channel) moves the values the double pipeline reads off the codes'
+// decoded values: the bias test uses it to show that a half-LSB error in the converters' model
+// would fail its bound.
 Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, const estimator::EstimatorModel& est,
-                   const estimator::SensorLog& log, bool accelerometer, double tare_N = 0.0, double gain = 1.0) {
+                   const estimator::SensorLog& log, bool accelerometer, double tare_N = 0.0, double gain = 1.0,
+                   const std::array<double, 8>& code_shift = {}) {
   const Params p = firmware::read_parameter_header(bytes, "<set>");
   const firmware::CodedLog coded = firmware::to_codes(p, log);
   const firmware::LogRun run = firmware::run_on_host(bytes, coded);
@@ -247,9 +252,10 @@ Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, c
   estimator::PipelineState state = reference.make_state();
   const firmware::Transducers t = firmware::transducers_of(p);
   std::vector<double> diff;
+  double signed_sum = 0.0;
   for (std::size_t i = 0; i < coded.codes.size(); ++i) {
     std::array<double, 8> v;
-    for (int j = 0; j < 8; ++j) v[j] = firmware::from_code(coded.codes[i][j], t.channel(j));
+    for (int j = 0; j < 8; ++j) v[j] = firmware::from_code(coded.codes[i][j] + code_shift[j], t.channel(j));
     estimator::SensorRow row;
     row.boom_head_kPa = v[0];
     row.boom_rod_kPa = v[1];
@@ -263,6 +269,7 @@ Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, c
     EXPECT_EQ(d.status, estimator::EstimateStatus::Ok) << "row " << i;
     EXPECT_EQ(run.estimates[i].status & (fxcore::kStatusSaturated | fxcore::kStatusCannotLift), 0) << "row " << i;
     diff.push_back(std::abs(double(run.estimates[i].payload_kg) - d.payload_kg));
+    signed_sum += double(run.estimates[i].payload_kg) - d.payload_kg;
     if (std::getenv("ZBAR_FW_DEBUG") && i % 50 == 0)
       std::printf("row %zu fixed %d double %.2f static_double %.2f\n", i, run.estimates[i].payload_kg, d.payload_kg,
                   d.features[estimator::index(estimator::Feature::StaticKg)]);
@@ -272,6 +279,7 @@ Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, c
   c.rows = diff.size();
   c.p95 = diff[std::size_t(0.95 * double(diff.size() - 1))];
   c.max = diff.back();
+  c.mean = signed_sum / double(diff.size());
   return c;
 }
 
@@ -342,6 +350,58 @@ TEST(FirmwareCoreAccuracy, HybridNetworkOnEq1WithinATenthOfAPercentOfFullScaleOf
     std::printf("hybrid-accel-shaped network, payload %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n",
                 payload, c.p95, c.max, c.rows);
     EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << "payload " << payload;
+  }
+}
+
+// The core's systematic error against the double pipeline on the decoded values: the signed
+// mean of fixed - double, which the p95 and max bounds above let through (a truncation toward
+// -inf in a shift, a half-LSB offset in the converters' model, one-sided table interpolation
+// move every row the same way by less than the p95 bound). The bound is 0.25 kg + 2e-4 x the
+// payload: 0.25 kg is half of the output's rounding error (integer kg, uniform in +-0.5 kg,
+// mean 0), so an output truncated instead of rounded (-0.5 kg) fails it at 0 kg; the payload
+// term is 1.5 x the bias of the tables' linear interpolation, which grows with the payload
+// (static: +0.13 kg at 0 kg, +0.49 at 3,945, +0.90 at 6,750 with 49 nodes a cylinder, and
+// +0.53, +1.76, +3.36 with 25: four times for half the nodes, so the interpolation's second
+// order, not a rounding). The test shows its power too: the double pipeline reading the codes
+// half an LSB high on the boom head channel (the converters' model off by half an LSB) moves
+// the mean by 2.5 to 3.5 kg, beyond the bound, for every pipeline that reads static_kg or eq1
+// (the hybrid's random network reads the pressure through small weights: 0.2 to 0.3 kg, not
+// checked). The walk-through's 17 kg between firmware-run and zbar estimate was not the core's
+// (README "Where to start").
+TEST(FirmwareCoreAccuracy, SignedMeanDifferenceFromTheDoublePipelineIsNotABias) {
+  const Model model = default_model();
+  const estimator::EstimatorModel residual = residual_network(model);
+  const estimator::EstimatorModel hybrid = hybrid_network(model);
+  struct Case {
+    const char* name;
+    std::vector<std::uint8_t> bytes;
+    estimator::EstimatorModel est;
+    bool reads_boom_head;  // through static_kg or eq1 at their own gain
+  };
+  const Case cases[] = {
+      {"static", static_params(model), firmware::static_model(model), true},
+      {"thesis-eq1", eq1_params(model), firmware::eq1_model(model), true},
+      {"residual network", firmware::export_parameter_set(model, residual, firmware::ExportOptions{}), residual, true},
+      {"hybrid network", firmware::export_parameter_set(model, hybrid, firmware::ExportOptions{}), hybrid, false},
+  };
+  std::array<double, 8> half_lsb_boom_head{};
+  half_lsb_boom_head[fxcore::kBoomHead] = 0.5;
+  for (const Case& k : cases) {
+    for (double payload : {0.0, 3945.0, 6750.0}) {
+      SyntheticLogOptions o;
+      o.payload_kg = payload;
+      o.phase = 0.7 + payload / 1700.0;
+      o.duration_s = 30.0;
+      const estimator::SensorLog log = log_of(model, o);
+      const double bound = 0.25 + 2e-4 * payload;
+      const Comparison c = compare(model, k.bytes, k.est, log, true);
+      const Comparison off = compare(model, k.bytes, k.est, log, true, 0.0, 1.0, half_lsb_boom_head);
+      std::printf("%s, payload %.0f kg: mean fixed - double %+.3f kg over %zu rows (bound %.2f, p95 |d| %.2f kg); "
+                  "against the double reading boom head half an LSB high %+.3f kg\n",
+                  k.name, payload, c.mean, c.rows, bound, c.p95, off.mean);
+      EXPECT_LE(std::abs(c.mean), bound) << k.name << ", payload " << payload;
+      if (k.reads_boom_head) EXPECT_GT(std::abs(off.mean), bound) << k.name << ", payload " << payload;
+    }
   }
 }
 
