@@ -23,16 +23,27 @@ using fxcore::Params;
 using firmware::ByteSpan;
 
 constexpr double kFullScaleKg = 6750.0;
+// The signed mean of fixed - double may not exceed 0.25 kg + 2e-4 x the payload: half the
+// output's rounding and 1.5 x the tables' interpolation bias (test_firmware_core.cpp's
+// SignedMeanDifferenceFromTheDoublePipelineIsNotABias says why).
+constexpr double kMeanBoundKg = 0.25;
+constexpr double kMeanBoundPerKg = 2e-4;
 
 struct Comparison {
-  double p95 = 0.0, max = 0.0;
+  double p95 = 0.0, max = 0.0;  // of |diff|
+  double mean = 0.0;            // of diff, signed (test_firmware_core.cpp's bias bound)
   std::size_t rows = 0;
 };
+// diff signed: a - b per row.
 Comparison summarize(std::vector<double> diff) {
-  std::sort(diff.begin(), diff.end());
   Comparison c;
   c.rows = diff.size();
   if (diff.empty()) return c;
+  for (double& d : diff) {
+    c.mean += d / double(diff.size());
+    d = std::abs(d);
+  }
+  std::sort(diff.begin(), diff.end());
   c.p95 = diff[std::size_t(0.95 * double(diff.size() - 1))];
   c.max = diff.back();
   return c;
@@ -100,7 +111,7 @@ Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, c
     const estimator::Estimate d = reference.update(decoded_row(coded.codes[i], t), state);
     EXPECT_EQ(d.status, estimator::EstimateStatus::Ok) << "row " << i;
     EXPECT_EQ(run.estimates[i].status & (fxcore::kStatusSaturated | fxcore::kStatusCannotLift), 0) << "row " << i;
-    diff.push_back(std::abs(double(run.estimates[i].payload_kg) - d.payload_kg));
+    diff.push_back(double(run.estimates[i].payload_kg) - d.payload_kg);
   }
   return summarize(diff);
 }
@@ -148,7 +159,7 @@ Comparison analytic_against_differences(const Model& model, const estimator::Sen
     const double force = boom.count * (f[index(Feature::BoomHeadKPa)] / 1000.0 * boom.head_area_mm2() -
                                        f[index(Feature::BoomRodKPa)] / 1000.0 * boom.rod_side_area_mm2());
     const double analytic = (force - sf.dot(c.linkage_kg) - dyn[0]) / (sf.dot(c.payload_rate) + dyn[1]);
-    diff.push_back(std::abs(analytic - f[index(Feature::DynamicKg)]));
+    diff.push_back(analytic - f[index(Feature::DynamicKg)]);
     *largest_term_kg = std::max(*largest_term_kg, std::abs(f[index(Feature::DynamicKg)] - f[index(Feature::StaticKg)]));
   }
   return summarize(diff);
@@ -204,10 +215,11 @@ TEST(FirmwareDynamic, DynamicWithinATenthOfAPercentOfFullScaleOfTheDoublePipelin
   EXPECT_LE(bytes.size(), firmware::parameter_set_capacity());
   for (const HeldOut& h : kHeldOut) {
     const Comparison c = compare(model, bytes, est, virtual_loader_log(h.scenario, h.payload_kg, h.seed));
-    std::printf("dynamic, %s %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n", h.scenario,
-                h.payload_kg, c.p95, c.max, c.rows);
+    std::printf("dynamic, %s %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg, mean fixed - double %+.3f kg over %zu rows\n",
+                h.scenario, h.payload_kg, c.p95, c.max, c.mean, c.rows);
     EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << h.scenario;
     EXPECT_LE(c.max, 0.004 * kFullScaleKg) << h.scenario;
+    EXPECT_LE(std::abs(c.mean), kMeanBoundKg + kMeanBoundPerKg * h.payload_kg) << h.scenario;
     RecordProperty(std::string("dynamic_p95_kg_") + h.scenario, std::to_string(c.p95));
   }
 }
@@ -221,9 +233,10 @@ TEST(FirmwareDynamic, DynamicNetWithinATenthOfAPercentOfFullScaleOfTheDoublePipe
   EXPECT_EQ(p.feature_id[0], fxcore::kFeatDynamic);
   for (const HeldOut& h : kHeldOut) {
     const Comparison c = compare(model, bytes, est, virtual_loader_log(h.scenario, h.payload_kg, h.seed));
-    std::printf("dynamic-net (3x4x1), %s %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg over %zu rows\n",
-                h.scenario, h.payload_kg, c.p95, c.max, c.rows);
+    std::printf("dynamic-net (3x4x1), %s %.0f kg: |fixed - double| p95 %.2f kg, max %.2f kg, mean fixed - double %+.3f kg over %zu rows\n",
+                h.scenario, h.payload_kg, c.p95, c.max, c.mean, c.rows);
     EXPECT_LE(c.p95, 0.001 * kFullScaleKg) << h.scenario;
+    EXPECT_LE(std::abs(c.mean), kMeanBoundKg + kMeanBoundPerKg * h.payload_kg) << h.scenario;
     RecordProperty(std::string("dynamic_net_p95_kg_") + h.scenario, std::to_string(c.p95));
   }
 }
