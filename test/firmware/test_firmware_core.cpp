@@ -362,7 +362,7 @@ TEST(FirmwareCoreAccuracy, HybridNetworkOnEq1WithinATenthOfAPercentOfFullScaleOf
 // term is 1.5 x the bias of the tables' linear interpolation, which grows with the payload
 // (static: +0.13 kg at 0 kg, +0.49 at 3,945, +0.90 at 6,750 with 49 nodes a cylinder, and
 // +0.53, +1.76, +3.36 with 25: four times for half the nodes, so the interpolation's second
-// order, not a rounding). The test shows its power too: the double pipeline reading the codes
+// order, not a rounding; checked below). The test shows its power too: the double pipeline reading the codes
 // half an LSB high on the boom head channel (the converters' model off by half an LSB) moves
 // the mean by 2.5 to 3.5 kg, beyond the bound, for every pipeline that reads static_kg or eq1
 // (the hybrid's random network reads the pressure through small weights: 0.2 to 0.3 kg, not
@@ -401,6 +401,17 @@ TEST(FirmwareCoreAccuracy, SignedMeanDifferenceFromTheDoublePipelineIsNotABias) 
                   k.name, payload, c.mean, c.rows, bound, c.p95, off.mean);
       EXPECT_LE(std::abs(c.mean), bound) << k.name << ", payload " << payload;
       if (k.reads_boom_head) EXPECT_GT(std::abs(off.mean), bound) << k.name << ", payload " << payload;
+      if (std::string(k.name) == "static" && payload > 0.0) {
+        // The same tables on 25 nodes a cylinder: linear interpolation's error goes as the
+        // node spacing squared, so its bias grows about four times; a rounding's would not.
+        firmware::ExportOptions coarse_options;
+        coarse_options.boom_nodes = coarse_options.bucket_nodes = 25;
+        const auto coarse = firmware::export_parameter_set(model, k.est, coarse_options);
+        const Comparison cc = compare(model, coarse, k.est, log, true);
+        std::printf("static on 25 nodes, payload %.0f kg: mean fixed - double %+.3f kg (%.1f x the 49 nodes')\n",
+                    payload, cc.mean, cc.mean / c.mean);
+        EXPECT_GT(cc.mean / c.mean, 3.0) << "payload " << payload;
+      }
     }
   }
 }

@@ -4,8 +4,9 @@
 usage: compare.py LOG.csv FULL_SCALE_KG NAME=EST.csv [NAME=EST.csv ...]
 
 Prints, per estimate file, the 95th percentile and mean of |estimate - truth| (kg and % of
-full scale) over the rows where every file has a payload, and the 95th percentile of
-|first file - this file| (the fixed point's added error when the first is `zbar estimate`).
+full scale) over the rows where every file has a payload, and the 95th percentile, the
+largest and the signed mean of (this file - first file) (the fixed point's added error when
+the first is `zbar estimate`; the signed mean shows a bias the p95 hides).
 """
 import csv
 import sys
@@ -31,12 +32,15 @@ def main(argv):
     rows = [i for i in range(len(truth)) if all(est[n][i] != "" for n, _ in named)]
     first = named[0][0]
     print(f"{len(rows)} of {len(truth)} rows scored")
-    print("| estimates | p95 abs error kg | % FS | mean abs error kg | p95 abs difference from " + first + " kg |")
-    print("| --- | --- | --- | --- | --- |")
+    print("| estimates | p95 abs error kg | % FS | mean abs error kg | p95 abs difference from " + first +
+          " kg | max abs difference kg | mean difference kg |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for n, _ in named:
         err = [abs(float(est[n][i]) - truth[i]) for i in rows]
-        diff = [abs(float(est[n][i]) - float(est[first][i])) for i in rows]
-        print(f"| {n} | {p95(err):.1f} | {100 * p95(err) / fs:.2f} | {sum(err) / len(err):.1f} | {p95(diff):.2f} |")
+        signed = [float(est[n][i]) - float(est[first][i]) for i in rows]
+        diff = [abs(d) for d in signed]
+        print(f"| {n} | {p95(err):.1f} | {100 * p95(err) / fs:.2f} | {sum(err) / len(err):.1f} | {p95(diff):.2f} | "
+              f"{max(diff):.2f} | {sum(signed) / len(signed):+.2f} |")
 
 
 if __name__ == "__main__":
