@@ -1,6 +1,8 @@
 // Fixed-seed statistical tests of the study engine on the reference machine.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -8,6 +10,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <hwy/targets.h>
 
 #include "zbar/kinematics/machine_file.hpp"
@@ -297,6 +300,41 @@ TEST(Study, StreamedJsonEqualsTheWholeDocument) {
     }
     EXPECT_THROW(write_json_text(r, -1, [](std::string_view) {}, -1), std::invalid_argument);
     EXPECT_THROW(write_json_text(r, -1, [](std::string_view) {}, 1, 0), std::invalid_argument);
+
+    // An error mid-way, on a worker (a pose that cannot be written) or in the sink, reaches the
+    // caller as itself on any threads (not std::terminate from a TBB thread); written through
+    // write_file_atomically (as zbar study --json is), no file is left, not even a temporary.
+    StudyResult bad = r;
+    bad.poses[25].joints[2].cov(0, 1) = std::nan("");
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("zbar-study-midway-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    for (const int threads : {1, 2, 4}) {
+      std::string text;
+      EXPECT_THROW(write_json_text(bad, -1, [&](std::string_view piece) { text += piece; }, threads, 3), std::logic_error) << threads;
+      // Nothing from the failed block (poses 25 to 27) or after it: the sink takes blocks in order.
+      // On one thread every block before it has gone to the sink; on more, those in flight may not.
+      EXPECT_EQ(text.find("\"pose\":25"), std::string::npos) << threads;
+      if (threads == 1) EXPECT_NE(text.find("\"pose\":24"), std::string::npos);
+      std::size_t pieces = 0;
+      EXPECT_THROW(write_json_text(r, -1,
+                                   [&](std::string_view) {
+                                     if (++pieces == 6) throw std::runtime_error("disk full");
+                                   },
+                                   threads, 3),
+                   std::runtime_error)
+          << threads;
+      EXPECT_GE(pieces, 6u) << threads;
+      const std::filesystem::path file = dir / "study.json";
+      EXPECT_THROW(reports::write_file_atomically(file,
+                                                  [&](const std::filesystem::path& tmp) {
+                                                    std::ofstream out(tmp, std::ios::binary);
+                                                    write_json_text(bad, -1, [&](std::string_view piece) { out << piece; }, threads, 3);
+                                                  }),
+                   std::logic_error);
+      EXPECT_TRUE(std::filesystem::is_empty(dir)) << threads;
+    }
+    std::filesystem::remove_all(dir);
   }
   StudyResult none = run_study(model(), spec(ToleranceModel::Bore), {reference_pose()}, options(Method::Dlm, 0));
   none.poses.clear();
