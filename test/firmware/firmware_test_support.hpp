@@ -1,6 +1,7 @@
 #pragma once
 // Shared pieces of the fixed-point estimator tests: parameter sets, coded logs, a network.
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -183,6 +184,23 @@ inline std::vector<std::array<std::uint16_t, 8>> extreme_codes(const fxcore::Par
       rows.push_back(c);
     }
   return rows;
+}
+
+// A row of transducer codes as the engineering values they decode to (the double pipeline's
+// input when it is judged against the fixed-point core on the same codes).
+inline estimator::SensorRow decoded_row(const std::array<std::uint16_t, 8>& codes, const firmware::Transducers& t) {
+  std::array<double, 8> v;
+  for (int j = 0; j < 8; ++j) v[j] = firmware::from_code(codes[j], t.channel(j));
+  estimator::SensorRow row;
+  row.boom_head_kPa = v[0];
+  row.boom_rod_kPa = v[1];
+  row.bucket_head_kPa = v[2];
+  row.bucket_rod_kPa = v[3];
+  row.boom_pos_pct = v[4];
+  row.bucket_pos_pct = v[5];
+  row.accel_x_mps2 = v[6];
+  row.accel_y_mps2 = v[7];
+  return row;
 }
 
 }  // namespace zbar::test

@@ -242,18 +242,7 @@ Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, c
   const firmware::Transducers t = firmware::transducers_of(p);
   std::vector<double> diff;
   for (std::size_t i = 0; i < coded.codes.size(); ++i) {
-    std::array<double, 8> v;
-    for (int j = 0; j < 8; ++j) v[j] = firmware::from_code(coded.codes[i][j], t.channel(j));
-    estimator::SensorRow row;
-    row.boom_head_kPa = v[0];
-    row.boom_rod_kPa = v[1];
-    row.bucket_head_kPa = v[2];
-    row.bucket_rod_kPa = v[3];
-    row.boom_pos_pct = v[4];
-    row.bucket_pos_pct = v[5];
-    row.accel_x_mps2 = v[6];
-    row.accel_y_mps2 = v[7];
-    const estimator::Estimate d = reference.update(row, state);
+    const estimator::Estimate d = reference.update(decoded_row(coded.codes[i], t), state);
     EXPECT_EQ(d.status, estimator::EstimateStatus::Ok) << "row " << i;
     EXPECT_EQ(run.estimates[i].status & (fxcore::kStatusSaturated | fxcore::kStatusCannotLift), 0) << "row " << i;
     diff.push_back(std::abs(double(run.estimates[i].payload_kg) - d.payload_kg));

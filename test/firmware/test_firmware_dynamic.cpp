@@ -70,21 +70,6 @@ struct HeldOut {
 // protocol.py's held-out transport-raise-lower run and its heaviest truck-loading run.
 constexpr HeldOut kHeldOut[] = {{"transport-raise-lower", 3436.0, 201}, {"truck-loading", 5000.0, 260}};
 
-estimator::SensorRow decoded_row(const std::array<std::uint16_t, 8>& codes, const firmware::Transducers& t) {
-  std::array<double, 8> v;
-  for (int j = 0; j < 8; ++j) v[j] = firmware::from_code(codes[j], t.channel(j));
-  estimator::SensorRow row;
-  row.boom_head_kPa = v[0];
-  row.boom_rod_kPa = v[1];
-  row.bucket_head_kPa = v[2];
-  row.bucket_rod_kPa = v[3];
-  row.boom_pos_pct = v[4];
-  row.bucket_pos_pct = v[5];
-  row.accel_x_mps2 = v[6];
-  row.accel_y_mps2 = v[7];
-  return row;
-}
-
 // Fixed point against the double pipeline on the values the codes decode to (as
 // test_firmware_core.cpp's compare), skipping nothing.
 Comparison compare(const Model& model, const std::vector<std::uint8_t>& bytes, const estimator::EstimatorModel& est,
