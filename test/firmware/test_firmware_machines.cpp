@@ -78,22 +78,34 @@ class MachineChain : public ::testing::TestWithParam<const char*> {};
 TEST_P(MachineChain, StrokeGridAssemblesWithLiftToSpare) {
   const Model model = machine(GetParam());
   const Machine& m = model.machine();
-  double least = 1e300;
+  double least = 1e300, least_sin = 1.0;
+  // Each body's rotation from its reference orientation over the grid, deg (README "Other
+  // machines" quotes these ranges).
+  double boom_lo = 1e300, boom_hi = -1e300, bucket_lo = 1e300, bucket_hi = -1e300;
   for (int i = 0; i < 9; ++i)
     for (int j = 0; j < 9; ++j) {
       const double lb = m.boom_cylinder.retracted_mm + m.boom_cylinder.stroke_mm * i / 8.0;
       const double lk = m.bucket_cylinder.retracted_mm + m.bucket_cylinder.stroke_mm * j / 8.0;
       PoseData<double> d;
       ASSERT_EQ(solve_pose(model.geometry(), lb, lk, d), PoseStatus::Ok) << GetParam() << " " << lb << ", " << lk;
-      for (double s : d.transmission_sin) EXPECT_GT(std::abs(s), std::sin(10.0 * kPi / 180.0)) << lb << ", " << lk;
-      EXPECT_LT(std::abs(body_angle(model.geometry(), d, Body::Bucket)), 0.75 * kPi) << lb << ", " << lk;
+      for (double s : d.transmission_sin) {
+        EXPECT_GT(std::abs(s), std::sin(10.0 * kPi / 180.0)) << lb << ", " << lk;
+        least_sin = std::min(least_sin, std::abs(s));
+      }
+      const double boom = body_angle(model.geometry(), d, Body::Boom) * 180.0 / kPi;
+      const double bucket = body_angle(model.geometry(), d, Body::Bucket) * 180.0 / kPi;
+      boom_lo = std::min(boom_lo, boom), boom_hi = std::max(boom_hi, boom);
+      bucket_lo = std::min(bucket_lo, bucket), bucket_hi = std::max(bucket_hi, bucket);
+      EXPECT_LT(std::abs(bucket), 135.0) << lb << ", " << lk;
       solve_rates(model.geometry(), lb, lk, d);
       double capacity = 0.0;
       ASSERT_EQ(lift_capacity_kg(model, d, capacity), StaticsStatus::Ok);
       least = std::min(least, capacity);
     }
-  std::printf("%s: least lift capacity over the grid %.0f kg (%.2f x full scale)\n", GetParam(), least,
-              least / m.full_scale_payload_kg);
+  std::printf("%s: least lift capacity over the grid %.0f kg (%.2f x full scale); boom %+.0f to %+.0f deg, bucket %+.0f to "
+              "%+.0f deg about the reference; least transmission angle %.1f deg\n",
+              GetParam(), least, least / m.full_scale_payload_kg, boom_lo, boom_hi, bucket_lo, bucket_hi,
+              std::asin(least_sin) * 180.0 / kPi);
   EXPECT_GT(least, 1.5 * m.full_scale_payload_kg);
 }
 
