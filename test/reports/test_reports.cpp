@@ -641,6 +641,9 @@ TEST(StudyPageText, TheResultItselfGivesTheDocumentsPage) {
         tolerance::StudyResult result = test::synthetic_study_result(model, so);
         if (unassembled) std::swap(result.poses[0], result.poses[1]);
         ASSERT_EQ(result.poses[0].nominal_status != PoseStatus::Ok, unassembled);
+        // Every sample of these poses assembles: one summarised pose is made to have lost some,
+        // so that the table's assembled fraction is the result's and not a constant.
+        if (!dlm) result.poses.back().assembled -= 7;
         StudyReportOptions ro;
         ro.detailed_poses = detailed;
         const std::string from_result = render_html(build_study_page(result, model, ro), fo);
