@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -297,6 +298,14 @@ TEST(Study, StreamedJsonEqualsTheWholeDocument) {
         EXPECT_EQ(text, whole) << "grid, indent " << indent << " threads " << threads;
         EXPECT_EQ(pieces, 2u + 14u);  // the head, 14 blocks of 3 poses (the last of 1), the tail
       }
+    }
+    // A block larger than the grid is one block, up to the largest size_t.
+    for (const std::size_t block : {std::size_t{40}, std::size_t{1000}, std::numeric_limits<std::size_t>::max()}) {
+      std::string text;
+      std::size_t pieces = 0;
+      write_json_text(r, 2, [&](std::string_view piece) { text += piece, ++pieces; }, 2, block);
+      EXPECT_EQ(text, reports::to_json_text(to_json(r), 2)) << "block " << block;
+      EXPECT_EQ(pieces, 3u) << "block " << block;
     }
     EXPECT_THROW(write_json_text(r, -1, [](std::string_view) {}, -1), std::invalid_argument);
     EXPECT_THROW(write_json_text(r, -1, [](std::string_view) {}, 1, 0), std::invalid_argument);

@@ -544,7 +544,8 @@ void write_json_text(const StudyResult& res, int indent, const std::function<voi
   // one loop over the poses.
   const std::size_t pose_count = res.poses.size();
   auto format_block = [&](std::size_t b, std::string& out) {
-    for (std::size_t p = b * poses_per_block; p < std::min(pose_count, (b + 1) * poses_per_block); ++p) {
+    const std::size_t first = b * poses_per_block;
+    for (std::size_t p = first; p < first + std::min(pose_count - first, poses_per_block); ++p) {
       if (p > 0) out += ',';
       if (indent >= 0) {
         out += '\n';
@@ -554,7 +555,8 @@ void write_json_text(const StudyResult& res, int indent, const std::function<voi
       write_pose_text(w, res, res.poses[p], p + 1);
     }
   };
-  const std::size_t blocks = (pose_count + poses_per_block - 1) / poses_per_block;
+  // (Not (count + block - 1) / block: that wraps for a block near SIZE_MAX, "all in one".)
+  const std::size_t blocks = pose_count / poses_per_block + (pose_count % poses_per_block != 0 ? 1 : 0);
   const int workers = threads > 0 ? threads : tbb::info::default_concurrency();
   if (workers == 1 || blocks <= 1) {
     for (std::size_t b = 0; b < blocks; ++b) {
