@@ -35,6 +35,7 @@ if(ZBAR_HAVE_AVR)
   add_executable(test_firmware_cli test_firmware_cli.cpp)
   target_link_libraries(test_firmware_cli PRIVATE zbar::firmware_host zbar::kinematics nlohmann_json::nlohmann_json
     GTest::gtest_main)
+  target_compile_definitions(test_firmware_cli PRIVATE ZBAR_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
   zbar_test_runs_binary(test_firmware_cli)
   gtest_discover_tests(test_firmware_cli DISCOVERY_TIMEOUT 60)
 

@@ -68,6 +68,23 @@ TEST(FirmwareCli, ThesisEq1ExportsAndTheRunIsScoredLikeZbarEstimate) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto fw = nlohmann::json::parse(read_text(scores));
   EXPECT_EQ(fw["core"], "host");
+  // The set carries no full scale: without --machine the scores are of zbar-15t's, and it says
+  // so; with --machine they are that machine's, the same kg.
+  EXPECT_NE(r.err.find("scores in % of the embedded zbar-15t's full scale (6750 kg)"), std::string::npos) << r.err;
+  EXPECT_EQ(fw["scores"]["full_scale_kg"], 6750.0);
+  {
+    const auto small = dir.path() / "scores-5t.json";
+    const CommandResult m = run_zbar("firmware-run --host " + params.string() + " " + log.string() + " --out " +
+                                     (dir.path() / "e5.csv").string() + " --scores " + small.string() + " --machine " +
+                                     ZBAR_EXAMPLES_DIR "/machines/zbar-5t.toml");
+    ASSERT_EQ(m.exit_code, 0) << m.err;
+    EXPECT_EQ(m.err.find("embedded zbar-15t"), std::string::npos) << m.err;
+    const auto fw5 = nlohmann::json::parse(read_text(small));
+    EXPECT_EQ(fw5["scores"]["full_scale_kg"], 2200.0);
+    EXPECT_EQ(fw5["scores"]["all"]["p95_abs_error_kg"], fw["scores"]["all"]["p95_abs_error_kg"]);
+    EXPECT_NEAR(fw5["scores"]["all"]["p95_abs_error_pct_fs"].get<double>(),
+                fw["scores"]["all"]["p95_abs_error_pct_fs"].get<double>() * 6750.0 / 2200.0, 1e-9);
+  }
   r = run_zbar("estimate " + log.string() + " --method thesis-eq1 --out " + (dir.path() / "d.csv").string() +
                   " --json " + (dir.path() / "d.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
