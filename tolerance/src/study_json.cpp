@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include <tbb/info.h>
 #include <tbb/parallel_pipeline.h>
@@ -566,23 +567,37 @@ void write_json_text(const StudyResult& res, int indent, const std::function<voi
     }
   } else {
     // At most two blocks per thread in flight: the text held stays bounded in the pose count.
+    // The blocks' text lives in slots owned here, not in the items TBB passes between filters:
+    // a pipeline cancelled by an exception (a pose that cannot be written, a sink that fails)
+    // does not destroy the items still in flight, so a std::string item leaked its text
+    // (LeakSanitizer, Study.StreamedJsonEqualsTheWholeDocument). Block b uses slot b % tokens:
+    // the last filter is serial in order, so blocks leave in order and block b has left before
+    // block b + tokens can enter.
+    const std::size_t tokens = static_cast<std::size_t>(2 * workers);
+    std::vector<std::string> slots(tokens);
     tbb::task_arena arena(workers);
     arena.execute([&] {
       std::size_t next = 0;
       tbb::parallel_pipeline(
-          static_cast<std::size_t>(2 * workers),
+          tokens,
           tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
                                               [&](tbb::flow_control& fc) -> std::size_t {
                                                 if (next == blocks) fc.stop();
                                                 return next++;
                                               }) &
-              tbb::make_filter<std::size_t, std::string>(tbb::filter_mode::parallel,
+              tbb::make_filter<std::size_t, std::size_t>(tbb::filter_mode::parallel,
                                                          [&](std::size_t b) {
-                                                           std::string out;
+                                                           std::string& out = slots[b % tokens];
+                                                           out.clear();
                                                            format_block(b, out);
-                                                           return out;
+                                                           return b;
                                                          }) &
-              tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order, [&](const std::string& out) { sink(out); }));
+              tbb::make_filter<std::size_t, void>(tbb::filter_mode::serial_in_order, [&](std::size_t b) {
+                std::string& out = slots[b % tokens];
+                sink(out);
+                // Freed once written, so that memory is bounded by the blocks in flight.
+                std::string().swap(out);
+              }));
     });
   }
   text.clear();
