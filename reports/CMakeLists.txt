@@ -8,6 +8,7 @@ find_package(CGAL REQUIRED)
 find_package(PNG REQUIRED)
 add_library(zbar_reports
   src/io.cpp
+  src/report_folder.cpp
   src/envelope.cpp
   src/figures.cpp
   src/page.cpp

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "zbar/reports/io.hpp"
+#include "zbar/reports/report_folder.hpp"
 
 namespace zbar::reports {
 
@@ -180,11 +181,14 @@ void write_page(const Page& page, const std::filesystem::path& dir, const Figure
   namespace fs = std::filesystem;
   // Render the HTML first: it validates the stems before any figure is drawn.
   const std::string html = render_html(page, options);
-  fs::create_directories(dir / kFigureDirectory);
-  std::vector<std::pair<const Plot*, fs::path>> plots;
-  for (const Figure* f : figures_of(page)) plots.emplace_back(&f->plot, dir / kFigureDirectory / f->stem);
-  render_plots(plots, options);
-  write_file_atomically(dir / "index.html", html);
+  // Built aside and put in whole, so the folder never mixes two reports (report_folder.hpp).
+  write_report_folder(dir, [&](const fs::path& staging) {
+    fs::create_directories(staging / kFigureDirectory);
+    std::vector<std::pair<const Plot*, fs::path>> plots;
+    for (const Figure* f : figures_of(page)) plots.emplace_back(&f->plot, staging / kFigureDirectory / f->stem);
+    render_plots(plots, options);
+    write_file_atomically(staging / "index.html", html);
+  });
 }
 
 }  // namespace zbar::reports

@@ -18,6 +18,7 @@
 #include "zbar/calibration/prior.hpp"
 #include "zbar/calibration/simulate.hpp"
 #include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/report_folder.hpp"
 #include "zbar/reports/calibration_report.hpp"
 #include "zbar/reports/io.hpp"
 #include "zbar/reports/page.hpp"
@@ -121,8 +122,12 @@ TEST(CalibrationReport, ARealCalibrationWritesEveryFigureValidAndThePageLinksRes
     expect_figure_files(c.report / kFigureDirectory / f->stem, o);
   }
   expect_page_links_resolve(c.report);
-  // No temporary left behind.
-  for (const auto& e : fs::recursive_directory_iterator(c.report)) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+  // No temporary left behind: the only hidden file is the list of the report's files.
+  for (const auto& e : fs::recursive_directory_iterator(c.report))
+    if (e.path().filename() != kReportManifest) {
+      EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+    }
+  EXPECT_TRUE(fs::is_regular_file(c.report / kReportManifest));
 }
 
 TEST(CalibrationReport, TablesCarryTheCalibrationsNumbers) {

@@ -17,6 +17,7 @@
 #include "zbar/estimator/model.hpp"
 #include "zbar/estimator/summary.hpp"
 #include "zbar/kinematics/machine_file.hpp"
+#include "zbar/reports/report_folder.hpp"
 #include "zbar/reports/estimate_report.hpp"
 #include "zbar/reports/page.hpp"
 
@@ -142,8 +143,12 @@ TEST(EstimateReport, WritesEveryFigureValidAndThePageLinksResolve) {
   }
   EXPECT_EQ(stems, (std::set<std::string>{"estimate_over_time", "error_histograms"}));
   expect_page_links_resolve(dir.path() / "report");
+  // No temporary left behind: the only hidden file is the list of the report's files.
   for (const auto& e : fs::recursive_directory_iterator(dir.path() / "report"))
-    EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+    if (e.path().filename() != kReportManifest) {
+      EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+    }
+  EXPECT_TRUE(fs::is_regular_file(dir.path() / "report" / kReportManifest));
 }
 
 TEST(EstimateReport, TablesCarryTheSummarysNumbers) {

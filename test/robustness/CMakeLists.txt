@@ -5,6 +5,8 @@ add_executable(test_robustness
   test_atomic_write.cpp
   test_machine_bounds.cpp
   test_sigkill.cpp
+  test_report_folder.cpp
+  test_sigkill_report.cpp
   test_fuzz_regressions.cpp)
 target_link_libraries(test_robustness PRIVATE zbar::reports zbar::kinematics zbar::tolerance zbar::estimator_core
   zbar::simulation

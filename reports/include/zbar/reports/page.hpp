@@ -63,8 +63,10 @@ inline constexpr std::string_view kFigureDirectory = "figures";
 // a table row whose length differs from its header's.
 std::string render_html(const Page& page, const FigureOptions& options);
 
-// Renders every figure to dir/figures/ and then writes dir/index.html, each atomically.
-// Creates dir when absent. Throws as render_html and render_plot do.
+// Renders every figure to figures/ and writes index.html in a staging folder, then puts
+// them in dir whole with write_report_folder (report_folder.hpp): dir holds the previous
+// report or this one, never a mixture, and the previous report's figures this page has not
+// are removed. Creates dir when absent. Throws as render_html and render_plot do.
 void write_page(const Page& page, const std::filesystem::path& dir, const FigureOptions& options);
 
 }  // namespace zbar::reports
