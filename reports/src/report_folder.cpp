@@ -165,10 +165,15 @@ void commit_in_place(const fs::path& staging, const fs::path& dir) {
   }
 }
 
-void build_into(const fs::path& staging, const std::function<void(const fs::path&)>& build) {
+// False when the staging folder cannot be made (a parent folder that cannot be written).
+bool make_staging(const fs::path& staging) {
   std::error_code ec;
   fs::remove_all(staging, ec);  // a same-named one can only be a dead writer's with this pid
-  fs::create_directory(staging);
+  return fs::create_directory(staging, ec) && !ec;
+}
+
+void build_into(const fs::path& staging, const std::function<void(const fs::path&)>& build) {
+  std::error_code ec;
   try {
     build(staging);
   } catch (...) {
@@ -209,8 +214,12 @@ void write_report_folder(const fs::path& dir, const std::function<void(const fs:
   if (existed) remove_stale_staging(target, kInnerStaging);
 
   const std::string pid = std::to_string(::getpid());
-  if (!name.empty() && parent != target && !holds_the_working_directory(target) && holds_only_a_report(target)) {
-    const fs::path staging = parent / (sibling_prefix + pid);
+  const fs::path sibling = parent / (sibling_prefix + pid);
+  // The swap needs a sibling, so a folder that can be written in a parent that cannot is
+  // written in place.
+  if (!name.empty() && parent != target && !holds_the_working_directory(target) && holds_only_a_report(target) &&
+      make_staging(sibling)) {
+    const fs::path& staging = sibling;
     build_into(staging, build);
     try {
       write_file_atomically(staging / kReportManifest, manifest_text(files_under(staging)));
@@ -242,6 +251,7 @@ void write_report_folder(const fs::path& dir, const std::function<void(const fs:
 
   fs::create_directories(target);
   const fs::path staging = target / (std::string(kInnerStaging) + pid);
+  if (!make_staging(staging)) throw std::runtime_error(dir.string() + ": cannot create the folder " + staging.string());
   build_into(staging, build);
   try {
     commit_in_place(staging, target);

@@ -166,5 +166,21 @@ TEST(ReportFolder, ASymbolicLinkToTheFolderStaysALink) {
   EXPECT_EQ(test::read_text(link / "index.html"), "new a.png");
 }
 
+TEST(ReportFolder, AWritableFolderInAParentThatIsNotIsWrittenInPlace) {
+  test::TempDir tmp;
+  const fs::path parent = tmp.path() / "locked";
+  const fs::path r = parent / "r";
+  report(r, "old", {"a.png", "b.png"});
+  fs::permissions(parent, fs::perms::owner_read | fs::perms::owner_exec);
+  if (::access(parent.c_str(), W_OK) == 0) {
+    fs::permissions(parent, fs::perms::owner_all);
+    GTEST_SKIP() << "permission bits do not bind this user (root)";
+  }
+  report(r, "new", {"a.png"});
+  fs::permissions(parent, fs::perms::owner_all);
+  EXPECT_EQ(tree(r), (std::set<std::string>{"figures/", "figures/a.png", "index.html", kManifest}));
+  EXPECT_EQ(test::read_text(r / "index.html"), "new a.png");
+}
+
 }  // namespace
 }  // namespace zbar
