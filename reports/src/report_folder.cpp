@@ -136,6 +136,15 @@ void move_file(const fs::path& from, const fs::path& to) {
   write_file_atomically(to, [&](const fs::path& tmp) { fs::copy_file(from, tmp, fs::copy_options::overwrite_existing); });
 }
 
+// Whether a folder on the way from `dir` to its file `rel` is a symbolic link (its file may
+// be anywhere, so it is not removed).
+bool through_a_link(const fs::path& dir, const std::string& rel) {
+  std::error_code ec;
+  for (fs::path up = fs::path(rel).parent_path(); !up.empty(); up = up.parent_path())
+    if (fs::is_symlink(fs::symlink_status(dir / up, ec))) return true;
+  return false;
+}
+
 // The files of `staging` renamed into `dir` one by one, the page (top-level .html) last.
 void commit_in_place(const fs::path& staging, const fs::path& dir) {
   const std::set<std::string> previous = report_files(dir);
@@ -158,7 +167,7 @@ void commit_in_place(const fs::path& staging, const fs::path& dir) {
     if (now.count(f) != 0) continue;
     std::error_code ec;
     const fs::path p = dir / f;
-    if (!fs::is_regular_file(fs::symlink_status(p, ec))) continue;
+    if (!fs::is_regular_file(fs::symlink_status(p, ec)) || through_a_link(dir, f)) continue;
     fs::remove(p, ec);
     // Its folders go too once empty (fs::remove leaves a folder that is not).
     for (fs::path up = fs::path(f).parent_path(); !up.empty(); up = up.parent_path()) fs::remove(dir / up, ec);

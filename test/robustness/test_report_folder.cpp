@@ -182,5 +182,18 @@ TEST(ReportFolder, AWritableFolderInAParentThatIsNotIsWrittenInPlace) {
   EXPECT_EQ(test::read_text(r / "index.html"), "new a.png");
 }
 
+TEST(ReportFolder, AFileReachedThroughALinkedFolderIsNotRemoved) {
+  test::TempDir tmp;
+  const fs::path r = tmp.path() / "r";
+  report(r, "old", {"a.png", "b.png"});
+  // The user moved the figures elsewhere and left a link in their place.
+  fs::rename(r / "figures", tmp.path() / "elsewhere");
+  fs::create_directory_symlink("../elsewhere", r / "figures");
+  report(r, "new", {"a.png"});
+  EXPECT_TRUE(fs::is_symlink(r / "figures"));
+  EXPECT_EQ(test::read_text(tmp.path() / "elsewhere/b.png"), "old b.png");
+  EXPECT_EQ(test::read_text(r / "figures/a.png"), "new a.png");
+}
+
 }  // namespace
 }  // namespace zbar
