@@ -241,8 +241,16 @@ void write_report_folder(const fs::path& dir, const std::function<void(const fs:
     } else {
       fs::permissions(staging, fs::status(target, ec).permissions(), ec);
       if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
-        fs::remove_all(staging, ec);  // the previous report
-        return;
+        // The folder was a report's alone when the drawing began; a file the user put in it
+        // since (the drawing takes seconds) must not go with the previous report.
+        if (holds_only_a_report(staging)) {
+          fs::remove_all(staging, ec);  // the previous report
+          return;
+        }
+        // Exchanged back, the new report goes in file by file beside the user's files, below.
+        if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0)
+          throw std::runtime_error(dir.string() + ": a file appeared in the folder while the report was drawn, and the previous "
+                                   "report (with that file) could not be put back from " + staging.string());
       }
     }
     // No exchange here (a file system without it, a mount point, a folder made meanwhile):

@@ -90,6 +90,24 @@ TEST(ReportFolder, AUsersFilesAreKeptAndOnlyTheReportsOwnAreReplaced) {
   EXPECT_FALSE(fs::exists(r / "figures/grid-a.png"));
 }
 
+// The folder held only a report when the drawing began, and the user put a file in it while
+// the report was drawn: the swap must not take that file away with the previous report.
+TEST(ReportFolder, AFileAddedWhileTheReportIsDrawnIsKept) {
+  test::TempDir tmp;
+  const fs::path r = tmp.path() / "r";
+  report(r, "big", {"grid-a.png", "grid-b.png"});
+  reports::write_report_folder(r, [&](const fs::path& staging) {
+    put(r / "notes.txt", "mine");
+    put(staging / "figures" / "grid-a.png", "small grid-a.png");
+    put(staging / "index.html", "small grid-a.png");
+  });
+  EXPECT_EQ(tree(r), (std::set<std::string>{"figures/", "figures/grid-a.png", "index.html", "notes.txt", kManifest}));
+  EXPECT_EQ(test::read_text(r / "notes.txt"), "mine");
+  EXPECT_EQ(test::read_text(r / "index.html"), "small grid-a.png");
+  EXPECT_EQ(tree(tmp.path()).count("r/"), 1u);
+  EXPECT_EQ(tree(tmp.path()).size(), tree(r).size() + 1);  // nothing beside the folder
+}
+
 TEST(ReportFolder, TheWorkingDirectoryIsWrittenInPlaceAndKeepsItsFiles) {
   test::TempDir tmp;
   const fs::path here = tmp.path() / "here";
