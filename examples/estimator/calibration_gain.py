@@ -31,9 +31,12 @@ seed: the same transducers), measured by `zbar tare MACHINE tare.csv --span span
 `zbar estimate --tare`: what the transducers' offsets and gains leave once an operator has
 measured them. The `default` model stays the one trained without tares.
 
-Prints Markdown tables (per machine with --per-machine) and writes everything under --work.
+Prints Markdown tables (per machine with --per-machine) and writes everything under --work; with
+--machine every file's name there starts with a hash of the machine file, so another machine (or an
+edited one) in the same --work simulates anew instead of reusing the other's logs.
 """
 import argparse
+import hashlib
 import json
 import os
 import random
@@ -112,6 +115,18 @@ def main():
     scales = [float(s) for s in a.scales.split(",")]
     drawing = [a.machine] if a.machine else []
     fs_drawing = zs.full_scale_kg(a.machine)
+    # Every file under --work is cached by name, and every one depends on the drawing: another
+    # --machine (or an edited one) in the same folder must simulate anew, so the names carry a
+    # hash of the machine file (the embedded zbar-15t's keep their names).
+    if a.machine:
+        with open(a.machine, "rb") as f:
+            machine_key = "m" + hashlib.sha1(f.read()).hexdigest()[:10] + "-"
+    else:
+        machine_key = ""
+
+    def work(name):
+        return os.path.join(a.work, machine_key + name)
+
     payloads = ([float(p) for p in a.payloads.split(",")] if a.payloads else
                 [float(zs.protocol_payload(p, fs_drawing)) for p in (1500, 4500)])
     plants = a.plants.split(",")
@@ -123,12 +138,12 @@ def main():
         # One model for every machine of the design, trained on the drawing, as a maker would.
         logs = []
         for name, scenario, kg, seed in zs.TRAIN_RUNS:
-            log = os.path.join(a.work, name + ".csv")
+            log = work(name + ".csv")
             if not os.path.exists(log):
                 run([a.zbar, "simulate-run", *drawing, os.path.join(a.runs, scenario + ".toml"), "--payload",
                      str(zs.protocol_payload(kg, fs_drawing)), "--seed", str(seed), "--out", log])
             logs.append(log)
-        model = os.path.join(a.work, "model-default.json")
+        model = work("model-default.json")
         if not os.path.exists(model):
             run([a.zbar, "train", *drawing, *logs, "--method", "default", "--split", "half", "--seed", "1", "--out", model])
         method_args["default"] = ["--model", model]
@@ -138,10 +153,10 @@ def main():
             tag = f"k{scale:g}-s{seed}"
             rng = random.Random(1000 * seed + int(10 * scale))
             offsets = (round(rng.gauss(0.0, a.offset_sigma), 3), round(rng.gauss(0.0, a.offset_sigma), 3))
-            meas = os.path.join(a.work, tag + "-measurements.csv")
-            truth = os.path.join(a.work, tag + "-true.toml")
-            calibrated = os.path.join(a.work, tag + "-calibrated.toml")
-            cal_json = os.path.join(a.work, tag + "-calibration.json")
+            meas = work(tag + "-measurements.csv")
+            truth = work(tag + "-true.toml")
+            calibrated = work(tag + "-calibrated.toml")
+            cal_json = work(tag + "-calibration.json")
             if not os.path.exists(calibrated):
                 run([a.zbar, "simulate-measurements", *drawing, "--perturb-seed", str(seed), "--perturb-scale", f"{scale:g}",
                      "--poses", "12", "--offsets", f"{offsets[0]},{offsets[1]}", "--out", meas, "--truth", truth])
@@ -153,7 +168,7 @@ def main():
             for plant in plants:
                 per = {(m, g): ([], [], []) for m in methods for g in givens}
                 for j, payload in enumerate(payloads):
-                    log = os.path.join(a.work, f"{tag}-{plant}-{payload:g}.csv")
+                    log = work(f"{tag}-{plant}-{payload:g}.csv")
                     if not os.path.exists(log):
                         cmd = [a.zbar, "simulate-run", *drawing, os.path.join(a.runs, a.scenario + ".toml"), "--as-built", truth,
                                "--payload", f"{payload:g}", "--seed", str(100 * seed + j + 1), "--out", log]
@@ -162,14 +177,14 @@ def main():
                     if a.span > 0:
                         holds = []
                         for kg in (0.0, a.span):
-                            hold = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-hold-{kg:g}.csv")
+                            hold = work(f"{tag}-{plant}-{payload:g}-hold-{kg:g}.csv")
                             if not os.path.exists(hold):
                                 cmd = [a.zbar, "simulate-run", *drawing, os.path.join(a.runs, "tare.toml"), "--as-built", truth,
                                        "--payload", f"{kg:g}", "--seed", str(100 * seed + j + 1), "--out", hold]
                                 run(cmd + (["--ideal"] if plant == "ideal" else []))
                             holds.append(hold)
                         for g in givens:
-                            tare = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-tare-{g}.json")
+                            tare = work(f"{tag}-{plant}-{payload:g}-tare-{g}.json")
                             run([a.zbar, "tare", *machine_files[g], holds[0], "--span", holds[1],
                                  "--known-payload-kg", f"{a.span:g}", "--out", tare])
                             tare_args[g] = ["--tare", tare]
@@ -177,7 +192,7 @@ def main():
                         ests = []
                         for g in ["true", "drawing", "calibrated"]:
                             suffix = f"-span{a.span:g}" if a.span > 0 else ""
-                            est = os.path.join(a.work, f"{tag}-{plant}-{payload:g}-{m}-{g}{suffix}.csv")
+                            est = work(f"{tag}-{plant}-{payload:g}-{m}-{g}{suffix}.csv")
                             summary = est[:-4] + ".json"
                             run([a.zbar, "estimate", *machine_files[g], log, *method_args[m], *tare_args[g], "--out",
                                  est, "--json", summary])

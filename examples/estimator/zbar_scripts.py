@@ -36,8 +36,27 @@ def full_scale_kg(machine):
     if not machine:
         return PROTOCOL_FULL_SCALE_KG
     import tomllib
-    with open(machine, "rb") as f:
-        return float(tomllib.load(f)["machine"]["full_scale_payload_kg"])
+    # Bad input exits 2 naming the file, as the C++ commands do, not with a traceback.
+    try:
+        with open(machine, "rb") as f:
+            value = float(tomllib.load(f)["machine"]["full_scale_payload_kg"])
+    except OSError as e:
+        fail_input(f"{machine}: cannot read the machine file: {e.strerror or e}")
+    except tomllib.TOMLDecodeError as e:
+        fail_input(f"{machine}: not a TOML machine file: {e}")
+    except (KeyError, TypeError):
+        fail_input(f"{machine}: no [machine] full_scale_payload_kg")
+    except ValueError:
+        fail_input(f"{machine}: [machine] full_scale_payload_kg is not a number")
+    if not (value > 0.0 and value < float("inf")):
+        fail_input(f"{machine}: [machine] full_scale_payload_kg must be a positive number of kg, not {value:g}")
+    return value
+
+
+def fail_input(message):
+    """Bad input: the message on stderr prefixed with the script's name, exit 2 (the project's convention)."""
+    print(f"{os.path.basename(sys.argv[0]) or 'zbar_scripts'}: {message}", file=sys.stderr)
+    sys.exit(2)
 
 
 def protocol_payload(kg, full_scale):

@@ -1,15 +1,19 @@
 #!/usr/bin/env python3
 """ctest EstimatorScripts.ProtocolRunsPerMachine: the analysis scripts' protocol runs on another machine
 (examples/estimator/zbar_scripts.py protocol_runs, which error_budget.py, seed_spread.py, rest_bias.py,
-bucket_hold.py, default_design.py, end_hold_check.py and truck_diagnosis.py use with --machine).
+bucket_hold.py, default_design.py, end_hold_check.py and truck_diagnosis.py use with --machine), and
+full_scale_kg on a missing or bad machine file (exit 2 naming it).
 
 On zbar-15t they must be the study's runs exactly (names, kg, seeds), so that README's figures from those
 scripts stay valid; on the example machines every payload must be the same fraction of full scale as on
 zbar-15t (to the kg's rounding) and every name must be the one protocol.py --machine gives its log
 (test-truck-KG with the kg simulated), or the scripts would read logs that are not there.
 """
+import contextlib
+import io
 import os
 import sys
+import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, os.pardir, os.pardir))
@@ -54,3 +58,24 @@ for name in ("zbar-5t", "zbar-30t"):
             fail(f"{name}: fresh run {n} ({label}) at {kg} kg, seed {seed}")
     print(f"{name}: full scale {fs:g} kg, held-out " + ", ".join(f"{x[0]} ({x[2]} kg)" for x in h))
 print("zbar-15t: the study's runs, unchanged")
+
+# A missing or bad machine file: exit 2 naming the file (as the C++ commands do), not a traceback.
+with tempfile.TemporaryDirectory() as tmp:
+    bad = {"missing.toml": None, "garbage.toml": "not = toml = at all\n", "no-fs.toml": "[machine]\nname = 'x'\n",
+           "text-fs.toml": "[machine]\nfull_scale_payload_kg = 'heavy'\n",
+           "negative-fs.toml": "[machine]\nfull_scale_payload_kg = -5.0\n"}
+    for name, body in bad.items():
+        path = os.path.join(tmp, name)
+        if body is not None:
+            with open(path, "w") as f:
+                f.write(body)
+        err = io.StringIO()
+        try:
+            with contextlib.redirect_stderr(err):
+                zs.full_scale_kg(path)
+        except SystemExit as e:
+            if e.code != 2 or path not in err.getvalue():
+                fail(f"full_scale_kg({name}): exit {e.code}, message {err.getvalue()!r}; want exit 2 naming the file")
+        else:
+            fail(f"full_scale_kg({name}) accepted a bad machine file")
+print("full_scale_kg: a missing or bad machine file exits 2 naming it")
