@@ -375,7 +375,8 @@ def main():
     if (a.ideal and a.no_accel) or a.scenario == "tare":
         pitch, heave = np.zeros(n), np.zeros(n)
     else:
-        pitch = second_order_response(np.arctan((front - rear) / 3.3) - 0.004 * accel_x, 2.0, 0.2)
+        # Pitch is positive nose-up (x forward, y up, counter-clockwise): braking (accel_x < 0) dives the nose.
+        pitch = second_order_response(np.arctan((front - rear) / 3.3) + 0.004 * accel_x, 2.0, 0.2)
         heave = second_order_response(0.5 * (front + rear), 2.5, 0.25)
     origin = np.stack([dist, 1.6 + heave], axis=1)
 
