@@ -51,6 +51,21 @@ def main():
         sys.exit("--train-args: give a --tag too, so that the variant's models do not overwrite the method's own")
     os.makedirs(a.work, exist_ok=True)
     plant_args = ["--dt", f"{a.dt:g}", "--jitter-ms", f"{a.jitter_ms:g}"] + (["--ideal"] if a.ideal else [])
+    # The logs are cached by name in --work, so a folder simulated with other plant settings
+    # (--dt, --jitter-ms, --ideal, --carry-pct) would be scored as if it were this one's: the
+    # folder keeps the settings it was simulated with and refuses others.
+    settings = " ".join(plant_args + ([f"--carry-pct {a.carry_pct:g}"] if a.carry_pct is not None else []))
+    settings_file = os.path.join(a.work, "plant-settings.txt")
+    if os.path.exists(settings_file):
+        with open(settings_file) as f:
+            before = f.read().strip()
+        if before != settings:
+            print(f"{sys.argv[0]}: --work {a.work}: its logs were simulated with '{before}', not '{settings}'; "
+                  "give another --work folder", file=sys.stderr)
+            sys.exit(2)
+    else:
+        with open(settings_file, "w") as f:
+            f.write(settings + "\n")
 
     tares = {}
 
