@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/child_process.hpp"
 #include "support/run_command.hpp"
 #include "zbar/reports/io.hpp"
 
@@ -30,44 +31,10 @@ std::vector<std::string> study_args(const fs::path& json, int seed) {
           "1",               "--seed",  std::to_string(seed), "--json", json.string()};
 }
 
-pid_t spawn(const std::vector<std::string>& args) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, 1);
-    ::dup2(null, 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-int wait_for(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return status;
-}
-
-bool exited(pid_t pid) {
-  int status = 0;
-  return ::waitpid(pid, &status, WNOHANG) == pid;
-}
-
-// Whether the process has a file open in `dir` (the unnamed temporary reads
-// "DIR/#INODE (deleted)" in /proc; a named one its name).
-bool writing_into(pid_t pid, const fs::path& dir) {
-  std::error_code ec;
-  const std::string prefix = dir.string() + "/";
-  for (fs::directory_iterator it("/proc/" + std::to_string(pid) + "/fd", ec), end; !ec && it != end; it.increment(ec)) {
-    std::error_code lec;
-    const fs::path target = fs::read_symlink(it->path(), lec);
-    if (!lec && target.string().rfind(prefix, 0) == 0) return true;
-  }
-  return false;
-}
+using test::exited;
+using test::spawn;
+using test::wait_for;
+using test::writing_into;
 
 class SigKill : public ::testing::Test {
  protected:

@@ -19,6 +19,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/child_process.hpp"
 #include "support/run_command.hpp"
 #include "zbar/reports/report_folder.hpp"
 
@@ -34,43 +35,10 @@ std::vector<std::string> report_args(const fs::path& dir, const std::string& gri
   return {ZBAR_EXE, "study", "--samples", "2000", "--grid", grid, "--threads", "1", "--no-pdf", "--report", dir.string()};
 }
 
-pid_t spawn(const std::vector<std::string>& args) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, 1);
-    ::dup2(null, 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-int wait_for(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return status;
-}
-
-bool exited(pid_t pid) {
-  int status = 0;
-  return ::waitpid(pid, &status, WNOHANG) == pid;
-}
-
-// Whether the process has a file open under `dir` (a figure or the page being written).
-bool writing_into(pid_t pid, const fs::path& dir) {
-  std::error_code ec;
-  const std::string prefix = dir.string() + "/";
-  for (fs::directory_iterator it("/proc/" + std::to_string(pid) + "/fd", ec), end; !ec && it != end; it.increment(ec)) {
-    std::error_code lec;
-    const fs::path target = fs::read_symlink(it->path(), lec);
-    if (!lec && target.string().rfind(prefix, 0) == 0) return true;
-  }
-  return false;
-}
+using test::exited;
+using test::spawn;
+using test::wait_for;
+using test::writing_into;
 
 Snapshot snapshot(const fs::path& root) {
   Snapshot out;
