@@ -168,6 +168,31 @@ TEST(Study, JsonIsByteIdenticalWhateverTheThreadCount) {
   }
 }
 
+// Few samples over many poses: one chunk of samples, so the pose blocks run side by side on
+// the threads instead (study.cpp, blocks_side_by_side). The bytes must not see it: three
+// blocks of poses, one of them not assembling, plot samples at every pose.
+TEST(Study, FewSamplesOverManyPosesGiveTheSameBytesOnAnyThreads) {
+  std::vector<StudyPose> poses;
+  for (int k = 0; k < 150; ++k) poses.push_back({1250.0 + 6.0 * k, 1300.0 + 3.0 * (k % 50)});
+  poses[70] = {9000.0, 1500.0};  // beyond reach: does not assemble
+  for (Method method : {Method::MonteCarlo, Method::Qmc}) {
+    std::string first;
+    for (int threads : {1, 2, 3}) {
+      StudyOptions o = options(method, 700, 11);
+      if (method == Method::Qmc) o.replicates = 2;  // two chunks: side by side on 3 threads only
+      o.threads = threads;
+      o.plot_poses = PlotPoses::All;
+      const StudyResult r = run_study(model(), spec(ToleranceModel::Bore), poses, o);
+      ASSERT_EQ(r.poses.size(), poses.size());
+      EXPECT_NE(r.poses[70].nominal_status, PoseStatus::Ok);
+      EXPECT_GT(r.summary.min_assembled_fraction, 0.0);
+      const std::string text = reports::to_json_text(to_json(r));
+      if (first.empty()) first = text;
+      else EXPECT_EQ(text, first) << "threads " << threads << " method " << name(method);
+    }
+  }
+}
+
 // The SIMD batches (every Highway target compiled in and supported here, forced one at a
 // time) give the scalar reference's bytes: JSON, plot samples and the per-sample dump, with
 // poses where some samples do not assemble, for each sampler and tolerance model.

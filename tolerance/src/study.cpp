@@ -963,7 +963,12 @@ void SampledRun::execute(StudyResult& result) {
                                                   tbb::global_control::active_value(
                                                       tbb::global_control::max_allowed_parallelism)));
   tbb::task_arena arena(threads);
-  for (int p0 = 0; p0 < P; p0 += block) {
+  // The threads share a block's samples in chunks of at least kMinChunkSamples; with fewer
+  // chunks than threads (a study of few samples over many poses) the blocks run side by side
+  // instead, each on one thread, so that both cores work. Every pose's sums are the same
+  // either way: its chunks are merged in chunk order below, whichever thread ran them.
+  const bool blocks_side_by_side = blocks > 1 && chunks.size() < static_cast<std::size_t>(threads);
+  auto run_block = [&](const int p0, const bool chunks_on_threads) {
     const int p1 = std::min(P, p0 + block);
     const int B = p1 - p0;
     std::vector<std::vector<PoseAccumulator>> acc(chunks.size());
@@ -977,15 +982,19 @@ void SampledRun::execute(StudyResult& result) {
       for (int p = p0; p < p1; ++p) t.h[p - p0].reset(ranges[p].first, ranges[p].second, options.histogram_bins);
       return t;
     });
-    arena.execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<std::size_t>(0, chunks.size(), 1),
-          [&](const tbb::blocked_range<std::size_t>& range) {
-            for (std::size_t c = range.begin(); c != range.end(); ++c)
-              run_chunk(chunks[c], p0, p1, acc[c], histograms.local().h, done, progress_mutex, total);
-          },
-          tbb::simple_partitioner());
-    });
+    if (chunks_on_threads)
+      arena.execute([&] {
+        tbb::parallel_for(
+            tbb::blocked_range<std::size_t>(0, chunks.size(), 1),
+            [&](const tbb::blocked_range<std::size_t>& range) {
+              for (std::size_t c = range.begin(); c != range.end(); ++c)
+                run_chunk(chunks[c], p0, p1, acc[c], histograms.local().h, done, progress_mutex, total);
+            },
+            tbb::simple_partitioner());
+      });
+    else
+      for (std::size_t c = 0; c < chunks.size(); ++c)
+        run_chunk(chunks[c], p0, p1, acc[c], histograms.local().h, done, progress_mutex, total);
 
     // Fixed-order merge: chunk order depends only on the sample count.
     for (int p = p0; p < p1; ++p) {
@@ -1022,9 +1031,23 @@ void SampledRun::execute(StudyResult& result) {
         for (int k = 0; k < kBorePairCount; ++k) ps.link_length_mm[k].push_back(row.link[k]);
       }
       std::vector<PlotRow>().swap(plot_rows[p]);
-      result.summary.min_assembled_fraction = std::min(result.summary.min_assembled_fraction, r.assembled_fraction());
     }
-  }
+  };
+  if (blocks_side_by_side)
+    arena.execute([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<int>(0, blocks, 1),
+          [&](const tbb::blocked_range<int>& range) {
+            for (int b = range.begin(); b != range.end(); ++b) run_block(b * block, false);
+          },
+          tbb::simple_partitioner());
+    });
+  else
+    for (int p0 = 0; p0 < P; p0 += block) run_block(p0, true);
+  for (int p = 0; p < P; ++p)
+    if (result.poses[p].nominal_status == PoseStatus::Ok)
+      result.summary.min_assembled_fraction =
+          std::min(result.summary.min_assembled_fraction, result.poses[p].assembled_fraction());
   if (progress) progress(N, N);
   if (options.keep_samples) {
     result.samples_csv = csv_header();
