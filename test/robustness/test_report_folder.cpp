@@ -184,20 +184,63 @@ TEST(ReportFolder, ASymbolicLinkToTheFolderStaysALink) {
   EXPECT_EQ(test::read_text(link / "index.html"), "new a.png");
 }
 
-TEST(ReportFolder, AWritableFolderInAParentThatIsNotIsWrittenInPlace) {
-  test::TempDir tmp;
-  const fs::path parent = tmp.path() / "locked";
+// The scenario of the next test, as whichever user runs it: "" when the folder, in a parent
+// that cannot be written, got the new report in place, else what went wrong.
+std::string report_in_a_locked_parent(const fs::path& root) {
+  const fs::path parent = root / "locked";
   const fs::path r = parent / "r";
   report(r, "old", {"a.png", "b.png"});
   fs::permissions(parent, fs::perms::owner_read | fs::perms::owner_exec);
-  if (::access(parent.c_str(), W_OK) == 0) {
+  if (::access(parent.c_str(), W_OK) == 0) return "the parent is still writable: permission bits do not bind this user";
+  try {
+    report(r, "new", {"a.png"});
+  } catch (const std::exception& e) {
     fs::permissions(parent, fs::perms::owner_all);
-    GTEST_SKIP() << "permission bits do not bind this user (root)";
+    return std::string("refused: ") + e.what();
   }
-  report(r, "new", {"a.png"});
   fs::permissions(parent, fs::perms::owner_all);
-  EXPECT_EQ(tree(r), (std::set<std::string>{"figures/", "figures/a.png", "index.html", kManifest}));
-  EXPECT_EQ(test::read_text(r / "index.html"), "new a.png");
+  if (tree(r) != std::set<std::string>{"figures/", "figures/a.png", "index.html", kManifest}) return "other files than the new report's";
+  if (test::read_text(r / "index.html") != "new a.png") return "not the new page";
+  return "";
+}
+
+// Permission bits do not bind root, as the suite runs in CI: there the scenario runs in a child
+// that has become `nobody` (uid and gid 65534), so that the parent really cannot be written.
+TEST(ReportFolder, AWritableFolderInAParentThatIsNotIsWrittenInPlace) {
+  test::TempDir tmp;
+  if (::geteuid() != 0) {
+    EXPECT_EQ(report_in_a_locked_parent(tmp.path()), "");
+    return;
+  }
+  const fs::path root = tmp.path() / "nobody";
+  fs::create_directories(root);
+  fs::permissions(tmp.path(), fs::perms::all);  // nobody must reach `root` through it
+  ASSERT_EQ(::chown(root.c_str(), 65534, 65534), 0);
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(pipe_fds[0]);
+    std::string why = ::setgid(65534) == 0 && ::setuid(65534) == 0 ? "" : "cannot become nobody";
+    if (why.empty()) {
+      try {
+        why = report_in_a_locked_parent(root);
+      } catch (const std::exception& e) {
+        why = e.what();
+      }
+    }
+    if (!why.empty() && ::write(pipe_fds[1], why.data(), why.size()) < 0) ::_exit(2);
+    ::_exit(why.empty() ? 0 : 1);
+  }
+  ::close(pipe_fds[1]);
+  std::string why;
+  char buffer[256];
+  for (ssize_t n; (n = ::read(pipe_fds[0], buffer, sizeof buffer)) > 0;) why.append(buffer, static_cast<std::size_t>(n));
+  ::close(pipe_fds[0]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << why;
+  EXPECT_EQ(why, "");
 }
 
 TEST(ReportFolder, AFileReachedThroughALinkedFolderIsNotRemoved) {
