@@ -72,13 +72,6 @@ void write_text(const std::string& path, const std::string& text, const std::str
   }
 }
 
-// An output that cannot be written, or that is one of the inputs, is refused before any work:
-// `zbar train log.csv --json log.csv` would otherwise replace the log with the report.
-void check_file_outputs(const std::vector<reports::OutputPath>& outputs, std::vector<std::filesystem::path> inputs) {
-  std::erase_if(inputs, [](const std::filesystem::path& p) { return p.empty(); });
-  reports::check_outputs(outputs, inputs);
-}
-
 Method parse_method(const std::string& m, const std::string& option) {
   const auto mm = method_from_name(m);
   if (!mm) throw UsageError("option " + option + ": unknown method '" + m + "'; expected one of " + method_list());
@@ -279,7 +272,7 @@ int run_tare(const TareArgs& a) {
   {
     std::vector<std::filesystem::path> inputs(a.files.begin(), a.files.end());
     inputs.emplace_back(a.span);
-    check_file_outputs({{"--out", a.out}}, inputs);
+    reports::check_outputs({{"--out", a.out}}, inputs);
   }
   const Model machine = load_model_or_default(a.files.size() == 2 ? a.files[0] : std::string());
   TareOptions o;
@@ -344,7 +337,7 @@ int run_train(const TrainArgs& a) {
   {
     std::vector<std::filesystem::path> inputs(a.files.begin(), a.files.end());
     inputs.insert(inputs.end(), a.tares.begin(), a.tares.end());
-    check_file_outputs({{"--out", a.out}, {"--json", a.json}}, inputs);
+    reports::check_outputs({{"--out", a.out}, {"--json", a.json}}, inputs);
   }
   // A first argument that is a machine file (TOML) is the machine; every other is a log.
   std::vector<std::string> logs = a.files;
@@ -464,7 +457,7 @@ struct AmbiguityArgs {
 };
 
 int run_ambiguity(const AmbiguityArgs& a) {
-  check_file_outputs({{"--json", a.json}}, {a.data});
+  reports::check_outputs({{"--json", a.json}}, {a.data});
   AmbiguityOptions o;
   o.radius = a.radius;
   o.jump = a.jump;

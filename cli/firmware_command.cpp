@@ -30,13 +30,6 @@ void write_output(const std::string& path, const std::string& content, const std
   }
 }
 
-// Refused before any work: an output that cannot be written, or that is one of the inputs
-// (`--out params.bin` would replace the parameter set with the estimates).
-void check_file_outputs(const std::vector<reports::OutputPath>& outputs, std::vector<std::filesystem::path> inputs) {
-  std::erase_if(inputs, [](const std::filesystem::path& p) { return p.empty(); });
-  reports::check_outputs(outputs, inputs);
-}
-
 std::string shortest(double v) {
   char buf[32];
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
@@ -61,7 +54,7 @@ struct ExportArgs {
 };
 
 int run_export(const ExportArgs& a) {
-  check_file_outputs({{"--out", a.out}, {"--header", a.header}}, {a.machine, a.model, a.tare});
+  reports::check_outputs({{"--out", a.out}, {"--header", a.header}}, {a.machine, a.model, a.tare});
   const Model model = load_model_or_default(a.machine);
   firmware::ExportOptions o;
   o.boom_nodes = o.bucket_nodes = a.nodes;
@@ -132,7 +125,7 @@ struct RunArgs {
 
 int run_firmware(const RunArgs& a) {
   if (a.files.size() != 2) throw UsageError("expected PARAMS.bin LOG.csv: zbar firmware-run PARAMS.bin LOG.csv --out EST.csv");
-  check_file_outputs({{"--out", a.out}, {"--json", a.json}, {"--scores", a.scores}},
+  reports::check_outputs({{"--out", a.out}, {"--json", a.json}, {"--scores", a.scores}},
                      {a.files[0], a.files[1], a.elf, a.machine});
   if (a.host && !a.json.empty()) throw UsageError("option --json: cycle counts need the AVR (drop --host)");
   const std::vector<std::uint8_t> bytes = [&] {
